@@ -1,0 +1,142 @@
+"""What every actuator is made of: rigid bodies moving with frames, and motor drives.
+
+An actuator never writes matrices of the whole plant. It declares
+
+* its own generalized coordinates (names, local to the actuator),
+* the rigid bodies it adds, each with the linear map from the plant's generalized
+  velocities to the body's lateral, axial and rotational velocity (a :class:`Frame`),
+* its motor drives, each with the map from generalized velocities to shaft speed,
+
+and the plant turns these into ``M``, ``C``, ``F`` (see :mod:`flexdamp.plant`), the
+way ``sympy.physics.mechanics`` builds equations from bodies and their velocities.
+All motions are small (linearised about the nominal configuration).
+
+Sign conventions: *lateral* is the beam's deflection direction, *axial* runs from
+root to tip, *rotation* is positive in the sense of a positive beam slope
+``dy/dx`` (it turns the beam axis toward +lateral).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .motor import DCMotor
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..plant.kinematics import Kinematics
+    from ..structure import Beam
+
+__all__ = ["Frame", "RigidBody", "Drive", "Actuator"]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Small motion of a frame as linear maps (rows of length ``n_q``) of ``q``.
+
+    ``lateral @ q`` is the lateral displacement (m), ``axial @ q`` the axial
+    displacement (m), ``rotation @ q`` the rotation (rad); the same rows map
+    ``qdot`` to velocities.
+    """
+
+    lateral: NDArray[np.float64]
+    axial: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+
+    @classmethod
+    def fixed(cls, n_q: int) -> "Frame":
+        z = np.zeros(n_q)
+        return cls(z, z.copy(), z.copy())
+
+    def at(self, lateral_offset: float = 0.0, axial_offset: float = 0.0) -> "Frame":
+        """The frame of a point rigidly attached at the given nominal offsets (m)."""
+        return Frame(
+            self.lateral + self.rotation * axial_offset,
+            self.axial - self.rotation * lateral_offset,
+            self.rotation,
+        )
+
+    def moved(self, lateral=None, axial=None, rotation=None) -> "Frame":
+        """This frame plus a relative motion (rows), linearised: ``absolute = frame + relative``."""
+        z = 0.0
+        return Frame(
+            self.lateral + (lateral if lateral is not None else z),
+            self.axial + (axial if axial is not None else z),
+            self.rotation + (rotation if rotation is not None else z),
+        )
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """A lumped rigid body: mass (kg) and inertia about its centre (kg m^2)."""
+
+    name: str
+    mass: float
+    inertia: float
+    frame: Frame
+
+    def mass_matrix(self) -> NDArray[np.float64]:
+        """``M`` such that the body's kinetic energy is ``1/2 qdot' M qdot``."""
+        f = self.frame
+        return self.mass * (np.outer(f.lateral, f.lateral) + np.outer(f.axial, f.axial)) + self.inertia * np.outer(
+            f.rotation, f.rotation
+        )
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One motor and the row mapping ``qdot`` to its shaft speed (rad/s)."""
+
+    name: str
+    motor: DCMotor
+    shaft_speed: NDArray[np.float64]
+
+
+class Actuator(ABC):
+    """An actuator type. Subclasses are small: parameters, coordinates, bodies, drives.
+
+    A subclass sets ``kind`` (the study's name, e.g. ``"proof_mass"``) and
+    registers itself; the plant needs no other change to use it.
+    """
+
+    kind: ClassVar[str]
+    registry: ClassVar[dict[str, type["Actuator"]]] = {}
+    #: True for an actuator that carries the beam root (the beam base frame is its plate).
+    supports_root: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        if "kind" in cls.__dict__:
+            Actuator.registry[cls.kind] = cls
+
+    @abstractmethod
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the generalized coordinates the actuator adds (local, e.g. ``"x"``)."""
+
+    def check_fits(self, beam: "Beam") -> None:
+        """Raise ``ValueError`` naming the field if the actuator cannot sit on ``beam``."""
+
+    @property
+    def attachment_nodes(self) -> tuple[int, ...]:
+        """Beam nodes the actuator is mounted on (for clash checks and plots)."""
+        return ()
+
+    def root_frame(self, kin: "Kinematics") -> Frame | None:
+        """For ``supports_root`` actuators: the frame the beam root is clamped to."""
+        return None
+
+    @abstractmethod
+    def bodies(self, kin: "Kinematics") -> list[RigidBody]:
+        """Rigid bodies the actuator adds (their kinetic energy joins ``M``)."""
+
+    @abstractmethod
+    def drives(self, kin: "Kinematics") -> list[Drive]:
+        """Motor drives (back-emf damping joins ``C``, torque joins ``F``)."""
+
+    def extra_mass(self, kin: "Kinematics") -> NDArray[np.float64] | None:
+        """Kinetic energy not expressible as lumped rigid bodies (``1/2 qdot' M qdot``)."""
+        return None

@@ -1,0 +1,281 @@
+"""Assemble ``M q'' + C q' + K q = F V`` from a beam and any set of actuators."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..actuators.base import Actuator, Drive, Frame
+from ..actuators.motor import DCMotor
+from ..structure import Beam, Modes, normal_modes
+from .kinematics import Kinematics
+
+__all__ = ["Plant", "assemble"]
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """The linear beam/actuator system with named coordinates.
+
+    ``q`` holds the beam's nodal displacements ``beam.y{k}`` (m) and slopes
+    ``beam.beta{k}`` (rad), relative to the root frame, and each actuator's own
+    coordinates ``{kind}[{i}].{name}``. The state is ``x = [q, qdot]`` and the
+    input the vector of motor voltages ``V`` (one per drive).
+
+    Attributes
+    ----------
+    M, C, K : ndarray, ``(n_q, n_q)``
+        Mass (kg...), damping (back-emf only) and stiffness matrices.
+    F : ndarray, ``(n_q, n_motors)``
+        Generalized force per volt.
+    shaft_speed : ndarray, ``(n_motors, n_q)``
+        Motor shaft speed (rad/s) per unit ``qdot``.
+    nodal_map : ndarray, ``(2(n+1), n_q)``
+        Absolute beam nodal displacements and slopes from ``q``.
+    """
+
+    beam: Beam
+    actuators: tuple[Actuator, ...]
+    labels: tuple[str, ...]
+    coordinates: tuple[str, ...]
+    M: NDArray[np.float64]
+    C: NDArray[np.float64]
+    K: NDArray[np.float64]
+    F: NDArray[np.float64]
+    shaft_speed: NDArray[np.float64]
+    drive_names: tuple[str, ...]
+    motors: tuple[DCMotor, ...]
+    nodal_map: NDArray[np.float64]
+    mass_parts: dict[str, NDArray[np.float64]] = field(repr=False)
+    frames: dict[str, Frame] = field(repr=False)
+
+    # ---- sizes and names -------------------------------------------------
+    @property
+    def n_q(self) -> int:
+        return len(self.coordinates)
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n_q
+
+    @property
+    def n_motors(self) -> int:
+        return len(self.drive_names)
+
+    @cached_property
+    def state_names(self) -> tuple[str, ...]:
+        return self.coordinates + tuple(f"d({c})/dt" for c in self.coordinates)
+
+    def index(self, name: str) -> int:
+        """Position of coordinate ``name`` in ``q``."""
+        try:
+            return self.coordinates.index(name)
+        except ValueError:
+            raise KeyError(f"coordinate: no {name!r}; the plant has {', '.join(self.coordinates)}") from None
+
+    @cached_property
+    def beam_coordinates(self) -> NDArray[np.intp]:
+        """Indices of the beam's own (relative nodal) coordinates."""
+        return np.array([i for i, c in enumerate(self.coordinates) if c.startswith("beam.")], dtype=np.intp)
+
+    @cached_property
+    def actuator_coordinates(self) -> NDArray[np.intp]:
+        return np.array([i for i, c in enumerate(self.coordinates) if not c.startswith("beam.")], dtype=np.intp)
+
+    # ---- state space -----------------------------------------------------
+    @cached_property
+    def _state_space(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        n = self.n_q
+        Minv_K = np.linalg.solve(self.M, self.K)
+        Minv_C = np.linalg.solve(self.M, self.C)
+        Minv_F = np.linalg.solve(self.M, self.F)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_C]])
+        B = np.vstack([np.zeros((n, self.n_motors)), Minv_F])
+        return A, B
+
+    @property
+    def A(self) -> NDArray[np.float64]:
+        """State matrix for ``x = [q, qdot]``."""
+        return self._state_space[0]
+
+    @property
+    def B(self) -> NDArray[np.float64]:
+        """Input matrix (per volt)."""
+        return self._state_space[1]
+
+    # ---- energies and motor quantities as quadratic/linear forms of x ----
+    @cached_property
+    def kinetic_energy_matrix(self) -> NDArray[np.float64]:
+        """``W_T`` with kinetic energy ``T = x' W_T x`` (J), all bodies."""
+        n = self.n_q
+        W = np.zeros((2 * n, 2 * n))
+        W[n:, n:] = 0.5 * self.M
+        return W
+
+    @cached_property
+    def strain_energy_matrix(self) -> NDArray[np.float64]:
+        """``W_V`` with strain energy ``V = x' W_V x`` (J)."""
+        n = self.n_q
+        W = np.zeros((2 * n, 2 * n))
+        W[:n, :n] = 0.5 * self.K
+        return W
+
+    @cached_property
+    def energy_matrix(self) -> NDArray[np.float64]:
+        """``W_E = W_T + W_V``: total mechanical energy ``E = x' W_E x`` (J)."""
+        return self.kinetic_energy_matrix + self.strain_energy_matrix
+
+    @cached_property
+    def motor_speed_matrix(self) -> NDArray[np.float64]:
+        """``omega = S_x x``: motor shaft speeds (rad/s) from the state."""
+        return np.hstack([np.zeros_like(self.shaft_speed), self.shaft_speed])
+
+    @cached_property
+    def K_B(self) -> NDArray[np.float64]:
+        return np.array([m.K_B for m in self.motors])
+
+    @cached_property
+    def R_a(self) -> NDArray[np.float64]:
+        return np.array([m.R_a for m in self.motors])
+
+    @cached_property
+    def V_max(self) -> NDArray[np.float64]:
+        """Voltage limit per motor (V); ``inf`` where unsaturated."""
+        return np.array([np.inf if m.V_max is None else m.V_max for m in self.motors])
+
+    def currents(self, x: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Armature currents ``i = (V - K_B omega) / R_a`` (A); ``x`` ``(n_x, ...)``, ``V`` ``(n_m, ...)``."""
+        omega = np.tensordot(self.motor_speed_matrix, x, axes=1)
+        return (V - self.K_B.reshape((-1,) + (1,) * (omega.ndim - 1)) * omega) / self.R_a.reshape(
+            (-1,) + (1,) * (omega.ndim - 1)
+        )
+
+    def energy(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Total mechanical energy (J) of state(s) ``x`` ``(n_x,)`` or ``(n_x, n_t)``."""
+        return np.einsum("i...,ij,j...->...", x, self.energy_matrix, x)
+
+    # ---- modes ------------------------------------------------------------
+    def locked_modes(self) -> Modes:
+        """Modes with every actuator coordinate held fixed, expanded to all of ``q``."""
+        b = self.beam_coordinates
+        m = normal_modes(self.M[np.ix_(b, b)], self.K[np.ix_(b, b)])
+        shapes = np.zeros((self.n_q, len(b)))
+        shapes[b] = m.shapes
+        return Modes(m.omega, shapes)
+
+    def modes(self) -> Modes:
+        """Modes of the whole undamped system, actuators free (rigid-body modes at 0 Hz)."""
+        return normal_modes(self.M, self.K)
+
+    @cached_property
+    def tip_row(self) -> NDArray[np.float64]:
+        """Row mapping ``q`` to the absolute tip deflection (m)."""
+        return self.nodal_map[2 * self.beam.n_elements]
+
+    def deflection(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Absolute lateral deflection (m) along the beam at positions ``x`` for ``q`` ``(n_q, ...)``."""
+        return self.beam.deflection(np.tensordot(self.nodal_map, q, axes=1), x)
+
+
+def _labels(actuators: Sequence[Actuator]) -> list[str]:
+    seen: Counter[str] = Counter()
+    out = []
+    for a in actuators:
+        seen[a.kind] += 1
+        out.append(f"{a.kind}[{seen[a.kind]}]")
+    return out
+
+
+def _check(beam: Beam, actuators: Sequence[Actuator]) -> None:
+    for a in actuators:
+        if not isinstance(a, Actuator):
+            raise TypeError(f"actuators: expected Actuator instances, got {type(a).__name__}")
+        a.check_fits(beam)
+    supports = [a for a in actuators if a.supports_root]
+    if len(supports) > 1:
+        raise ValueError(f"actuators: at most one actuator can carry the beam root, got {len(supports)}")
+    taken: dict[tuple[str, int], int] = {}
+    for a in actuators:
+        for node in a.attachment_nodes:
+            key = ("exclusive" if getattr(a, "exclusive_node", False) else a.kind, node)
+            if key in taken:
+                raise ValueError(f"{a.kind}.node: node {node} already carries a {a.kind} (one per node)")
+            taken[key] = 1
+
+
+def assemble(beam: Beam, actuators: Sequence[Actuator] = ()) -> Plant:
+    """Build the plant of ``beam`` carrying ``actuators``.
+
+    The beam is clamped at node 0 to ground, or to the plate of an actuator with
+    ``supports_root`` (the planar truss). Each actuator adds its coordinates,
+    bodies and drives; nothing here knows which kinds exist.
+    """
+    actuators = tuple(actuators)
+    _check(beam, actuators)
+    labels = _labels(actuators)
+    support = next((a for a in actuators if a.supports_root), None)
+    order = ([support] if support is not None else []) + [a for a in actuators if a is not support]
+
+    names: list[str] = []
+    label_of = {id(a): lab for a, lab in zip(actuators, labels)}
+    if support is not None:
+        names += [f"{label_of[id(support)]}.{c}" for c in support.coordinate_names()]
+    for k in range(1, beam.n_nodes):
+        names += [f"beam.y{k}", f"beam.beta{k}"]
+    for a in order[1 if support is not None else 0 :]:
+        names += [f"{label_of[id(a)]}.{c}" for c in a.coordinate_names()]
+
+    kin = Kinematics(beam=beam, coordinates=tuple(names), labels=label_of)
+    kin.root = support.root_frame(kin) if support is not None else Frame.fixed(kin.n_q)
+
+    G = kin.nodal_map()
+    M_ff, K_ff = beam.free_free_matrices()
+    M_beam = G.T @ M_ff @ G + beam.total_mass * np.outer(kin.root.axial, kin.root.axial)
+    K = G.T @ K_ff @ G
+    mass_parts = {"beam": M_beam}
+    frames = {f"beam.node{k}": kin.node(k) for k in range(beam.n_nodes)}
+
+    C = np.zeros((kin.n_q, kin.n_q))
+    drives: list[Drive] = []
+    drive_names: list[str] = []
+    for a, lab in zip(actuators, labels):
+        Ma = np.zeros((kin.n_q, kin.n_q))
+        for body in a.bodies(kin):
+            Ma += body.mass_matrix()
+            frames[f"{lab}.{body.name}"] = body.frame
+        extra = a.extra_mass(kin)
+        if extra is not None:
+            Ma += extra
+        for d in a.drives(kin):
+            # rotor inertia: kinetic energy 1/2 J_r omega^2, the same for every motor
+            Ma += d.motor.rotor_inertia * np.outer(d.shaft_speed, d.shaft_speed)
+            C += d.motor.damping * np.outer(d.shaft_speed, d.shaft_speed)
+            drives.append(d)
+            drive_names.append(f"{lab}.{d.name}")
+        mass_parts[lab] = Ma
+
+    M = sum(mass_parts.values())
+    M = 0.5 * (M + M.T)
+    S = np.array([d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q)
+    F = np.array([d.motor.torque_per_volt * d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q).T
+    return Plant(
+        beam=beam,
+        actuators=actuators,
+        labels=tuple(labels),
+        coordinates=kin.coordinates,
+        M=M,
+        C=0.5 * (C + C.T),
+        K=0.5 * (K + K.T),
+        F=F,
+        shaft_speed=S,
+        drive_names=tuple(drive_names),
+        motors=tuple(d.motor for d in drives),
+        nodal_map=G,
+        mass_parts=mass_parts,
+        frames=frames,
+    )
