@@ -1,8 +1,31 @@
-"""Actuators: the DC motor, and the bodies and drives each actuator type adds."""
+"""Actuators: the DC motor, and the bodies and drives each actuator type adds.
+
+Every module in this package is imported here, so an actuator type defined in a
+new file registers itself (``Actuator.registry[kind]``) and is exported under its
+class name: adding a fifth actuator touches one new file and nothing else.
+"""
+
+import importlib
+import pkgutil
 
 from .base import Actuator, Drive, Frame, RigidBody
 from .motor import DCMotor
-from .proof_mass import ProofMass
-from .reaction_wheel import ReactionWheel
 
-__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "ProofMass", "ReactionWheel"]
+for _mod in pkgutil.iter_modules(__path__):
+    if not _mod.name.startswith("_"):
+        importlib.import_module(f"{__name__}.{_mod.name}")
+
+for _cls in list(Actuator.registry.values()):
+    globals()[_cls.__name__] = _cls
+
+__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "actuator_class"] + sorted(
+    c.__name__ for c in Actuator.registry.values()
+)
+
+
+def actuator_class(kind: str) -> type[Actuator]:
+    """The actuator class registered under ``kind`` (e.g. ``"proof_mass"``)."""
+    try:
+        return Actuator.registry[kind]
+    except KeyError:
+        raise ValueError(f"actuator: unknown type {kind!r}; available: {', '.join(sorted(Actuator.registry))}") from None

@@ -107,6 +107,8 @@ class Actuator(ABC):
     registry: ClassVar[dict[str, type["Actuator"]]] = {}
     #: True for an actuator that carries the beam root (the beam base frame is its plate).
     supports_root: ClassVar[bool] = False
+    #: True if no other such actuator may share its node (the truss bays).
+    exclusive_node: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
