@@ -1,6 +1,7 @@
 """Plant assembly: named coordinates, ``M, C, K, F``, state space and energy matrices."""
 
 from .assembly import Plant, assemble
+from .forms import INDEX_NAMES, quadratic_forms
 from .kinematics import Kinematics
 
-__all__ = ["Plant", "assemble", "Kinematics"]
+__all__ = ["Plant", "assemble", "Kinematics", "quadratic_forms", "INDEX_NAMES"]

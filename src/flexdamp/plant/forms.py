@@ -1,0 +1,51 @@
+"""The study's indices as quadratic forms of ``w = [x; V]`` (state and applied voltages).
+
+Every index is ``int w' W w dt``:
+
+* ``J``   = 1/2 int (x'Qx + V'RV) dt                   (LQR cost, Eq. 5.1)
+* ``J_P`` = int sum_k V_k i_k dt                       (electrical energy drawn, net, J; Eq. 5.7)
+* ``J_D`` = int E dt                                   (time integral of mechanical energy, J s; Eq. 5.8)
+* ``J_R`` = int sum_k R_a i_k^2 dt                     (copper loss, J; for the energy audit)
+* ``P[k]`` = int V_k i_k dt per motor                  (to split drawn and regenerated energy)
+
+with ``i = (V - K_B omega) / R_a`` and ``omega = S_x x`` the motor shaft speeds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .assembly import Plant
+
+__all__ = ["quadratic_forms", "INDEX_NAMES"]
+
+INDEX_NAMES = ("J", "J_P", "J_D", "J_R")
+
+
+def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[np.float64]]:
+    """Symmetric ``W`` of each index over ``w = [x; V]``; keys ``J, J_P, J_D, J_R, P0, P1, ...``."""
+    n, m = plant.n_states, plant.n_motors
+    Sx = plant.motor_speed_matrix  # (m, n)
+    D = np.diag(1.0 / plant.R_a)
+    KB = np.diag(plant.K_B)
+    # current i = G w with G = [-D KB Sx, D]
+    G = np.hstack([-D @ KB @ Sx, D])
+    Vsel = np.hstack([np.zeros((m, n)), np.eye(m)])
+    out: dict[str, NDArray[np.float64]] = {}
+    WJ = np.zeros((n + m, n + m))
+    WJ[:n, :n] = 0.5 * Q
+    WJ[n:, n:] = 0.5 * R
+    out["J"] = WJ
+    WD = np.zeros((n + m, n + m))
+    WD[:n, :n] = plant.energy_matrix
+    out["J_D"] = WD
+    total = np.zeros((n + m, n + m))
+    for k in range(m):
+        Pk = np.outer(Vsel[k], G[k])
+        Pk = 0.5 * (Pk + Pk.T)
+        out[f"P{k}"] = Pk
+        total += Pk
+    out["J_P"] = total
+    out["J_R"] = G.T @ np.diag(plant.R_a) @ G
+    return out

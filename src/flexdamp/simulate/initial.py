@@ -1,0 +1,68 @@
+"""Initial conditions: beam modes (actuators locked) with prescribed strain energy."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..plant import Plant
+
+__all__ = ["modal_initial_state", "parse_modes"]
+
+
+def parse_modes(spec: str | int | Sequence[int], n_modes: int) -> list[int]:
+    """``"mode1"``, ``"2"``, ``"all"``, ``"1,3"`` or a list, as 1-based mode numbers."""
+    if isinstance(spec, (int, np.integer)):
+        modes = [int(spec)]
+    elif isinstance(spec, str):
+        s = spec.strip().lower()
+        if s == "all":
+            modes = list(range(1, n_modes + 1))
+        else:
+            try:
+                modes = [int(part.strip().removeprefix("mode")) for part in s.split(",") if part.strip()]
+            except ValueError:
+                raise ValueError(f"initial: expected 'all', 'modeN' or a list of mode numbers, got {spec!r}") from None
+    else:
+        modes = [int(m) for m in spec]
+    if not modes:
+        raise ValueError("initial: no mode given")
+    bad = [m for m in modes if not 1 <= m <= n_modes]
+    if bad:
+        raise ValueError(f"initial: mode {bad[0]} is outside [1, {n_modes}] (the model has {n_modes} beam modes)")
+    return modes
+
+
+def modal_initial_state(
+    plant: Plant, modes: str | int | Sequence[int] = 1, energy: float | Sequence[float] | None = None
+) -> NDArray[np.float64]:
+    """State ``x0 = [q0, 0]`` from locked-actuator modes, each holding ``energy`` J of strain energy.
+
+    Parameters
+    ----------
+    plant : Plant
+    modes : mode spec
+        1-based mode numbers of the structure with actuator coordinates held fixed.
+    energy : float or sequence, optional
+        Strain energy per mode (J), > 0. Default 100 J for one mode, 20 J each for several.
+
+    Each shape is signed so the tip deflection is positive; the modes are
+    ``K``-orthogonal, so the strain energies add.
+    """
+    locked = plant.locked_modes()
+    nums = parse_modes(modes, locked.shapes.shape[1])
+    if energy is None:
+        energy = 100.0 if len(nums) == 1 else 20.0
+    energies = np.broadcast_to(np.asarray(energy, dtype=float), (len(nums),))
+    if np.any(~np.isfinite(energies)) or np.any(energies <= 0):
+        raise ValueError(f"initial.energy: must be > 0 J, got {energy!r}")
+    q0 = np.zeros(plant.n_q)
+    for m, e in zip(nums, energies):
+        phi = locked.shapes[:, m - 1]
+        tip = plant.tip_row @ phi
+        sign = -1.0 if tip < 0 else 1.0
+        strain = 0.5 * phi @ plant.K @ phi
+        q0 += sign * np.sqrt(e / strain) * phi
+    return np.concatenate([q0, np.zeros(plant.n_q)])

@@ -1,0 +1,112 @@
+"""The saturated closed loop ``x' = A x + B sat(-K x)`` and what all integrators share."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..control.gramians import closed_loop_gramians
+from ..plant import Plant, quadratic_forms
+
+__all__ = ["ClosedLoop"]
+
+
+@dataclass(eq=False)
+class ClosedLoop:
+    """A plant under full-state feedback with voltage saturation.
+
+    Parameters
+    ----------
+    plant : Plant
+    K : ndarray ``(m, n)``
+        Feedback gain, ``V_cmd = -K x`` (V).
+    Q, R : ndarray
+        Weights of the reported LQR cost ``J`` (the study's, whatever the controller).
+    V_max : ndarray, optional
+        Limit per motor (V); default the motors' own; ``inf`` for none.
+    S : ndarray, optional
+        A Lyapunov matrix of the unsaturated loop (e.g. the Riccati solution); its
+        level sets inside the linear region prove the loop will never saturate again.
+    """
+
+    plant: Plant
+    K: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    R: NDArray[np.float64]
+    V_max: NDArray[np.float64] | None = None
+    S: NDArray[np.float64] | None = None
+    _forms: dict = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        p = self.plant
+        self.K = np.asarray(self.K, dtype=float)
+        if self.K.shape != (p.n_motors, p.n_states):
+            raise ValueError(f"K: expected shape {(p.n_motors, p.n_states)}, got {self.K.shape}")
+        self.V_max = p.V_max if self.V_max is None else np.broadcast_to(np.asarray(self.V_max, float), (p.n_motors,))
+        if np.any(self.V_max <= 0):
+            raise ValueError("V_max: must be > 0 V (or inf for no limit)")
+        self._forms = quadratic_forms(p, self.Q, self.R)
+
+    @property
+    def forms(self) -> dict[str, NDArray[np.float64]]:
+        return self._forms
+
+    @cached_property
+    def current_matrix(self) -> NDArray[np.float64]:
+        """``i = G [x; V]`` (A)."""
+        p = self.plant
+        D = np.diag(1.0 / p.R_a)
+        return np.hstack([-D @ np.diag(p.K_B) @ p.motor_speed_matrix, D])
+
+    @cached_property
+    def Acl(self) -> NDArray[np.float64]:
+        return self.plant.A - self.plant.B @ self.K
+
+    @cached_property
+    def lyapunov(self) -> NDArray[np.float64]:
+        """``P > 0`` with ``Acl' P + P Acl < 0`` (given ``S``, else from ``Q + K'RK``)."""
+        if self.S is not None:
+            return self.S
+        import scipy.linalg as sla
+
+        P = sla.solve_continuous_lyapunov(self.Acl.T, -(self.Q + self.K.T @ self.R @ self.K))
+        return 0.5 * (P + P.T)
+
+    @cached_property
+    def invariant_level(self) -> float:
+        """``c`` such that ``x' P x <= c`` implies ``|K_i x| <= V_max_i`` for every motor."""
+        Pinv = np.linalg.inv(self.lyapunov)
+        vm = np.where(np.isfinite(self.V_max), self.V_max, np.inf)
+        levels = vm**2 / np.einsum("ij,jk,ik->i", self.K, Pinv, self.K)
+        return float(np.min(levels)) if levels.size else np.inf
+
+    def in_invariant_set(self, x: NDArray[np.float64]) -> bool:
+        return bool(x @ self.lyapunov @ x <= (1 - 1e-9) * self.invariant_level)
+
+    @cached_property
+    def tail_gramians(self) -> dict[str, NDArray[np.float64]]:
+        return closed_loop_gramians(self.plant, self.K, self.Q, self.R)
+
+    def tail(self, x: NDArray[np.float64]) -> dict[str, float]:
+        """Exact remainder of every form from ``x`` to infinity, unsaturated."""
+        return {k: float(x @ X @ x) for k, X in self.tail_gramians.items()}
+
+    def command(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return -self.K @ x
+
+    def applied(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(-self.K @ x, -self.V_max, self.V_max)
+
+    @cached_property
+    def fastest_rate(self) -> float:
+        """Largest ``|lambda|`` over the closed loop and the fully saturated open loop (1/s)."""
+        return float(max(np.abs(np.linalg.eigvals(self.Acl)).max(), np.abs(np.linalg.eigvals(self.plant.A)).max()))
+
+    @cached_property
+    def fastest_oscillation(self) -> float:
+        """Largest ``|Im lambda|`` over the same spectra (rad/s)."""
+        im = np.concatenate([np.linalg.eigvals(self.Acl).imag, np.linalg.eigvals(self.plant.A).imag])
+        return float(np.abs(im).max())

@@ -1,0 +1,166 @@
+"""Book-keeping shared by the integrators: indices, power split, saturation, series, tail."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .loop import ClosedLoop
+from .result import Indices, SimulationResult
+
+__all__ = ["Tally", "positive_part"]
+
+_GRID = np.linspace(0.0, 1.0, 33)
+_B = np.stack([2 * _GRID**3 - 3 * _GRID**2 + 1, _GRID**3 - 2 * _GRID**2 + _GRID, -2 * _GRID**3 + 3 * _GRID**2, _GRID**3 - _GRID**2])
+
+
+def positive_part(total: float, p0: float, d0: float, p1: float, d1: float, tau: float) -> tuple[float, float]:
+    """Split the exact step integral ``total`` of a power ``p`` into drawn (> 0) and returned (< 0) parts.
+
+    The sign pattern comes from the cubic Hermite interpolant of ``p`` (exact end
+    values and slopes); the parts are then corrected so they add up to ``total``.
+    """
+    c = _B[0] * p0 + _B[1] * tau * d0 + _B[2] * p1 + _B[3] * tau * d1
+    if c.min() >= 0:
+        return total, 0.0
+    if c.max() <= 0:
+        return 0.0, total
+    pos = np.trapezoid(np.clip(c, 0, None)) * tau / (len(c) - 1)
+    neg = np.trapezoid(np.clip(c, None, 0)) * tau / (len(c) - 1)
+    delta = total - (pos + neg)
+    wpos = pos / (pos - neg)
+    return pos + delta * wpos, neg + delta * (1 - wpos)
+
+
+class Tally:
+    """Accumulates one run; :meth:`finish` turns it into a :class:`SimulationResult`."""
+
+    def __init__(self, loop: ClosedLoop, x0: NDArray, names: list[str], *, power_split: bool):
+        self.loop = loop
+        self.names = names
+        self.power_split = power_split
+        p = loop.plant
+        m = p.n_motors
+        self.acc = np.zeros(len(names))
+        self.drawn = np.zeros(m)
+        self.returned = np.zeros(m)
+        self.sat_time = np.zeros(m)
+        self.sat_any = 0.0
+        self.peak_V = np.zeros(m)
+        self.peak_cmd = np.abs(loop.command(x0))
+        self.n_switches = 0
+        self.E0 = float(p.energy(np.asarray(x0, float)))
+        if not self.E0 > 0:
+            raise ValueError("initial: the initial state holds no energy")
+        self.t_1pct: float | None = None
+        self._last = (0.0, self.E0)
+        self.times: list[float] = []
+        self.states: list[NDArray] = []
+        self.volts: list[NDArray] = []
+        self.amps: list[NDArray] = []
+        self.notes: list[str] = []
+        self.result: SimulationResult | None = None
+
+    def record(self, t: float, x: NDArray, V: NDArray, i: NDArray) -> None:
+        self.times.append(t)
+        self.states.append(np.array(x))
+        self.volts.append(np.array(V))
+        self.amps.append(np.array(i))
+
+    def add_step(self, tau, pattern, integrals, p_idx, probe0, probe1, m) -> None:
+        self.acc += integrals
+        sat = np.array(pattern) != 0
+        self.sat_time += tau * sat
+        if sat.any():
+            self.sat_any += tau
+        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[:m]))
+        self.peak_V = np.maximum(self.peak_V, np.abs(probe1[2 * m : 3 * m]))
+        if self.power_split:
+            V0, i0, dV0, di0 = (probe0[k * m : (k + 1) * m] for k in range(2, 6))
+            V1, i1, dV1, di1 = (probe1[k * m : (k + 1) * m] for k in range(2, 6))
+            for k in range(m):
+                pos, neg = positive_part(
+                    integrals[p_idx[k]], V0[k] * i0[k], dV0[k] * i0[k] + V0[k] * di0[k],
+                    V1[k] * i1[k], dV1[k] * i1[k] + V1[k] * di1[k], tau,
+                )
+                self.drawn[k] += pos
+                self.returned[k] += neg
+
+    def add_sums(self, integrals, drawn=None, returned=None, sat_time=None, sat_any=0.0) -> None:
+        """For integrators that accumulate their own quadratures."""
+        self.acc += integrals
+        if drawn is not None:
+            self.drawn += drawn
+            self.returned += returned
+        if sat_time is not None:
+            self.sat_time += sat_time
+            self.sat_any += sat_any
+
+    def watch_energy(self, t: float, E: float) -> None:
+        if self.t_1pct is None and E <= 0.01 * self.E0:
+            t0, E0 = self._last
+            target = 0.01 * self.E0
+            if E0 > target and E > 0:  # interpolate log E between step ends
+                frac = np.log(E0 / target) / np.log(E0 / E)
+                self.t_1pct = float(t0 + frac * (t - t0))
+            else:
+                self.t_1pct = float(t)
+        self._last = (t, E)
+
+    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, **info) -> SimulationResult:
+        loop, p = self.loop, self.loop.plant
+        vals = dict(zip(self.names, self.acc))
+        E_end = float(p.energy(x_end))
+        audit = (self.E0 - E_end + vals["J_P"] - vals["J_R"]) / self.E0
+        tail_added = False
+        if loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max)):
+            tail = loop.tail(x_end)
+            for k in vals:
+                vals[k] += tail[k]
+            for k in range(p.n_motors):
+                part = tail[f"P{k}"]
+                if part >= 0:
+                    self.drawn[k] += part
+                else:
+                    self.returned[k] += part
+            tail_added = True
+        else:
+            self.notes.append(
+                f"stopped at t = {t_end:.4g} s by {ended_by} while the loop could still saturate: indices are truncated there"
+            )
+        for k, v in vals.items():
+            if not np.isfinite(v):
+                raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
+        idx = Indices(
+            J=vals["J"],
+            J_P_net=vals["J_P"],
+            J_P_drawn=float(self.drawn.sum()) if self.power_split else None,
+            J_P_abs=float((self.drawn - self.returned).sum()) if self.power_split else None,
+            J_D=vals["J_D"],
+            J_R=vals["J_R"],
+        )
+        for key, value in info.items():
+            self.notes.append(f"{key}={value}")
+        self.result = SimulationResult(
+            integrator=integrator,
+            indices=idx,
+            E0=self.E0,
+            E_end=E_end,
+            t_end=float(t_end),
+            energy_audit=float(audit),
+            ended_by=ended_by,
+            tail_added=tail_added,
+            saturation_time=self.sat_time.copy(),
+            saturated_time_any=float(self.sat_any),
+            peak_voltage=self.peak_V.copy(),
+            peak_command=self.peak_cmd.copy(),
+            time_to_1pct=self.t_1pct,
+            n_switches=self.n_switches,
+            t=np.array(self.times),
+            x=np.array(self.states),
+            V=np.array(self.volts),
+            current=np.array(self.amps),
+            energy=np.einsum("ti,ij,tj->t", np.array(self.states), p.energy_matrix, np.array(self.states)),
+            notes=tuple(self.notes),
+        )
+        return self.result
