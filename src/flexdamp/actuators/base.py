@@ -127,6 +127,10 @@ class Actuator(ABC):
         """Beam nodes the actuator is mounted on (for clash checks and plots)."""
         return ()
 
+    def nodes_on(self, beam: "Beam") -> tuple[int, ...]:
+        """Beam nodes the actuator occupies on ``beam``; resolves defaults such as "the tip"."""
+        return self.attachment_nodes
+
     def root_frame(self, kin: "Kinematics") -> Frame | None:
         """For ``supports_root`` actuators: the frame the beam root is clamped to."""
         return None

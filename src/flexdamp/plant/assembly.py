@@ -201,7 +201,7 @@ def _check(beam: Beam, actuators: Sequence[Actuator]) -> None:
         raise ValueError(f"actuators: at most one actuator can carry the beam root, got {len(supports)}")
     taken: dict[tuple[str, int], int] = {}
     for a in actuators:
-        for node in a.attachment_nodes:
+        for node in a.nodes_on(beam):
             key = ("exclusive" if getattr(a, "exclusive_node", False) else a.kind, node)
             if key in taken:
                 raise ValueError(f"{a.kind}.node: node {node} already carries a {a.kind} (one per node)")

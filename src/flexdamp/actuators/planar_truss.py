@@ -1,0 +1,165 @@
+"""Planar truss actuator: a three-link variable-geometry bay carrying the beam root (Sec. 4.3).
+
+:class:`TrussBay` holds what both truss actuators share (parameters, the bay's
+bodies and drives on a given base frame); :class:`PlanarTruss` sets the base on
+the ground and clamps the beam root to the plate.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._checks import non_negative, positive
+from .base import Actuator, Drive, Frame, RigidBody
+from .motor import DCMotor
+from .truss_geometry import BayGeometry
+
+__all__ = ["PlanarTruss", "TrussBay"]
+
+
+@dataclass(frozen=True)
+class TrussBay(Actuator):
+    """One truss bay on a base frame: top plate, three extensible links, three motors.
+
+    Coordinates ``Z_x, Z_y, theta``: the plate's motion from its nominal place
+    relative to the base: across the beam (m, the lateral direction), along it
+    (m, axial) and its CCW rotation (rad; in the plant's slope convention the
+    plate rotates by ``-theta``). The geometry is :class:`BayGeometry`; the beam
+    axis runs through the bay's centre line (truss ``X = d``), so the pivots sit
+    at lateral offsets ``-d`` (links 1, 2) and ``+d`` (link 3) from it.
+
+    Kinetic energy (linearised at the nominal configuration, ``T = 1/2 qdot' M qdot``):
+
+    * plate: rigid body ``M_SM``, ``J_SM`` (Eq. 4.13);
+    * link ``i``: ``1/2 J_phi w_i^2 + 1/2 m |v_P + (l_i - r) w_i n_i|^2 + 1/2 J_l ldot_i^2``,
+      with ``w_i`` the link's absolute angular rate (its rate ``T_phi Zdot``
+      relative to the base plus the base's), ``v_P`` the pivot's velocity and
+      ``n_i`` the unit normal to the link. The moving mass ``m`` rides on the
+      rotating link at the nominal distance ``l_i - r`` from the pivot; the
+      extension motion is carried by ``J_l`` alone. On a fixed base this is
+      exactly Eq. 4.12. (Modelling choice: the study does not write the moving
+      base case out.)
+
+    Each link's motor turns at ``ldot_i / G_p``, with ``ldot = T_l Zdot``.
+
+    Parameters
+    ----------
+    motor : DCMotor
+        The motor of each of the three links.
+    d : float
+        Half-width of base and plate (m), > 0.
+    h : float
+        Bay height (m), > 0.
+    plate_mass : float
+        Top plate / secondary mass ``M_SM`` (kg), > 0.
+    plate_inertia : float
+        Top plate inertia ``J_SM`` about its centre (kg m^2), > 0.
+    link_moving_mass : float
+        Moving mass of each link ``m_i`` (kg), >= 0.
+    link_offset : float
+        ``r_i``: distance of the moving mass from the link's plate end (m), in ``[0, h)``.
+    link_pivot_inertia : float
+        ``J_i_phi``: link inertia in rotation about the moving mass (kg m^2), >= 0.
+    link_extension_inertia : float
+        ``J_i_l``: inertia of the link's extension motion (kg), >= 0.
+    lead : float
+        Ballscrew gain ``G_p`` (m/rad), > 0.
+    """
+
+    motor: DCMotor
+    d: float = 0.606
+    h: float = 1.12
+    plate_mass: float = 20.0
+    plate_inertia: float = 20.0
+    link_moving_mass: float = 2.0
+    link_offset: float = 0.3
+    link_pivot_inertia: float = 0.5
+    link_extension_inertia: float = 2.0
+    lead: float = 8.0851e-4
+
+    exclusive_node = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.motor, DCMotor):
+            raise ValueError(f"{self.kind}.motor: expected a DCMotor, got {type(self.motor).__name__}")
+        positive(self.kind, d=self.d, h=self.h, plate_mass=self.plate_mass,
+                 plate_inertia=self.plate_inertia, lead=self.lead)
+        non_negative(self.kind, link_moving_mass=self.link_moving_mass, link_offset=self.link_offset,
+                     link_pivot_inertia=self.link_pivot_inertia,
+                     link_extension_inertia=self.link_extension_inertia)
+        if not self.link_offset < self.h:  # keep the moving mass between pivot and plate
+            raise ValueError(f"{self.kind}.link_offset: must be < h = {self.h} m, got {self.link_offset!r}")
+
+    @property
+    def geometry(self) -> BayGeometry:
+        return BayGeometry(self.d, self.h, owner=self.kind)
+
+    def coordinate_names(self) -> tuple[str, ...]:
+        return ("Z_x", "Z_y", "theta")
+
+    @abstractmethod
+    def base_frame(self, kin) -> Frame:
+        """The frame the bay's base moves with (origin on the beam axis at the base)."""
+
+    def _plate_rows(self, kin) -> NDArray[np.float64]:
+        """``(3, n_q)``: rows selecting ``Z_x, Z_y, theta``."""
+        return np.array([kin.coordinate(self, c) for c in self.coordinate_names()])
+
+    def plate_frame(self, kin) -> Frame:
+        """Absolute motion of the plate centre (``theta`` is CCW, the plant's rotation is ``-theta``)."""
+        Z = self._plate_rows(kin)
+        return self.base_frame(kin).at(0.0, self.h).moved(lateral=Z[0], axial=Z[1], rotation=-Z[2])
+
+    def link_rate_rows(self, kin) -> NDArray[np.float64]:
+        """``(3, n_q)``: link extension rates ``ldot = T_l Zdot`` (m/s) per unit ``qdot``."""
+        return self.geometry.T_l() @ self._plate_rows(kin)
+
+    def bodies(self, kin) -> list[RigidBody]:
+        g = self.geometry
+        base = self.base_frame(kin)
+        dphi = g.T_phi() @ self._plate_rows(kin)
+        arms = g.lengths() - self.link_offset
+        bodies = [RigidBody("plate", self.plate_mass, self.plate_inertia, self.plate_frame(kin))]
+        for i, (phi0, arm) in enumerate(zip(g.angles(), arms)):
+            pivot = base.at(g.pivots[i, 0] - self.d, 0.0)
+            # the link turns CCW by base + phi_i; the plant's rotation is clockwise-positive
+            link = Frame(pivot.lateral, pivot.axial, base.rotation - dphi[i])
+            point = link.at(arm * np.cos(phi0), arm * np.sin(phi0))
+            bodies.append(RigidBody(f"link{i + 1}", self.link_moving_mass, self.link_pivot_inertia, point))
+        return bodies
+
+    def extra_mass(self, kin) -> NDArray[np.float64]:
+        ldot = self.link_rate_rows(kin)
+        return self.link_extension_inertia * ldot.T @ ldot
+
+    def drives(self, kin) -> list[Drive]:
+        return [Drive(f"link{i + 1}", self.motor, row / self.lead) for i, row in enumerate(self.link_rate_rows(kin))]
+
+
+@dataclass(frozen=True)
+class PlanarTruss(TrussBay):
+    """Planar truss at the beam root: base on the ground, beam clamped to the plate centre.
+
+    Coordinates ``Z_x, Z_y, theta`` are the plate's absolute motion from nominal;
+    the beam's nodal coordinates are relative to the plate, and the beam's
+    kinetic energy includes the plate's rigid motion (done by the plant). With
+    the motors unpowered the system has three rigid-body freedoms, held only by
+    back-emf damping. Parameters as :class:`TrussBay`.
+    """
+
+    kind = "planar_truss"
+    supports_root = True
+
+    @property
+    def attachment_nodes(self) -> tuple[int, ...]:
+        return (0,)
+
+    def base_frame(self, kin) -> Frame:
+        return Frame.fixed(kin.n_q)
+
+    def root_frame(self, kin) -> Frame:
+        return self.plate_frame(kin)
