@@ -36,7 +36,7 @@ class PlanarTrussProofMass(TrussBay):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.node == 0 and isinstance(self.node, int):
+        if isinstance(self.node, int) and self.node == 0:
             raise ValueError(f"{self.kind}.node: node 0 is the clamped root; use the planar_truss actuator there")
 
     def node_on(self, beam) -> int:
