@@ -83,8 +83,37 @@ class ClosedLoop:
         levels = vm**2 / np.einsum("ij,jk,ik->i", self.K, Pinv, self.K)
         return float(np.min(levels)) if levels.size else np.inf
 
+    @cached_property
+    def _modal(self):
+        lam, V = np.linalg.eig(self.Acl)
+        cond = np.linalg.cond(V)
+        return lam, V, self.K @ V, cond
+
+    def command_bound(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Upper bound on ``sup_{t>=0} |K_i x(t)|`` along the unsaturated loop from ``x`` (V).
+
+        Writes ``x`` in closed-loop modes, ``x = sum_j v_j c_j``; every mode decays, so
+        ``|K_i x(t)| <= sum_j |K_i v_j| |c_j|``. Falls back to the ellipsoid bound
+        ``sqrt(x'Px K_i P^-1 K_i')`` when the eigenvectors are ill-conditioned.
+        """
+        lam, V, KV, cond = self._modal
+        if cond < 1e8:
+            c = np.linalg.solve(V, x)
+            slack = 1e-12 * cond * np.abs(KV).sum(axis=1) * np.abs(c).max()
+            return np.abs(KV) @ np.abs(c) + slack
+        Pinv = np.linalg.inv(self.lyapunov)
+        return np.sqrt((x @ self.lyapunov @ x) * np.einsum("ij,jk,ik->i", self.K, Pinv, self.K))
+
     def in_invariant_set(self, x: NDArray[np.float64]) -> bool:
-        return bool(x @ self.lyapunov @ x <= (1 - 1e-9) * self.invariant_level)
+        """True if the unsaturated loop from ``x`` provably never saturates."""
+        return bool(np.all(self.command_bound(x) <= (1 - 1e-9) * self.V_max))
+
+    def relevant_frequency(self, x: NDArray[np.float64], rel: float = 1e-4) -> float:
+        """Largest ``|Im lambda|`` (rad/s) of the closed-loop modes still carrying amplitude in ``x``."""
+        lam, V, KV, cond = self._modal
+        c = np.abs(np.linalg.solve(V, x)) * np.linalg.norm(V, axis=0)
+        keep = c >= rel * c.max() if c.max() > 0 else np.zeros_like(c, bool)
+        return float(np.abs(lam.imag[keep]).max()) if keep.any() else 0.0
 
     @cached_property
     def tail_gramians(self) -> dict[str, NDArray[np.float64]]:

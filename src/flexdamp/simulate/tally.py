@@ -14,22 +14,21 @@ _GRID = np.linspace(0.0, 1.0, 33)
 _B = np.stack([2 * _GRID**3 - 3 * _GRID**2 + 1, _GRID**3 - 2 * _GRID**2 + _GRID, -2 * _GRID**3 + 3 * _GRID**2, _GRID**3 - _GRID**2])
 
 
-def positive_part(total: float, p0: float, d0: float, p1: float, d1: float, tau: float) -> tuple[float, float]:
-    """Split the exact step integral ``total`` of a power ``p`` into drawn (> 0) and returned (< 0) parts.
+def positive_part(total, p0, d0, p1, d1, tau):
+    """Split exact step integrals ``total`` of powers ``p`` (arrays over motors) into drawn (> 0)
+    and returned (< 0) parts.
 
-    The sign pattern comes from the cubic Hermite interpolant of ``p`` (exact end
-    values and slopes); the parts are then corrected so they add up to ``total``.
+    The sign pattern comes from the cubic Hermite interpolant of each ``p`` (exact
+    end values and slopes); the parts are corrected so they add up to ``total``.
     """
-    c = _B[0] * p0 + _B[1] * tau * d0 + _B[2] * p1 + _B[3] * tau * d1
-    if c.min() >= 0:
-        return total, 0.0
-    if c.max() <= 0:
-        return 0.0, total
-    pos = np.trapezoid(np.clip(c, 0, None)) * tau / (len(c) - 1)
-    neg = np.trapezoid(np.clip(c, None, 0)) * tau / (len(c) - 1)
+    c = np.tensordot(_B.T, np.array([p0, tau * d0, p1, tau * d1]), axes=(1, 0))  # (33, ...)
+    pos = np.trapezoid(np.clip(c, 0, None), axis=0) * tau / (len(_GRID) - 1)
+    neg = np.trapezoid(np.clip(c, None, 0), axis=0) * tau / (len(_GRID) - 1)
+    span = pos - neg
+    wpos = np.divide(pos, span, out=(total >= 0).astype(float), where=span > 0)
     delta = total - (pos + neg)
-    wpos = pos / (pos - neg)
-    return pos + delta * wpos, neg + delta * (1 - wpos)
+    drawn = np.where(c.min(axis=0) >= 0, total, np.where(c.max(axis=0) <= 0, 0.0, pos + delta * wpos))
+    return drawn, total - drawn
 
 
 class Tally:
@@ -78,13 +77,38 @@ class Tally:
         if self.power_split:
             V0, i0, dV0, di0 = (probe0[k * m : (k + 1) * m] for k in range(2, 6))
             V1, i1, dV1, di1 = (probe1[k * m : (k + 1) * m] for k in range(2, 6))
-            for k in range(m):
-                pos, neg = positive_part(
-                    integrals[p_idx[k]], V0[k] * i0[k], dV0[k] * i0[k] + V0[k] * di0[k],
-                    V1[k] * i1[k], dV1[k] * i1[k] + V1[k] * di1[k], tau,
-                )
-                self.drawn[k] += pos
-                self.returned[k] += neg
+            drawn, returned = positive_part(
+                integrals[p_idx], V0 * i0, dV0 * i0 + V0 * di0, V1 * i1, dV1 * i1 + V1 * di1, tau
+            )
+            self.drawn += drawn
+            self.returned += returned
+
+    def add_block(self, tau, pattern, integrals, p_idx, PR, m) -> None:
+        """Many equal steps of one region at once: ``integrals`` ``(s, k)``, probes ``PR`` ``(s+1, 6m)``."""
+        s = integrals.shape[0]
+        self.acc += integrals.sum(axis=0)
+        sat = np.array(pattern) != 0
+        self.sat_time += s * tau * sat
+        if sat.any():
+            self.sat_any += s * tau
+        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, :m]).max(axis=0))
+        self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, 2 * m : 3 * m]).max(axis=0))
+        if self.power_split:
+            V, i, dV, di = (PR[:, k * m : (k + 1) * m] for k in range(2, 6))
+            p, dp = V * i, dV * i + V * di
+            drawn, returned = positive_part(integrals[:, p_idx], p[:-1], dp[:-1], p[1:], dp[1:], tau)
+            self.drawn += drawn.sum(axis=0)
+            self.returned += returned.sum(axis=0)
+
+    def watch_block(self, t, E) -> None:
+        if self.t_1pct is None:
+            hit = np.nonzero(E <= 0.01 * self.E0)[0]
+            if hit.size:
+                j = int(hit[0])
+                if j > 0:
+                    self._last = (float(t[j - 1]), float(E[j - 1]))
+                self.watch_energy(float(t[j]), float(E[j]))
+        self._last = (float(t[-1]), float(E[-1]))
 
     def add_sums(self, integrals, drawn=None, returned=None, sat_time=None, sat_any=0.0) -> None:
         """For integrators that accumulate their own quadratures."""
