@@ -20,7 +20,7 @@ INTEGRATORS = ("exact", "rk2", "radau")
 
 def simulate(
     plant: Plant,
-    controller: LQRDesign,
+    controller: LQRDesign | None,
     x0: ArrayLike,
     *,
     V_max: float | ArrayLike | None = None,
@@ -40,8 +40,9 @@ def simulate(
     Parameters
     ----------
     plant : Plant
-    controller : LQRDesign
-        Gain ``K``; its ``S`` proves when saturation can no longer occur.
+    controller : LQRDesign or None
+        Gain ``K``; its ``S`` proves when saturation can no longer occur. ``None``:
+        open loop with every motor at ``V = 0`` (back-emf damping only).
     x0 : array_like
         Initial state ``[q0, qdot0]``.
     V_max : float or array_like, optional
@@ -80,8 +81,13 @@ def simulate(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
-    Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-    loop = ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
+    if controller is None:
+        n, m = plant.n_states, plant.n_motors
+        Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
+        loop = ClosedLoop(plant, np.zeros((m, n)), Q, R, V_max=V_max)
+    else:
+        Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
+        loop = ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
     if integrator == "exact":
         return run_exact(
             loop, x0, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt, h=dt,

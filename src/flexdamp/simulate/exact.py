@@ -44,13 +44,17 @@ def default_step(loop: ClosedLoop, out_dt: float) -> float:
 
 def _stays(pattern: NDArray, vmax: NDArray, finite: NDArray, pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
     """Does the commanded voltage stay within the region over the step?"""
-    g = np.vstack([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]])
-    vals = np.vstack([pr1[:m], _HB @ g])  # end value and three interior estimates
+    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    vals = _HB @ g  # three interior estimates
+    lo = np.minimum(vals.min(axis=0), pr1[:m])
+    hi = np.maximum(vals.max(axis=0), pr1[:m])
+    tol = 1e-12 * vmax
     lin = pattern == 0
-    tol = 1e-12 * np.where(finite, vmax, 0.0)
-    if np.any(lin & finite & np.any(np.abs(vals) > vmax + tol, axis=0)):
+    up = pattern > 0
+    down = pattern < 0
+    if (lin & finite & ((hi > vmax + tol) | (lo < -vmax - tol))).any():
         return False
-    return not np.any(~lin & np.any(pattern * vals < vmax - tol, axis=0))
+    return not ((up & (lo < vmax - tol)) | (down & (hi > -vmax + tol))).any()
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:

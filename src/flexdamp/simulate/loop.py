@@ -84,6 +84,10 @@ class ClosedLoop:
         return float(np.min(levels)) if levels.size else np.inf
 
     @cached_property
+    def asymptotically_stable(self) -> bool:
+        return bool(np.max(np.linalg.eigvals(self.Acl).real) < 0)
+
+    @cached_property
     def _modal(self):
         lam, V = np.linalg.eig(self.Acl)
         cond = np.linalg.cond(V)

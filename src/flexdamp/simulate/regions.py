@@ -45,12 +45,12 @@ class Region:
         if j not in self._X:
             if j == self.levels:
                 tau = self.h * 2.0**-j
-                AW = np.einsum("ji,kjl->kil", self.Ahat, self.Wz)  # Ahat' W
+                AW = np.matmul(self.Ahat.T, self.Wz)  # Ahat' W
                 X = self.Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
             else:
                 Xf = self.X(j + 1).reshape(self.Wz.shape)
                 P = self.phi(j + 1)
-                X = Xf + np.einsum("ji,kjl,lm->kim", P, Xf, P)
+                X = Xf + np.matmul(P.T, np.matmul(Xf, P))
             self._X[j] = X.reshape(-1, self.Wz.shape[2])
         return self._X[j]
 
@@ -83,7 +83,8 @@ class RegionCache:
         self._regions: dict[tuple[int, ...], Region] = {}
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
-        return tuple(int(np.sign(u)) if abs(u) > vm else 0 for u, vm in zip(u_cmd, self.V_max))
+        vm = self.V_max
+        return tuple((1 if u > 0 else -1) if abs(u) > v else 0 for u, v in zip(u_cmd.tolist(), vm.tolist()))
 
     def __getitem__(self, pattern: tuple[int, ...]) -> Region:
         if pattern not in self._regions:

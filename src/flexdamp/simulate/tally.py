@@ -137,7 +137,7 @@ class Tally:
         E_end = float(p.energy(x_end))
         audit = (self.E0 - E_end + vals["J_P"] - vals["J_R"]) / self.E0
         tail_added = False
-        if loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max)):
+        if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
             tail = loop.tail(x_end)
             for k in vals:
                 vals[k] += tail[k]
@@ -149,19 +149,18 @@ class Tally:
                     self.returned[k] += part
             tail_added = True
         else:
-            self.notes.append(
-                f"stopped at t = {t_end:.4g} s by {ended_by} while the loop could still saturate: indices are truncated there"
-            )
+            why = "could still saturate" if loop.asymptotically_stable else "is not asymptotically stable"
+            self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by} while the loop {why}: indices are truncated there")
         for k, v in vals.items():
             if not np.isfinite(v):
                 raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
         idx = Indices(
-            J=vals["J"],
-            J_P_net=vals["J_P"],
+            J=float(vals["J"]),
+            J_P_net=float(vals["J_P"]),
             J_P_drawn=float(self.drawn.sum()) if self.power_split else None,
             J_P_abs=float((self.drawn - self.returned).sum()) if self.power_split else None,
-            J_D=vals["J_D"],
-            J_R=vals["J_R"],
+            J_D=float(vals["J_D"]),
+            J_R=float(vals["J_R"]),
         )
         for key, value in info.items():
             self.notes.append(f"{key}={value}")
