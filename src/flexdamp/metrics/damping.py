@@ -1,0 +1,77 @@
+"""Closed-loop frequency and damping of every beam mode, labelled by the beam mode it is.
+
+The study could not read damping off its saturated, mode-mixing responses by
+logarithmic decrement. For the unsaturated loop it is exact: the eigenvalues of
+``A - B K``. Each closed-loop eigenvalue (one per conjugate pair) is labelled by
+the beam mode (actuators locked) its eigenvector resembles most: the mass-weighted
+participation ``|phi_j' M v|^2 / (phi_j' M phi_j  v^H M v)`` of the eigenvector's
+beam displacements ``v`` in locked mode ``phi_j``, matched one-to-one so the total
+participation is largest (Hungarian assignment). Rows also give the open-loop
+(motors at ``V = 0``) eigenvalue matched the same way, and the participation, so a
+reader can see how clean each label is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
+
+from ..plant import Plant
+
+__all__ = ["modal_damping"]
+
+
+def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """Eigenvalue (upper half-plane or real) and participation assigned to each locked mode."""
+    b = plant.beam_coordinates
+    Mbb = plant.M[np.ix_(b, b)]
+    phi = plant.locked_modes().shapes[b]
+    lam, vec = np.linalg.eig(A)
+    keep = np.nonzero(lam.imag >= -1e-12 * np.abs(lam).max())[0]
+    keep = keep[np.abs(lam[keep]) > 1e-9 * np.abs(lam).max()]  # drop rigid-body zeros
+    V = vec[: plant.n_q][b][:, keep]
+    num = np.abs(phi.T @ Mbb @ V) ** 2
+    den = np.einsum("ij,ik,kj->j", V.conj(), Mbb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mbb, phi)[:, None]
+    part = num / den
+    rows, cols = linear_sum_assignment(-part)
+    order = np.argsort(rows)
+    return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]
+
+
+def modal_damping(plant: Plant, K: NDArray) -> pd.DataFrame:
+    """One row per beam mode: locked, open-loop and closed-loop frequency (Hz) and damping ratio.
+
+    Parameters
+    ----------
+    plant : Plant
+    K : ndarray
+        Feedback gain, ``V = -K x``.
+
+    Returns
+    -------
+    DataFrame
+        ``mode, f_locked_hz, f_open_hz, zeta_open, f_closed_hz, zeta_closed,
+        participation, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``.
+    """
+    locked = plant.locked_modes().frequencies_hz
+    lam_o, _, modes_o = _label(plant, plant.A)
+    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K)
+    open_by_mode = dict(zip(modes_o, lam_o))
+    records = []
+    for mode, l1, part in zip(modes_c, lam_c, part_c):
+        l0 = open_by_mode.get(mode, np.nan)
+        records.append(
+            dict(
+                mode=int(mode) + 1,
+                f_locked_hz=float(locked[mode]),
+                f_open_hz=float(abs(l0) / (2 * np.pi)),
+                zeta_open=float(-np.real(l0) / abs(l0)),
+                f_closed_hz=float(abs(l1) / (2 * np.pi)),
+                zeta_closed=float(-l1.real / abs(l1)),
+                participation=float(part),
+                eigenvalue=complex(l1),
+            )
+        )
+    return pd.DataFrame.from_records(records)
