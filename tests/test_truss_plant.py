@@ -128,7 +128,7 @@ def test_bad_nodes():
         assemble(beam(), [PlanarTrussProofMass(MOTOR, node=7)])
     with pytest.raises(ValueError, match=r"^planar_truss_proof_mass\.node: node 4 already carries"):
         assemble(beam(), [PlanarTrussProofMass(MOTOR), PlanarTrussProofMass(MOTOR, node=4)])
-    with pytest.raises(ValueError, match=r"at most one actuator can carry the beam root"):
+    with pytest.raises(ValueError, match=r"^planar_truss\.node: node 0 already carries a planar_truss"):
         assemble(beam(), [PlanarTruss(MOTOR), PlanarTruss(MOTOR)])
     with pytest.raises(ValueError, match=r"^planar_truss\.motor: expected a DCMotor"):
         PlanarTruss(None)

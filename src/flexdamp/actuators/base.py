@@ -105,8 +105,6 @@ class Actuator(ABC):
 
     kind: ClassVar[str]
     registry: ClassVar[dict[str, type["Actuator"]]] = {}
-    #: True for an actuator that carries the beam root (the beam base frame is its plate).
-    supports_root: ClassVar[bool] = False
     #: True if no other such actuator may share its node (the truss bays).
     exclusive_node: ClassVar[bool] = False
 
@@ -131,9 +129,17 @@ class Actuator(ABC):
         """Beam nodes the actuator occupies on ``beam``; resolves defaults such as "the tip"."""
         return self.attachment_nodes
 
-    def root_frame(self, kin: "Kinematics") -> Frame | None:
-        """For ``supports_root`` actuators: the frame the beam root is clamped to."""
+    def carries_beam_from(self, beam: "Beam") -> int | None:
+        """Node ``k`` above which the beam is carried by this actuator, or ``None``.
+
+        The beam's elements above node ``k`` then hang on :meth:`carrier_frame`
+        (``k = 0``: the whole beam, e.g. the planar truss at the root).
+        """
         return None
+
+    def carrier_frame(self, kin: "Kinematics") -> Frame:
+        """The frame the beam segment above :meth:`carries_beam_from` is clamped to."""
+        raise NotImplementedError(f"{self.kind} does not carry the beam")
 
     @abstractmethod
     def bodies(self, kin: "Kinematics") -> list[RigidBody]:

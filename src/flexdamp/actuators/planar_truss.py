@@ -142,24 +142,44 @@ class TrussBay(Actuator):
 
 @dataclass(frozen=True)
 class PlanarTruss(TrussBay):
-    """Planar truss at the beam root: base on the ground, beam clamped to the plate centre.
+    """Planar truss carrying the beam: at the root (the study's case) or inserted at a node.
 
-    Coordinates ``Z_x, Z_y, theta`` are the plate's absolute motion from nominal;
-    the beam's nodal coordinates are relative to the plate, and the beam's
-    kinetic energy includes the plate's rigid motion (done by the plant). With
-    the motors unpowered the system has three rigid-body freedoms, held only by
-    back-emf damping. Parameters as :class:`TrussBay`.
+    At the root (``node = 0``) the base is on the ground and the beam is clamped
+    to the plate centre; coordinates ``Z_x, Z_y, theta`` are the plate's motion
+    from nominal. At a node ``k`` in ``1..n-1`` (the study's Sec. 7.1 proposal)
+    the bay joins two beam segments: its base moves with node ``k`` and the
+    elements above ``k`` are clamped to its plate; ``Z`` is then relative to the
+    base. The beam's nodal coordinates are relative to the segment they are on,
+    and the beam's kinetic energy includes its segment's rigid motion (done by
+    the plant). With the motors unpowered at the root the system has three
+    rigid-body freedoms, held only by back-emf damping. Other parameters as
+    :class:`TrussBay`.
+
+    Parameters
+    ----------
+    node : int
+        Node the bay sits on, ``0 <= node < n`` (default 0, the root).
     """
 
     kind = "planar_truss"
-    supports_root = True
+
+    node: int = 0
+
+    def check_fits(self, beam) -> None:
+        if not isinstance(self.node, int) or not 0 <= self.node < beam.n_elements:
+            raise ValueError(
+                f"{self.kind}.node: must be an integer in [0, {beam.n_elements - 1}] for a {beam.n_elements}-element beam, got {self.node!r}"
+            )
 
     @property
     def attachment_nodes(self) -> tuple[int, ...]:
-        return (0,)
+        return (self.node,)
 
     def base_frame(self, kin) -> Frame:
-        return Frame.fixed(kin.n_q)
+        return Frame.fixed(kin.n_q) if self.node == 0 else kin.node(self.node)
 
-    def root_frame(self, kin) -> Frame:
+    def carries_beam_from(self, beam) -> int:
+        return self.node
+
+    def carrier_frame(self, kin) -> Frame:
         return self.plate_frame(kin)

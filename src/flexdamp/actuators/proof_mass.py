@@ -21,7 +21,7 @@ class ProofMass(Actuator):
     Parameters
     ----------
     node : int
-        Beam node (1..n; 0 is the clamped root).
+        Beam node (1..n; 0 only on a free-floating beam).
     motor : DCMotor
     stator_mass, stator_inertia : float
         ``m1`` (kg), ``I1`` (kg m^2): moves with the node.
@@ -50,7 +50,7 @@ class ProofMass(Actuator):
         return ("x",)
 
     def check_fits(self, beam) -> None:
-        node_on_beam(self.kind, self.node, beam.n_elements)
+        node_on_beam(self.kind, self.node, beam.n_elements, allow_root=True)
 
     @property
     def attachment_nodes(self) -> tuple[int, ...]:

@@ -21,7 +21,7 @@ class ReactionWheel(Actuator):
     Parameters
     ----------
     node : int
-        Beam node (1..n).
+        Beam node (1..n; 0 only on a free-floating beam).
     motor : DCMotor
     stator_mass, stator_inertia : float
         ``m1`` (kg), ``I1`` (kg m^2).
@@ -50,7 +50,7 @@ class ReactionWheel(Actuator):
         return ("theta",)
 
     def check_fits(self, beam) -> None:
-        node_on_beam(self.kind, self.node, beam.n_elements)
+        node_on_beam(self.kind, self.node, beam.n_elements, allow_root=True)
 
     @property
     def attachment_nodes(self) -> tuple[int, ...]:

@@ -72,16 +72,26 @@ def weight_matrix(value: float | ArrayLike, n: int, name: str) -> NDArray[np.flo
 
 
 def uncontrollable_modes(A: NDArray, B: NDArray, tol: float = 1e-9) -> list[complex]:
-    """Eigenvalues with ``Re >= -tol |lambda|`` that fail the PBH rank test."""
+    """Eigenvalues with ``Re >= -tol |lambda|`` that fail the PBH rank test.
+
+    The test runs on a balanced copy (a similarity, so controllability is
+    unchanged) with ``B`` scaled to ``A``'s norm: the study's plants mix
+    stiffness-over-mass entries near 1e7 with inputs near 10.
+    """
     n = A.shape[0]
-    lam = np.linalg.eigvals(A)
-    scale = max(1.0, np.linalg.norm(A, 2))
+    Ab, (scale_vec, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Bb = B / scale_vec[:, None]
+    norm_a = max(1.0, np.linalg.norm(Ab, 2))
+    norm_b = np.linalg.norm(Bb, 2)
+    if norm_b > 0:
+        Bb = Bb * (norm_a / norm_b)
+    lam = np.linalg.eigvals(Ab)
     bad = []
     for value in lam:
         if value.real < -tol * max(1.0, abs(value)):
             continue
-        s = np.linalg.svd(np.hstack([A - value * np.eye(n), B]), compute_uv=False)
-        if s[-1] < 1e-10 * scale:
+        s = np.linalg.svd(np.hstack([Ab - value * np.eye(n), Bb]), compute_uv=False)
+        if s[-1] < 1e-10 * norm_a:
             bad.append(complex(value))
     return bad
 
@@ -123,15 +133,19 @@ def lqr(
     if np.linalg.eigvalsh(Rm).min() <= 0:
         raise ValueError("R: must be positive definite")
     Nm = np.zeros((n, m)) if N is None else np.asarray(N, dtype=float).reshape(n, m)
-    bad = uncontrollable_modes(A, B)
-    if bad:
-        raise NotStabilizableError(
-            f"(A, B) is not stabilizable: uncontrollable mode(s) at {', '.join(f'{v:.4g}' for v in bad[:4])}"
-        )
+
+    def not_stabilizable() -> NotStabilizableError | None:
+        bad = uncontrollable_modes(A, B)
+        if bad:
+            return NotStabilizableError(
+                f"(A, B) is not stabilizable: uncontrollable mode(s) at {', '.join(f'{v:.4g}' for v in bad[:4])}"
+            )
+        return None
+
     try:
         S = sla.solve_continuous_are(A, B, Qm, Rm, s=Nm, balanced=True)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise RiccatiAccuracyError(f"Riccati solve failed: {exc}") from None
+        raise not_stabilizable() or RiccatiAccuracyError(f"Riccati solve failed: {exc}") from None
     S = 0.5 * (S + S.T)
     SBN = S @ B + Nm
     K = np.linalg.solve(Rm, SBN.T)
@@ -140,9 +154,12 @@ def lqr(
     rel = float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
     eig = np.linalg.eigvals(A - B @ K)
     if not np.all(np.isfinite(K)) or not np.isfinite(rel):
-        raise RiccatiAccuracyError("Riccati solution is not finite")
+        raise not_stabilizable() or RiccatiAccuracyError("Riccati solution is not finite")
+    # a marginal closed-loop mode (rigid-body drift) counts as unstable
+    if np.max(eig.real) >= -1e-12 * max(1.0, np.abs(eig).max()):
+        raise not_stabilizable() or RiccatiAccuracyError(
+            f"closed loop is not asymptotically stable: max Re(lambda) = {np.max(eig.real):.3e}"
+        )
     if rel > residual_tol:
         raise RiccatiAccuracyError(f"Riccati residual {rel:.2e} exceeds tolerance {residual_tol:.1e}")
-    if np.max(eig.real) >= 0:
-        raise RiccatiAccuracyError(f"closed loop is not stable: max Re(lambda) = {np.max(eig.real):.3e}")
     return LQRDesign(K=K, S=S, Q=Qm, R=Rm, N=Nm, residual=rel, closed_loop_eigenvalues=eig)

@@ -2,6 +2,9 @@
 
 from .assembly import Plant, assemble
 from .forms import INDEX_NAMES, quadratic_forms
+from .export import export_plant, read_export, to_statespace
 from .kinematics import Kinematics
+from .rigid import deflate_rigid_body, rigid_body_modes
 
-__all__ = ["Plant", "assemble", "Kinematics", "quadratic_forms", "INDEX_NAMES"]
+__all__ = ["Plant", "assemble", "Kinematics", "quadratic_forms", "INDEX_NAMES",
+           "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export", "to_statespace"]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Sequence
 
@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from ..actuators.base import Actuator, Drive, Frame
 from ..actuators.motor import DCMotor
-from ..structure import Beam, Modes, normal_modes
+from ..structure import Beam, Modes, hermite_shape_functions, normal_modes
 from .kinematics import Kinematics
 
 __all__ = ["Plant", "assemble"]
@@ -37,6 +37,9 @@ class Plant:
         Motor shaft speed (rad/s) per unit ``qdot``.
     nodal_map : ndarray, ``(2(n+1), n_q)``
         Absolute beam nodal displacements and slopes from ``q``.
+    element_map : ndarray, ``(n_e, 4, n_q)``
+        Absolute end displacements and slopes of each element (a segment carried
+        by a truss bay starts on the bay's plate).
     """
 
     beam: Beam
@@ -51,8 +54,10 @@ class Plant:
     drive_names: tuple[str, ...]
     motors: tuple[DCMotor, ...]
     nodal_map: NDArray[np.float64]
+    element_map: NDArray[np.float64]
     mass_parts: dict[str, NDArray[np.float64]] = field(repr=False)
     frames: dict[str, Frame] = field(repr=False)
+    boundary: str = "clamped"
 
     # ---- sizes and names -------------------------------------------------
     @property
@@ -178,8 +183,41 @@ class Plant:
         return self.nodal_map[2 * self.beam.n_elements]
 
     def deflection(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Absolute lateral deflection (m) along the beam at positions ``x`` for ``q`` ``(n_q, ...)``."""
-        return self.beam.deflection(np.tensordot(self.nodal_map, q, axes=1), x)
+        """Absolute lateral deflection (m) at beam stations ``x`` (m from the root, bays not
+        counted) for ``q`` of shape ``(n_q,)`` or ``(n_q, m)``."""
+        beam = self.beam
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if np.any(x < -1e-12) or np.any(x > beam.length * (1 + 1e-12)):
+            raise ValueError(f"x: positions must lie in [0, {beam.length}] m")
+        h = beam.element_length
+        e = np.clip((x // h).astype(int), 0, beam.n_elements - 1)
+        L = hermite_shape_functions((x - e * h) / h, h)  # (len(x), 4)
+        ends = np.tensordot(self.element_map, np.asarray(q, dtype=float), axes=1)  # (n_e, 4, ...)
+        return np.einsum("ij,ij...->i...", L, ends[e])
+
+    def transformed(self, T: NDArray[np.float64], coordinates: Sequence[str]) -> "Plant":
+        """The same system in new coordinates ``r`` with ``q = T r`` (a reduction or a constraint).
+
+        Every matrix and map is carried over (``T' M T``, ``T' F``, ``S T``, ...), so
+        ``lqr``, ``simulate`` and the indices work on the result unchanged.
+        """
+        T = np.asarray(T, dtype=float)
+        if T.shape != (self.n_q, len(coordinates)):
+            raise ValueError(f"T: expected shape ({self.n_q}, {len(coordinates)}), got {T.shape}")
+        sym = lambda X: 0.5 * (T.T @ X @ T + (T.T @ X @ T).T)  # noqa: E731
+        return replace(
+            self,
+            coordinates=tuple(coordinates),
+            M=sym(self.M),
+            C=sym(self.C),
+            K=sym(self.K),
+            F=T.T @ self.F,
+            shaft_speed=self.shaft_speed @ T,
+            nodal_map=self.nodal_map @ T,
+            element_map=self.element_map @ T,
+            mass_parts={k: sym(v) for k, v in self.mass_parts.items()},
+            frames={k: Frame(f.lateral @ T, f.axial @ T, f.rotation @ T) for k, f in self.frames.items()},
+        )
 
 
 def _labels(actuators: Sequence[Actuator]) -> list[str]:
@@ -191,52 +229,83 @@ def _labels(actuators: Sequence[Actuator]) -> list[str]:
     return out
 
 
-def _check(beam: Beam, actuators: Sequence[Actuator]) -> None:
+def _check(beam: Beam, actuators: Sequence[Actuator], boundary: str) -> dict[int, Actuator]:
+    """Validate the set; return the carriers by node."""
+    if boundary not in ("clamped", "free"):
+        raise ValueError(f"boundary: must be 'clamped' or 'free', got {boundary!r}")
     for a in actuators:
         if not isinstance(a, Actuator):
             raise TypeError(f"actuators: expected Actuator instances, got {type(a).__name__}")
         a.check_fits(beam)
-    supports = [a for a in actuators if a.supports_root]
-    if len(supports) > 1:
-        raise ValueError(f"actuators: at most one actuator can carry the beam root, got {len(supports)}")
-    taken: dict[tuple[str, int], int] = {}
+    carriers: dict[int, Actuator] = {}
     for a in actuators:
+        k = a.carries_beam_from(beam)
+        if k is None:
+            continue
+        if not 0 <= k < beam.n_elements:
+            raise ValueError(f"{a.kind}.node: a bay carrying the beam must sit at a node in [0, {beam.n_elements - 1}], got {k}")
+        if k == 0 and boundary == "free":
+            raise ValueError(f"{a.kind}.node: a bay at the root reacts against the ground; a free-floating beam has none")
+        if k in carriers:
+            raise ValueError(f"{a.kind}.node: node {k} already carries a {carriers[k].kind} (one per node)")
+        carriers[k] = a
+    taken: dict[tuple[str, int], str] = {}
+    for a in actuators:
+        if boundary == "clamped" and 0 in a.nodes_on(beam) and a.carries_beam_from(beam) != 0:
+            raise ValueError(f"{a.kind}.node: node 0 is clamped to the ground; use 1..{beam.n_elements} (or boundary='free')")
         for node in a.nodes_on(beam):
-            key = ("exclusive" if getattr(a, "exclusive_node", False) else a.kind, node)
+            key = ("exclusive" if a.exclusive_node else a.kind, node)
             if key in taken:
-                raise ValueError(f"{a.kind}.node: node {node} already carries a {a.kind} (one per node)")
-            taken[key] = 1
+                raise ValueError(f"{a.kind}.node: node {node} already carries a {taken[key]} (one per node)")
+            taken[key] = a.kind
+    return carriers
 
 
-def assemble(beam: Beam, actuators: Sequence[Actuator] = ()) -> Plant:
+def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = "clamped") -> Plant:
     """Build the plant of ``beam`` carrying ``actuators``.
 
-    The beam is clamped at node 0 to ground, or to the plate of an actuator with
-    ``supports_root`` (the planar truss). Each actuator adds its coordinates,
-    bodies and drives; nothing here knows which kinds exist.
+    Parameters
+    ----------
+    beam : Beam
+    actuators : sequence of Actuator
+        Any number and mix. An actuator that carries the beam (a truss bay) makes
+        the elements above its node hang on its plate.
+    boundary : {"clamped", "free"}
+        ``"clamped"``: node 0 fixed to the ground (or to a root bay's plate).
+        ``"free"``: a free-floating beam; node 0's displacement, slope and the
+        beam's axial translation are coordinates (``beam.y0, beam.beta0,
+        beam.axial``). Its rigid-body modes cannot be controlled by internal
+        actuators: see :func:`flexdamp.plant.deflate_rigid_body`.
+
+    Nothing here knows which actuator kinds exist.
     """
     actuators = tuple(actuators)
-    _check(beam, actuators)
+    carriers = _check(beam, actuators, boundary)
     labels = _labels(actuators)
-    support = next((a for a in actuators if a.supports_root), None)
-    order = ([support] if support is not None else []) + [a for a in actuators if a is not support]
-
-    names: list[str] = []
     label_of = {id(a): lab for a, lab in zip(actuators, labels)}
-    if support is not None:
-        names += [f"{label_of[id(support)]}.{c}" for c in support.coordinate_names()]
+    first = [a for a in actuators if a.carries_beam_from(beam) == 0]
+    names: list[str] = []
+    for a in first:
+        names += [f"{label_of[id(a)]}.{c}" for c in a.coordinate_names()]
+    if boundary == "free":
+        names += ["beam.y0", "beam.beta0", "beam.axial"]
     for k in range(1, beam.n_nodes):
         names += [f"beam.y{k}", f"beam.beta{k}"]
-    for a in order[1 if support is not None else 0 :]:
-        names += [f"{label_of[id(a)]}.{c}" for c in a.coordinate_names()]
+    for a in actuators:
+        if a not in first:
+            names += [f"{label_of[id(a)]}.{c}" for c in a.coordinate_names()]
 
-    kin = Kinematics(beam=beam, coordinates=tuple(names), labels=label_of)
-    kin.root = support.root_frame(kin) if support is not None else Frame.fixed(kin.n_q)
-
+    kin = Kinematics(beam=beam, coordinates=tuple(names), labels=label_of, carriers=carriers, boundary=boundary)
+    E = kin.element_map()
+    M_beam = np.zeros((kin.n_q, kin.n_q))
+    K = np.zeros((kin.n_q, kin.n_q))
+    for e in range(beam.n_elements):
+        me, ke = beam.element_matrices(e)
+        M_beam += E[e].T @ me @ E[e]
+        K += E[e].T @ ke @ E[e]
+        axial = kin.element_start(e).axial  # the element translates axially with its segment
+        M_beam += beam.element_mass_total(e) * np.outer(axial, axial)
     G = kin.nodal_map()
-    M_ff, K_ff = beam.free_free_matrices()
-    M_beam = G.T @ M_ff @ G + beam.total_mass * np.outer(kin.root.axial, kin.root.axial)
-    K = G.T @ K_ff @ G
     mass_parts = {"beam": M_beam}
     frames = {f"beam.node{k}": kin.node(k) for k in range(beam.n_nodes)}
 
@@ -260,7 +329,6 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = ()) -> Plant:
         mass_parts[lab] = Ma
 
     M = sum(mass_parts.values())
-    M = 0.5 * (M + M.T)
     S = np.array([d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q)
     F = np.array([d.motor.torque_per_volt * d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q).T
     return Plant(
@@ -268,7 +336,7 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = ()) -> Plant:
         actuators=actuators,
         labels=tuple(labels),
         coordinates=kin.coordinates,
-        M=M,
+        M=0.5 * (M + M.T),
         C=0.5 * (C + C.T),
         K=0.5 * (K + K.T),
         F=F,
@@ -276,6 +344,8 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = ()) -> Plant:
         drive_names=tuple(drive_names),
         motors=tuple(d.motor for d in drives),
         nodal_map=G,
+        element_map=E,
         mass_parts=mass_parts,
         frames=frames,
+        boundary=boundary,
     )

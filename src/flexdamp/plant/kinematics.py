@@ -1,4 +1,12 @@
-"""Linear maps from the plant's generalized coordinates to the motion of its parts."""
+"""Linear maps from the plant's generalized coordinates to the motion of its parts.
+
+The beam is a chain of segments. The lowest hangs on the root frame: the ground
+(clamped), or free coordinates of node 0 (``boundary="free"``). An actuator that
+*carries* the beam from node ``k`` (a truss bay) makes the elements above ``k``
+hang on its plate. Nodal coordinates ``beam.y{j}``, ``beam.beta{j}`` are relative
+to the frame of the segment node ``j`` belongs to; node ``k`` itself stays on the
+lower segment (it carries the bay's base).
+"""
 
 from __future__ import annotations
 
@@ -24,16 +32,22 @@ class Kinematics:
         Names of all generalized coordinates, in order.
     labels : dict
         ``id(actuator) -> label`` such as ``"proof_mass[1]"``.
+    carriers : dict
+        ``node k -> actuator`` carrying the beam above node ``k``.
+    boundary : {"clamped", "free"}
     """
 
     beam: Beam
     coordinates: tuple[str, ...]
     labels: dict[int, str]
-    root: Frame | None = None
+    carriers: dict[int, Actuator] = field(default_factory=dict)
+    boundary: str = "clamped"
     _index: dict[str, int] = field(init=False, repr=False)
+    _memo: dict[object, Frame] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._index = {name: i for i, name in enumerate(self.coordinates)}
+        self._memo = {}
 
     @property
     def n_q(self) -> int:
@@ -49,19 +63,57 @@ class Kinematics:
         """Row selecting one of ``actuator``'s own coordinates."""
         return self.unit(f"{self.labels[id(actuator)]}.{local}")
 
+    @property
+    def root(self) -> Frame:
+        """Frame of node 0: the ground (clamped) or node 0's own free motion."""
+        if "root" not in self._memo:
+            if self.boundary == "free":
+                self._memo["root"] = Frame(self.unit("beam.y0"), self.unit("beam.axial"), self.unit("beam.beta0"))
+            else:
+                self._memo["root"] = Frame.fixed(self.n_q)
+        return self._memo["root"]
+
+    def segment_base(self, j: int) -> tuple[Frame, int]:
+        """Frame of the segment holding node ``j > 0`` and the node its base sits at."""
+        below = [k for k in self.carriers if k < j]
+        if not below:
+            return self.root, 0
+        k = max(below)
+        key = ("carrier", k)
+        if key not in self._memo:
+            self._memo[key] = self.carriers[k].carrier_frame(self)
+        return self._memo[key], k
+
     def node(self, k: int) -> Frame:
         """Absolute motion of beam node ``k`` (0 = root)."""
-        if self.root is None:
-            raise RuntimeError("the beam root frame is not known yet")
         if not 0 <= k <= self.beam.n_elements:
             raise ValueError(f"node: must be in [0, {self.beam.n_elements}], got {k}")
-        frame = self.root.at(0.0, self.beam.node_positions[k])
         if k == 0:
-            return frame
-        return frame.moved(lateral=self.unit(f"beam.y{k}"), rotation=self.unit(f"beam.beta{k}"))
+            return self.root
+        if k not in self._memo:
+            base, start = self.segment_base(k)
+            x = self.beam.node_positions
+            self._memo[k] = base.at(0.0, x[k] - x[start]).moved(
+                lateral=self.unit(f"beam.y{k}"), rotation=self.unit(f"beam.beta{k}")
+            )
+        return self._memo[k]
+
+    def element_start(self, e: int) -> Frame:
+        """Frame of element ``e``'s first end: a carrier's plate where a segment begins."""
+        if e in self.carriers:
+            return self.segment_base(e + 1)[0]
+        return self.node(e)
+
+    def element_map(self) -> NDArray[np.float64]:
+        """``(n_e, 4, n_q)``: ``[y_a, beta_a, y_b, beta_b]`` of each element, absolute, from ``q``."""
+        out = np.empty((self.beam.n_elements, 4, self.n_q))
+        for e in range(self.beam.n_elements):
+            a, b = self.element_start(e), self.node(e + 1)
+            out[e] = [a.lateral, a.rotation, b.lateral, b.rotation]
+        return out
 
     def nodal_map(self) -> NDArray[np.float64]:
-        """``G`` with ``[y_0, beta_0, ..., y_n, beta_n]_absolute = G q``."""
+        """``G`` with ``[y_0, beta_0, ..., y_n, beta_n]_absolute = G q`` (lower side at a carrier node)."""
         rows = []
         for k in range(self.beam.n_nodes):
             f = self.node(k)

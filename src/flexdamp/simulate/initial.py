@@ -40,6 +40,9 @@ def modal_initial_state(
 ) -> NDArray[np.float64]:
     """State ``x0 = [q0, 0]`` from locked-actuator modes, each holding ``energy`` J of strain energy.
 
+    Modes are numbered among the flexible ones (rigid-body modes of a free
+    structure hold no strain and are skipped).
+
     Parameters
     ----------
     plant : Plant
@@ -52,6 +55,8 @@ def modal_initial_state(
     ``K``-orthogonal, so the strain energies add.
     """
     locked = plant.locked_modes()
+    flexible = locked.omega > 1e-6 * max(locked.omega.max(), 1e-300)  # rigid-body modes hold no strain
+    locked = type(locked)(locked.omega[flexible], locked.shapes[:, flexible])
     nums = parse_modes(modes, locked.shapes.shape[1])
     if energy is None:
         energy = 100.0 if len(nums) == 1 else 20.0

@@ -120,6 +120,15 @@ class Beam:
         """Beam mass (kg)."""
         return float(np.sum(self._rho) * self.element_length)
 
+    def element_matrices(self, e: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Mass and stiffness matrices of element ``e`` (0-based, root first)."""
+        h = self.element_length
+        return element_mass(self._rho[e], h), element_stiffness(self._EI[e], h)
+
+    def element_mass_total(self, e: int) -> float:
+        """Mass of element ``e`` (kg)."""
+        return float(self._rho[e] * self.element_length)
+
     def free_free_matrices(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Assembled mass and stiffness matrices of the unsupported beam, ``2(n+1)`` square."""
         n, h = self.n_elements, self.element_length
