@@ -6,6 +6,7 @@ quadrature of the Hermite interpolants; rigid-body kinematics of the free beam.
 """
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ def analytic_omega(beta_l, length=L, EI=EI, rho=RHO):
     return np.asarray(beta_l) ** 2 * math.sqrt(EI / (rho * length**4))
 
 
+@lru_cache(maxsize=None)
 def clamped_omega(n_elements, length=L, EI=EI, rho=RHO):
     """Cantilever frequencies straight from the free-free matrices, root DOFs removed."""
     M, K = Beam(length, EI, rho, n_elements).free_free_matrices()
