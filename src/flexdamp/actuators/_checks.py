@@ -4,21 +4,23 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 def positive(owner: str, **values: float) -> None:
     """Raise ``ValueError`` naming the first value that is not finite and > 0."""
     for name, value in values.items():
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if isinstance(value, bool) or not (isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value) and value > 0):
             raise ValueError(f"{owner}.{name}: must be finite and > 0, got {value!r}")
 
 
 def non_negative(owner: str, **values: float) -> None:
     for name, value in values.items():
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        if isinstance(value, bool) or not (isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value) and value >= 0):
             raise ValueError(f"{owner}.{name}: must be finite and >= 0, got {value!r}")
 
 
 def node_on_beam(owner: str, node: int, n_elements: int, *, allow_root: bool = False) -> None:
     low = 0 if allow_root else 1
-    if not isinstance(node, int) or not (low <= node <= n_elements):
+    if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or not (low <= node <= n_elements):
         raise ValueError(f"{owner}.node: must be an integer in [{low}, {n_elements}] for a {n_elements}-element beam, got {node!r}")
