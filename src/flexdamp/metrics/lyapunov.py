@@ -3,18 +3,66 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ..control.gramians import closed_loop_gramians
 from ..plant import Plant
 
-__all__ = ["lyapunov_indices"]
+__all__ = ["lyapunov_indices", "fast_indices", "state_integral"]
 
 
 def lyapunov_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) -> dict[str, float]:
     """``J, J_P`` (net), ``J_D, J_R`` and per-motor ``P{k}`` from ``x0' X x0``, integrated to infinity."""
     x0 = np.asarray(x0, dtype=float)
     vals = {name: float(x0 @ X @ x0) for name, X in closed_loop_gramians(plant, K, Q, R).items()}
+    bad = [name for name, v in vals.items() if not np.isfinite(v)]
+    if bad:
+        raise ArithmeticError(f"index {bad[0]} is not finite")
+    return vals
+
+
+def state_integral(Acl: NDArray, x0: NDArray) -> NDArray[np.float64]:
+    """``Y = int_0^inf x x' dt`` for ``x' = Acl x``, ``x(0) = x0`` (``Acl`` Hurwitz)."""
+    if np.max(np.linalg.eigvals(Acl).real) >= 0:
+        raise ValueError("closed loop is not asymptotically stable: the indices are infinite")
+    Y = sla.solve_continuous_lyapunov(Acl, -np.outer(x0, x0))
+    return 0.5 * (Y + Y.T)
+
+
+def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) -> dict[str, float]:
+    """Like :func:`lyapunov_indices` with ONE Lyapunov solve, for searches and sweeps.
+
+    Uses ``Y = int x x' dt``; power-type indices (``J_P``, ``J_R``) carry a relative
+    error near 1e-6 on the study's stiff motor plants (currents are small differences
+    of large terms), the others near round-off.
+
+    Parameters
+    ----------
+    plant : Plant
+    K : ndarray
+        Gain, ``V = -K x`` (no saturation).
+    x0 : ndarray
+        Initial state.
+    Q, R : ndarray
+        Weights of the reported ``J``.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    Y = state_integral(plant.A - plant.B @ K, x0)
+    # rows of voltage and current as functions of x, formed before the quadratic form
+    # (V and the back-emf nearly cancel in i: expanding i'i first would lose digits)
+    Vrow = -np.asarray(K)
+    Irow = (Vrow - plant.K_B[:, None] * plant.motor_speed_matrix) / plant.R_a[:, None]
+    VY = Vrow @ Y
+    vals = {
+        "J": 0.5 * float(np.sum(Q * Y) + np.sum(R * (VY @ Vrow.T))),
+        "J_D": float(np.sum(plant.energy_matrix * Y)),
+        "J_R": float(np.sum(plant.R_a * np.einsum("ki,ij,kj->k", Irow, Y, Irow))),
+    }
+    power = np.einsum("ki,ki->k", VY, Irow)
+    for k, p in enumerate(power):
+        vals[f"P{k}"] = float(p)
+    vals["J_P"] = float(power.sum())
     bad = [name for name, v in vals.items() if not np.isfinite(v)]
     if bad:
         raise ArithmeticError(f"index {bad[0]} is not finite")
