@@ -40,7 +40,7 @@ def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]
 
 
-def modal_damping(plant: Plant, K: NDArray) -> pd.DataFrame:
+def modal_damping(plant: Plant, K: NDArray, *, open_loop: bool = True) -> pd.DataFrame:
     """One row per beam mode: locked, open-loop and closed-loop frequency (Hz) and damping ratio.
 
     Parameters
@@ -48,6 +48,8 @@ def modal_damping(plant: Plant, K: NDArray) -> pd.DataFrame:
     plant : Plant
     K : ndarray
         Feedback gain, ``V = -K x``.
+    open_loop : bool
+        Also label the open-loop (``V = 0``) eigenvalues (``f_open_hz``, ``zeta_open``).
 
     Returns
     -------
@@ -56,9 +58,11 @@ def modal_damping(plant: Plant, K: NDArray) -> pd.DataFrame:
         participation, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``.
     """
     locked = plant.locked_modes().frequencies_hz
-    lam_o, _, modes_o = _label(plant, plant.A)
     lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K)
-    open_by_mode = dict(zip(modes_o, lam_o))
+    open_by_mode = {}
+    if open_loop:
+        lam_o, _, modes_o = _label(plant, plant.A)
+        open_by_mode = dict(zip(modes_o, lam_o))
     records = []
     for mode, l1, part in zip(modes_c, lam_c, part_c):
         l0 = open_by_mode.get(mode, np.nan)
