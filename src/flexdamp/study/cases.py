@@ -1,0 +1,180 @@
+"""Run the study's cases: one actuator system from one initial condition, or all of them."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Iterator
+
+import numpy as np
+import pandas as pd
+
+from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, lqr
+from ..plant import Plant, assemble
+from ..simulate import SimulationResult, modal_initial_state, simulate
+from .params import ScenarioError
+from .reference import with_table1
+from .scenario import CaseSpec, Scenario
+
+__all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
+
+ROW_COLUMNS = (
+    "actuator", "nodes", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
+    "peak_voltage", "saturated_fraction", "saturated_time", "time_to_1pct", "energy_audit",
+    "riccati_residual", "ended_by", "t_end", "integrator", "wall_time",
+)
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One closed-loop run and its flat summary ``row`` (SI units; ``wall_time`` in s)."""
+
+    kind: str
+    nodes: list[int] | None
+    initial: str
+    plant: Plant
+    design: LQRDesign
+    x0: np.ndarray
+    result: SimulationResult
+    row: dict[str, Any]
+
+
+def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
+            where: str = "nodes") -> tuple[Plant, LQRDesign]:
+    """Plant and LQR design of ``kind`` on ``nodes``; ``ValueError`` naming the field on bad input."""
+    actuators = scenario.actuators(kind, nodes, where=where)
+    plant = assemble(scenario.beam(), actuators)
+    try:
+        design = lqr(plant.A, plant.B, Q=scenario.control.Q.value, R=scenario.control.R.value)
+    except NotStabilizableError as exc:
+        raise ScenarioError(f"control: {kind} plant: {exc}") from None
+    except RiccatiAccuracyError as exc:
+        raise ScenarioError(f"control: {kind} plant: {exc}") from None
+    return plant, design
+
+
+def _sim_kwargs(scenario: Scenario, overrides: dict[str, Any]) -> dict[str, Any]:
+    kw = scenario.simulation_kwargs()
+    # None means "not given" (e.g. a CLI option left out); V_max = inf means "no limit"
+    kw.update({k: v for k, v in overrides.items() if v is not None})
+    if kw.get("integrator") in ("rk2", "radau"):
+        import importlib.util
+
+        if importlib.util.find_spec("flexdamp.simulate.ode") is None:
+            raise ScenarioError(f"simulation.integrator: {kw['integrator']!r} is not available in this engine build "
+                                "(flexdamp.simulate.ode is missing); use 'exact'")
+    return kw
+
+
+def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, initial: str = "mode1", *,
+             prepared: tuple[Plant, LQRDesign] | None = None, **sim_overrides: Any) -> CaseResult:
+    """Simulate actuator system ``kind`` on ``nodes`` from initial condition ``initial``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    kind : str
+        Actuator type, e.g. ``"proof_mass"``.
+    nodes : list of int, optional
+        Beam nodes; default the scenario's study case of that type.
+    initial : str
+        ``"mode1"``, ``"all"``, ``"1,3"``...; strain energy from ``[initial]`` (J).
+    prepared : (Plant, LQRDesign), optional
+        Reuse a plant and design (from :func:`prepare`) across initial conditions.
+    **sim_overrides
+        Keyword arguments of :func:`flexdamp.simulate.simulate` replacing the
+        scenario's ``[simulation]`` (``integrator, dt, t_max, V_max, ...``); ``None`` is ignored.
+    """
+    kw = _sim_kwargs(scenario, sim_overrides)
+    plant, design = prepared if prepared is not None else prepare(scenario, kind, nodes)
+    x0 = modal_initial_state(plant, initial, energy=scenario.initial_energy(initial))
+    start = time.perf_counter()
+    result = simulate(plant, design, x0, **kw)
+    wall = time.perf_counter() - start
+    s = result.summary()
+    row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial}
+    for key in ROW_COLUMNS[3:]:
+        if key in s:
+            v = s[key]
+            row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
+    row["riccati_residual"] = float(design.residual)
+    row["wall_time"] = wall
+    row = {k: row.get(k) for k in ROW_COLUMNS}
+    return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
+
+
+def _selected(scenario: Scenario, kinds: Iterable[str] | None) -> list[CaseSpec]:
+    cases = scenario.cases()
+    if kinds is None:
+        return cases
+    kinds = list(kinds)
+    unknown = [k for k in kinds if k not in {c.actuator for c in cases}]
+    if unknown:
+        raise ScenarioError(f"actuator: unknown actuator {unknown[0]!r}; available: "
+                            f"{', '.join(sorted({c.actuator for c in cases}))}")
+    return [c for c in cases if c.actuator in kinds]
+
+
+def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
+                 **sim_overrides: Any) -> Iterator[dict[str, Any]]:
+    """Yield one result row per (case, initial condition), case by case (plant and design built once per case)."""
+    initials = list(initials) if initials is not None else list(scenario.study.initials)
+    for i, case in enumerate(_selected(scenario, kinds)):
+        prepared = prepare(scenario, case.actuator, case.nodes, where=f"study.cases[{i}].nodes")
+        for initial in initials:
+            yield run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, **sim_overrides).row
+
+
+def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
+            progress: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None,
+            **sim_overrides: Any) -> pd.DataFrame:
+    """Every actuator system of the scenario against every initial condition, with Table 1 beside.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    kinds : iterable of str, optional
+        Restrict to these actuator types.
+    initials : iterable of str, optional
+        Default the scenario's ``study.initials``.
+    progress : bool
+        Show a rich progress bar (on stderr).
+    on_row : callable, optional
+        Called with each row as soon as it is computed (e.g. to save partial results).
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`ROW_COLUMNS` plus Table 1's ``J, J_P, J_D`` and the ratios ours / Table 1.
+    """
+    initials = list(initials) if initials is not None else list(scenario.study.initials)
+    cases = _selected(scenario, kinds)
+    rows: list[dict[str, Any]] = []
+    total = len(cases) * len(initials)
+
+    def collect(advance: Callable[[str], None]) -> None:
+        it = iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
+                          **sim_overrides)
+        for row in it:
+            rows.append(row)
+            if on_row is not None:
+                on_row(row)
+            advance(f"{row['actuator']} {row['initial']}")
+
+    if progress:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                      TimeElapsedColumn(), console=Console(stderr=True), transient=False) as bar:
+            task = bar.add_task("compare", total=total)
+            collect(lambda what: bar.update(task, advance=1, description=f"done {what}"))
+    else:
+        collect(lambda what: None)
+    return results_frame(rows)
+
+
+def results_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    """Result rows as a DataFrame with Table 1 beside (works for partial results)."""
+    df = pd.DataFrame(rows, columns=list(ROW_COLUMNS))
+    return with_table1(df)

@@ -1,0 +1,205 @@
+"""Parameters with provenance, their validation rules, and the deep merge of scenario files.
+
+A parameter in a scenario file is either a bare value (``length = 10.0``) or an
+inline table ``{ value = 20.16, unit = "m", source = "assumed", note = "..." }``.
+Rules return one-line messages without the field path: pydantic adds the path
+(its ``loc``) and :func:`one_line` joins them into ``beam.n_elements: must be ...``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, model_validator
+
+__all__ = [
+    "SOURCES", "Param", "ScenarioError", "one_line", "deep_merge", "is_param_table",
+    "Positive", "PositiveOrList", "NonNegative", "PositiveOrInf", "IntAtLeast1", "Fraction", "Text",
+    "OptionalPositive",
+]
+
+#: Allowed provenance: parameters.md's three, plus "user" for values a scenario file sets bare.
+SOURCES = ("study", "derived", "assumed", "user")
+
+
+class ScenarioError(ValueError):
+    """A one-line, field-named problem with a scenario, e.g. ``beam.n_elements: must be ...``."""
+
+
+class Param(BaseModel):
+    """One scenario value with its unit and provenance.
+
+    Attributes
+    ----------
+    value : float, int, str or list of float
+        The value, in ``unit``.
+    unit : str
+        Unit of ``value`` (SI; "" for dimensionless). Not converted: a user table
+        must use the default's unit.
+    source : {"study", "derived", "assumed", "user"}
+    note : str
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    value: Any
+    unit: str = ""
+    source: Literal["study", "derived", "assumed", "user"] = "user"
+    note: str = ""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _bare_value(cls, data: Any) -> Any:
+        # a bare value is the user's own: provenance "user"
+        return data if isinstance(data, dict) else {"value": data}
+
+
+def is_param_table(node: Any) -> bool:
+    """Whether a raw TOML node is a parameter table (has a ``value`` key)."""
+    return isinstance(node, dict) and "value" in node
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _fmt(v: Any) -> str:
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+def _unit(p: Param) -> str:
+    return f" {p.unit}" if p.unit else ""
+
+
+def _positive(p: Param) -> Param:
+    if not (_is_number(p.value) and math.isfinite(p.value) and p.value > 0):
+        raise ValueError(f"must be a finite number > 0{_unit(p)} (got {_fmt(p.value)})")
+    return p
+
+
+def _positive_or_list(p: Param) -> Param:
+    values = p.value if isinstance(p.value, list) else [p.value]
+    if not values or not all(_is_number(v) and math.isfinite(v) and v > 0 for v in values):
+        raise ValueError(f"must be a finite number > 0{_unit(p)}, or a list of them, one per element (got {_fmt(p.value)})")
+    return p
+
+
+def _non_negative(p: Param) -> Param:
+    if not (_is_number(p.value) and math.isfinite(p.value) and p.value >= 0):
+        raise ValueError(f"must be a finite number >= 0{_unit(p)} (got {_fmt(p.value)})")
+    return p
+
+
+def _positive_or_inf(p: Param) -> Param:
+    # TOML has no null: "no limit" is written inf (or "none")
+    if isinstance(p.value, str) and p.value.strip().lower() == "none":
+        return p.model_copy(update={"value": math.inf})
+    if not (_is_number(p.value) and p.value > 0):
+        raise ValueError(f"must be a number > 0{_unit(p)}, or inf / \"none\" for no limit (got {_fmt(p.value)})")
+    return p
+
+
+def _int_at_least_1(p: Param) -> Param:
+    if not (isinstance(p.value, int) and not isinstance(p.value, bool) and p.value >= 1):
+        raise ValueError(f"must be an integer >= 1 (got {_fmt(p.value)})")
+    return p
+
+
+def _fraction(p: Param) -> Param:
+    if not (_is_number(p.value) and 0 < p.value < 1):
+        raise ValueError(f"must be a number in (0, 1) (got {_fmt(p.value)})")
+    return p
+
+
+def _text(p: Param) -> Param:
+    if not isinstance(p.value, str):
+        raise ValueError(f"must be a string (got {_fmt(p.value)})")
+    return p
+
+
+Positive = Annotated[Param, AfterValidator(_positive)]
+PositiveOrList = Annotated[Param, AfterValidator(_positive_or_list)]
+NonNegative = Annotated[Param, AfterValidator(_non_negative)]
+PositiveOrInf = Annotated[Param, AfterValidator(_positive_or_inf)]
+IntAtLeast1 = Annotated[Param, AfterValidator(_int_at_least_1)]
+Fraction = Annotated[Param, AfterValidator(_fraction)]
+Text = Annotated[Param, AfterValidator(_text)]
+OptionalPositive = Annotated[Param | None, AfterValidator(lambda p: None if p is None else _positive(p))]
+
+
+def _path(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def one_line(exc: ValidationError, allowed: dict[str, list[str]] | None = None) -> str:
+    """The first error of ``exc`` as ``field.path: message`` on one line.
+
+    ``allowed`` maps a section path to its allowed keys, for "unknown key" messages.
+    """
+    err = exc.errors()[0]
+    loc = tuple(err["loc"])
+    # pydantic adds the union member or validator name to loc for some errors; drop it
+    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p.startswith("function-"))))
+    path = _path(loc)
+    msg = str(err.get("msg", "invalid"))
+    msg = msg.removeprefix("Value error, ").removeprefix("Assertion failed, ")
+    kind = err.get("type")
+    if kind == "extra_forbidden":
+        parent = _path(loc[:-1])
+        keys = (allowed or {}).get(parent)
+        msg = f"unknown {'section' if not parent else 'key'}" + (f"; allowed: {', '.join(keys)}" if keys else "")
+    elif kind == "missing":
+        msg = "missing (required)"
+    elif kind in ("dict_type", "model_type", "model_attributes_type"):
+        msg = f"must be a table (got {_fmt(err.get('input'))})"
+    elif kind == "list_type":
+        msg = f"must be a list (got {_fmt(err.get('input'))})"
+    elif kind == "int_type" or kind == "int_from_float" or kind == "int_parsing":
+        msg = f"must be an integer (got {_fmt(err.get('input'))})"
+    elif kind == "string_type":
+        msg = f"must be a string (got {_fmt(err.get('input'))})"
+    elif kind == "literal_error":
+        msg = f"{msg} (got {_fmt(err.get('input'))})"
+    # messages of model-level checks already carry their full path
+    if not path or msg.split(":", 1)[0].startswith(path.split(".")[0]):
+        return msg.replace("\n", " ")
+    return f"{path}: {msg}".replace("\n", " ")
+
+
+def deep_merge(default: dict, user: dict, path: str = "") -> dict:
+    """Overlay a user scenario on the default, table by table.
+
+    A bare user value replacing a parameter table keeps the default's unit and
+    gets ``source = "user"``; a user table must not change the unit (no unit
+    conversion is done); lists (``study.cases``) are replaced whole.
+    """
+    out = dict(default)
+    for key, new in user.items():
+        where = f"{path}.{key}" if path else key
+        old = default.get(key)
+        if is_param_table(old):
+            if isinstance(new, dict):
+                unit = new.get("unit", old.get("unit", ""))
+                if unit != old.get("unit", ""):
+                    raise ScenarioError(
+                        f"{where}: unit must be {old.get('unit', '')!r} (got {unit!r}); values are not converted"
+                    )
+                merged = {"unit": old.get("unit", ""), "source": "user", "note": ""}
+                merged.update({"value": old["value"]} if "value" not in new else {})
+                merged.update(new)
+            else:
+                merged = {"value": new, "unit": old.get("unit", ""), "source": "user",
+                          "note": f"default {old['value']} ({old.get('source', 'user')})"}
+            out[key] = merged
+        elif isinstance(old, dict) and isinstance(new, dict):
+            out[key] = deep_merge(old, new, where)
+        else:
+            out[key] = new
+    return out

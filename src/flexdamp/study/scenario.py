@@ -1,0 +1,405 @@
+"""Scenario files: the study's parameters with provenance, validated, overridable.
+
+The default scenario (``flexdamp/data/default.toml``) holds the study's
+parameters. :func:`load_scenario` overlays a user file on it (any subset) and
+validates the result. Actuator sections are named after the registered
+actuator types (:attr:`flexdamp.actuators.Actuator.registry`) and their keys are
+the actuator classes' dataclass fields, so a new actuator type needs no change
+here: its parameters default to the class's own defaults.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+import typing
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..actuators import Actuator, DCMotor, actuator_class
+from ..plant import assemble
+from ..simulate import INTEGRATORS
+from ..structure import Beam
+from .params import (
+    Fraction, IntAtLeast1, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
+    PositiveOrList, ScenarioError, Text, deep_merge, one_line,
+)
+
+__all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields"]
+
+_INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class MetaSection(_Section):
+    name: str = "scenario"
+    description: str = ""
+
+
+class BeamSection(_Section):
+    """Uniform (or per-element) clamped-free beam."""
+
+    length: Positive
+    EI: PositiveOrList
+    mass_per_length: PositiveOrList
+    n_elements: IntAtLeast1
+
+    @model_validator(mode="after")
+    def _per_element_lengths(self) -> "BeamSection":
+        n = self.n_elements.value
+        for name in ("EI", "mass_per_length"):
+            v = getattr(self, name).value
+            if isinstance(v, list) and len(v) not in (1, n):
+                raise ValueError(f"beam.{name}: expected one value or n_elements = {n} values (got {len(v)})")
+        return self
+
+
+class MotorSection(_Section):
+    """The DC motor shared by every actuator (all motors identical, Sec. 5.1)."""
+
+    K_T: Positive
+    K_B: Positive
+    R_a: Positive
+    rotor_inertia: NonNegative
+    V_max: PositiveOrInf
+
+
+class ControlSection(_Section):
+    """LQR weights: scalars times identity."""
+
+    Q: Positive
+    R: Positive
+
+
+class InitialSection(_Section):
+    single_mode_energy: Positive
+    per_mode_energy: Positive
+
+
+class SimulationSection(_Section):
+    integrator: Text
+    t_max: Positive
+    energy_tol: Fraction
+    out_dt: Positive
+    dt: OptionalPositive = None
+
+    @field_validator("integrator")
+    @classmethod
+    def _known_integrator(cls, p: Param) -> Param:
+        if p.value not in INTEGRATORS:
+            raise ValueError(f"must be one of {', '.join(INTEGRATORS)} (got {p.value!r})")
+        return p
+
+
+class CaseSpec(_Section):
+    """One actuator system of the study: a type and the beam nodes its units sit on."""
+
+    actuator: str
+    nodes: list[int] | None = None
+    source: str = "user"
+    note: str = ""
+
+    @field_validator("actuator")
+    @classmethod
+    def _known(cls, kind: str) -> str:
+        if kind not in Actuator.registry:
+            raise ValueError(f"unknown actuator {kind!r}; available: {', '.join(sorted(Actuator.registry))}")
+        return kind
+
+    @property
+    def label(self) -> str:
+        return self.actuator if not self.nodes else f"{self.actuator}@{','.join(map(str, self.nodes))}"
+
+
+class StudySection(_Section):
+    initials: list[str] = Field(default_factory=lambda: ["mode1", "mode2", "mode3", "all"])
+    cases: list[CaseSpec] = Field(default_factory=list)
+
+    @field_validator("initials")
+    @classmethod
+    def _initial_format(cls, values: list[str]) -> list[str]:
+        for v in values:
+            if not _INITIAL.match(v.strip().lower()):
+                raise ValueError(f"expected 'all', 'modeN' or a list like '1,3' (got {v!r})")
+        return values
+
+
+def actuator_fields(kind: str) -> dict[str, dataclasses.Field]:
+    """Scenario parameters of an actuator type: its dataclass fields except ``node`` and the motor."""
+    cls = actuator_class(kind)
+    hints = typing.get_type_hints(cls)
+    return {
+        f.name: f
+        for f in dataclasses.fields(cls)
+        if f.init and f.name != "node" and hints.get(f.name) is not DCMotor
+    }
+
+
+def _node_rule(kind: str) -> str:
+    """``"required"``, ``"optional"`` (has a default, e.g. the tip) or ``"none"`` (no node field)."""
+    f = {f.name: f for f in dataclasses.fields(actuator_class(kind))}.get("node")
+    if f is None:
+        return "none"
+    has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+    return "optional" if has_default else "required"
+
+
+_SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study")
+
+
+class Scenario(BaseModel):
+    """A validated scenario. Build the engine's objects with :meth:`beam`, :meth:`motor`, :meth:`actuators`.
+
+    Actuator sections of the file are collected into ``actuator_params`` (type ->
+    field -> :class:`Param`), completed with the classes' defaults.
+    """
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+    meta: MetaSection = Field(default_factory=MetaSection)
+    # aliased so that ``beam()`` and ``motor()`` can be the builders
+    beam_params: BeamSection = Field(alias="beam")
+    motor_params: MotorSection = Field(alias="motor")
+    control: ControlSection
+    initial: InitialSection
+    simulation: SimulationSection
+    study: StudySection = Field(default_factory=StudySection)
+    actuator_params: dict[str, dict[str, Param]] = Field(default_factory=dict)
+
+    # ---- validation ------------------------------------------------------
+    @model_validator(mode="before")
+    @classmethod
+    def _collect_actuator_sections(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or "actuator_params" in data:
+            return data
+        data = dict(data)
+        params = {k: data.pop(k) for k in list(data) if k in Actuator.registry}
+        for kind, section in params.items():
+            if not isinstance(section, dict):
+                raise ValueError(f"{kind}: must be a table of parameters (got {section!r})")
+        data["actuator_params"] = params
+        return data
+
+    @model_validator(mode="after")
+    def _check_actuators_and_cases(self) -> "Scenario":
+        for kind in Actuator.registry:
+            self.actuator_params[kind] = _complete(kind, self.actuator_params.get(kind, {}))
+        beam = self.beam_or_error()
+        n_modes = 2 * beam.n_elements
+        for i, spec in enumerate(self.study.initials):
+            _check_initial(spec, n_modes, f"study.initials[{i}]")
+        for i, case in enumerate(self.study.cases):
+            self.actuators(case.actuator, case.nodes, where=f"study.cases[{i}].nodes", _beam=beam)
+        return self
+
+    def beam_or_error(self) -> Beam:
+        try:
+            return self.beam()
+        except ValueError as exc:
+            raise ValueError(f"beam.{exc}") from None
+
+    # ---- builders --------------------------------------------------------
+    def beam(self) -> Beam:
+        """The :class:`~flexdamp.structure.Beam` (m, N m^2, kg/m)."""
+        b = self.beam_params
+        as_arg = lambda v: tuple(v) if isinstance(v, list) else v  # noqa: E731
+        return Beam(b.length.value, as_arg(b.EI.value), as_arg(b.mass_per_length.value), b.n_elements.value)
+
+    def motor(self, V_max: float | None = None) -> DCMotor:
+        """The DC motor; ``V_max`` (V) overrides the scenario's, ``inf`` for no limit."""
+        m = self.motor_params
+        vmax = m.V_max.value if V_max is None else V_max
+        return DCMotor(m.K_T.value, m.K_B.value, m.R_a.value, m.rotor_inertia.value,
+                       None if math.isinf(vmax) else float(vmax))
+
+    def actuator_values(self, kind: str) -> dict[str, Any]:
+        """Plain parameter values of actuator type ``kind`` (SI units)."""
+        actuator_class(kind)
+        return {k: p.value for k, p in self.actuator_params[kind].items()}
+
+    def actuators(self, kind: str, nodes: list[int] | None = None, *, where: str = "nodes",
+                  V_max: float | None = None, _beam: Beam | None = None) -> list[Actuator]:
+        """The actuators of type ``kind`` on ``nodes``, checked against the beam.
+
+        ``nodes=None`` takes the nodes of the study case of that type, else the
+        class's own placement (e.g. the tip, the root). Types without a ``node``
+        field take no nodes. Raises ``ValueError`` naming ``where`` on bad nodes.
+        """
+        try:
+            actuator_class(kind)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        beam = _beam if _beam is not None else self.beam()
+        if nodes is None:
+            nodes = next((c.nodes for c in self.study.cases if c.actuator == kind), None)
+        rule = _node_rule(kind)
+        if rule == "none" and nodes:
+            raise ScenarioError(f"{where}: {kind} sits at a fixed place on the beam and takes no nodes (got {nodes})")
+        if rule == "required" and not nodes:
+            raise ScenarioError(f"{where}: {kind} needs one or more beam nodes in [1, {beam.n_elements}]")
+        motor = self.motor(V_max)
+        values = self.actuator_values(kind)
+        cls = actuator_class(kind)
+        try:
+            acts = [cls(motor=motor, **values)] if not nodes else [cls(node=n, motor=motor, **values) for n in nodes]
+            assemble(beam, acts)  # runs every fit and clash check of the plant
+        except ValueError as exc:
+            msg = str(exc)
+            if ".node:" in msg.split(" ", 1)[0]:
+                msg = f"{where}: {msg.split(': ', 1)[1]}"
+            raise ScenarioError(msg) from None
+        return acts
+
+    def cases(self) -> list[CaseSpec]:
+        """The actuator systems to compare: the study's, plus one default case per other registered type."""
+        cases = list(self.study.cases)
+        listed = {c.actuator for c in cases}
+        n = self.beam().n_elements
+        for kind in sorted(Actuator.registry):
+            if kind not in listed:
+                nodes = [n] if _node_rule(kind) == "required" else None
+                cases.append(CaseSpec(actuator=kind, nodes=nodes, source="assumed",
+                                      note="not in the scenario: one unit at the class's place or the tip"))
+        return cases
+
+    def initial_energy(self, spec: str) -> float:
+        """Strain energy per mode (J) for an initial-condition spec: single or per-mode."""
+        n_modes = 2 * self.beam_params.n_elements.value
+        modes = _check_initial(spec, n_modes, "initial")
+        return self.initial.single_mode_energy.value if len(modes) == 1 else self.initial.per_mode_energy.value
+
+    def simulation_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`flexdamp.simulate.simulate` from ``[simulation]``."""
+        s = self.simulation
+        out = {"integrator": s.integrator.value, "t_max": s.t_max.value, "energy_tol": s.energy_tol.value,
+               "out_dt": s.out_dt.value}
+        if s.dt is not None:
+            out["dt"] = s.dt.value
+        return out
+
+    # ---- provenance -----------------------------------------------------
+    def provenance(self) -> pd.DataFrame:
+        """Every parameter with its value, unit, source and note.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``parameter, value, unit, source, note``; ``parameter`` is the
+            dotted path in the scenario file.
+        """
+        rows = []
+        for section, model in (("beam", self.beam_params), ("motor", self.motor_params), ("control", self.control),
+                               ("initial", self.initial), ("simulation", self.simulation)):
+            for name in type(model).model_fields:
+                p = getattr(model, name)
+                if p is not None:
+                    rows.append((f"{section}.{name}", p.value, p.unit, p.source, p.note))
+        for kind, params in self.actuator_params.items():
+            for name, p in params.items():
+                rows.append((f"{kind}.{name}", p.value, p.unit, p.source, p.note))
+        for c in self.study.cases:
+            rows.append((f"study.cases.{c.actuator}.nodes", c.nodes if c.nodes else "(class default)", "",
+                         c.source, c.note))
+        return pd.DataFrame(rows, columns=["parameter", "value", "unit", "source", "note"])
+
+
+def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
+    """Check an actuator section against the class's fields and fill in the class defaults."""
+    fields = actuator_fields(kind)
+    unknown = sorted(set(given) - set(fields))
+    if unknown:
+        raise ValueError(f"{kind}.{unknown[0]}: unknown parameter; allowed: {', '.join(fields)}")
+    out: dict[str, Param] = {}
+    for name, f in fields.items():
+        if name in given:
+            p = given[name]
+            if isinstance(p.value, bool) or not isinstance(p.value, (int, float)):
+                raise ValueError(f"{kind}.{name}: must be a number (got {p.value!r})")
+            if not math.isfinite(p.value):
+                raise ValueError(f"{kind}.{name}: must be finite (got {p.value!r})")
+            out[name] = p
+        elif f.default is not dataclasses.MISSING:
+            out[name] = Param(value=f.default, source="assumed",
+                              note=f"default of {actuator_class(kind).__name__} (not in the scenario)")
+        else:
+            raise ValueError(f"{kind}.{name}: missing (the class has no default)")
+    # the class's own checks (positive masses, link_offset < h, ...) with a placeholder node
+    kw = {"node": 1} if _node_rule(kind) == "required" else {}
+    try:
+        actuator_class(kind)(motor=DCMotor(1.0, 1.0, 1.0), **kw, **{k: p.value for k, p in out.items()})
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
+    return out
+
+
+def _check_initial(spec: str, n_modes: int, where: str) -> list[int]:
+    from ..simulate import parse_modes
+
+    try:
+        return parse_modes(spec, n_modes)
+    except ValueError as exc:
+        raise ScenarioError(f"{where}: {str(exc).split(': ', 1)[-1]}") from None
+
+
+def default_scenario_path():
+    """The packaged default scenario (an ``importlib.resources`` traversable)."""
+    return resources.files("flexdamp") / "data" / "default.toml"
+
+
+def read_toml(path: str | Path | None) -> dict:
+    """Parse a TOML file; ``ScenarioError`` ``scenario FILE: ...`` when missing or malformed."""
+    if path is None:
+        return tomllib.loads(default_scenario_path().read_text(encoding="utf-8"))
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario {p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"scenario {p}: cannot read ({exc.__class__.__name__}: {exc})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
+        if m:
+            reason = msg[: m.start()].strip()
+            raise ScenarioError(f"scenario {p}: invalid TOML at line {m.group(1)}: {reason} (column {m.group(2)})") from None
+        raise ScenarioError(f"scenario {p}: invalid TOML: {msg}") from None
+
+
+def _allowed_keys() -> dict[str, list[str]]:
+    out = {"": list(_SECTIONS) + sorted(Actuator.registry)}
+    for name, model in (("meta", MetaSection), ("beam", BeamSection), ("motor", MotorSection),
+                        ("control", ControlSection), ("initial", InitialSection),
+                        ("simulation", SimulationSection), ("study", StudySection)):
+        out[name] = list(model.model_fields)
+    return out
+
+
+def load_scenario(path: str | Path | None = None, overrides: dict | None = None) -> Scenario:
+    """The default scenario, overlaid with the file at ``path`` and then ``overrides`` (a dict).
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the field, e.g. ``beam.n_elements: must be an integer >= 1 (got 0)``.
+    """
+    raw = read_toml(None)
+    if path is not None:
+        raw = deep_merge(raw, read_toml(path))
+    if overrides:
+        raw = deep_merge(raw, overrides)
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as exc:
+        raise ScenarioError(one_line(exc, _allowed_keys())) from None
