@@ -1,0 +1,71 @@
+"""Running cases and the comparison on a small scenario."""
+
+import numpy as np
+import pytest
+
+from flexdamp.control import NotStabilizableError
+from flexdamp.study import ScenarioError, compare, load_scenario, run_case, table1
+from flexdamp.study import cases as cases_mod
+from flexdamp.study.cases import ROW_COLUMNS
+
+
+def test_run_case_row(small_toml):
+    s = load_scenario(small_toml)
+    res = run_case(s, "proof_mass", [1, 2], "mode1")
+    row = res.row
+    assert tuple(row) == ROW_COLUMNS
+    assert row["actuator"] == "proof_mass" and row["nodes"] == "1,2" and row["initial"] == "mode1"
+    assert row["E0"] == pytest.approx(100.0, rel=1e-12)  # the prescribed strain energy
+    assert abs(row["energy_audit"]) < 1e-8
+    assert row["riccati_residual"] < 1e-8
+    assert row["J"] > 0 and row["J_D"] > 0 and row["J_P_abs"] >= abs(row["J_P_net"])
+    assert row["ended_by"] in {"energy_tolerance", "time_limit", "invariant_set"}
+    assert res.x0.shape == (res.plant.n_states,)
+
+
+def test_run_case_overrides(small_toml):
+    s = load_scenario(small_toml)
+    row = run_case(s, "reaction_wheel", None, "all", V_max=np.inf, t_max=0.2).row
+    assert row["E0"] == pytest.approx(4 * 20.0)  # 2 elements: 4 modes, 20 J each
+    assert row["saturated_fraction"] == 0.0
+    assert row["t_end"] <= 0.2 + 1e-12
+
+
+def test_compare_every_case_and_initial(small_toml):
+    s = load_scenario(small_toml)
+    df = compare(s, progress=False)
+    assert len(df) == 4 * 2
+    assert set(df["actuator"]) == {"proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"}
+    # Table 1 beside ours, joined on (actuator, initial)
+    ref = table1().set_index(["actuator", "initial"])
+    for _, r in df.iterrows():
+        assert r["J_table1"] == ref.loc[(r["actuator"], r["initial"]), "J"]
+        assert r["J_ratio"] == pytest.approx(r["J"] / r["J_table1"])
+    assert (df["energy_audit"].abs() < 1e-8).all()
+
+
+def test_table1_is_the_studys():
+    t = table1().set_index(["actuator", "initial"])
+    assert len(t) == 16
+    assert t.loc[("proof_mass", "mode1"), "J"] == 103000
+    assert t.loc[("reaction_wheel", "mode1"), "J_D"] == 2630
+    assert t.loc[("planar_truss_proof_mass", "mode2"), "J_P"] == 778
+    assert t.loc[("planar_truss", "all"), "J_D"] == 8.4
+    assert set(t["source"]) == {"study"}
+
+
+def test_compare_filters_and_unknown_kind(small_toml):
+    s = load_scenario(small_toml)
+    df = compare(s, kinds=["planar_truss"], initials=["mode2"], progress=False)
+    assert list(df["actuator"]) == ["planar_truss"] and list(df["initial"]) == ["mode2"]
+    with pytest.raises(ScenarioError, match="^actuator: unknown actuator 'magnet'"):
+        compare(s, kinds=["magnet"], progress=False)
+
+
+def test_not_stabilizable_is_a_field_error(small_toml, monkeypatch):
+    def refuse(*a, **k):
+        raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
+
+    monkeypatch.setattr(cases_mod, "lqr", refuse)
+    with pytest.raises(ScenarioError, match=r"^control: proof_mass plant: \(A, B\) is not stabilizable"):
+        run_case(load_scenario(small_toml), "proof_mass", [1], "mode1")

@@ -1,0 +1,158 @@
+"""The command line: outputs, files, and one-line errors with exit status 2."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexdamp.cli import main
+from flexdamp.control import NotStabilizableError
+from flexdamp.study import cases as cases_mod
+
+
+def run(capsys, *args):
+    rc = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc, err, field):
+    assert rc == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith(f"error: {field}"), lines[0]
+
+
+@pytest.mark.parametrize("args, field", [
+    (["simulate", "--actuator", "magnet"], "actuator: unknown type 'magnet'"),
+    (["simulate", "--actuator", "proof_mass", "--nodes", "2,9"], "nodes: must be an integer in [1, 4]"),
+    (["simulate", "--actuator", "proof_mass", "--nodes", "2,x"], "nodes: expected comma-separated integers"),
+    (["simulate", "--actuator", "proof_mass", "--dt", "abc"], "dt:"),
+    (["simulate", "--actuator", "proof_mass", "--dt", "-1"], "dt: must be a finite number > 0"),
+    (["simulate", "--actuator", "proof_mass", "--vmax", "-5"], "vmax:"),
+    (["simulate", "--actuator", "proof_mass", "--t-end", "0"], "t-end:"),
+    (["simulate", "--actuator", "proof_mass", "--initial", "mode99"], "initial: mode 99 is outside"),
+    (["simulate", "--actuator", "proof_mass", "--integrator", "euler"], "integrator:"),
+    (["simulate", "--actuator", "planar_truss", "--nodes", "2"], "nodes:"),
+    (["simulate"], "actuator: missing"),
+    (["simulate", "--actuator", "proof_mass", "--bogus"], "bogus: no such option"),
+    (["modes", "--actuator", "magnet"], "actuator:"),
+    (["compare", "--actuator", "magnet"], "actuator:"),
+    (["nosuchcommand"], "command:"),
+])
+def test_bad_cli_input(capsys, args, field):
+    rc, out, err = run(capsys, *args)
+    assert_one_line_error(rc, err, field)
+
+
+def test_missing_and_malformed_scenario(capsys, tmp_path, write_toml):
+    rc, _, err = run(capsys, "compare", "--scenario", tmp_path / "nope.toml", "--out", tmp_path)
+    assert_one_line_error(rc, err, f"scenario {tmp_path / 'nope.toml'}: no such file")
+    bad = write_toml("[beam\nlength = 3\n", "bad.toml")
+    rc, _, err = run(capsys, "modes", "--scenario", bad, "--out", tmp_path)
+    assert_one_line_error(rc, err, f"scenario {bad}: invalid TOML at line 1:")
+    neg = write_toml("[beam]\nn_elements = 0\n", "neg.toml")
+    rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "--scenario", neg)
+    assert_one_line_error(rc, err, "beam.n_elements: must be an integer >= 1 (got 0)")
+
+
+def test_not_stabilizable(capsys, small_toml, monkeypatch):
+    def refuse(*a, **k):
+        raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
+
+    monkeypatch.setattr(cases_mod, "lqr", refuse)
+    rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "-s", small_toml)
+    assert_one_line_error(rc, err, "control: proof_mass plant: (A, B) is not stabilizable")
+
+
+def test_python_dash_m(small_toml):
+    p = subprocess.run([sys.executable, "-m", "flexdamp", "simulate", "--actuator", "magnet"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [p.stderr.strip()]
+    assert p.stderr.startswith("error: actuator:") and "Traceback" not in p.stderr
+
+
+def _hermite_K(EI, h):
+    # the textbook Bernoulli-Euler element (independent of flexdamp.structure)
+    return EI / h**3 * np.array([[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                                 [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
+
+
+def test_simulate_writes_csv_and_pngs(capsys, small_toml, tmp_path):
+    out = tmp_path / "run"
+    rc, stdout, err = run(capsys, "simulate", "--actuator", "proof_mass", "--nodes", "1,2", "--initial", "mode1",
+                          "--scenario", small_toml, "--out", out)
+    assert rc == 0, err
+    for word in ("J_P net", "J_P drawn", "J_P absolute", "J_D", "peak voltage", "saturation", "energy audit",
+                 "Riccati residual", "run ended by"):
+        assert word in stdout
+    for name in ("timeseries.csv", "summary.csv", "energy.png", "tip.png", "voltage.png", "actuator_coordinates.png"):
+        assert (out / name).stat().st_size > 0, name
+    df = pd.read_csv(out / "timeseries.csv")
+    assert df["t"].iloc[0] == 0.0
+    assert df["E"].iloc[0] == pytest.approx(100.0, rel=1e-9)  # the prescribed strain energy
+    # and independently: strain energy of the beam's nodal values at t = 0 (2 elements, clamped root)
+    L, EI, n = 20.16, 1.339e7, 2
+    h = L / n
+    K = np.zeros((2 * (n + 1), 2 * (n + 1)))
+    for e in range(n):
+        K[2 * e:2 * e + 4, 2 * e:2 * e + 4] += _hermite_K(EI, h)
+    q = np.zeros(2 * (n + 1))
+    q[2:] = [df[f"beam.{c}{k}"].iloc[0] for k in range(1, n + 1) for c in ("y", "beta")]
+    assert 0.5 * q @ K @ q == pytest.approx(100.0, rel=1e-9)
+    assert (df[[c for c in df.columns if c.endswith("].x")]].iloc[0] == 0).all()  # actuators start at rest
+    assert df["tip"].iloc[0] > 0  # mode signed for a positive tip deflection
+
+
+def test_simulate_truss_plots_truss_coordinates(capsys, small_toml, tmp_path):
+    rc, _, err = run(capsys, "simulate", "-a", "planar_truss", "-i", "mode2", "-s", small_toml, "--vmax", "none",
+                     "--t-end", "0.2", "-o", tmp_path)
+    assert rc == 0, err
+    cols = pd.read_csv(tmp_path / "timeseries.csv").columns
+    assert {"planar_truss[1].Z_x", "planar_truss[1].Z_y", "planar_truss[1].theta"} <= set(cols)
+    assert (tmp_path / "actuator_coordinates.png").stat().st_size > 0
+
+
+def test_compare_writes_every_row(capsys, small_toml, tmp_path):
+    rc, stdout, err = run(capsys, "compare", "--scenario", small_toml, "--out", tmp_path, "--quiet")
+    assert rc == 0, err
+    df = pd.read_csv(tmp_path / "compare.csv")
+    assert len(df) == 8
+    assert {"J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_table1", "J_P_table1", "J_D_table1",
+            "J_ratio", "energy_audit", "riccati_residual", "ended_by", "wall_time"} <= set(df.columns)
+    assert df["J_table1"].notna().all()
+    assert "Table 1" in stdout
+    assert err == ""  # --quiet: no progress bar
+
+
+def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch):
+    real = cases_mod.lqr
+    calls = []
+
+    def second_fails(*a, **k):
+        calls.append(1)
+        if len(calls) == 2:
+            raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
+        return real(*a, **k)
+
+    monkeypatch.setattr(cases_mod, "lqr", second_fails)
+    rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q")
+    assert_one_line_error(rc, err, "control: reaction_wheel plant")
+    df = pd.read_csv(tmp_path / "compare.csv")
+    assert list(df["actuator"]) == ["proof_mass", "proof_mass"]
+
+
+def test_modes_and_params(capsys, small_toml, tmp_path):
+    rc, stdout, err = run(capsys, "modes", "--scenario", small_toml, "--actuator", "proof_mass", "--nodes", "1,2",
+                          "--out", tmp_path)
+    assert rc == 0, err
+    assert "bare beam" in stdout and "locked" in stdout and "free" in stdout
+    assert (tmp_path / "modes_bare.png").stat().st_size > 0
+    assert (tmp_path / "modes_proof_mass.png").stat().st_size > 0
+    rc, stdout, _ = run(capsys, "params", "--out", tmp_path)
+    assert rc == 0 and "derived" in stdout
+    assert set(pd.read_csv(tmp_path / "provenance.csv")["source"]) <= {"study", "derived", "assumed"}
