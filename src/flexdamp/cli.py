@@ -196,7 +196,7 @@ def compare(
         results_frame(rows).to_csv(csv, index=False)
 
     if initial:
-        for i, spec in enumerate(initial):
+        for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
     df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=not quiet, on_row=save)
     df.to_csv(csv, index=False)
