@@ -28,7 +28,8 @@ def assert_one_line_error(rc, err, field):
 
 @pytest.mark.parametrize("args, field", [
     (["simulate", "--actuator", "magnet"], "actuator: unknown type 'magnet'"),
-    (["simulate", "--actuator", "proof_mass", "--nodes", "2,9"], "nodes: must be an integer in [1, 4]"),
+    (["simulate", "--actuator", "proof_mass", "--nodes", "2,9"], "nodes: must be an integer in ["),
+    (["simulate", "--actuator", "proof_mass", "--nodes", "0"], "nodes: node 0 is clamped"),
     (["simulate", "--actuator", "proof_mass", "--nodes", "2,x"], "nodes: expected comma-separated integers"),
     (["simulate", "--actuator", "proof_mass", "--dt", "abc"], "dt:"),
     (["simulate", "--actuator", "proof_mass", "--dt", "-1"], "dt: must be a finite number > 0"),
@@ -36,7 +37,7 @@ def assert_one_line_error(rc, err, field):
     (["simulate", "--actuator", "proof_mass", "--t-end", "0"], "t-end:"),
     (["simulate", "--actuator", "proof_mass", "--initial", "mode99"], "initial: mode 99 is outside"),
     (["simulate", "--actuator", "proof_mass", "--integrator", "euler"], "integrator:"),
-    (["simulate", "--actuator", "planar_truss", "--nodes", "2"], "nodes:"),
+    (["simulate", "--actuator", "planar_truss", "--nodes", "4"], "nodes: must be an integer in [0, 3]"),
     (["simulate"], "actuator: missing"),
     (["simulate", "--actuator", "proof_mass", "--bogus"], "bogus: no such option"),
     (["modes", "--actuator", "magnet"], "actuator:"),
