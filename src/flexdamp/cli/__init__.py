@@ -1,0 +1,77 @@
+"""The ``flexdamp`` command line.
+
+Each command group lives in its own module and registers on the shared app.
+Bad input of any kind ends with ONE line ``error: <field>: <message>`` on stderr
+and exit status 2, never a traceback; results computed before the error are
+still written.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+
+import typer
+
+from ._app import _FIELD, InputError, app, clickexc
+from . import core  # noqa: F401,E402  (importing registers the commands)
+
+__all__ = ["app", "main", "InputError"]
+
+
+def _one_line(field: str, message: str) -> str:
+    message = " ".join(str(message).split())
+    return f"error: {field}: {message}" if field else f"error: {message}"
+
+
+def _describe(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split()) or type(exc).__name__
+    if _FIELD.match(msg):
+        return _one_line("", msg)
+    return _one_line("input", msg)
+
+
+def _usage(exc: clickexc.UsageError) -> str:
+    param = getattr(exc, "param", None)
+    hint = None
+    if param is not None:
+        opts = getattr(param, "opts", None) or [param.name]
+        hint = opts[0].lstrip("-")
+    elif isinstance(exc, clickexc.NoSuchOption):
+        hint = exc.option_name.lstrip("-")
+        return _one_line(hint, "no such option" + (f"; did you mean {', '.join(exc.possibilities)}?"
+                                                   if exc.possibilities else ""))
+    if isinstance(exc, clickexc.MissingParameter):
+        return _one_line(hint or "usage", "missing (required)")
+    msg = exc.message if isinstance(exc, clickexc.BadParameter) else exc.format_message()
+    m = re.match(r"No such command '(.*)'", msg)
+    if m:
+        return _one_line("command", f"no such command {m.group(1)!r}; see flexdamp --help")
+    return _one_line(hint or "usage", msg)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0, 2 for bad input, 1 for an internal error)."""
+    command = typer.main.get_command(app)
+    try:
+        rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+        return rc if isinstance(rc, int) else 0
+    except clickexc.UsageError as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError" and exc.ctx is not None:
+            print(exc.ctx.get_help())  # bare `flexdamp` (or a bare group): the help, status 2 as click does
+            return 2
+        print(_usage(exc), file=sys.stderr)
+        return 2
+    except (typer.Abort, KeyboardInterrupt):
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, ArithmeticError, KeyError, OSError) as exc:
+        print(_describe(exc), file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug, not bad input: still one line unless asked for the traceback
+        if os.environ.get("FLEXDAMP_DEBUG"):
+            raise
+        print(_one_line("internal", f"{type(exc).__name__}: {exc} (set FLEXDAMP_DEBUG=1 for the traceback)"),
+              file=sys.stderr)
+        return 1

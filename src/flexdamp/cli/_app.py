@@ -1,0 +1,79 @@
+"""The shared Typer app, input parsing helpers and options of the ``flexdamp`` CLI.
+
+Bad input of any kind ends with ONE line ``error: <field>: <message>`` on stderr
+and exit status 2, never a traceback; results computed before the error are
+still written.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+
+try:  # newer typer vendors click and raises its own copies of click's exceptions
+    from typer._click import exceptions as clickexc
+except ImportError:  # pragma: no cover - older typer depends on click
+    from click import exceptions as clickexc
+__all__ = ["app", "InputError", "ScenarioOpt", "DEFAULT_OUT"]
+
+app = typer.Typer(
+    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    help="Compare actuators for vibration control of a flexible beam (Clark's planar comparison).",
+)
+
+DEFAULT_OUT = Path("flexdamp-out")
+_FIELD = re.compile(r"^[\w.\[\]\-]+( [\w.\-/]+)?: ")
+
+
+class InputError(ValueError):
+    """Bad command-line input: ``field: message``."""
+
+
+def _console() -> Console:
+    # rich defaults to 80 columns off a terminal, which folds the wide comparison table
+    return Console(width=None if sys.stdout.isatty() else 200)
+
+
+def _nodes(text: Optional[str]) -> Optional[list[int]]:
+    if text is None:
+        return None
+    try:
+        nodes = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise InputError(f"nodes: expected comma-separated integers such as 2,3,4 (got {text!r})") from None
+    return nodes or None
+
+
+def _vmax(text: Optional[str]) -> Optional[float]:
+    if text is None:
+        return None
+    if text.strip().lower() in ("none", "inf"):
+        return math.inf
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0:
+        raise InputError(f"vmax: must be a number > 0 V or 'none' (got {text!r})")
+    return v
+
+
+def _positive(name: str, value: Optional[float], unit: str) -> Optional[float]:
+    if value is not None and not (value > 0 and math.isfinite(value)):
+        raise InputError(f"{name}: must be a finite number > 0 {unit} (got {value})")
+    return value
+
+
+def _scenario(path: Optional[Path]):
+    from ..study import load_scenario
+
+    return load_scenario(path)
+
+
+ScenarioOpt = typer.Option(None, "--scenario", "-s", help="Scenario TOML overriding the default (any subset).")
