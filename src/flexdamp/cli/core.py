@@ -64,22 +64,35 @@ def simulate(
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
 ) -> None:
-    """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit."""
+    """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
+    from ..metrics import modal_damping
     from ..simulate import INTEGRATORS
     from ..study import run_case
-    from ..study.tables import run_table
+    from ..study.tables import damping_table, run_table
 
     sc = _scenario(scenario)
     if integrator is not None and integrator not in INTEGRATORS:
         raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
     node_list = _nodes(nodes)
+    _controller(controller)
     res = run_case(sc, actuator, node_list, initial, integrator=integrator, dt=_positive("dt", dt, "s"),
-                   V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"))
+                   V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
-    _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}"))
+    _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
+    damping = modal_damping(res.plant, res.design.K)
+    _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:
         _write_run(out, res)
+        damping.drop(columns="eigenvalue").to_csv(out / "damping.csv", index=False)
+
+
+def _controller(name: Optional[str]) -> None:
+    from ..study.scenario import CONTROLLERS
+
+    if name is not None and name not in CONTROLLERS:
+        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {name!r})")
 
 
 def _write_run(out: Path, res) -> None:
@@ -108,6 +121,8 @@ def compare(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     actuator: Optional[list[str]] = typer.Option(None, "--actuator", "-a", help="Only this type (repeatable)."),
     initial: Optional[list[str]] = typer.Option(None, "--initial", "-i", help="Only this initial condition (repeatable)."),
+    controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
+                                                   help="lqr and/or energy_lqr (repeatable; default the scenario's)."),
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare
@@ -127,7 +142,10 @@ def compare(
     if initial:
         for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
-    df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=not quiet, on_row=save)
+    for c in controller or []:
+        _controller(c)
+    df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=not quiet, on_row=save,
+                     controllers=controller or None)
     df.to_csv(csv, index=False)
     _console().print(compare_table(df))
     _console().print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")

@@ -5,7 +5,7 @@ logarithmic decrement. For the unsaturated loop it is exact: the eigenvalues of
 ``A - B K``. Each closed-loop eigenvalue (one per conjugate pair) is labelled by
 the beam mode (actuators locked) its eigenvector resembles most: the mass-weighted
 participation ``|phi_j' M v|^2 / (phi_j' M phi_j  v^H M v)`` of the eigenvector's
-beam displacements ``v`` in locked mode ``phi_j``, matched one-to-one so the total
+absolute beam deflection ``v`` in locked mode ``phi_j`` (``M`` the bare beam's mass), matched one-to-one so the total
 participation is largest (Hungarian assignment). Rows also give the open-loop
 (motors at ``V = 0``) eigenvalue matched the same way, and the participation, so a
 reader can see how clean each label is.
@@ -24,17 +24,21 @@ __all__ = ["modal_damping"]
 
 
 def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """Eigenvalue (upper half-plane or real) and participation assigned to each locked mode."""
-    b = plant.beam_coordinates
-    Mbb = plant.M[np.ix_(b, b)]
-    phi = plant.locked_modes().shapes[b]
+    """Eigenvalue (upper half-plane or real) and participation assigned to each locked mode.
+
+    Shapes are compared as absolute beam deflections (``nodal_map``), weighted by the
+    bare beam's mass, so a mode riding on a moving truss plate is still recognised.
+    """
+    G = plant.nodal_map
+    Mb, _ = plant.beam.free_free_matrices()
+    phi = G @ plant.locked_modes().shapes
     lam, vec = np.linalg.eig(A)
     keep = np.nonzero(lam.imag >= -1e-12 * np.abs(lam).max())[0]
     keep = keep[np.abs(lam[keep]) > 1e-9 * np.abs(lam).max()]  # drop rigid-body zeros
-    V = vec[: plant.n_q][b][:, keep]
-    num = np.abs(phi.T @ Mbb @ V) ** 2
-    den = np.einsum("ij,ik,kj->j", V.conj(), Mbb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mbb, phi)[:, None]
-    part = num / den
+    V = G @ vec[: plant.n_q][:, keep]
+    num = np.abs(phi.T @ Mb @ V) ** 2
+    den = np.einsum("ij,ik,kj->j", V.conj(), Mb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mb, phi)[:, None]
+    part = num / np.where(den > 0, den, np.inf)
     rows, cols = linear_sum_assignment(-part)
     order = np.argsort(rows)
     return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]

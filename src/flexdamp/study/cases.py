@@ -9,8 +9,8 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, lqr
-from ..plant import Plant, assemble
+from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, energy_lqr, lqr
+from ..plant import Plant, assemble, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from .params import ScenarioError
 from .reference import with_table1
@@ -19,7 +19,7 @@ from .scenario import CaseSpec, Scenario
 __all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
 
 ROW_COLUMNS = (
-    "actuator", "nodes", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
+    "actuator", "nodes", "initial", "controller", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
     "peak_voltage", "saturated_fraction", "saturated_time", "time_to_1pct", "energy_audit",
     "riccati_residual", "ended_by", "t_end", "integrator", "wall_time",
 )
@@ -39,13 +39,30 @@ class CaseResult:
     row: dict[str, Any]
 
 
+def design_controller(scenario: Scenario, plant: Plant, controller: str | None = None) -> LQRDesign:
+    """The scenario's controller (or ``controller``) for ``plant``."""
+    c = scenario.control
+    name = controller or c.controller.value
+    if name == "energy_lqr":
+        return energy_lqr(plant, weight=c.energy_weight.value, stroke_weight=c.stroke_weight.value)
+    if name != "lqr":
+        raise ScenarioError(f"control.controller: must be one of lqr, energy_lqr (got {name!r})")
+    return lqr(plant.A, plant.B, Q=c.Q.value, R=c.R.value)
+
+
 def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
-            where: str = "nodes") -> tuple[Plant, LQRDesign]:
-    """Plant and LQR design of ``kind`` on ``nodes``; ``ValueError`` naming the field on bad input."""
+            where: str = "nodes", controller: str | None = None) -> tuple[Plant, LQRDesign]:
+    """Plant and controller design of ``kind`` on ``nodes``; ``ValueError`` naming the field on bad input.
+
+    A free-floating beam (``beam.boundary = "free"``) is deflated to its zero-momentum
+    subspace first (see :func:`flexdamp.plant.deflate_rigid_body`).
+    """
     actuators = scenario.actuators(kind, nodes, where=where)
-    plant = assemble(scenario.beam(), actuators)
+    plant = assemble(scenario.beam(), actuators, boundary=scenario.beam_params.boundary.value)
+    if plant.boundary == "free":
+        plant, _ = deflate_rigid_body(plant)
     try:
-        design = lqr(plant.A, plant.B, Q=scenario.control.Q.value, R=scenario.control.R.value)
+        design = design_controller(scenario, plant, controller)
     except NotStabilizableError as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
     except RiccatiAccuracyError as exc:
@@ -67,7 +84,8 @@ def _sim_kwargs(scenario: Scenario, overrides: dict[str, Any]) -> dict[str, Any]
 
 
 def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, initial: str = "mode1", *,
-             prepared: tuple[Plant, LQRDesign] | None = None, **sim_overrides: Any) -> CaseResult:
+             prepared: tuple[Plant, LQRDesign] | None = None, controller: str | None = None,
+             **sim_overrides: Any) -> CaseResult:
     """Simulate actuator system ``kind`` on ``nodes`` from initial condition ``initial``.
 
     Parameters
@@ -81,18 +99,25 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
         ``"mode1"``, ``"all"``, ``"1,3"``...; strain energy from ``[initial]`` (J).
     prepared : (Plant, LQRDesign), optional
         Reuse a plant and design (from :func:`prepare`) across initial conditions.
+    controller : {"lqr", "energy_lqr"}, optional
+        Override the scenario's ``control.controller``.
     **sim_overrides
         Keyword arguments of :func:`flexdamp.simulate.simulate` replacing the
         scenario's ``[simulation]`` (``integrator, dt, t_max, V_max, ...``); ``None`` is ignored.
     """
     kw = _sim_kwargs(scenario, sim_overrides)
-    plant, design = prepared if prepared is not None else prepare(scenario, kind, nodes)
+    plant, design = prepared if prepared is not None else prepare(scenario, kind, nodes, controller=controller)
     x0 = modal_initial_state(plant, initial, energy=scenario.initial_energy(initial))
     start = time.perf_counter()
+    c = scenario.control
+    n, m = plant.n_states, plant.n_motors
+    # J is always the study's index, whatever the controller minimised
+    kw.setdefault("J_weights", (c.Q.value * np.eye(n), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
     s = result.summary()
-    row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial}
+    row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial,
+                           "controller": controller or scenario.control.controller.value}
     for key in ROW_COLUMNS[3:]:
         if key in s:
             v = s[key]
@@ -116,18 +141,22 @@ def _selected(scenario: Scenario, kinds: Iterable[str] | None) -> list[CaseSpec]
 
 
 def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
-                 **sim_overrides: Any) -> Iterator[dict[str, Any]]:
-    """Yield one result row per (case, initial condition), case by case (plant and design built once per case)."""
+                 controllers: Iterable[str] | None = None, **sim_overrides: Any) -> Iterator[dict[str, Any]]:
+    """Yield one result row per (case, controller, initial condition); plant and design built once per pair."""
     initials = list(initials) if initials is not None else list(scenario.study.initials)
+    controllers = list(controllers) if controllers is not None else [scenario.control.controller.value]
     for i, case in enumerate(_selected(scenario, kinds)):
-        prepared = prepare(scenario, case.actuator, case.nodes, where=f"study.cases[{i}].nodes")
-        for initial in initials:
-            yield run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, **sim_overrides).row
+        for controller in controllers:
+            prepared = prepare(scenario, case.actuator, case.nodes, where=f"study.cases[{i}].nodes",
+                               controller=controller)
+            for initial in initials:
+                yield run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared,
+                               controller=controller, **sim_overrides).row
 
 
 def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
             progress: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None,
-            **sim_overrides: Any) -> pd.DataFrame:
+            controllers: Iterable[str] | None = None, **sim_overrides: Any) -> pd.DataFrame:
     """Every actuator system of the scenario against every initial condition, with Table 1 beside.
 
     Parameters
@@ -141,6 +170,8 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
         Show a rich progress bar (on stderr).
     on_row : callable, optional
         Called with each row as soon as it is computed (e.g. to save partial results).
+    controllers : iterable of str, optional
+        Controllers to run (``"lqr"``, ``"energy_lqr"``); default the scenario's.
 
     Returns
     -------
@@ -150,16 +181,17 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     initials = list(initials) if initials is not None else list(scenario.study.initials)
     cases = _selected(scenario, kinds)
     rows: list[dict[str, Any]] = []
-    total = len(cases) * len(initials)
+    n_ctrl = len(list(controllers)) if controllers is not None else 1
+    total = len(cases) * len(initials) * n_ctrl
 
     def collect(advance: Callable[[str], None]) -> None:
         it = iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
-                          **sim_overrides)
+                          controllers, **sim_overrides)
         for row in it:
             rows.append(row)
             if on_row is not None:
                 on_row(row)
-            advance(f"{row['actuator']} {row['initial']}")
+            advance(f"{row['actuator']} {row['controller']} {row['initial']}")
 
     if progress:
         from rich.console import Console

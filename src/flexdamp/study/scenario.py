@@ -52,6 +52,14 @@ class BeamSection(_Section):
     EI: PositiveOrList
     mass_per_length: PositiveOrList
     n_elements: IntAtLeast1
+    boundary: Text = Param(value="clamped", source="study", note="clamped-free; 'free' = free-floating (Sec. 7.4)")
+
+    @field_validator("boundary")
+    @classmethod
+    def _known_boundary(cls, p: Param) -> Param:
+        if p.value not in BOUNDARIES:
+            raise ValueError(f"must be one of {', '.join(BOUNDARIES)} (got {p.value!r})")
+        return p
 
     @model_validator(mode="after")
     def _per_element_lengths(self) -> "BeamSection":
@@ -73,11 +81,32 @@ class MotorSection(_Section):
     V_max: PositiveOrInf
 
 
+CONTROLLERS = ("lqr", "energy_lqr")
+BOUNDARIES = ("clamped", "free")
+
+
 class ControlSection(_Section):
-    """LQR weights: scalars times identity."""
+    """LQR weights (scalars times identity) and the controller.
+
+    ``controller = "lqr"`` is the study's diagonal LQR; ``"energy_lqr"`` minimises
+    mechanical energy plus copper loss (Sec. 7.2) with ``energy_weight`` on the
+    copper loss and ``stroke_weight`` on the actuator coordinates. ``J`` is always
+    reported with ``Q`` and ``R``, so the two controllers compare on one index.
+    """
 
     Q: Positive
     R: Positive
+    controller: Text = Param(value="lqr", source="assumed", note="the study's diagonal LQR")
+    energy_weight: Fraction = Param(value=0.5, source="assumed", note="energy_lqr: 0.5 = Eq. 7.2's T + V + P")
+    stroke_weight: NonNegative = Param(value=1.0, unit="J/m^2", source="assumed",
+                                       note="energy_lqr: keeps actuator coordinates detectable")
+
+    @field_validator("controller")
+    @classmethod
+    def _known_controller(cls, p: Param) -> Param:
+        if p.value not in CONTROLLERS:
+            raise ValueError(f"must be one of {', '.join(CONTROLLERS)} (got {p.value!r})")
+        return p
 
 
 class InitialSection(_Section):

@@ -92,3 +92,14 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
     freqs = np.asarray(freqs)
     keep = freqs[freqs >= rigid_hz]
     return [float(f) for f in keep], int(len(freqs) - len(keep))
+
+
+def damping_table(df, title: str) -> Table:
+    """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`)."""
+    t = Table(title=title)
+    for col in ("mode", "locked (Hz)", "open loop (Hz)", "zeta open", "closed loop (Hz)", "zeta closed", "label fit"):
+        t.add_column(col, justify="right")
+    for r in df.itertuples():
+        t.add_row(str(r.mode), f"{r.f_locked_hz:.4g}", f"{r.f_open_hz:.4g}", f"{r.zeta_open:.4f}",
+                  f"{r.f_closed_hz:.4g}", f"{r.zeta_closed:.4f}", f"{r.participation:.2f}")
+    return t
