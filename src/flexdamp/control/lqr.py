@@ -72,18 +72,79 @@ def weight_matrix(value: float | ArrayLike, n: int, name: str) -> NDArray[np.flo
 
 
 def uncontrollable_modes(A: NDArray, B: NDArray, tol: float = 1e-9) -> list[complex]:
-    """Eigenvalues with ``Re >= -tol |lambda|`` that fail the PBH rank test."""
-    n = A.shape[0]
+    """Eigenvalues with ``Re >= -tol |lambda|`` that fail the PBH test.
+
+    For each such eigenvalue ``lambda`` (counted once) of algebraic multiplicity
+    ``k``, ``W`` holds the left singular vectors of ``A - lambda I`` for those of
+    its ``k`` smallest singular values below ``1e-8`` of the largest (the left
+    eigenspace, of dimension ``g``). The mode is uncontrollable when
+    ``sigma_min(W^H B) < 1e-8 ||B||`` (or ``g`` exceeds the number of inputs). Measuring ``B`` against ``||B||``, rather than
+    ``[A - lambda I, B]`` against ``||A||``, keeps the test meaningful for fine
+    beam meshes, whose ``||A||`` grows like the square of the highest frequency.
+    """
+    n, m = B.shape
     lam = np.linalg.eigvals(A)
-    scale = max(1.0, np.linalg.norm(A, 2))
-    bad = []
-    for value in lam:
-        if value.real < -tol * max(1.0, abs(value)):
-            continue
-        s = np.linalg.svd(np.hstack([A - value * np.eye(n), B]), compute_uv=False)
-        if s[-1] < 1e-10 * scale:
+    marginal = [v for v in lam if not v.real < -tol * max(1.0, abs(v))]
+    scale_B = max(np.linalg.norm(B, 2), np.finfo(float).tiny)
+    bad: list[complex] = []
+    verdict: list[tuple[complex, bool]] = []
+    for value in marginal:
+        known = [b for c, b in verdict if abs(value - c) <= 1e-6 * max(1.0, abs(c))]
+        if known:
+            failed = known[0]
+        else:
+            k = int(np.sum(np.abs(lam - value) <= 1e-6 * max(1.0, abs(value))))
+            U, s, _ = np.linalg.svd(A - value * np.eye(n))
+            g = max(1, int(np.sum(s[n - max(k, 1) :] <= 1e-8 * s[0])))  # geometric multiplicity
+            seen = np.linalg.svd(U[:, n - g :].conj().T @ B, compute_uv=False)
+            failed = g > m or seen[-1] < 1e-8 * scale_B
+            verdict.append((value, failed))
+        if failed:
             bad.append(complex(value))
     return bad
+
+
+def _care_hamiltonian(A, B, Q, R, N) -> NDArray[np.float64]:
+    """Stabilising CARE solution from the ordered real Schur form of the Hamiltonian.
+
+    The state is first scaled by the diagonal similarity that balances ``A``
+    (``x = D x_b``), the Hamiltonian ``[[F, -G], [-H, -F']]`` (``F = A - B R^-1 N'``,
+    ``G = B R^-1 B'``, ``H = Q - N R^-1 N'``) is reduced with its stable
+    eigenvalues first and ``S = D^-1 U21 U11^-1 D^-1``. About ``25 (2n)^3`` flops,
+    several times less than the QZ of SciPy's ``2n+m`` extended pencil.
+    """
+    n = A.shape[0]
+    _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+    Ab = A / d[:, None] * d[None, :]
+    Bb = B / d[:, None]
+    Qb = Q * d[:, None] * d[None, :]
+    Nb = N * d[:, None]
+    RinvB = np.linalg.solve(R, Bb.T)
+    RinvN = np.linalg.solve(R, Nb.T)
+    F = Ab - Bb @ RinvN
+    G = Bb @ RinvB
+    H = Qb - Nb @ RinvN
+    Ham = np.block([[F, -0.5 * (G + G.T)], [-0.5 * (H + H.T), -F.T]])
+    _, U, sdim = sla.schur(Ham, output="real", sort="lhp")
+    if sdim != n:
+        raise np.linalg.LinAlgError(f"the Hamiltonian has {sdim} stable eigenvalues, expected {n}")
+    Sb = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
+    return Sb / d[:, None] / d[None, :]
+
+
+HAMILTONIAN_ABOVE = 100  # states; below, SciPy's solver costs milliseconds
+
+
+def _checked(A, B, Q, R, N, S):
+    """Symmetrised ``S``, gain, relative residual and closed-loop eigenvalues."""
+    S = 0.5 * (S + S.T)
+    SBN = S @ B + N
+    K = np.linalg.solve(R, SBN.T)
+    terms = [A.T @ S, S @ A, SBN @ K, Q]
+    res = terms[0] + terms[1] - terms[2] + terms[3]
+    rel = float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
+    eig = np.linalg.eigvals(A - B @ K)
+    return S, K, rel, eig
 
 
 def lqr(
@@ -94,8 +155,9 @@ def lqr(
     N: ArrayLike | None = None,
     *,
     residual_tol: float = 1e-8,
+    method: str = "auto",
 ) -> LQRDesign:
-    """Solve the continuous-time LQR problem with SciPy's balanced CARE solver.
+    """Solve the continuous-time LQR problem with checked numerics.
 
     Parameters
     ----------
@@ -107,6 +169,12 @@ def lqr(
         State-input cross weight ``(n, m)``.
     residual_tol : float
         Largest accepted relative Riccati residual.
+    method : {"auto", "scipy", "hamiltonian"}
+        ``"scipy"``: SciPy's balanced ``solve_continuous_are`` (QZ of the extended
+        pencil). ``"hamiltonian"``: ordered real Schur form of the balanced
+        Hamiltonian (several times faster for large ``n``), falling back to SciPy
+        if it fails its checks. ``"auto"``: SciPy up to ``HAMILTONIAN_ABOVE``
+        states, the Hamiltonian above.
 
     Raises
     ------
@@ -128,17 +196,20 @@ def lqr(
         raise NotStabilizableError(
             f"(A, B) is not stabilizable: uncontrollable mode(s) at {', '.join(f'{v:.4g}' for v in bad[:4])}"
         )
+    if method not in ("auto", "scipy", "hamiltonian"):
+        raise ValueError(f"method: must be 'auto', 'scipy' or 'hamiltonian', got {method!r}")
+    if method == "hamiltonian" or (method == "auto" and n > HAMILTONIAN_ABOVE):
+        try:
+            S, K, rel, eig = _checked(A, B, Qm, Rm, Nm, _care_hamiltonian(A, B, Qm, Rm, Nm))
+            if np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < 0:
+                return LQRDesign(K=K, S=S, Q=Qm, R=Rm, N=Nm, residual=rel, closed_loop_eigenvalues=eig)
+        except (np.linalg.LinAlgError, ValueError):
+            pass
     try:
         S = sla.solve_continuous_are(A, B, Qm, Rm, s=Nm, balanced=True)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise RiccatiAccuracyError(f"Riccati solve failed: {exc}") from None
-    S = 0.5 * (S + S.T)
-    SBN = S @ B + Nm
-    K = np.linalg.solve(Rm, SBN.T)
-    terms = [A.T @ S, S @ A, SBN @ K, Qm]
-    res = terms[0] + terms[1] - terms[2] + terms[3]
-    rel = float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
-    eig = np.linalg.eigvals(A - B @ K)
+    S, K, rel, eig = _checked(A, B, Qm, Rm, Nm, S)
     if not np.all(np.isfinite(K)) or not np.isfinite(rel):
         raise RiccatiAccuracyError("Riccati solution is not finite")
     if rel > residual_tol:

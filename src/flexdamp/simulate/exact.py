@@ -42,35 +42,66 @@ def default_step(loop: ClosedLoop, out_dt: float) -> float:
     return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
 
 
-def _stays(pattern: NDArray, vmax: NDArray, finite: NDArray, pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
-    """Does the commanded voltage stay within the region over the step?"""
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HB @ g  # three interior estimates
-    lo = np.minimum(vals.min(axis=0), pr1[:m])
-    hi = np.maximum(vals.max(axis=0), pr1[:m])
+def _bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
+    """Per motor, the range ``[lo, hi]`` the command must stay in for the region not to change."""
     tol = 1e-12 * vmax
-    lin = pattern == 0
-    up = pattern > 0
-    down = pattern < 0
-    if (lin & finite & ((hi > vmax + tol) | (lo < -vmax - tol))).any():
-        return False
-    return not ((up & (lo < vmax - tol)) | (down & (hi > -vmax + tol))).any()
+    with np.errstate(invalid="ignore"):
+        lo = np.where(pattern == 0, np.where(finite, -vmax - tol, -np.inf), np.where(pattern > 0, vmax - tol, -np.inf))
+        hi = np.where(pattern == 0, np.where(finite, vmax + tol, np.inf), np.where(pattern < 0, -vmax + tol, np.inf))
+    return lo, hi
+
+
+def _stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
+    """Does the commanded voltage stay within the region over the step?
+
+    The command is checked at the step's end and at three interior points of its
+    cubic Hermite interpolant (exact end values and slopes) against ``bounds``
+    (see :func:`_bounds`).
+    """
+    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    vals = np.vstack([_HB @ g, pr1[:m]])
+    return bool((vals.min(axis=0) >= bounds[0]).all() and (vals.max(axis=0) <= bounds[1]).all())
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
-    """``steps + 1`` states from ``z`` by repeated level-``level`` steps, shape ``(steps+1, n+1)``."""
-    phi = region.phi(level)
+    """``steps + 1`` states from ``z`` by repeated level-``level`` steps, shape ``(steps+1, n+1)``.
+
+    Built by doubling: the states ``2^k .. 2^(k+1)-1`` are the first ``2^k``
+    advanced by one step of ``2^k`` times the length (level ``level - k``), so a
+    block costs ``log2(steps)`` matrix products instead of ``steps`` matrix-vector ones.
+    """
     Z = np.empty((steps + 1, z.size))
     Z[0] = z
-    for j in range(steps):
-        Z[j + 1] = phi @ Z[j]
+    done, k = 1, 0
+    while done <= steps:
+        take = min(done, steps + 1 - done)
+        np.matmul(Z[:take], region.phi(level - k).T, out=Z[done : done + take])
+        done += take
+        k += 1
     return Z
 
 
-def _block_integrals(region: Region, level: int, start: NDArray) -> NDArray:
+def _block_integrals(region: Region, level: int, start: NDArray, per_step: tuple[int, ...] | None):
+    """Integrals of every form over level-``level`` steps from each row of ``start``.
+
+    Returns the totals over the block ``(k,)`` (from the Gram matrix of the
+    starting states: ``sum_j z_j' X z_j = <X, sum_j z_j z_j'>``) and, if
+    ``per_step`` names forms, their value on each step ``(s, len(per_step))``.
+    """
     X = region.X(level)  # (k*(n+1), n+1)
-    k = X.shape[0] // X.shape[1]
-    return np.einsum("skj,sj->sk", (start @ X.T).reshape(start.shape[0], k, -1), start)
+    n1 = X.shape[1]
+    totals = X.reshape(-1, n1 * n1) @ (start.T @ start).ravel()
+    if per_step is None:
+        return totals, None
+    Xp = region.X_forms(level, per_step)  # (p, n+1, n+1)
+    steps = np.sum(np.matmul(start, Xp) * start, axis=2).T  # (s, p)
+    return totals, steps
+
+
+def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
+    """Mechanical energy ``x' W_E x`` of each row of ``Z``."""
+    X = Z[:, :n]
+    return np.sum((X @ WE) * X, axis=1)
 
 
 def _first_exit(pattern, vmax, finite, PR, m, tau) -> int:
@@ -123,12 +154,14 @@ def run_exact(
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
     pattern = np.array(region.pattern)
+    bounds = _bounds(pattern, vmax, finite)
+    per_step = tuple(int(k) for k in p_idx) if power_split else None
 
     def record_block(Z, PR, t0_units, count):
-        for j in range(1, count + 1):
-            tu = t0_units + j * unit
-            if tu % out_units == 0:
-                tally.record(tu / unit * h, Z[j, :n], PR[j, 2 * m : 3 * m], PR[j, 3 * m : 4 * m])
+        tu = t0_units + unit * np.arange(1, count + 1)
+        js = 1 + np.nonzero(tu % out_units == 0)[0]
+        if js.size:
+            tally.record_many(tu[js - 1] / unit * h, Z[js, :n], PR[js, 2 * m : 3 * m], PR[js, 3 * m : 4 * m])
 
     while t_units < max_units:
         if level == 0 and not pattern.any():
@@ -137,14 +170,15 @@ def run_exact(
             Z = _block_states(region, z, steps, 0)
             PR = Z @ region.probe.T
             exit_at = _first_exit(pattern, vmax, finite, PR, m, h)
-            E = np.einsum("si,ij,sj->s", Z[1:, :n], WE, Z[1:, :n])
+            E = _energies(Z[1:], WE, n)
             t = (t_units + unit * np.arange(1, steps + 1)) / unit * h
             stop = np.nonzero((t * unit / h >= rec_units - 0.5) & (E <= energy_tol * E0))[0]
             count = steps if exit_at < 0 else exit_at
             if stop.size and stop[0] < count:
                 count = int(stop[0]) + 1
             if count:
-                tally.add_block(h, region.pattern, _block_integrals(region, 0, Z[:count]), p_idx, PR[: count + 1], m)
+                totals, steps_p = _block_integrals(region, 0, Z[:count], per_step)
+                tally.add_block(h, region, totals, steps_p, PR[: count + 1], m)
                 tally.watch_block(t[:count], E[:count])
                 record_block(Z, PR, t_units, count)
                 t_units += count * unit
@@ -161,17 +195,18 @@ def run_exact(
         tau = h * 2.0**-level
         z1 = region.phi(level) @ z
         pr1 = region.probe @ z1
-        if not _stays(pattern, vmax, finite, pr, pr1, m, tau) and level < levels:
+        if level < levels and not _stays(bounds, pr, pr1, m, tau):
             level += 1
             continue
         integrals = (region.X(level) @ z).reshape(len(names), -1) @ z
-        tally.add_step(tau, region.pattern, integrals, p_idx, pr, pr1, m)
+        tally.add_step(tau, region, integrals, p_idx, pr, pr1, m)
         t_units += unit >> level
         z = z1
         new = cache.classify(pr1[:m])
         if new != region.pattern:
             region = cache[new]
             pattern = np.array(new)
+            bounds = _bounds(pattern, vmax, finite)
             tally.n_switches += 1
             pr1 = region.probe @ z
             level = levels
@@ -190,16 +225,16 @@ def run_exact(
             break
     if ended_by == "invariant_set" and (power_split or t_units < rec_units):
         t_units, z, ended_by = _linear_phase(
-            loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, p_idx
+            loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step
         )
     t = t_units / unit * h
-    if tally.times[-1] != t:
+    if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
     return tally.finish(t, z[:n], ended_by, integrator="exact", regions=len(cache.visited), step=h)
 
 
-def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, p_idx):
+def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step):
     """The loop can no longer saturate: step it in blocks, coarsening the step (by powers of two,
     never past the output interval) as the fast modes die out."""
     plant = loop.plant
@@ -220,16 +255,17 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
             break
         Z = _block_states(region, z, steps, -k)
         PR = Z @ region.probe.T
-        E = np.einsum("si,ij,sj->s", Z[1:, :n], WE, Z[1:, :n])
+        E = _energies(Z[1:], WE, n)
         tu = t_units + size * np.arange(1, steps + 1)
         t = tu / unit * h
         stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
         count = int(stop[0]) + 1 if stop.size else steps
-        tally.add_block(h * 2**k, region.pattern, _block_integrals(region, -k, Z[:count]), p_idx, PR[: count + 1], m)
+        totals, steps_p = _block_integrals(region, -k, Z[:count], per_step)
+        tally.add_block(h * 2**k, region, totals, steps_p, PR[: count + 1], m)
         tally.watch_block(t[:count], E[:count])
-        for j in range(count):
-            if tu[j] % out_units == 0 or size > out_units:
-                tally.record(t[j], Z[j + 1, :n], PR[j + 1, 2 * m : 3 * m], PR[j + 1, 3 * m : 4 * m])
+        js = np.arange(count) if size > out_units else np.nonzero(tu[:count] % out_units == 0)[0]
+        if js.size:
+            tally.record_many(t[js], Z[js + 1, :n], PR[js + 1, 2 * m : 3 * m], PR[js + 1, 3 * m : 4 * m])
         t_units += count * size
         z = Z[count]
         if stop.size:

@@ -34,6 +34,12 @@ class Region:
     levels: int
     _phi: dict[int, NDArray[np.float64]] = field(default_factory=dict)
     _X: dict[int, NDArray[np.float64]] = field(default_factory=dict)
+    _Xsub: dict[tuple, NDArray[np.float64]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        p = np.array(self.pattern, dtype=int)
+        self.saturated = p != 0
+        self.any_saturated = bool(self.saturated.any())
 
     def phi(self, j: int) -> NDArray[np.float64]:
         if j not in self._phi:
@@ -53,6 +59,14 @@ class Region:
                 X = Xf + np.matmul(P.T, np.matmul(Xf, P))
             self._X[j] = X.reshape(-1, self.Wz.shape[2])
         return self._X[j]
+
+    def X_forms(self, j: int, forms: tuple[int, ...]) -> NDArray[np.float64]:
+        """``(len(forms), n+1, n+1)``: the integral matrices of the selected forms, level ``j``."""
+        key = (j, forms)
+        if key not in self._Xsub:
+            n1 = self.Wz.shape[2]
+            self._Xsub[key] = np.ascontiguousarray(self.X(j).reshape(-1, n1, n1)[list(forms)])
+        return self._Xsub[key]
 
 
 class RegionCache:
@@ -105,7 +119,7 @@ class RegionCache:
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
-        Wz = np.einsum("ai,kab,bj->kij", L, self.W, L)
+        Wz = np.matmul(L.T, np.matmul(self.W, L))  # L' W_k L for every form k
         return Region(pattern, Ahat, L, np.vstack(rows), Wz, self.h, self.levels)
 
     @property

@@ -12,6 +12,9 @@ __all__ = ["Tally", "positive_part"]
 
 _GRID = np.linspace(0.0, 1.0, 33)
 _B = np.stack([2 * _GRID**3 - 3 * _GRID**2 + 1, _GRID**3 - 2 * _GRID**2 + _GRID, -2 * _GRID**3 + 3 * _GRID**2, _GRID**3 - _GRID**2])
+# trapezoid weights on the grid, per unit step length
+_TRAP = np.full(len(_GRID), 1.0 / (len(_GRID) - 1))
+_TRAP[[0, -1]] *= 0.5
 
 
 def positive_part(total, p0, d0, p1, d1, tau):
@@ -22,12 +25,14 @@ def positive_part(total, p0, d0, p1, d1, tau):
     end values and slopes); the parts are corrected so they add up to ``total``.
     """
     c = np.tensordot(_B.T, np.array([p0, tau * d0, p1, tau * d1]), axes=(1, 0))  # (33, ...)
-    pos = np.trapezoid(np.clip(c, 0, None), axis=0) * tau / (len(_GRID) - 1)
-    neg = np.trapezoid(np.clip(c, None, 0), axis=0) * tau / (len(_GRID) - 1)
+    cpos = np.maximum(c, 0.0)
+    pos = np.tensordot(_TRAP, cpos, axes=(0, 0)) * tau
+    neg = np.tensordot(_TRAP, c - cpos, axes=(0, 0)) * tau
     span = pos - neg
     wpos = np.divide(pos, span, out=(total >= 0).astype(float), where=span > 0)
     delta = total - (pos + neg)
-    drawn = np.where(c.min(axis=0) >= 0, total, np.where(c.max(axis=0) <= 0, 0.0, pos + delta * wpos))
+    # all weights are positive: neg == 0 exactly when c >= 0 on the whole grid, pos == 0 when c <= 0
+    drawn = np.where(neg == 0, total, np.where(pos == 0, 0.0, pos + delta * wpos))
     return drawn, total - drawn
 
 
@@ -53,24 +58,34 @@ class Tally:
             raise ValueError("initial: the initial state holds no energy")
         self.t_1pct: float | None = None
         self._last = (0.0, self.E0)
-        self.times: list[float] = []
-        self.states: list[NDArray] = []
-        self.volts: list[NDArray] = []
-        self.amps: list[NDArray] = []
+        # time series, in chunks of rows (one per record call or block)
+        self._series: list[tuple[NDArray, NDArray, NDArray, NDArray]] = []
+        self.last_time: float | None = None
         self.notes: list[str] = []
         self.result: SimulationResult | None = None
 
     def record(self, t: float, x: NDArray, V: NDArray, i: NDArray) -> None:
-        self.times.append(t)
-        self.states.append(np.array(x))
-        self.volts.append(np.array(V))
-        self.amps.append(np.array(i))
+        """Store one output sample."""
+        self._series.append((np.array([t], float), np.array(x)[None], np.array(V)[None], np.array(i)[None]))
+        self.last_time = t
 
-    def add_step(self, tau, pattern, integrals, p_idx, probe0, probe1, m) -> None:
+    def record_many(self, t: NDArray, x: NDArray, V: NDArray, i: NDArray) -> None:
+        """Store output samples ``t`` ``(s,)`` with rows ``x``, ``V``, ``i``."""
+        self._series.append((np.array(t, float), np.array(x), np.array(V), np.array(i)))
+        self.last_time = float(t[-1])
+
+    def _stack(self, k: int) -> NDArray:
+        return np.concatenate([part[k] for part in self._series])
+
+    @property
+    def times(self) -> NDArray:
+        return self._stack(0)
+
+    def add_step(self, tau, region, integrals, p_idx, probe0, probe1, m) -> None:
+        """One exact step of ``region``: ``integrals`` of every form, probes at both ends."""
         self.acc += integrals
-        sat = np.array(pattern) != 0
-        self.sat_time += tau * sat
-        if sat.any():
+        if region.any_saturated:
+            self.sat_time += tau * region.saturated
             self.sat_any += tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[:m]))
         self.peak_V = np.maximum(self.peak_V, np.abs(probe1[2 * m : 3 * m]))
@@ -83,20 +98,21 @@ class Tally:
             self.drawn += drawn
             self.returned += returned
 
-    def add_block(self, tau, pattern, integrals, p_idx, PR, m) -> None:
-        """Many equal steps of one region at once: ``integrals`` ``(s, k)``, probes ``PR`` ``(s+1, 6m)``."""
-        s = integrals.shape[0]
-        self.acc += integrals.sum(axis=0)
-        sat = np.array(pattern) != 0
-        self.sat_time += s * tau * sat
-        if sat.any():
+    def add_block(self, tau, region, totals, steps_p, PR, m) -> None:
+        """Many equal steps of one region at once: ``totals`` of every form ``(k,)``, the
+        motor powers' integrals per step ``steps_p`` ``(s, m)`` (``None`` without the
+        power split), probes ``PR`` ``(s+1, 6m)``."""
+        s = PR.shape[0] - 1
+        self.acc += totals
+        if region.any_saturated:
+            self.sat_time += s * tau * region.saturated
             self.sat_any += s * tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, :m]).max(axis=0))
         self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, 2 * m : 3 * m]).max(axis=0))
         if self.power_split:
             V, i, dV, di = (PR[:, k * m : (k + 1) * m] for k in range(2, 6))
             p, dp = V * i, dV * i + V * di
-            drawn, returned = positive_part(integrals[:, p_idx], p[:-1], dp[:-1], p[1:], dp[1:], tau)
+            drawn, returned = positive_part(steps_p, p[:-1], dp[:-1], p[1:], dp[1:], tau)
             self.drawn += drawn.sum(axis=0)
             self.returned += returned.sum(axis=0)
 
@@ -164,6 +180,7 @@ class Tally:
         )
         for key, value in info.items():
             self.notes.append(f"{key}={value}")
+        states = self._stack(1)
         self.result = SimulationResult(
             integrator=integrator,
             indices=idx,
@@ -179,11 +196,11 @@ class Tally:
             peak_command=self.peak_cmd.copy(),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
-            t=np.array(self.times),
-            x=np.array(self.states),
-            V=np.array(self.volts),
-            current=np.array(self.amps),
-            energy=np.einsum("ti,ij,tj->t", np.array(self.states), p.energy_matrix, np.array(self.states)),
+            t=self._stack(0),
+            x=states,
+            V=self._stack(2),
+            current=self._stack(3),
+            energy=np.sum((states @ p.energy_matrix) * states, axis=1),
             notes=tuple(self.notes),
         )
         return self.result
