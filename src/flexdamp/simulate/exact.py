@@ -81,7 +81,7 @@ def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray
     return Z
 
 
-def _block_integrals(region: Region, level: int, start: NDArray, per_step: tuple[int, ...] | None):
+def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice | None):
     """Integrals of every form over level-``level`` steps from each row of ``start``.
 
     Returns the totals over the block ``(k,)`` (from the Gram matrix of the
@@ -155,7 +155,10 @@ def run_exact(
     ended_by = "time_limit"
     pattern = np.array(region.pattern)
     bounds = _bounds(pattern, vmax, finite)
-    per_step = tuple(int(k) for k in p_idx) if power_split else None
+    # the motor powers P0..P{m-1} are consecutive forms: their integral matrices are a view
+    if not np.array_equal(p_idx, np.arange(p_idx[0], p_idx[0] + m)):  # pragma: no cover
+        raise RuntimeError("the motor power forms must be consecutive")
+    per_step = slice(int(p_idx[0]), int(p_idx[0]) + m) if power_split else None
 
     def record_block(Z, PR, t0_units, count):
         tu = t0_units + unit * np.arange(1, count + 1)

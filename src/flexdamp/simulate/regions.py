@@ -34,7 +34,6 @@ class Region:
     levels: int
     _phi: dict[int, NDArray[np.float64]] = field(default_factory=dict)
     _X: dict[int, NDArray[np.float64]] = field(default_factory=dict)
-    _Xsub: dict[tuple, NDArray[np.float64]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
@@ -60,13 +59,10 @@ class Region:
             self._X[j] = X.reshape(-1, self.Wz.shape[2])
         return self._X[j]
 
-    def X_forms(self, j: int, forms: tuple[int, ...]) -> NDArray[np.float64]:
-        """``(len(forms), n+1, n+1)``: the integral matrices of the selected forms, level ``j``."""
-        key = (j, forms)
-        if key not in self._Xsub:
-            n1 = self.Wz.shape[2]
-            self._Xsub[key] = np.ascontiguousarray(self.X(j).reshape(-1, n1, n1)[list(forms)])
-        return self._Xsub[key]
+    def X_forms(self, j: int, forms: slice) -> NDArray[np.float64]:
+        """``(p, n+1, n+1)`` view of the integral matrices of the forms ``forms`` at level ``j``."""
+        n1 = self.Wz.shape[2]
+        return self.X(j).reshape(-1, n1, n1)[forms]
 
 
 class RegionCache:
