@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import resource
 import time
 import tracemalloc
 
@@ -34,6 +33,7 @@ def run(n_elements: int, t_max: float, reduce_to: int | None) -> str:
     tracemalloc.stop()
     return json.dumps({
         "run": f"{label}, {t_max:g} s recorded", "seconds": round(seconds, 2), "samples": len(res.t),
-        "tracemalloc_peak_MB": round(peak, 1), "maxrss_MB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        # (ru_maxrss is no use here: Linux keeps the parent's high-water mark across exec)
+        "tracemalloc_peak_MB": round(peak, 1),
         "ended_by": res.ended_by,
     })
