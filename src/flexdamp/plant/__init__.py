@@ -6,5 +6,8 @@ from .export import export_plant, read_export, to_statespace
 from .kinematics import Kinematics
 from .rigid import deflate_rigid_body, rigid_body_modes
 
+from .reduction import ReducedPlant, index_changes, reduce_modes
+
 __all__ = ["Plant", "assemble", "Kinematics", "quadratic_forms", "INDEX_NAMES",
-           "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export", "to_statespace"]
+           "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export", "to_statespace",
+           "ReducedPlant", "reduce_modes", "index_changes"]

@@ -35,6 +35,11 @@ class Region:
     _phi: dict[int, NDArray[np.float64]] = field(default_factory=dict)
     _X: dict[int, NDArray[np.float64]] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        p = np.array(self.pattern, dtype=int)
+        self.saturated = p != 0
+        self.any_saturated = bool(self.saturated.any())
+
     def phi(self, j: int) -> NDArray[np.float64]:
         if j not in self._phi:
             self._phi[j] = sla.expm(self.Ahat * (self.h * 2.0**-j))
@@ -53,6 +58,11 @@ class Region:
                 X = Xf + np.matmul(P.T, np.matmul(Xf, P))
             self._X[j] = X.reshape(-1, self.Wz.shape[2])
         return self._X[j]
+
+    def X_forms(self, j: int, forms: slice) -> NDArray[np.float64]:
+        """``(p, n+1, n+1)`` view of the integral matrices of the forms ``forms`` at level ``j``."""
+        n1 = self.Wz.shape[2]
+        return self.X(j).reshape(-1, n1, n1)[forms]
 
 
 class RegionCache:
@@ -105,7 +115,7 @@ class RegionCache:
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
-        Wz = np.einsum("ai,kab,bj->kij", L, self.W, L)
+        Wz = np.matmul(L.T, np.matmul(self.W, L))  # L' W_k L for every form k
         return Region(pattern, Ahat, L, np.vstack(rows), Wz, self.h, self.levels)
 
     @property
