@@ -13,22 +13,26 @@ from __future__ import annotations
 import itertools
 import math
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
+import scipy.linalg as sla
+from numpy.typing import NDArray
 
 from ..actuators import Actuator
-from ..control.care import lqr_fast
+from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
+from ..control.care import care_schur
 from ..metrics.lyapunov import fast_indices
 from ..metrics.damping import modal_damping
-from ..plant import assemble
+from ..plant import assemble, deflate_rigid_body
 from ..simulate.initial import modal_initial_state
 from ..structure import Beam
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "INDEX_COLUMNS"]
 
 INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
 
@@ -52,7 +56,13 @@ class PlacementProblem:
     Q, R : float
         LQR weights (the study's 1e4 and 1).
     boundary : str
-        ``"clamped"`` or ``"free"``.
+        ``"clamped"`` or ``"free"`` (a free beam is deflated to its zero-momentum subspace).
+    controller : str
+        ``"lqr"`` (the study's ``Q I, R I``) or ``"energy_lqr"`` (Sec. 7.2, with
+        ``energy_weight`` and ``stroke_weight``); ``J`` is always the study's index.
+    energy : float, optional
+        Strain energy per mode of the initial condition (J); default 100 J for one
+        mode, 20 J each for several.
     """
 
     beam: Beam
@@ -63,34 +73,111 @@ class PlacementProblem:
     Q: float = 1e4
     R: float = 1.0
     boundary: str = "clamped"
+    controller: str = "lqr"
+    energy_weight: float = 0.5
+    stroke_weight: float = 1.0
+    energy: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.count, int) or self.count < 1:
             raise ValueError(f"count: must be an integer >= 1, got {self.count!r}")
         if len(set(self.candidates)) < self.count:
             raise ValueError(f"candidates: need at least {self.count} distinct nodes, got {len(set(self.candidates))}")
+        if self.controller not in ("lqr", "energy_lqr"):
+            raise ValueError(f"controller: must be one of lqr, energy_lqr (got {self.controller!r})")
 
     def evaluate(self, nodes: Sequence[int]) -> dict:
-        """Indices of one placement; errors are recorded, not raised."""
+        """Indices of one placement; errors are recorded, not raised.
+
+        The design is the LQR of the problem's ``controller`` (see :func:`design_fast`),
+        the indices are exact for the unsaturated loop (one Lyapunov solve,
+        :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_mode1`` are
+        closed-loop damping ratios of the labelled beam modes (the open-loop labelling
+        is skipped: a search does not need it).
+        """
         row: dict = {"nodes": tuple(int(k) for k in nodes)}
         t0 = time.perf_counter()
         try:
-            plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
-            design = lqr_fast(plant.A, plant.B, self.Q, self.R)
-            x0 = modal_initial_state(plant, self.initial)
-            vals = fast_indices(plant, design.K, x0, design.Q, design.R)
-            damping = modal_damping(plant, design.K, open_loop=False)
-            row.update({k: vals[k] for k in INDEX_COLUMNS})
-            row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
-            row["zeta_min"] = float(damping["zeta_closed"].min())
-            row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
-            row["riccati_residual"] = design.residual
-            row["error"] = ""
+            with warnings.catch_warnings():  # near-singular Lyapunov solves of hopeless placements
+                warnings.simplefilter("ignore", RuntimeWarning)
+                self._evaluate_into(row, nodes)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             row.update({k: np.nan for k in INDEX_COLUMNS})
             row["error"] = f"{type(exc).__name__}: {exc}"
         row["seconds"] = time.perf_counter() - t0
         return row
+
+    def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
+        if True:
+            plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
+            if plant.boundary == "free":
+                plant, _ = deflate_rigid_body(plant)
+            n, m = plant.n_states, plant.n_motors
+            if self.controller == "energy_lqr":
+                Qd, Rd, Nd = energy_weights(plant, self.energy_weight, self.stroke_weight)
+            else:
+                Qd, Rd, Nd = self.Q * np.eye(n), self.R * np.eye(m), None
+            design = design_fast(plant.A, plant.B, Qd, Rd, Nd)
+            x0 = modal_initial_state(plant, self.initial, energy=self.energy)
+            # J is always the study's index (Q I, R I), whatever the controller minimised
+            Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
+            vals = fast_indices(plant, design.K, x0, Qs, Rs)
+            row.update({k: vals[k] for k in INDEX_COLUMNS})
+            if self.controller == "lqr":
+                row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
+            damping = modal_damping(plant, design.K, open_loop=False)
+            row["zeta_min"] = float(damping["zeta_closed"].min())
+            row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
+            row["riccati_residual"] = design.residual
+            row["error"] = ""
+
+
+def _residual(A, B, Q, R, N, S) -> tuple[NDArray, float]:
+    SBN = S @ B + N
+    K = np.linalg.solve(R, SBN.T)
+    terms = [A.T @ S, S @ A, SBN @ K, Q]
+    res = terms[0] + terms[1] - terms[2] + terms[3]
+    return K, float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
+
+
+def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps: int = 4) -> LQRDesign:
+    """LQR design for searches: Schur CARE, refined by Newton (Kleinman) steps when needed.
+
+    :func:`flexdamp.control.care.care_schur` solves the Riccati equation (a cross term
+    ``N`` is removed first: ``A - B R^-1 N'``, ``Q - N R^-1 N'``). On the study's stiff
+    plants with many elements its relative residual sometimes lands just above
+    ``residual_tol``; one Newton step (the Lyapunov equation of the current gain's
+    closed loop, ``Acl' S + S Acl + Q + K'RK - ... = 0``) converges quadratically and
+    fixes it for the cost of one Lyapunov solve. The same checks as
+    :func:`flexdamp.control.lqr` apply (residual, asymptotic stability); if they still
+    fail, the reference :func:`flexdamp.control.lqr` decides (and raises).
+    """
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    n, m = B.shape
+    N = np.zeros((n, m)) if N is None else np.asarray(N, float)
+    Rinv_Nt = np.linalg.solve(R, N.T)
+    A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
+    Q0 = 0.5 * (Q0 + Q0.T)
+    try:
+        S = care_schur(A0, B, Q0, R)
+        K, rel = _residual(A, B, Q, R, N, S)
+        for _ in range(newton_steps):
+            if np.isfinite(rel) and rel <= residual_tol:
+                break
+            # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
+            K0 = K - Rinv_Nt
+            Acl = A0 - B @ K0
+            S = sla.solve_continuous_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0))
+            S = 0.5 * (S + S.T)
+            K, rel = _residual(A, B, Q, R, N, S)
+        eig = np.linalg.eigvals(A - B @ K)
+        ok = np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max())
+    except (RiccatiAccuracyError, np.linalg.LinAlgError, ValueError):
+        ok = False
+    if not ok:
+        return lqr(A, B, Q, R, N, residual_tol=residual_tol)
+    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig)
 
 
 def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
@@ -101,17 +188,42 @@ def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
     return float(row[rank_by])
 
 
+def limit_blas_threads(n: int = 1):
+    """Limit BLAS/LAPACK threads (a context manager; a no-op without ``threadpoolctl``).
+
+    The matrices of a placement search are small (~100-200 square): OpenBLAS's
+    threads cost more than they give (a 172-square Schur is 3x slower with 2 threads
+    on a 2-core machine), and worker processes would fight over the cores.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(n)
+
+
+_WORKER_LIMIT = None
+
+
+def _worker_init() -> None:
+    global _WORKER_LIMIT
+    _WORKER_LIMIT = limit_blas_threads(1)
+
+
 def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int, progress) -> list[dict]:
     if workers <= 1 or len(placements) < 4 * workers:
         out = []
-        for p in placements:
-            out.append(problem.evaluate(p))
-            if progress:
-                progress(1)
+        with limit_blas_threads(1):
+            for p in placements:
+                out.append(problem.evaluate(p))
+                if progress:
+                    progress(1)
         return out
-    chunk = max(1, len(placements) // (workers * 8))
+    chunk = max(1, min(16, len(placements) // (workers * 8)))
     out = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
         for row in pool.map(problem.evaluate, placements, chunksize=chunk):
             out.append(row)
             if progress:
@@ -151,20 +263,23 @@ def place(
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     nodes = tuple(sorted(set(problem.candidates)))
     total = math.comb(len(nodes), problem.count)
+    greedy = None
     if total <= exhaustive_limit:
         placements = list(itertools.combinations(nodes, problem.count))
         rows = _evaluate_all(problem, placements, workers, progress)
         method = f"exhaustive ({total} placements)"
     else:
-        rows, method = _greedy_then_local(problem, nodes, rank_by, weights, workers, progress)
+        rows, method, greedy = _greedy_then_local(problem, nodes, rank_by, weights, workers, progress)
     table = pd.DataFrame.from_records(rows)
     table["score"] = [_score(r, rank_by, weights) for r in rows]
     table = table.sort_values(["score", "nodes"], kind="stable").reset_index(drop=True)
     table.insert(0, "rank", np.arange(1, len(table) + 1))
+    table.attrs["method"] = method
+    table.attrs["greedy_start"] = greedy  # None when exhaustive
     return table, method
 
 
-def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress) -> tuple[list[dict], str]:
+def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress):
     seen: dict[tuple[int, ...], dict] = {}
 
     def run(batch: Iterable[tuple[int, ...]]) -> None:
@@ -177,9 +292,10 @@ def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress) -> t
 
     current: tuple[int, ...] = ()
     for _ in range(problem.count):
-        batch = [current + (k,) for k in nodes if k not in current]
+        batch = [tuple(sorted(current + (k,))) for k in nodes if k not in current]
         run(batch)
         current = best(batch)["nodes"]
+    greedy = current
     moves = 0
     while True:
         batch = [tuple(sorted(set(current) - {a} | {b})) for a in current for b in nodes if b not in current]
@@ -189,8 +305,9 @@ def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress) -> t
             break
         current, moves = cand["nodes"], moves + 1
     return list(seen.values()), (
-        f"greedy + single moves ({len(seen)} placements evaluated, {moves} improving moves; a local optimum)"
-    )
+        f"greedy + single moves ({len(seen)} placements evaluated, greedy start {','.join(map(str, greedy))}, "
+        f"{moves} improving moves; a local optimum, not proven global)"
+    ), greedy
 
 
 def pareto_front(table: pd.DataFrame, x: str = "J_P", y: str = "J_D") -> pd.DataFrame:
