@@ -16,6 +16,7 @@ import typer
 
 from ._app import _FIELD, InputError, app, clickexc
 from . import core  # noqa: F401,E402  (importing registers the commands)
+from . import beyond  # noqa: F401,E402  (place, sweep, export)
 
 __all__ = ["app", "main", "InputError"]
 

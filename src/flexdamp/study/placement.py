@@ -32,9 +32,23 @@ from ..plant import assemble, deflate_rigid_body
 from ..simulate.initial import modal_initial_state
 from ..structure import Beam
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]
 
 INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
+
+
+@dataclass(frozen=True)
+class ActuatorFactory:
+    """Picklable ``factory(node) -> Actuator``: one ``kind`` unit with fixed parameters."""
+
+    kind: str
+    motor: object
+    values: tuple[tuple[str, object], ...] = ()
+
+    def __call__(self, node: int) -> Actuator:
+        from ..actuators import actuator_class
+
+        return actuator_class(self.kind)(node=int(node), motor=self.motor, **dict(self.values))
 
 
 @dataclass(frozen=True)

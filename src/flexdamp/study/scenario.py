@@ -31,7 +31,8 @@ from .params import (
     PositiveOrList, ScenarioError, Text, deep_merge, one_line,
 )
 
-__all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields"]
+__all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
+           "scenario_from_dict"]
 
 _INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
 
@@ -426,6 +427,20 @@ def load_scenario(path: str | Path | None = None, overrides: dict | None = None)
     raw = read_toml(None)
     if path is not None:
         raw = deep_merge(raw, read_toml(path))
+    if overrides:
+        raw = deep_merge(raw, overrides)
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as exc:
+        raise ScenarioError(one_line(exc, _allowed_keys())) from None
+
+
+def scenario_from_dict(raw: dict, overrides: dict | None = None) -> Scenario:
+    """Validate an already merged scenario dict (e.g. one shipped to a sweep worker), then ``overrides``.
+
+    ``raw`` is what :func:`read_toml` and :func:`~flexdamp.study.params.deep_merge` give
+    for the default plus a user file; errors are the same one-liners as :func:`load_scenario`.
+    """
     if overrides:
         raw = deep_merge(raw, overrides)
     try:

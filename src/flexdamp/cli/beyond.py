@@ -1,0 +1,277 @@
+"""``flexdamp place``, ``sweep``, ``export``: the study's Sec. 7 extensions."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _nodes, _scenario, app
+
+_INDICES = ("J_D", "J_P", "J", "J_R")
+
+
+def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
+    if not text:
+        return None
+    out: dict[str, float] = {}
+    for part in text.split(","):
+        if not part.strip():
+            continue
+        name, sep, val = part.partition("=")
+        name = name.strip()
+        if not sep or name not in _INDICES:
+            raise InputError(f"weights: expected INDEX=WEIGHT pairs with INDEX in {', '.join(_INDICES)}, "
+                             f"e.g. J_D=1,J_R=10 (got {part.strip()!r})")
+        try:
+            w = float(val)
+        except ValueError:
+            w = math.nan
+        if not (math.isfinite(w) and w >= 0):
+            raise InputError(f"weights: {name}: must be a finite number >= 0 (got {val.strip()!r})")
+        out[name] = w
+    return out or None
+
+
+def default_candidates(kind: str, n: int, boundary: str) -> list[int]:
+    """Nodes a unit of ``kind`` may take on an ``n``-element beam."""
+    if kind == "planar_truss":
+        return list(range(0 if boundary == "clamped" else 1, n))
+    if kind == "planar_truss_proof_mass":
+        return list(range(1, n + 1))
+    return list(range(1 if boundary == "clamped" else 0, n + 1))
+
+
+def study_placement(kind: str, count: int, n: int) -> Optional[tuple[int, ...]]:
+    """The study's placement scaled to an ``n``-element mesh: L/2, 3L/4, tip; root truss; tip truss."""
+    if kind == "planar_truss":
+        return (0,) if count == 1 else None
+    if kind == "planar_truss_proof_mass":
+        return (n,) if count == 1 else None
+    if count == 3 and n % 4 == 0:
+        return (n // 2, 3 * n // 4, n)
+    if count == 3:
+        return tuple(sorted({max(1, round(n / 2)), max(1, round(3 * n / 4)), n}))
+    return None
+
+
+@app.command()
+def place(
+    actuator: str = typer.Option("proof_mass", "--actuator", "-a", help="Actuator type to place."),
+    count: Optional[int] = typer.Option(None, "--count", "-k", help="Units to place (default 3; 1 for the trusses)."),
+    elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
+    rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
+    weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
+    initial: str = typer.Option("all", "--initial", "-i", help="Initial condition: all, mode1, 1,3, ..."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
+    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Candidate nodes (default every valid one)."),
+    scenario: Optional[Path] = ScenarioOpt,
+    out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for placement.csv/.parquet and pareto.png."),
+    controller: str = typer.Option("lqr", "--controller", "-c", help="lqr (the study's) or energy_lqr."),
+    exhaustive_limit: int = typer.Option(5000, "--exhaustive-limit", help="Largest exhaustive search."),
+    top: int = typer.Option(10, "--top", help="Placements to print."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
+    from ..study.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
+    from ..study.scenario import CONTROLLERS
+
+    if rank_by not in _INDICES:
+        raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
+    if controller not in CONTROLLERS:
+        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    if workers < 1:
+        raise InputError(f"workers: must be >= 1 (got {workers})")
+    w = _weights(weights)
+    overrides: dict = {"study": {"cases": []}}
+    if elements is not None:
+        if elements < 1:
+            raise InputError(f"elements: must be >= 1 (got {elements})")
+        overrides["beam"] = {"n_elements": elements}
+    from ..study.scenario import load_scenario
+
+    sc = load_scenario(scenario, overrides)
+    beam = sc.beam()
+    n = beam.n_elements
+    boundary = sc.beam_params.boundary.value
+    from ..actuators import actuator_class
+
+    actuator_class(actuator)
+    is_truss = actuator in ("planar_truss", "planar_truss_proof_mass")
+    count = count if count is not None else (1 if is_truss else 3)
+    cand = _nodes(nodes) or default_candidates(actuator, n, boundary)
+    if len(set(cand)) < count:
+        raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
+    energy = sc.initial_energy(initial)
+    c = sc.control
+    factory = ActuatorFactory(actuator, sc.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
+    problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
+                               boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
+                               stroke_weight=c.stroke_weight.value, energy=energy)
+    total = math.comb(len(set(cand)), count)
+    t0 = time.perf_counter()
+    if quiet:
+        table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
+                                  exhaustive_limit=exhaustive_limit)
+    else:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        with Progress(TextColumn("[bold]place"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=Console(stderr=True)) as bar:
+            task = bar.add_task("place", total=total if total <= exhaustive_limit else None)
+            table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
+                                      exhaustive_limit=exhaustive_limit,
+                                      progress=lambda k: bar.update(task, advance=k))
+    wall = time.perf_counter() - t0
+    study = study_placement(actuator, count, n)
+    study_row = None
+    if study is not None:
+        hit = table[table["nodes"] == study]
+        study_row = hit.iloc[0].to_dict() if len(hit) else problem.evaluate(study)
+    _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers)
+    out.mkdir(parents=True, exist_ok=True)
+    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)
+    _console().print("wrote " + ", ".join(str(f) for f in files))
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "nan" if not math.isfinite(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers) -> None:
+    from rich.table import Table
+
+    key = " + ".join(f"{v:g} {k}" for k, v in w.items()) if w else rank_by
+    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}), ranked by {key}",
+              caption=f"{method}; {len(table)} evaluated in {wall:.1f} s with {workers} worker(s)")
+    cols = ["rank", "nodes", "J", "J_P", "J_D", "J_R", "zeta_mode1", "zeta_min", "error"]
+    for col in cols:
+        t.add_column(col, justify="right" if col not in ("nodes", "error") else "left")
+    for _, r in table.head(top).iterrows():
+        t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
+    if study_row is not None:
+        rank = table.index[table["nodes"] == tuple(study)]
+        t.add_row(*[("study " if c == "rank" else "") +
+                    (",".join(map(str, study)) if c == "nodes" else
+                     (str(int(table.loc[rank[0], 'rank'])) if len(rank) else "-") if c == "rank" else
+                     _fmt(study_row.get(c, ""))) for c in cols], style="bold cyan")
+    _console().print(t)
+    bad = int((table["error"] != "").sum())
+    if bad:
+        _console().print(f"{bad} placement(s) could not be designed to tolerance (error column); ranked last")
+
+
+def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
+    df = table.copy()
+    df["nodes"] = [",".join(map(str, t)) for t in df["nodes"]]
+    df["pareto"] = table.index.isin(front.index)
+    files = [out / "placement.csv"]
+    df.to_csv(files[0], index=False)
+    try:
+        import pyarrow  # noqa: F401
+
+        df.to_parquet(out / "placement.parquet", index=False)
+        files.append(out / "placement.parquet")
+    except ImportError:
+        _console().print("pyarrow is not installed: placement.parquet not written (pip install 'flexdamp[parquet]')")
+    files.append(plot_pareto(out / "pareto.png", table, front, study, f"{actuator}, {n} elements"))
+    return files
+
+
+def plot_pareto(path: Path, table, front, study, title: str) -> Path:
+    """Damping (J_D) against electrical energy (J_P) of every placement; the front and the study's marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = table[table["error"] == ""]
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.scatter(ok["J_P"], ok["J_D"], s=10, c="0.6", label=f"placements ({len(ok)})")
+    f = front.sort_values("J_P")
+    ax.plot(f["J_P"], f["J_D"], "-o", color="C3", ms=4, label=f"Pareto front ({len(f)})")
+    if study is not None:
+        hit = ok[ok["nodes"] == tuple(study)]
+        if len(hit):
+            ax.scatter(hit["J_P"], hit["J_D"], marker="*", s=220, color="C0", zorder=5,
+                       label=f"study placement {','.join(map(str, study))}")
+    best = ok.iloc[0] if len(ok) else None
+    if best is not None:
+        ax.annotate(",".join(map(str, best["nodes"])), (best["J_P"], best["J_D"]), fontsize=8)
+    if len(ok) and ok["J_P"].min() > 0 and ok["J_P"].max() / ok["J_P"].min() > 100:
+        ax.set_xscale("log")
+    ax.set_xlabel("J_P, net electrical energy (J)")
+    ax.set_ylabel("J_D, integral of system energy (J s)")
+    ax.set_title(f"Placement: damping vs energy ({title})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+@app.command()
+def sweep(
+    spec: Path = typer.Argument(..., help="Sweep spec TOML (base scenario, [grid] and/or [[cases]])."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Directory (default flexdamp-out/sweep-<spec name>)."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask distributed scheduler address."),
+    resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished cases (default) or start over."),
+    retry_failed: bool = typer.Option(False, "--retry-failed", help="Rerun cases recorded with an error."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run a grid/list of scenario variations; incremental, resumable tidy results (CSV, Parquet)."""
+    from ..study.sweep import load_spec, run_sweep
+
+    if workers < 1:
+        raise InputError(f"workers: must be >= 1 (got {workers})")
+    s = load_spec(spec)  # validates every case before anything runs
+    out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
+    where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
+    _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
+    res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
+                    progress=not quiet)
+    _console().print(f"ran {len(res.ran)} case(s) in {res.wall:.1f} s, {len(res.skipped)} already done, "
+                     f"{len(res.failed)} failed; {len(res.table)} of {len(s.cases)} in the table")
+    if res.failed:
+        errs = res.table.set_index("case_id").loc[res.failed, "error"]
+        for cid, e in list(errs.items())[:5]:
+            _console().print(f"  {cid}: {e}")
+    if res.parquet_note:
+        _console().print(res.parquet_note)
+    _console().print("wrote " + ", ".join(str(f) for f in res.files))
+
+
+@app.command()
+def export(
+    actuator: str = typer.Option(..., "--actuator", "-a", help="Actuator type, e.g. proof_mass."),
+    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes (default the study's)."),
+    fmt: Optional[str] = typer.Option(None, "--format", "-f", help="mat, npz or json (default from --out's suffix)."),
+    out: Path = typer.Option(..., "--out", "-o", help="File to write."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain)."),
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Write M, C, K, F, A, B, the LQR gain and the coordinate names (MATLAB/Octave, NumPy, JSON)."""
+    from ..plant import export_plant
+    from ..plant.export import EXPORT_FORMATS
+    from ..study.cases import prepare
+    from ..study.scenario import CONTROLLERS
+
+    f = (fmt or out.suffix.lstrip(".")).lower()
+    if f not in EXPORT_FORMATS:
+        raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
+    if controller is not None and controller not in CONTROLLERS:
+        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    sc = _scenario(scenario)
+    plant, design = prepare(sc, actuator, _nodes(nodes), controller=controller)
+    path = export_plant(plant, out, f, K=design.K)
+    note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
+    _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
+                     f"gain of {controller or sc.control.controller.value}{note}")
