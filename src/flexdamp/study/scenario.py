@@ -281,7 +281,7 @@ class Scenario(BaseModel):
         cls = actuator_class(kind)
         try:
             acts = [cls(motor=motor, **values)] if not nodes else [cls(node=n, motor=motor, **values) for n in nodes]
-            assemble(beam, acts)  # runs every fit and clash check of the plant
+            assemble(beam, acts, boundary=self.beam_params.boundary.value)  # every fit and clash check
         except ValueError as exc:
             msg = str(exc)
             if ".node:" in msg.split(" ", 1)[0]:

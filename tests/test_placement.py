@@ -1,0 +1,107 @@
+"""Placement search: exhaustive = brute force, heuristic, Pareto front."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from flexdamp.control import lqr
+from flexdamp.metrics import lyapunov_indices
+from flexdamp.plant import assemble
+from flexdamp.simulate import modal_initial_state
+from flexdamp.study import load_scenario
+from flexdamp.study.placement import ActuatorFactory, PlacementProblem, design_fast, pareto_front, place
+
+
+@pytest.fixture(scope="module")
+def setup():
+    sc = load_scenario(None, {"beam": {"n_elements": 4}})
+    fac = ActuatorFactory("proof_mass", sc.motor(), tuple(sorted(sc.actuator_values("proof_mass").items())))
+    return sc, fac
+
+
+def test_exhaustive_equals_brute_force(setup):
+    sc, fac = setup
+    beam = sc.beam()
+    prob = PlacementProblem(beam, fac, 2, (1, 2, 3, 4), initial="all")
+    table, method = place(prob, rank_by="J_D")
+    assert method.startswith("exhaustive") and len(table) == 6
+    brute = {}
+    for nodes in itertools.combinations((1, 2, 3, 4), 2):
+        plant = assemble(beam, [fac(k) for k in nodes])
+        d = lqr(plant.A, plant.B, 1e4, 1.0)
+        x0 = modal_initial_state(plant, "all")
+        brute[nodes] = lyapunov_indices(plant, d.K, x0, d.Q, d.R)
+    for _, r in table.iterrows():
+        b = brute[r["nodes"]]
+        assert r["J"] == pytest.approx(b["J"], rel=1e-7)
+        assert r["J_D"] == pytest.approx(b["J_D"], rel=1e-7)
+        assert r["J_P"] == pytest.approx(b["J_P"], rel=1e-5)
+        assert r["J_R"] == pytest.approx(b["J_R"], rel=1e-5)
+    assert table.iloc[0]["nodes"] == min(brute, key=lambda k: brute[k]["J_D"])
+    assert list(table["J_D"]) == sorted(table["J_D"])
+
+
+def test_weighted_ranking(setup):
+    sc, fac = setup
+    prob = PlacementProblem(sc.beam(), fac, 1, (1, 2, 3, 4))
+    table, _ = place(prob, weights={"J_D": 1.0, "J_R": 10.0})
+    assert np.allclose(table["score"], table["J_D"] + 10 * table["J_R"])
+    assert list(table["score"]) == sorted(table["score"])
+
+
+def test_heuristic_at_least_greedy_and_local(setup):
+    sc, fac = setup
+    sc8 = load_scenario(None, {"beam": {"n_elements": 8}, "study": {"cases": []}})
+    prob = PlacementProblem(sc8.beam(), fac, 3, tuple(range(1, 9)))
+    table, method = place(prob, rank_by="J_D", exhaustive_limit=10)
+    assert "local optimum" in method and "greedy start" in method
+    greedy = table.attrs["greedy_start"]
+    best = table.iloc[0]
+    by_nodes = table.set_index("nodes")
+    assert best["J_D"] <= by_nodes.loc[[greedy], "J_D"].iloc[0]
+    # local optimum: no single move among the evaluated neighbours improves
+    for a in best["nodes"]:
+        for b in range(1, 9):
+            if b in best["nodes"]:
+                continue
+            nb = tuple(sorted(set(best["nodes"]) - {a} | {b}))
+            assert by_nodes.loc[[nb], "J_D"].iloc[0] >= best["J_D"]
+    assert len(table) < 56  # fewer than all C(8,3)
+
+
+def test_pareto_front_non_dominated(setup):
+    sc, fac = setup
+    prob = PlacementProblem(load_scenario(None, {"beam": {"n_elements": 6}, "study": {"cases": []}}).beam(),
+                            fac, 2, tuple(range(1, 7)))
+    table, _ = place(prob)
+    front = pareto_front(table, "J_P", "J_D")
+    pts = table[["J_P", "J_D"]].to_numpy()
+
+    def dominated(i):
+        return any((pts[j] <= pts[i]).all() and (pts[j] < pts[i]).any() for j in range(len(pts)) if j != i)
+
+    brute = {i for i in range(len(pts)) if not dominated(i)}
+    assert set(front.index) == brute
+
+
+def test_design_fast_matches_reference(setup):
+    sc, fac = setup
+    plant = assemble(sc.beam(), [fac(2), fac(4)])
+    a = design_fast(plant.A, plant.B, 1e4 * np.eye(plant.n_states), np.eye(2))
+    b = lqr(plant.A, plant.B, 1e4, 1.0)
+    np.testing.assert_allclose(a.K, b.K, rtol=1e-6, atol=1e-9 * np.abs(b.K).max())
+    from flexdamp.control import energy_lqr, energy_weights
+
+    Q, R, N = energy_weights(plant)
+    c = design_fast(plant.A, plant.B, Q, R, N)
+    d = energy_lqr(plant)
+    np.testing.assert_allclose(c.K, d.K, rtol=1e-6, atol=1e-8 * np.abs(d.K).max())
+
+
+def test_truss_anywhere_and_tip_truss(setup):
+    sc, _ = setup
+    for kind, nodes in (("planar_truss", (0, 1, 2, 3)), ("planar_truss_proof_mass", (1, 2, 3, 4))):
+        fac = ActuatorFactory(kind, sc.motor(), tuple(sorted(sc.actuator_values(kind).items())))
+        table, _ = place(PlacementProblem(sc.beam(), fac, 1, nodes))
+        assert len(table) == 4 and (table["error"] == "").all()

@@ -1,0 +1,121 @@
+"""Sweeps: local grid, equality with run_case, resume, failures, Dask."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexdamp.study import ScenarioError, load_scenario, run_case
+from flexdamp.study import sweep as sweep_mod
+from flexdamp.study.sweep import load_spec, run_sweep
+
+SPEC = """
+name = "tiny"
+[defaults]
+actuator = "proof_mass"
+nodes = [1, 2]
+"beam.n_elements" = 2
+"simulation.t_max" = 0.3
+[grid]
+"motor.R_a" = [1.0, 2.3]
+initial = ["mode1", "all"]
+"""
+
+INDICES = ["J", "J_P_net", "J_D", "J_R", "E0", "peak_voltage"]
+
+
+def test_grid_runs_and_equals_run_case(tmp_path):
+    spec = load_spec(text=SPEC)
+    assert len(spec.cases) == 4 and len({c.case_id for c in spec.cases}) == 4
+    res = run_sweep(spec, tmp_path / "out")
+    t = res.table
+    assert len(t) == 4 and (t["error"] == "").all()
+    assert (tmp_path / "out" / "results.csv").exists() and (tmp_path / "out" / "results.parquet").exists()
+    assert set(pd.read_parquet(tmp_path / "out" / "results.parquet")["case_id"]) == set(t["case_id"])
+    for _, r in t.iterrows():
+        sc = load_scenario(None, {"beam": {"n_elements": 2}, "simulation": {"t_max": 0.3},
+                                  "motor": {"R_a": r["motor.R_a"]}, "study": {"cases": []}})
+        direct = run_case(sc, "proof_mass", [1, 2], r["initial"]).row
+        for k in INDICES:
+            assert r[k] == pytest.approx(direct[k], rel=1e-12, abs=1e-12), k
+
+
+def test_case_ids_are_stable():
+    a = [c.case_id for c in load_spec(text=SPEC).cases]
+    b = [c.case_id for c in load_spec(text=SPEC).cases]
+    assert a == b
+
+
+def test_resume_does_not_redo_or_lose(tmp_path, monkeypatch):
+    spec = load_spec(text=SPEC)
+    calls = []
+    real = sweep_mod.run_one
+
+    def counting(raw, params):
+        calls.append(json.dumps(params, sort_keys=True))
+        return real(raw, params)
+
+    monkeypatch.setattr(sweep_mod, "run_one", counting)
+    first = run_sweep(spec, tmp_path / "out", limit=2)  # interrupted after 2 cases
+    assert len(first.ran) == 2 and len(first.table) == 2
+    assert len(pd.read_csv(tmp_path / "out" / "results.csv")) == 2
+    before = {r["case_id"]: r for r in first.table.to_dict("records")}
+    second = run_sweep(spec, tmp_path / "out")
+    assert len(calls) == 4 and len(set(calls)) == 4  # each case evaluated exactly once
+    assert sorted(second.skipped) == sorted(first.ran) and len(second.ran) == 2
+    t = second.table.set_index("case_id")
+    assert len(t) == 4
+    for cid, r in before.items():  # the finished cases are kept as they were
+        assert t.loc[cid, "J"] == r["J"]
+    third = run_sweep(spec, tmp_path / "out")
+    assert third.ran == [] and len(calls) == 4
+
+
+def test_failing_case_is_recorded(tmp_path, monkeypatch):
+    spec = load_spec(text=SPEC)
+    real = sweep_mod.run_one
+
+    def flaky(raw, params):
+        if params["motor.R_a"] == 1.0 and params["initial"] == "all":
+            params = {**params, "initial": "mode99"}  # fails inside the worker
+        return real(raw, params)
+
+    monkeypatch.setattr(sweep_mod, "run_one", flaky)
+    res = run_sweep(spec, tmp_path / "out")
+    assert len(res.table) == 4 and len(res.failed) == 1
+    bad = res.table.set_index("case_id").loc[res.failed[0]]
+    assert "mode 99" in bad["error"] and np.isnan(float(bad["J"]) if bad["J"] is not None else np.nan)
+
+
+def test_spec_is_validated_before_running(tmp_path):
+    with pytest.raises(ScenarioError, match=r"grid.motor.R_x: no scenario parameter 'motor.R_x'"):
+        load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\n"motor.R_x" = [1]\n')
+    with pytest.raises(ScenarioError, match=r"motor.R_a"):
+        load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\n"motor.R_a" = [1, -2]\n')
+    with pytest.raises(ScenarioError, match=r"cases\[1\]: .*nodes"):
+        load_spec(text='[[cases]]\nactuator = "proof_mass"\nnodes=[2]\n[[cases]]\nactuator = "proof_mass"\nnodes = [9]\n')
+    with pytest.raises(ScenarioError, match="controller"):
+        load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\ncontroller = ["lqr", "pid"]\n')
+    with pytest.raises(ScenarioError, match="bogus: unknown sweep key"):
+        load_spec(text='bogus = 1\n[grid]\nactuator = ["proof_mass"]\n')
+
+
+def test_dask_local_cluster_equals_local(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    spec = load_spec(text=SPEC)
+    local = run_sweep(spec, tmp_path / "local").table.set_index("case_id")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        remote = run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address).table.set_index("case_id")
+    assert sorted(remote.index) == sorted(local.index)
+    for k in INDICES:
+        np.testing.assert_allclose(remote.loc[local.index, k].astype(float), local[k].astype(float), rtol=1e-12)
+
+
+def test_local_processes_equal_serial(tmp_path):
+    spec = load_spec(text=SPEC)
+    a = run_sweep(spec, tmp_path / "a").table.set_index("case_id")
+    b = run_sweep(spec, tmp_path / "b", workers=2).table.set_index("case_id")
+    for k in INDICES:
+        np.testing.assert_allclose(b.loc[a.index, k].astype(float), a[k].astype(float), rtol=1e-12)
