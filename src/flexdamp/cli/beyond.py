@@ -108,6 +108,13 @@ def place(
     energy = sc.initial_energy(initial)
     c = sc.control
     factory = ActuatorFactory(actuator, sc.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
+    from ..plant import assemble
+
+    for k in sorted(set(cand)):  # every candidate must fit the beam on its own
+        try:
+            assemble(beam, [factory(k)], boundary=boundary)
+        except ValueError as exc:
+            raise InputError(f"nodes: node {k}: {str(exc).split(': ', 1)[-1]}") from None
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
@@ -164,7 +171,8 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
     _console().print(t)
     bad = int((table["error"] != "").sum())
     if bad:
-        _console().print(f"{bad} placement(s) could not be designed to tolerance (error column); ranked last")
+        _console().print(f"{bad} placement(s) failed (see the error column: e.g. no LQR design to the Riccati "
+                         "residual tolerance); ranked last")
 
 
 def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
