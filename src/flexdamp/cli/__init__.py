@@ -52,11 +52,28 @@ def _usage(exc: clickexc.UsageError) -> str:
     return _one_line(hint or "usage", msg)
 
 
+def _blas_threads():
+    """Limit BLAS threads for the run (``FLEXDAMP_BLAS_THREADS``, default 1).
+
+    The study's matrices are small (tens of states): multi-threaded BLAS makes
+    SciPy's ``expm`` several times slower on them, measured in ``benchmarks/``.
+    """
+    from threadpoolctl import threadpool_limits
+
+    value = os.environ.get("FLEXDAMP_BLAS_THREADS", "1")
+    try:
+        limit = None if value.lower() in ("", "default", "none") else int(value)
+    except ValueError:
+        raise InputError(f"FLEXDAMP_BLAS_THREADS: must be an integer >= 1 or 'default' (got {value!r})") from None
+    return threadpool_limits(limits=limit, user_api="blas")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0, 2 for bad input, 1 for an internal error)."""
     command = typer.main.get_command(app)
     try:
-        rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+        with _blas_threads():
+            rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
         return rc if isinstance(rc, int) else 0
     except clickexc.UsageError as exc:
         if type(exc).__name__ == "NoArgsIsHelpError" and exc.ctx is not None:
