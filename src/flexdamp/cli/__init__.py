@@ -16,6 +16,7 @@ import typer
 
 from ._app import _FIELD, InputError, app, clickexc
 from . import core  # noqa: F401,E402  (importing registers the commands)
+from . import study_cmd  # noqa: F401,E402
 
 __all__ = ["app", "main", "InputError"]
 

@@ -1,0 +1,139 @@
+"""``flexdamp study``: the whole comparison in one command (Table 1, figures, findings, report, results.json)."""
+
+from __future__ import annotations
+
+import json
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator, Optional
+
+import typer
+
+from ._app import InputError, ScenarioOpt, _console, _positive, _scenario, app
+
+DEFAULT_STUDY_OUT = Path("flexdamp-study")
+
+
+def _controllers(text: str) -> list[str]:
+    from ..study.scenario import CONTROLLERS
+
+    names = [c.strip() for c in text.split(",") if c.strip()]
+    if not names:
+        raise InputError("controllers: give at least one of lqr, energy_lqr")
+    for c in names:
+        if c not in CONTROLLERS:
+            raise InputError(f"controllers: must be a comma-separated list of {', '.join(CONTROLLERS)} (got {c!r})")
+    return list(dict.fromkeys(names))
+
+
+def _read_old(path: Optional[Path]) -> Optional[dict]:
+    if path is None:
+        return None
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"compare-to: {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"compare-to: {path}: not a readable results.json ({exc.__class__.__name__})") from None
+
+
+@contextmanager
+def _progress(quiet: bool) -> Iterator:
+    """A callback ``(description, done, total)`` driving a rich progress bar on stderr (no-op if ``quiet``)."""
+    if quiet:
+        yield lambda what, done, total: None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=Console(stderr=True)) as bar:
+        tasks: dict[str, int] = {}
+
+        def update(what: str, done: int, total: int) -> None:
+            group = "sensitivity" if what.startswith("sensitivity") else "cases"
+            if group not in tasks:
+                tasks[group] = bar.add_task(group, total=total)
+            bar.update(tasks[group], completed=done, total=total, description=f"{group}: {what}")
+
+        yield update
+
+
+@app.command()
+def study(
+    scenario: Optional[Path] = ScenarioOpt,
+    out: Path = typer.Option(DEFAULT_STUDY_OUT, "--out", "-o", help="Output folder."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display (for scripts)."),
+    integrator: Optional[str] = typer.Option(None, "--integrator", help="exact (default), rk2 or radau; "
+                                             "a non-exact run is also compared with exact."),
+    dt: Optional[float] = typer.Option(None, "--dt", help="Base / RK2 step (s)."),
+    compare_to: Optional[Path] = typer.Option(None, "--compare-to", help="An older results.json: print what changed."),
+    rtol: float = typer.Option(1e-6, "--rtol", help="Relative tolerance of --compare-to."),
+    no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
+    controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
+) -> None:
+    """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
+    from ..simulate import INTEGRATORS
+    from ..study.report import write_outputs
+    from ..study.results import run_study
+    from ..study.sensitivity import run_sensitivity
+
+    start = time.perf_counter()
+    # every input is checked before any case runs
+    sc = _scenario(scenario)
+    ctrls = _controllers(controllers)
+    if integrator is not None and integrator not in INTEGRATORS:
+        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
+    _positive("dt", dt, "s")
+    if (integrator or sc.simulation.integrator.value) == "rk2" and dt is None and sc.simulation.dt is None:
+        raise InputError("dt: the rk2 integrator needs --dt (s)")
+    if not rtol > 0:
+        raise InputError(f"rtol: must be > 0 (got {rtol})")
+    old = _read_old(compare_to)
+    with _progress(quiet) as update:
+        run = run_study(sc, ctrls, on_case=update, integrator=integrator, dt=dt)
+        sens = None
+        if not no_sensitivity:
+            baseline = run.reference if run.reference is not None else run.table
+            sens = run_sensitivity(scenario, sc, baseline, on_run=update)
+    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start)
+    con = _console()
+    if not quiet:
+        _summary(con, out)
+    con.print(f"wrote {len(files)} files into {out} (report: {files['report.html']})")
+    if old is not None:
+        _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
+
+
+def _summary(con, out: Path) -> None:
+    from rich.table import Table
+
+    res = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    t = Table(title="Findings of Sec. 7.1")
+    for c in ("finding", "ours", "study's Table 1"):
+        t.add_column(c)
+    verdict = {True: "holds", False: "fails", None: "-"}
+    for f in res["findings"]:
+        t.add_row(f["claim"], verdict[f["ours"]["holds"]], verdict[(f["study"] or {}).get("holds")])
+    con.print(t)
+
+
+def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
+    from rich.table import Table
+
+    from ..study.results import diff_results
+
+    changes = [c for c in diff_results(old, new, rtol=rtol) if not c[0].startswith("software.")]
+    if not changes:
+        con.print(f"no change beyond rtol = {rtol:g} against {path}")
+        return
+    t = Table(title=f"Changed against {path} (rtol = {rtol:g}): {len(changes)}")
+    for c in ("where", "old", "new", "relative change"):
+        t.add_column(c, justify="left" if c == "where" else "right")
+    for where, a, b in changes:
+        rel = ""
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool) and a:
+            rel = f"{b / a - 1:+.3g}"
+        t.add_row(where, str(a), str(b), rel)
+    con.print(t)

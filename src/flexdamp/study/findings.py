@@ -1,0 +1,190 @@
+"""The study's qualitative findings (Sec. 7.1), each a test computed from a results table.
+
+Every finding is a function of a table with columns ``actuator, initial, J_D`` and
+``J_P`` (ours: :data:`~flexdamp.study.reference.TABLE1_JP_COLUMN`; the study's Table 1:
+``J_P``). It returns a :class:`Finding`: whether the claim holds, the numbers it
+was judged on, and one generated sentence. :func:`findings` runs all of them on our
+table and on the study's Table 1, so the report can say, for each claim, whether our
+numbers support it and whether the study's own table does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import pandas as pd
+
+__all__ = ["Finding", "FINDINGS", "findings", "THRESHOLDS", "paragraph"]
+
+INERTIAL = ("proof_mass", "reaction_wheel")
+TRUSS = ("planar_truss", "planar_truss_proof_mass")
+NAMES = {"proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
+         "planar_truss_proof_mass": "planar truss proof mass"}
+
+#: Thresholds of the tests (stated in the report; part of results.json).
+THRESHOLDS = {
+    "far_better_factor": 5.0,   # "much better": J_D at least this many times smaller
+    "similar_ratio": 1.5,       # "very close": largest / smallest J_P at most this
+}
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One claim judged on one table."""
+
+    key: str
+    claim: str
+    test: str
+    holds: bool | None  # None: the table lacks the rows to judge
+    numbers: dict[str, Any] = field(default_factory=dict)
+    text: str = ""
+
+
+def _val(t: pd.DataFrame, kind: str, initial: str, col: str) -> float | None:
+    hit = t[(t["actuator"] == kind) & (t["initial"] == initial)]
+    if hit.empty or pd.isna(hit.iloc[0][col]):
+        return None
+    return float(hit.iloc[0][col])
+
+
+def _g(v: float) -> str:
+    return f"{v:,.0f}" if abs(v) >= 1000 else f"{v:.3g}"
+
+
+def _missing(key: str, claim: str, test: str) -> Finding:
+    return Finding(key, claim, test, None, {}, "the table lacks the rows to judge this")
+
+
+def truss_most_damping(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    claim = "The truss actuators add the most damping (Figs. 11-14, Table 1)."
+    test = "for the all-mode initial condition, both truss actuators have a smaller J_D than both inertial ones"
+    v = {k: _val(t, k, "all", "J_D") for k in TRUSS + INERTIAL}
+    if any(x is None for x in v.values()):
+        return _missing("truss_most_damping", claim, test)
+    worst_truss = max(v[k] for k in TRUSS)
+    best_inertial = min(v[k] for k in INERTIAL)
+    holds = worst_truss < best_inertial
+    text = ("J_D (all modes): " + ", ".join(f"{NAMES[k]} {_g(v[k])}" for k in TRUSS + INERTIAL) + " J s; "
+            f"the larger truss value ({_g(worst_truss)}) is {'below' if holds else 'not below'} "
+            f"the smaller inertial value ({_g(best_inertial)})")
+    return Finding("truss_most_damping", claim, test, holds, {f"J_D.{k}.all": v[k] for k in v}, text)
+
+
+def planar_truss_mode1(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    f = THRESHOLDS["far_better_factor"]
+    claim = "The planar truss is much better than the inertia-type actuators at damping mode 1."
+    test = (f"J_D of the planar truss from mode 1 is at least {f:g} times smaller than that of every inertia-type "
+            "actuator (proof mass, reaction wheel, planar truss proof mass)")
+    others = INERTIAL + ("planar_truss_proof_mass",)
+    pt = _val(t, "planar_truss", "mode1", "J_D")
+    v = {k: _val(t, k, "mode1", "J_D") for k in others}
+    if pt is None or any(x is None for x in v.values()):
+        return _missing("planar_truss_mode1", claim, test)
+    best = min(v.values())
+    factor = best / pt if pt > 0 else float("inf")
+    holds = factor >= f
+    text = (f"J_D (mode 1): planar truss {_g(pt)} J s against " + ", ".join(f"{NAMES[k]} {_g(v[k])}" for k in others)
+            + f"; the best inertia-type value is {_g(factor)} times the planar truss's "
+            f"({'at least' if holds else 'less than'} {f:g})")
+    nums = {"J_D.planar_truss.mode1": pt, **{f"J_D.{k}.mode1": v[k] for k in others}, "factor": factor}
+    return Finding("planar_truss_mode1", claim, test, holds, nums, text)
+
+
+def inertial_similar_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    r = THRESHOLDS["similar_ratio"]
+    claim = "The inertia-type actuators consume very similar energy for every initial condition."
+    test = f"for each initial condition, the larger J_P of proof mass and reaction wheel is at most {r:g} times the smaller"
+    initials = [i for i in dict.fromkeys(t["initial"])]
+    nums, parts, holds = {}, [], True
+    for ini in initials:
+        a, b = (_val(t, k, ini, jp) for k in INERTIAL)
+        if a is None or b is None:
+            continue
+        lo, hi = sorted((abs(a), abs(b)))
+        ratio = hi / lo if lo > 0 else float("inf")
+        nums[f"ratio.{ini}"] = ratio
+        nums[f"J_P.proof_mass.{ini}"], nums[f"J_P.reaction_wheel.{ini}"] = a, b
+        parts.append(f"{ini} {_g(a)} / {_g(b)} J (ratio {_g(ratio)})")
+        holds = holds and ratio <= r
+    if not parts:
+        return _missing("inertial_similar_energy", claim, test)
+    return Finding("inertial_similar_energy", claim, test, holds, nums,
+                   "J_P proof mass / reaction wheel: " + "; ".join(parts))
+
+
+def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    claim = "The planar truss consumes the most energy."
+    test = "for each initial condition, the planar truss has the largest J_P of the four actuators"
+    initials = [i for i in dict.fromkeys(t["initial"])]
+    nums, parts, exceptions = {}, [], []
+    for ini in initials:
+        v = {k: _val(t, k, ini, jp) for k in TRUSS + INERTIAL}
+        if any(x is None for x in v.values()):
+            continue
+        for k, x in v.items():
+            nums[f"J_P.{k}.{ini}"] = x
+        top = max(v, key=lambda k: v[k])
+        parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {NAMES[top]} {_g(v[top])} J"
+                     if top != "planar_truss" else f"{ini}: planar truss {_g(v['planar_truss'])} J (largest)")
+        if top != "planar_truss":
+            exceptions.append(ini)
+    if not parts:
+        return _missing("planar_truss_most_energy", claim, test)
+    text = "; ".join(parts) + (f"; exceptions: {', '.join(exceptions)}" if exceptions else "")
+    return Finding("planar_truss_most_energy", claim, test, not exceptions, nums, text)
+
+
+def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    claim = "Every actuator damps higher modes better than lower modes."
+    test = "for every actuator, J_D decreases from mode 1 to mode 2 to mode 3 (equal initial energy)"
+    nums, parts, fails = {}, [], []
+    for k in INERTIAL + TRUSS:
+        v = [_val(t, k, f"mode{i}", "J_D") for i in (1, 2, 3)]
+        if any(x is None for x in v):
+            continue
+        for i, x in enumerate(v, 1):
+            nums[f"J_D.{k}.mode{i}"] = x
+        ok = v[0] > v[1] > v[2]
+        parts.append(f"{NAMES[k]} {' > '.join(_g(x) for x in v) if ok else ', '.join(_g(x) for x in v)} J s"
+                     + ("" if ok else " (not decreasing)"))
+        if not ok:
+            fails.append(NAMES[k])
+    if not parts:
+        return _missing("higher_modes_better", claim, test)
+    return Finding("higher_modes_better", claim, test, not fails, nums,
+                   "J_D for modes 1, 2, 3: " + "; ".join(parts))
+
+
+FINDINGS: tuple[Callable[..., Finding], ...] = (
+    truss_most_damping, planar_truss_mode1, inertial_similar_energy, planar_truss_most_energy, higher_modes_better,
+)
+
+
+def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = "J_P_abs") -> list[dict[str, Any]]:
+    """Each finding judged on our table (``ours_jp`` as J_P) and on the study's Table 1."""
+    out = []
+    for fn in FINDINGS:
+        a = fn(ours, ours_jp)
+        b = fn(study, "J_P") if study is not None else None
+        out.append({"id": a.key, "claim": a.claim, "test": a.test,
+                    "ours": {"holds": a.holds, "numbers": a.numbers, "text": a.text},
+                    "study": None if b is None else {"holds": b.holds, "numbers": b.numbers, "text": b.text},
+                    "paragraph": paragraph(a, b)})
+    return out
+
+
+def _verdict(h: bool | None, plural: bool = False) -> str:
+    if plural:
+        return {True: "support", False: "do not support", None: "cannot judge"}[h]
+    return {True: "supports", False: "does not support", None: "cannot judge"}[h]
+
+
+def paragraph(ours: Finding, study: Finding | None) -> str:
+    """The generated paragraph of one finding (numbers formatted as in the tables)."""
+    s = f"**{ours.claim}** Test: {ours.test}. Our numbers {_verdict(ours.holds, plural=True)} it: {ours.text}."
+    if study is not None:
+        s += f" The study's Table 1 {_verdict(study.holds)} it: {study.text}."
+        if ours.holds is not None and study.holds is not None:
+            s += " Ours and the study's agree." if ours.holds == study.holds else " Ours and the study's disagree."
+    return s

@@ -1,0 +1,314 @@
+"""``results.json``, ``table1.csv``, ``report.md`` and ``report.html`` of a study run.
+
+The report is rendered from the results tree only (the tree written as
+``results.json``), so every number the report prints is in the JSON. The one
+exception is the run time, which is not deterministic and stays out of the JSON
+and the CSV (it is printed on a line starting ``Run time:``).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import platform
+import re
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .findings import THRESHOLDS, findings
+from .reference import TABLE1_JP_COLUMN, table1
+from .results import SIG, StudyRun, dumps, to_jsonable
+from .tables import fmt
+
+__all__ = ["build_results", "write_outputs", "render_blocks", "to_markdown", "to_html"]
+
+NAMES = {"proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
+         "planar_truss_proof_mass": "planar truss proof mass"}
+INDEX_COLS = ("J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D")
+
+
+def _id(*parts: str) -> str:
+    return "|".join(parts)
+
+
+def software() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("flexdamp", "numpy", "scipy", "pandas", "matplotlib", "pydantic"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "?"
+    return out
+
+
+def _energy_lqr_gain(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """energy_lqr / lqr ratios of J, J_P abs, J_D per actuator and initial (what Sec. 7.2's controller buys)."""
+    t = table.set_index(["actuator", "controller", "initial"])
+    rows = []
+    for (kind, ctrl, ini) in t.index:
+        if ctrl != "energy_lqr" or (kind, "lqr", ini) not in t.index:
+            continue
+        a, b = t.loc[(kind, "lqr", ini)], t.loc[(kind, "energy_lqr", ini)]
+        rows.append({"id": _id(kind, ini), "actuator": kind, "initial": ini,
+                     **{f"{k}_ratio": (b[k] / a[k]) if a[k] else None for k in ("J", "J_P_abs", "J_D")}})
+    return rows
+
+
+def _integrator_diff(table: pd.DataFrame, ref: pd.DataFrame) -> list[dict[str, Any]]:
+    r = ref.set_index(["actuator", "controller", "initial"])
+    rows = []
+    for _, a in table.iterrows():
+        key = (a["actuator"], a["controller"], a["initial"])
+        if key not in r.index:
+            continue
+        b = r.loc[key]
+        rows.append({"id": _id(*key), "actuator": key[0], "controller": key[1], "initial": key[2],
+                     **{f"{k}_rel_diff": (a[k] / b[k] - 1.0) if b[k] else None for k in INDEX_COLS}})
+    return rows
+
+
+def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, Any]:
+    """The whole results tree (JSON-ready; rounded to :data:`~flexdamp.study.results.SIG` digits)."""
+    from .sensitivity import variation_tables
+
+    sc = run.scenario
+    table = run.table
+    lqr = table[table["controller"] == "lqr"]
+    study = table1()
+    rows = []
+    for r in table.to_dict(orient="records"):
+        r["id"] = _id(r["actuator"], r["controller"], r["initial"])
+        rows.append(r)
+    damping = []
+    for (kind, ctrl), d in run.damping.items():
+        for rec in d.drop(columns="eigenvalue").to_dict(orient="records"):
+            damping.append({"id": _id(kind, ctrl, f"mode{int(rec['mode'])}"), "actuator": kind, "controller": ctrl,
+                            **rec})
+    riccati = {_id(k, c): float(run.runs[(k, c, i)].design.residual) for (k, c, i) in run.runs}
+    audits = [abs(r["energy_audit"]) for r in rows if r["energy_audit"] is not None]
+    out: dict[str, Any] = {
+        "format": "flexdamp-study/1",
+        "scenario": {"name": sc.meta.name, "description": sc.meta.description,
+                     "parameters": [dict(p, id=p["parameter"]) for p in
+                                    sc.provenance().assign(value=lambda d: d["value"].map(str)).to_dict("records")]},
+        "simulation": {k: (v if not isinstance(v, float) or np.isfinite(v) else str(v)) for k, v in run.sim.items()},
+        "jp_column_beside_table1": TABLE1_JP_COLUMN,
+        "thresholds": dict(THRESHOLDS),
+        "table": rows,
+        "study_table1": [dict(r, id=_id(r["actuator"], r["initial"])) for r in study.to_dict("records")],
+        "damping": damping,
+        "findings": findings(lqr, study, TABLE1_JP_COLUMN),
+        "energy_lqr_vs_lqr": _energy_lqr_gain(table),
+        "diagnostics": {"riccati_residual": riccati, "riccati_residual_max": max(riccati.values()),
+                        "energy_audit_max_abs": max(audits) if audits else None},
+        "integrator_comparison": None,
+        "sensitivity": None,
+        "software": software(),
+    }
+    if run.reference is not None:
+        diff = _integrator_diff(table, run.reference)
+        out["integrator_comparison"] = {
+            "integrator": run.sim.get("integrator"), "dt": run.sim.get("dt"), "rows": diff,
+            "max_abs_rel_diff": {k: max((abs(d[f"{k}_rel_diff"]) for d in diff if d[f"{k}_rel_diff"] is not None),
+                                        default=None) for k in INDEX_COLS},
+        }
+    if sens is not None and len(sens):
+        srows = [dict(r, id=_id(r["variation"], r["actuator"], r["initial"])) for r in sens.to_dict("records")]
+        base = lqr.copy()
+        base["J_P_mag"] = base["J_P_net"].abs()
+        judged = {"baseline (|J_P net|)": findings(base, None, "J_P_mag")}
+        for label, t in variation_tables(sens, table).items():
+            judged[label] = findings(t, None, "J_P_mag")
+        verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs}}
+                    for label, fs in judged.items()]
+        out["sensitivity"] = {"rows": srows, "findings_by_variation": verdicts,
+                              "note": "indices-only runs on the exact integrator (power not split: J_P is the net "
+                                      "value); findings on J_P use |J_P net| here"}
+    return to_jsonable(out)
+
+
+# ---- rendering ----------------------------------------------------------------------------------------------------
+
+def _f(v: Any, digits: int = 3) -> str:
+    return "-" if v is None else fmt(v, digits)
+
+
+def _yes(h: Any) -> str:
+    return {True: "holds", False: "fails", None: "-"}.get(h, str(h))
+
+
+def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time: float | None) -> list[tuple]:
+    """The report as blocks: ``("h", level, text)``, ``("p", text)``, ``("table", header, rows)``, ``("img", caption, file)``."""
+    B: list[tuple] = []
+    sc = res["scenario"]
+    B.append(("h", 1, f"flexdamp study: {sc['name']}"))
+    B.append(("p", f"{sc['description']}. Reproduces Clark's planar comparison of actuators: Table 1, "
+                   "Figs. 2 and 10-15, and the qualitative findings of Sec. 7.1, with our numbers beside the study's."))
+    if run_time is not None:
+        B.append(("p", f"Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)"))
+    sim = res["simulation"]
+    B.append(("p", f"Integrator: {sim.get('integrator')}" + (f", dt = {sim['dt']} s" if sim.get("dt") else "")
+                   + f"; runs stop below {sim.get('energy_tol')} of E(0) or at t_max = {sim.get('t_max')} s; "
+                   f"time series recorded for the first {min(sim.get('t_record'), sim.get('t_max'))} s. J_P beside the study's Table 1 is "
+                   f"{res['jp_column_beside_table1']} (see README)."))
+
+    B.append(("h", 2, "Findings of Sec. 7.1"))
+    th = res["thresholds"]
+    B.append(("p", f"Each claim is tested on the LQR rows of the table below and on the study's Table 1; thresholds: "
+                   f"'much better' = a factor of at least {th['far_better_factor']}, 'very close' = a ratio of at most "
+                   f"{th['similar_ratio']}."))
+    for f in res["findings"]:
+        B.append(("p", f["paragraph"]))
+
+    B.append(("h", 2, "Table 1 regenerated, beside the study's"))
+    hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
+    rows = [[NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
+             _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
+             _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == "lqr"]
+    B.append(("table", hdr, rows))
+    B.append(("p", "T1 = the study's Table 1; ratio = ours / T1. Every run (both controllers) with the other indices "
+                   "and diagnostics:"))
+    hdr = ["actuator", "controller", "initial", "J", "J_P net (J)", "J_P drawn (J)", "J_P abs (J)", "J_D (J s)",
+           "peak V (V)", "saturated (%)", "t to 1 % E0 (s)", "energy audit", "ended by"]
+    rows = [[NAMES.get(r["actuator"], r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
+             _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r["saturated_pct"]),
+             _f(r["time_to_1pct"]), _f(r["energy_audit"], 2), r["ended_by"]] for r in res["table"]]
+    B.append(("table", hdr, rows))
+    if res["energy_lqr_vs_lqr"]:
+        B.append(("h", 3, "What the energy LQR (Sec. 7.2) buys over the diagonal LQR"))
+        B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)."))
+        B.append(("table", ["actuator", "initial", "J ratio", "J_P abs ratio", "J_D ratio"],
+                  [[NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
+                    _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
+
+    B.append(("h", 2, "Closed-loop damping ratio of each beam mode"))
+    modes = sorted({d["mode"] for d in res["damping"]})
+    groups: dict[tuple[str, str], dict[int, Any]] = {}
+    for d in res["damping"]:
+        groups.setdefault((d["actuator"], d["controller"]), {})[d["mode"]] = d["zeta_closed"]
+    B.append(("table", ["actuator", "controller"] + [f"zeta mode {m}" for m in modes],
+              [[NAMES.get(k, k), c] + [_f(z.get(m)) for m in modes] for (k, c), z in groups.items()]))
+    B.append(("p", "Unsaturated loop: eigenvalues of A - B K, each labelled by the locked beam mode it resembles most."))
+
+    ic = res.get("integrator_comparison")
+    if ic:
+        B.append(("h", 2, f"Integrator: {ic['integrator']} against exact"))
+        mx = ic["max_abs_rel_diff"]
+        B.append(("p", f"Relative difference of each index, {ic['integrator']} (dt = {ic['dt']} s) / exact - 1. "
+                       "Largest magnitude: " + ", ".join(f"{k} {_f(v)}" for k, v in mx.items()) + "."))
+        B.append(("table", ["actuator", "controller", "initial"] + [f"{k} diff" for k in INDEX_COLS],
+                  [[NAMES.get(r["actuator"], r["actuator"]), r["controller"], r["initial"]]
+                   + [_f(r[f"{k}_rel_diff"]) for k in INDEX_COLS] for r in ic["rows"]]))
+
+    sens = res.get("sensitivity")
+    if sens:
+        B.append(("h", 2, "Sensitivity to the assumed constants"))
+        B.append(("p", "Each assumed constant moved alone over its plausible range; relative change of each index "
+                       f"from the default run. Note: {sens['note']}."))
+        B.append(("table", ["variation", "actuator", "initial", "J", "J change", "J_P net (J)", "J_P net change",
+                            "J_D (J s)", "J_D change"],
+                  [[r["variation"], NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J"]),
+                    _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]), _f(r["J_D_change"])]
+                   for r in sens["rows"]]))
+        keys = [f["id"] for f in res["findings"]]
+        B.append(("h", 3, "Findings under each variation"))
+        B.append(("table", ["variation"] + keys,
+                  [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))
+
+    B.append(("h", 2, "Figures"))
+    for cap, file in figures:
+        B.append(("img", cap, file))
+
+    B.append(("h", 2, "Solver diagnostics"))
+    d = res["diagnostics"]
+    B.append(("p", f"Largest relative Riccati residual: {_f(d['riccati_residual_max'])}; largest |energy audit| "
+                   f"(E0 - E + J_P net - J_R) / E0: {_f(d['energy_audit_max_abs'])}."))
+    B.append(("table", ["plant, controller", "Riccati residual"],
+              [[k.replace("|", ", "), _f(v)] for k, v in d["riccati_residual"].items()]))
+
+    B.append(("h", 2, "Parameters and provenance"))
+    B.append(("table", ["parameter", "value", "unit", "source", "note"],
+              [[p["parameter"], p["value"], p["unit"], p["source"], p["note"]] for p in sc["parameters"]]))
+    B.append(("h", 2, "Software"))
+    B.append(("p", ", ".join(f"{k} {v}" for k, v in res["software"].items())))
+    return B
+
+
+def _md_cell(s: Any) -> str:
+    return str(s).replace("|", "\\|").replace("\n", " ")
+
+
+def to_markdown(blocks: list[tuple]) -> str:
+    out = []
+    for b in blocks:
+        if b[0] == "h":
+            out.append("#" * b[1] + " " + b[2])
+        elif b[0] == "p":
+            out.append(b[1])
+        elif b[0] == "table":
+            out.append("| " + " | ".join(map(_md_cell, b[1])) + " |")
+            out.append("|" + "---|" * len(b[1]))
+            out += ["| " + " | ".join(map(_md_cell, r)) + " |" for r in b[2]]
+        elif b[0] == "img":
+            out.append(f"![{b[1]}]({b[2]})\n\n*{b[1]}*")
+        out.append("")
+    return "\n".join(out)
+
+
+_CSS = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.4}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px}"
+        "th{background:#eee}td{text-align:right}img{max-width:100%}figure{margin:1.5em 0}")
+
+
+def to_html(blocks: list[tuple], folder: Path) -> str:
+    """Self-contained HTML: figures embedded as base64 PNG."""
+    out = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>flexdamp study</title>",
+           f"<style>{_CSS}</style></head><body>"]
+    inline = lambda s: re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", html.escape(str(s)))  # noqa: E731
+    for b in blocks:
+        if b[0] == "h":
+            out.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
+        elif b[0] == "p":
+            out.append(f"<p>{inline(b[1])}</p>")
+        elif b[0] == "table":
+            out.append("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in b[1]) + "</tr>")
+            out += ["<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in b[2]]
+            out.append("</table>")
+        elif b[0] == "img":
+            data = base64.b64encode((folder / b[2]).read_bytes()).decode("ascii")
+            out.append(f"<figure><img alt='{html.escape(b[1])}' src='data:image/png;base64,{data}'>"
+                       f"<figcaption>{html.escape(b[1])}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
+
+
+def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
+                  figures: bool = True) -> dict[str, Path]:
+    """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Path] = {}
+    res = build_results(run, sens)
+    csv = out / "table1.csv"
+    run.table.to_csv(csv, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+    files["table1.csv"] = csv
+    if sens is not None and len(sens):
+        sens.to_csv(out / "sensitivity.csv", index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+        files["sensitivity.csv"] = out / "sensitivity.csv"
+    (out / "results.json").write_text(dumps(res), encoding="utf-8")
+    files["results.json"] = out / "results.json"
+    figs: list[tuple[str, str]] = []
+    if figures:
+        from .figures import study_figures
+
+        for cap, path in study_figures(out, run, sens):
+            figs.append((cap, path.name))
+            files[path.name] = path
+    blocks = render_blocks(res, figs, run_time)
+    (out / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
+    (out / "report.html").write_text(to_html(blocks, out), encoding="utf-8")
+    files["report.md"], files["report.html"] = out / "report.md", out / "report.html"
+    return files

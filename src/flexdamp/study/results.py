@@ -1,0 +1,226 @@
+"""The study run: every case simulated once, its numbers as a deterministic table and JSON.
+
+:func:`run_study` simulates each (actuator system, controller, initial condition)
+exactly once, recording the time series for the figures (``t_record`` = the longest
+figure span) and running on to the energy tolerance for the indices. The same runs
+feed Table 1, the findings, the figures and ``results.json``.
+
+Determinism: numbers are rounded to :data:`SIG` significant digits, keys are sorted,
+and no wall time or date goes into the CSV or the JSON (the report states run time).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable
+
+import numpy as np
+import pandas as pd
+
+from ..metrics import modal_damping
+from .cases import CaseResult, prepare, run_case
+from .reference import TABLE1_JP_COLUMN, table1
+from .scenario import Scenario
+
+__all__ = ["StudyRun", "run_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
+           "FIGURE_SPAN", "TABLE_COLUMNS"]
+
+#: Significant digits kept in the CSV and JSON.
+SIG = 10
+#: Longest time span of a figure (s): Figs. 11-14 cover 20 s.
+FIGURE_SPAN = 20.0
+#: Columns of the regenerated Table 1 (per case), before the per-mode damping columns.
+TABLE_COLUMNS = (
+    "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
+    "peak_voltage", "saturated_pct", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
+    "integrator", "J_table1", "J_P_table1", "J_D_table1", "J_ratio", "J_P_ratio", "J_D_ratio",
+)
+
+
+def rnd(v: Any, sig: int = SIG) -> Any:
+    """``v`` rounded to ``sig`` significant digits (floats only; NaN/inf become None)."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if not math.isfinite(v):
+            return None
+        return float(f"{v:.{sig}g}")
+    return v
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Nested dicts/lists/frames with every float rounded; NaN -> None."""
+    if isinstance(obj, pd.DataFrame):
+        return [to_jsonable(r) for r in obj.to_dict(orient="records")]
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [to_jsonable(v) for v in obj.tolist()]
+    if obj is None or (isinstance(obj, float) and math.isnan(obj)):
+        return None
+    return rnd(obj)
+
+
+def dumps(obj: Any) -> str:
+    """Deterministic JSON text (sorted keys, rounded floats, trailing newline)."""
+    return json.dumps(to_jsonable(obj), indent=1, sort_keys=True, allow_nan=False) + "\n"
+
+
+@dataclass
+class StudyRun:
+    """All runs of a study and what was derived from them.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    runs : dict
+        ``(actuator, controller, initial) -> CaseResult`` (with time series up to ``t_record``).
+    damping : dict
+        ``(actuator, controller) -> DataFrame`` of :func:`flexdamp.metrics.modal_damping`.
+    table : DataFrame
+        One row per run: :data:`TABLE_COLUMNS` plus ``zeta_1..zeta_n`` (closed-loop damping ratios).
+    sim : dict
+        The simulation settings used (integrator, dt, ...).
+    reference : DataFrame or None
+        The same table from the exact integrator when ``sim`` used another one.
+    """
+
+    scenario: Scenario
+    runs: dict[tuple[str, str, str], CaseResult]
+    damping: dict[tuple[str, str], pd.DataFrame]
+    table: pd.DataFrame
+    sim: dict[str, Any]
+    reference: pd.DataFrame | None = None
+    wall_time: float = 0.0
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def case_rows(runs: dict[tuple[str, str, str], CaseResult],
+              damping: dict[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:
+    """The regenerated Table 1: one row per run, Table 1's values and ratios beside (LQR rows only)."""
+    ref = table1().set_index(["actuator", "initial"])
+    rows = []
+    for (kind, ctrl, initial), res in runs.items():
+        r = res.row
+        out = {k: r.get(k) for k in TABLE_COLUMNS if k in r}
+        out["saturated_pct"] = 100.0 * r["saturated_fraction"]
+        out["nodes"] = r["nodes"] or "-"
+        have = ctrl == "lqr" and (kind, initial) in ref.index
+        for ours, col in (("J", "J"), (TABLE1_JP_COLUMN, "J_P"), ("J_D", "J_D")):
+            t1 = float(ref.loc[(kind, initial), col]) if have else None
+            out[f"{col}_table1"] = t1
+            out[f"{col}_ratio"] = (r[ours] / t1) if (have and r[ours] is not None and t1) else None
+        d = damping[(kind, ctrl)]
+        for m, z in zip(d["mode"], d["zeta_closed"]):
+            out[f"zeta_{int(m)}"] = float(z)
+        rows.append(out)
+    df = pd.DataFrame(rows)
+    zcols = sorted([c for c in df.columns if c.startswith("zeta_")], key=lambda c: int(c.split("_")[1]))
+    return df[[c for c in TABLE_COLUMNS if c in df.columns] + zcols]
+
+
+def run_study(
+    scenario: Scenario,
+    controllers: Iterable[str] = ("lqr", "energy_lqr"),
+    *,
+    t_record: float = FIGURE_SPAN,
+    on_case: Callable[[str, int, int], None] | None = None,
+    **sim_overrides: Any,
+) -> StudyRun:
+    """Simulate every study case once per controller and initial condition.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controllers : iterable of str
+        ``"lqr"`` (the study's) and/or ``"energy_lqr"`` (Sec. 7.2).
+    t_record : float
+        Record the time series at least this long (s); the run goes on to the energy tolerance.
+    on_case : callable, optional
+        ``on_case(description, done, total)`` after each run (progress display).
+    **sim_overrides
+        ``integrator, dt, ...`` replacing the scenario's ``[simulation]``; when the
+        integrator is not ``"exact"``, every case is also run with the exact
+        integrator (indices only) and the table is stored in ``reference``.
+    """
+    controllers = list(dict.fromkeys(controllers))
+    cases = scenario.cases()
+    initials = list(scenario.study.initials)
+    integrator = sim_overrides.get("integrator") or scenario.simulation.integrator.value
+    other = integrator != "exact"
+    total = len(cases) * len(controllers) * len(initials) * (2 if other else 1)
+    # build every plant and design first: a bad case fails before any simulation runs
+    prepared = {}
+    for i, case in enumerate(cases):
+        for ctrl in controllers:
+            prepared[(case.actuator, ctrl)] = (case, prepare(scenario, case.actuator, case.nodes,
+                                                             where=f"study.cases[{i}].nodes", controller=ctrl))
+    runs: dict[tuple[str, str, str], CaseResult] = {}
+    ref_runs: dict[tuple[str, str, str], CaseResult] = {}
+    damping: dict[tuple[str, str], pd.DataFrame] = {}
+    done = 0
+    for (kind, ctrl), (case, prep) in prepared.items():
+        damping[(kind, ctrl)] = modal_damping(prep[0], prep[1].K)
+        for initial in initials:
+            runs[(kind, ctrl, initial)] = run_case(scenario, kind, case.nodes, initial, prepared=prep,
+                                                   controller=ctrl, t_record=t_record, **sim_overrides)
+            done += 1
+            if on_case:
+                on_case(f"{kind} {ctrl} {initial}", done, total)
+            if other:
+                exact_kw = {k: v for k, v in sim_overrides.items() if k not in ("integrator", "dt")}
+                ref_runs[(kind, ctrl, initial)] = run_case(scenario, kind, case.nodes, initial, prepared=prep,
+                                                           controller=ctrl, integrator="exact", **exact_kw)
+                done += 1
+                if on_case:
+                    on_case(f"{kind} {ctrl} {initial} (exact, for comparison)", done, total)
+    sim = scenario.simulation_kwargs()
+    sim.update({k: v for k, v in sim_overrides.items() if v is not None})
+    sim["t_record"] = t_record
+    return StudyRun(scenario, runs, damping, case_rows(runs, damping), sim,
+                    case_rows(ref_runs, damping) if other else None)
+
+
+def diff_results(old: Any, new: Any, rtol: float = 1e-6, atol: float = 1e-12, path: str = "") -> list[tuple[str, Any, Any]]:
+    """Every leaf of two results.json trees that differs beyond ``rtol`` (numbers) or at all (others).
+
+    List entries are matched by index, except lists of records with an ``id`` key (matched by id).
+    """
+    out: list[tuple[str, Any, Any]] = []
+    if isinstance(old, dict) and isinstance(new, dict):
+        for k in sorted(set(old) | set(new)):
+            p = f"{path}.{k}" if path else k
+            if k not in old:
+                out.append((p, None, new[k]) if not isinstance(new[k], (dict, list)) else (p, "(absent)", "(added)"))
+            elif k not in new:
+                out.append((p, old[k], None) if not isinstance(old[k], (dict, list)) else (p, "(present)", "(removed)"))
+            else:
+                out += diff_results(old[k], new[k], rtol, atol, p)
+        return out
+    if isinstance(old, list) and isinstance(new, list):
+        if all(isinstance(x, dict) and "id" in x for x in old + new):
+            return diff_results({x["id"]: x for x in old}, {x["id"]: x for x in new}, rtol, atol, path)
+        for i in range(max(len(old), len(new))):
+            p = f"{path}[{i}]"
+            if i >= len(old):
+                out.append((p, "(absent)", "(added)"))
+            elif i >= len(new):
+                out.append((p, "(present)", "(removed)"))
+            else:
+                out += diff_results(old[i], new[i], rtol, atol, p)
+        return out
+    num = (int, float)
+    if isinstance(old, num) and isinstance(new, num) and not isinstance(old, bool) and not isinstance(new, bool):
+        if abs(new - old) > atol + rtol * max(abs(old), abs(new)):
+            out.append((path, old, new))
+        return out
+    if old != new:
+        out.append((path, old, new))
+    return out

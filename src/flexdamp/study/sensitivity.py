@@ -1,0 +1,135 @@
+"""Sensitivity of the indices (and the findings) to the constants the transcription lost.
+
+parameters.md marks ``R_a``, ``V_max``, the beam's mass per length, the inertial
+actuators' nodes and the truss links' inertias as "assumed". Each is moved over a
+plausible range, one at a time, and the affected actuator systems are re-run.
+
+The cheaper honest path: indices-only runs (``power_split=False``; exact ``J``,
+``J_P`` net and ``J_D``, with the exact unsaturated remainder) on the exact
+integrator. ``EI`` stays fixed when the mass per length moves: the study's
+20 J / 0.089 m relation fixes ``EI / L^3`` independently of the mass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import pandas as pd
+
+from .cases import prepare, run_case
+from .scenario import Scenario, load_scenario
+
+__all__ = ["Variation", "default_variations", "run_sensitivity", "SENS_INDICES"]
+
+SENS_INDICES = ("J", "J_P_net", "J_D")
+TRUSS_KINDS = ("planar_truss", "planar_truss_proof_mass")
+
+
+@dataclass(frozen=True)
+class Variation:
+    """One parameter moved to one value: ``overrides`` for :func:`load_scenario`, the actuators it affects."""
+
+    parameter: str
+    label: str
+    overrides: dict[str, Any]
+    actuators: tuple[str, ...] | None = None  # None: every actuator system
+
+
+def default_variations(scenario: Scenario) -> list[Variation]:
+    """The plausible ranges: R_a 1..5 Ohm, V_max 50..150 V, rho +-20 %, other nodes, link inertias x0.5..x2."""
+    out = [Variation("motor.R_a", f"R_a = {v:g} Ohm", {"motor": {"R_a": v}}) for v in (1.0, 5.0)]
+    out += [Variation("motor.V_max", f"V_max = {v:g} V", {"motor": {"V_max": v}}) for v in (50.0, 150.0)]
+    rho = scenario.beam_params.mass_per_length.value
+    for f in (0.8, 1.2):
+        val = [f * r for r in rho] if isinstance(rho, list) else f * rho
+        out.append(Variation("beam.mass_per_length", f"rho x{f:g}", {"beam": {"mass_per_length": val}}))
+    n = scenario.beam_params.n_elements.value
+    cases = [c.model_dump() for c in scenario.study.cases]
+    for kind in ("proof_mass", "reaction_wheel"):
+        idx = next((i for i, c in enumerate(cases) if c["actuator"] == kind and c["nodes"]), None)
+        if idx is None:
+            continue
+        default = tuple(cases[idx]["nodes"])
+        for alt in combinations(range(1, n + 1), len(default)):
+            if alt == tuple(sorted(default)):
+                continue
+            new = [dict(c) for c in cases]
+            new[idx]["nodes"] = list(alt)
+            out.append(Variation(f"study.cases.{kind}.nodes", f"nodes {','.join(map(str, alt))}",
+                                 {"study": {"cases": new}}, (kind,)))
+    for f in (0.5, 2.0):
+        ov = {}
+        for kind in TRUSS_KINDS:
+            p = scenario.actuator_params.get(kind, {})
+            ov[kind] = {name: f * p[name].value for name in ("link_pivot_inertia", "link_extension_inertia") if name in p}
+        out.append(Variation("truss link inertias", f"link inertias x{f:g}", ov, TRUSS_KINDS))
+    return out
+
+
+def run_sensitivity(
+    path: str | Path | None,
+    scenario: Scenario,
+    baseline: pd.DataFrame,
+    variations: Iterable[Variation] | None = None,
+    initials: Iterable[str] | None = None,
+    controller: str = "lqr",
+    on_run: Callable[[str, int, int], None] | None = None,
+) -> pd.DataFrame:
+    """One row per (variation, actuator, initial): the indices and their relative change from ``baseline``.
+
+    Parameters
+    ----------
+    path : path or None
+        The scenario file ``scenario`` was loaded from (variations overlay it).
+    baseline : DataFrame
+        The study table (``actuator, controller, initial`` and :data:`SENS_INDICES`).
+    initials : iterable of str, optional
+        Default the scenario's.
+    """
+    variations = list(variations) if variations is not None else default_variations(scenario)
+    initials = list(initials) if initials is not None else list(scenario.study.initials)
+    base = baseline[baseline["controller"] == controller].set_index(["actuator", "initial"])
+    plan = []
+    for var in variations:
+        sc = load_scenario(path, var.overrides)
+        for case in sc.cases():
+            if var.actuators is None or case.actuator in var.actuators:
+                plan.append((var, sc, case))
+    total = len(plan) * len(initials)
+    rows, done = [], 0
+    for var, sc, case in plan:
+        prep = prepare(sc, case.actuator, case.nodes, controller=controller)
+        for ini in initials:
+            res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
+                           power_split=False, integrator="exact", dt=None)
+            row = {"parameter": var.parameter, "variation": var.label, "actuator": case.actuator, "initial": ini,
+                   "ended_by": res.row["ended_by"]}
+            for k in SENS_INDICES:
+                row[k] = res.row[k]
+                b = base.loc[(case.actuator, ini), k] if (case.actuator, ini) in base.index else None
+                row[f"{k}_change"] = (res.row[k] / b - 1.0) if b not in (None, 0) and pd.notna(b) else None
+            rows.append(row)
+            done += 1
+            if on_run:
+                on_run(f"sensitivity {var.label}: {case.actuator} {ini}", done, total)
+    return pd.DataFrame(rows)
+
+
+def variation_tables(sens: pd.DataFrame, baseline: pd.DataFrame, controller: str = "lqr") -> dict[str, pd.DataFrame]:
+    """Per variation, a full table (baseline rows replaced by the variation's) to re-judge the findings on.
+
+    ``J_P`` of a sensitivity run is the magnitude of the net value (indices-only runs do not split the power).
+    """
+    base = baseline[baseline["controller"] == controller][["actuator", "initial", "J", "J_P_net", "J_D"]].copy()
+    out = {}
+    for label, grp in sens.groupby("variation", sort=False):
+        t = base.set_index(["actuator", "initial"]).copy()
+        for r in grp.itertuples():
+            t.loc[(r.actuator, r.initial), ["J", "J_P_net", "J_D"]] = [r.J, r.J_P_net, r.J_D]
+        t = t.reset_index()
+        t["J_P_mag"] = t["J_P_net"].abs()
+        out[label] = t
+    return out
