@@ -96,7 +96,7 @@ def study(
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, on_run=update)
+            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=update)
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start)
     con = _console()
     if not quiet:

@@ -63,7 +63,7 @@ def initial_shape_figure(path: Path, run) -> Path:
     """Fig. 10: beam deflection (m) along the beam (m) of the all-mode initial condition, per system."""
     fig, ax = plt.subplots(figsize=(7, 3.8))
     for (kind, ctrl, ini), res in run.runs.items():
-        if ctrl != "lqr" or ini != "all":
+        if ctrl != run.primary or ini != "all":
             continue
         x = np.linspace(0.0, res.plant.beam.length, 201)
         ax.plot(x, res.plant.deflection(res.x0[: res.plant.n_q], x), label=NAMES.get(kind, kind))
@@ -76,9 +76,9 @@ def initial_shape_figure(path: Path, run) -> Path:
     return _save(fig, path)
 
 
-def indices_figure(path: Path, table: pd.DataFrame) -> Path:
+def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> Path:
     """Bar chart of J, J_P (abs) and J_D per actuator and initial condition; the study's Table 1 as markers."""
-    t = table[table["controller"] == "lqr"]
+    t = table[table["controller"] == controller]
     kinds = list(dict.fromkeys(t["actuator"]))
     initials = list(dict.fromkeys(t["initial"]))
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
@@ -97,7 +97,7 @@ def indices_figure(path: Path, table: pd.DataFrame) -> Path:
         ax.set_title(label.split(" (")[0])
         ax.grid(alpha=0.3, axis="y")
     axes[0].legend(fontsize=7)
-    fig.suptitle("Indices across actuators and initial conditions (LQR; bars ours, markers the study's)")
+    fig.suptitle(f"Indices across actuators and initial conditions ({controller}; bars ours, markers the study's)")
     fig.tight_layout()
     return _save(fig, path)
 
@@ -161,9 +161,12 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         figs.append((f"Fig. 2: mode shapes of the beam with the {NAMES.get(kind, kind)} actuator system",
                      plots.plot_mode_shapes(out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
                                             f"Fig. 2: mode shapes, {NAMES.get(kind, kind)}")))
-    figs.append(("Fig. 10: initial shape of the all-mode initial condition", initial_shape_figure(out / "fig10_initial_shape.png", run)))
+    pc = run.primary
+    if any(c == pc and i == "all" for _, c, i in run.runs):
+        figs.append(("Fig. 10: initial shape of the all-mode initial condition",
+                     initial_shape_figure(out / "fig10_initial_shape.png", run)))
     for kind, num in FIGURE_NUMBERS.items():
-        res = run.runs.get((kind, "lqr", "all"))
+        res = run.runs.get((kind, pc, "all"))
         if res is None:
             continue
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
@@ -171,14 +174,14 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
             suffix = "" if span == 20.0 else f"_{span:g}s"
             cap = f"Fig. {num}: response of the {NAMES[kind]} system to the all-mode initial condition ({span:g} s)"
             figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, res.result, span,
-                                              f"Fig. {num}: {NAMES[kind]}, all modes, LQR")))
-    res = run.runs.get(("planar_truss", "lqr", "all"))
+                                              f"Fig. {num}: {NAMES[kind]}, all modes, {pc}")))
+    res = run.runs.get(("planar_truss", pc, "all"))
     if res is not None:
         figs.append(("Fig. 15: planar truss coordinates during control (5 s)",
                      plots.plot_actuator_coordinates(out / "fig15_truss_coordinates.png", res.plant,
                                                      crop(res.result, 5.0),
-                                                     "Fig. 15: planar truss coordinates, all modes, LQR")))
-    figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table)))
+                                                     f"Fig. 15: planar truss coordinates, all modes, {pc}")))
+    figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table, pc)))
     figs.append(("Closed-loop damping ratio of each beam mode", damping_figure(out / "damping.png", run)))
     if sens is not None and len(sens):
         figs.append(("Sensitivity to the assumed constants", sensitivity_figure(out / "sensitivity.png", sens)))

@@ -77,7 +77,7 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
 
     sc = run.scenario
     table = run.table
-    lqr = table[table["controller"] == "lqr"]
+    lqr = table[table["controller"] == run.primary]
     study = table1()
     rows = []
     for r in table.to_dict(orient="records"):
@@ -97,6 +97,7 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
                                     sc.provenance().assign(value=lambda d: d["value"].map(str)).to_dict("records")]},
         "simulation": {k: (v if not isinstance(v, float) or np.isfinite(v) else str(v)) for k, v in run.sim.items()},
         "jp_column_beside_table1": TABLE1_JP_COLUMN,
+        "primary_controller": run.primary,
         "thresholds": dict(THRESHOLDS),
         "table": rows,
         "study_table1": [dict(r, id=_id(r["actuator"], r["initial"])) for r in study.to_dict("records")],
@@ -121,7 +122,7 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         base = lqr.copy()
         base["J_P_mag"] = base["J_P_net"].abs()
         judged = {"baseline (|J_P net|)": findings(base, None, "J_P_mag")}
-        for label, t in variation_tables(sens, table).items():
+        for label, t in variation_tables(sens, table, run.primary).items():
             judged[label] = findings(t, None, "J_P_mag")
         verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs}}
                     for label, fs in judged.items()]
@@ -147,7 +148,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     sc = res["scenario"]
     B.append(("h", 1, f"flexdamp study: {sc['name']}"))
     B.append(("p", f"{sc['description']}. Reproduces Clark's planar comparison of actuators: Table 1, "
-                   "Figs. 2 and 10-15, and the qualitative findings of Sec. 7.1, with our numbers beside the study's."))
+                   "Fig. 2 and Figs. 10-15, and the qualitative findings of Sec. 7.1, with our numbers beside the study's."))
     if run_time is not None:
         B.append(("p", f"Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)"))
     sim = res["simulation"]
@@ -158,7 +159,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
 
     B.append(("h", 2, "Findings of Sec. 7.1"))
     th = res["thresholds"]
-    B.append(("p", f"Each claim is tested on the LQR rows of the table below and on the study's Table 1; thresholds: "
+    B.append(("p", f"Each claim is tested on the {res['primary_controller']} rows of the table below and on the study's Table 1; thresholds: "
                    f"'much better' = a factor of at least {th['far_better_factor']}, 'very close' = a ratio of at most "
                    f"{th['similar_ratio']}."))
     for f in res["findings"]:
@@ -168,7 +169,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
     rows = [[NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
              _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
-             _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == "lqr"]
+             _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == res["primary_controller"]]
     B.append(("table", hdr, rows))
     B.append(("p", "T1 = the study's Table 1; ratio = ours / T1. Every run (both controllers) with the other indices "
                    "and diagnostics:"))

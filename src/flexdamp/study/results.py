@@ -101,6 +101,12 @@ class StudyRun:
     wall_time: float = 0.0
     extras: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def primary(self) -> str:
+        """The controller the figures and findings use: ``lqr`` (the study's) when it was run."""
+        ctrls = [c for _, c, _ in self.runs]
+        return "lqr" if "lqr" in ctrls else ctrls[0]
+
 
 def case_rows(runs: dict[tuple[str, str, str], CaseResult],
               damping: dict[tuple[str, str], pd.DataFrame]) -> pd.DataFrame:

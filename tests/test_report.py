@@ -1,0 +1,172 @@
+"""The study report: every printed number is in results.json; findings are computed, and flip."""
+
+import json
+import re
+
+import pandas as pd
+import pytest
+
+from flexdamp.cli import main
+from flexdamp.study import load_scenario, table1
+from flexdamp.study.findings import FINDINGS, findings, paragraph
+from flexdamp.study.results import run_study
+from flexdamp.study.sensitivity import Variation, run_sensitivity
+
+TINY = """
+[beam]
+n_elements = 2
+[simulation]
+t_max = 0.3
+out_dt = 0.05
+[study]
+initials = ["mode1", "mode2", "mode3", "all"]
+[[study.cases]]
+actuator = "proof_mass"
+nodes = [1, 2]
+[[study.cases]]
+actuator = "reaction_wheel"
+nodes = [1, 2]
+[[study.cases]]
+actuator = "planar_truss"
+[[study.cases]]
+actuator = "planar_truss_proof_mass"
+"""
+
+NUM = re.compile(r"(?<![\w.])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])", re.I)
+REF = re.compile(r"\b(?:Sec|Secs|Fig|Figs|Table|Eq|Eqs)\.? ?\d+(?:\.\d+)?(?:-\d+)?", re.I)
+
+
+def numbers_in(text: str) -> list[float]:
+    return [float(m.group(0).replace(",", "")) for m in NUM.finditer(text)]
+
+
+def printed_numbers(text: str) -> list[tuple[float, float]]:
+    """Numbers as printed, each with half a unit in its last printed digit (the formatting tolerance)."""
+    out = []
+    for m in NUM.finditer(text):
+        tok = m.group(0).replace(",", "").lower()
+        mant, _, exp = tok.partition("e")
+        decimals = len(mant.split(".")[1]) if "." in mant else 0
+        half = 0.5 * 10.0 ** (-decimals) * 10.0 ** (int(exp) if exp else 0)
+        out.append((float(tok), half))
+    return out
+
+
+def json_numbers(obj) -> list[float]:
+    out = []
+    if isinstance(obj, dict):
+        for v in obj.values():
+            out += json_numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            out += json_numbers(v)
+    elif isinstance(obj, bool) or obj is None:
+        pass
+    elif isinstance(obj, (int, float)):
+        out.append(float(obj))
+    elif isinstance(obj, str):
+        out += numbers_in(obj)
+    return out
+
+
+def printed(v: float, half: float, pool: list[float]) -> bool:
+    """``v`` as printed (to half a unit in its last digit) matches a JSON number."""
+    return any(abs(p - v) <= half * (1 + 1e-9) for p in pool)
+
+
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    sc = d / "tiny.toml"
+    sc.write_text(TINY)
+    rc = main(["study", "--scenario", str(sc), "--out", str(d / "out"), "--quiet", "--no-sensitivity",
+               "--controllers", "lqr"])
+    assert rc == 0
+    return d / "out"
+
+
+def test_report_files(study_dir):
+    for name in ("report.md", "report.html", "results.json", "table1.csv", "fig10_initial_shape.png",
+                 "fig11_proof_mass.png", "fig13_planar_truss_5s.png", "fig15_truss_coordinates.png",
+                 "indices.png", "damping.png"):
+        assert (study_dir / name).is_file(), name
+    html = (study_dir / "report.html").read_text()
+    assert "data:image/png;base64," in html and "src='fig" not in html  # self-contained
+    res = json.loads((study_dir / "results.json").read_text())
+    assert len(res["table"]) == 16 and len(res["findings"]) == 5
+    assert "wall_time" not in (study_dir / "table1.csv").read_text()
+
+
+def test_every_reported_number_is_in_results_json(study_dir):
+    res = json.loads((study_dir / "results.json").read_text())
+    pool = json_numbers(res)
+    md = (study_dir / "report.md").read_text()
+    missing = []
+    for line in md.splitlines():
+        if line.startswith("Run time:") or line.startswith("!["):
+            continue  # the run time is deliberately not in the JSON; image links are file names
+        line = REF.sub("", line)
+        for v, half in printed_numbers(line):
+            if abs(v) <= 10 and v == int(v) and half == 0.5:
+                continue  # labels: mode numbers, node numbers, "1 %"
+            if not printed(v, half, pool):
+                missing.append((v, line[:80]))
+    assert not missing, missing[:10]
+
+
+@pytest.mark.parametrize("fn", FINDINGS, ids=lambda f: f.__name__)
+def test_findings_flip(fn):
+    study = table1()
+    before = fn(study, "J_P")
+    assert before.holds is not None
+    t = study.copy()
+    idx = lambda k, i: (t["actuator"] == k) & (t["initial"] == i)  # noqa: E731
+    name = fn.__name__
+    if name == "truss_most_damping":  # holds in Table 1; a very good proof mass breaks it
+        t.loc[idx("proof_mass", "all"), "J_D"] = 1.0
+    elif name == "planar_truss_mode1":
+        t.loc[idx("planar_truss", "mode1"), "J_D"] = 300.0
+    elif name == "inertial_similar_energy":
+        t.loc[idx("reaction_wheel", "mode2"), "J_P"] = 1000.0
+    elif name == "planar_truss_most_energy":  # fails in Table 1 (mode 2); a cheaper truss proof mass fixes it
+        t.loc[idx("planar_truss_proof_mass", "mode2"), "J_P"] = 100.0
+    elif name == "higher_modes_better":  # fails in Table 1 (planar truss, truss proof mass); make it hold
+        t.loc[idx("planar_truss", "mode1"), "J_D"] = 100.0
+        t.loc[idx("planar_truss_proof_mass", "mode1"), "J_D"] = 300.0
+    after = fn(t, "J_P")
+    assert after.holds is (not before.holds)
+    text = paragraph(after, before)
+    assert ("Our numbers support it" in text) is after.holds
+    assert ("Our numbers do not support it" in text) is (not after.holds)
+    assert "disagree" in text
+
+
+def test_study_table1_verdicts():
+    # what the study's own Table 1 says about its Sec. 7.1 claims, with our tests
+    got = {f["id"]: f["study"]["holds"] for f in findings(table1(), table1(), "J_P")}
+    assert got == {"truss_most_damping": True, "planar_truss_mode1": True, "inertial_similar_energy": True,
+                   "planar_truss_most_energy": False, "higher_modes_better": False}
+
+
+def test_findings_flip_in_the_report_with_a_scenario(tmp_path):
+    # a scenario where the voltage limit is tiny: the truss cannot beat the inertial actuators on mode 1 any more?
+    # judged from a real (tiny) run: the paragraph reflects the table, whatever it says
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY)
+    sc = load_scenario(p)
+    run = run_study(sc, ["lqr"])
+    fs = findings(run.table, table1(), "J_P_abs")
+    for f in fs:
+        verdict = "support it" if f["ours"]["holds"] else "do not support it"
+        assert f"Our numbers {verdict}" in f["paragraph"]
+
+
+def test_sensitivity_tiny(tmp_path):
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY)
+    sc = load_scenario(p)
+    run = run_study(sc, ["lqr"])
+    var = [Variation("motor.R_a", "R_a = 5 Ohm", {"motor": {"R_a": 5.0}}, ("proof_mass",))]
+    sens = run_sensitivity(p, sc, run.table, var, initials=["all"])
+    assert list(sens["actuator"]) == ["proof_mass"]
+    assert sens["J_change"].iloc[0] != 0.0 and abs(sens["J_change"].iloc[0]) < 10

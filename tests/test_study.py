@@ -1,0 +1,80 @@
+"""``flexdamp study``: input checked before any case runs, determinism, --compare-to."""
+
+import pytest
+
+from flexdamp.cli import main
+from flexdamp.study import results as results_mod
+from flexdamp.study.results import diff_results
+
+from test_report import TINY
+
+
+def run(capsys, *args):
+    rc = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_broken_scenario_fails_before_any_case(capsys, tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(results_mod, "run_case", lambda *a, **k: calls.append(a))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY + "\n[motor]\nR_a = -1.0\n")
+    rc, out, err = run(capsys, "study", "--scenario", bad, "--out", tmp_path / "out", "--quiet")
+    assert rc == 2 and "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: motor.R_a: must be a finite number > 0"), err
+    assert not calls and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args, field", [
+    (["--controllers", "lqr,pid"], "controllers:"),
+    (["--integrator", "euler"], "integrator:"),
+    (["--integrator", "rk2"], "dt: the rk2 integrator needs"),
+    (["--compare-to", "/nonexistent/results.json"], "compare-to:"),
+])
+def test_bad_options_fail_before_any_case(capsys, tmp_path, monkeypatch, args, field):
+    calls = []
+    monkeypatch.setattr(results_mod, "run_case", lambda *a, **k: calls.append(a))
+    sc = tmp_path / "tiny.toml"
+    sc.write_text(TINY)
+    rc, out, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "out", "--quiet", *args)
+    assert rc == 2 and err.strip().startswith(f"error: {field}"), err
+    assert len(err.strip().splitlines()) == 1 and not calls
+
+
+def test_deterministic_and_compare_to(capsys, tmp_path):
+    sc = tmp_path / "tiny.toml"
+    sc.write_text(TINY)
+    common = ["--quiet", "--no-sensitivity", "--controllers", "lqr"]
+    for name in ("a", "b"):
+        rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / name, *common)
+        assert rc == 0, err
+    for f in ("results.json", "table1.csv"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+    rc, out, _ = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "c", *common,
+                     "--compare-to", tmp_path / "a" / "results.json")
+    assert rc == 0 and "no change beyond" in out
+    sc2 = tmp_path / "tiny2.toml"
+    sc2.write_text(TINY + "\n[motor]\nR_a = 3.0\n")
+    rc, out, _ = run(capsys, "study", "--scenario", sc2, "--out", tmp_path / "d", *common,
+                     "--compare-to", tmp_path / "a" / "results.json")
+    assert rc == 0
+    assert "Changed against" in out and "motor.R_a" in out
+    assert "table[proof_mass|lqr|mode1].J" in out.replace("\n", "") or "proof_mass|lqr|mode1" in out
+
+
+def test_diff_results():
+    old = {"table": [{"id": "a", "J": 1.0, "x": "s"}], "v": 2.0}
+    new = {"table": [{"id": "a", "J": 1.0 + 1e-9, "x": "t"}], "v": 3.0}
+    assert diff_results(old, new) == [("table.a.x", "s", "t"), ("v", 2.0, 3.0)]
+
+
+def test_rk2_states_the_difference(capsys, tmp_path):
+    sc = tmp_path / "tiny.toml"
+    sc.write_text(TINY.replace('initials = ["mode1", "mode2", "mode3", "all"]', 'initials = ["mode1"]'))
+    rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "o", "--quiet", "--no-sensitivity",
+                     "--controllers", "lqr", "--integrator", "rk2", "--dt", "1e-4")
+    assert rc == 0, err
+    md = (tmp_path / "o" / "report.md").read_text()
+    assert "Integrator: rk2 against exact" in md
