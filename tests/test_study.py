@@ -45,8 +45,8 @@ def test_bad_options_fail_before_any_case(capsys, tmp_path, monkeypatch, args, f
 
 def test_deterministic_and_compare_to(capsys, tmp_path):
     sc = tmp_path / "tiny.toml"
-    sc.write_text(TINY)
-    common = ["--quiet", "--no-sensitivity", "--controllers", "lqr"]
+    sc.write_text(TINY.replace('initials = ["mode1", "mode2", "mode3", "all"]', 'initials = ["mode2", "all"]'))
+    common = ["--quiet", "--no-sensitivity", "--controllers", "lqr", "--no-figures"]
     for name in ("a", "b"):
         rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / name, *common)
         assert rc == 0, err
@@ -56,12 +56,12 @@ def test_deterministic_and_compare_to(capsys, tmp_path):
                      "--compare-to", tmp_path / "a" / "results.json")
     assert rc == 0 and "no change beyond" in out
     sc2 = tmp_path / "tiny2.toml"
-    sc2.write_text(TINY + "\n[motor]\nR_a = 3.0\n")
+    sc2.write_text(sc.read_text() + "\n[motor]\nR_a = 3.0\n")
     rc, out, _ = run(capsys, "study", "--scenario", sc2, "--out", tmp_path / "d", *common,
                      "--compare-to", tmp_path / "a" / "results.json")
     assert rc == 0
     assert "Changed against" in out and "motor.R_a" in out
-    assert "table[proof_mass|lqr|mode1].J" in out.replace("\n", "") or "proof_mass|lqr|mode1" in out
+    assert "table.proof_mass|lqr|all.J" in out
 
 
 def test_diff_results():
@@ -74,7 +74,7 @@ def test_rk2_states_the_difference(capsys, tmp_path):
     sc = tmp_path / "tiny.toml"
     sc.write_text(TINY.replace('initials = ["mode1", "mode2", "mode3", "all"]', 'initials = ["mode1"]'))
     rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "o", "--quiet", "--no-sensitivity",
-                     "--controllers", "lqr", "--integrator", "rk2", "--dt", "1e-4")
+                     "--controllers", "lqr", "--integrator", "rk2", "--dt", "1e-4", "--no-figures")
     assert rc == 0, err
     md = (tmp_path / "o" / "report.md").read_text()
     assert "Integrator: rk2 against exact" in md

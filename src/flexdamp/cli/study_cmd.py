@@ -72,6 +72,7 @@ def study(
     rtol: float = typer.Option(1e-6, "--rtol", help="Relative tolerance of --compare-to."),
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
     controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
+    no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..simulate import INTEGRATORS
@@ -97,7 +98,7 @@ def study(
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
             sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=update)
-    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start)
+    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures)
     con = _console()
     if not quiet:
         _summary(con, out)
