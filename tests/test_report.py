@@ -168,5 +168,7 @@ def test_sensitivity_tiny(tmp_path):
     run = run_study(sc, ["lqr"])
     var = [Variation("motor.R_a", "R_a = 5 Ohm", {"motor": {"R_a": 5.0}}, ("proof_mass",))]
     sens = run_sensitivity(p, sc, run.table, var, initials=["all"])
-    assert list(sens["actuator"]) == ["proof_mass"]
-    assert sens["J_change"].iloc[0] != 0.0 and abs(sens["J_change"].iloc[0]) < 10
+    assert list(sens["variation"]) == ["default"] * 4 + ["R_a = 5 Ohm"]  # the default re-run for every system
+    assert (sens["J_change"].iloc[:4] == 0.0).all()
+    changed = sens.iloc[4]
+    assert changed["actuator"] == "proof_mass" and changed["J_change"] != 0.0 and abs(changed["J_change"]) < 10

@@ -122,6 +122,7 @@ def damping_figure(path: Path, run) -> Path:
 
 def sensitivity_figure(path: Path, sens: pd.DataFrame) -> Path:
     """Relative change (%) of J and J_D per variation, actuator and initial condition."""
+    sens = sens[sens["variation"] != "default"]
     initials = list(dict.fromkeys(sens["initial"]))
     labels = list(dict.fromkeys(sens["variation"]))
     kinds = list(dict.fromkeys(sens["actuator"]))
@@ -137,8 +138,9 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame) -> Path:
                 ys = np.arange(len(labels)) + (i - (len(kinds) - 1) / 2) * h
                 ax.barh(ys, vals.fillna(0.0), h, color=f"C{i}", label=NAMES.get(kind, kind))
             ax.axvline(0, color="k", lw=0.6)
+            ax.set_xscale("symlog", linthresh=10.0)
             ax.set_yticks(np.arange(len(labels)), labels, fontsize=7)
-            ax.set_xlabel(f"change of {idx} from the default (%)")
+            ax.set_xlabel(f"change of {idx} from the default (%, symlog)")
             ax.set_title(f"{idx}, initial {ini}", fontsize=9)
             ax.grid(alpha=0.3, axis="x")
     axes[0, 0].legend(fontsize=7)

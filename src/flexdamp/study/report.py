@@ -119,16 +119,14 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         }
     if sens is not None and len(sens):
         srows = [dict(r, id=_id(r["variation"], r["actuator"], r["initial"])) for r in sens.to_dict("records")]
-        base = lqr.copy()
-        base["J_P_mag"] = base["J_P_net"].abs()
-        judged = {"baseline (|J_P net|)": findings(base, None, "J_P_mag")}
-        for label, t in variation_tables(sens, table, run.primary).items():
+        judged = {}
+        for label, t in variation_tables(sens).items():
             judged[label] = findings(t, None, "J_P_mag")
         verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs}}
                     for label, fs in judged.items()]
         out["sensitivity"] = {"rows": srows, "findings_by_variation": verdicts,
-                              "note": "indices-only runs on the exact integrator (power not split: J_P is the net "
-                                      "value); findings on J_P use |J_P net| here"}
+                              "note": "indices-only runs on the exact integrator, the default included (power not split: "
+                                      "J_P is the net value); findings on J_P use |J_P net| here"}
     return to_jsonable(out)
 
 

@@ -69,29 +69,36 @@ def default_variations(scenario: Scenario) -> list[Variation]:
     return out
 
 
+DEFAULT = "default"
+
+
 def run_sensitivity(
     path: str | Path | None,
     scenario: Scenario,
-    baseline: pd.DataFrame,
+    baseline: pd.DataFrame | None = None,
     variations: Iterable[Variation] | None = None,
     initials: Iterable[str] | None = None,
     controller: str = "lqr",
     on_run: Callable[[str, int, int], None] | None = None,
 ) -> pd.DataFrame:
-    """One row per (variation, actuator, initial): the indices and their relative change from ``baseline``.
+    """One row per (variation, actuator, initial): the indices and their relative change from the default.
+
+    The default scenario is run the same way first (variation ``"default"``), so every
+    change compares like with like (indices-only runs, exact integrator).
 
     Parameters
     ----------
     path : path or None
         The scenario file ``scenario`` was loaded from (variations overlay it).
-    baseline : DataFrame
-        The study table (``actuator, controller, initial`` and :data:`SENS_INDICES`).
+    baseline : DataFrame, optional
+        Unused (kept for callers passing the study table); the baseline is always re-run.
     initials : iterable of str, optional
         Default the scenario's.
     """
     variations = list(variations) if variations is not None else default_variations(scenario)
+    variations = [Variation("(default)", DEFAULT, {})] + [v for v in variations if v.label != DEFAULT]
     initials = list(initials) if initials is not None else list(scenario.study.initials)
-    base = baseline[baseline["controller"] == controller].set_index(["actuator", "initial"])
+    base: dict[tuple[str, str], dict[str, float]] = {}
     plan = []
     for var in variations:
         sc = load_scenario(path, var.overrides)
@@ -107,10 +114,12 @@ def run_sensitivity(
                            power_split=False, integrator="exact", dt=None)
             row = {"parameter": var.parameter, "variation": var.label, "actuator": case.actuator, "initial": ini,
                    "ended_by": res.row["ended_by"]}
+            if var.label == DEFAULT:
+                base[(case.actuator, ini)] = {k: res.row[k] for k in SENS_INDICES}
             for k in SENS_INDICES:
                 row[k] = res.row[k]
-                b = base.loc[(case.actuator, ini), k] if (case.actuator, ini) in base.index else None
-                row[f"{k}_change"] = (res.row[k] / b - 1.0) if b not in (None, 0) and pd.notna(b) else None
+                b = base.get((case.actuator, ini), {}).get(k)
+                row[f"{k}_change"] = (res.row[k] / b - 1.0) if b else None
             rows.append(row)
             done += 1
             if on_run:
@@ -118,12 +127,12 @@ def run_sensitivity(
     return pd.DataFrame(rows)
 
 
-def variation_tables(sens: pd.DataFrame, baseline: pd.DataFrame, controller: str = "lqr") -> dict[str, pd.DataFrame]:
-    """Per variation, a full table (baseline rows replaced by the variation's) to re-judge the findings on.
+def variation_tables(sens: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Per variation, a full table (the default run's rows replaced by the variation's) to re-judge the findings on.
 
-    ``J_P`` of a sensitivity run is the magnitude of the net value (indices-only runs do not split the power).
+    ``J_P_mag`` is the magnitude of the net value (indices-only runs do not split the power).
     """
-    base = baseline[baseline["controller"] == controller][["actuator", "initial", "J", "J_P_net", "J_D"]].copy()
+    base = sens[sens["variation"] == DEFAULT][["actuator", "initial", "J", "J_P_net", "J_D"]].copy()
     out = {}
     for label, grp in sens.groupby("variation", sort=False):
         t = base.set_index(["actuator", "initial"]).copy()
