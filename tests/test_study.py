@@ -78,3 +78,21 @@ def test_rk2_states_the_difference(capsys, tmp_path):
     assert rc == 0, err
     md = (tmp_path / "o" / "report.md").read_text()
     assert "Integrator: rk2 against exact" in md
+
+
+def test_unstable_rk2_step_fails_before_the_runs(capsys, tmp_path, monkeypatch):
+    sc = tmp_path / "tiny.toml"
+    sc.write_text(TINY)
+    real = results_mod.run_case
+    long_runs = []
+
+    def spy(*a, **k):
+        if k.get("t_max", 1.0) > 0.05:  # the probe runs 2 dt
+            long_runs.append(a)
+        return real(*a, **k)
+
+    monkeypatch.setattr(results_mod, "run_case", spy)
+    rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "o", "--quiet", "--no-sensitivity",
+                     "--controllers", "lqr", "--integrator", "rk2", "--dt", "1e-2", "--no-figures")
+    assert rc == 2 and err.startswith("error: dt: RK2 is unstable"), err
+    assert not long_runs

@@ -168,6 +168,12 @@ def run_study(
         for ctrl in controllers:
             prepared[(case.actuator, ctrl)] = (case, prepare(scenario, case.actuator, case.nodes,
                                                              where=f"study.cases[{i}].nodes", controller=ctrl))
+    if other:
+        # a one-step run of each plant checks the fixed step (e.g. RK2 stability) before the real runs
+        dt = sim_overrides.get("dt") or (scenario.simulation.dt.value if scenario.simulation.dt else None)
+        probe = {**sim_overrides, "t_max": 2 * dt if dt else 1e-3, "power_split": False}
+        for (kind, ctrl), (case, prep) in prepared.items():
+            run_case(scenario, kind, case.nodes, initials[0], prepared=prep, controller=ctrl, **probe)
     runs: dict[tuple[str, str, str], CaseResult] = {}
     ref_runs: dict[tuple[str, str, str], CaseResult] = {}
     damping: dict[tuple[str, str], pd.DataFrame] = {}
