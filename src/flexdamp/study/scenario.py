@@ -17,10 +17,10 @@ import tomllib
 import typing
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..actuators import Actuator, DCMotor, actuator_class
 from ..plant import assemble
@@ -35,6 +35,26 @@ __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenar
            "scenario_from_dict"]
 
 _INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
+
+
+CONTROLLERS = ("lqr", "energy_lqr")
+BOUNDARIES = ("clamped", "free")
+
+
+def OneOf(allowed: tuple[str, ...]):  # noqa: N802 - used as a type
+    """A text parameter restricted to ``allowed`` values."""
+
+    def check(p: Param) -> Param:
+        if p.value not in allowed:
+            raise ValueError(f"must be one of {', '.join(allowed)} (got {p.value!r})")
+        return p
+
+    return Annotated[Text, AfterValidator(check)]
+
+
+ControllerName = OneOf(CONTROLLERS)
+BoundaryName = OneOf(BOUNDARIES)
+IntegratorName = OneOf(INTEGRATORS)
 
 
 class _Section(BaseModel):
@@ -53,14 +73,8 @@ class BeamSection(_Section):
     EI: PositiveOrList
     mass_per_length: PositiveOrList
     n_elements: IntAtLeast1
-    boundary: Text = Param(value="clamped", source="study", note="clamped-free; 'free' = free-floating (Sec. 7.4)")
+    boundary: BoundaryName = Param(value="clamped", source="study", note="clamped-free; 'free' = free-floating (Sec. 7.4)")
 
-    @field_validator("boundary")
-    @classmethod
-    def _known_boundary(cls, p: Param) -> Param:
-        if p.value not in BOUNDARIES:
-            raise ValueError(f"must be one of {', '.join(BOUNDARIES)} (got {p.value!r})")
-        return p
 
     @model_validator(mode="after")
     def _per_element_lengths(self) -> "BeamSection":
@@ -82,8 +96,6 @@ class MotorSection(_Section):
     V_max: PositiveOrInf
 
 
-CONTROLLERS = ("lqr", "energy_lqr")
-BOUNDARIES = ("clamped", "free")
 
 
 class ControlSection(_Section):
@@ -97,17 +109,11 @@ class ControlSection(_Section):
 
     Q: Positive
     R: Positive
-    controller: Text = Param(value="lqr", source="assumed", note="the study's diagonal LQR")
+    controller: ControllerName = Param(value="lqr", source="assumed", note="the study's diagonal LQR")
     energy_weight: Fraction = Param(value=0.5, source="assumed", note="energy_lqr: 0.5 = Eq. 7.2's T + V + P")
     stroke_weight: NonNegative = Param(value=1.0, unit="J/m^2", source="assumed",
                                        note="energy_lqr: keeps actuator coordinates detectable")
 
-    @field_validator("controller")
-    @classmethod
-    def _known_controller(cls, p: Param) -> Param:
-        if p.value not in CONTROLLERS:
-            raise ValueError(f"must be one of {', '.join(CONTROLLERS)} (got {p.value!r})")
-        return p
 
 
 class InitialSection(_Section):
@@ -116,18 +122,12 @@ class InitialSection(_Section):
 
 
 class SimulationSection(_Section):
-    integrator: Text
+    integrator: IntegratorName
     t_max: Positive
     energy_tol: Fraction
     out_dt: Positive
     dt: OptionalPositive = None
 
-    @field_validator("integrator")
-    @classmethod
-    def _known_integrator(cls, p: Param) -> Param:
-        if p.value not in INTEGRATORS:
-            raise ValueError(f"must be one of {', '.join(INTEGRATORS)} (got {p.value!r})")
-        return p
 
 
 class CaseSpec(_Section):
