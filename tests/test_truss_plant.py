@@ -139,3 +139,18 @@ def test_trusses_combine_with_other_actuators():
     assert plant.coordinates[:3] == tuple(f"planar_truss[1].{c}" for c in COORDS)
     assert plant.n_motors == 7
     assert np.linalg.eigvalsh(plant.M).min() > 0
+
+
+def test_link_length_outputs_match_the_exact_geometry_to_first_order():
+    """The recorded link length changes are T_l Z: compare with the exact lengths at a small Z."""
+    from flexdamp.actuators.truss_geometry import BayGeometry
+
+    truss = PlanarTruss(MOTOR)
+    plant = assemble(beam(), [truss])
+    g = BayGeometry(truss.d, truss.h)
+    dz = np.array([1e-6, -2e-6, 3e-6])
+    q = np.zeros(plant.n_q)
+    q[[plant.index(f"planar_truss[1].{c}") for c in ("Z_x", "Z_y", "theta")]] = dz
+    exact = g.lengths(g.nominal + dz) - g.lengths(g.nominal)
+    linear = np.array([plant.outputs[f"planar_truss[1].link{i}.length_change"] @ q for i in (1, 2, 3)])
+    assert linear == pytest.approx(exact, rel=1e-4, abs=1e-12)

@@ -152,3 +152,7 @@ class Actuator(ABC):
     def extra_mass(self, kin: "Kinematics") -> NDArray[np.float64] | None:
         """Kinetic energy not expressible as lumped rigid bodies (``1/2 qdot' M qdot``)."""
         return None
+
+    def outputs(self, kin: "Kinematics") -> dict[str, NDArray[np.float64]]:
+        """Named linear outputs ``row @ q`` worth recording (e.g. link length changes, m)."""
+        return {}

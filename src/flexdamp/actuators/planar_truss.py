@@ -136,6 +136,10 @@ class TrussBay(Actuator):
         ldot = self.link_rate_rows(kin)
         return self.link_extension_inertia * ldot.T @ ldot
 
+    def outputs(self, kin) -> dict[str, NDArray[np.float64]]:
+        """Link length changes ``l_i - l_i0 = T_l Z`` (m), linearised."""
+        return {f"link{i + 1}.length_change": row for i, row in enumerate(self.link_rate_rows(kin))}
+
     def drives(self, kin) -> list[Drive]:
         return [Drive(f"link{i + 1}", self.motor, row / self.lead) for i, row in enumerate(self.link_rate_rows(kin))]
 

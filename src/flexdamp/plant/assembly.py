@@ -58,6 +58,7 @@ class Plant:
     mass_parts: dict[str, NDArray[np.float64]] = field(repr=False)
     frames: dict[str, Frame] = field(repr=False)
     boundary: str = "clamped"
+    outputs: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
 
     # ---- sizes and names -------------------------------------------------
     @property
@@ -217,6 +218,7 @@ class Plant:
             element_map=self.element_map @ T,
             mass_parts={k: sym(v) for k, v in self.mass_parts.items()},
             frames={k: Frame(f.lateral @ T, f.axial @ T, f.rotation @ T) for k, f in self.frames.items()},
+            outputs={k: row @ T for k, row in self.outputs.items()},
         )
 
 
@@ -310,6 +312,7 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
     frames = {f"beam.node{k}": kin.node(k) for k in range(beam.n_nodes)}
 
     C = np.zeros((kin.n_q, kin.n_q))
+    outputs: dict[str, NDArray[np.float64]] = {}
     drives: list[Drive] = []
     drive_names: list[str] = []
     for a, lab in zip(actuators, labels):
@@ -327,6 +330,7 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
             drives.append(d)
             drive_names.append(f"{lab}.{d.name}")
         mass_parts[lab] = Ma
+        outputs.update({f"{lab}.{name}": row for name, row in a.outputs(kin).items()})
 
     M = sum(mass_parts.values())
     S = np.array([d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q)
@@ -348,4 +352,5 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         mass_parts=mass_parts,
         frames=frames,
         boundary=boundary,
+        outputs=outputs,
     )

@@ -110,7 +110,8 @@ class SimulationResult:
         return out
 
     def to_dataframe(self, plant=None) -> pd.DataFrame:
-        """Time series as a tidy wide table: ``t``, ``E``, ``tip`` (if ``plant``), states, volts, amps."""
+        """Time series as a wide table: ``t``, ``E``, ``tip`` (if ``plant``), states, the actuators'
+        named outputs (e.g. truss link length changes, m), volts, amps."""
         cols: dict[str, NDArray] = {"t": self.t, "E": self.energy}
         if plant is not None:
             cols["tip"] = self.x[:, : plant.n_q] @ plant.tip_row
@@ -121,6 +122,9 @@ class SimulationResult:
             motors = [f"motor{k}" for k in range(self.V.shape[1])]
         for i, name in enumerate(names):
             cols[name] = self.x[:, i]
+        if plant is not None:
+            for name, row in plant.outputs.items():
+                cols[name] = self.x[:, : plant.n_q] @ row
         for k, name in enumerate(motors):
             cols[f"{name}.V"] = self.V[:, k]
             cols[f"{name}.i"] = self.current[:, k]
