@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ._checks import node_on_beam, non_negative, positive
-from .base import Actuator, Drive, RigidBody
+from ._checks import non_negative, positive
+from ._inertial import InertialActuator
 from .motor import DCMotor
 
 __all__ = ["ProofMass"]
 
 
 @dataclass(frozen=True)
-class ProofMass(Actuator):
+class ProofMass(InertialActuator):
     """Proof mass actuator at a beam node, pushing laterally.
 
     Coordinate ``x``: lateral displacement of the secondary mass relative to the
@@ -32,6 +32,9 @@ class ProofMass(Actuator):
     """
 
     kind = "proof_mass"
+    coordinate = "x"
+    motion = "lateral"
+    moving_name = "secondary_mass"
 
     node: int
     motor: DCMotor
@@ -46,23 +49,5 @@ class ProofMass(Actuator):
         non_negative(self.kind, stator_mass=self.stator_mass, stator_inertia=self.stator_inertia,
                      secondary_inertia=self.secondary_inertia)
 
-    def coordinate_names(self) -> tuple[str, ...]:
-        return ("x",)
-
-    def check_fits(self, beam) -> None:
-        node_on_beam(self.kind, self.node, beam.n_elements, allow_root=True)
-
-    @property
-    def attachment_nodes(self) -> tuple[int, ...]:
-        return (self.node,)
-
-    def bodies(self, kin) -> list[RigidBody]:
-        node = kin.node(self.node)
-        x = kin.coordinate(self, "x")
-        return [
-            RigidBody("stator", self.stator_mass, self.stator_inertia, node),
-            RigidBody("secondary_mass", self.secondary_mass, self.secondary_inertia, node.moved(lateral=x)),
-        ]
-
-    def drives(self, kin) -> list[Drive]:
-        return [Drive("motor", self.motor, kin.coordinate(self, "x") / self.lead)]
+    def moving(self) -> tuple[float, float, float]:
+        return self.secondary_mass, self.secondary_inertia, self.lead

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ._checks import node_on_beam, non_negative, positive
-from .base import Actuator, Drive, RigidBody
+from ._checks import non_negative, positive
+from ._inertial import InertialActuator
 from .motor import DCMotor
 
 __all__ = ["ReactionWheel"]
 
 
 @dataclass(frozen=True)
-class ReactionWheel(Actuator):
+class ReactionWheel(InertialActuator):
     """Reaction wheel actuator at a beam node, applying moments.
 
     Coordinate ``theta``: wheel rotation relative to the stator (rad). Motor shaft
@@ -32,6 +32,9 @@ class ReactionWheel(Actuator):
     """
 
     kind = "reaction_wheel"
+    coordinate = "theta"
+    motion = "rotation"
+    moving_name = "wheel"
 
     node: int
     motor: DCMotor
@@ -46,23 +49,5 @@ class ReactionWheel(Actuator):
         non_negative(self.kind, stator_mass=self.stator_mass, stator_inertia=self.stator_inertia,
                      wheel_mass=self.wheel_mass)
 
-    def coordinate_names(self) -> tuple[str, ...]:
-        return ("theta",)
-
-    def check_fits(self, beam) -> None:
-        node_on_beam(self.kind, self.node, beam.n_elements, allow_root=True)
-
-    @property
-    def attachment_nodes(self) -> tuple[int, ...]:
-        return (self.node,)
-
-    def bodies(self, kin) -> list[RigidBody]:
-        node = kin.node(self.node)
-        theta = kin.coordinate(self, "theta")
-        return [
-            RigidBody("stator", self.stator_mass, self.stator_inertia, node),
-            RigidBody("wheel", self.wheel_mass, self.wheel_inertia, node.moved(rotation=theta)),
-        ]
-
-    def drives(self, kin) -> list[Drive]:
-        return [Drive("motor", self.motor, kin.coordinate(self, "theta") / self.gear_ratio)]
+    def moving(self) -> tuple[float, float, float]:
+        return self.wheel_mass, self.wheel_inertia, self.gear_ratio
