@@ -8,7 +8,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["LQRDesign", "lqr", "weight_matrix", "NotStabilizableError", "RiccatiAccuracyError"]
+__all__ = ["care_hamiltonian", "LQRDesign", "lqr", "weight_matrix", "NotStabilizableError", "RiccatiAccuracyError"]
 
 
 class NotStabilizableError(ValueError):
@@ -104,32 +104,31 @@ def uncontrollable_modes(A: NDArray, B: NDArray, tol: float = 1e-9) -> list[comp
     return bad
 
 
-def _care_hamiltonian(A, B, Q, R, N) -> NDArray[np.float64]:
+def care_hamiltonian(A, B, Q, R, N) -> NDArray[np.float64]:
     """Stabilising CARE solution from the ordered real Schur form of the Hamiltonian.
 
-    The state is first scaled by the diagonal similarity that balances ``A``
-    (``x = D x_b``), the Hamiltonian ``[[F, -G], [-H, -F']]`` (``F = A - B R^-1 N'``,
-    ``G = B R^-1 B'``, ``H = Q - N R^-1 N'``) is reduced with its stable
-    eigenvalues first and ``S = D^-1 U21 U11^-1 D^-1``. About ``25 (2n)^3`` flops,
-    several times less than the QZ of SciPy's ``2n+m`` extended pencil.
+    The cross term is removed first (``F = A - B R^-1 N'``, ``G = B R^-1 B'``,
+    ``H = Q - N R^-1 N'``); the Hamiltonian ``[[F, -G], [-H, -F']]`` is balanced by a
+    diagonal similarity ``D`` and reduced with its stable eigenvalues first; the stable
+    subspace ``D U`` gives ``S = U21 U11^-1``. About ``25 (2n)^3`` flops, several times
+    less than the QZ of SciPy's ``2n+m`` extended pencil. Balancing the whole
+    Hamiltonian (not only ``A``) keeps the cost ``x0' S x0`` within ~1e-7 of SciPy's on
+    the study's stiff plants (tested in ``tests/test_placement.py``).
     """
     n = A.shape[0]
-    _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
-    Ab = A / d[:, None] * d[None, :]
-    Bb = B / d[:, None]
-    Qb = Q * d[:, None] * d[None, :]
-    Nb = N * d[:, None]
-    RinvB = np.linalg.solve(R, Bb.T)
-    RinvN = np.linalg.solve(R, Nb.T)
-    F = Ab - Bb @ RinvN
-    G = Bb @ RinvB
-    H = Qb - Nb @ RinvN
+    RinvB = np.linalg.solve(R, B.T)
+    RinvN = np.linalg.solve(R, N.T)
+    F = A - B @ RinvN
+    G = B @ RinvB
+    H = Q - N @ RinvN
     Ham = np.block([[F, -0.5 * (G + G.T)], [-0.5 * (H + H.T), -F.T]])
-    _, U, sdim = sla.schur(Ham, output="real", sort="lhp")
+    Hb, (scale, _) = sla.matrix_balance(Ham, permute=False, separate=True)
+    _, U, sdim = sla.schur(Hb, output="real", sort="lhp")
     if sdim != n:
         raise np.linalg.LinAlgError(f"the Hamiltonian has {sdim} stable eigenvalues, expected {n}")
-    Sb = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
-    return Sb / d[:, None] / d[None, :]
+    U = scale[:, None] * U[:, :n]
+    S = np.linalg.solve(U[:n].T, U[n:].T).T
+    return 0.5 * (S + S.T)
 
 
 HAMILTONIAN_ABOVE = 100  # states; below, SciPy's solver costs milliseconds
@@ -207,7 +206,7 @@ def lqr(
         raise ValueError(f"method: must be 'auto', 'scipy' or 'hamiltonian', got {method!r}")
     if method == "hamiltonian" or (method == "auto" and n > HAMILTONIAN_ABOVE):
         try:
-            S, K, rel, eig = _checked(A, B, Qm, Rm, Nm, _care_hamiltonian(A, B, Qm, Rm, Nm))
+            S, K, rel, eig = _checked(A, B, Qm, Rm, Nm, care_hamiltonian(A, B, Qm, Rm, Nm))
             if np.isfinite(rel) and rel <= residual_tol and stable(eig):
                 return LQRDesign(K=K, S=S, Q=Qm, R=Rm, N=Nm, residual=rel, closed_loop_eigenvalues=eig)
         except (np.linalg.LinAlgError, ValueError):

@@ -76,14 +76,6 @@ class ClosedLoop:
         return 0.5 * (P + P.T)
 
     @cached_property
-    def invariant_level(self) -> float:
-        """``c`` such that ``x' P x <= c`` implies ``|K_i x| <= V_max_i`` for every motor."""
-        Pinv = np.linalg.inv(self.lyapunov)
-        vm = np.where(np.isfinite(self.V_max), self.V_max, np.inf)
-        levels = vm**2 / np.einsum("ij,jk,ik->i", self.K, Pinv, self.K)
-        return float(np.min(levels)) if levels.size else np.inf
-
-    @cached_property
     def asymptotically_stable(self) -> bool:
         return bool(np.max(np.linalg.eigvals(self.Acl).real) < 0)
 

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..actuators import Actuator
 from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
-from ..control.care import care_schur
+from ..control.lqr import care_hamiltonian
 from ..metrics.lyapunov import fast_indices
 from ..metrics.damping import modal_damping
 from ..plant import assemble, deflate_rigid_body
@@ -157,8 +157,8 @@ def _residual(A, B, Q, R, N, S) -> tuple[NDArray, float]:
 def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps: int = 4) -> LQRDesign:
     """LQR design for searches: Schur CARE, refined by Newton (Kleinman) steps when needed.
 
-    :func:`flexdamp.control.care.care_schur` solves the Riccati equation (a cross term
-    ``N`` is removed first: ``A - B R^-1 N'``, ``Q - N R^-1 N'``). On the study's stiff
+    :func:`flexdamp.control.lqr.care_hamiltonian` solves the Riccati equation (the
+    Newton steps work on the cross-term-free form ``A - B R^-1 N'``, ``Q - N R^-1 N'``). On the study's stiff
     plants with many elements its relative residual sometimes lands just above
     ``residual_tol``; one Newton step (the Lyapunov equation of the current gain's
     closed loop, ``Acl' S + S Acl + Q + K'RK - ... = 0``) converges quadratically and
@@ -174,7 +174,8 @@ def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps:
     A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
     Q0 = 0.5 * (Q0 + Q0.T)
     try:
-        S = care_schur(A0, B, Q0, R)
+        S = care_hamiltonian(A, B, Q, R, N)
+        S = 0.5 * (S + S.T)
         K, rel = _residual(A, B, Q, R, N, S)
         for _ in range(newton_steps):
             if np.isfinite(rel) and rel <= residual_tol:

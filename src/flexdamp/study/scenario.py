@@ -427,12 +427,7 @@ def load_scenario(path: str | Path | None = None, overrides: dict | None = None)
     raw = read_toml(None)
     if path is not None:
         raw = deep_merge(raw, read_toml(path))
-    if overrides:
-        raw = deep_merge(raw, overrides)
-    try:
-        return Scenario.model_validate(raw)
-    except ValidationError as exc:
-        raise ScenarioError(one_line(exc, _allowed_keys())) from None
+    return scenario_from_dict(raw, overrides)
 
 
 def scenario_from_dict(raw: dict, overrides: dict | None = None) -> Scenario:
