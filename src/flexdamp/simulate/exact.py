@@ -32,13 +32,23 @@ _S = np.array([0.25, 0.5, 0.75])
 # cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
 _HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
 _BLOCK = 256
+SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
+_RECHECK = 32  # accepted base steps between re-evaluations of the base step
 
 
 def default_step(loop: ClosedLoop, out_dt: float) -> float:
     """About 12 steps per period of the fastest lightly damped (zeta < 0.5) oscillation."""
-    lam = np.concatenate([np.linalg.eigvals(loop.Acl), np.linalg.eigvals(loop.plant.A)])
-    light = lam[np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)]  # zeta < 0.5
-    w = np.abs(light.imag).max() if light.size else 0.0
+    w = loop.fastest_light_oscillation
+    return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
+
+
+def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
+    """About 12 steps per period of the fastest lightly damped mode that moves some
+    motor's command from ``x`` by more than ``SWITCH_TOL * V_max``."""
+    vm = loop.V_max[np.isfinite(loop.V_max)]
+    if not vm.size:  # nothing can saturate: the step only sets the output grid
+        return out_dt
+    w = loop.switch_frequency(x, SWITCH_TOL * float(vm.min()))
     return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
 
 
@@ -104,12 +114,14 @@ def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
     return np.sum((X @ WE) * X, axis=1)
 
 
-def _first_exit(pattern, vmax, finite, PR, m, tau) -> int:
-    """Index of the first step of a block whose command leaves the (linear) region, or -1."""
+def _first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
+    """Index of the first step of a block whose command leaves the region, or -1 (the
+    block version of :func:`_stays`)."""
     u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
     interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
-    peak = np.maximum(np.abs(u1), np.abs(interior).max(axis=0))  # (s, m)
-    bad = np.any(finite & (peak > vmax * (1 + 1e-12)), axis=1)
+    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
+    high = np.maximum(u1, interior.max(axis=0))
+    bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
     return int(np.argmax(bad)) if bad.any() else -1
 
 
@@ -126,23 +138,38 @@ def run_exact(
     power_split: bool,
 ) -> SimulationResult:
     """Integrate from ``x0`` until the energy falls below ``energy_tol * E0`` (after
-    ``t_record``), the loop provably stops saturating (indices-only runs), or ``t_max``."""
+    ``t_record``), the loop provably stops saturating (indices-only runs), or ``t_max``.
+
+    ``h`` fixes the base (switch-detection) step; by default it adapts to the modes that
+    still move the commands (:func:`content_step`), never finer than :func:`default_step`
+    nor coarser than ``out_dt``.
+    """
     plant = loop.plant
     n, m = plant.n_states, plant.n_motors
-    # a power-of-two number of steps per output interval lets the linear phase coarsen up to it
-    per_out = 1 << max(0, math.ceil(math.log2(out_dt / (h or default_step(loop, out_dt)) - 1e-9)))
+    adaptive = h is None
+    # a power-of-two number of steps per output interval lets the steps stay aligned to it
+    h = h or content_step(loop, x0, out_dt)
+    per_out = 1 << max(0, math.ceil(math.log2(out_dt / h - 1e-9)))
     h = out_dt / per_out
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, loop.forms, loop.current_matrix, h, levels)
+    coarsest = -int(math.log2(per_out))  # level of a step of out_dt
+    finest_base = max(0, math.ceil(math.log2(h / default_step(loop, out_dt)) - 1e-9)) if adaptive else 0
+    # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
+    keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
+    forms = {k: loop.forms[k] for k in keep}
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels + finest_base)
     names = cache.names
-    p_idx = np.array([names.index(f"P{k}") for k in range(m)], dtype=int)
+    p_idx = np.array([names.index(f"P{k}") for k in range(m)] if power_split else [], dtype=int)
     vmax = np.asarray(loop.V_max, dtype=float)
     finite = np.isfinite(vmax)
-    unit = 1 << levels  # finest steps per h
+    unit = 1 << (levels + finest_base)  # finest time units per h
+
+    def span(j: int) -> int:  # a level-j step in time units
+        return unit >> j if j >= 0 else unit << -j
+
     max_units = int(math.ceil(t_max / h - 1e-9)) * unit
     rec_units = int(math.ceil(t_record / h - 1e-9)) * unit
     out_units = per_out * unit
     WE = plant.energy_matrix
-    E0 = None
 
     z = np.append(np.asarray(x0, dtype=float), 1.0)
     tally = Tally(loop, x0, names, power_split=power_split)
@@ -151,61 +178,83 @@ def run_exact(
     pr = region.probe @ z
     tally.record(0.0, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
     t_units = 0
+    base = target = 0  # the coarsest level in use, and where the content says it may go
+    since_check = 0
+    block = 8
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
     pattern = np.array(region.pattern)
     bounds = _bounds(pattern, vmax, finite)
     # the motor powers P0..P{m-1} are consecutive forms: their integral matrices are a view
-    first = int(p_idx[0]) if m else 0
-    if not np.array_equal(p_idx, np.arange(first, first + m)):  # pragma: no cover
-        raise RuntimeError("the motor power forms must be consecutive")
+    first = int(p_idx[0]) if p_idx.size else 0
     per_step = slice(first, first + m) if power_split and m else None
 
-    def record_block(Z, PR, t0_units, count):
-        tu = t0_units + unit * np.arange(1, count + 1)
+    def base_for(x) -> int:
+        step = content_step(loop, x, out_dt)
+        return min(finest_base, max(coarsest, math.ceil(math.log2(h / step) - 1e-9)))
+
+    def record_block(Z, PR, t0_units, count, size):
+        tu = t0_units + size * np.arange(1, count + 1)
         js = 1 + np.nonzero(tu % out_units == 0)[0]
         if js.size:
             tally.record_many(tu[js - 1] / unit * h, Z[js, :n], PR[js, 2 * m : 3 * m], PR[js, 3 * m : 4 * m])
 
     while t_units < max_units:
-        if level == 0 and not pattern.any():
-            # unsaturated: step a block at once and stop at the first step that leaves the region
-            steps = min(_BLOCK, (max_units - t_units) // unit)
-            Z = _block_states(region, z, steps, 0)
+        if adaptive and level == base and since_check >= _RECHECK:
+            since_check = 0
+            target = base_for(z[:n])
+            if target > base:  # finer content appeared
+                base = level = target
+        if level == base and base > target and t_units % span(base - 1) == 0:
+            base -= 1  # coarsen one level at a time, when aligned
+            level = base
+        if level == base:
+            # step a block at once and stop at the first step that leaves the region; blocks
+            # grow from 8 steps after a switch, as a region that just changed may soon change again
+            size = span(base)
+            tau = h * 2.0**-base
+            steps = min(block, (max_units - t_units) // size)
+            Z = _block_states(region, z, steps, base)
             PR = Z @ region.probe.T
-            exit_at = _first_exit(pattern, vmax, finite, PR, m, h)
+            exit_at = _first_exit(bounds, PR, m, tau)
             E = _energies(Z[1:], WE, n)
-            t = (t_units + unit * np.arange(1, steps + 1)) / unit * h
-            stop = np.nonzero((t * unit / h >= rec_units - 0.5) & (E <= energy_tol * E0))[0]
+            tu = t_units + size * np.arange(1, steps + 1)
+            t = tu / unit * h
+            stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
             count = steps if exit_at < 0 else exit_at
             if stop.size and stop[0] < count:
                 count = int(stop[0]) + 1
             if count:
-                totals, steps_p = _block_integrals(region, 0, Z[:count], per_step)
-                tally.add_block(h, region, totals, steps_p, PR[: count + 1], m)
+                totals, steps_p = _block_integrals(region, base, Z[:count], per_step)
+                tally.add_block(tau, region, totals, steps_p, PR[: count + 1], m)
                 tally.watch_block(t[:count], E[:count])
-                record_block(Z, PR, t_units, count)
-                t_units += count * unit
+                record_block(Z, PR, t_units, count, size)
+                t_units += count * size
                 z, pr = Z[count], PR[count]
             if stop.size and stop[0] < count + (exit_at >= 0):
                 ended_by = "energy_tolerance"
                 break
             if exit_at >= 0:
-                level = 1
-            elif loop.in_invariant_set(z[:n]):
-                ended_by = "invariant_set"
-                break
+                level = base + 1
+            else:
+                block = min(2 * block, _BLOCK)
+                if not pattern.any() and loop.in_invariant_set(z[:n]):
+                    ended_by = "invariant_set"
+                    break
+            since_check = _RECHECK
             continue
         tau = h * 2.0**-level
         z1 = region.phi(level) @ z
         pr1 = region.probe @ z1
-        if level < levels and not _stays(bounds, pr, pr1, m, tau):
+        if level < base + levels and not _stays(bounds, pr, pr1, m, tau):
             level += 1
             continue
         integrals = (region.X(level) @ z).reshape(len(names), -1) @ z
         tally.add_step(tau, region, integrals, p_idx, pr, pr1, m)
-        t_units += unit >> level
+        t_units += span(level)
         z = z1
+        if level == base:
+            since_check += 1
         new = cache.classify(pr1[:m])
         if new != region.pattern:
             region = cache[new]
@@ -213,10 +262,11 @@ def run_exact(
             bounds = _bounds(pattern, vmax, finite)
             tally.n_switches += 1
             pr1 = region.probe @ z
-            level = levels
+            level = base + levels
+            block = 8
         else:  # grow the step, keeping it aligned to a multiple of its own length
-            level = max(level - 1, 0)
-            while level < levels and t_units % (unit >> level):
+            level = max(level - 1, base)
+            while level < base + levels and t_units % span(level):
                 level += 1
         pr = pr1
         t = t_units / unit * h
@@ -248,7 +298,7 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
     max_coarse = int(math.log2(out_units // unit)) + 10  # beyond the output interval only after t_record
     while t_units < max_units:
         w = loop.relevant_frequency(z[:n])
-        step = h if w <= 0 else 2 * math.pi / w / 16
+        step = math.inf if w <= 0 else 2 * math.pi / w / 16
         k = 0
         cap = max_coarse if t_units >= rec_units else max_coarse - 10
         while k < cap and h * 2 ** (k + 1) <= step and t_units % (unit << (k + 1)) == 0:

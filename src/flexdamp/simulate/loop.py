@@ -85,6 +85,36 @@ class ClosedLoop:
         cond = np.linalg.cond(V)
         return lam, V, self.K @ V, cond
 
+    @cached_property
+    def _modal_inverse(self) -> NDArray[np.complex128]:
+        return np.linalg.inv(self._modal[1])
+
+    def switch_frequency(self, x: NDArray[np.float64], tol: float) -> float:
+        """Fastest oscillation (rad/s) the switch detection must resolve from ``x``.
+
+        The largest ``|Im lambda|`` of the lightly damped (``zeta < 0.5``) closed-loop
+        modes (and, when the eigenvectors are ill-conditioned, of every lightly damped
+        mode of both spectra) whose share of some motor's command, ``|K_i v_j c_j|``,
+        exceeds ``tol`` (V). Slower modes are what a switch can hide behind; faster
+        ones move the command by less than ``tol`` (and only decay under the loop).
+        """
+        lam, V, KV, cond = self._modal
+        light = np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)
+        if cond >= 1e8:
+            return self.fastest_light_oscillation
+        c = self._modal_inverse @ x
+        amp = (np.abs(KV) * np.abs(c)).max(axis=0)
+        keep = light & (amp > tol)
+        return float(np.abs(lam.imag[keep]).max()) if keep.any() else 0.0
+
+    @cached_property
+    def fastest_light_oscillation(self) -> float:
+        """Largest ``|Im lambda|`` (rad/s) of the lightly damped (``zeta < 0.5``) modes of the
+        closed loop and of the fully saturated open loop."""
+        lam = np.concatenate([np.linalg.eigvals(self.Acl), np.linalg.eigvals(self.plant.A)])
+        light = lam[np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)]
+        return float(np.abs(light.imag).max()) if light.size else 0.0
+
     def command_bound(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Upper bound on ``sup_{t>=0} |K_i x(t)|`` along the unsaturated loop from ``x`` (V).
 

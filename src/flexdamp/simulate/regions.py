@@ -20,6 +20,8 @@ from numpy.typing import NDArray
 
 __all__ = ["Region", "RegionCache"]
 
+_DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
+
 
 @dataclass
 class Region:
@@ -41,8 +43,14 @@ class Region:
         self.any_saturated = bool(self.saturated.any())
 
     def phi(self, j: int) -> NDArray[np.float64]:
+        """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
+        (each squaring can double the relative error, so never more than ``_DIRECT - 1`` in a row)."""
         if j not in self._phi:
-            self._phi[j] = sla.expm(self.Ahat * (self.h * 2.0**-j))
+            if (self.levels - j) % _DIRECT == 0:
+                self._phi[j] = sla.expm(self.Ahat * (self.h * 2.0**-j))
+            else:
+                P = self.phi(j + 1)
+                self._phi[j] = P @ P
         return self._phi[j]
 
     def X(self, j: int) -> NDArray[np.float64]:

@@ -150,6 +150,8 @@ class Tally:
     def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, **info) -> SimulationResult:
         loop, p = self.loop, self.loop.plant
         vals = dict(zip(self.names, self.acc))
+        if "J_P" not in vals:  # integrated per motor only
+            vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
         E_end = float(p.energy(x_end))
         audit = (self.E0 - E_end + vals["J_P"] - vals["J_R"]) / self.E0
         tail_added = False
