@@ -34,6 +34,7 @@ _HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 
 _BLOCK = 256
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 32  # accepted base steps between re-evaluations of the base step
+_FINER = 4  # levels the base step may refine below its initial value
 
 
 def default_step(loop: ClosedLoop, out_dt: float) -> float:
@@ -43,13 +44,13 @@ def default_step(loop: ClosedLoop, out_dt: float) -> float:
 
 
 def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
-    """About 12 steps per period of the fastest lightly damped mode that moves some
-    motor's command from ``x`` by more than ``SWITCH_TOL * V_max``."""
+    """The longest step (``out_dt 2^-k``) over which the switch check's interpolation of
+    the commands from ``x`` errs by at most ``SWITCH_TOL * V_max`` (see
+    :meth:`ClosedLoop.switch_step`)."""
     vm = loop.V_max[np.isfinite(loop.V_max)]
     if not vm.size:  # nothing can saturate: the step only sets the output grid
         return out_dt
-    w = loop.switch_frequency(x, SWITCH_TOL * float(vm.min()))
-    return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
+    return loop.switch_step(x, SWITCH_TOL * float(vm.min()), out_dt)
 
 
 def _bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
@@ -98,12 +99,10 @@ def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice
     starting states: ``sum_j z_j' X z_j = <X, sum_j z_j z_j'>``) and, if
     ``per_step`` names forms, their value on each step ``(s, len(per_step))``.
     """
-    X = region.X(level)  # (k*(n+1), n+1)
-    n1 = X.shape[1]
-    totals = X.reshape(-1, n1 * n1) @ (start.T @ start).ravel()
+    totals = region.gram_integrals(level, start.T @ start)
     if per_step is None:
         return totals, None
-    Xp = region.X_forms(level, per_step)  # (p, n+1, n+1)
+    Xp = region.full(level, per_step)  # (p, n+1, n+1)
     steps = np.sum(np.matmul(start, Xp) * start, axis=2).T  # (s, p)
     return totals, steps
 
@@ -152,7 +151,7 @@ def run_exact(
     per_out = 1 << max(0, math.ceil(math.log2(out_dt / h - 1e-9)))
     h = out_dt / per_out
     coarsest = -int(math.log2(per_out))  # level of a step of out_dt
-    finest_base = max(0, math.ceil(math.log2(h / default_step(loop, out_dt)) - 1e-9)) if adaptive else 0
+    finest_base = _FINER if adaptive else 0  # how much finer than at the start the base may get
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
@@ -249,7 +248,7 @@ def run_exact(
         if level < base + levels and not _stays(bounds, pr, pr1, m, tau):
             level += 1
             continue
-        integrals = (region.X(level) @ z).reshape(len(names), -1) @ z
+        integrals = region.integrals(level, z)
         tally.add_step(tau, region, integrals, p_idx, pr, pr1, m)
         t_units += span(level)
         z = z1
@@ -285,7 +284,8 @@ def run_exact(
     if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
-    return tally.finish(t, z[:n], ended_by, integrator="exact", regions=len(cache.visited), step=h)
+    return tally.finish(t, z[:n], ended_by, integrator="exact", regions=len(cache.visited), step=h,
+                        store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
 
 
 def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step):

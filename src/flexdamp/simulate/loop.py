@@ -86,26 +86,49 @@ class ClosedLoop:
         return lam, V, self.K @ V, cond
 
     @cached_property
-    def _modal_inverse(self) -> NDArray[np.complex128]:
-        return np.linalg.inv(self._modal[1])
+    def _spectra(self) -> list[tuple[NDArray, NDArray, NDArray, NDArray]] | None:
+        """Per spectrum (closed loop; fully saturated open loop): eigenvalues, ``|K v_j|``,
+        ``V^-1`` and a bound on each mode's share of the response to a saturated input
+        (``|V^-1 B| V_max / |lambda|``); ``None`` if an eigenvector basis is ill-conditioned."""
+        out = []
+        vm = np.where(np.isfinite(self.V_max), self.V_max, 0.0)
+        for k, A in enumerate((self.Acl, self.plant.A)):
+            lam, V = np.linalg.eig(A)
+            if np.linalg.cond(V) >= 1e8:
+                return None
+            Vinv = np.linalg.inv(V)
+            # only oscillations can hide a crossing between checks; a fast overdamped transient
+            # shows in the end values and slopes and makes the check refine the step
+            light = np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)  # zeta < 0.5
+            forced = np.zeros(lam.size)
+            if k:  # the linear region has no saturated input
+                forced[light] = (np.abs(Vinv @ self.plant.B) @ vm)[light] / np.abs(lam[light])
+            out.append((lam[light], np.abs(self.K @ V[:, light]), Vinv[light], forced[light]))
+        return out
 
-    def switch_frequency(self, x: NDArray[np.float64], tol: float) -> float:
-        """Fastest oscillation (rad/s) the switch detection must resolve from ``x``.
+    def switch_step(self, x: NDArray[np.float64], tol: float, longest: float) -> float:
+        """Longest step ``longest 2^-k`` over which cubic Hermite interpolation of the commands
+        (from exact end values and slopes) is within ``tol`` (V) of the truth, from ``x``.
 
-        The largest ``|Im lambda|`` of the lightly damped (``zeta < 0.5``) closed-loop
-        modes (and, when the eigenvectors are ill-conditioned, of every lightly damped
-        mode of both spectra) whose share of some motor's command, ``|K_i v_j c_j|``,
-        exceeds ``tol`` (V). Slower modes are what a switch can hide behind; faster
-        ones move the command by less than ``tol`` (and only decay under the loop).
+        Each lightly damped (``zeta < 0.5``) mode ``j`` moves command ``i`` by
+        ``a_ij = |K_i v_j| |c_j|`` (``c = V^-1 x``, plus the forced share in the
+        saturated open loop); interpolating ``e^{lambda s}``
+        over a step ``tau`` errs by at most ``min(2, |lambda tau|^4 / 384)`` of it. The
+        step must satisfy ``sum_j a_ij min(2, |lambda_j tau|^4/384) <= tol`` for every
+        motor, in both spectra (closed loop and fully saturated open loop). Falls back to
+        resolving every lightly damped mode when an eigenvector basis is ill-conditioned.
         """
-        lam, V, KV, cond = self._modal
-        light = np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)
-        if cond >= 1e8:
-            return self.fastest_light_oscillation
-        c = self._modal_inverse @ x
-        amp = (np.abs(KV) * np.abs(c)).max(axis=0)
-        keep = light & (amp > tol)
-        return float(np.abs(lam.imag[keep]).max()) if keep.any() else 0.0
+        spectra = self._spectra
+        if spectra is None:
+            w = self.fastest_light_oscillation
+            return min(longest, 2 * np.pi / w / 12) if w > 0 else longest
+        taus = longest * 2.0 ** -np.arange(48)
+        ok = np.ones(taus.size, bool)
+        for lam, KV, Vinv, forced in spectra:
+            amp = KV * (np.abs(Vinv @ x) + forced)  # (m, modes)
+            err = np.minimum(2.0, (np.abs(lam)[None, :] * taus[:, None]) ** 4 / 384.0)  # (k, modes)
+            ok &= (err @ amp.T <= tol).all(axis=1)
+        return float(taus[np.argmax(ok)]) if ok.any() else float(taus[-1])
 
     @cached_property
     def fastest_light_oscillation(self) -> float:

@@ -7,23 +7,58 @@ linear, or saturated at ``+V_max`` / ``-V_max``). In augmented coordinates
 ``z0' X(tau) z0`` with ``X(tau) = int_0^tau expm(Ahat' t) W expm(Ahat t) dt``.
 
 Steps come in dyadic levels ``h_j = h 2^-j``. ``X`` is built from the finest
-level up by doubling, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``.
+level up by doubling, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``, and kept
+packed (upper triangle). Propagators and integrals of every region live in one
+least-recently-used store under a byte budget, so a long run with many visited
+regions keeps a bounded memory (an evicted matrix is rebuilt when needed again).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections import OrderedDict
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["Region", "RegionCache"]
+__all__ = ["Region", "RegionCache", "MatrixStore"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
 
 
-@dataclass
+class MatrixStore:
+    """Arrays keyed by ``(region pattern, kind, level)``, least recently used evicted first
+    once their total size exceeds ``budget`` bytes."""
+
+    def __init__(self, budget: float):
+        self.budget = budget
+        self.nbytes = 0
+        self.peak = 0
+        self.rebuilt = 0
+        self._data: OrderedDict = OrderedDict()
+        self._seen: set = set()
+
+    def get(self, key):
+        value = self._data.get(key)
+        if value is not None:
+            self._data.move_to_end(key)
+        return value
+
+    def put(self, key, value: NDArray) -> NDArray:
+        if key in self._seen:
+            self.rebuilt += 1
+        self._seen.add(key)
+        self._data[key] = value
+        self.nbytes += value.nbytes
+        self.peak = max(self.peak, self.nbytes)
+        while self.nbytes > self.budget and len(self._data) > 1:
+            _, old = self._data.popitem(last=False)
+            self.nbytes -= old.nbytes
+        return value
+
+
+@dataclass(eq=False)
 class Region:
     """One saturation pattern: ``pattern[i]`` is 0 (linear), +1 or -1 (saturated)."""
 
@@ -34,43 +69,63 @@ class Region:
     Wz: NDArray[np.float64]  # (k, n+1, n+1) forms in z
     h: float
     levels: int
-    _phi: dict[int, NDArray[np.float64]] = field(default_factory=dict)
-    _X: dict[int, NDArray[np.float64]] = field(default_factory=dict)
+    store: MatrixStore
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
         self.saturated = p != 0
         self.any_saturated = bool(self.saturated.any())
+        n1 = self.Ahat.shape[0]
+        self._iu = np.triu_indices(n1)
+        self._w = np.where(self._iu[0] == self._iu[1], 1.0, 2.0)  # off-diagonal terms appear twice
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
         (each squaring can double the relative error, so never more than ``_DIRECT - 1`` in a row)."""
-        if j not in self._phi:
+        key = (self.pattern, "phi", j)
+        P = self.store.get(key)
+        if P is None:
             if (self.levels - j) % _DIRECT == 0:
-                self._phi[j] = sla.expm(self.Ahat * (self.h * 2.0**-j))
+                P = sla.expm(self.Ahat * (self.h * 2.0**-j))
             else:
                 P = self.phi(j + 1)
-                self._phi[j] = P @ P
-        return self._phi[j]
+                P = P @ P
+            self.store.put(key, P)
+        return P
 
-    def X(self, j: int) -> NDArray[np.float64]:
-        """Stacked ``(k*(n+1), n+1)`` integral matrices of every form over a level-``j`` step."""
-        if j not in self._X:
-            if j == self.levels:
+    def _packed(self, j: int) -> NDArray[np.float64]:
+        """``(k, (n+1)(n+2)/2)`` upper triangles of every form's integral over a level-``j`` step."""
+        key = (self.pattern, "X", j)
+        X = self.store.get(key)
+        if X is None:
+            if j >= self.levels:  # finest: second-order Taylor, exact to O(tau^3)
                 tau = self.h * 2.0**-j
                 AW = np.matmul(self.Ahat.T, self.Wz)  # Ahat' W
-                X = self.Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
+                full = self.Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
             else:
-                Xf = self.X(j + 1).reshape(self.Wz.shape)
+                Xf = self.full(j + 1)
                 P = self.phi(j + 1)
-                X = Xf + np.matmul(P.T, np.matmul(Xf, P))
-            self._X[j] = X.reshape(-1, self.Wz.shape[2])
-        return self._X[j]
+                full = Xf + np.matmul(P.T, np.matmul(Xf, P))
+            X = self.store.put(key, np.ascontiguousarray(full[:, self._iu[0], self._iu[1]]))
+        return X
 
-    def X_forms(self, j: int, forms: slice) -> NDArray[np.float64]:
-        """``(p, n+1, n+1)`` view of the integral matrices of the forms ``forms`` at level ``j``."""
-        n1 = self.Wz.shape[2]
-        return self.X(j).reshape(-1, n1, n1)[forms]
+    def full(self, j: int, forms: slice = slice(None)) -> NDArray[np.float64]:
+        """``(p, n+1, n+1)`` integral matrices of the forms ``forms`` over a level-``j`` step."""
+        X = self._packed(j)[forms]
+        n1 = self.Ahat.shape[0]
+        out = np.empty((X.shape[0], n1, n1))
+        out[:, self._iu[0], self._iu[1]] = X
+        out[:, self._iu[1], self._iu[0]] = X
+        return out
+
+    def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Every form's integral over a level-``j`` step from ``z``: ``z' X_k z``."""
+        return self._packed(j) @ (z[self._iu[0]] * z[self._iu[1]] * self._w)
+
+    def gram_integrals(self, j: int, gram: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Every form's integral summed over level-``j`` steps from states whose Gram matrix
+        (``sum_i z_i z_i'``) is ``gram``."""
+        return self._packed(j) @ (gram[self._iu] * self._w)
 
 
 class RegionCache:
@@ -90,7 +145,7 @@ class RegionCache:
         Base step (s); ``levels`` finer dyadic levels below it.
     """
 
-    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int):
+    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, budget: float = 2**27):
         self.A, self.B, self.K = A, B, K
         self.V_max = np.asarray(V_max, dtype=float)
         self.names = list(forms)
@@ -99,6 +154,7 @@ class RegionCache:
         self.h, self.levels = h, levels
         self.n, self.m = B.shape
         self._regions: dict[tuple[int, ...], Region] = {}
+        self.store = MatrixStore(budget)
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
         vm = self.V_max
@@ -124,7 +180,7 @@ class RegionCache:
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
         Wz = np.matmul(L.T, np.matmul(self.W, L))  # L' W_k L for every form k
-        return Region(pattern, Ahat, L, np.vstack(rows), Wz, self.h, self.levels)
+        return Region(pattern, Ahat, L, np.vstack(rows), Wz, self.h, self.levels, self.store)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:
