@@ -31,10 +31,13 @@ __all__ = ["run_exact", "default_step"]
 _S = np.array([0.25, 0.5, 0.75])
 # cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
 _HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
+_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
+# cubic Hermite basis at 64 points per step, to estimate where a failed step leaves its region
+_S64 = np.arange(1, 65) / 64.0
+_H64 = np.stack([2 * _S64**3 - 3 * _S64**2 + 1, _S64**3 - 2 * _S64**2 + _S64, -2 * _S64**3 + 3 * _S64**2, _S64**3 - _S64**2], axis=1)
 _BLOCK = 256
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 32  # accepted base steps between re-evaluations of the base step
-_FINER = 4  # levels the base step may refine below its initial value
 
 
 def default_step(loop: ClosedLoop, out_dt: float) -> float:
@@ -70,8 +73,24 @@ def _stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, 
     (see :func:`_bounds`).
     """
     g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = np.vstack([_HB @ g, pr1[:m]])
-    return bool((vals.min(axis=0) >= bounds[0]).all() and (vals.max(axis=0) <= bounds[1]).all())
+    vals = _HB4 @ g
+    return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
+
+
+def _descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
+    """Levels of the steps to take after a level-``level`` step failed the region check.
+
+    The cubic Hermite interpolant of the command says (to 1/64 of the step) where it
+    leaves the region; the steps up to the last sample before that are taken at once,
+    as the binary digits of that fraction, so a switch is closed in on several levels
+    per failed step instead of one. Every planned step is still checked.
+    """
+    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    vals = _H64 @ g
+    bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
+    safe = int(np.argmax(bad)) if bad.any() else 63  # samples (of 64) that stay inside
+    plan = [level + 1 + i for i in range(6) if safe >> (5 - i) & 1 and level + 1 + i <= finest]
+    return plan or [min(level + 6, finest)]
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -102,7 +121,7 @@ def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice
     totals = region.gram_integrals(level, start.T @ start)
     if per_step is None:
         return totals, None
-    Xp = region.full(level, per_step)  # (p, n+1, n+1)
+    Xp = region.full_kept(level, per_step)  # (p, n+1, n+1)
     steps = np.sum(np.matmul(start, Xp) * start, axis=2).T  # (s, p)
     return totals, steps
 
@@ -151,16 +170,15 @@ def run_exact(
     per_out = 1 << max(0, math.ceil(math.log2(out_dt / h - 1e-9)))
     h = out_dt / per_out
     coarsest = -int(math.log2(per_out))  # level of a step of out_dt
-    finest_base = _FINER if adaptive else 0  # how much finer than at the start the base may get
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels + finest_base)
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels)
     names = cache.names
     p_idx = np.array([names.index(f"P{k}") for k in range(m)] if power_split else [], dtype=int)
     vmax = np.asarray(loop.V_max, dtype=float)
     finite = np.isfinite(vmax)
-    unit = 1 << (levels + finest_base)  # finest time units per h
+    unit = 1 << (levels)  # finest time units per h
 
     def span(j: int) -> int:  # a level-j step in time units
         return unit >> j if j >= 0 else unit << -j
@@ -177,9 +195,12 @@ def run_exact(
     pr = region.probe @ z
     tally.record(0.0, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
     t_units = 0
-    base = target = 0  # the coarsest level in use, and where the content says it may go
+    # the base level: it starts where the content of x0 (with any saturated input) puts it and
+    # only coarsens, down to where the content says it may go (``target``)
+    base = target = 0
     since_check = 0
     block = 8
+    plan: list[int] = []  # levels of the next steps, when closing in on a switch
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
     pattern = np.array(region.pattern)
@@ -190,7 +211,7 @@ def run_exact(
 
     def base_for(x) -> int:
         step = content_step(loop, x, out_dt)
-        return min(finest_base, max(coarsest, math.ceil(math.log2(h / step) - 1e-9)))
+        return min(0, max(coarsest, math.ceil(math.log2(h / step) - 1e-9)))
 
     def record_block(Z, PR, t0_units, count, size):
         tu = t0_units + size * np.arange(1, count + 1)
@@ -202,8 +223,6 @@ def run_exact(
         if adaptive and level == base and since_check >= _RECHECK:
             since_check = 0
             target = base_for(z[:n])
-            if target > base:  # finer content appeared
-                base = level = target
         if level == base and base > target and t_units % span(base - 1) == 0:
             base -= 1  # coarsen one level at a time, when aligned
             level = base
@@ -234,7 +253,8 @@ def run_exact(
                 ended_by = "energy_tolerance"
                 break
             if exit_at >= 0:
-                level = base + 1
+                plan = _descent(bounds, PR[count], PR[count + 1], m, tau, base, base + levels)
+                level = plan.pop(0)
             else:
                 block = min(2 * block, _BLOCK)
                 if not pattern.any() and loop.in_invariant_set(z[:n]):
@@ -246,7 +266,8 @@ def run_exact(
         z1 = region.phi(level) @ z
         pr1 = region.probe @ z1
         if level < base + levels and not _stays(bounds, pr, pr1, m, tau):
-            level += 1
+            plan = _descent(bounds, pr, pr1, m, tau, level, base + levels)
+            level = plan.pop(0)
             continue
         integrals = region.integrals(level, z)
         tally.add_step(tau, region, integrals, p_idx, pr, pr1, m)
@@ -263,8 +284,11 @@ def run_exact(
             pr1 = region.probe @ z
             level = base + levels
             block = 8
-        else:  # grow the step, keeping it aligned to a multiple of its own length
-            level = max(level - 1, base)
+            plan = []
+        elif plan:  # closing in on a switch
+            level = plan.pop(0)
+        else:  # grow the step (up to 4x), keeping it aligned to a multiple of its own length
+            level = max(level - 2, base)
             while level < base + levels and t_units % span(level):
                 level += 1
         pr = pr1

@@ -138,6 +138,10 @@ class ClosedLoop:
         light = lam[np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)]
         return float(np.abs(light.imag).max()) if light.size else 0.0
 
+    @cached_property
+    def _modal_inverse(self) -> NDArray[np.complex128]:
+        return np.linalg.inv(self._modal[1])
+
     def command_bound(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Upper bound on ``sup_{t>=0} |K_i x(t)|`` along the unsaturated loop from ``x`` (V).
 
@@ -147,7 +151,7 @@ class ClosedLoop:
         """
         lam, V, KV, cond = self._modal
         if cond < 1e8:
-            c = np.linalg.solve(V, x)
+            c = self._modal_inverse @ x
             slack = 1e-12 * cond * np.abs(KV).sum(axis=1) * np.abs(c).max()
             return np.abs(KV) @ np.abs(c) + slack
         Pinv = np.linalg.inv(self.lyapunov)
@@ -160,7 +164,7 @@ class ClosedLoop:
     def relevant_frequency(self, x: NDArray[np.float64], rel: float = 1e-4) -> float:
         """Largest ``|Im lambda|`` (rad/s) of the closed-loop modes still carrying amplitude in ``x``."""
         lam, V, KV, cond = self._modal
-        c = np.abs(np.linalg.solve(V, x)) * np.linalg.norm(V, axis=0)
+        c = np.abs(self._modal_inverse @ x) * np.linalg.norm(V, axis=0)
         keep = c >= rel * c.max() if c.max() > 0 else np.zeros_like(c, bool)
         return float(np.abs(lam.imag[keep]).max()) if keep.any() else 0.0
 

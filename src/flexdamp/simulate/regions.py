@@ -66,7 +66,7 @@ class Region:
     Ahat: NDArray[np.float64]
     L: NDArray[np.float64]  # w = [x; V] = L z
     probe: NDArray[np.float64]  # z -> [u_cmd, du_cmd/dt, V, i, dV/dt, di/dt]
-    Wz: NDArray[np.float64]  # (k, n+1, n+1) forms in z
+    W: NDArray[np.float64]  # (k, n+m, n+m) forms in w
     h: float
     levels: int
     store: MatrixStore
@@ -100,8 +100,9 @@ class Region:
         if X is None:
             if j >= self.levels:  # finest: second-order Taylor, exact to O(tau^3)
                 tau = self.h * 2.0**-j
-                AW = np.matmul(self.Ahat.T, self.Wz)  # Ahat' W
-                full = self.Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
+                Wz = np.matmul(self.L.T, np.matmul(self.W, self.L))  # L' W_k L: the forms in z
+                AW = np.matmul(self.Ahat.T, Wz)  # Ahat' W
+                full = Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
             else:
                 Xf = self.full(j + 1)
                 P = self.phi(j + 1)
@@ -117,6 +118,12 @@ class Region:
         out[:, self._iu[0], self._iu[1]] = X
         out[:, self._iu[1], self._iu[0]] = X
         return out
+
+    def full_kept(self, j: int, forms: slice) -> NDArray[np.float64]:
+        """:meth:`full`, kept in the store (for the per-step motor powers of blocks)."""
+        key = (self.pattern, "Xfull", j, forms.start, forms.stop)
+        X = self.store.get(key)
+        return X if X is not None else self.store.put(key, self.full(j, forms))
 
     def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every form's integral over a level-``j`` step from ``z``: ``z' X_k z``."""
@@ -179,8 +186,7 @@ class RegionCache:
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
-        Wz = np.matmul(L.T, np.matmul(self.W, L))  # L' W_k L for every form k
-        return Region(pattern, Ahat, L, np.vstack(rows), Wz, self.h, self.levels, self.store)
+        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:
