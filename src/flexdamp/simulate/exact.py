@@ -36,6 +36,7 @@ _HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
 _S64 = np.arange(1, 65) / 64.0
 _H64 = np.stack([2 * _S64**3 - 3 * _S64**2 + 1, _S64**3 - 2 * _S64**2 + _S64, -2 * _S64**3 + 3 * _S64**2, _S64**3 - _S64**2], axis=1)
 _BLOCK = 256
+STORE_BYTES = 2**27  # budget of the propagator / integral store (bytes): 128 MiB
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 32  # accepted base steps between re-evaluations of the base step
 
@@ -173,7 +174,7 @@ def run_exact(
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels)
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels, STORE_BYTES)
     names = cache.names
     p_idx = np.array([names.index(f"P{k}") for k in range(m)] if power_split else [], dtype=int)
     vmax = np.asarray(loop.V_max, dtype=float)

@@ -15,6 +15,7 @@ regions keeps a bounded memory (an evicted matrix is rebuilt when needed again).
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -25,6 +26,8 @@ from numpy.typing import NDArray
 __all__ = ["Region", "RegionCache", "MatrixStore"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
+_TAYLOR_RATE = 1e-3  # |lambda|max tau where the integrals start from a Taylor series ...
+_TAYLOR_ORDER = 4  # ... of this order: truncation ~ (1e-3)^5 / 5! relative
 
 
 class MatrixStore:
@@ -70,6 +73,7 @@ class Region:
     h: float
     levels: int
     store: MatrixStore
+    taylor_level: int
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
@@ -98,17 +102,31 @@ class Region:
         key = (self.pattern, "X", j)
         X = self.store.get(key)
         if X is None:
-            if j >= self.levels:  # finest: second-order Taylor, exact to O(tau^3)
-                tau = self.h * 2.0**-j
-                Wz = np.matmul(self.L.T, np.matmul(self.W, self.L))  # L' W_k L: the forms in z
-                AW = np.matmul(self.Ahat.T, Wz)  # Ahat' W
-                full = Wz * tau + 0.5 * tau**2 * (AW + AW.transpose(0, 2, 1))
+            if j >= self.levels:
+                full = self._finest(j)
             else:
                 Xf = self.full(j + 1)
                 P = self.phi(j + 1)
                 full = Xf + np.matmul(P.T, np.matmul(Xf, P))
             X = self.store.put(key, np.ascontiguousarray(full[:, self._iu[0], self._iu[1]]))
         return X
+
+    def _finest(self, j: int) -> NDArray[np.float64]:
+        """Integrals over a level-``j`` step: a Taylor series at a level where the fastest
+        eigenvalue times the step is at most ``_TAYLOR_RATE``, doubled up to ``j`` (not stored)."""
+        top = max(j, self.taylor_level)
+        tau = self.h * 2.0**-top
+        M = np.matmul(self.L.T, np.matmul(self.W, self.L))  # L' W_k L: the forms in z
+        # X(tau) = sum_k tau^(k+1)/(k+1)! M_k with M_0 = W, M_(k+1) = Ahat' M_k + M_k Ahat
+        full = tau * M
+        for k in range(1, _TAYLOR_ORDER + 1):
+            MA = np.matmul(M, self.Ahat)
+            M = MA + MA.transpose(0, 2, 1)
+            full = full + tau ** (k + 1) / math.factorial(k + 1) * M
+        for level in range(top - 1, j - 1, -1):
+            P = self.phi(level + 1)
+            full = full + np.matmul(P.T, np.matmul(full, P))
+        return full
 
     def full(self, j: int, forms: slice = slice(None)) -> NDArray[np.float64]:
         """``(p, n+1, n+1)`` integral matrices of the forms ``forms`` over a level-``j`` step."""
@@ -162,6 +180,8 @@ class RegionCache:
         self.n, self.m = B.shape
         self._regions: dict[tuple[int, ...], Region] = {}
         self.store = MatrixStore(budget)
+        rate = max(np.abs(np.linalg.eigvals(A - B @ K)).max(), np.abs(np.linalg.eigvals(A)).max(), 1e-300)
+        self.taylor_level = max(levels, math.ceil(math.log2(h * rate / _TAYLOR_RATE)))
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
         vm = self.V_max
@@ -186,7 +206,7 @@ class RegionCache:
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
-        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store)
+        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store, self.taylor_level)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:

@@ -1,0 +1,94 @@
+"""The exact integrator's machinery against its own definitions and a second run:
+the bounded matrix store (evicted matrices rebuilt give the same run), the adaptive
+switch-detection step (against its Hermite error bound, and against a fixed fine step),
+and the switch descent (against a known crossing)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import flexdamp.simulate.exact as exact
+from flexdamp.actuators import DCMotor, ProofMass
+from flexdamp.control import lqr
+from flexdamp.plant import assemble
+from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
+from flexdamp.structure import Beam
+
+MOTOR = DCMotor(0.4237, 0.4237, 2.3)
+
+
+def study_proof_masses(n_elements=4):
+    p = assemble(Beam(20.16, 1.339e7, 34.3, n_elements), [ProofMass(k, MOTOR) for k in (2, 3, 4)])
+    return p, lqr(p.A, p.B, 1e4, 1.0), modal_initial_state(p, "1,2,3,4,5,6,7,8")
+
+
+def indices(r):
+    i = r.indices
+    return np.array([i.J, i.J_P_net, i.J_P_drawn, i.J_P_abs, i.J_D, i.J_R])
+
+
+def test_store_eviction_rebuilds_the_same_run(monkeypatch):
+    p, d, x0 = study_proof_masses()
+    full = simulate(p, d, x0, t_max=1.0)
+    monkeypatch.setattr(exact, "STORE_BYTES", 300_000)  # a few 23x23 matrices: constant eviction
+    small = simulate(p, d, x0, t_max=1.0)
+    notes = dict(n.split("=") for n in small.notes if "=" in n)
+    assert int(notes["rebuilt"]) > 100  # the budget really forced rebuilds
+    assert float(notes["store_MB"]) < 0.35
+    assert small.n_switches == full.n_switches > 20
+    np.testing.assert_allclose(indices(small), indices(full), rtol=1e-12)
+    np.testing.assert_allclose(small.x, full.x, rtol=0, atol=1e-12 * np.abs(x0).max())
+
+
+def test_switch_step_meets_its_hermite_bound():
+    p, d, x0 = study_proof_masses()
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    tol = 1e-2
+    tau = loop.switch_step(x0, tol, 0.01)
+    # the bound, written out from the eigen-decompositions: tau passes, 2 tau fails
+    def worst(t):
+        out = 0.0
+        for A, forced in ((loop.Acl, False), (p.A, True)):
+            lam, V = np.linalg.eig(A)
+            light = np.abs(lam.imag) > math.sqrt(3) * np.abs(lam.real)
+            Vi = np.linalg.inv(V)
+            c = np.abs(Vi @ x0)
+            if forced:
+                c = c + (np.abs(Vi @ p.B) @ p.V_max) / np.maximum(np.abs(lam), 1e-300)
+            amp = np.abs(d.K @ V) * c
+            err = np.minimum(2.0, (np.abs(lam) * t) ** 4 / 384)
+            out = max(out, float((amp[:, light] @ err[light]).max()))
+        return out
+    assert worst(tau) <= tol < worst(2 * tau)
+    assert math.log2(0.01 / tau) == pytest.approx(round(math.log2(0.01 / tau)))  # out_dt 2^-k
+
+
+def test_adaptive_step_agrees_with_a_fixed_fine_step():
+    p, d, x0 = study_proof_masses()
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    adaptive = simulate(p, d, x0, t_max=2.0)
+    fine = simulate(p, d, x0, t_max=2.0, dt=exact.default_step(loop, 0.01) / 8)
+    assert adaptive.saturated_time_any > 0.05 and adaptive.n_switches > 50
+    np.testing.assert_allclose(indices(adaptive)[[0, 1, 4, 5]], indices(fine)[[0, 1, 4, 5]], rtol=1e-9)
+    # the drawn/absolute split interpolates the power within each step: step-dependent at ~1e-5
+    np.testing.assert_allclose(indices(adaptive)[[2, 3]], indices(fine)[[2, 3]], rtol=1e-4)
+    assert abs(adaptive.energy_audit) < 1e-9
+
+
+@pytest.mark.parametrize("crossing", [0.013, 0.37, 0.5, 0.999])
+def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
+    # a command rising linearly through +100 V at the given fraction of a unit step
+    m, tau, level = 1, 1.0, 3
+    slope = 50.0
+    u0 = 100.0 - slope * crossing
+    pr0 = np.array([u0, slope])
+    pr1 = np.array([u0 + slope * tau, slope])
+    bounds = (np.array([-100.0]), np.array([100.0]))
+    plan = exact._descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
+    covered = sum(2.0 ** -(j - level) for j in plan)  # fractions of the failed step
+    assert all(j > level for j in plan) and plan == sorted(plan)
+    if crossing > 1 / 64:
+        assert crossing - 1 / 64 - 1e-12 <= covered <= crossing  # at the bound is still inside
+    else:  # crossing within the first sample: just go finer
+        assert plan == [level + 6]
