@@ -70,9 +70,8 @@ def test_adaptive_step_agrees_with_a_fixed_fine_step():
     adaptive = simulate(p, d, x0, t_max=2.0)
     fine = simulate(p, d, x0, t_max=2.0, dt=exact.default_step(loop, 0.01) / 8)
     assert adaptive.saturated_time_any > 0.05 and adaptive.n_switches > 50
-    np.testing.assert_allclose(indices(adaptive)[[0, 1, 4, 5]], indices(fine)[[0, 1, 4, 5]], rtol=1e-9)
-    # the drawn/absolute split interpolates the power within each step: step-dependent at ~1e-5
-    np.testing.assert_allclose(indices(adaptive)[[2, 3]], indices(fine)[[2, 3]], rtol=1e-4)
+    # every index, the drawn / absolute split included (sign changes are bisected exactly)
+    np.testing.assert_allclose(indices(adaptive), indices(fine), rtol=1e-9)
     assert abs(adaptive.energy_audit) < 1e-9
 
 

@@ -187,8 +187,8 @@ def test_saturated_exact_agrees_with_radau():
     assert ex.saturated_time_any == pytest.approx(ra.saturated_time_any, rel=1e-5)
     for key in ("J", "J_P_net", "J_D", "J_R"):
         assert getattr(ex.indices, key) == pytest.approx(getattr(ra.indices, key), rel=1e-6), key
-    assert ex.indices.J_P_drawn == pytest.approx(ra.indices.J_P_drawn, rel=1e-4)
-    assert ex.indices.J_P_abs == pytest.approx(ra.indices.J_P_abs, rel=1e-4)
+    assert ex.indices.J_P_drawn == pytest.approx(ra.indices.J_P_drawn, rel=1e-6)
+    assert ex.indices.J_P_abs == pytest.approx(ra.indices.J_P_abs, rel=1e-6)
     np.testing.assert_allclose(ex.x[-1], ra.x[-1], atol=1e-6 * np.abs(x0).max())
     assert abs(ex.energy_audit) < 1e-8 and abs(ra.energy_audit) < 1e-8
 

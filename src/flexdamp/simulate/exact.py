@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from .loop import ClosedLoop
 from .regions import Region, RegionCache
 from .result import SimulationResult
-from .tally import Tally
+from .tally import Tally, positive_part, power_derivatives
 
 __all__ = ["run_exact", "default_step"]
 
@@ -36,9 +36,11 @@ _HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
 _S64 = np.arange(1, 65) / 64.0
 _H64 = np.stack([2 * _S64**3 - 3 * _S64**2 + 1, _S64**3 - 2 * _S64**2 + _S64, -2 * _S64**3 + 3 * _S64**2, _S64**3 - _S64**2], axis=1)
 _BLOCK = 256
+_SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split)
 STORE_BYTES = 2**27  # budget of the propagator / integral store (bytes): 128 MiB
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 32  # accepted base steps between re-evaluations of the base step
+_AFTER_SWITCH = 2  # levels below the base of the first step after a switch
 
 
 def default_step(loop: ClosedLoop, out_dt: float) -> float:
@@ -133,6 +135,38 @@ def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
     return np.sum((X @ WE) * X, axis=1)
 
 
+def _split(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH):
+    """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step.
+
+    Where the power keeps its sign the split is exact (the step's exact integral goes to
+    one side). Where its interpolant changes sign, the step is halved with exact
+    propagators and integrals, down to ``depth`` levels, so only the finest piece holding
+    each sign change is split by the interpolant (:func:`~.tally.positive_part`).
+    """
+    tau = region.h * 2.0**-level
+    drawn, returned = positive_part(total, *power_derivatives(pr, m), *power_derivatives(pr1, m), tau)
+    mixed = (drawn != 0) & (returned != 0)
+    if depth == 0 or not mixed.any():
+        return drawn, returned
+    zm = region.phi(level + 1) @ z
+    prm = region.probe @ zm
+    first = region.integrals(level + 1, z)[p_forms]
+    d1, r1 = _split(region, level + 1, z, pr, prm, first, m, p_forms, depth - 1)
+    d2, r2 = _split(region, level + 1, zm, prm, pr1, total - first, m, p_forms, depth - 1)
+    return np.where(mixed, d1 + d2, drawn), np.where(mixed, r1 + r2, returned)
+
+
+def _block_split(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: slice):
+    """:func:`_split` summed over the steps of a block (rows of ``Z``, probes ``PR``)."""
+    tau = region.h * 2.0**-level
+    p, dp, ddp = power_derivatives(PR.T, m)
+    drawn, returned = positive_part(steps_p, p[:, :-1].T, dp[:, :-1].T, ddp[:, :-1].T,
+                                    p[:, 1:].T, dp[:, 1:].T, ddp[:, 1:].T, tau)
+    for i in np.nonzero(((drawn != 0) & (returned != 0)).any(axis=1))[0]:
+        drawn[i], returned[i] = _split(region, level, Z[i], PR[i], PR[i + 1], steps_p[i], m, p_forms)
+    return drawn.sum(axis=0), returned.sum(axis=0)
+
+
 def _first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`_stays`)."""
@@ -214,19 +248,35 @@ def run_exact(
         step = content_step(loop, x, out_dt)
         return min(0, max(coarsest, math.ceil(math.log2(h / step) - 1e-9)))
 
-    def record_block(Z, PR, t0_units, count, size):
-        tu = t0_units + size * np.arange(1, count + 1)
-        js = 1 + np.nonzero(tu % out_units == 0)[0]
-        if js.size:
-            tally.record_many(tu[js - 1] / unit * h, Z[js, :n], PR[js, 2 * m : 3 * m], PR[js, 3 * m : 4 * m])
+    def advance(Z: NDArray, r: int) -> NDArray:
+        """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step)."""
+        for bit in range(r.bit_length()):
+            if r >> bit & 1:
+                Z = Z @ region.phi(levels - bit).T
+        return Z
+
+    def record_steps(Z: NDArray, t0_units: int, count: int, size: int) -> None:
+        """Record the output times inside the ``count`` steps of ``size`` units from the rows of
+        ``Z`` (``Z[0]`` at ``t0_units``): on a step end directly, else propagated to them."""
+        ends = t0_units + size * np.arange(1, count + 1)
+        hit = np.nonzero((ends - size) // out_units != ends // out_units)[0]  # steps containing one
+        if not hit.size:
+            return
+        # size divides out_units, so the output falls at the same point r of every such step
+        r = size - t0_units % size
+        rows = Z[hit + 1] if r == size else advance(Z[hit], r)
+        PR = rows @ region.probe.T
+        tk = ((ends[hit] - size + r) / unit) * h
+        tally.record_many(tk, rows[:, :n], PR[:, 2 * m : 3 * m], PR[:, 3 * m : 4 * m])
 
     while t_units < max_units:
         if adaptive and level == base and since_check >= _RECHECK:
             since_check = 0
             target = base_for(z[:n])
-        if level == base and base > target and t_units % span(base - 1) == 0:
-            base -= 1  # coarsen one level at a time, when aligned
-            level = base
+        if level == base and base > target:
+            base = level = target  # coarsen: steps need not be aligned to their length
+        while span(level) > max_units - t_units:
+            level += 1  # land on t_max
         if level == base:
             # step a block at once and stop at the first step that leaves the region; blocks
             # grow from 8 steps after a switch, as a region that just changed may soon change again
@@ -245,9 +295,10 @@ def run_exact(
                 count = int(stop[0]) + 1
             if count:
                 totals, steps_p = _block_integrals(region, base, Z[:count], per_step)
-                tally.add_block(tau, region, totals, steps_p, PR[: count + 1], m)
+                split = _block_split(region, base, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
+                tally.add_block(tau, region, totals, PR[: count + 1], m, split)
                 tally.watch_block(t[:count], E[:count])
-                record_block(Z, PR, t_units, count, size)
+                record_steps(Z, t_units, count, size)
                 t_units += count * size
                 z, pr = Z[count], PR[count]
             if stop.size and stop[0] < count + (exit_at >= 0):
@@ -271,7 +322,10 @@ def run_exact(
             level = plan.pop(0)
             continue
         integrals = region.integrals(level, z)
-        tally.add_step(tau, region, integrals, p_idx, pr, pr1, m)
+        split = _split(region, level, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
+        tally.add_step(tau, region, integrals, pr1, m, split)
+        if (t_units + span(level)) // out_units != t_units // out_units:
+            record_steps(np.vstack([z, z1]), t_units, 1, span(level))
         t_units += span(level)
         z = z1
         if level == base:
@@ -283,25 +337,34 @@ def run_exact(
             bounds = _bounds(pattern, vmax, finite)
             tally.n_switches += 1
             pr1 = region.probe @ z
-            level = base + levels
+            level = min(base + _AFTER_SWITCH, base + levels)  # the check refines it if need be
             block = 8
             plan = []
         elif plan:  # closing in on a switch
             level = plan.pop(0)
-        else:  # grow the step (up to 4x), keeping it aligned to a multiple of its own length
+        else:  # grow the step, up to 4x
             level = max(level - 2, base)
-            while level < base + levels and t_units % span(level):
-                level += 1
         pr = pr1
         t = t_units / unit * h
         E = float(z[:n] @ WE @ z[:n])
         tally.watch_energy(t, E)
-        if t_units % out_units == 0:
-            tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
         if t_units >= rec_units and E <= energy_tol * E0:
             ended_by = "energy_tolerance"
             break
     if ended_by == "invariant_set" and (power_split or t_units < rec_units):
+        # realign to the output grid (the linear phase coarsens by aligned doubling)
+        gap = min((-t_units) % out_units, max_units - t_units)
+        for bit in reversed(range(gap.bit_length())):
+            if gap >> bit & 1:
+                z1 = region.phi(levels - bit) @ z
+                pr1 = region.probe @ z1
+                integrals = region.integrals(levels - bit, z)
+                split = _split(region, levels - bit, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
+                tally.add_step(h * 2.0 ** (bit - levels), region, integrals, pr1, m, split)
+                t_units += 1 << bit
+                z, pr = z1, pr1
+        if t_units % out_units == 0:
+            tally.record(t_units / unit * h, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
         t_units, z, ended_by = _linear_phase(
             loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step
         )
@@ -309,8 +372,9 @@ def run_exact(
     if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
-    return tally.finish(t, z[:n], ended_by, integrator="exact", regions=len(cache.visited), step=h,
-                        store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
+    info = dict(regions=len(cache.visited), step=h, store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
+    cache.store.clear()  # before the series are assembled
+    return tally.finish(t, z[:n], ended_by, integrator="exact", **info)
 
 
 def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step):
@@ -340,7 +404,8 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
         stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
         count = int(stop[0]) + 1 if stop.size else steps
         totals, steps_p = _block_integrals(region, -k, Z[:count], per_step)
-        tally.add_block(h * 2**k, region, totals, steps_p, PR[: count + 1], m)
+        split = _block_split(region, -k, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
+        tally.add_block(h * 2**k, region, totals, PR[: count + 1], m, split)
         tally.watch_block(t[:count], E[:count])
         js = np.arange(count) if size > out_units else np.nonzero(tu[:count] % out_units == 0)[0]
         if js.size:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
@@ -42,6 +43,10 @@ class MatrixStore:
         self._data: OrderedDict = OrderedDict()
         self._seen: set = set()
 
+    def clear(self) -> None:
+        self._data.clear()
+        self.nbytes = 0
+
     def get(self, key):
         value = self._data.get(key)
         if value is not None:
@@ -61,6 +66,14 @@ class MatrixStore:
         return value
 
 
+@lru_cache(maxsize=4)
+def _packing(n1: int) -> tuple[tuple[NDArray, NDArray], NDArray]:
+    """Upper-triangle indices of an ``n1 x n1`` matrix, and the weights (2 off the diagonal,
+    where a symmetric form's terms appear twice) that make ``<X, zz'>`` a packed dot product."""
+    iu = np.triu_indices(n1)
+    return iu, np.where(iu[0] == iu[1], 1.0, 2.0)
+
+
 @dataclass(eq=False)
 class Region:
     """One saturation pattern: ``pattern[i]`` is 0 (linear), +1 or -1 (saturated)."""
@@ -68,7 +81,7 @@ class Region:
     pattern: tuple[int, ...]
     Ahat: NDArray[np.float64]
     L: NDArray[np.float64]  # w = [x; V] = L z
-    probe: NDArray[np.float64]  # z -> [u_cmd, du_cmd/dt, V, i, dV/dt, di/dt]
+    probe: NDArray[np.float64]  # z -> [u_cmd, du_cmd/dt, V, i, dV/dt, di/dt, d2V/dt2, d2i/dt2]
     W: NDArray[np.float64]  # (k, n+m, n+m) forms in w
     h: float
     levels: int
@@ -79,9 +92,7 @@ class Region:
         p = np.array(self.pattern, dtype=int)
         self.saturated = p != 0
         self.any_saturated = bool(self.saturated.any())
-        n1 = self.Ahat.shape[0]
-        self._iu = np.triu_indices(n1)
-        self._w = np.where(self._iu[0] == self._iu[1], 1.0, 2.0)  # off-diagonal terms appear twice
+        self._iu, self._w = _packing(self.Ahat.shape[0])
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -205,7 +216,8 @@ class RegionCache:
         L[n:, :n] = -lin @ self.K
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
-        rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat]
+        A2 = Ahat @ Ahat
+        rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat, L[n:] @ A2, self.G @ L @ A2]
         return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store, self.taylor_level)
 
     @property

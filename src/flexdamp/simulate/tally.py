@@ -8,32 +8,69 @@ from numpy.typing import NDArray
 from .loop import ClosedLoop
 from .result import Indices, SimulationResult
 
-__all__ = ["Tally", "positive_part"]
+__all__ = ["Tally", "positive_part", "power_derivatives"]
 
 _GRID = np.linspace(0.0, 1.0, 33)
-_B = np.stack([2 * _GRID**3 - 3 * _GRID**2 + 1, _GRID**3 - 2 * _GRID**2 + _GRID, -2 * _GRID**3 + 3 * _GRID**2, _GRID**3 - _GRID**2])
-# trapezoid weights on the grid, per unit step length
-_TRAP = np.full(len(_GRID), 1.0 / (len(_GRID) - 1))
-_TRAP[[0, -1]] *= 0.5
+# quintic Hermite basis as polynomial coefficients (rows: s^0..s^5) for
+# [f0, tau f0', tau^2 f0'', f1, tau f1', tau^2 f1'']
+_QUINTIC = np.array([
+    [1, 0, 0, 0, 0, 0],
+    [0, 1, 0, 0, 0, 0],
+    [0, 0, 0.5, 0, 0, 0],
+    [-10, -6, -1.5, 10, -4, 0.5],
+    [15, 8, 1.5, -15, 7, -1],
+    [-6, -3, -0.5, 6, -3, 0.5],
+])
+_POW = _GRID[:, None] ** np.arange(6)  # (33, 6)
+_ANTI = _GRID[:, None] ** np.arange(1, 7) / np.arange(1, 7)  # antiderivative basis
 
 
-def positive_part(total, p0, d0, p1, d1, tau):
-    """Split exact step integrals ``total`` of powers ``p`` (arrays over motors) into drawn (> 0)
-    and returned (< 0) parts.
+def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
+    """Split exact step integrals ``total`` of powers ``p`` (arrays over motors, or steps x
+    motors) into drawn (> 0) and returned (< 0) parts.
 
-    The sign pattern comes from the cubic Hermite interpolant of each ``p`` (exact
-    end values and slopes); the parts are corrected so they add up to ``total``.
+    The power's shape over the step is its quintic Hermite interpolant (exact end values
+    and first and second derivatives); its positive part is integrated exactly, with the
+    roots located on a 32-cell grid and refined by Newton steps. The parts are then
+    corrected so they add up to ``total``.
     """
-    c = np.tensordot(_B.T, np.array([p0, tau * d0, p1, tau * d1]), axes=(1, 0))  # (33, ...)
-    cpos = np.maximum(c, 0.0)
-    pos = np.tensordot(_TRAP, cpos, axes=(0, 0)) * tau
-    neg = np.tensordot(_TRAP, c - cpos, axes=(0, 0)) * tau
+    f = np.array([p0, tau * d0, tau**2 * dd0, p1, tau * d1, tau**2 * dd1])  # (6, ...)
+    a = np.tensordot(_QUINTIC, f, axes=(1, 0))  # polynomial coefficients (6, ...)
+    vals = np.tensordot(_POW, a, axes=(1, 0))  # (33, ...)
+    prim = np.tensordot(_ANTI, a, axes=(1, 0))  # antiderivative on the grid
+    lo, hi = vals[:-1], vals[1:]
+    cell = prim[1:] - prim[:-1]
+    mixed = (lo > 0) != (hi > 0)
+    pos = np.where((lo > 0) & (hi > 0), cell, 0.0)
+    if mixed.any():
+        idx = np.nonzero(mixed)
+        s0 = _GRID[idx[0]]
+        flo, fhi = lo[idx], hi[idx]
+        coef = a[(slice(None),) + idx[1:]]  # (6, k)
+        r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
+        for _ in range(3):
+            pw = r ** np.arange(6)[:, None]
+            fr = np.sum(coef * pw, axis=0)
+            dfr = np.sum(coef[1:] * np.arange(1, 6)[:, None] * pw[:-1], axis=0)
+            r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
+        F = lambda x: np.sum(coef * (x ** np.arange(1, 7)[:, None]) / np.arange(1, 7)[:, None], axis=0)  # noqa: E731
+        part = np.where(flo > 0, F(r) - prim[:-1][idx], prim[1:][idx] - F(r))
+        pos[idx] = part
+    pos = pos.sum(axis=0) * tau
+    neg = cell.sum(axis=0) * tau - pos
     span = pos - neg
     wpos = np.divide(pos, span, out=(total >= 0).astype(float), where=span > 0)
     delta = total - (pos + neg)
-    # all weights are positive: neg == 0 exactly when c >= 0 on the whole grid, pos == 0 when c <= 0
+    # neg == 0 exactly when the interpolant is >= 0 on the whole step, pos == 0 when <= 0
     drawn = np.where(neg == 0, total, np.where(pos == 0, 0.0, pos + delta * wpos))
     return drawn, total - drawn
+
+
+def power_derivatives(probe: NDArray, m: int) -> tuple[NDArray, NDArray, NDArray]:
+    """Motor powers ``p = V i`` and their first two time derivatives from probe rows
+    ``[u, u', V, i, V', i', V'', i'']`` (leading axis)."""
+    V, i, dV, di, ddV, ddi = (probe[k * m : (k + 1) * m] for k in range(2, 8))
+    return V * i, dV * i + V * di, ddV * i + 2 * dV * di + V * ddi
 
 
 class Tally:
@@ -81,27 +118,22 @@ class Tally:
     def times(self) -> NDArray:
         return self._stack(0)
 
-    def add_step(self, tau, region, integrals, p_idx, probe0, probe1, m) -> None:
-        """One exact step of ``region``: ``integrals`` of every form, probes at both ends."""
+    def add_step(self, tau, region, integrals, probe1, m, split=None) -> None:
+        """One exact step of ``region``: ``integrals`` of every form, the probe at its end,
+        and (with the power split) the motors' ``(drawn, returned)`` energies over it."""
         self.acc += integrals
         if region.any_saturated:
             self.sat_time += tau * region.saturated
             self.sat_any += tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[:m]))
         self.peak_V = np.maximum(self.peak_V, np.abs(probe1[2 * m : 3 * m]))
-        if self.power_split and self.drawn.size:
-            V0, i0, dV0, di0 = (probe0[k * m : (k + 1) * m] for k in range(2, 6))
-            V1, i1, dV1, di1 = (probe1[k * m : (k + 1) * m] for k in range(2, 6))
-            drawn, returned = positive_part(
-                integrals[p_idx], V0 * i0, dV0 * i0 + V0 * di0, V1 * i1, dV1 * i1 + V1 * di1, tau
-            )
-            self.drawn += drawn
-            self.returned += returned
+        if split is not None:
+            self.drawn += split[0]
+            self.returned += split[1]
 
-    def add_block(self, tau, region, totals, steps_p, PR, m) -> None:
-        """Many equal steps of one region at once: ``totals`` of every form ``(k,)``, the
-        motor powers' integrals per step ``steps_p`` ``(s, m)`` (``None`` without the
-        power split), probes ``PR`` ``(s+1, 6m)``."""
+    def add_block(self, tau, region, totals, PR, m, split=None) -> None:
+        """Many equal steps of one region at once: ``totals`` of every form ``(k,)``, probes
+        ``PR`` ``(s+1, 8m)``, and the motors' ``(drawn, returned)`` energies summed over them."""
         s = PR.shape[0] - 1
         self.acc += totals
         if region.any_saturated:
@@ -109,12 +141,9 @@ class Tally:
             self.sat_any += s * tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, :m]).max(axis=0))
         self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, 2 * m : 3 * m]).max(axis=0))
-        if self.power_split and self.drawn.size:
-            V, i, dV, di = (PR[:, k * m : (k + 1) * m] for k in range(2, 6))
-            p, dp = V * i, dV * i + V * di
-            drawn, returned = positive_part(steps_p, p[:-1], dp[:-1], p[1:], dp[1:], tau)
-            self.drawn += drawn.sum(axis=0)
-            self.returned += returned.sum(axis=0)
+        if split is not None:
+            self.drawn += split[0]
+            self.returned += split[1]
 
     def watch_block(self, t, E) -> None:
         if self.t_1pct is None:
