@@ -214,47 +214,51 @@ def workload_1(rows, T):
     return res["flexdamp"]
 
 
-def workload_2_4(rows, acc_rows, plant, label, T, full_run=True):
-    """One saturated run (modes 1-8, 20 J each), flexdamp vs python-control and SciPy; accuracy vs a reference."""
+def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
+    """One saturated run (modes 1-8, 20 J each), flexdamp vs python-control and SciPy; accuracy vs a reference.
+
+    ``spans`` gives each baseline its span (s, a multiple of the 0.01 s output interval, so
+    flexdamp ends exactly there too); flexdamp is timed on the same span, alternating."""
     Q, R = 1e4 * np.eye(plant.n_states), np.eye(plant.n_motors)
     d = lqr(plant.A, plant.B, Q, R)
     x0 = eight_modes(plant)
     K_ct = np.asarray(ct.lqr(plant.A, plant.B, Q, R)[0])
-    fns = {
-        "flexdamp": lambda: fd_indices(simulate(plant, d, x0, power_split=False, t_max=T)),
-        "control RK45 (default)": lambda: run_control(plant, K_ct, Q, R, x0, T),
-        "control LSODA": lambda: run_control(plant, K_ct, Q, R, x0, T, "LSODA"),
-        "SciPy Radau(jac)": lambda: run_radau(plant, d.K, Q, R, x0, T),
+    baselines = {
+        "control RK45 (default)": lambda T: run_control(plant, K_ct, Q, R, x0, T),
+        "control LSODA": lambda T: run_control(plant, K_ct, Q, R, x0, T, "LSODA"),
+        "SciPy Radau(jac)": lambda T: run_radau(plant, d.K, Q, R, x0, T),
     }
-    t, res = alternate(fns, reps=1 if plant.n_states > 100 and not ARGS.quick else REPS)
-    h = ClosedLoop(plant, d.K, Q, R, S=d.S)
+    loop = ClosedLoop(plant, d.K, Q, R, S=d.S)
     from flexdamp.simulate.exact import default_step
 
-    # references: exact with an 8x finer switch-detection step; Radau at rtol 1e-11 where affordable
-    ref = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(h, 0.01) / 8))
-    refs = {"exact, dt/8": ref}
-    if plant.n_states <= 30:
-        refs["Radau rtol 1e-11"] = run_radau(plant, d.K, Q, R, x0, T, rtol=1e-11)
-    for name in fns:
-        if name == "flexdamp":
-            acc_rows.append(dict(workload=f"4: accuracy, {label}", method=name, span=f"{T:g} s",
-                                 **{k: res[name][k] for k in INDEX},
-                                 **{f"{k}_rel_err": rel(res[name][k], ref[k]) for k in INDEX}))
-            continue
+    reps = 1 if plant.n_states > 100 and not ARGS.quick else REPS
+    refs = {}
+    for name, run in baselines.items():
+        T = spans[name]
+        t, res = alternate({"flexdamp": lambda: fd_indices(simulate(plant, d, x0, power_split=False, t_max=T)),
+                            name: lambda: run(T)}, reps=reps)
+        if T not in refs:  # reference: exact with a fixed switch-detection step 8x finer than the worst case
+            refs[T] = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(loop, 0.01) / 8))
+            acc_rows.append(dict(workload=f"4: accuracy, {label}", method="flexdamp", span=f"{T:g} s",
+                                 **{k: res["flexdamp"][k] for k in INDEX},
+                                 **{f"{k}_rel_err": rel(res["flexdamp"][k], refs[T][k]) for k in INDEX}))
+        ref = refs[T]
         span_note = f"{T:g} s" + (" + exact tail" if res[name]["tail"] else " (truncated)")
         rows.append(dict(workload=f"2: one saturated run, {label}", states=plant.n_states, flexdamp_s=t["flexdamp"],
                          baseline=name, span=span_note, baseline_s=t[name], ratio=t[name] / t["flexdamp"],
-                         agreement=f"J_D rel diff to reference {rel(res[name]['J_D'], ref['J_D']):.1e}"))
+                         agreement=f"J_D rel diff to reference {rel(res[name]['J_D'], ref['J_D']):.1e} "
+                                   f"(flexdamp {rel(res['flexdamp']['J_D'], ref['J_D']):.1e})"))
         acc_rows.append(dict(workload=f"4: accuracy, {label}", method=name, span=span_note,
                              **{k: res[name][k] for k in INDEX},
                              **{f"{k}_rel_err": rel(res[name][k], ref[k]) for k in INDEX}))
-    if "Radau rtol 1e-11" in refs:
-        r2 = refs["Radau rtol 1e-11"]
+    T = min(spans.values())
+    if plant.n_states <= 30:  # the reference checked by a second method
+        r2 = run_radau(plant, d.K, Q, R, x0, T, rtol=1e-11)
         acc_rows.append(dict(workload=f"4: accuracy, {label}", method="reference check: Radau rtol 1e-11",
                              span=f"{T:g} s", **{k: r2[k] for k in INDEX},
-                             **{f"{k}_rel_err": rel(r2[k], ref[k]) for k in INDEX}))
+                             **{f"{k}_rel_err": rel(r2[k], refs[T][k]) for k in INDEX}))
     if full_run:  # the whole decay, indices to infinity (no baseline span limit on flexdamp)
-        tf, rf = alternate({"full": lambda: fd_indices(simulate(plant, d, x0, power_split=False))}, reps=1)
+        tf, rf = alternate({"full": lambda: fd_indices(simulate(plant, d, x0, power_split=False))}, reps=reps)
         rows.append(dict(workload=f"2: flexdamp whole run, {label}", states=plant.n_states, flexdamp_s=tf["full"],
                          baseline="-", span=f"to infinity (stopped at {rf['full']['span']:.3g} s + tail)",
                          baseline_s=float("nan"), ratio=float("nan"), agreement=f"J_D = {rf['full']['J_D']:.6g} J s"))
@@ -391,10 +395,15 @@ def main():
     rows, acc = [], []
     workload_1(rows, T=0.5 if ARGS.quick else 1.0)
     print("workload 1 done", file=sys.stderr)
-    workload_2_4(rows, acc, beam_with_proof_masses(4), "4-element beam, 3 proof masses", T=0.5 if ARGS.quick else 2.0)
+    T = 0.5 if ARGS.quick else 2.0
+    spans = dict.fromkeys(("control RK45 (default)", "control LSODA", "SciPy Radau(jac)"), T)
+    workload_2_4(rows, acc, beam_with_proof_masses(4), "4-element beam, 3 proof masses", spans)
     print("workload 2 (22) done", file=sys.stderr)
     big = beam_with_proof_masses(50)
-    workload_2_4(rows, acc, big, "50-element beam, 3 proof masses", T=0.01 if ARGS.quick else 0.02, full_run=not ARGS.quick)
+    # per baseline, the longest span it runs in well under a minute here
+    spans = {"control RK45 (default)": 0.05, "control LSODA": 0.01, "SciPy Radau(jac)": 0.01} if ARGS.quick else \
+        {"control RK45 (default)": 0.5, "control LSODA": 0.1, "SciPy Radau(jac)": 0.02}
+    workload_2_4(rows, acc, big, "50-element beam, 3 proof masses", spans, full_run=not ARGS.quick)
     print("workload 2 (206) done", file=sys.stderr)
     workload_3(rows, (4, 50) if ARGS.quick else (4, 50, 100))
     print("workload 3 done", file=sys.stderr)
@@ -408,14 +417,14 @@ def main():
         ch = index_changes(plant, r, x0, saturated=False)
         red.append({"model": f"50-element beam, {N} of 100 modes", "states": r.n_states, "seconds": time.perf_counter() - t0,
                     **{f"{k} change": v["relative_change"] for k, v in ch.items()}})
-    mem = [memory(50, 1.0 if ARGS.quick else 10.0, 20), memory(50, 0.02 if ARGS.quick else 0.2, None)]
+    mem = [memory(50, 1.0 if ARGS.quick else 10.0, 20), memory(50, 1.0 if ARGS.quick else 100.0, None)]
 
     cols = ["workload", "states", "flexdamp_s", "baseline", "span", "baseline_s", "ratio", "agreement"]
     acc_cols = ["workload", "method", "span"] + [f"{k}_rel_err" for k in INDEX] + list(INDEX)
     stiff_cols = list(stiff[0])
     red_cols = list(red[0])
     print_table("flexdamp vs baselines (median wall time, s)", rows, cols)
-    print_table("accuracy against the reference (exact, dt/8)", acc, acc_cols)
+    print_table("accuracy against the reference (exact, fixed step 8x finer than the worst case)", acc, acc_cols)
     print_table("R_a = 0.1 Ohm", stiff, stiff_cols)
     print_table("modal reduction: change of the exact (unsaturated) indices, mode-1 start", red, red_cols)
     print(json.dumps(mem, indent=1))

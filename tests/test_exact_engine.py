@@ -75,7 +75,7 @@ def test_adaptive_step_agrees_with_a_fixed_fine_step():
     assert abs(adaptive.energy_audit) < 1e-9
 
 
-@pytest.mark.parametrize("crossing", [0.013, 0.37, 0.5, 0.999])
+@pytest.mark.parametrize("crossing", [0.002, 0.013, 0.37, 0.5, 0.999])
 def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     # a command rising linearly through +100 V at the given fraction of a unit step
     m, tau, level = 1, 1.0, 3
@@ -87,7 +87,8 @@ def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     plan = exact._descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
     covered = sum(2.0 ** -(j - level) for j in plan)  # fractions of the failed step
     assert all(j > level for j in plan) and plan == sorted(plan)
-    if crossing > 1 / 64:
-        assert crossing - 1 / 64 - 1e-12 <= covered <= crossing  # at the bound is still inside
+    step = 2.0**-exact._BITS  # the estimate's resolution
+    if crossing > step:
+        assert crossing - step - 1e-12 <= covered <= crossing  # at the bound is still inside
     else:  # crossing within the first sample: just go finer
-        assert plan == [level + 6]
+        assert plan == [level + exact._BITS]

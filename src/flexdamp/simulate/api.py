@@ -63,10 +63,11 @@ def simulate(
     out_dt : float
         Output interval of the time series (s).
     dt : float, optional
-        Base step (s): the exact integrator's switch-detection step (default from
-        the fastest closed-loop oscillation), or the RK2 step (required).
+        Base step (s): the exact integrator's switch-detection step, fixed (default:
+        adaptive, from the lightly damped modes that still move the commands by more
+        than 1e-4 V_max, coarsening as they decay), or the RK2 step (required).
     levels : int
-        Dyadic refinements of ``dt`` used to locate saturation switches (exact
+        Dyadic refinements of the base step used to locate saturation switches (exact
         integrator): a switch is placed within ``dt 2^-levels``. 16 puts the study's
         indices within ~1e-11 of 30 levels (measured) at two thirds of the cost.
     power_split : bool

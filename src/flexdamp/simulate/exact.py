@@ -5,8 +5,11 @@ matrix-exponential expressions (see :mod:`.regions`), so the stiff motor pole
 costs nothing. The only approximation is *where* a motor enters or leaves
 saturation: steps are halved (down to ``h 2^-levels``) until each accepted step
 stays inside one region, checked at its end and along the cubic Hermite
-interpolant of the commanded voltage. Time is kept as an integer count of the
-finest step, so steps stay aligned and outputs fall on an exact grid.
+interpolant of the commanded voltage; a failed step's interpolant says where the
+switch is, and the steps up to it are taken at once. The base step follows the
+lightly damped modes that still move the commands (see :func:`content_step`).
+Time is kept as an integer count of the finest step; outputs fall on an exact
+grid (a step across an output time is propagated exactly to it).
 
 Once the state enters an ellipsoid ``x'Px <= c`` that lies inside the linear
 region (``P`` a Lyapunov matrix of the unsaturated loop), no motor can saturate
@@ -32,9 +35,10 @@ _S = np.array([0.25, 0.5, 0.75])
 # cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
 _HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
 _HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
-# cubic Hermite basis at 64 points per step, to estimate where a failed step leaves its region
-_S64 = np.arange(1, 65) / 64.0
-_H64 = np.stack([2 * _S64**3 - 3 * _S64**2 + 1, _S64**3 - 2 * _S64**2 + _S64, -2 * _S64**3 + 3 * _S64**2, _S64**3 - _S64**2], axis=1)
+# cubic Hermite basis at 256 points per step, to estimate where a failed step leaves its region
+_BITS = 8
+_SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
+_HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
 _BLOCK = 256
 _SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split)
 STORE_BYTES = 2**27  # budget of the propagator / integral store (bytes): 128 MiB
@@ -44,7 +48,8 @@ _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
 
 
 def default_step(loop: ClosedLoop, out_dt: float) -> float:
-    """About 12 steps per period of the fastest lightly damped (zeta < 0.5) oscillation."""
+    """About 12 steps per period of the fastest lightly damped (zeta < 0.5) oscillation: the
+    worst-case switch-detection step (a fixed reference; runs adapt with :func:`content_step`)."""
     w = loop.fastest_light_oscillation
     return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
 
@@ -83,17 +88,17 @@ def _stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, 
 def _descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
     """Levels of the steps to take after a level-``level`` step failed the region check.
 
-    The cubic Hermite interpolant of the command says (to 1/64 of the step) where it
+    The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
     leaves the region; the steps up to the last sample before that are taken at once,
     as the binary digits of that fraction, so a switch is closed in on several levels
     per failed step instead of one. Every planned step is still checked.
     """
     g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _H64 @ g
+    vals = _HN @ g
     bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
-    safe = int(np.argmax(bad)) if bad.any() else 63  # samples (of 64) that stay inside
-    plan = [level + 1 + i for i in range(6) if safe >> (5 - i) & 1 and level + 1 + i <= finest]
-    return plan or [min(level + 6, finest)]
+    safe = int(np.argmax(bad)) if bad.any() else 2**_BITS - 1  # samples that stay inside
+    plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
+    return plan or [min(level + _BITS, finest)]
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -193,9 +198,9 @@ def run_exact(
     """Integrate from ``x0`` until the energy falls below ``energy_tol * E0`` (after
     ``t_record``), the loop provably stops saturating (indices-only runs), or ``t_max``.
 
-    ``h`` fixes the base (switch-detection) step; by default it adapts to the modes that
-    still move the commands (:func:`content_step`), never finer than :func:`default_step`
-    nor coarser than ``out_dt``.
+    ``h`` fixes the base (switch-detection) step; by default it starts from the modes that
+    move the commands from ``x0`` (:func:`content_step`) and coarsens as they decay, never
+    past ``out_dt``.
     """
     plant = loop.plant
     n, m = plant.n_states, plant.n_motors
