@@ -28,11 +28,10 @@ def indices(r):
     return np.array([i.J, i.J_P_net, i.J_P_drawn, i.J_P_abs, i.J_D, i.J_R])
 
 
-def test_store_eviction_rebuilds_the_same_run(monkeypatch):
+def test_store_eviction_rebuilds_the_same_run():
     p, d, x0 = study_proof_masses()
     full = simulate(p, d, x0, t_max=1.0)
-    monkeypatch.setattr(exact, "STORE_BYTES", 300_000)  # a few 23x23 matrices: constant eviction
-    small = simulate(p, d, x0, t_max=1.0)
+    small = simulate(p, d, x0, t_max=1.0, cache_mb=0.3)  # a few 23x23 matrices: constant eviction
     notes = dict(n.split("=") for n in small.notes if "=" in n)
     assert int(notes["rebuilt"]) > 100  # the budget really forced rebuilds
     assert float(notes["store_MB"]) < 0.35

@@ -129,6 +129,7 @@ def test_bad_simulation_arguments():
     raises_naming("t_max", simulate, p, d, x0, t_max=0.0)
     raises_naming("energy_tol", simulate, p, d, x0, energy_tol=1.5)
     raises_naming("out_dt", simulate, p, d, x0, out_dt=-0.01)
+    raises_naming("cache_mb", simulate, p, d, x0, cache_mb=0.0)
     raises_naming("dt", simulate, p, d, x0, dt=0.0)
     raises_naming("integrator", simulate, p, d, x0, t_max=0.01, integrator="euler")
     raises_naming("V_max", simulate, p, d, x0, V_max=-5.0)

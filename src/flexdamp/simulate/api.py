@@ -34,6 +34,7 @@ def simulate(
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
     rtol: float = 1e-10,
+    cache_mb: float = 128.0,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0``.
 
@@ -74,6 +75,11 @@ def simulate(
         Also compute drawn-only and absolute electrical energy (costs a little).
     J_weights : (Q, R), optional
         Weights of the reported ``J``; default the controller's.
+    cache_mb : float
+        Memory (MiB) the exact integrator may keep for propagators and integral matrices
+        (least recently used evicted and rebuilt when needed). Only large models with many
+        saturation patterns reach it: a 206-state run uses it all and runs ~1.4x faster
+        with 512.
     """
     if not t_max > 0:
         raise ValueError(f"t_max: must be > 0 s, got {t_max!r}")
@@ -81,6 +87,8 @@ def simulate(
         raise ValueError(f"energy_tol: must be in (0, 1), got {energy_tol!r}")
     if not out_dt > 0:
         raise ValueError(f"out_dt: must be > 0 s, got {out_dt!r}")
+    if not cache_mb > 0:
+        raise ValueError(f"cache_mb: must be > 0 MiB, got {cache_mb!r}")
     if dt is not None and not dt > 0:
         raise ValueError(f"dt: must be > 0 s, got {dt!r}")
     x0 = np.asarray(x0, dtype=float)
@@ -96,7 +104,7 @@ def simulate(
     if integrator == "exact":
         return run_exact(
             loop, x0, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt, h=dt,
-            levels=levels, power_split=power_split,
+            levels=levels, power_split=power_split, store_bytes=cache_mb * 2**20,
         )
     if integrator in ("rk2", "radau"):
         from .ode import run_radau, run_rk2

@@ -41,9 +41,8 @@ _SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
 _HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
 _BLOCK = 256
 _SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split)
-STORE_BYTES = 2**27  # budget of the propagator / integral store (bytes): 128 MiB
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
-_RECHECK = 32  # accepted base steps between re-evaluations of the base step
+_RECHECK = 256  # accepted base steps between re-evaluations of the base step
 _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
 
 
@@ -172,6 +171,14 @@ def _block_split(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: sl
     return drawn.sum(axis=0), returned.sum(axis=0)
 
 
+def _last_energy(Z: NDArray, WE: NDArray, n: int, steps: int) -> NDArray:
+    """Energies of a block's steps when only the last matters (the stop test): ``inf`` but
+    at the end, so the block stops at its end at the latest."""
+    E = np.full(steps, np.inf)
+    E[-1] = float(Z[-1, :n] @ WE @ Z[-1, :n])
+    return E
+
+
 def _first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`_stays`)."""
@@ -194,6 +201,7 @@ def run_exact(
     h: float | None,
     levels: int,
     power_split: bool,
+    store_bytes: float = 2**27,
 ) -> SimulationResult:
     """Integrate from ``x0`` until the energy falls below ``energy_tol * E0`` (after
     ``t_record``), the loop provably stops saturating (indices-only runs), or ``t_max``.
@@ -213,7 +221,7 @@ def run_exact(
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels, STORE_BYTES)
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels, store_bytes)
     names = cache.names
     p_idx = np.array([names.index(f"P{k}") for k in range(m)] if power_split else [], dtype=int)
     vmax = np.asarray(loop.V_max, dtype=float)
@@ -291,7 +299,8 @@ def run_exact(
             Z = _block_states(region, z, steps, base)
             PR = Z @ region.probe.T
             exit_at = _first_exit(bounds, PR, m, tau)
-            E = _energies(Z[1:], WE, n)
+            # every step's energy while the 1 % time is still to be found, else the block end's
+            E = _energies(Z[1:], WE, n) if tally.t_1pct is None else _last_energy(Z, WE, n, steps)
             tu = t_units + size * np.arange(1, steps + 1)
             t = tu / unit * h
             stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
@@ -317,7 +326,7 @@ def run_exact(
                 if not pattern.any() and loop.in_invariant_set(z[:n]):
                     ended_by = "invariant_set"
                     break
-            since_check = _RECHECK
+            since_check += count
             continue
         tau = h * 2.0**-level
         z1 = region.phi(level) @ z
