@@ -86,8 +86,7 @@ def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     plan = exact._descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
     covered = sum(2.0 ** -(j - level) for j in plan)  # fractions of the failed step
     assert all(j > level for j in plan) and plan == sorted(plan)
+    assert plan[-1] == level + exact._BITS  # last, a step of one sample, across the switch
+    covered -= 2.0**-exact._BITS
     step = 2.0**-exact._BITS  # the estimate's resolution
-    if crossing > step:
-        assert crossing - step - 1e-12 <= covered <= crossing  # at the bound is still inside
-    else:  # crossing within the first sample: just go finer
-        assert plan == [level + exact._BITS]
+    assert crossing - step - 1e-12 <= covered <= crossing  # at the bound is still inside

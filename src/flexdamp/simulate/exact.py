@@ -90,14 +90,15 @@ def _descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int,
     The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
     leaves the region; the steps up to the last sample before that are taken at once,
     as the binary digits of that fraction, so a switch is closed in on several levels
-    per failed step instead of one. Every planned step is still checked.
+    per failed step instead of one, and then a step of one sample, which should straddle
+    the switch. Every planned step is still checked.
     """
     g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
     vals = _HN @ g
     bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
     safe = int(np.argmax(bad)) if bad.any() else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
-    return plan or [min(level + _BITS, finest)]
+    return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -344,7 +345,8 @@ def run_exact(
         z = z1
         if level == base:
             since_check += 1
-        new = cache.classify(pr1[:m])
+        # a checked step ends inside its region (to 1e-12 V_max): only unchecked ones can switch
+        new = cache.classify(pr1[:m]) if level >= base + levels else region.pattern
         if new != region.pattern:
             region = cache[new]
             pattern = np.array(new)
