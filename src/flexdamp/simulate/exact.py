@@ -40,7 +40,8 @@ _BITS = 8
 _SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
 _HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
 _BLOCK = 256
-_SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split)
+_SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split) ...
+_SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy|
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 256  # accepted base steps between re-evaluations of the base step
 _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
@@ -140,25 +141,35 @@ def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
     return np.sum((X @ WE) * X, axis=1)
 
 
-def _split(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH):
+def _split(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH, whole=None):
     """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step.
 
     Where the power keeps its sign the split is exact (the step's exact integral goes to
-    one side). Where its interpolant changes sign, the step is halved with exact
-    propagators and integrals, down to ``depth`` levels, so only the finest piece holding
-    each sign change is split by the interpolant (:func:`~.tally.positive_part`).
+    one side). Where its interpolant changes sign (:func:`~.tally.positive_part`), the step
+    is halved with exact propagators and integrals, and halved again (down to ``depth``
+    levels) until the halves' split agrees with the whole's to ``_SPLIT_RTOL`` of the
+    step's absolute energy (the interpolation error falls 64x per halving).
     """
     tau = region.h * 2.0**-level
-    drawn, returned = positive_part(total, *power_derivatives(pr, m), *power_derivatives(pr1, m), tau)
+    drawn, returned = whole if whole is not None else \
+        positive_part(total, *power_derivatives(pr, m), *power_derivatives(pr1, m), tau)
     mixed = (drawn != 0) & (returned != 0)
     if depth == 0 or not mixed.any():
         return drawn, returned
     zm = region.phi(level + 1) @ z
     prm = region.probe @ zm
     first = region.integrals(level + 1, z)[p_forms]
-    d1, r1 = _split(region, level + 1, z, pr, prm, first, m, p_forms, depth - 1)
-    d2, r2 = _split(region, level + 1, zm, prm, pr1, total - first, m, p_forms, depth - 1)
-    return np.where(mixed, d1 + d2, drawn), np.where(mixed, r1 + r2, returned)
+    mid = power_derivatives(prm, m)
+    h1 = positive_part(first, *power_derivatives(pr, m), *mid, tau / 2)
+    h2 = positive_part(total - first, *mid, *power_derivatives(pr1, m), tau / 2)
+    halves = h1[0] + h2[0]
+    done = ~mixed | (np.abs(halves - drawn) <= _SPLIT_RTOL * (np.abs(drawn) + np.abs(returned)))
+    if not done.all():
+        d1, _ = _split(region, level + 1, z, pr, prm, first, m, p_forms, depth - 1, h1)
+        d2, _ = _split(region, level + 1, zm, prm, pr1, total - first, m, p_forms, depth - 1, h2)
+        halves = np.where(done, halves, d1 + d2)
+    drawn = np.where(mixed, halves, drawn)
+    return drawn, total - drawn
 
 
 def _block_split(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: slice):

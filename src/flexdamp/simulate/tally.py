@@ -23,6 +23,7 @@ _QUINTIC = np.array([
 ])
 _POW = _GRID[:, None] ** np.arange(6)  # (33, 6)
 _ANTI = _GRID[:, None] ** np.arange(1, 7) / np.arange(1, 7)  # antiderivative basis
+_EXP = np.arange(6)
 
 
 def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
@@ -34,36 +35,41 @@ def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
     roots located on a 32-cell grid and refined by Newton steps. The parts are then
     corrected so they add up to ``total``.
     """
-    f = np.array([p0, tau * d0, tau**2 * dd0, p1, tau * d1, tau**2 * dd1])  # (6, ...)
-    a = np.tensordot(_QUINTIC, f, axes=(1, 0))  # polynomial coefficients (6, ...)
-    vals = np.tensordot(_POW, a, axes=(1, 0))  # (33, ...)
-    prim = np.tensordot(_ANTI, a, axes=(1, 0))  # antiderivative on the grid
-    lo, hi = vals[:-1], vals[1:]
+    total = np.asarray(total, dtype=float)
+    shape = total.shape
+    f = np.array([p0, tau * d0, tau**2 * dd0, p1, tau * d1, tau**2 * dd1], dtype=float).reshape(6, -1)
+    a = _QUINTIC @ f  # polynomial coefficients (6, K)
+    vals = _POW @ a  # (33, K)
+    flat = total.reshape(-1)
+    positive = vals > 0
+    if not (positive.any(axis=0) & ~positive.all(axis=0)).any():  # no sign change anywhere
+        drawn = np.where(positive.all(axis=0), flat, 0.0)
+        return drawn.reshape(shape), (flat - drawn).reshape(shape)
+    prim = _ANTI @ a  # antiderivative on the grid
     cell = prim[1:] - prim[:-1]
-    mixed = (lo > 0) != (hi > 0)
-    pos = np.where((lo > 0) & (hi > 0), cell, 0.0)
-    if mixed.any():
-        idx = np.nonzero(mixed)
+    lo, hi = positive[:-1], positive[1:]
+    pos = np.where(lo & hi, cell, 0.0)
+    idx = np.nonzero(lo != hi)
+    if idx[0].size:
         s0 = _GRID[idx[0]]
-        flo, fhi = lo[idx], hi[idx]
-        coef = a[(slice(None),) + idx[1:]]  # (6, k)
+        flo, fhi = vals[:-1][idx], vals[1:][idx]
+        coef = a[:, idx[1]]  # (6, k)
         r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
         for _ in range(3):
-            pw = r ** np.arange(6)[:, None]
+            pw = r ** _EXP[:, None]
             fr = np.sum(coef * pw, axis=0)
-            dfr = np.sum(coef[1:] * np.arange(1, 6)[:, None] * pw[:-1], axis=0)
+            dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
             r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
-        F = lambda x: np.sum(coef * (x ** np.arange(1, 7)[:, None]) / np.arange(1, 7)[:, None], axis=0)  # noqa: E731
-        part = np.where(flo > 0, F(r) - prim[:-1][idx], prim[1:][idx] - F(r))
-        pos[idx] = part
+        F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
+        pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
     pos = pos.sum(axis=0) * tau
     neg = cell.sum(axis=0) * tau - pos
     span = pos - neg
-    wpos = np.divide(pos, span, out=(total >= 0).astype(float), where=span > 0)
-    delta = total - (pos + neg)
+    wpos = np.divide(pos, span, out=(flat >= 0).astype(float), where=span > 0)
+    delta = flat - (pos + neg)
     # neg == 0 exactly when the interpolant is >= 0 on the whole step, pos == 0 when <= 0
-    drawn = np.where(neg == 0, total, np.where(pos == 0, 0.0, pos + delta * wpos))
-    return drawn, total - drawn
+    drawn = np.where(neg == 0, flat, np.where(pos == 0, 0.0, pos + delta * wpos))
+    return drawn.reshape(shape), (flat - drawn).reshape(shape)
 
 
 def power_derivatives(probe: NDArray, m: int) -> tuple[NDArray, NDArray, NDArray]:
