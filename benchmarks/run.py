@@ -229,7 +229,7 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
         "SciPy Radau(jac)": lambda T: run_radau(plant, d.K, Q, R, x0, T),
     }
     loop = ClosedLoop(plant, d.K, Q, R, S=d.S)
-    from flexdamp.simulate.exact import default_step
+    from flexdamp.simulate.checks import default_step
 
     reps = 1 if plant.n_states > 100 and not ARGS.quick else REPS
     refs = {}

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-import flexdamp.simulate.exact as exact
+import flexdamp.simulate.checks as checks
 from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
@@ -67,7 +67,7 @@ def test_adaptive_step_agrees_with_a_fixed_fine_step():
     p, d, x0 = study_proof_masses()
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     adaptive = simulate(p, d, x0, t_max=2.0)
-    fine = simulate(p, d, x0, t_max=2.0, dt=exact.default_step(loop, 0.01) / 8)
+    fine = simulate(p, d, x0, t_max=2.0, dt=checks.default_step(loop, 0.01) / 8)
     assert adaptive.saturated_time_any > 0.05 and adaptive.n_switches > 50
     # every index, the drawn / absolute split included (sign changes are bisected exactly)
     np.testing.assert_allclose(indices(adaptive), indices(fine), rtol=1e-9)
@@ -83,10 +83,10 @@ def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     pr0 = np.array([u0, slope])
     pr1 = np.array([u0 + slope * tau, slope])
     bounds = (np.array([-100.0]), np.array([100.0]))
-    plan = exact._descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
+    plan = checks.descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
     covered = sum(2.0 ** -(j - level) for j in plan)  # fractions of the failed step
     assert all(j > level for j in plan) and plan == sorted(plan)
-    assert plan[-1] == level + exact._BITS  # last, a step of one sample, across the switch
-    covered -= 2.0**-exact._BITS
-    step = 2.0**-exact._BITS  # the estimate's resolution
+    assert plan[-1] == level + checks._BITS  # last, a step of one sample, across the switch
+    covered -= 2.0**-checks._BITS
+    step = 2.0**-checks._BITS  # the estimate's resolution
     assert crossing - step - 1e-12 <= covered <= crossing  # at the bound is still inside

@@ -7,7 +7,7 @@ saturation: steps are halved (down to ``h 2^-levels``) until each accepted step
 stays inside one region, checked at its end and along the cubic Hermite
 interpolant of the commanded voltage; a failed step's interpolant says where the
 switch is, and the steps up to it are taken at once. The base step follows the
-lightly damped modes that still move the commands (see :func:`content_step`).
+lightly damped modes that still move the commands (see :func:`.checks.content_step`).
 Time is kept as an integer count of the finest step; outputs fall on an exact
 grid (a step across an output time is propagated exactly to it).
 
@@ -24,82 +24,18 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import content_step, descent, first_exit, region_bounds, stays
 from .loop import ClosedLoop
+from .power_split import split_block, split_step
 from .regions import Region, RegionCache
 from .result import SimulationResult
-from .tally import Tally, positive_part, power_derivatives
+from .tally import Tally
 
-__all__ = ["run_exact", "default_step"]
+__all__ = ["run_exact"]
 
-_S = np.array([0.25, 0.5, 0.75])
-# cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
-_HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
-_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
-# cubic Hermite basis at 256 points per step, to estimate where a failed step leaves its region
-_BITS = 8
-_SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
-_HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
 _BLOCK = 256
-_SPLIT_DEPTH = 8  # halvings of a step whose power changes sign (drawn / returned split) ...
-_SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy|
-SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 _RECHECK = 256  # accepted base steps between re-evaluations of the base step
 _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
-
-
-def default_step(loop: ClosedLoop, out_dt: float) -> float:
-    """About 12 steps per period of the fastest lightly damped (zeta < 0.5) oscillation: the
-    worst-case switch-detection step (a fixed reference; runs adapt with :func:`content_step`)."""
-    w = loop.fastest_light_oscillation
-    return min(out_dt, 2 * math.pi / w / 12) if w > 0 else out_dt
-
-
-def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
-    """The longest step (``out_dt 2^-k``) over which the switch check's interpolation of
-    the commands from ``x`` errs by at most ``SWITCH_TOL * V_max`` (see
-    :meth:`ClosedLoop.switch_step`)."""
-    vm = loop.V_max[np.isfinite(loop.V_max)]
-    if not vm.size:  # nothing can saturate: the step only sets the output grid
-        return out_dt
-    return loop.switch_step(x, SWITCH_TOL * float(vm.min()), out_dt)
-
-
-def _bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
-    """Per motor, the range ``[lo, hi]`` the command must stay in for the region not to change."""
-    tol = 1e-12 * vmax
-    with np.errstate(invalid="ignore"):
-        lo = np.where(pattern == 0, np.where(finite, -vmax - tol, -np.inf), np.where(pattern > 0, vmax - tol, -np.inf))
-        hi = np.where(pattern == 0, np.where(finite, vmax + tol, np.inf), np.where(pattern < 0, -vmax + tol, np.inf))
-    return lo, hi
-
-
-def _stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
-    """Does the commanded voltage stay within the region over the step?
-
-    The command is checked at the step's end and at three interior points of its
-    cubic Hermite interpolant (exact end values and slopes) against ``bounds``
-    (see :func:`_bounds`).
-    """
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HB4 @ g
-    return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
-
-
-def _descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
-    """Levels of the steps to take after a level-``level`` step failed the region check.
-
-    The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
-    leaves the region; the steps up to the last sample before that are taken at once,
-    as the binary digits of that fraction, so a switch is closed in on several levels
-    per failed step instead of one, and then a step of one sample, which should straddle
-    the switch. Every planned step is still checked.
-    """
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HN @ g
-    bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
-    safe = int(np.argmax(bad)) if bad.any() else 2**_BITS - 1  # samples that stay inside
-    plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
-    return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -141,65 +77,12 @@ def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
     return np.sum((X @ WE) * X, axis=1)
 
 
-def _split(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH, whole=None):
-    """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step.
-
-    Where the power keeps its sign the split is exact (the step's exact integral goes to
-    one side). Where its interpolant changes sign (:func:`~.tally.positive_part`), the step
-    is halved with exact propagators and integrals, and halved again (down to ``depth``
-    levels) until the halves' split agrees with the whole's to ``_SPLIT_RTOL`` of the
-    step's absolute energy (the interpolation error falls 64x per halving).
-    """
-    tau = region.h * 2.0**-level
-    drawn, returned = whole if whole is not None else \
-        positive_part(total, *power_derivatives(pr, m), *power_derivatives(pr1, m), tau)
-    mixed = (drawn != 0) & (returned != 0)
-    if depth == 0 or not mixed.any():
-        return drawn, returned
-    zm = region.phi(level + 1) @ z
-    prm = region.probe @ zm
-    first = region.integrals(level + 1, z)[p_forms]
-    mid = power_derivatives(prm, m)
-    h1 = positive_part(first, *power_derivatives(pr, m), *mid, tau / 2)
-    h2 = positive_part(total - first, *mid, *power_derivatives(pr1, m), tau / 2)
-    halves = h1[0] + h2[0]
-    done = ~mixed | (np.abs(halves - drawn) <= _SPLIT_RTOL * (np.abs(drawn) + np.abs(returned)))
-    if not done.all():
-        d1, _ = _split(region, level + 1, z, pr, prm, first, m, p_forms, depth - 1, h1)
-        d2, _ = _split(region, level + 1, zm, prm, pr1, total - first, m, p_forms, depth - 1, h2)
-        halves = np.where(done, halves, d1 + d2)
-    drawn = np.where(mixed, halves, drawn)
-    return drawn, total - drawn
-
-
-def _block_split(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: slice):
-    """:func:`_split` summed over the steps of a block (rows of ``Z``, probes ``PR``)."""
-    tau = region.h * 2.0**-level
-    p, dp, ddp = power_derivatives(PR.T, m)
-    drawn, returned = positive_part(steps_p, p[:, :-1].T, dp[:, :-1].T, ddp[:, :-1].T,
-                                    p[:, 1:].T, dp[:, 1:].T, ddp[:, 1:].T, tau)
-    for i in np.nonzero(((drawn != 0) & (returned != 0)).any(axis=1))[0]:
-        drawn[i], returned[i] = _split(region, level, Z[i], PR[i], PR[i + 1], steps_p[i], m, p_forms)
-    return drawn.sum(axis=0), returned.sum(axis=0)
-
-
 def _last_energy(Z: NDArray, WE: NDArray, n: int, steps: int) -> NDArray:
     """Energies of a block's steps when only the last matters (the stop test): ``inf`` but
     at the end, so the block stops at its end at the latest."""
     E = np.full(steps, np.inf)
     E[-1] = float(Z[-1, :n] @ WE @ Z[-1, :n])
     return E
-
-
-def _first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
-    """Index of the first step of a block whose command leaves the region, or -1 (the
-    block version of :func:`_stays`)."""
-    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
-    interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
-    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
-    high = np.maximum(u1, interior.max(axis=0))
-    bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
-    return int(np.argmax(bad)) if bad.any() else -1
 
 
 def run_exact(
@@ -264,7 +147,7 @@ def run_exact(
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
     pattern = np.array(region.pattern)
-    bounds = _bounds(pattern, vmax, finite)
+    bounds = region_bounds(pattern, vmax, finite)
     # the motor powers P0..P{m-1} are consecutive forms: their integral matrices are a view
     first = int(p_idx[0]) if p_idx.size else 0
     per_step = slice(first, first + m) if power_split and m else None
@@ -310,7 +193,7 @@ def run_exact(
             steps = min(block, (max_units - t_units) // size)
             Z = _block_states(region, z, steps, base)
             PR = Z @ region.probe.T
-            exit_at = _first_exit(bounds, PR, m, tau)
+            exit_at = first_exit(bounds, PR, m, tau)
             # every step's energy while the 1 % time is still to be found, else the block end's
             E = _energies(Z[1:], WE, n) if tally.t_1pct is None else _last_energy(Z, WE, n, steps)
             tu = t_units + size * np.arange(1, steps + 1)
@@ -321,7 +204,7 @@ def run_exact(
                 count = int(stop[0]) + 1
             if count:
                 totals, steps_p = _block_integrals(region, base, Z[:count], per_step)
-                split = _block_split(region, base, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
+                split = split_block(region, base, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
                 tally.add_block(tau, region, totals, PR[: count + 1], m, split)
                 tally.watch_block(t[:count], E[:count])
                 record_steps(Z, t_units, count, size)
@@ -331,7 +214,7 @@ def run_exact(
                 ended_by = "energy_tolerance"
                 break
             if exit_at >= 0:
-                plan = _descent(bounds, PR[count], PR[count + 1], m, tau, base, base + levels)
+                plan = descent(bounds, PR[count], PR[count + 1], m, tau, base, base + levels)
                 level = plan.pop(0)
             else:
                 block = min(2 * block, _BLOCK)
@@ -343,12 +226,12 @@ def run_exact(
         tau = h * 2.0**-level
         z1 = region.phi(level) @ z
         pr1 = region.probe @ z1
-        if level < base + levels and not _stays(bounds, pr, pr1, m, tau):
-            plan = _descent(bounds, pr, pr1, m, tau, level, base + levels)
+        if level < base + levels and not stays(bounds, pr, pr1, m, tau):
+            plan = descent(bounds, pr, pr1, m, tau, level, base + levels)
             level = plan.pop(0)
             continue
         integrals = region.integrals(level, z)
-        split = _split(region, level, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
+        split = split_step(region, level, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
         tally.add_step(tau, region, integrals, pr1, m, split)
         if (t_units + span(level)) // out_units != t_units // out_units:
             record_steps(np.vstack([z, z1]), t_units, 1, span(level))
@@ -361,7 +244,7 @@ def run_exact(
         if new != region.pattern:
             region = cache[new]
             pattern = np.array(new)
-            bounds = _bounds(pattern, vmax, finite)
+            bounds = region_bounds(pattern, vmax, finite)
             tally.n_switches += 1
             pr1 = region.probe @ z
             level = min(base + _AFTER_SWITCH, base + levels)  # the check refines it if need be
@@ -386,7 +269,7 @@ def run_exact(
                 z1 = region.phi(levels - bit) @ z
                 pr1 = region.probe @ z1
                 integrals = region.integrals(levels - bit, z)
-                split = _split(region, levels - bit, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
+                split = split_step(region, levels - bit, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
                 tally.add_step(h * 2.0 ** (bit - levels), region, integrals, pr1, m, split)
                 t_units += 1 << bit
                 z, pr = z1, pr1
@@ -431,7 +314,7 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
         stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
         count = int(stop[0]) + 1 if stop.size else steps
         totals, steps_p = _block_integrals(region, -k, Z[:count], per_step)
-        split = _block_split(region, -k, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
+        split = split_block(region, -k, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
         tally.add_block(h * 2**k, region, totals, PR[: count + 1], m, split)
         tally.watch_block(t[:count], E[:count])
         js = np.arange(count) if size > out_units else np.nonzero(tu[:count] % out_units == 0)[0]

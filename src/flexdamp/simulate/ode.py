@@ -78,7 +78,6 @@ def run_rk2(
     ints = _Integrands(loop)
     tally = Tally(loop, x0, ints.names, power_split=True)
     p = loop.plant
-    n = p.n_states
     x = np.array(x0, dtype=float)
     acc = np.zeros(ints.n_int)
     sat_time = np.zeros(ints.m)

@@ -1,0 +1,92 @@
+"""Where a motor enters or leaves saturation: the region checks of the exact integrator.
+
+A step stays in its region if the commanded voltage does, checked at the step's end and
+along the cubic Hermite interpolant of the command (exact end values and slopes); the
+switch-detection step is chosen so that this interpolation errs by at most
+``SWITCH_TOL * V_max`` (:func:`content_step`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .loop import ClosedLoop
+
+__all__ = ["default_step", "content_step", "region_bounds", "stays", "descent", "first_exit", "SWITCH_TOL"]
+
+_S = np.array([0.25, 0.5, 0.75])
+# cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
+_HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
+_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
+# cubic Hermite basis at 256 points per step, to estimate where a failed step leaves its region
+_BITS = 8
+_SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
+_HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
+SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
+
+
+def default_step(loop: ClosedLoop, out_dt: float) -> float:
+    """About 12 steps per period of the fastest lightly damped (zeta < 0.5) oscillation: the
+    worst-case switch-detection step (a fixed reference; runs adapt with :func:`content_step`)."""
+    w = loop.fastest_light_oscillation
+    return min(out_dt, 2 * np.pi / w / 12) if w > 0 else out_dt
+
+
+def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
+    """The longest step (``out_dt 2^-k``) over which the switch check's interpolation of
+    the commands from ``x`` errs by at most ``SWITCH_TOL * V_max`` (see
+    :meth:`ClosedLoop.switch_step`)."""
+    vm = loop.V_max[np.isfinite(loop.V_max)]
+    if not vm.size:  # nothing can saturate: the step only sets the output grid
+        return out_dt
+    return loop.switch_step(x, SWITCH_TOL * float(vm.min()), out_dt)
+
+
+def region_bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
+    """Per motor, the range ``[lo, hi]`` the command must stay in for the region not to change."""
+    tol = 1e-12 * vmax
+    with np.errstate(invalid="ignore"):
+        lo = np.where(pattern == 0, np.where(finite, -vmax - tol, -np.inf), np.where(pattern > 0, vmax - tol, -np.inf))
+        hi = np.where(pattern == 0, np.where(finite, vmax + tol, np.inf), np.where(pattern < 0, -vmax + tol, np.inf))
+    return lo, hi
+
+
+def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
+    """Does the commanded voltage stay within the region over the step?
+
+    The command is checked at the step's end and at three interior points of its
+    cubic Hermite interpolant (exact end values and slopes) against ``bounds``
+    (see :func:`region_bounds`).
+    """
+    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    vals = _HB4 @ g
+    return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
+
+
+def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
+    """Levels of the steps to take after a level-``level`` step failed the region check.
+
+    The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
+    leaves the region; the steps up to the last sample before that are taken at once,
+    as the binary digits of that fraction, so a switch is closed in on several levels
+    per failed step instead of one, and then a step of one sample, which should straddle
+    the switch. Every planned step is still checked.
+    """
+    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    vals = _HN @ g
+    bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
+    safe = int(np.argmax(bad)) if bad.any() else 2**_BITS - 1  # samples that stay inside
+    plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
+    return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
+
+
+def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
+    """Index of the first step of a block whose command leaves the region, or -1 (the
+    block version of :func:`stays`)."""
+    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
+    interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
+    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
+    high = np.maximum(u1, interior.max(axis=0))
+    bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
+    return int(np.argmax(bad)) if bad.any() else -1
