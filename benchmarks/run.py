@@ -40,12 +40,13 @@ import scipy  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from flexdamp.actuators import DCMotor, PlanarTruss, PlanarTrussProofMass, ProofMass, ReactionWheel  # noqa: E402
+from flexdamp.actuators import DCMotor, ProofMass  # noqa: E402
 from flexdamp.control import lqr  # noqa: E402
 from flexdamp.metrics import lyapunov_indices  # noqa: E402
 from flexdamp.plant import assemble, index_changes, reduce_modes  # noqa: E402
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate  # noqa: E402
 from flexdamp.structure import Beam  # noqa: E402
+from flexdamp.study import load_scenario  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 REPS = ARGS.reps or (2 if ARGS.quick else 3)
@@ -59,14 +60,10 @@ def beam_with_proof_masses(n_elements: int, motor: DCMotor = MOTOR):
     return assemble(Beam(20.16, 1.339e7, 34.3, n_elements), [ProofMass(k, motor) for k in nodes])
 
 
-def study_plants(motor: DCMotor = MOTOR):
-    beam = Beam(20.16, 1.339e7, 34.3, 4)
-    return {
-        "proof mass": assemble(beam, [ProofMass(k, motor) for k in (2, 3, 4)]),
-        "reaction wheel": assemble(beam, [ReactionWheel(k, motor) for k in (2, 3, 4)]),
-        "planar truss": assemble(beam, [PlanarTruss(motor)]),
-        "planar truss proof mass": assemble(beam, [PlanarTrussProofMass(motor)]),
-    }
+def study_plants(R_a: float = MOTOR.R_a):
+    """The four study plants of the default scenario, with armature resistance ``R_a`` (Ohm)."""
+    sc = load_scenario(None, {"motor": {"R_a": R_a}})
+    return {c.actuator.replace("_", " "): assemble(sc.beam(), sc.actuators(c.actuator, c.nodes)) for c in sc.cases()}
 
 
 def eight_modes(plant):
@@ -306,7 +303,7 @@ def riccati_residual(A, B, Q, R, S):
 def low_resistance():
     """The study's plants with R_a = 0.1 Ohm: flexdamp's lqr vs python-control's default lqr."""
     out = []
-    for name, plant in study_plants(DCMotor(0.4237, 0.4237, 0.1)).items():
+    for name, plant in study_plants(R_a=0.1).items():
         Q, R = 1e4 * np.eye(plant.n_states), np.eye(plant.n_motors)
         row = {"plant": name, "fastest pole (1/s)": float(np.abs(np.linalg.eigvals(plant.A)).max())}
         try:

@@ -3,34 +3,16 @@
 import json
 import re
 
-import pandas as pd
 import pytest
 
+from conftest import scenario_text
 from flexdamp.cli import main
 from flexdamp.study import load_scenario, table1
 from flexdamp.study.findings import FINDINGS, findings, paragraph
 from flexdamp.study.results import run_study
 from flexdamp.study.sensitivity import Variation, run_sensitivity
 
-TINY = """
-[beam]
-n_elements = 2
-[simulation]
-t_max = 0.3
-out_dt = 0.05
-[study]
-initials = ["mode1", "mode2", "mode3", "all"]
-[[study.cases]]
-actuator = "proof_mass"
-nodes = [1, 2]
-[[study.cases]]
-actuator = "reaction_wheel"
-nodes = [1, 2]
-[[study.cases]]
-actuator = "planar_truss"
-[[study.cases]]
-actuator = "planar_truss_proof_mass"
-"""
+TINY = scenario_text(0.3, ["mode1", "mode2", "mode3", "all"])
 
 NUM = re.compile(r"(?<![\w.])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])", re.I)
 REF = re.compile(r"\b(?:Sec|Secs|Fig|Figs|Table|Eq|Eqs)\.? ?\d+(?:\.\d+)?(?:-\d+)?", re.I)

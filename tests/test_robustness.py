@@ -3,25 +3,22 @@
 import numpy as np
 import pytest
 
-from flexdamp.actuators import DCMotor, PlanarTruss, PlanarTrussProofMass, ProofMass, ReactionWheel
+from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.control.lqr import uncontrollable_modes
 from flexdamp.metrics import lyapunov_indices
 from flexdamp.plant import assemble
 from flexdamp.simulate import modal_initial_state, simulate
 from flexdamp.structure import Beam
+from flexdamp.study import load_scenario
 
-STIFF = DCMotor(0.4237, 0.4237, 0.1)  # R_a = 0.1 Ohm: motor poles near 1e6 1/s
+STIFF = 0.1  # R_a (Ohm): motor poles near 1e6 1/s
 
 
-def _study_plants(motor):
-    beam = Beam(20.16, 1.339e7, 34.3, 4)
-    return {
-        "proof_mass": assemble(beam, [ProofMass(k, motor) for k in (2, 3, 4)]),
-        "reaction_wheel": assemble(beam, [ReactionWheel(k, motor) for k in (2, 3, 4)]),
-        "planar_truss": assemble(beam, [PlanarTruss(motor)]),
-        "planar_truss_proof_mass": assemble(beam, [PlanarTrussProofMass(motor)]),
-    }
+def _study_plants(R_a):
+    """The four study plants of the default scenario with armature resistance ``R_a``."""
+    sc = load_scenario(None, {"motor": {"R_a": R_a}})
+    return {c.actuator: assemble(sc.beam(), sc.actuators(c.actuator, c.nodes)) for c in sc.cases()}
 
 
 @pytest.mark.parametrize("method", ["scipy", "hamiltonian"])
@@ -40,7 +37,7 @@ def test_low_resistance_plants_solve(kind, method):
 
 
 def test_methods_agree_on_a_study_plant():
-    plant = _study_plants(DCMotor(0.4237, 0.4237, 2.3))["proof_mass"]
+    plant = _study_plants(2.3)["proof_mass"]
     a = lqr(plant.A, plant.B, 1e4, 1.0, method="scipy")
     b = lqr(plant.A, plant.B, 1e4, 1.0, method="hamiltonian")
     np.testing.assert_allclose(b.K, a.K, rtol=1e-7, atol=1e-9 * np.abs(a.K).max())

@@ -116,12 +116,12 @@ def run_exact(
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels, store_bytes)
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels,
+                        loop.fastest_rate, store_bytes)
     names = cache.names
-    p_idx = np.array([names.index(f"P{k}") for k in range(m)] if power_split else [], dtype=int)
     vmax = np.asarray(loop.V_max, dtype=float)
     finite = np.isfinite(vmax)
-    unit = 1 << (levels)  # finest time units per h
+    unit = 1 << levels  # finest time units per h
 
     def span(j: int) -> int:  # a level-j step in time units
         return unit >> j if j >= 0 else unit << -j
@@ -149,12 +149,17 @@ def run_exact(
     pattern = np.array(region.pattern)
     bounds = region_bounds(pattern, vmax, finite)
     # the motor powers P0..P{m-1} are consecutive forms: their integral matrices are a view
-    first = int(p_idx[0]) if p_idx.size else 0
-    per_step = slice(first, first + m) if power_split and m else None
+    per_step = slice(names.index("P0"), names.index("P0") + m) if power_split and m else None
 
     def base_for(x) -> int:
         step = content_step(loop, x, out_dt)
         return min(0, max(coarsest, math.ceil(math.log2(h / step) - 1e-9)))
+
+    def account(j: int, z0: NDArray, pr0: NDArray, pr1: NDArray) -> None:
+        """Add one exact level-``j`` step from ``z0`` (probes at both ends) to the tally."""
+        integrals = region.integrals(j, z0)
+        split = split_step(region, j, z0, pr0, pr1, integrals[per_step], m, per_step) if per_step else None
+        tally.add_step(h * 2.0**-j, region, integrals, pr1, m, split)
 
     def advance(Z: NDArray, r: int) -> NDArray:
         """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step)."""
@@ -230,9 +235,7 @@ def run_exact(
             plan = descent(bounds, pr, pr1, m, tau, level, base + levels)
             level = plan.pop(0)
             continue
-        integrals = region.integrals(level, z)
-        split = split_step(region, level, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
-        tally.add_step(tau, region, integrals, pr1, m, split)
+        account(level, z, pr, pr1)
         if (t_units + span(level)) // out_units != t_units // out_units:
             record_steps(np.vstack([z, z1]), t_units, 1, span(level))
         t_units += span(level)
@@ -268,9 +271,7 @@ def run_exact(
             if gap >> bit & 1:
                 z1 = region.phi(levels - bit) @ z
                 pr1 = region.probe @ z1
-                integrals = region.integrals(levels - bit, z)
-                split = split_step(region, levels - bit, z, pr, pr1, integrals[per_step], m, per_step) if per_step else None
-                tally.add_step(h * 2.0 ** (bit - levels), region, integrals, pr1, m, split)
+                account(levels - bit, z, pr, pr1)
                 t_units += 1 << bit
                 z, pr = z1, pr1
         if t_units % out_units == 0:

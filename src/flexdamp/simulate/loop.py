@@ -14,6 +14,11 @@ from ..plant import Plant, quadratic_forms
 __all__ = ["ClosedLoop"]
 
 
+def _lightly_damped(lam: NDArray[np.complex128]) -> NDArray[np.bool_]:
+    """``zeta < 0.5``: ``|Im lambda| > sqrt(3) |Re lambda|``."""
+    return np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)
+
+
 @dataclass(eq=False)
 class ClosedLoop:
     """A plant under full-state feedback with voltage saturation.
@@ -86,24 +91,29 @@ class ClosedLoop:
         return lam, V, self.K @ V, cond
 
     @cached_property
+    def _open_modal(self):
+        lam, V = np.linalg.eig(self.plant.A)
+        return lam, V, np.linalg.cond(V)
+
+    @cached_property
     def _spectra(self) -> list[tuple[NDArray, NDArray, NDArray, NDArray]] | None:
-        """Per spectrum (closed loop; fully saturated open loop): eigenvalues, ``|K v_j|``,
-        ``V^-1`` and a bound on each mode's share of the response to a saturated input
-        (``|V^-1 B| V_max / |lambda|``); ``None`` if an eigenvector basis is ill-conditioned."""
-        out = []
+        """Per spectrum (closed loop; fully saturated open loop), for its lightly damped modes:
+        eigenvalues, ``|K v_j|``, rows of ``V^-1`` and a bound on each mode's share of the
+        response to a saturated input (``|V^-1 B| V_max / |lambda|``); ``None`` if an
+        eigenvector basis is ill-conditioned."""
+        lam_c, V_c, _, cond_c = self._modal
+        lam_o, V_o, cond_o = self._open_modal
+        if max(cond_c, cond_o) >= 1e8:
+            return None
         vm = np.where(np.isfinite(self.V_max), self.V_max, 0.0)
-        for k, A in enumerate((self.Acl, self.plant.A)):
-            lam, V = np.linalg.eig(A)
-            if np.linalg.cond(V) >= 1e8:
-                return None
-            Vinv = np.linalg.inv(V)
+        out = []
+        for lam, V, Vinv, saturated in ((lam_c, V_c, self._modal_inverse, False), (lam_o, V_o, np.linalg.inv(V_o), True)):
             # only oscillations can hide a crossing between checks; a fast overdamped transient
             # shows in the end values and slopes and makes the check refine the step
-            light = np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)  # zeta < 0.5
-            forced = np.zeros(lam.size)
-            if k:  # the linear region has no saturated input
-                forced[light] = (np.abs(Vinv @ self.plant.B) @ vm)[light] / np.abs(lam[light])
-            out.append((lam[light], np.abs(self.K @ V[:, light]), Vinv[light], forced[light]))
+            light = _lightly_damped(lam)
+            # the linear region has no saturated input
+            forced = (np.abs(Vinv[light] @ self.plant.B) @ vm) / np.abs(lam[light]) if saturated else np.zeros(light.sum())
+            out.append((lam[light], np.abs(self.K @ V[:, light]), Vinv[light], forced))
         return out
 
     def switch_step(self, x: NDArray[np.float64], tol: float, longest: float) -> float:
@@ -134,8 +144,8 @@ class ClosedLoop:
     def fastest_light_oscillation(self) -> float:
         """Largest ``|Im lambda|`` (rad/s) of the lightly damped (``zeta < 0.5``) modes of the
         closed loop and of the fully saturated open loop."""
-        lam = np.concatenate([np.linalg.eigvals(self.Acl), np.linalg.eigvals(self.plant.A)])
-        light = lam[np.abs(lam.imag) > np.sqrt(3.0) * np.abs(lam.real)]
+        lam = np.concatenate([self._modal[0], self._open_modal[0]])
+        light = lam[_lightly_damped(lam)]
         return float(np.abs(light.imag).max()) if light.size else 0.0
 
     @cached_property
@@ -185,10 +195,4 @@ class ClosedLoop:
     @cached_property
     def fastest_rate(self) -> float:
         """Largest ``|lambda|`` over the closed loop and the fully saturated open loop (1/s)."""
-        return float(max(np.abs(np.linalg.eigvals(self.Acl)).max(), np.abs(np.linalg.eigvals(self.plant.A)).max()))
-
-    @cached_property
-    def fastest_oscillation(self) -> float:
-        """Largest ``|Im lambda|`` over the same spectra (rad/s)."""
-        im = np.concatenate([np.linalg.eigvals(self.Acl).imag, np.linalg.eigvals(self.plant.A).imag])
-        return float(np.abs(im).max())
+        return float(max(np.abs(self._modal[0]).max(), np.abs(self._open_modal[0]).max()))

@@ -179,9 +179,14 @@ class RegionCache:
         Armature current ``i = G w``.
     h : float
         Base step (s); ``levels`` finer dyadic levels below it.
+    rate : float
+        Largest ``|lambda|`` of the regions' dynamics (1/s): sets where the integrals'
+        Taylor series starts.
+    budget : float
+        Bytes the propagators and integral matrices may take (see :class:`MatrixStore`).
     """
 
-    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, budget: float = 2**27):
+    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, rate: float, budget: float = 2**27):
         self.A, self.B, self.K = A, B, K
         self.V_max = np.asarray(V_max, dtype=float)
         self.names = list(forms)
@@ -191,8 +196,7 @@ class RegionCache:
         self.n, self.m = B.shape
         self._regions: dict[tuple[int, ...], Region] = {}
         self.store = MatrixStore(budget)
-        rate = max(np.abs(np.linalg.eigvals(A - B @ K)).max(), np.abs(np.linalg.eigvals(A)).max(), 1e-300)
-        self.taylor_level = max(levels, math.ceil(math.log2(h * rate / _TAYLOR_RATE)))
+        self.taylor_level = max(levels, math.ceil(math.log2(h * max(rate, 1e-300) / _TAYLOR_RATE)))
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
         vm = self.V_max
