@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 import flexdamp.simulate.checks as checks
 from flexdamp.actuators import DCMotor, ProofMass
@@ -61,6 +62,34 @@ def test_switch_step_meets_its_hermite_bound():
         return out
     assert worst(tau) <= tol < worst(2 * tau)
     assert math.log2(0.01 / tau) == pytest.approx(round(math.log2(0.01 / tau)))  # out_dt 2^-k
+
+
+
+def test_switch_step_bounds_the_true_interpolation_error():
+    # along the unsaturated loop (after its fast overdamped transients), the cubic Hermite
+    # interpolant of each command over steps of the chosen length, from exact end values and
+    # slopes, stays within tol of the exact command (matrix exponentials at 32 points per step)
+    p, d, x0 = study_proof_masses()
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    x_start = sla.expm(loop.Acl * 0.05) @ x0
+    tol = 1e-2
+    tau = loop.switch_step(x_start, tol, 0.01)
+    s = np.linspace(0.0, 1.0, 33)
+    H = np.stack([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2], axis=1)
+
+    def worst_error(step_length, steps=200):  # a few periods of the slowest resolved modes
+        inside = np.stack([sla.expm(loop.Acl * step_length * f) for f in s])  # (33, n, n)
+        x, worst = x_start, 0.0
+        for _ in range(steps):
+            u = -(inside @ x) @ d.K.T  # (33, m): exact commands inside the step
+            du0, du1 = -d.K @ (loop.Acl @ x), -d.K @ (loop.Acl @ (inside[-1] @ x))
+            interp = H @ np.array([u[0], step_length * du0, u[-1], step_length * du1])
+            worst = max(worst, float(np.abs(interp - u).max()))
+            x = inside[-1] @ x
+        return worst
+
+    assert worst_error(tau) <= tol
+    assert worst_error(4 * tau) > tol  # and the step is not needlessly short
 
 
 def test_adaptive_step_agrees_with_a_fixed_fine_step():
