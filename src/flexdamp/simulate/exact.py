@@ -29,6 +29,7 @@ from .loop import ClosedLoop
 from .power_split import split_block, split_step
 from .regions import Region, RegionCache
 from .result import SimulationResult
+from .taylor import MAX_THETA, TaylorPiece
 from .tally import Tally
 
 __all__ = ["run_exact"]
@@ -143,11 +144,18 @@ def run_exact(
     base = target = 0
     since_check = 0
     block = 8
-    plan: list[int] = []  # levels of the next steps, when closing in on a switch
+    plan: list[int | None] = []  # levels of the next steps, when closing in on a switch
+    taylor_units = 0  # length of the Taylor piece ``None`` in ``plan``
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
-    pattern = np.array(region.pattern)
-    bounds = region_bounds(pattern, vmax, finite)
+    bounds_of: dict[tuple[int, ...], tuple[NDArray, NDArray]] = {}
+
+    def bounds_for(pattern: tuple[int, ...]) -> tuple[NDArray, NDArray]:
+        if pattern not in bounds_of:
+            bounds_of[pattern] = region_bounds(np.array(pattern), vmax, finite)
+        return bounds_of[pattern]
+
+    bounds = bounds_for(region.pattern)
     # the motor powers P0..P{m-1} are consecutive forms: their integral matrices are a view
     per_step = slice(names.index("P0"), names.index("P0") + m) if power_split and m else None
 
@@ -160,6 +168,26 @@ def run_exact(
         integrals = region.integrals(j, z0)
         split = split_step(region, j, z0, pr0, pr1, integrals[per_step], m, per_step) if per_step else None
         tally.add_step(h * 2.0**-j, region, integrals, pr1, m, split)
+
+    def approach(j: int, pr0: NDArray, pr1: NDArray) -> list[int | None]:
+        """Plan the approach to a switch inside the failed level-``j`` step from probes ``pr0``
+        to ``pr1``: its last part (or all of it) as one Taylor piece (``None``, of
+        ``taylor_units``) where the region's flow is short enough for the series."""
+        nonlocal taylor_units
+        tau = h * 2.0**-j
+        cap = MAX_THETA * unit / (region.balanced_norm * h)
+        if span(j) <= cap:
+            taylor_units = span(j)
+            return [None]
+        steps = descent(bounds, pr0, pr1, m, tau, j, base + levels)
+        units, cut = 0, len(steps)
+        while cut and units + span(steps[cut - 1]) <= cap:
+            cut -= 1
+            units += span(steps[cut])
+        if cut == len(steps):
+            return steps
+        taylor_units = units
+        return steps[:cut] + [None]
 
     def advance(Z: NDArray, r: int) -> NDArray:
         """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step)."""
@@ -188,7 +216,7 @@ def run_exact(
             target = base_for(z[:n])
         if level == base and base > target:
             base = level = target  # coarsen: steps need not be aligned to their length
-        while span(level) > max_units - t_units:
+        while level is not None and span(level) > max_units - t_units:
             level += 1  # land on t_max
         if level == base:
             # step a block at once and stop at the first step that leaves the region; blocks
@@ -219,35 +247,51 @@ def run_exact(
                 ended_by = "energy_tolerance"
                 break
             if exit_at >= 0:
-                plan = descent(bounds, PR[count], PR[count + 1], m, tau, base, base + levels)
+                plan = approach(base, PR[count], PR[count + 1])
                 level = plan.pop(0)
             else:
                 block = min(2 * block, _BLOCK)
-                if not pattern.any() and loop.in_invariant_set(z[:n]):
+                if not region.any_saturated and loop.in_invariant_set(z[:n]):
                     ended_by = "invariant_set"
                     break
             since_check += count
             continue
-        tau = h * 2.0**-level
-        z1 = region.phi(level) @ z
-        pr1 = region.probe @ z1
-        if level < base + levels and not stays(bounds, pr, pr1, m, tau):
-            plan = descent(bounds, pr, pr1, m, tau, level, base + levels)
-            level = plan.pop(0)
-            continue
-        account(level, z, pr, pr1)
-        if (t_units + span(level)) // out_units != t_units // out_units:
-            record_steps(np.vstack([z, z1]), t_units, 1, span(level))
-        t_units += span(level)
+        if level is None:  # the rest of a switch's approach, as one Taylor piece (see .taylor)
+            units = taylor_units
+            piece = TaylorPiece(region, z, units / unit * h, m)
+            r = piece.first_exit(bounds, units)
+            z1 = piece.states(np.array([r / units]))[0]
+            pr1 = region.probe @ z1
+            integrals = piece.integrals(r / units)
+            split = piece.power_split(r / units, integrals[per_step]) if per_step else None
+            tally.add_step(r / unit * h, region, integrals, pr1, m, split)
+            outs = out_units * np.arange(t_units // out_units + 1, (t_units + r) // out_units + 1)
+            if outs.size:
+                rows = piece.states((outs - t_units) / units)
+                PRo = rows @ region.probe.T
+                tally.record_many(outs / unit * h, rows[:, :n], PRo[:, 2 * m : 3 * m], PRo[:, 3 * m : 4 * m])
+            t_units += r
+            new = cache.classify(pr1[:m])
+        else:
+            tau = h * 2.0**-level
+            z1 = region.phi(level) @ z
+            pr1 = region.probe @ z1
+            if level < base + levels and not stays(bounds, pr, pr1, m, tau):
+                plan = approach(level, pr, pr1)
+                level = plan.pop(0)
+                continue
+            account(level, z, pr, pr1)
+            if (t_units + span(level)) // out_units != t_units // out_units:
+                record_steps(np.vstack([z, z1]), t_units, 1, span(level))
+            t_units += span(level)
+            if level == base:
+                since_check += 1
+            # a checked step ends inside its region (to 1e-12 V_max): only unchecked ones can switch
+            new = cache.classify(pr1[:m]) if level >= base + levels else region.pattern
         z = z1
-        if level == base:
-            since_check += 1
-        # a checked step ends inside its region (to 1e-12 V_max): only unchecked ones can switch
-        new = cache.classify(pr1[:m]) if level >= base + levels else region.pattern
         if new != region.pattern:
             region = cache[new]
-            pattern = np.array(new)
-            bounds = region_bounds(pattern, vmax, finite)
+            bounds = bounds_for(new)
             tally.n_switches += 1
             pr1 = region.probe @ z
             level = min(base + _AFTER_SWITCH, base + levels)  # the check refines it if need be
@@ -255,6 +299,8 @@ def run_exact(
             plan = []
         elif plan:  # closing in on a switch
             level = plan.pop(0)
+        elif level is None:  # a Taylor piece found no switch after all
+            level = min(base + _AFTER_SWITCH, base + levels)
         else:  # grow the step, up to 4x
             level = max(level - 2, base)
         pr = pr1

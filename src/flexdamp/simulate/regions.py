@@ -87,6 +87,7 @@ class Region:
     levels: int
     store: MatrixStore
     taylor_level: int
+    balanced_norm: float  # ||D^-1 Ahat D||_1 after balancing (1/s): the Taylor pieces' scale
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
@@ -222,7 +223,10 @@ class RegionCache:
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         A2 = Ahat @ Ahat
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat, L[n:] @ A2, self.G @ L @ A2]
-        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store, self.taylor_level)
+        _, (scale, _) = sla.matrix_balance(Ahat, permute=False, separate=True)
+        balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
+        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store, self.taylor_level,
+                      balanced)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:

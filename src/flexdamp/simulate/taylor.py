@@ -1,0 +1,138 @@
+"""The last stretch before a switch, by the Taylor series of the region's flow.
+
+Over a stretch ``[0, tau]`` where ``theta = ||Ahat||_1 tau`` is small (the norm of the
+balanced matrix, :func:`scipy.linalg.matrix_balance`: its power-of-two scaling commutes
+with rounding, so the series is computed in the original coordinates), the flow
+``z(s) = expm(Ahat s) z0`` is its Taylor polynomial to rounding:
+``z(sigma tau) = sum_k sigma^k a_k`` with ``a_k = (tau Ahat)^k z0 / k!``, truncated where
+the remainder bound ``theta^(K+1)/(K+1)! e^theta`` falls below ``1e-17``. The commanded
+voltage is then a polynomial in ``sigma``: where it first leaves its region is found on the
+finest time grid without a propagator for every level, and the state there and every
+quadratic index up to there follow from the same coefficients,
+``int_0^(sigma tau) w'Ww ds = tau sum_kl sigma^(k+l+1)/(k+l+1) (L a_k)' W (L a_l)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .regions import Region
+
+__all__ = ["TaylorPiece", "MAX_THETA", "terms_for"]
+
+MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
+_TRUNC = 1e-17
+_COARSE = 256  # samples of the command before the finest grid is searched
+
+
+def terms_for(theta: float) -> int:
+    """Smallest ``K`` with ``theta^(K+1)/(K+1)! e^theta <= 1e-17`` (the truncation bound)."""
+    K, term = 0, theta * math.exp(theta)
+    while term > _TRUNC:
+        K += 1
+        term *= theta / (K + 1)
+    return K
+
+
+class TaylorPiece:
+    """The flow of ``region`` from ``z`` over ``[0, tau]`` as a polynomial in ``sigma = s / tau``."""
+
+    def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
+        K = terms_for(region.balanced_norm * tau)
+        At = region.Ahat * tau
+        a = np.empty((K + 1, z.size))
+        a[0] = z
+        for k in range(K):
+            a[k + 1] = (At @ a[k]) / (k + 1)
+        self.region, self.tau, self.a = region, tau, a
+        self.m = m
+        self._cmd = a @ region.probe[:m].T  # (K+1, m) coefficients of the commands
+        self._k = np.arange(K + 1)
+
+    def _powers(self, sigma: NDArray) -> NDArray:
+        return np.vander(np.asarray(sigma, dtype=float), self._k.size, increasing=True)
+
+    def states(self, sigma: NDArray) -> NDArray[np.float64]:
+        """``z(sigma tau)`` for each ``sigma``, shape ``(len(sigma), n+1)``."""
+        return self._powers(sigma) @ self.a
+
+    def integrals(self, sigma: float) -> NDArray[np.float64]:
+        """Every form's integral over ``[0, sigma tau]``."""
+        r = self.region
+        aw = self.a @ r.L.T  # (K+1, n+m): the coefficients of w = [x; V]
+        G = np.matmul(np.matmul(aw, r.W), aw.T)  # (forms, K+1, K+1)
+        p = self._powers(np.array([sigma]))[0]
+        weights = sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)
+        return self.tau * (G.reshape(G.shape[0], -1) @ weights.ravel())
+
+    def power_split(self, sigma: float, totals: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """``(drawn, returned)`` electrical energy of each motor over ``[0, sigma tau]``.
+
+        The power ``V i`` is the product of two polynomials; its positive part is integrated
+        exactly between its roots (located on a 64-point grid, refined by Newton steps), and
+        ``returned`` is what is left of the exact integrals ``totals``.
+        """
+        m = self.m
+        V = self.a @ self.region.probe[2 * m : 3 * m].T  # (K+1, m)
+        i = self.a @ self.region.probe[3 * m : 4 * m].T
+        drawn = np.empty(m)
+        for k in range(m):
+            drawn[k] = self.tau * positive_integral(np.convolve(V[:, k], i[:, k]), sigma)
+        return drawn, totals - drawn
+
+    def first_exit(self, bounds: tuple[NDArray, NDArray], units: int) -> int:
+        """First of the ``units`` equal sub-steps at whose end the command is outside
+        ``bounds`` (1-based), or ``units`` if it stays inside at every one.
+
+        The command is sampled at ``_COARSE`` points first, then sub-step by sub-step
+        inside the first coarse interval that ends outside.
+        """
+        lo, hi = bounds
+        gap = -(-units // _COARSE)
+        ends = np.minimum(np.arange(1, -(-units // gap) + 1) * gap, units)
+        bad = self._outside(ends, units, lo, hi)
+        if not bad.any():
+            return units
+        c = int(np.argmax(bad))
+        fine = np.arange((ends[c - 1] if c else 0) + 1, ends[c] + 1)
+        return int(fine[np.argmax(self._outside(fine, units, lo, hi))])
+
+    def _outside(self, ends: NDArray, units: int, lo: NDArray, hi: NDArray) -> NDArray:
+        vals = self._powers(ends / units) @ self._cmd
+        return np.any((vals < lo) | (vals > hi), axis=1)
+
+
+_GRID = np.linspace(0.0, 1.0, 65)
+
+
+def positive_integral(c: NDArray[np.float64], sigma: float) -> float:
+    """``int_0^sigma max(p, 0)`` for the polynomial ``p(x) = sum_d c_d x^d``."""
+    d = np.arange(c.size)
+    x = sigma * _GRID
+    vals = np.vander(x, c.size, increasing=True) @ c
+    prim = np.append(0.0, c / (d + 1))  # antiderivative coefficients
+
+    def P(t):
+        return np.vander(np.atleast_1d(t), prim.size, increasing=True) @ prim
+
+    pos = vals > 0
+    if pos.all():
+        return float(P(sigma)[0])
+    if not pos.any():
+        return 0.0
+    cuts = np.nonzero(pos[:-1] != pos[1:])[0]
+    dc = c[1:] * d[1:]  # derivative coefficients
+    r = x[cuts] - vals[cuts] * (x[cuts + 1] - x[cuts]) / (vals[cuts + 1] - vals[cuts])  # secant
+    for _ in range(4):  # Newton, kept inside the cell
+        V = np.vander(r, c.size, increasing=True)
+        f, df = V @ c, V[:, :-1] @ dc
+        step = np.divide(f, df, out=np.zeros_like(f), where=df != 0)
+        r = np.clip(r - step, x[cuts], x[cuts + 1])
+    # the sign is constant between consecutive points of [0, roots..., sigma]
+    edges = np.concatenate([[0.0], r, [sigma]])
+    inside = np.concatenate([[pos[0]], ~pos[cuts]])  # the sign just after each left edge
+    Pe = P(edges)
+    return float(np.sum((Pe[1:] - Pe[:-1])[np.asarray(inside, bool)]))

@@ -1,0 +1,118 @@
+"""The Taylor piece that closes in on a switch, against independent truth: the matrix
+exponential (state, first exit), the region's exact integral matrices (indices), an
+analytic positive part, and a dense quadrature of the motor power along the exact flow."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from flexdamp.control import lqr
+from flexdamp.simulate import ClosedLoop
+from flexdamp.simulate.checks import region_bounds
+from flexdamp.simulate.regions import RegionCache
+from flexdamp.simulate.taylor import MAX_THETA, TaylorPiece, positive_integral, terms_for
+
+from test_exact_engine import study_proof_masses
+
+
+@pytest.fixture(scope="module")
+def setting():
+    p, d, x0 = study_proof_masses()
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    forms = {k: loop.forms[k] for k in ("J", "J_D", "J_R", "P0", "P1", "P2")}
+    h = 1e-4
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16, loop.fastest_rate)
+    return p, loop, cache, np.append(x0, 1.0), h
+
+
+@pytest.mark.parametrize("pattern", [(0, 0, 0), (1, 0, -1), (1, 1, 1)])
+def test_state_and_integrals_match_the_exponential(setting, pattern):
+    p, loop, cache, z, h = setting
+    region = cache[pattern]
+    j = math.ceil(math.log2(region.balanced_norm * h / MAX_THETA))  # the coarsest level a piece may span
+    piece = TaylorPiece(region, z, h * 2.0**-j, p.n_motors)
+    for sigma, level in ((1.0, j), (0.5, j + 1), (0.25, j + 2)):
+        ref = sla.expm(region.Ahat * h * 2.0**-level) @ z
+        np.testing.assert_allclose(piece.states(np.array([sigma]))[0], ref, rtol=1e-12, atol=1e-13 * np.abs(z).max())
+        np.testing.assert_allclose(piece.integrals(sigma), region.integrals(level, z), rtol=1e-11)
+
+
+def test_first_exit_is_the_first_sub_step_outside(setting):
+    p, loop, cache, z, h = setting
+    region = cache[(0, 0, 0)]
+    m = p.n_motors
+    tau = 0.5 / region.balanced_norm
+    units = 1000
+    Phi = sla.expm(region.Ahat * tau / units)
+    # the command along the exact flow, sub-step by sub-step
+    zk, cmd = z.copy(), []
+    for _ in range(units):
+        zk = Phi @ zk
+        cmd.append(region.probe[:m] @ zk)
+    cmd = np.array(cmd)
+    piece = TaylorPiece(region, z, tau, m)
+    for k in (3, 200, 731, 999):  # a limit crossed first at sub-step k
+        mot = int(np.argmax(np.abs(cmd[k] - cmd[0])))
+        lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+        level = 0.5 * (cmd[k - 1, mot] + cmd[k, mot])
+        rising = cmd[k, mot] > cmd[k - 1, mot]
+        outside = cmd[:, mot] > level if rising else cmd[:, mot] < level
+        first = int(np.argmax(outside)) + 1  # 1-based sub-step
+        (hi if rising else lo)[mot] = level
+        assert piece.first_exit((lo, hi), units) == first
+    assert piece.first_exit(region_bounds(np.zeros(m), np.full(m, 1e9), np.ones(m, bool)), units) == units
+
+
+def test_terms_meet_the_truncation_bound():
+    for theta in (1e-3, 0.1, 0.5, 1.0, 2.0):
+        K = terms_for(theta)
+        bound = lambda k: theta ** (k + 1) / math.factorial(k + 1) * math.exp(theta)  # noqa: E731
+        assert bound(K) <= 1e-17 < bound(K - 1)
+
+
+def test_positive_integral_is_analytic():
+    # p(x) = -(x - 0.2)(x - 0.5)(x - 0.9): positive below 0.2 and between 0.5 and 0.9
+    c = -np.polynomial.polynomial.polyfromroots([0.2, 0.5, 0.9])
+    P = np.polynomial.polynomial.polyint(c)
+    val = lambda x: np.polynomial.polynomial.polyval(x, P)  # noqa: E731
+    exact = (val(0.2) - val(0.0)) + (val(0.9) - val(0.5))
+    assert positive_integral(c, 1.0) == pytest.approx(exact, rel=1e-13)
+    assert positive_integral(c, 0.7) == pytest.approx((val(0.2) - val(0.0)) + (val(0.7) - val(0.5)), rel=1e-13)
+    assert positive_integral(-c, 1.0) == pytest.approx((val(0.2) - val(0.5)) + (val(0.9) - val(1.0)), rel=1e-13)
+    assert positive_integral(np.array([2.0, 1.0]), 0.5) == pytest.approx(2 * 0.5 + 0.5**2 / 2, rel=1e-15)
+    assert positive_integral(np.array([-2.0, 1.0]), 1.0) == 0.0
+
+
+def test_power_split_matches_a_dense_quadrature(setting):
+    p, loop, cache, z, h = setting
+    region = cache[(1, 0, -1)]
+    m = p.n_motors
+    tau = MAX_THETA / region.balanced_norm
+    # move the state so that motor k's current crosses zero at sigma = 0.2, 0.4, 0.6 of the piece
+    rows = np.array([region.probe[3 * m + k] @ sla.expm(region.Ahat * s * tau) for k, s in enumerate((0.2, 0.4, 0.6))])
+    D = np.vstack([rows[:, :-1].T, np.zeros(m)])  # directions that keep z[-1] = 1
+    z = z - D @ np.linalg.solve(rows @ D, rows @ z)
+    piece = TaylorPiece(region, z, tau, m)
+    sigma = 0.8
+    totals = piece.integrals(sigma)[3:6]
+    drawn, returned = piece.power_split(sigma, totals)
+    s = np.linspace(0.0, sigma * tau, 20001)
+    V = lambda zz: zz @ region.probe[2 * m : 3 * m].T  # noqa: E731
+    i = lambda zz: zz @ region.probe[3 * m : 4 * m].T  # noqa: E731
+    # the power on a fine grid along the exact flow (repeated exact small steps)
+    Phi = sla.expm(region.Ahat * (s[1] - s[0]))
+    zk, P = z.copy(), []
+    for _ in s:
+        P.append(V(zk) * i(zk))
+        zk = Phi @ zk
+    P = np.array(P)
+    ref_drawn = np.trapezoid(np.maximum(P, 0.0), s, axis=0)
+    ref_total = np.trapezoid(P, s, axis=0)
+    scale = np.trapezoid(np.abs(P), s, axis=0)
+    assert np.all(np.abs(totals - ref_total) <= 1e-7 * scale)
+    assert np.all(np.abs(drawn - ref_drawn) <= 1e-7 * scale)
+    assert np.all((ref_drawn > 1e-3 * scale) & (ref_total - ref_drawn < -1e-3 * scale))  # the power changes sign
+    np.testing.assert_allclose(drawn + returned, totals, rtol=1e-14)
+    assert (drawn >= 0).all() and (returned <= 1e-15 * scale).all()
