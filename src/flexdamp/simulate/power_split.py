@@ -11,12 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from .regions import Region
+from .taylor import TaylorPiece
 from .tally import positive_part, power_derivatives
 
 __all__ = ["split_step", "split_block"]
 
 _SPLIT_DEPTH = 8  # halvings of a step whose power changes sign ...
-_SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy|
+_SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy| ...
+_SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
 
 
 def split_step(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH, whole=None):
@@ -34,6 +36,10 @@ def split_step(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: s
     mixed = (drawn != 0) & (returned != 0)
     if depth == 0 or not mixed.any():
         return drawn, returned
+    if region.balanced_norm * tau <= _SERIES_THETA:  # exact: the power as a polynomial
+        series, _ = TaylorPiece(region, z, tau, m).power_split(1.0, total)
+        drawn = np.where(mixed, series, drawn)
+        return drawn, total - drawn
     zm = region.phi(level + 1) @ z
     prm = region.probe @ zm
     first = region.integrals(level + 1, z)[p_forms]
