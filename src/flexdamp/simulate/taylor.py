@@ -25,7 +25,7 @@ __all__ = ["TaylorPiece", "MAX_THETA", "terms_for"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _TRUNC = 1e-17
-_COARSE = 256  # samples of the command before the finest grid is searched
+_SAMPLES = 32  # samples of the command per round of the search for its first exit
 
 
 def terms_for(theta: float) -> int:
@@ -87,18 +87,22 @@ class TaylorPiece:
         """First of the ``units`` equal sub-steps at whose end the command is outside
         ``bounds`` (1-based), or ``units`` if it stays inside at every one.
 
-        The command is sampled at ``_COARSE`` points first, then sub-step by sub-step
-        inside the first coarse interval that ends outside.
+        The command is sampled at ``_SAMPLES`` points, then at as many inside the first
+        interval that ends outside, and so on down to single sub-steps (over a piece the
+        fastest mode turns by at most ``MAX_THETA`` radians, so the samples resolve it).
         """
         lo, hi = bounds
-        gap = -(-units // _COARSE)
-        ends = np.minimum(np.arange(1, -(-units // gap) + 1) * gap, units)
-        bad = self._outside(ends, units, lo, hi)
-        if not bad.any():
-            return units
-        c = int(np.argmax(bad))
-        fine = np.arange((ends[c - 1] if c else 0) + 1, ends[c] + 1)
-        return int(fine[np.argmax(self._outside(fine, units, lo, hi))])
+        start, stop = 0, units  # the first exit lies in (start, stop]
+        while True:
+            gap = -(-(stop - start) // _SAMPLES)
+            ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
+            bad = self._outside(ends, units, lo, hi)
+            if not bad.any():
+                return units if start == 0 else stop  # (stop is outside: it ended the last round)
+            c = int(np.argmax(bad))
+            if gap == 1:
+                return int(ends[c])
+            start, stop = (int(ends[c - 1]) if c else start), int(ends[c])
 
     def _outside(self, ends: NDArray, units: int, lo: NDArray, hi: NDArray) -> NDArray:
         vals = self._powers(ends / units) @ self._cmd
