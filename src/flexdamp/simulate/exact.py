@@ -146,6 +146,7 @@ def run_exact(
     block = 8
     plan: list[int | None] = []  # levels of the next steps, when closing in on a switch
     taylor_units = 0  # length of the Taylor piece ``None`` in ``plan``
+    piece_from = None  # the level of a fine step taken as a Taylor piece
     level = levels  # start finely: the motors react in microseconds
     ended_by = "time_limit"
     bounds_of: dict[tuple[int, ...], tuple[NDArray, NDArray]] = {}
@@ -169,13 +170,17 @@ def run_exact(
         split = split_step(region, j, z0, pr0, pr1, integrals[per_step], m, per_step) if per_step else None
         tally.add_step(h * 2.0**-j, region, integrals, pr1, m, split)
 
+    def piece_cap() -> float:
+        """The longest Taylor piece of the current region, in finest units."""
+        return MAX_THETA * unit / (region.balanced_norm * h)
+
     def approach(j: int, pr0: NDArray, pr1: NDArray) -> list[int | None]:
         """Plan the approach to a switch inside the failed level-``j`` step from probes ``pr0``
         to ``pr1``: its last part (or all of it) as one Taylor piece (``None``, of
         ``taylor_units``) where the region's flow is short enough for the series."""
         nonlocal taylor_units
         tau = h * 2.0**-j
-        cap = MAX_THETA * unit / (region.balanced_norm * h)
+        cap = piece_cap()
         if span(j) <= cap:
             taylor_units = span(j)
             return [None]
@@ -190,10 +195,15 @@ def run_exact(
         return steps[:cut] + [None]
 
     def advance(Z: NDArray, r: int) -> NDArray:
-        """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step)."""
-        for bit in range(r.bit_length()):
+        """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step): by
+        propagators for the long binary digits, by one Taylor piece for the short ones."""
+        cap = piece_cap()
+        short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
+        for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:
                 Z = Z @ region.phi(levels - bit).T
+        if short:
+            Z = np.array([TaylorPiece(region, row, short / unit * h, m).states(np.ones(1))[0] for row in Z])
         return Z
 
     def record_steps(Z: NDArray, t0_units: int, count: int, size: int) -> None:
@@ -256,8 +266,12 @@ def run_exact(
                     break
             since_check += count
             continue
-        if level is None:  # the rest of a switch's approach, as one Taylor piece (see .taylor)
-            units = taylor_units
+        if level is not None and span(level) <= piece_cap():  # a fine step the series takes whole
+            piece_from, units = level, span(level)
+            level = None
+        elif level is None:  # the rest of a switch's approach
+            piece_from, units = None, taylor_units
+        if level is None:  # one Taylor piece (see .taylor)
             piece = TaylorPiece(region, z, units / unit * h, m)
             r = piece.first_exit(bounds, units)
             z1 = piece.states(np.array([r / units]))[0]
@@ -299,8 +313,8 @@ def run_exact(
             plan = []
         elif plan:  # closing in on a switch
             level = plan.pop(0)
-        elif level is None:  # a Taylor piece found no switch after all
-            level = min(base + _AFTER_SWITCH, base + levels)
+        elif level is None:  # a Taylor piece found no switch
+            level = min(base + _AFTER_SWITCH, base + levels) if piece_from is None else max(piece_from - 2, base)
         else:  # grow the step, up to 4x
             level = max(level - 2, base)
         pr = pr1

@@ -114,7 +114,7 @@ class Region:
         key = (self.pattern, "X", j)
         X = self.store.get(key)
         if X is None:
-            if j >= self.levels:
+            if j >= min(self.levels, self.taylor_level):
                 full = self._finest(j)
             else:
                 Xf = self.full(j + 1)
@@ -197,7 +197,7 @@ class RegionCache:
         self.n, self.m = B.shape
         self._regions: dict[tuple[int, ...], Region] = {}
         self.store = MatrixStore(budget)
-        self.taylor_level = max(levels, math.ceil(math.log2(h * max(rate, 1e-300) / _TAYLOR_RATE)))
+        self.taylor_level = math.ceil(math.log2(h * max(rate, 1e-300) / _TAYLOR_RATE))
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
         vm = self.V_max
