@@ -8,13 +8,17 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
-from flexdamp.simulate import ClosedLoop
+from flexdamp.plant import assemble
+from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
 from flexdamp.simulate.checks import region_bounds
 from flexdamp.simulate.regions import RegionCache
 from flexdamp.simulate.taylor import MAX_THETA, TaylorPiece, positive_integral, terms_for
 
-from test_exact_engine import study_proof_masses
+from flexdamp.structure import Beam
+
+from test_exact_engine import MOTOR, study_proof_masses
 
 
 @pytest.fixture(scope="module")
@@ -116,3 +120,22 @@ def test_power_split_matches_a_dense_quadrature(setting):
     assert np.all((ref_drawn > 1e-3 * scale) & (ref_total - ref_drawn < -1e-3 * scale))  # the power changes sign
     np.testing.assert_allclose(drawn + returned, totals, rtol=1e-14)
     assert (drawn >= 0).all() and (returned <= 1e-15 * scale).all()
+
+
+def test_a_run_whose_switches_are_all_taylor_pieces_agrees_with_radau():
+    # a base step short enough for the series: every failed step is closed in on by one piece
+    p = assemble(Beam(20.16, 1.339e7, 34.3, 8), [ProofMass(k, MOTOR) for k in (4, 6, 8)])
+    d = lqr(p.A, p.B, 1e4, 1.0)
+    x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    dt = 0.5 / loop.fastest_rate / 4
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, loop.forms, loop.current_matrix, dt, 16, loop.fastest_rate)
+    assert max(cache[pat].balanced_norm for pat in ((0, 0, 0), (1, 1, 1), (-1, 0, 1))) * dt <= MAX_THETA
+    T = 0.05
+    ex = simulate(p, d, x0, t_max=T, dt=dt)
+    ra = simulate(p, d, x0, t_max=T, integrator="radau", rtol=1e-10)
+    assert ex.n_switches > 10
+    for key in ("J", "J_P_net", "J_D", "J_R", "J_P_drawn", "J_P_abs"):
+        assert getattr(ex.indices, key) == pytest.approx(getattr(ra.indices, key), rel=1e-7), key
+    np.testing.assert_allclose(ex.x[-1], ra.x[-1], atol=1e-7 * np.abs(x0).max())
+    assert abs(ex.energy_audit) < 1e-10
