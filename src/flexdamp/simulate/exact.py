@@ -3,10 +3,12 @@
 Within a saturation region the solution and every quadratic index are exact
 matrix-exponential expressions (see :mod:`.regions`), so the stiff motor pole
 costs nothing. The only approximation is *where* a motor enters or leaves
-saturation: steps are halved (down to ``h 2^-levels``) until each accepted step
-stays inside one region, checked at its end and along the cubic Hermite
+saturation: each step is checked at its end and along the cubic Hermite
 interpolant of the commanded voltage; a failed step's interpolant says where the
-switch is, and the steps up to it are taken at once. The base step follows the
+switch is, the steps up to it are taken at once, and the last stretch (or the whole
+failed step, where it is short enough) is one Taylor piece of the region's flow
+(:mod:`.taylor`), whose command polynomial gives the first sub-step outside the
+region on the finest time grid (``h 2^-levels``). The base step follows the
 lightly damped modes that still move the commands (see :func:`.checks.content_step`).
 Time is kept as an integer count of the finest step; outputs fall on an exact
 grid (a step across an output time is propagated exactly to it).

@@ -1,14 +1,17 @@
 """Drawn and returned electrical energy of each motor over exact steps (the power split).
 
 Where a motor's power keeps its sign over a step, the step's exact integral goes to one
-side. Where it changes sign, the step is halved with exact propagators and integrals until
-two successive splits agree; the last pieces are split by the power's quintic Hermite
+side. Where it changes sign, a step short enough for the region's Taylor series is split
+exactly by it (the power as a polynomial, :meth:`.taylor.TaylorPiece.power_split`); a longer
+one is halved with exact propagators and integrals until two successive splits agree or
+the halves are that short, the last pieces split by the power's quintic Hermite
 interpolant (:func:`~.tally.positive_part`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .regions import Region
 from .taylor import TaylorPiece
@@ -21,47 +24,64 @@ _SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of 
 _SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
 
 
-def split_step(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH, whole=None):
-    """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step.
-
-    Where the power keeps its sign the split is exact (the step's exact integral goes to
-    one side). Where its interpolant changes sign (:func:`~.tally.positive_part`), the step
-    is halved with exact propagators and integrals, and halved again (down to ``depth``
-    levels) until the halves' split agrees with the whole's to ``_SPLIT_RTOL`` of the
-    step's absolute energy (the interpolation error falls 64x per halving).
-    """
-    tau = region.h * 2.0**-level
-    drawn, returned = whole if whole is not None else \
-        positive_part(total, *power_derivatives(pr, m), *power_derivatives(pr1, m), tau)
-    mixed = (drawn != 0) & (returned != 0)
-    if depth == 0 or not mixed.any():
-        return drawn, returned
-    if region.balanced_norm * tau <= _SERIES_THETA:  # exact: the power as a polynomial
-        series, _ = TaylorPiece(region, z, tau, m).power_split(1.0, total)
-        drawn = np.where(mixed, series, drawn)
-        return drawn, total - drawn
-    zm = region.phi(level + 1) @ z
-    prm = region.probe @ zm
-    first = region.integrals(level + 1, z)[p_forms]
-    mid = power_derivatives(prm, m)
-    h1 = positive_part(first, *power_derivatives(pr, m), *mid, tau / 2)
-    h2 = positive_part(total - first, *mid, *power_derivatives(pr1, m), tau / 2)
-    halves = h1[0] + h2[0]
-    done = ~mixed | (np.abs(halves - drawn) <= _SPLIT_RTOL * (np.abs(drawn) + np.abs(returned)))
-    if not done.all():
-        d1, _ = split_step(region, level + 1, z, pr, prm, first, m, p_forms, depth - 1, h1)
-        d2, _ = split_step(region, level + 1, zm, prm, pr1, total - first, m, p_forms, depth - 1, h2)
-        halves = np.where(done, halves, d1 + d2)
-    drawn = np.where(mixed, halves, drawn)
+def split_step(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice):
+    """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step
+    from ``z`` (probes ``pr``, ``pr1`` at its ends, exact integrals ``total`` of the motor powers)."""
+    drawn = _split_rows(region, level, z[None], pr[None], pr1[None], np.asarray(total)[None], m, p_forms)[0]
     return drawn, total - drawn
 
 
 def split_block(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: slice):
     """:func:`split_step` summed over the steps of a block (rows of ``Z``, probes ``PR``)."""
+    drawn = _split_rows(region, level, Z[: len(steps_p)], PR[:-1], PR[1:], steps_p, m, p_forms)
+    return drawn.sum(axis=0), (steps_p - drawn).sum(axis=0)
+
+
+def _derivatives(PR: NDArray, m: int) -> tuple[NDArray, NDArray, NDArray]:
+    return tuple(a.T for a in power_derivatives(PR.T, m))
+
+
+def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH,
+                whole=None):
+    """Drawn energy ``(rows, m)`` of level-``level`` steps from the rows of ``Z``.
+
+    Where the power keeps its sign the split is exact (the step's exact integral goes to
+    one side). Where its interpolant changes sign (:func:`~.tally.positive_part`), a step
+    short enough for the region's Taylor series is split by it exactly; a longer one is
+    halved with exact propagators and integrals, and halved again (down to ``depth``
+    levels) until the halves' split agrees with the whole's to ``_SPLIT_RTOL`` of the
+    step's absolute energy (the interpolation error falls 64x per halving). All steps of
+    one level are halved together: one pass per level, not per step.
+    """
     tau = region.h * 2.0**-level
-    p, dp, ddp = power_derivatives(PR.T, m)
-    drawn, returned = positive_part(steps_p, p[:, :-1].T, dp[:, :-1].T, ddp[:, :-1].T,
-                                    p[:, 1:].T, dp[:, 1:].T, ddp[:, 1:].T, tau)
-    for i in np.nonzero(((drawn != 0) & (returned != 0)).any(axis=1))[0]:
-        drawn[i], returned[i] = split_step(region, level, Z[i], PR[i], PR[i + 1], steps_p[i], m, p_forms)
-    return drawn.sum(axis=0), returned.sum(axis=0)
+    drawn, returned = whole if whole is not None else \
+        positive_part(total, *_derivatives(PR0, m), *_derivatives(PR1, m), tau)
+    mixed = (drawn != 0) & (returned != 0)
+    rows = np.nonzero(mixed.any(axis=1))[0]
+    if depth == 0 or not rows.size:
+        return drawn
+    out = drawn.copy()
+    if region.balanced_norm * tau <= _SERIES_THETA:  # exact: the power as a polynomial
+        for i in rows:
+            series, _ = TaylorPiece(region, Z[i], tau, m).power_split(1.0, total[i])
+            out[i] = np.where(mixed[i], series, drawn[i])
+        return out
+    z, pr0, pr1, tot, mix = Z[rows], PR0[rows], PR1[rows], total[rows], mixed[rows]
+    zm = z @ region.phi(level + 1).T
+    prm = zm @ region.probe.T
+    first = region.row_integrals(level + 1, z)[:, p_forms]
+    mid = _derivatives(prm, m)
+    h1 = positive_part(first, *_derivatives(pr0, m), *mid, tau / 2)
+    h2 = positive_part(tot - first, *mid, *_derivatives(pr1, m), tau / 2)
+    halves = h1[0] + h2[0]
+    d, r = drawn[rows], returned[rows]
+    done = ~mix | (np.abs(halves - d) <= _SPLIT_RTOL * (np.abs(d) + np.abs(r)))
+    need = np.nonzero(~done.all(axis=1))[0]
+    if need.size:  # both halves of every unfinished step, in one pass
+        k = need.size
+        sub = _split_rows(region, level + 1, np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]),
+                          np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]), m,
+                          p_forms, depth - 1, (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
+        halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
+    out[rows] = np.where(mix, halves, d)
+    return out

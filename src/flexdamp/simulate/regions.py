@@ -159,6 +159,10 @@ class Region:
         """Every form's integral over a level-``j`` step from ``z``: ``z' X_k z``."""
         return self._packed(j) @ (z[self._iu[0]] * z[self._iu[1]] * self._w)
 
+    def row_integrals(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`integrals` from each row of ``Z``: ``(rows, k)``."""
+        return (Z[:, self._iu[0]] * Z[:, self._iu[1]] * self._w) @ self._packed(j).T
+
     def gram_integrals(self, j: int, gram: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every form's integral summed over level-``j`` steps from states whose Gram matrix
         (``sum_i z_i z_i'``) is ``gram``."""
