@@ -39,6 +39,8 @@ __all__ = ["run_exact"]
 _BLOCK = 256
 _RECHECK = 256  # accepted base steps between re-evaluations of the base step
 _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
+_PIECE_STATES = 64  # from this many states, outputs inside a step are reached by a Taylor piece
+# rather than by fine propagators (on smaller models building them costs less than the piece)
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -198,8 +200,9 @@ def run_exact(
 
     def advance(Z: NDArray, r: int) -> NDArray:
         """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step): by
-        propagators for the long binary digits, by one Taylor piece for the short ones."""
-        cap = piece_cap()
+        propagators for the long binary digits, by one Taylor piece for the short ones (on
+        models of ``_PIECE_STATES`` states or more)."""
+        cap = piece_cap() if n >= _PIECE_STATES else 0.0
         short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
         for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:
