@@ -1,7 +1,8 @@
 """flexdamp against what a user would otherwise write: ``python benchmarks/run.py [--quick]``.
 
 Every workload runs flexdamp and its baselines in this one process, alternating,
-``--reps`` times; the median wall time is reported. Baselines integrate the
+``--reps`` times; the median wall time per call is reported (a call under 0.5 s
+is repeated until one repetition lasts 0.5 s, as ``timeit`` does). Baselines integrate the
 same matrices with the index integrands as extra (quadrature) states. A baseline
 too slow for the whole decay runs a shorter span ``T`` (stated in the table); it
 is then compared with flexdamp run on the same span, and the exact Lyapunov tail
@@ -71,15 +72,21 @@ def eight_modes(plant):
 
 
 # ---- timing ------------------------------------------------------------------
-def alternate(fns: dict, reps: int = REPS) -> tuple[dict, dict]:
-    """Run each callable ``reps`` times, alternating; median seconds and last result of each."""
+def alternate(fns: dict, reps: int = REPS, least: float = 0.5) -> tuple[dict, dict]:
+    """Run each callable ``reps`` times, alternating; median seconds per call and last result
+    of each. A call shorter than ``least`` seconds is repeated until the repetition lasts that
+    long (as ``timeit`` does), so sub-second timings are not one noisy sample."""
     times = {k: [] for k in fns}
     out = {}
     for _ in range(reps):
         for k, f in fns.items():
             t0 = time.perf_counter()
             out[k] = f()
-            times[k].append(time.perf_counter() - t0)
+            calls, dt = 1, time.perf_counter() - t0
+            while dt < least:
+                out[k] = f()
+                calls, dt = calls + 1, time.perf_counter() - t0
+            times[k].append(dt / calls)
     return {k: statistics.median(v) for k, v in times.items()}, out
 
 
@@ -433,7 +440,8 @@ def main():
         f"# Benchmark results ({'quick' if ARGS.quick else 'full'})",
         "",
         "Produced by `python benchmarks/run.py" + (" --quick" if ARGS.quick else "") + "`; median of "
-        f"{REPS} alternating repetitions in one process. Machine: `{info['platform']}`, {info['cpu_count']} CPUs, "
+        f"{REPS} alternating repetitions in one process (a call under 0.5 s repeated until one repetition lasts "
+        f"0.5 s; per-call time). Machine: `{info['platform']}`, {info['cpu_count']} CPUs, "
         f"load average {fmt(tuple(round(x, 2) for x in info['load_average']))}, Python {info['python']}, numpy {info['numpy']}, "
         f"scipy {info['scipy']}, control {info['control']}, BLAS threads {info['blas_threads']}.",
         "",
