@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from .regions import Region
 
-__all__ = ["TaylorPiece", "MAX_THETA", "terms_for"]
+__all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _TRUNC = 1e-17
