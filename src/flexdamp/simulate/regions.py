@@ -47,6 +47,9 @@ class MatrixStore:
         self._data.clear()
         self.nbytes = 0
 
+    def __contains__(self, key) -> bool:
+        return key in self._data
+
     def get(self, key):
         value = self._data.get(key)
         if value is not None:
@@ -110,18 +113,34 @@ class Region:
         return P
 
     def _packed(self, j: int) -> NDArray[np.float64]:
-        """``(k, (n+1)(n+2)/2)`` upper triangles of every form's integral over a level-``j`` step."""
+        """``(k, (n+1)(n+2)/2)`` upper triangles of every form's integral over a level-``j`` step.
+
+        Doubled from the nearest finer level still in the store, else from the Taylor
+        series (:meth:`_finest`); only requested levels are kept, not the ones in between
+        (a large model asks for the base level alone, and keeping the chain cost it rebuilds).
+        """
         key = (self.pattern, "X", j)
         X = self.store.get(key)
         if X is None:
-            if j >= min(self.levels, self.taylor_level):
-                full = self._finest(j)
+            start = min(self.levels, self.taylor_level)
+            level = next((k for k in range(j + 1, start) if (self.pattern, "X", k) in self.store), None)
+            if level is not None:
+                full = self._unpack(self.store.get((self.pattern, "X", level)))
             else:
-                Xf = self.full(j + 1)
-                P = self.phi(j + 1)
-                full = Xf + np.matmul(P.T, np.matmul(Xf, P))
+                level = max(j, start)
+                full = self._finest(level)
+            for k in range(level - 1, j - 1, -1):
+                P = self.phi(k + 1)
+                full = full + np.matmul(P.T, np.matmul(full, P))
             X = self.store.put(key, np.ascontiguousarray(full[:, self._iu[0], self._iu[1]]))
         return X
+
+    def _unpack(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        n1 = self.Ahat.shape[0]
+        out = np.empty((X.shape[0], n1, n1))
+        out[:, self._iu[0], self._iu[1]] = X
+        out[:, self._iu[1], self._iu[0]] = X
+        return out
 
     def _finest(self, j: int) -> NDArray[np.float64]:
         """Integrals over a level-``j`` step: a Taylor series at a level where the fastest
@@ -142,12 +161,7 @@ class Region:
 
     def full(self, j: int, forms: slice = slice(None)) -> NDArray[np.float64]:
         """``(p, n+1, n+1)`` integral matrices of the forms ``forms`` over a level-``j`` step."""
-        X = self._packed(j)[forms]
-        n1 = self.Ahat.shape[0]
-        out = np.empty((X.shape[0], n1, n1))
-        out[:, self._iu[0], self._iu[1]] = X
-        out[:, self._iu[1], self._iu[0]] = X
-        return out
+        return self._unpack(self._packed(j)[forms])
 
     def full_kept(self, j: int, forms: slice) -> NDArray[np.float64]:
         """:meth:`full`, kept in the store (for the per-step motor powers of blocks)."""
