@@ -97,8 +97,8 @@ class TaylorPiece:
             gap = -(-(stop - start) // _SAMPLES)
             ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
             bad = self._outside(ends, units, lo, hi)
-            if not bad.any():
-                return units if start == 0 else stop  # (stop is outside: it ended the last round)
+            if not bad.any():  # first round only: a later round's last sample is the outside one
+                return units
             c = int(np.argmax(bad))
             if gap == 1:
                 return int(ends[c])
