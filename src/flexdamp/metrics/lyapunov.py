@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..control.gramians import closed_loop_gramians
+from ..control.gramians import closed_loop_gramians, solve_lyapunov
 from ..plant import Plant
 
 __all__ = ["lyapunov_indices", "fast_indices", "state_integral"]
@@ -26,7 +25,7 @@ def state_integral(Acl: NDArray, x0: NDArray) -> NDArray[np.float64]:
     """``Y = int_0^inf x x' dt`` for ``x' = Acl x``, ``x(0) = x0`` (``Acl`` Hurwitz)."""
     if np.max(np.linalg.eigvals(Acl).real) >= 0:
         raise ValueError("closed loop is not asymptotically stable: the indices are infinite")
-    Y = sla.solve_continuous_lyapunov(Acl, -np.outer(x0, x0))
+    Y = solve_lyapunov(Acl, -np.outer(x0, x0))
     return 0.5 * (Y + Y.T)
 
 

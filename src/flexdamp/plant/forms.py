@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from .assembly import Plant
 
-__all__ = ["quadratic_forms", "INDEX_NAMES"]
+__all__ = ["quadratic_forms", "output_forms", "INDEX_NAMES"]
 
 INDEX_NAMES = ("J", "J_P", "J_D", "J_R")
 
@@ -48,4 +48,27 @@ def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[n
         total += Pk
     out["J_P"] = total
     out["J_R"] = G.T @ np.diag(plant.R_a) @ G
+    return out
+
+
+def output_forms(plant: Plant) -> dict[str, NDArray[np.float64]]:
+    """The electrical indices as forms of the motor outputs ``y = [V; i]`` (voltages, currents).
+
+    ``S`` per index (``2m x 2m``, symmetric) with ``y'Sy`` the integrand of
+    :func:`quadratic_forms`' ``J_P``, ``J_R`` and ``P{k}``. The current is a small difference
+    of large terms (``V`` and the back-emf); integrating ``y'Sy`` from the outputs' values
+    keeps that difference, where a form ``w'Ww`` of the full state would lose it.
+    """
+    m = plant.n_motors
+    out: dict[str, NDArray[np.float64]] = {}
+    total = np.zeros((2 * m, 2 * m))
+    for k in range(m):
+        Sk = np.zeros((2 * m, 2 * m))
+        Sk[k, m + k] = Sk[m + k, k] = 0.5
+        out[f"P{k}"] = Sk
+        total += Sk
+    out["J_P"] = total
+    SR = np.zeros((2 * m, 2 * m))
+    SR[m:, m:] = np.diag(plant.R_a)
+    out["J_R"] = SR
     return out

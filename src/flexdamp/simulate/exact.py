@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from ..plant import output_forms
 from .checks import content_step, descent, first_exit, region_bounds, stays
 from .loop import ClosedLoop
 from .power_split import split_block, split_step
@@ -62,18 +63,11 @@ def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray
 
 
 def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice | None):
-    """Integrals of every form over level-``level`` steps from each row of ``start``.
-
-    Returns the totals over the block ``(k,)`` (from the Gram matrix of the
-    starting states: ``sum_j z_j' X z_j = <X, sum_j z_j z_j'>``) and, if
-    ``per_step`` names forms, their value on each step ``(s, len(per_step))``.
-    """
-    totals = region.gram_integrals(level, start.T @ start)
-    if per_step is None:
-        return totals, None
-    Xp = region.full_kept(level, per_step)  # (p, n+1, n+1)
-    steps = np.sum(np.matmul(start, Xp) * start, axis=2).T  # (s, p)
-    return totals, steps
+    """Integrals of every form over level-``level`` steps from each row of ``start``: the totals
+    over the block ``(k,)`` and, if ``per_step`` names (output) forms, their value on each step
+    ``(s, len(per_step))`` (see :meth:`.Region.block_integrals`)."""
+    totals, rows = region.block_integrals(level, start, per_row=per_step is not None)
+    return totals, (rows[:, per_step] if per_step is not None else None)
 
 
 def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
@@ -121,8 +115,9 @@ def run_exact(
     # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
+    outputs = {k: S for k, S in output_forms(plant).items() if k in forms}
     cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels,
-                        loop.fastest_rate, store_bytes)
+                        loop.fastest_rate, store_bytes, outputs)
     names = cache.names
     vmax = np.asarray(loop.V_max, dtype=float)
     finite = np.isfinite(vmax)

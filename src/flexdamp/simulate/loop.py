@@ -8,7 +8,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.gramians import closed_loop_gramians
+from ..control.gramians import closed_loop_gramians, solve_lyapunov
 from ..plant import Plant, quadratic_forms
 
 __all__ = ["ClosedLoop"]
@@ -75,9 +75,7 @@ class ClosedLoop:
         """``P > 0`` with ``Acl' P + P Acl < 0`` (given ``S``, else from ``Q + K'RK``)."""
         if self.S is not None:
             return self.S
-        import scipy.linalg as sla
-
-        P = sla.solve_continuous_lyapunov(self.Acl.T, -(self.Q + self.K.T @ self.R @ self.K))
+        P = solve_lyapunov(self.Acl.T, -(self.Q + self.K.T @ self.R @ self.K))
         return 0.5 * (P + P.T)
 
     @cached_property

@@ -69,7 +69,7 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms:
     z, pr0, pr1, tot, mix = Z[rows], PR0[rows], PR1[rows], total[rows], mixed[rows]
     zm = z @ region.phi(level + 1).T
     prm = zm @ region.probe.T
-    first = region.row_integrals(level + 1, z)[:, p_forms]
+    first = region.output_integrals(level + 1, z)[:, p_forms]
     mid = _derivatives(prm, m)
     h1 = positive_part(first, *_derivatives(pr0, m), *mid, tau / 2)
     h2 = positive_part(tot - first, *mid, *_derivatives(pr1, m), tau / 2)

@@ -8,7 +8,14 @@ linear, or saturated at ``+V_max`` / ``-V_max``). In augmented coordinates
 
 Steps come in dyadic levels ``h_j = h 2^-j``. ``X`` is built from the finest
 level up by doubling, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``, and kept
-packed (upper triangle). Propagators and integrals of every region live in one
+packed (upper triangle).
+
+The electrical indices (motor powers ``V i``, copper loss ``R_a i^2``) are *output
+forms*: the current is a small difference of large terms, which ``z' X z`` loses (measured
+on a 206-state model: 1e-4 of ``J_R`` per step once the state has decayed). Over a step
+short enough for the region's Taylor series (``||Ahat|| tau <= _NODE_THETA``) they are
+integrated from the values of ``y = [V; i]`` at Gauss nodes instead, ``y = C(s) z`` with
+node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps). Propagators and integrals of every region live in one
 least-recently-used store under a byte budget, so a long run with many visited
 regions keeps a bounded memory (an evicted matrix is rebuilt when needed again).
 """
@@ -24,11 +31,25 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["Region", "RegionCache", "MatrixStore"]
+__all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
 _TAYLOR_RATE = 1e-3  # |lambda|max tau where the integrals start from a Taylor series ...
 _TAYLOR_ORDER = 4  # ... of this order: truncation ~ (1e-3)^5 / 5! relative
+_NODE_THETA = 1.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes ...
+_NODES, _NODE_W = np.polynomial.legendre.leggauss(8)  # ... 8 of them: error ~ (2 theta)^16 1e-23
+_NODES, _NODE_W = (_NODES + 1) / 2, _NODE_W / 2
+_TRUNC = 1e-17
+
+
+def terms_for(theta: float) -> int:
+    """Smallest ``K`` with ``theta^(K+1)/(K+1)! e^theta <= 1e-17``: the Taylor series of
+    ``expm(A s)`` over ``||A|| s <= theta`` cut after ``K`` terms errs by at most that."""
+    K, term = 0, theta * math.exp(theta)
+    while term > _TRUNC:
+        K += 1
+        term *= theta / (K + 1)
+    return K
 
 
 class MatrixStore:
@@ -86,17 +107,23 @@ class Region:
     L: NDArray[np.float64]  # w = [x; V] = L z
     probe: NDArray[np.float64]  # z -> [u_cmd, du_cmd/dt, V, i, dV/dt, di/dt, d2V/dt2, d2i/dt2]
     W: NDArray[np.float64]  # (k, n+m, n+m) forms in w
+    S: NDArray[np.float64]  # (p, 2m, 2m) the output forms among them, in y = [V; i]
+    out_idx: NDArray[np.intp]  # which of the k forms are output forms (in the order of S)
     h: float
     levels: int
     store: MatrixStore
     taylor_level: int
     balanced_norm: float  # ||D^-1 Ahat D||_1 after balancing (1/s): the Taylor pieces' scale
+    scale: NDArray[np.float64]  # the balancing diagonal D (powers of two)
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
         self.saturated = p != 0
         self.any_saturated = bool(self.saturated.any())
         self._iu, self._w = _packing(self.Ahat.shape[0])
+        self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
+        self.m = len(self.pattern)
+        self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -105,30 +132,38 @@ class Region:
         P = self.store.get(key)
         if P is None:
             if (self.levels - j) % _DIRECT == 0:
-                P = sla.expm(self.Ahat * (self.h * 2.0**-j))
+                # balanced: expm picks its squarings from the norm, and ||Ahat|| is dominated
+                # by a few badly scaled entries (the scaling itself is exact)
+                d = self.scale
+                P = sla.expm(self.Ahat / d[:, None] * d[None, :] * (self.h * 2.0**-j)) * d[:, None] / d[None, :]
             else:
                 P = self.phi(j + 1)
                 P = P @ P
             self.store.put(key, P)
         return P
 
-    def _packed(self, j: int) -> NDArray[np.float64]:
-        """``(k, (n+1)(n+2)/2)`` upper triangles of every form's integral over a level-``j`` step.
+    def _group(self, group: str) -> NDArray[np.intp]:
+        return self.mat_idx if group == "X" else self.out_idx
+
+    def _packed(self, j: int, group: str = "X") -> NDArray[np.float64]:
+        """``(k, (n+1)(n+2)/2)`` upper triangles of the integrals over a level-``j`` step of the
+        forms of ``group``: ``"X"`` the state forms, ``"Xo"`` the output forms (for steps too
+        long for their Gauss nodes).
 
         Doubled from the nearest finer level still in the store, else from the Taylor
         series (:meth:`_finest`); only requested levels are kept, not the ones in between
         (a large model asks for the base level alone, and keeping the chain cost it rebuilds).
         """
-        key = (self.pattern, "X", j)
+        key = (self.pattern, group, j)
         X = self.store.get(key)
         if X is None:
             start = min(self.levels, self.taylor_level)
-            level = next((k for k in range(j + 1, start) if (self.pattern, "X", k) in self.store), None)
+            level = next((k for k in range(j + 1, start) if (self.pattern, group, k) in self.store), None)
             if level is not None:
-                full = self._unpack(self.store.get((self.pattern, "X", level)))
+                full = self._unpack(self.store.get((self.pattern, group, level)))
             else:
                 level = max(j, start)
-                full = self._finest(level)
+                full = self._finest(level, self.W[self._group(group)])
             for k in range(level - 1, j - 1, -1):
                 P = self.phi(k + 1)
                 full = full + np.matmul(P.T, np.matmul(full, P))
@@ -142,12 +177,12 @@ class Region:
         out[:, self._iu[1], self._iu[0]] = X
         return out
 
-    def _finest(self, j: int) -> NDArray[np.float64]:
+    def _finest(self, j: int, W: NDArray[np.float64]) -> NDArray[np.float64]:
         """Integrals over a level-``j`` step: a Taylor series at a level where the fastest
         eigenvalue times the step is at most ``_TAYLOR_RATE``, doubled up to ``j`` (not stored)."""
         top = max(j, self.taylor_level)
         tau = self.h * 2.0**-top
-        M = np.matmul(self.L.T, np.matmul(self.W, self.L))  # L' W_k L: the forms in z
+        M = np.matmul(self.L.T, np.matmul(W, self.L))  # L' W_k L: the forms in z
         # X(tau) = sum_k tau^(k+1)/(k+1)! M_k with M_0 = W, M_(k+1) = Ahat' M_k + M_k Ahat
         full = tau * M
         for k in range(1, _TAYLOR_ORDER + 1):
@@ -159,28 +194,76 @@ class Region:
             full = full + np.matmul(P.T, np.matmul(full, P))
         return full
 
-    def full(self, j: int, forms: slice = slice(None)) -> NDArray[np.float64]:
-        """``(p, n+1, n+1)`` integral matrices of the forms ``forms`` over a level-``j`` step."""
-        return self._unpack(self._packed(j)[forms])
-
-    def full_kept(self, j: int, forms: slice) -> NDArray[np.float64]:
-        """:meth:`full`, kept in the store (for the per-step motor powers of blocks)."""
-        key = (self.pattern, "Xfull", j, forms.start, forms.stop)
+    def full_kept(self, j: int) -> NDArray[np.float64]:
+        """``(p, n+1, n+1)`` integral matrices of the output forms over a level-``j`` step, kept in
+        the store (their per-step values in blocks of steps too long for Gauss nodes)."""
+        key = (self.pattern, "Xofull", j)
         X = self.store.get(key)
-        return X if X is not None else self.store.put(key, self.full(j, forms))
+        return X if X is not None else self.store.put(key, self._unpack(self._packed(j, "Xo")))
+
+    def uses_nodes(self, j: int) -> bool:
+        """Are the output forms of a level-``j`` step integrated from Gauss nodes?"""
+        return bool(self.out_idx.size) and self.balanced_norm * self.h * 2.0**-j <= _NODE_THETA
+
+    def _node_rows(self, j: int) -> NDArray[np.float64]:
+        """``(nodes * 2m, n+1)``: ``y = [V; i]`` at the Gauss nodes of a level-``j`` step from its start."""
+        key = (self.pattern, "nodes", j)
+        C = self.store.get(key)
+        if C is None:
+            tau = self.h * 2.0**-j
+            K = terms_for(self.balanced_norm * tau)
+            T = np.empty((K + 1, 2 * self.m, self.Ahat.shape[0]))  # outputs' series: C A^k / k!
+            T[0] = self.probe[2 * self.m : 4 * self.m]
+            for k in range(K):
+                T[k + 1] = (T[k] @ self.Ahat) / (k + 1)
+            coef = (tau * _NODES[:, None]) ** np.arange(K + 1)
+            C = self.store.put(key, np.einsum("gk,kcn->gcn", coef, T).reshape(-1, T.shape[2]))
+        return C
+
+    def _output_rows(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Every output form's integral over a level-``j`` step from each row of ``Z``: ``(rows, p)``,
+        by Gauss quadrature of ``y'Sy`` (:meth:`uses_nodes` must hold)."""
+        Y = (Z @ self._node_rows(j).T).reshape(Z.shape[0], _NODES.size, 2 * self.m)
+        M = np.matmul((Y * _NODE_W[:, None]).transpose(0, 2, 1), Y)  # (rows, 2m, 2m): int y y'
+        return (self.h * 2.0**-j) * (M.reshape(Z.shape[0], -1) @ self._S_flat)
 
     def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Every form's integral over a level-``j`` step from ``z``: ``z' X_k z``."""
-        return self._packed(j) @ (z[self._iu[0]] * z[self._iu[1]] * self._w)
+        """Every form's integral over a level-``j`` step from ``z``."""
+        out = np.empty(len(self.W))
+        zz = z[self._iu[0]] * z[self._iu[1]] * self._w
+        if self.mat_idx.size:
+            out[self.mat_idx] = self._packed(j) @ zz
+        if self.out_idx.size:
+            out[self.out_idx] = self._output_rows(j, z[None])[0] if self.uses_nodes(j) else self._packed(j, "Xo") @ zz
+        return out
 
-    def row_integrals(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """:meth:`integrals` from each row of ``Z``: ``(rows, k)``."""
-        return (Z[:, self._iu[0]] * Z[:, self._iu[1]] * self._w) @ self._packed(j).T
+    def output_integrals(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(rows, k)``: the output forms' integrals over a level-``j`` step from each row of ``Z``
+        (the other forms' columns are zero)."""
+        out = np.zeros((Z.shape[0], len(self.W)))
+        if self.out_idx.size:
+            if self.uses_nodes(j):
+                out[:, self.out_idx] = self._output_rows(j, Z)
+            else:
+                out[:, self.out_idx] = np.sum(np.matmul(Z, self.full_kept(j)) * Z, axis=2).T
+        return out
 
-    def gram_integrals(self, j: int, gram: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Every form's integral summed over level-``j`` steps from states whose Gram matrix
-        (``sum_i z_i z_i'``) is ``gram``."""
-        return self._packed(j) @ (gram[self._iu] * self._w)
+    def block_integrals(self, j: int, Z: NDArray[np.float64], per_row: bool = False):
+        """Every form's integral summed over level-``j`` steps from the rows of ``Z``, and (if
+        ``per_row``) the output forms' value on each step (:meth:`output_integrals`).
+
+        The state forms come from the Gram matrix of the rows,
+        ``sum_i z_i' X z_i = <X, sum_i z_i z_i'>``."""
+        totals = np.empty(len(self.W))
+        nodes = self.uses_nodes(j)
+        if self.mat_idx.size or not nodes:
+            g = (Z.T @ Z)[self._iu] * self._w
+            if self.mat_idx.size:
+                totals[self.mat_idx] = self._packed(j) @ g
+        rows = self.output_integrals(j, Z) if (per_row or nodes) and self.out_idx.size else None
+        if self.out_idx.size:
+            totals[self.out_idx] = rows[:, self.out_idx].sum(axis=0) if nodes else self._packed(j, "Xo") @ g
+        return totals, rows
 
 
 class RegionCache:
@@ -203,13 +286,24 @@ class RegionCache:
         Taylor series starts.
     budget : float
         Bytes the propagators and integral matrices may take (see :class:`MatrixStore`).
+    outputs : dict of ndarray, optional
+        Those of ``forms`` that are forms ``y'Sy`` of the motor outputs ``y = [V; i]``:
+        ``S`` per name (see :func:`flexdamp.plant.output_forms`); integrated from the outputs'
+        values where a step is short enough.
     """
 
-    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, rate: float, budget: float = 2**27):
+    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, rate: float, budget: float = 2**27,
+                 outputs: dict | None = None):
         self.A, self.B, self.K = A, B, K
         self.V_max = np.asarray(V_max, dtype=float)
         self.names = list(forms)
         self.W = np.array([forms[k] for k in self.names])
+        m = B.shape[1]
+        outputs = outputs if outputs and m else {}  # no motors, no outputs
+        self.out_idx = np.array([i for i, k in enumerate(self.names) if k in outputs], dtype=np.intp)
+        self.S = np.zeros((len(self.out_idx), 2 * m, 2 * m))
+        for j, i in enumerate(self.out_idx):
+            self.S[j] = outputs[self.names[i]]
         self.G = current
         self.h, self.levels = h, levels
         self.n, self.m = B.shape
@@ -243,8 +337,8 @@ class RegionCache:
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat, L[n:] @ A2, self.G @ L @ A2]
         _, (scale, _) = sla.matrix_balance(Ahat, permute=False, separate=True)
         balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
-        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.h, self.levels, self.store, self.taylor_level,
-                      balanced)
+        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.S, self.out_idx, self.h, self.levels, self.store,
+                      self.taylor_level, balanced, scale)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:

@@ -14,27 +14,16 @@ quadratic index up to there follow from the same coefficients,
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .regions import Region
+from .regions import Region, terms_for
 
 __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
-_TRUNC = 1e-17
 _SAMPLES = 32  # samples of the command per round of the search for its first exit
-
-
-def terms_for(theta: float) -> int:
-    """Smallest ``K`` with ``theta^(K+1)/(K+1)! e^theta <= 1e-17`` (the truncation bound)."""
-    K, term = 0, theta * math.exp(theta)
-    while term > _TRUNC:
-        K += 1
-        term *= theta / (K + 1)
-    return K
 
 
 class TaylorPiece:
@@ -60,13 +49,17 @@ class TaylorPiece:
         return self._powers(sigma) @ self.a
 
     def integrals(self, sigma: float) -> NDArray[np.float64]:
-        """Every form's integral over ``[0, sigma tau]``."""
-        r = self.region
-        aw = self.a @ r.L.T  # (K+1, n+m): the coefficients of w = [x; V]
-        G = np.matmul(np.matmul(aw, r.W), aw.T)  # (forms, K+1, K+1)
+        """Every form's integral over ``[0, sigma tau]`` (the output forms from the coefficients of
+        ``y = [V; i]``, which keep the current's small difference of large terms)."""
+        r, m = self.region, self.m
         p = self._powers(np.array([sigma]))[0]
-        weights = sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)
-        return self.tau * (G.reshape(G.shape[0], -1) @ weights.ravel())
+        weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
+        out = np.empty(len(r.W))
+        for idx, c, W in ((r.mat_idx, self.a @ r.L.T, r.W[r.mat_idx]), (r.out_idx, self.a @ r.probe[2 * m : 4 * m].T, r.S)):
+            if idx.size:
+                G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
+                out[idx] = self.tau * (G.reshape(G.shape[0], -1) @ weights)
+        return out
 
     def power_split(self, sigma: float, totals: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
         """``(drawn, returned)`` electrical energy of each motor over ``[0, sigma tau]``.

@@ -20,11 +20,11 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ..actuators import Actuator
 from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
+from ..control.gramians import solve_lyapunov
 from ..control.lqr import care_hamiltonian
 from ..metrics.lyapunov import fast_indices
 from ..metrics.damping import modal_damping
@@ -183,7 +183,7 @@ def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps:
             # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
             K0 = K - Rinv_Nt
             Acl = A0 - B @ K0
-            S = sla.solve_continuous_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0))
+            S = solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0))
             S = 0.5 * (S + S.T)
             K, rel = _residual(A, B, Q, R, N, S)
         eig = np.linalg.eigvals(A - B @ K)
