@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import sparse
 
 from ..plant import output_forms
 from .checks import content_step, descent, first_exit, region_bounds, stays
@@ -70,17 +71,23 @@ def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice
     return totals, (rows[:, per_step] if per_step is not None else None)
 
 
-def _energies(Z: NDArray, WE: NDArray, n: int) -> NDArray:
+def _energy_matrix(WE: NDArray):
+    """``W_E`` as a sparse matrix where it is (a finite element model's mass and stiffness are
+    banded: 2 % of a 206-state model's entries), else as it is."""
+    return sparse.csr_array(WE) if np.count_nonzero(WE) <= 0.1 * WE.size else WE
+
+
+def _energies(Z: NDArray, WE, n: int) -> NDArray:
     """Mechanical energy ``x' W_E x`` of each row of ``Z``."""
     X = Z[:, :n]
-    return np.sum((X @ WE) * X, axis=1)
+    return np.sum((WE @ X.T).T * X, axis=1)
 
 
-def _last_energy(Z: NDArray, WE: NDArray, n: int, steps: int) -> NDArray:
+def _last_energy(Z: NDArray, WE, n: int, steps: int) -> NDArray:
     """Energies of a block's steps when only the last matters (the stop test): ``inf`` but
     at the end, so the block stops at its end at the latest."""
     E = np.full(steps, np.inf)
-    E[-1] = float(Z[-1, :n] @ WE @ Z[-1, :n])
+    E[-1] = _energies(Z[-1:], WE, n)[0]
     return E
 
 
@@ -130,6 +137,7 @@ def run_exact(
     rec_units = int(math.ceil(t_record / h - 1e-9)) * unit
     out_units = per_out * unit
     WE = plant.energy_matrix
+    WEb = _energy_matrix(WE)  # for blocks of states
 
     z = np.append(np.asarray(x0, dtype=float), 1.0)
     tally = Tally(loop, x0, names, power_split=power_split)
@@ -238,7 +246,7 @@ def run_exact(
             PR = Z @ region.probe.T
             exit_at = first_exit(bounds, PR, m, tau)
             # every step's energy while the 1 % time is still to be found, else the block end's
-            E = _energies(Z[1:], WE, n) if tally.t_1pct is None else _last_energy(Z, WE, n, steps)
+            E = _energies(Z[1:], WEb, n) if tally.t_1pct is None else _last_energy(Z, WEb, n, steps)
             tu = t_units + size * np.arange(1, steps + 1)
             t = tu / unit * h
             stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
@@ -353,7 +361,7 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
     never past the output interval) as the fast modes die out."""
     plant = loop.plant
     n, m = plant.n_states, plant.n_motors
-    WE = plant.energy_matrix
+    WEb = _energy_matrix(plant.energy_matrix)  # for blocks of states
     E0 = tally.E0
     max_coarse = int(math.log2(out_units // unit)) + 10  # beyond the output interval only after t_record
     while t_units < max_units:
@@ -369,7 +377,7 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
             break
         Z = _block_states(region, z, steps, -k)
         PR = Z @ region.probe.T
-        E = _energies(Z[1:], WE, n)
+        E = _energies(Z[1:], WEb, n)
         tu = t_units + size * np.arange(1, steps + 1)
         t = tu / unit * h
         stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
+_PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
 _TAYLOR_RATE = 1e-3  # |lambda|max tau where the integrals start from a Taylor series ...
 _TAYLOR_ORDER = 4  # ... of this order: truncation ~ (1e-3)^5 / 5! relative
 _NODE_THETA = 1.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes ...
@@ -127,11 +128,13 @@ class Region:
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
-        (each squaring can double the relative error, so never more than ``_DIRECT - 1`` in a row)."""
+        (each squaring can double the relative error, so never more than ``_DIRECT - 1`` in a row),
+        and by squaring wherever ``expm`` would itself scale and square (``||Ahat|| h 2^-j`` above
+        its Pade range)."""
         key = (self.pattern, "phi", j)
         P = self.store.get(key)
         if P is None:
-            if (self.levels - j) % _DIRECT == 0:
+            if (self.levels - j) % _DIRECT == 0 and self.balanced_norm * self.h * 2.0**-j <= _PADE_THETA:
                 # balanced: expm picks its squarings from the norm, and ||Ahat|| is dominated
                 # by a few badly scaled entries (the scaling itself is exact)
                 d = self.scale
