@@ -79,16 +79,19 @@ class MatrixStore:
         return value
 
     def put(self, key, value: NDArray) -> NDArray:
-        if key in self._seen:
+        old = self._data.pop(key, None)  # replaced (a longer series), not rebuilt
+        if old is not None:
+            self.nbytes -= old.nbytes
+        elif key in self._seen:
             self.rebuilt += 1
         self._seen.add(key)
         self._data[key] = value
         self.nbytes += value.nbytes
-        self.peak = max(self.peak, self.nbytes)
         while self.nbytes > self.budget and len(self._data) > 1:
             _, old = self._data.popitem(last=False)
             self.nbytes -= old.nbytes
-        return value
+        self.peak = max(self.peak, self.nbytes)  # held between insertions (an insertion may
+        return value  # pass the budget by one array until the oldest are evicted)
 
 
 @lru_cache(maxsize=4)
@@ -144,6 +147,18 @@ class Region:
                 P = P @ P
             self.store.put(key, P)
         return P
+
+    def series(self, K: int) -> NDArray[np.float64]:
+        """``(K'+1, n+1, n+1)`` with ``K' >= K``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models)."""
+        key = (self.pattern, "series")
+        S = self.store.get(key)
+        if S is None or S.shape[0] <= K:
+            S = np.empty((K + 1,) + self.Ahat.shape)
+            S[0] = np.eye(self.Ahat.shape[0])
+            for k in range(K):
+                S[k + 1] = (self.Ahat @ S[k]) / (k + 1)
+            self.store.put(key, S)
+        return S
 
     def _group(self, group: str) -> NDArray[np.intp]:
         return self.mat_idx if group == "X" else self.out_idx

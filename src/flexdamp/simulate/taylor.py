@@ -24,6 +24,8 @@ __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _SAMPLES = 32  # samples of the command per round of the search for its first exit
+_STACKED = 64  # up to this many states the powers of Ahat are kept (K n^2 numbers per region)
+_K_MAX = terms_for(MAX_THETA)
 
 
 class TaylorPiece:
@@ -31,11 +33,14 @@ class TaylorPiece:
 
     def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
         K = terms_for(region.balanced_norm * tau)
-        At = region.Ahat * tau
-        a = np.empty((K + 1, z.size))
-        a[0] = z
-        for k in range(K):
-            a[k + 1] = (At @ a[k]) / (k + 1)
+        if z.size <= _STACKED and K <= _K_MAX:  # one product with the region's A^k / k!, not K of them
+            a = region.series(_K_MAX)[: K + 1] @ z * (tau ** np.arange(K + 1))[:, None]
+        else:
+            At = region.Ahat * tau
+            a = np.empty((K + 1, z.size))
+            a[0] = z
+            for k in range(K):
+                a[k + 1] = (At @ a[k]) / (k + 1)
         self.region, self.tau, self.a = region, tau, a
         self.m = m
         self._cmd = a @ region.probe[:m].T  # (K+1, m) coefficients of the commands
