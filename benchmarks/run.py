@@ -42,7 +42,7 @@ import scipy.linalg as sla  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 from flexdamp.actuators import DCMotor, ProofMass  # noqa: E402
-from flexdamp.control import lqr  # noqa: E402
+from flexdamp.control import closed_loop_gramians, lqr  # noqa: E402
 from flexdamp.metrics import lyapunov_indices  # noqa: E402
 from flexdamp.plant import assemble, index_changes, reduce_modes  # noqa: E402
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate  # noqa: E402
@@ -169,7 +169,8 @@ def run_radau(plant, K, Q, R, x0, T, rtol=1e-8):
 
 def fd_indices(res):
     i = res.indices
-    return {"J": i.J, "J_P": i.J_P_net, "J_D": i.J_D, "span": res.t_end, "tail": res.tail_added}
+    return {"J": i.J, "J_P": i.J_P_net, "J_D": i.J_D, "span": res.t_end, "tail": res.tail_added,
+            "energy_audit": res.energy_audit}
 
 
 def rel(a, b):
@@ -245,7 +246,8 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
             refs[T] = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(loop, 0.01) / 8))
             acc_rows.append(dict(workload=f"4: accuracy, {label}", method="flexdamp", span=f"{T:g} s",
                                  **{k: res["flexdamp"][k] for k in INDEX},
-                                 **{f"{k}_rel_err": rel(res["flexdamp"][k], refs[T][k]) for k in INDEX}))
+                                 **{f"{k}_rel_err": rel(res["flexdamp"][k], refs[T][k]) for k in INDEX},
+                                 energy_audit=res["flexdamp"]["energy_audit"]))
         ref = refs[T]
         span_note = f"{T:g} s" + (" + exact tail" if res[name]["tail"] else " (truncated)")
         rows.append(dict(workload=f"2: one saturated run, {label}", states=plant.n_states, flexdamp_s=t["flexdamp"],
@@ -294,10 +296,21 @@ def workload_3(rows, sizes):
         reps = 1 if n > 300 else REPS
         t, res = alternate({"flexdamp": flexdamp, "control": control}, reps=reps)
         resid, idx = res["flexdamp"]
+        # the Lyapunov equations' residuals (J_D and J_R forms) on flexdamp's gain, untimed
+        d = lqr(plant.A, plant.B, Q, R)
+        Acl, L, forms = plant.A - plant.B @ d.K, np.vstack([np.eye(n), -d.K]), quadratic_forms(plant, Q, R)
+        X = closed_loop_gramians(plant, d.K, Q, R)
+        lyap = {}
+        for k in ("J_D", "J_R"):
+            M = L.T @ forms[k] @ L
+            Y = sla.solve_continuous_lyapunov(Acl.T, -M)
+            lyap[k] = [float(np.linalg.norm(Acl.T @ P + P @ Acl + M) / np.linalg.norm(M)) for P in (X[k], Y)]
         rows.append(dict(workload="3: LQR + Lyapunov indices", states=n, flexdamp_s=t["flexdamp"],
                          baseline="control.lqr + SciPy Lyapunov per index", span="-", baseline_s=t["control"],
                          ratio=t["control"] / t["flexdamp"],
-                         agreement=f"residual {resid:.1e} (control {res['control'][0]:.1e}); "
+                         agreement=f"Riccati residual {resid:.1e} (control {res['control'][0]:.1e}); "
+                         f"Lyapunov residual J_D {lyap['J_D'][0]:.1e} (SciPy {lyap['J_D'][1]:.1e}), "
+                         f"J_R {lyap['J_R'][0]:.1e} (SciPy {lyap['J_R'][1]:.1e}); "
                          f"J_D rel diff {rel(res['control'][1]['J_D'], idx['J_D']):.1e}"))
 
 
@@ -424,7 +437,7 @@ def main():
     mem = [memory(50, 1.0 if ARGS.quick else 10.0, 20), memory(50, 1.0 if ARGS.quick else 100.0, None)]
 
     cols = ["workload", "states", "flexdamp_s", "baseline", "span", "baseline_s", "ratio", "agreement"]
-    acc_cols = ["workload", "method", "span"] + [f"{k}_rel_err" for k in INDEX] + list(INDEX)
+    acc_cols = ["workload", "method", "span"] + [f"{k}_rel_err" for k in INDEX] + list(INDEX) + ["energy_audit"]
     stiff_cols = list(stiff[0])
     red_cols = list(red[0])
     print_table("flexdamp vs baselines (median wall time, s)", rows, cols)
