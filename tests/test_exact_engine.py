@@ -119,3 +119,49 @@ def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     covered -= 2.0**-checks._BITS
     step = 2.0**-checks._BITS  # the estimate's resolution
     assert crossing - step - 1e-12 <= covered <= crossing  # at the bound is still inside
+
+
+def _hermite_error(a, w, window, phase0=0.0, dense=400):
+    """Largest error of the cubic Hermite interpolant (exact end values and slopes) of
+    ``a sin(w t + phase)`` over windows of length ``window``, on a dense grid, over phases."""
+    s = np.linspace(0.0, 1.0, dense)
+    H = np.stack([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2], axis=1)
+    worst = 0.0
+    for ph in phase0 + np.linspace(0.0, 2 * np.pi, 64, endpoint=False):
+        f0, f1 = a * np.sin(ph), a * np.sin(w * window + ph)
+        d0, d1 = a * w * np.cos(ph), a * w * np.cos(w * window + ph)
+        exact = a * np.sin(w * window * s + ph)
+        worst = max(worst, np.abs(H @ np.array([f0, window * d0, f1, window * d1]) - exact).max())
+    return worst
+
+
+@pytest.mark.parametrize("wtau", [0.05, 0.2, 0.8])
+def test_measured_coarsening_against_the_interpolation_error(wtau):
+    # one motor whose command is a sinusoid, sampled exactly at step ends (value and slope)
+    tau, a, tol = 1e-4, 30.0, 1e-2
+    w = wtau / tau
+    t = tau * np.arange(129)
+    PR = np.stack([a * np.sin(w * t + 0.3), a * w * np.cos(w * t + 0.3)], axis=1)
+    q = checks.measured_coarsening(PR, 1, tau, tol, most=6)
+    if q < 6:  # refused the next level: its interpolation error exceeds the margin
+        assert _hermite_error(a, w, tau * 2 ** (q + 1)) > tol / 4
+    if q > 0:  # accepted windows of 2^q steps: their error (dense, every phase) is within tol
+        assert _hermite_error(a, w, tau * 2**q) <= tol / 2
+
+
+def test_measured_coarsening_keeps_a_large_run_exact():
+    # 206 states: the modal bound asks for the finest base throughout (its eigenbasis is
+    # ill-conditioned); the measured content coarsens it, and the run stays the reference's
+    from flexdamp.actuators import ProofMass
+
+    p = assemble(Beam(20.16, 1.339e7, 34.3, 50), [ProofMass(k, MOTOR) for k in (25, 38, 50)])
+    d = lqr(p.A, p.B, 1e4, 1.0)
+    x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
+    run = simulate(p, d, x0, power_split=False, t_max=0.03)
+    ref = simulate(p, d, x0, power_split=False, t_max=0.03, dt=checks.default_step(loop, 0.01) / 8)
+    notes = dict(n.split("=") for n in run.notes if "=" in n)
+    assert float(notes["longest_step"]) >= 2 * float(notes["step"])
+    assert run.n_switches == ref.n_switches > 10
+    for k in ("J", "J_P_net", "J_D", "J_R"):
+        assert abs(getattr(run.indices, k) - getattr(ref.indices, k)) <= 1e-8 * abs(getattr(ref.indices, k)), k

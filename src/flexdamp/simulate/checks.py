@@ -13,7 +13,8 @@ from numpy.typing import NDArray
 
 from .loop import ClosedLoop
 
-__all__ = ["default_step", "content_step", "region_bounds", "stays", "descent", "first_exit", "SWITCH_TOL"]
+__all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
+           "SWITCH_TOL"]
 
 _S = np.array([0.25, 0.5, 0.75])
 # cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
@@ -90,3 +91,33 @@ def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float)
     high = np.maximum(u1, interior.max(axis=0))
     bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
     return int(np.argmax(bad)) if bad.any() else -1
+
+
+def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) -> int:
+    """How many levels coarser than ``tau`` the switch check may step, measured on exact samples.
+
+    ``PR`` holds the probes at the ends of consecutive steps of ``tau`` (rows ``0..s``). For
+    ``2^q`` steps at once, the check's cubic Hermite interpolant of the command (from the end
+    values and slopes) is compared with the exact command at every sample inside, over every
+    window of ``2^q`` steps in ``PR``; the result is the largest ``q <= most`` whose error stays
+    within ``tol / 4`` (and every smaller one's). This sees the content the modal bound of
+    :func:`content_step` overstates (an ill-conditioned eigenbasis adds up amplitudes that
+    cancel), for modes the samples resolve: it is measured at the base step ``content_step``
+    gives, right after each switch, where new content is excited.
+    """
+    u, du = PR[:, :m], PR[:, m : 2 * m]
+    q = 0
+    while q < most:
+        s = 2 ** (q + 1)
+        if u.shape[0] <= s:
+            break
+        x = np.arange(1, s) / s  # interior samples of a window
+        H = np.stack([2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2], axis=1)
+        w = u.shape[0] - s  # windows
+        g = np.stack([u[:w], s * tau * du[:w], u[s : s + w], s * tau * du[s : s + w]])  # (4, w, m)
+        interp = np.einsum("jc,cwm->wjm", H, g)
+        exact = np.stack([u[j : j + w] for j in range(1, s)], axis=1)  # (w, s-1, m)
+        if np.abs(interp - exact).max() > tol / 4:
+            break
+        q += 1
+    return q

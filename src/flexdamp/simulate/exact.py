@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 
 from ..plant import output_forms
-from .checks import content_step, descent, first_exit, region_bounds, stays
+from .checks import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
 from .loop import ClosedLoop
 from .power_split import split_block, split_step
 from .regions import Region, RegionCache
@@ -41,6 +41,9 @@ __all__ = ["run_exact"]
 _BLOCK = 256
 _RECHECK = 256  # accepted base steps between re-evaluations of the base step
 _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
+_PROBE = 32  # steps of the first block after a switch, where the content is measured ...
+_PROBE_MIN = 8  # ... from at least this many
+_MAX_COARSEN = 5  # levels the measured content may coarsen the base step by
 _PIECE_STATES = 64  # from this many states, outputs inside a step are reached by a Taylor piece
 # rather than by fine propagators (on smaller models building them costs less than the piece)
 
@@ -150,7 +153,20 @@ def run_exact(
     # only coarsens, down to where the content says it may go (``target``)
     base = target = 0
     since_check = 0
-    block = 8
+    # after each switch (and at the start) the content is measured on exact samples at the
+    # modal bound's step, and the base coarsened as far as it allows (see measured_coarsening)
+    vtol = SWITCH_TOL * float(vmax[finite].min()) if finite.any() else 0.0
+
+    def floor() -> int:
+        """The coarsest base a measurement may give: the output grid, and no coarser than the
+        motor powers' Gauss nodes reach (the current is kept exact there)."""
+        if not finite.any():
+            return base  # nothing can saturate: the content does not matter
+        return max(coarsest, region.coarsest_node_level) if region.out_idx.size else coarsest
+
+    probing = adaptive and floor() < base
+    longest = 0  # the coarsest base level the run took
+    block = _PROBE if probing else 8
     plan: list[int | None] = []  # levels of the next steps, when closing in on a switch
     taylor_units = 0  # length of the Taylor piece ``None`` in ``plan``
     piece_from = None  # the level of a fine step taken as a Taylor piece
@@ -234,11 +250,13 @@ def run_exact(
             target = base_for(z[:n])
         if level == base and base > target:
             base = level = target  # coarsen: steps need not be aligned to their length
+            longest = min(longest, base)
         while level is not None and span(level) > max_units - t_units:
             level += 1  # land on t_max
         if level == base:
             # step a block at once and stop at the first step that leaves the region; blocks
             # grow from 8 steps after a switch, as a region that just changed may soon change again
+            blk = base
             size = span(base)
             tau = h * 2.0**-base
             steps = min(block, (max_units - t_units) // size)
@@ -261,13 +279,18 @@ def run_exact(
                 record_steps(Z, t_units, count, size)
                 t_units += count * size
                 z, pr = Z[count], PR[count]
+            if probing and count >= _PROBE_MIN:
+                probing = False
+                base = max(floor(), base - measured_coarsening(PR[: count + 1], m, tau, vtol, _MAX_COARSEN))
+                longest = min(longest, base)
             if stop.size and stop[0] < count + (exit_at >= 0):
                 ended_by = "energy_tolerance"
                 break
             if exit_at >= 0:
-                plan = approach(base, PR[count], PR[count + 1])
+                plan = approach(blk, PR[count], PR[count + 1])
                 level = plan.pop(0)
             else:
+                level = base
                 block = min(2 * block, _BLOCK)
                 if not region.any_saturated and loop.in_invariant_set(z[:n]):
                     ended_by = "invariant_set"
@@ -316,8 +339,11 @@ def run_exact(
             bounds = bounds_for(new)
             tally.n_switches += 1
             pr1 = region.probe @ z
+            if adaptive:  # back to the modal bound's step, to measure what the switch excited
+                base = max(base, target)
+                probing = floor() < base
             level = min(base + _AFTER_SWITCH, base + levels)  # the check refines it if need be
-            block = 8
+            block = _PROBE if probing else 8
             plan = []
         elif plan:  # closing in on a switch
             level = plan.pop(0)
@@ -351,7 +377,7 @@ def run_exact(
     if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
-    info = dict(regions=len(cache.visited), step=h, store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
+    info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest, store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
     cache.store.clear()  # before the series are assembled
     return tally.finish(t, z[:n], ended_by, integrator="exact", **info)
 

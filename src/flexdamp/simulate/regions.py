@@ -13,7 +13,7 @@ packed (upper triangle).
 The electrical indices (motor powers ``V i``, copper loss ``R_a i^2``) are *output
 forms*: the current is a small difference of large terms, which ``z' X z`` loses (measured
 on a 206-state model: 1e-4 of ``J_R`` per step once the state has decayed). Over a step
-short enough for the region's Taylor series (``||Ahat|| tau <= _NODE_THETA``) they are
+short enough (``||Ahat|| tau <= 4``; on small models, where ``X`` is cheap, ``<= 1``) they are
 integrated from the values of ``y = [V; i]`` at Gauss nodes instead, ``y = C(s) z`` with
 node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps). Propagators and integrals of every region live in one
 least-recently-used store under a byte budget, so a long run with many visited
@@ -34,12 +34,20 @@ from numpy.typing import NDArray
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
+_KEEP_CHAIN = 65  # up to this many states (n + 1) the chain's propagators are kept
 _PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
 _TAYLOR_RATE = 1e-3  # |lambda|max tau where the integrals start from a Taylor series ...
 _TAYLOR_ORDER = 4  # ... of this order: truncation ~ (1e-3)^5 / 5! relative
-_NODE_THETA = 1.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes ...
-_NODES, _NODE_W = np.polynomial.legendre.leggauss(8)  # ... 8 of them: error ~ (2 theta)^16 1e-23
-_NODES, _NODE_W = (_NODES + 1) / 2, _NODE_W / 2
+_NODE_THETA = 4.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes:
+
+
+def _gauss(k: int) -> tuple[NDArray, NDArray]:
+    x, w = np.polynomial.legendre.leggauss(k)
+    return (x + 1) / 2, w / 2
+
+
+# 8 up to theta = 1, 16 up to 4 (relative error about (2 theta)^(2k) (k!)^4 / ((2k+1) (2k!)^3): 1e-18, 3e-26)
+_RULES = ((1.0, _gauss(8)), (_NODE_THETA, _gauss(16)))
 _TRUNC = 1e-17
 
 
@@ -128,6 +136,8 @@ class Region:
         self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
         self.m = len(self.pattern)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
+        # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
+        self._node_theta = 1.0 if self.Ahat.shape[0] <= _KEEP_CHAIN else _NODE_THETA
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -136,17 +146,43 @@ class Region:
         its Pade range)."""
         key = (self.pattern, "phi", j)
         P = self.store.get(key)
+        return P if P is not None else self.store.put(key, self._phi_value(j))
+
+    def _direct(self, j: int) -> bool:
+        return (self.levels - j) % _DIRECT == 0 and self.balanced_norm * self.h * 2.0**-j <= _PADE_THETA
+
+    def _expm(self, j: int) -> NDArray[np.float64]:
+        # balanced: expm picks its squarings from the norm, and ||Ahat|| is dominated by a few
+        # badly scaled entries (the scaling itself is exact)
+        d = self.scale
+        return sla.expm(self.Ahat / d[:, None] * d[None, :] * (self.h * 2.0**-j)) * d[:, None] / d[None, :]
+
+    def _phi_value(self, j: int) -> NDArray[np.float64]:
+        """:meth:`phi` without storing what it builds (unless stored already)."""
+        P = self.store.get((self.pattern, "phi", j))
         if P is None:
-            if (self.levels - j) % _DIRECT == 0 and self.balanced_norm * self.h * 2.0**-j <= _PADE_THETA:
-                # balanced: expm picks its squarings from the norm, and ||Ahat|| is dominated
-                # by a few badly scaled entries (the scaling itself is exact)
-                d = self.scale
-                P = sla.expm(self.Ahat / d[:, None] * d[None, :] * (self.h * 2.0**-j)) * d[:, None] / d[None, :]
-            else:
-                P = self.phi(j + 1)
+            P = self._expm(j) if self._direct(j) else self._phi_value(j + 1)
+            if not self._direct(j):
                 P = P @ P
-            self.store.put(key, P)
         return P
+
+    def _chain(self, hi: int, lo: int):
+        """``phi(k)`` for ``k = hi, hi-1, ..., lo``, the same as :meth:`phi` gives. On a large model
+        the ones not stored are not stored: there the fine levels of the integrals' doubling
+        chain serve only it (its fine steps are Taylor pieces), and would fill the store."""
+        if self.Ahat.shape[0] <= _KEEP_CHAIN:
+            yield from (self.phi(k) for k in range(hi, lo - 1, -1))
+            return
+        P = None
+        for k in range(hi, lo - 1, -1):
+            stored = self.store.get((self.pattern, "phi", k))
+            if stored is not None:
+                P = stored
+            elif P is None:
+                P = self._phi_value(k)
+            else:
+                P = self._expm(k) if self._direct(k) else P @ P
+            yield P
 
     def series(self, K: int) -> NDArray[np.float64]:
         """``(K'+1, n+1, n+1)`` with ``K' >= K``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models)."""
@@ -182,8 +218,7 @@ class Region:
             else:
                 level = max(j, start)
                 full = self._finest(level, self.W[self._group(group)])
-            for k in range(level - 1, j - 1, -1):
-                P = self.phi(k + 1)
+            for P in self._chain(level, j + 1):
                 full = full + np.matmul(P.T, np.matmul(full, P))
             X = self.store.put(key, np.ascontiguousarray(full[:, self._iu[0], self._iu[1]]))
         return X
@@ -207,8 +242,7 @@ class Region:
             MA = np.matmul(M, self.Ahat)
             M = MA + MA.transpose(0, 2, 1)
             full = full + tau ** (k + 1) / math.factorial(k + 1) * M
-        for level in range(top - 1, j - 1, -1):
-            P = self.phi(level + 1)
+        for P in self._chain(top, j + 1):
             full = full + np.matmul(P.T, np.matmul(full, P))
         return full
 
@@ -219,30 +253,39 @@ class Region:
         X = self.store.get(key)
         return X if X is not None else self.store.put(key, self._unpack(self._packed(j, "Xo")))
 
+    @property
+    def coarsest_node_level(self) -> int:
+        """The coarsest level whose output forms still come from Gauss nodes (:meth:`uses_nodes`)."""
+        return math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300) / self._node_theta))
+
     def uses_nodes(self, j: int) -> bool:
         """Are the output forms of a level-``j`` step integrated from Gauss nodes?"""
-        return bool(self.out_idx.size) and self.balanced_norm * self.h * 2.0**-j <= _NODE_THETA
+        return bool(self.out_idx.size) and self.balanced_norm * self.h * 2.0**-j <= self._node_theta
 
-    def _node_rows(self, j: int) -> NDArray[np.float64]:
-        """``(nodes * 2m, n+1)``: ``y = [V; i]`` at the Gauss nodes of a level-``j`` step from its start."""
+    def _node_rows(self, j: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(nodes * 2m, n+1)``: ``y = [V; i]`` at the Gauss nodes of a level-``j`` step from its
+        start (from the outputs' Taylor series), and the nodes' weights."""
         key = (self.pattern, "nodes", j)
         C = self.store.get(key)
+        tau = self.h * 2.0**-j
+        theta = self.balanced_norm * tau
+        nodes, weights = next(rule for top, rule in _RULES if theta <= top)
         if C is None:
-            tau = self.h * 2.0**-j
-            K = terms_for(self.balanced_norm * tau)
+            K = terms_for(theta)
             T = np.empty((K + 1, 2 * self.m, self.Ahat.shape[0]))  # outputs' series: C A^k / k!
             T[0] = self.probe[2 * self.m : 4 * self.m]
             for k in range(K):
                 T[k + 1] = (T[k] @ self.Ahat) / (k + 1)
-            coef = (tau * _NODES[:, None]) ** np.arange(K + 1)
+            coef = (tau * nodes[:, None]) ** np.arange(K + 1)
             C = self.store.put(key, np.einsum("gk,kcn->gcn", coef, T).reshape(-1, T.shape[2]))
-        return C
+        return C, weights
 
     def _output_rows(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every output form's integral over a level-``j`` step from each row of ``Z``: ``(rows, p)``,
         by Gauss quadrature of ``y'Sy`` (:meth:`uses_nodes` must hold)."""
-        Y = (Z @ self._node_rows(j).T).reshape(Z.shape[0], _NODES.size, 2 * self.m)
-        M = np.matmul((Y * _NODE_W[:, None]).transpose(0, 2, 1), Y)  # (rows, 2m, 2m): int y y'
+        C, weights = self._node_rows(j)
+        Y = (Z @ C.T).reshape(Z.shape[0], weights.size, 2 * self.m)
+        M = np.matmul((Y * weights[:, None]).transpose(0, 2, 1), Y)  # (rows, 2m, 2m): int y y'
         return (self.h * 2.0**-j) * (M.reshape(Z.shape[0], -1) @ self._S_flat)
 
     def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
