@@ -68,7 +68,7 @@ def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     names = ["J", "J_D", "J_R"] + [f"P{k}" for k in range(3)]
     forms = {k: loop.forms[k] for k in names}
     h = 0.01 / 4096  # the base step of the saturated run (theta ~ 0.9)
-    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16, loop.fastest_rate,
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16,
                         outputs={k: S for k, S in output_forms(p).items() if k in forms})
     lin = cache[(0, 0, 0)]
     z = np.linalg.matrix_power(lin.phi(0), 10_000) @ np.append(x0, 1.0)

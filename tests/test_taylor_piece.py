@@ -27,7 +27,7 @@ def setting():
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     forms = {k: loop.forms[k] for k in ("J", "J_D", "J_R", "P0", "P1", "P2")}
     h = 1e-4
-    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16, loop.fastest_rate)
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16)
     return p, loop, cache, np.append(x0, 1.0), h
 
 
@@ -129,7 +129,7 @@ def test_a_run_whose_switches_are_all_taylor_pieces_agrees_with_radau():
     x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     dt = 0.5 / loop.fastest_rate / 4
-    cache = RegionCache(p.A, p.B, d.K, loop.V_max, loop.forms, loop.current_matrix, dt, 16, loop.fastest_rate)
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, loop.forms, loop.current_matrix, dt, 16)
     assert max(cache[pat].balanced_norm for pat in ((0, 0, 0), (1, 1, 1), (-1, 0, 1))) * dt <= MAX_THETA
     T = 0.05
     ex = simulate(p, d, x0, t_max=T, dt=dt)

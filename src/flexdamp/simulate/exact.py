@@ -126,8 +126,8 @@ def run_exact(
     keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
     forms = {k: loop.forms[k] for k in keep}
     outputs = {k: S for k, S in output_forms(plant).items() if k in forms}
-    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels,
-                        loop.fastest_rate, store_bytes, outputs)
+    cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, h, levels, store_bytes,
+                        outputs)
     names = cache.names
     vmax = np.asarray(loop.V_max, dtype=float)
     finite = np.isfinite(vmax)

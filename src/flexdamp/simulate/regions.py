@@ -36,8 +36,6 @@ __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
 _KEEP_CHAIN = 65  # up to this many states (n + 1) the chain's propagators are kept
 _PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
-_TAYLOR_RATE = 1e-3  # |lambda|max tau where the integrals start from a Taylor series ...
-_TAYLOR_ORDER = 4  # ... of this order: truncation ~ (1e-3)^5 / 5! relative
 _NODE_THETA = 4.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes:
 
 
@@ -124,7 +122,6 @@ class Region:
     h: float
     levels: int
     store: MatrixStore
-    taylor_level: int
     balanced_norm: float  # ||D^-1 Ahat D||_1 after balancing (1/s): the Taylor pieces' scale
     scale: NDArray[np.float64]  # the balancing diagonal D (powers of two)
 
@@ -136,6 +133,7 @@ class Region:
         self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
         self.m = len(self.pattern)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
+        self._series_level = math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300)))  # theta <= 1
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
         self._node_theta = 1.0 if self.Ahat.shape[0] <= _KEEP_CHAIN else _NODE_THETA
 
@@ -211,8 +209,8 @@ class Region:
         key = (self.pattern, group, j)
         X = self.store.get(key)
         if X is None:
-            start = min(self.levels, self.taylor_level)
-            level = next((k for k in range(j + 1, start) if (self.pattern, group, k) in self.store), None)
+            start = min(self.levels, self._series_level)
+            level = next((k for k in range(j + 1, start + 1) if (self.pattern, group, k) in self.store), None)
             if level is not None:
                 full = self._unpack(self.store.get((self.pattern, group, level)))
             else:
@@ -231,17 +229,23 @@ class Region:
         return out
 
     def _finest(self, j: int, W: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Integrals over a level-``j`` step: a Taylor series at a level where the fastest
-        eigenvalue times the step is at most ``_TAYLOR_RATE``, doubled up to ``j`` (not stored)."""
-        top = max(j, self.taylor_level)
+        """Integrals over a level-``j`` step: their Taylor series at the coarsest level with
+        ``theta = ||Ahat||_1 tau <= 1`` (balanced), doubled up to ``j`` (not stored).
+
+        ``X(tau) = sum_k T_k`` with ``T_0 = tau M``, ``T_k = tau (Ahat' T_(k-1) + T_(k-1) Ahat) / (k+1)``
+        (``M = L'WL``), so ``||T_k|| <= tau ||M|| (2 theta)^k / (k+1)!``: cut where the rest is below
+        1e-17 of the first term."""
+        top = max(j, self._series_level)
         tau = self.h * 2.0**-top
-        M = np.matmul(self.L.T, np.matmul(W, self.L))  # L' W_k L: the forms in z
-        # X(tau) = sum_k tau^(k+1)/(k+1)! M_k with M_0 = W, M_(k+1) = Ahat' M_k + M_k Ahat
-        full = tau * M
-        for k in range(1, _TAYLOR_ORDER + 1):
-            MA = np.matmul(M, self.Ahat)
-            M = MA + MA.transpose(0, 2, 1)
-            full = full + tau ** (k + 1) / math.factorial(k + 1) * M
+        theta2 = 2 * self.balanced_norm * tau
+        T = tau * np.matmul(self.L.T, np.matmul(W, self.L))  # tau L' W_k L: the forms in z
+        full, k, rest = T, 0, theta2 * math.exp(theta2)
+        while rest > _TRUNC:
+            k += 1
+            TA = np.matmul(T, self.Ahat)
+            T = (tau / (k + 1)) * (TA + TA.transpose(0, 2, 1))
+            full = full + T
+            rest *= theta2 / (k + 2)
         for P in self._chain(top, j + 1):
             full = full + np.matmul(P.T, np.matmul(full, P))
         return full
@@ -342,9 +346,6 @@ class RegionCache:
         Armature current ``i = G w``.
     h : float
         Base step (s); ``levels`` finer dyadic levels below it.
-    rate : float
-        Largest ``|lambda|`` of the regions' dynamics (1/s): sets where the integrals'
-        Taylor series starts.
     budget : float
         Bytes the propagators and integral matrices may take (see :class:`MatrixStore`).
     outputs : dict of ndarray, optional
@@ -353,7 +354,7 @@ class RegionCache:
         values where a step is short enough.
     """
 
-    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, rate: float, budget: float = 2**27,
+    def __init__(self, A, B, K, V_max, forms, current, h: float, levels: int, budget: float = 2**27,
                  outputs: dict | None = None):
         self.A, self.B, self.K = A, B, K
         self.V_max = np.asarray(V_max, dtype=float)
@@ -370,7 +371,6 @@ class RegionCache:
         self.n, self.m = B.shape
         self._regions: dict[tuple[int, ...], Region] = {}
         self.store = MatrixStore(budget)
-        self.taylor_level = math.ceil(math.log2(h * max(rate, 1e-300) / _TAYLOR_RATE))
 
     def classify(self, u_cmd: NDArray[np.float64]) -> tuple[int, ...]:
         vm = self.V_max
@@ -399,7 +399,7 @@ class RegionCache:
         _, (scale, _) = sla.matrix_balance(Ahat, permute=False, separate=True)
         balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
         return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.S, self.out_idx, self.h, self.levels, self.store,
-                      self.taylor_level, balanced, scale)
+                      balanced, scale)
 
     @property
     def visited(self) -> list[tuple[int, ...]]:
