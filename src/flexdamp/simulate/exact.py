@@ -9,7 +9,10 @@ switch is, the steps up to it are taken at once, and the last stretch (or the wh
 failed step, where it is short enough) is one Taylor piece of the region's flow
 (:mod:`.taylor`), whose command polynomial gives the first sub-step outside the
 region on the finest time grid (``h 2^-levels``). The base step follows the
-lightly damped modes that still move the commands (see :func:`.checks.content_step`).
+lightly damped modes that still move the commands (see :func:`.checks.content_step`),
+coarsened as far as the content measured on exact samples after each switch allows
+(:func:`.checks.measured_coarsening`: the modal bound overstates it where the
+eigenbasis is ill-conditioned).
 Time is kept as an integer count of the finest step; outputs fall on an exact
 grid (a step across an output time is propagated exactly to it).
 

@@ -6,18 +6,21 @@ linear, or saturated at ``+V_max`` / ``-V_max``). In augmented coordinates
 ``z(tau) = expm(Ahat tau) z0`` and any quadratic index over the step is exactly
 ``z0' X(tau) z0`` with ``X(tau) = int_0^tau expm(Ahat' t) W expm(Ahat t) dt``.
 
-Steps come in dyadic levels ``h_j = h 2^-j``. ``X`` is built from the finest
-level up by doubling, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``, and kept
-packed (upper triangle).
+Steps come in dyadic levels ``h_j = h 2^-j``. ``X`` starts from its Taylor series at the
+coarsest level with ``||Ahat||_1 tau <= 1`` (the norm of the balanced matrix) and is doubled
+up from there, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``, and kept packed (upper
+triangle).
 
 The electrical indices (motor powers ``V i``, copper loss ``R_a i^2``) are *output
 forms*: the current is a small difference of large terms, which ``z' X z`` loses (measured
 on a 206-state model: 1e-4 of ``J_R`` per step once the state has decayed). Over a step
 short enough (``||Ahat|| tau <= 4``; on small models, where ``X`` is cheap, ``<= 1``) they are
 integrated from the values of ``y = [V; i]`` at Gauss nodes instead, ``y = C(s) z`` with
-node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps). Propagators and integrals of every region live in one
-least-recently-used store under a byte budget, so a long run with many visited
-regions keeps a bounded memory (an evicted matrix is rebuilt when needed again).
+node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps).
+
+Propagators and integrals of every region live in one least-recently-used store under a
+byte budget, so a long run with many visited regions keeps a bounded memory (an evicted
+matrix is rebuilt when needed again).
 """
 
 from __future__ import annotations
