@@ -152,12 +152,12 @@ def run_exact(
     pr = region.probe @ z
     tally.record(0.0, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
     t_units = 0
-    # the base level: it starts where the content of x0 (with any saturated input) puts it and
-    # only coarsens, down to where the content says it may go (``target``)
+    # the base level: it starts where the modal content of x0 (with any saturated input) puts it
+    # and coarsens down to where that bound says it may go (``target``); after each switch (and
+    # at the start) it returns to that bound and the content is measured on exact samples there,
+    # the base coarsened as far as the measurement allows (see measured_coarsening)
     base = target = 0
     since_check = 0
-    # after each switch (and at the start) the content is measured on exact samples at the
-    # modal bound's step, and the base coarsened as far as it allows (see measured_coarsening)
     vtol = SWITCH_TOL * float(vmax[finite].min()) if finite.any() else 0.0
 
     def floor() -> int:
@@ -380,7 +380,8 @@ def run_exact(
     if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
-    info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest, store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
+    info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest,
+                store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
     cache.store.clear()  # before the series are assembled
     return tally.finish(t, z[:n], ended_by, integrator="exact", **info)
 
