@@ -165,3 +165,23 @@ def test_measured_coarsening_keeps_a_large_run_exact():
     assert run.n_switches == ref.n_switches > 10
     for k in ("J", "J_P_net", "J_D", "J_R"):
         assert abs(getattr(run.indices, k) - getattr(ref.indices, k)) <= 1e-8 * abs(getattr(ref.indices, k)), k
+
+
+def test_integral_chain_propagators_are_the_stored_ones_without_being_kept():
+    # on a large model the integrals' doubling chain builds its fine propagators without
+    # keeping them; they must be the very matrices phi() would build and keep
+    from flexdamp.actuators import ProofMass
+    from flexdamp.simulate.regions import RegionCache
+
+    p = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (10, 15, 20)])  # 86 states
+    d = lqr(p.A, p.B, 1e4, 1.0)
+    loop = ClosedLoop(p, d.K, d.Q, d.R)
+    forms = {k: loop.forms[k] for k in ("J", "J_D")}
+    h = 1e-4
+    kept = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16)[(1, 0, -1)]
+    transient = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16)[(1, 0, -1)]
+    chain = list(transient._chain(9, -2))
+    assert not any((transient.pattern, "phi", k) in transient.store for k in range(-2, 10))
+    for k, P in zip(range(9, -3, -1), chain):
+        np.testing.assert_array_equal(P, kept.phi(k))
+    np.testing.assert_allclose(chain[-1], sla.expm(kept.Ahat * h * 4), rtol=1e-10, atol=1e-12)
