@@ -34,7 +34,10 @@ def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) 
 
     Uses ``Y = int x x' dt``; power-type indices (``J_P``, ``J_R``) carry a relative
     error near 1e-6 on the study's stiff motor plants (currents are small differences
-    of large terms), the others near round-off.
+    of large terms), the others near round-off. On large models use
+    :func:`lyapunov_indices`: against a 25-digit solution, a 206-state beam's ``J_P`` and
+    ``J_R`` from ``Y`` are off by 1e-3 and 1e-1 (mode-1 start), from the per-index
+    Lyapunov matrices by 8e-6 and 7e-4.
 
     Parameters
     ----------
