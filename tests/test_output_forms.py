@@ -74,7 +74,7 @@ def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     z = np.linalg.matrix_power(lin.phi(0), 10_000) @ np.append(x0, 1.0)
     region = cache[pattern]
     assert region.uses_nodes(0)
-    m, n = 3, p.n_states
+    m = 3
     P_ref, JR_ref = _reference(region, z, h, region.probe[2 * m : 3 * m], region.probe[3 * m : 4 * m], p.R_a)
     got = region.integrals(0, z)
     np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)

@@ -19,9 +19,11 @@ def lyapunov_many(A: NDArray, Cs: list[NDArray]) -> tuple[list[NDArray], float]:
     D^-1 C D^-1`` is solved by SciPy's steps (real Schur form, ``trsyl``), ``X = D X_b D``.
     The scaling is exact, but the Schur form's backward error is ``eps ||A_b||`` instead
     of ``eps ||A||``: on the stiff motor plants, whose ``||A||`` is dominated by a few
-    large entries, that is 1e5x less (e.g. the relative residual of a 206-state
-    closed loop falls from 1e-8 to 1e-13, and its ``J_R`` moves by 4e-4). The ``O(n^3)``
-    Schur decomposition is done once for all forms.
+    large entries, that is 1e5x less. On a 206-state closed loop the relative residual
+    falls from 1e-8 to 1e-13 and ``J``, ``J_D`` come 100x closer to a 25-digit solution
+    (4e-9); ``J_P``, ``J_R`` stay about 1e-5 of the initial energy off either way (the
+    current is a small difference of large terms). The ``O(n^3)`` Schur decomposition is
+    done once for all forms.
 
     Returns
     -------

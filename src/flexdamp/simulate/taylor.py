@@ -14,7 +14,6 @@ quadratic index up to there follow from the same coefficients,
 
 from __future__ import annotations
 
-
 import numpy as np
 from numpy.typing import NDArray
 
