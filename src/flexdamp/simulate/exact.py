@@ -163,11 +163,9 @@ def run_exact(
     def floor() -> int:
         """The coarsest base a measurement may give: the output grid, and no coarser than the
         motor powers' Gauss nodes reach (the current is kept exact there)."""
-        if not finite.any():
-            return base  # nothing can saturate: the content does not matter
         return max(coarsest, region.coarsest_node_level) if region.out_idx.size else coarsest
 
-    probing = adaptive and floor() < base
+    probing = adaptive and finite.any() and floor() < base  # (without a limit nothing switches)
     longest = 0  # the coarsest base level the run took
     block = _PROBE if probing else 8
     plan: list[int | None] = []  # levels of the next steps, when closing in on a switch

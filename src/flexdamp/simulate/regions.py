@@ -88,7 +88,7 @@ class MatrixStore:
         return value
 
     def put(self, key, value: NDArray) -> NDArray:
-        old = self._data.pop(key, None)  # replaced (a longer series), not rebuilt
+        old = self._data.pop(key, None)  # a key put again replaces its array: not a rebuild
         if old is not None:
             self.nbytes -= old.nbytes
         elif key in self._seen:
@@ -161,11 +161,12 @@ class Region:
     def _phi_value(self, j: int) -> NDArray[np.float64]:
         """:meth:`phi` without storing what it builds (unless stored already)."""
         P = self.store.get((self.pattern, "phi", j))
-        if P is None:
-            P = self._expm(j) if self._direct(j) else self._phi_value(j + 1)
-            if not self._direct(j):
-                P = P @ P
-        return P
+        if P is not None:
+            return P
+        if self._direct(j):
+            return self._expm(j)
+        P = self._phi_value(j + 1)
+        return P @ P
 
     def _chain(self, hi: int, lo: int):
         """``phi(k)`` for ``k = hi, hi-1, ..., lo``, the same as :meth:`phi` gives. On a large model
@@ -186,10 +187,11 @@ class Region:
             yield P
 
     def series(self, K: int) -> NDArray[np.float64]:
-        """``(K'+1, n+1, n+1)`` with ``K' >= K``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models)."""
-        key = (self.pattern, "series")
+        """``(K+1, n+1, n+1)``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models; the
+        pieces always ask for the same ``K``)."""
+        key = (self.pattern, "series", K)
         S = self.store.get(key)
-        if S is None or S.shape[0] <= K:
+        if S is None:
             S = np.empty((K + 1,) + self.Ahat.shape)
             S[0] = np.eye(self.Ahat.shape[0])
             for k in range(K):
