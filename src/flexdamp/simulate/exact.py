@@ -47,8 +47,6 @@ _AFTER_SWITCH = 2  # levels below the base of the first step after a switch
 _PROBE = 32  # steps of the first block after a switch, where the content is measured ...
 _PROBE_MIN = 8  # ... from at least this many
 _MAX_COARSEN = 5  # levels the measured content may coarsen the base step by
-_PIECE_STATES = 64  # from this many states, outputs inside a step are reached by a Taylor piece
-# rather than by fine propagators (on smaller models building them costs less than the piece)
 
 
 def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
@@ -221,8 +219,8 @@ def run_exact(
     def advance(Z: NDArray, r: int) -> NDArray:
         """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step): by
         propagators for the long binary digits, by one Taylor piece for the short ones (on
-        models of ``_PIECE_STATES`` states or more)."""
-        cap = piece_cap() if n >= _PIECE_STATES else 0.0
+        models that are not small: there building the propagators costs more than the piece)."""
+        cap = 0.0 if region.small else piece_cap()
         short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
         for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:

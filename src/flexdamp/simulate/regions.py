@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
-_KEEP_CHAIN = 65  # up to this many states (n + 1) the chain's propagators are kept
+_SMALL = 64  # a model of fewer states is "small": its n x n matrices are cheap to build and keep
 _PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
 _NODE_THETA = 4.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes:
 
@@ -135,10 +135,11 @@ class Region:
         self._iu, self._w = _packing(self.Ahat.shape[0])
         self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
         self.m = len(self.pattern)
+        self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
         self._series_level = math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300)))  # theta <= 1
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
-        self._node_theta = 1.0 if self.Ahat.shape[0] <= _KEEP_CHAIN else _NODE_THETA
+        self._node_theta = 1.0 if self.small else _NODE_THETA
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -172,7 +173,7 @@ class Region:
         """``phi(k)`` for ``k = hi, hi-1, ..., lo``, the same as :meth:`phi` gives. On a large model
         the ones not stored are not stored: there the fine levels of the integrals' doubling
         chain serve only it (its fine steps are Taylor pieces), and would fill the store."""
-        if self.Ahat.shape[0] <= _KEEP_CHAIN:
+        if self.small:
             yield from (self.phi(k) for k in range(hi, lo - 1, -1))
             return
         P = None

@@ -23,7 +23,6 @@ __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _SAMPLES = 32  # samples of the command per round of the search for its first exit
-_STACKED = 64  # up to this many states the powers of Ahat are kept (K n^2 numbers per region)
 _K_MAX = terms_for(MAX_THETA)
 
 
@@ -32,7 +31,7 @@ class TaylorPiece:
 
     def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
         K = terms_for(region.balanced_norm * tau)
-        if z.size <= _STACKED and K <= _K_MAX:  # one product with the region's A^k / k!, not K of them
+        if region.small and K <= _K_MAX:  # one product with the region's kept A^k / k!, not K of them
             a = region.series(_K_MAX)[: K + 1] @ z * (tau ** np.arange(K + 1))[:, None]
         else:
             At = region.Ahat * tau
