@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _kernels
 from .loop import ClosedLoop
 
 __all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
@@ -60,6 +61,8 @@ def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, t
     cubic Hermite interpolant (exact end values and slopes) against ``bounds``
     (see :func:`region_bounds`).
     """
+    if _kernels.hermite_first_exit is not None:
+        return _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 4) < 0
     g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
     vals = _HB4 @ g
     return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
@@ -74,10 +77,14 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
     per failed step instead of one, and then a step of one sample, which should straddle
     the switch. Every planned step is still checked.
     """
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HN @ g
-    bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
-    safe = int(np.argmax(bad)) if bad.any() else 2**_BITS - 1  # samples that stay inside
+    if _kernels.hermite_first_sample is not None:
+        safe = _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 2**_BITS)
+    else:
+        g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+        vals = _HN @ g
+        bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
+        safe = int(np.argmax(bad)) if bad.any() else -1
+    safe = safe if safe >= 0 else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
     return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
 
@@ -85,6 +92,8 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
 def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`stays`)."""
+    if _kernels.hermite_first_exit is not None:
+        return _kernels.hermite_first_exit(PR, m, tau, bounds[0], bounds[1])
     u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
     interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
     low = np.minimum(u1, interior.min(axis=0))  # (s, m)

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 
 from ..plant import output_forms
+from . import _kernels
 from .checks import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
 from .loop import ClosedLoop
 from .power_split import split_block, split_step
@@ -56,6 +57,8 @@ def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray
     advanced by one step of ``2^k`` times the length (level ``level - k``), so a
     block costs ``log2(steps)`` matrix products instead of ``steps`` matrix-vector ones.
     """
+    if _kernels.block_states is not None and region.small:
+        return _kernels.block_states(z, region.doubling(level, steps.bit_length()), steps)
     Z = np.empty((steps + 1, z.size))
     Z[0] = z
     done, k = 1, 0
@@ -83,6 +86,8 @@ def _energy_matrix(WE: NDArray):
 
 def _energies(Z: NDArray, WE, n: int) -> NDArray:
     """Mechanical energy ``x' W_E x`` of each row of ``Z``."""
+    if _kernels.row_energies is not None and isinstance(WE, np.ndarray):
+        return _kernels.row_energies(Z, WE, n)
     X = Z[:, :n]
     return np.sum((WE @ X.T).T * X, axis=1)
 

@@ -34,6 +34,8 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from . import _kernels
+
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
@@ -136,6 +138,11 @@ class Region:
         self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
         self.m = len(self.pattern)
         self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
+        # contiguous pieces for the compiled kernels (see _kernels)
+        self.W_mat = np.ascontiguousarray(self.W[self.mat_idx])
+        self.LT = np.ascontiguousarray(self.L.T)
+        self.cmdT = np.ascontiguousarray(self.probe[: self.m].T)  # z -> commanded voltages
+        self.YT = np.ascontiguousarray(self.probe[2 * self.m : 4 * self.m].T)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
         self._series_level = math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300)))  # theta <= 1
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
@@ -186,6 +193,15 @@ class Region:
             else:
                 P = self._expm(k) if self._direct(k) else P @ P
             yield P
+
+    def doubling(self, j: int, layers: int) -> NDArray[np.float64]:
+        """``(layers, n+1, n+1)``: ``phi(j - k).T`` for ``k < layers`` (a block's doubling, for the
+        compiled kernel; small models only, where keeping the stack costs little)."""
+        key = (self.pattern, "doubling", j, layers)
+        D = self.store.get(key)
+        if D is None:
+            D = self.store.put(key, np.ascontiguousarray(np.stack([self.phi(j - k).T for k in range(layers)])))
+        return D
 
     def series(self, K: int) -> NDArray[np.float64]:
         """``(K+1, n+1, n+1)``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models; the
@@ -301,7 +317,7 @@ class Region:
     def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every form's integral over a level-``j`` step from ``z``."""
         out = np.empty(len(self.W))
-        zz = z[self._iu[0]] * z[self._iu[1]] * self._w
+        zz = _kernels.packed_outer(z) if _kernels.packed_outer is not None else z[self._iu[0]] * z[self._iu[1]] * self._w
         if self.mat_idx.size:
             out[self.mat_idx] = self._packed(j) @ zz
         if self.out_idx.size:
@@ -328,7 +344,7 @@ class Region:
         totals = np.empty(len(self.W))
         nodes = self.uses_nodes(j)
         if self.mat_idx.size or not nodes:
-            g = (Z.T @ Z)[self._iu] * self._w
+            g = _kernels.gram_packed(Z) if _kernels.gram_packed is not None else (Z.T @ Z)[self._iu] * self._w
             if self.mat_idx.size:
                 totals[self.mat_idx] = self._packed(j) @ g
         rows = self.output_integrals(j, Z) if (per_row or nodes) and self.out_idx.size else None

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _kernels
 from .regions import Region, terms_for
 
 __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
@@ -31,7 +32,11 @@ class TaylorPiece:
 
     def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
         K = terms_for(region.balanced_norm * tau)
-        if region.small and K <= _K_MAX:  # one product with the region's kept A^k / k!, not K of them
+        kept = region.small and K <= _K_MAX  # one product with the region's kept A^k / k!, not K of them
+        cmd = None
+        if kept and _kernels.series_coeffs is not None:
+            a, cmd = _kernels.series_coeffs(region.series(_K_MAX), z, tau, K + 1, region.cmdT)
+        elif kept:
             a = region.series(_K_MAX)[: K + 1] @ z * (tau ** np.arange(K + 1))[:, None]
         else:
             At = region.Ahat * tau
@@ -41,7 +46,7 @@ class TaylorPiece:
                 a[k + 1] = (At @ a[k]) / (k + 1)
         self.region, self.tau, self.a = region, tau, a
         self.m = m
-        self._cmd = a @ region.probe[:m].T  # (K+1, m) coefficients of the commands
+        self._cmd = a @ region.cmdT if cmd is None else cmd  # (K+1, m) coefficients of the commands
         self._k = np.arange(K + 1)
 
     def _powers(self, sigma: NDArray) -> NDArray:
@@ -49,6 +54,8 @@ class TaylorPiece:
 
     def states(self, sigma: NDArray) -> NDArray[np.float64]:
         """``z(sigma tau)`` for each ``sigma``, shape ``(len(sigma), n+1)``."""
+        if _kernels.poly_states is not None:
+            return _kernels.poly_states(self.a, np.asarray(sigma, dtype=float))
         return self._powers(sigma) @ self.a
 
     def integrals(self, sigma: float) -> NDArray[np.float64]:
@@ -58,6 +65,11 @@ class TaylorPiece:
         p = self._powers(np.array([sigma]))[0]
         weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
         out = np.empty(len(r.W))
+        if _kernels.series_forms is not None:
+            for idx, CT, W in ((r.mat_idx, r.LT, r.W_mat), (r.out_idx, r.YT, r.S)):
+                if idx.size:
+                    out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
+            return out
         for idx, c, W in ((r.mat_idx, self.a @ r.L.T, r.W[r.mat_idx]), (r.out_idx, self.a @ r.probe[2 * m : 4 * m].T, r.S)):
             if idx.size:
                 G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
@@ -88,6 +100,8 @@ class TaylorPiece:
         fastest mode turns by at most ``MAX_THETA`` radians, so the samples resolve it).
         """
         lo, hi = bounds
+        if _kernels.poly_first_exit is not None:
+            return _kernels.poly_first_exit(self._cmd, lo, hi, units, _SAMPLES)
         start, stop = 0, units  # the first exit lies in (start, stop]
         while True:
             gap = -(-(stop - start) // _SAMPLES)

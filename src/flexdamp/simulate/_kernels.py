@@ -1,0 +1,193 @@
+"""Compiled versions of the exact engine's innermost loops, used when numba is installed.
+
+Each is the loop form of a NumPy routine it replaces (named in its docstring) and gives the
+same result up to rounding; without numba (or with ``NUMBA_DISABLE_JIT=1``) every name here
+is ``None`` and the NumPy routine runs. On a small model the engine is bound by the number
+of NumPy calls per switch (about 500), not by arithmetic: here one call does a routine's work.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+
+import numpy as np
+
+__all__ = ["ENABLED", "poly_first_exit", "hermite_first_exit", "hermite_first_sample", "series_forms", "packed_outer",
+           "block_states", "gram_packed", "row_energies", "series_coeffs", "poly_states"]
+
+ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+
+
+def __getattr__(name: str):
+    """The kernels, compiled on first use (importing numba takes a second: not at import)."""
+    if name not in _LOOPS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    if ENABLED:
+        import numba
+
+        jit = numba.njit(cache=True, nogil=True)
+        globals().update({key: jit(f) for key, f in _LOOPS.items()})
+    else:
+        globals().update(dict.fromkeys(_LOOPS))
+    return globals()[name]
+
+
+def _poly_first_exit(cmd, lo, hi, units, samples):
+    """:meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
+    polynomial commands ``sum_k cmd[k] sigma^k`` leave ``[lo, hi]``, or ``units``."""
+    K1, m = cmd.shape
+    start, stop = 0, units
+    while True:
+        gap = -(-(stop - start) // samples)
+        prev, found, e = start, -1, start
+        while e < stop:
+            e = min(e + gap, stop)
+            s = e / units
+            for j in range(m):
+                v, p = 0.0, 1.0
+                for k in range(K1):
+                    v += cmd[k, j] * p
+                    p *= s
+                if v < lo[j] or v > hi[j]:
+                    found = e
+                    break
+            if found >= 0:
+                break
+            prev = e
+        if found < 0:  # first round only: a later round's last sample is the outside one
+            return units
+        if gap == 1:
+            return found
+        start, stop = prev, found
+
+
+def _hermite_first_exit(PR, m, tau, lo, hi):
+    """:func:`.checks.first_exit`: first step of a block whose command (its end and the cubic
+    Hermite interpolant at 1/4, 1/2, 3/4) leaves ``[lo, hi]``, or -1."""
+    for s in range(PR.shape[0] - 1):
+        for j in range(m):
+            u0, d0 = PR[s, j], tau * PR[s, m + j]
+            u1, d1 = PR[s + 1, j], tau * PR[s + 1, m + j]
+            if u1 < lo[j] or u1 > hi[j]:
+                return s
+            for q in range(1, 4):
+                x = 0.25 * q
+                v = ((2 * x**3 - 3 * x**2 + 1) * u0 + (x**3 - 2 * x**2 + x) * d0
+                     + (-2 * x**3 + 3 * x**2) * u1 + (x**3 - x**2) * d1)
+                if v < lo[j] or v > hi[j]:
+                    return s
+    return -1
+
+
+def _hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
+    """:func:`.checks.descent`: first of ``samples`` equally spaced points (``1/samples .. 1``)
+    of the cubic Hermite interpolant of the command over a step outside ``[lo, hi]``, or -1."""
+    for k in range(samples):
+        x = (k + 1) / samples
+        h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
+        for j in range(m):
+            v = h00 * pr0[j] + h10 * tau * pr0[m + j] + h01 * pr1[j] + h11 * tau * pr1[m + j]
+            if v < lo[j] or v > hi[j]:
+                return k
+    return -1
+
+
+def _series_forms(a, CT, W, sigma, tau):
+    """:meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
+    ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
+    c = a @ CT
+    K1 = c.shape[0]
+    p = np.empty(K1)
+    p[0] = 1.0
+    for k in range(1, K1):
+        p[k] = p[k - 1] * sigma
+    wts = np.empty((K1, K1))
+    for k in range(K1):
+        for l in range(K1):
+            wts[k, l] = sigma * p[k] * p[l] / (k + l + 1)
+    out = np.empty(W.shape[0])
+    for f in range(W.shape[0]):
+        G = (c @ W[f]) @ c.T
+        out[f] = tau * np.sum(G * wts)
+    return out
+
+
+def _packed_outer(z):
+    """:meth:`.Region.integrals`: the upper triangle of ``z z'``, off-diagonal entries doubled
+    (``z' X z`` as a packed dot product, summed by BLAS as the NumPy path does)."""
+    n1 = z.size
+    g = np.empty(n1 * (n1 + 1) // 2)
+    q = 0
+    for i in range(n1):
+        g[q] = z[i] * z[i]
+        q += 1
+        for j in range(i + 1, n1):
+            g[q] = z[i] * z[j] * 2.0
+            q += 1
+    return g
+
+
+def _block_states(z, PT, steps):
+    """:func:`.exact._block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
+    transposed propagator of ``2^k`` steps."""
+    Z = np.empty((steps + 1, z.size))
+    Z[0] = z
+    done, k = 1, 0
+    while done <= steps:
+        take = min(done, steps + 1 - done)
+        Z[done : done + take] = Z[:take] @ PT[k]
+        done += take
+        k += 1
+    return Z
+
+
+def _gram_packed(Z):
+    """:meth:`.Region.block_integrals`: the upper triangle of ``Z'Z``, off-diagonal entries
+    doubled (``<X, Z'Z>`` as a packed dot product)."""
+    G = Z.T @ Z
+    n1 = G.shape[0]
+    g = np.empty(n1 * (n1 + 1) // 2)
+    q = 0
+    for i in range(n1):
+        g[q] = G[i, i]
+        q += 1
+        for j in range(i + 1, n1):
+            g[q] = 2.0 * G[i, j]
+            q += 1
+    return g
+
+
+def _row_energies(Z, WE, n):
+    """:func:`.exact._energies`: ``x' W_E x`` of each row's first ``n`` entries."""
+    X = np.ascontiguousarray(Z[:, :n])
+    Y = X @ WE
+    E = np.empty(Z.shape[0])
+    for r in range(Z.shape[0]):
+        E[r] = np.dot(Y[r], X[r])
+    return E
+
+
+def _series_coeffs(S, z, tau, K1, cmdT):
+    """:class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
+    ``S[k] = Ahat^k / k!`` (``k < K1``), and the commands' ``a @ cmdT``."""
+    a = np.empty((K1, z.size))
+    t = 1.0
+    for k in range(K1):
+        a[k] = (S[k] @ z) * t
+        t *= tau
+    return a, a @ cmdT
+
+
+def _poly_states(a, sigma):
+    """:meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
+    Z = np.zeros((sigma.size, a.shape[1]))
+    for r in range(sigma.size):
+        p = 1.0
+        for k in range(a.shape[0]):
+            Z[r] += p * a[k]
+            p *= sigma[r]
+    return Z
+
+
+_LOOPS = {name: globals()["_" + name] for name in __all__[1:]}
