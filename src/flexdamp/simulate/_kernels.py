@@ -171,11 +171,12 @@ def _row_energies(Z, WE, n):
 def _series_coeffs(S, z, tau, K1, cmdT):
     """:class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
     ``S[k] = Ahat^k / k!`` (``k < K1``), and the commands' ``a @ cmdT``."""
-    a = np.empty((K1, z.size))
+    n1 = z.size
+    a = (np.ascontiguousarray(S[:K1]).reshape((K1 * n1, n1)) @ z).reshape((K1, n1))
     t = 1.0
-    for k in range(K1):
-        a[k] = (S[k] @ z) * t
+    for k in range(1, K1):
         t *= tau
+        a[k] *= t
     return a, a @ cmdT
 
 

@@ -62,14 +62,14 @@ class TaylorPiece:
         """Every form's integral over ``[0, sigma tau]`` (the output forms from the coefficients of
         ``y = [V; i]``, which keep the current's small difference of large terms)."""
         r, m = self.region, self.m
-        p = self._powers(np.array([sigma]))[0]
-        weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
         out = np.empty(len(r.W))
         if _kernels.series_forms is not None:
             for idx, CT, W in ((r.mat_idx, r.LT, r.W_mat), (r.out_idx, r.YT, r.S)):
                 if idx.size:
                     out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
             return out
+        p = self._powers(np.array([sigma]))[0]
+        weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
         for idx, c, W in ((r.mat_idx, self.a @ r.L.T, r.W[r.mat_idx]), (r.out_idx, self.a @ r.probe[2 * m : 4 * m].T, r.S)):
             if idx.size:
                 G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
