@@ -223,9 +223,10 @@ def run_exact(
 
     def advance(Z: NDArray, r: int) -> NDArray:
         """Rows of ``Z`` propagated by ``r`` finest units (``r`` shorter than their step): by
-        propagators for the long binary digits, by one Taylor piece for the short ones (on
-        models that are not small: there building the propagators costs more than the piece)."""
-        cap = 0.0 if region.small else piece_cap()
+        propagators for the long binary digits, by one Taylor piece for the short ones (on a
+        small model only with the compiled kernels: without, the piece costs more than building
+        the propagators)."""
+        cap = 0.0 if region.small and _kernels.series_coeffs is None else piece_cap()
         short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
         for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:
