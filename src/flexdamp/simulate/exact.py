@@ -238,16 +238,16 @@ def run_exact(
     def record_steps(Z: NDArray, t0_units: int, count: int, size: int) -> None:
         """Record the output times inside the ``count`` steps of ``size`` units from the rows of
         ``Z`` (``Z[0]`` at ``t0_units``): on a step end directly, else propagated to them."""
-        ends = t0_units + size * np.arange(1, count + 1)
-        hit = np.nonzero((ends - size) // out_units != ends // out_units)[0]  # steps containing one
-        if not hit.size:
+        first, last = t0_units // out_units + 1, (t0_units + count * size) // out_units
+        if last < first:  # (integer arithmetic: most blocks hold no output time)
             return
+        outs = out_units * np.arange(first, last + 1)
+        hit = (outs - t0_units - 1) // size  # the steps (start, end] containing them
         # size divides out_units, so the output falls at the same point r of every such step
         r = size - t0_units % size
         rows = Z[hit + 1] if r == size else advance(Z[hit], r)
         PR = rows @ region.probe.T
-        tk = ((ends[hit] - size + r) / unit) * h
-        tally.record_many(tk, rows[:, :n], PR[:, 2 * m : 3 * m], PR[:, 3 * m : 4 * m])
+        tally.record_many(outs / unit * h, rows[:, :n], PR[:, 2 * m : 3 * m], PR[:, 3 * m : 4 * m])
 
     while t_units < max_units:
         if adaptive and level == base and since_check >= _RECHECK:
