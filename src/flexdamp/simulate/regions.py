@@ -135,7 +135,9 @@ class Region:
         self.saturated = p != 0
         self.any_saturated = bool(self.saturated.any())
         self._iu, self._w = _packing(self.Ahat.shape[0])
-        self.mat_idx = np.setdiff1d(np.arange(len(self.W)), self.out_idx)
+        state_form = np.ones(len(self.W), bool)
+        state_form[self.out_idx] = False
+        self.mat_idx = np.flatnonzero(state_form)  # the forms of the state (not output forms)
         self.m = len(self.pattern)
         self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
         # contiguous pieces for the compiled kernels (see _kernels)
