@@ -28,11 +28,13 @@ if ARGS.blas_threads != "default":  # before numpy is imported
         os.environ[var] = ARGS.blas_threads
 
 import json  # noqa: E402
+import math  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
+from contextlib import contextmanager  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import control as ct  # noqa: E402
@@ -69,6 +71,31 @@ def study_plants(R_a: float = MOTOR.R_a):
 
 def eight_modes(plant):
     return modal_initial_state(plant, ",".join(str(k) for k in range(1, 9)))
+
+
+@contextmanager
+def numpy_only():
+    """flexdamp with its optional compiled kernels (numba) off: the NumPy routines they replace."""
+    from flexdamp.simulate import _kernels
+
+    saved = {k: getattr(_kernels, k) for k in _kernels.__all__[1:]}
+    for k in saved:
+        setattr(_kernels, k, None)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            setattr(_kernels, k, v)
+
+
+def kernels_label() -> str:
+    from flexdamp.simulate import _kernels
+
+    if not _kernels.ENABLED:
+        return "off (numba not installed)"
+    import numba
+
+    return f"numba {numba.__version__}"
 
 
 # ---- timing ------------------------------------------------------------------
@@ -219,11 +246,13 @@ def workload_1(rows, T):
     return res["flexdamp"]
 
 
-def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
+def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True, whole=()):
     """One saturated run (modes 1-8, 20 J each), flexdamp vs python-control and SciPy; accuracy vs a reference.
 
     ``spans`` gives each baseline its span (s, a multiple of the 0.01 s output interval, so
-    flexdamp ends exactly there too); flexdamp is timed on the same span, alternating."""
+    flexdamp ends exactly there too); flexdamp is timed on the same span, alternating. The
+    baselines named in ``whole`` also run the whole decay: up to the output time at or after
+    flexdamp's own stop (where no motor can saturate again), both adding the exact tail."""
     Q, R = 1e4 * np.eye(plant.n_states), np.eye(plant.n_motors)
     d = lqr(plant.A, plant.B, Q, R)
     x0 = eight_modes(plant)
@@ -237,6 +266,7 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
     from flexdamp.simulate.checks import default_step
 
     reps = 1 if plant.n_states > 100 and not ARGS.quick else REPS
+    simulate(plant, d, x0, power_split=False, t_max=0.01)  # warm-up: compiled kernels load on first use
     refs = {}
     for name, run in baselines.items():
         T = spans[name]
@@ -258,6 +288,17 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
                              **{k: res[name][k] for k in INDEX},
                              **{f"{k}_rel_err": rel(res[name][k], ref[k]) for k in INDEX}))
     T = min(spans.values())
+    if plant.n_states <= 30 and kernels_label().startswith("numba"):  # the same run without the compiled kernels
+        def plain():
+            with numpy_only():
+                return fd_indices(simulate(plant, d, x0, power_split=False, t_max=T))
+        name = "control RK45 (default)"
+        t, res = alternate({"flexdamp": plain, name: lambda: baselines[name](T)}, reps=reps)
+        rows.append(dict(workload=f"2: one saturated run, {label}, flexdamp without numba", states=plant.n_states,
+                         flexdamp_s=t["flexdamp"], baseline=name, span=f"{T:g} s", baseline_s=t[name],
+                         ratio=t[name] / t["flexdamp"],
+                         agreement=f"J_D rel diff to reference {rel(res['flexdamp']['J_D'], refs[T]['J_D']):.1e} "
+                                   "(flexdamp's NumPy routines)"))
     if plant.n_states <= 30:  # the reference checked by a second method
         r2 = run_radau(plant, d.K, Q, R, x0, T, rtol=1e-11)
         acc_rows.append(dict(workload=f"4: accuracy, {label}", method="reference check: Radau rtol 1e-11",
@@ -268,6 +309,21 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True):
         rows.append(dict(workload=f"2: flexdamp whole run, {label}", states=plant.n_states, flexdamp_s=tf["full"],
                          baseline="-", span=f"to infinity (stopped at {rf['full']['span']:.3g} s + tail)",
                          baseline_s=float("nan"), ratio=float("nan"), agreement=f"J_D = {rf['full']['J_D']:.6g} J s"))
+        T = math.ceil(rf["full"]["span"] / 0.01 - 1e-9) * 0.01
+        for name in whole:
+            t, res = alternate({"flexdamp": lambda: fd_indices(simulate(plant, d, x0, power_split=False, t_max=T)),
+                                name: lambda: baselines[name](T)}, reps=1)
+            ref = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(loop, 0.01) / 8))
+            span_note = f"whole run: {T:g} s" + (" + exact tail" if res[name]["tail"] else " (truncated)")
+            rows.append(dict(workload=f"2: one saturated run, {label}", states=plant.n_states, flexdamp_s=t["flexdamp"],
+                             baseline=name, span=span_note, baseline_s=t[name], ratio=t[name] / t["flexdamp"],
+                             agreement=f"J_D rel diff to reference {rel(res[name]['J_D'], ref['J_D']):.1e} "
+                                       f"(flexdamp {rel(res['flexdamp']['J_D'], ref['J_D']):.1e})"))
+            for who in ("flexdamp", name):
+                acc_rows.append(dict(workload=f"4: accuracy, {label}", method=who, span=span_note,
+                                     **{k: res[who][k] for k in INDEX},
+                                     **{f"{k}_rel_err": rel(res[who][k], ref[k]) for k in INDEX},
+                                     **({"energy_audit": res[who]["energy_audit"]} if who == "flexdamp" else {})))
 
 
 def workload_3(rows, sizes):
@@ -374,6 +430,7 @@ def machine():
         "scipy": scipy.__version__,
         "control": ct.__version__,
         "blas_threads": ARGS.blas_threads,
+        "kernels": kernels_label(),
     }
 
 
@@ -420,7 +477,8 @@ def main():
     # per baseline, the longest span it runs in well under a minute here
     spans = {"control RK45 (default)": 0.05, "control LSODA": 0.01, "SciPy Radau(jac)": 0.01} if ARGS.quick else \
         {"control RK45 (default)": 0.5, "control LSODA": 0.1, "SciPy Radau(jac)": 0.02}
-    workload_2_4(rows, acc, big, "50-element beam, 3 proof masses", spans, full_run=not ARGS.quick)
+    workload_2_4(rows, acc, big, "50-element beam, 3 proof masses", spans, full_run=not ARGS.quick,
+                 whole=("control RK45 (default)",))
     print("workload 2 (206) done", file=sys.stderr)
     workload_3(rows, (4, 50) if ARGS.quick else (4, 50, 100))
     print("workload 3 done", file=sys.stderr)
@@ -456,7 +514,8 @@ def main():
         f"{REPS} alternating repetitions in one process (a call under 0.5 s repeated until one repetition lasts "
         f"0.5 s; per-call time). Machine: `{info['platform']}`, {info['cpu_count']} CPUs, "
         f"load average {fmt(tuple(round(x, 2) for x in info['load_average']))}, Python {info['python']}, numpy {info['numpy']}, "
-        f"scipy {info['scipy']}, control {info['control']}, BLAS threads {info['blas_threads']}.",
+        f"scipy {info['scipy']}, control {info['control']}, BLAS threads {info['blas_threads']}, "
+        f"compiled kernels: {info['kernels']}.",
         "",
         "`ratio` = baseline time / flexdamp time on the same span. A baseline span shorter than the whole decay is "
         "stated; flexdamp is then run on that span too, and both get the exact tail only if the state at the end "
