@@ -38,26 +38,33 @@ def beam_206():
     return p, d, modal_initial_state(p, "1,2,3,4,5,6,7,8")
 
 
-def _reference(region, z, tau, Vrow, Irow, R_a):
-    """``int V_k i_k`` and ``int R_a i^2`` over ``[0, tau]`` from ``z``: the flow's Taylor series
-    (45 terms, ``||Ahat|| tau < 1``) and 20-point Gauss-Legendre, all in 40 digits."""
+def _reference(region, z, tau, Vrow, Irow, R_a, panels=1, terms=45):
+    """``int V_k i_k`` and ``int R_a i^2`` over ``[0, tau]`` from ``z``, in ``panels`` equal panels:
+    on each, the flow's Taylor series (``terms`` terms, enough for ``||Ahat|| tau / panels``)
+    and 20-point Gauss-Legendre, all in 40 digits."""
     mp.mp.dps = 40
     A = mp.matrix(region.Ahat.tolist())
-    a = [mp.matrix(z.tolist())]
-    for k in range(45):
-        a.append(A * a[-1] * (mp.mpf(tau) / (k + 1)))
+    h = mp.mpf(tau) / panels
     Vm, Im = mp.matrix(Vrow.tolist()), mp.matrix(Irow.tolist())
     m = Vrow.shape[0]
     P, JR = [mp.mpf(0)] * m, mp.mpf(0)
-    for s, w in zip(*np.polynomial.legendre.leggauss(20)):
-        t, zt, pw = mp.mpf((s + 1) / 2), a[0].copy(), mp.mpf(1)
+    z0 = mp.matrix(z.tolist())
+    for _ in range(panels):
+        a = [z0]
+        for k in range(terms):
+            a.append(A * a[-1] * (h / (k + 1)))
+        for s, w in zip(*np.polynomial.legendre.leggauss(20)):
+            t, zt, pw = mp.mpf((s + 1) / 2), a[0].copy(), mp.mpf(1)
+            for ak in a[1:]:
+                pw *= t
+                zt += ak * pw
+            V, i = Vm * zt, Im * zt
+            P = [P[k] + mp.mpf(w / 2) * V[k] * i[k] for k in range(m)]
+            JR += mp.mpf(w / 2) * sum(mp.mpf(float(R_a[k])) * i[k] ** 2 for k in range(m))
+        z0 = a[0].copy()
         for ak in a[1:]:
-            pw *= t
-            zt += ak * pw
-        V, i = Vm * zt, Im * zt
-        P = [P[k] + mp.mpf(w / 2) * V[k] * i[k] for k in range(m)]
-        JR += mp.mpf(w / 2) * sum(mp.mpf(float(R_a[k])) * i[k] ** 2 for k in range(m))
-    return np.array([float(x * tau) for x in P]), float(JR * tau)
+            z0 += ak
+    return np.array([float(x * h) for x in P]), float(JR * h)
 
 
 @pytest.mark.parametrize("pattern", [(0, 0, 0), (1, 0, -1)])
@@ -92,3 +99,29 @@ def test_saturated_run_of_206_states_balances_its_energy(beam_206):
     r = simulate(p, d, x0, power_split=False, t_max=0.02)
     assert r.n_switches > 10 and r.saturated_time_any > 0.01
     assert abs(r.energy_audit) < 1e-9
+
+
+def test_composite_panels_against_40_digit_truth():
+    """A step longer than one Gauss rule reaches (large models): 2 and 4 panels, each with the
+    rule, against the 40-digit flow, at a decayed state of an 86-state model."""
+    p = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (10, 15, 20)])
+    d = lqr(p.A, p.B, 1e4, 1.0)
+    loop = ClosedLoop(p, d.K, d.Q, d.R)
+    names = ["J", "J_D", "J_R"] + [f"P{k}" for k in range(3)]
+    forms = {k: loop.forms[k] for k in names}
+    outputs = {k: S for k, S in output_forms(p).items() if k in forms}
+    probe = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, 1.0, 16, outputs=outputs)
+    h = 3.0 / probe[(1, 0, -1)].balanced_norm  # level 0: one rule (theta 3); level -1: 2 panels, -2: 4
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16, outputs=outputs)
+    x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
+    z = np.linalg.matrix_power(cache[(0, 0, 0)].phi(0), 3000) @ np.append(x0, 1.0)
+    region = cache[(1, 0, -1)]
+    assert not region.small and region.coarsest_node_level == -2 and region.uses_nodes(-2)
+    m = 3
+    for j, panels in ((-1, 2), (-2, 4)):
+        assert region._node_rows(j)[0].shape[0] == panels * 16 * 2 * m
+        P_ref, JR_ref = _reference(region, z, h * 2.0**-j, region.probe[2 * m : 3 * m], region.probe[3 * m : 4 * m],
+                                   p.R_a, panels=panels, terms=70)
+        got = region.integrals(j, z)
+        np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)
+        np.testing.assert_allclose(got[2], JR_ref, rtol=1e-8)

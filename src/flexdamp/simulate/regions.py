@@ -41,7 +41,8 @@ __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps ||Phi||)
 _SMALL = 64  # a model of fewer states is "small": its n x n matrices are cheap to build and keep
 _PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
-_NODE_THETA = 4.0  # longest step (in 1/||Ahat||_1) whose output forms come from Gauss nodes:
+_NODE_THETA = 4.0  # longest panel (in 1/||Ahat||_1) whose output forms come from one Gauss rule
+_PANELS = 4  # a longer step (large models) is up to this many panels, a composite rule
 
 
 def _gauss(k: int) -> tuple[NDArray, NDArray]:
@@ -149,6 +150,7 @@ class Region:
         self._series_level = math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300)))  # theta <= 1
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
         self._node_theta = 1.0 if self.small else _NODE_THETA
+        self._max_panels = 1 if self.small else _PANELS
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -284,17 +286,34 @@ class Region:
     @property
     def coarsest_node_level(self) -> int:
         """The coarsest level whose output forms still come from Gauss nodes (:meth:`uses_nodes`)."""
+        return self._panel_level - int(math.log2(self._max_panels))
+
+    @property
+    def _panel_level(self) -> int:
+        """The coarsest level integrated by one Gauss rule."""
         return math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300) / self._node_theta))
 
     def uses_nodes(self, j: int) -> bool:
         """Are the output forms of a level-``j`` step integrated from Gauss nodes?"""
-        return bool(self.out_idx.size) and self.balanced_norm * self.h * 2.0**-j <= self._node_theta
+        return bool(self.out_idx.size) and j >= self.coarsest_node_level
 
     def _node_rows(self, j: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(nodes * 2m, n+1)``: ``y = [V; i]`` at the Gauss nodes of a level-``j`` step from its
-        start (from the outputs' Taylor series), and the nodes' weights."""
+        start (from the outputs' Taylor series), and the nodes' weights (summing to 1).
+
+        A step longer than one rule reaches is ``2^c`` equal panels, each with the rule of the
+        panel level: panel ``p``'s rows are the first panel's times ``phi(j + c)^p``."""
         key = (self.pattern, "nodes", j)
         C = self.store.get(key)
+        c = max(0, self._panel_level - j)
+        if c:
+            C1, w1 = self._node_rows(j + c)
+            if C is None:
+                rows, P = [C1], self.phi(j + c)
+                for _ in range(2**c - 1):
+                    rows.append(rows[-1] @ P)
+                C = self.store.put(key, np.vstack(rows))
+            return C, np.tile(w1, 2**c) / 2**c
         tau = self.h * 2.0**-j
         theta = self.balanced_norm * tau
         nodes, weights = next(rule for top, rule in _RULES if theta <= top)
