@@ -132,11 +132,20 @@ class ClosedLoop:
             return min(longest, 2 * np.pi / w / 12) if w > 0 else longest
         taus = longest * 2.0 ** -np.arange(48)
         ok = np.ones(taus.size, bool)
-        for lam, KV, Vinv, forced in spectra:
+        for (lam, KV, Vinv, forced), err in zip(spectra, self._interpolation_errors(longest)):
             amp = KV * (np.abs(Vinv @ x) + forced)  # (m, modes)
-            err = np.minimum(2.0, (np.abs(lam)[None, :] * taus[:, None]) ** 4 / 384.0)  # (k, modes)
             ok &= (err @ amp.T <= tol).all(axis=1)
         return float(taus[np.argmax(ok)]) if ok.any() else float(taus[-1])
+
+    def _interpolation_errors(self, longest: float) -> list[NDArray[np.float64]]:
+        """Per spectrum, ``min(2, |lambda tau|^4 / 384)`` for ``tau = longest 2^-k``, ``(48, modes)``
+        (the same for every state: kept per ``longest``)."""
+        kept = self.__dict__.setdefault("_errors_by_step", {})
+        if longest not in kept:
+            taus = longest * 2.0 ** -np.arange(48)
+            kept[longest] = [np.minimum(2.0, (np.abs(lam)[None, :] * taus[:, None]) ** 4 / 384.0)
+                             for lam, *_ in self._spectra]
+        return kept[longest]
 
     @cached_property
     def fastest_light_oscillation(self) -> float:
