@@ -74,7 +74,7 @@ def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice
     """Integrals of every form over level-``level`` steps from each row of ``start``: the totals
     over the block ``(k,)`` and, if ``per_step`` names (output) forms, their value on each step
     ``(s, len(per_step))`` (see :meth:`.Region.block_integrals`)."""
-    totals, rows = region.block_integrals(level, start, per_row=per_step is not None)
+    totals, rows = region.block_integrals(level, start, per_row=per_step is not None, defer=True)
     return totals, (rows[:, per_step] if per_step is not None else None)
 
 
@@ -193,7 +193,7 @@ def run_exact(
 
     def account(j: int, z0: NDArray, pr0: NDArray, pr1: NDArray) -> None:
         """Add one exact level-``j`` step from ``z0`` (probes at both ends) to the tally."""
-        integrals = region.integrals(j, z0)
+        integrals = region.integrals(j, z0, defer=True)
         split = split_step(region, j, z0, pr0, pr1, integrals[per_step], m, per_step) if per_step else None
         tally.add_step(h * 2.0**-j, region, integrals, pr1, m, split)
 
@@ -384,6 +384,7 @@ def run_exact(
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
     info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest,
                 store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
+    tally.add_sums(cache.deferred_totals())  # the state forms of every exact step
     cache.store.clear()  # before the series are assembled
     return tally.finish(t, z[:n], ended_by, integrator="exact", **info)
 

@@ -35,6 +35,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from . import _kernels
+from .gram import deferred_totals
 
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
 
@@ -151,6 +152,7 @@ class Region:
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
         self._node_theta = 1.0 if self.small else _NODE_THETA
         self._max_panels = 1 if self.small else _PANELS
+        self.grams: dict[int, NDArray[np.float64]] = {}  # per level, for deferred state forms (add_gram)
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -335,11 +337,23 @@ class Region:
         M = np.matmul((Y * weights[:, None]).transpose(0, 2, 1), Y)  # (rows, 2m, 2m): int y y'
         return (self.h * 2.0**-j) * (M.reshape(Z.shape[0], -1) @ self._S_flat)
 
-    def integrals(self, j: int, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Every form's integral over a level-``j`` step from ``z``."""
+    def add_gram(self, j: int, G: NDArray[np.float64]) -> None:
+        """Add the Gram matrix ``sum z z'`` of level-``j`` steps' starts: their state forms are
+        integrated at the end of the run (:func:`.gram.deferred_totals`)."""
+        if j in self.grams:
+            self.grams[j] += G
+        else:
+            self.grams[j] = G.copy()
+
+    def integrals(self, j: int, z: NDArray[np.float64], defer: bool = False) -> NDArray[np.float64]:
+        """Every form's integral over a level-``j`` step from ``z`` (with ``defer``, the state
+        forms' are added to the Gram matrices instead, and zero here)."""
         out = np.empty(len(self.W))
         zz = _kernels.packed_outer(z) if _kernels.packed_outer is not None else z[self._iu[0]] * z[self._iu[1]] * self._w
-        if self.mat_idx.size:
+        if self.mat_idx.size and defer:
+            self.add_gram(j, np.outer(z, z))
+            out[self.mat_idx] = 0.0
+        elif self.mat_idx.size:
             out[self.mat_idx] = self._packed(j) @ zz
         if self.out_idx.size:
             out[self.out_idx] = self._output_rows(j, z[None])[0] if self.uses_nodes(j) else self._packed(j, "Xo") @ zz
@@ -356,17 +370,21 @@ class Region:
                 out[:, self.out_idx] = np.sum(np.matmul(Z, self.full_kept(j)) * Z, axis=2).T
         return out
 
-    def block_integrals(self, j: int, Z: NDArray[np.float64], per_row: bool = False):
+    def block_integrals(self, j: int, Z: NDArray[np.float64], per_row: bool = False, defer: bool = False):
         """Every form's integral summed over level-``j`` steps from the rows of ``Z``, and (if
         ``per_row``) the output forms' value on each step (:meth:`output_integrals`).
 
         The state forms come from the Gram matrix of the rows,
-        ``sum_i z_i' X z_i = <X, sum_i z_i z_i'>``."""
+        ``sum_i z_i' X z_i = <X, sum_i z_i z_i'>`` (with ``defer``, it is added up for the end of
+        the run, :meth:`add_gram`, and their totals are zero here)."""
         totals = np.empty(len(self.W))
         nodes = self.uses_nodes(j)
-        if self.mat_idx.size or not nodes:
+        if self.mat_idx.size and defer:
+            self.add_gram(j, Z.T @ Z)
+            totals[self.mat_idx] = 0.0
+        if (self.mat_idx.size and not defer) or not nodes:
             g = _kernels.gram_packed(Z) if _kernels.gram_packed is not None else (Z.T @ Z)[self._iu] * self._w
-            if self.mat_idx.size:
+            if self.mat_idx.size and not defer:
                 totals[self.mat_idx] = self._packed(j) @ g
         rows = self.output_integrals(j, Z) if (per_row or nodes) and self.out_idx.size else None
         if self.out_idx.size:
@@ -443,6 +461,14 @@ class RegionCache:
         balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
         return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.S, self.out_idx, self.h, self.levels, self.store,
                       balanced, scale)
+
+    def deferred_totals(self) -> NDArray[np.float64]:
+        """``(k,)``: every form's deferred integrals, summed over the regions (the state forms'
+        entries; see :func:`.gram.deferred_totals`)."""
+        out = np.zeros(len(self.names))
+        for region in self._regions.values():
+            out[region.mat_idx] += deferred_totals(region)
+        return out
 
     @property
     def visited(self) -> list[tuple[int, ...]]:
