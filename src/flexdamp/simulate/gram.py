@@ -34,8 +34,8 @@ def _series_total(region, j: int, G: NDArray[np.float64]) -> NDArray[np.float64]
         Gk = (tau / (k + 1)) * (H + H.T)
         acc += Gk
         rest *= theta2 / (k + 2)
-    T0 = tau * np.matmul(region.L.T, np.matmul(region.W_mat, region.L))  # (forms, n+1, n+1)
-    return np.einsum("fij,ij->f", T0, acc)
+    # <T_0, acc> with T_0 = tau L' W L: <W, L acc L'> for every form from one product
+    return tau * np.einsum("fij,ij->f", region.W_mat, region.L @ acc @ region.L.T)
 
 
 def deferred_totals(region) -> NDArray[np.float64]:
