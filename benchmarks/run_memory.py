@@ -25,6 +25,7 @@ def run(n_elements: int, t_max: float, reduce_to: int | None) -> str:
         x0, Q, plant = red.reduce_state(x0), red.weight(1e4), red
         label += f", reduced to {plant.n_states}"
     design = lqr(plant.A, plant.B, Q, 1.0)
+    simulate(plant, design, x0, t_max=1e-3)  # loads the compiled kernels, as imports do, before the count
     tracemalloc.start()
     t0 = time.perf_counter()
     res = simulate(plant, design, x0, t_max=t_max, t_record=t_max)

@@ -78,6 +78,17 @@ class MatrixStore:
         self._data: OrderedDict = OrderedDict()
         self._seen: set = set()
 
+    def pin(self, nbytes: int) -> None:
+        """Count ``nbytes`` held elsewhere (and not evictable) against the budget."""
+        self.nbytes += nbytes
+        self._evict()
+
+    def _evict(self) -> None:
+        while self.nbytes > self.budget and self._data:
+            _, old = self._data.popitem(last=False)
+            self.nbytes -= old.nbytes
+        self.peak = max(self.peak, self.nbytes)
+
     def clear(self) -> None:
         self._data.clear()
         self.nbytes = 0
@@ -98,13 +109,10 @@ class MatrixStore:
         elif key in self._seen:
             self.rebuilt += 1
         self._seen.add(key)
-        self._data[key] = value
         self.nbytes += value.nbytes
-        while self.nbytes > self.budget and len(self._data) > 1:
-            _, old = self._data.popitem(last=False)
-            self.nbytes -= old.nbytes
-        self.peak = max(self.peak, self.nbytes)  # held between insertions (an insertion may
-        return value  # pass the budget by one array until the oldest are evicted)
+        self._evict()  # (held between insertions: an insertion may pass the budget by one array)
+        self._data[key] = value
+        return value
 
 
 @lru_cache(maxsize=4)
@@ -131,6 +139,7 @@ class Region:
     store: MatrixStore
     balanced_norm: float  # ||D^-1 Ahat D||_1 after balancing (1/s): the Taylor pieces' scale
     scale: NDArray[np.float64]  # the balancing diagonal D (powers of two)
+    W_mat: NDArray[np.float64] | None = None  # W of the state forms, contiguous (shared by a cache's regions)
 
     def __post_init__(self) -> None:
         p = np.array(self.pattern, dtype=int)
@@ -142,9 +151,9 @@ class Region:
         self.mat_idx = np.flatnonzero(state_form)  # the forms of the state (not output forms)
         self.m = len(self.pattern)
         self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
+        if self.W_mat is None:
+            self.W_mat = np.ascontiguousarray(self.W[self.mat_idx])
         # contiguous pieces for the compiled kernels (see _kernels)
-        self.W_mat = np.ascontiguousarray(self.W[self.mat_idx])
-        self.LT = np.ascontiguousarray(self.L.T)
         self.cmdT = np.ascontiguousarray(self.probe[: self.m].T)  # z -> commanded voltages
         self.YT = np.ascontiguousarray(self.probe[2 * self.m : 4 * self.m].T)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
@@ -344,6 +353,7 @@ class Region:
             self.grams[j] += G
         else:
             self.grams[j] = G.copy()
+            self.store.pin(G.nbytes)  # within the store's budget, never evicted
 
     def integrals(self, j: int, z: NDArray[np.float64], defer: bool = False) -> NDArray[np.float64]:
         """Every form's integral over a level-``j`` step from ``z`` (with ``defer``, the state
@@ -427,6 +437,8 @@ class RegionCache:
         self.S = np.zeros((len(self.out_idx), 2 * m, 2 * m))
         for j, i in enumerate(self.out_idx):
             self.S[j] = outputs[self.names[i]]
+        mat = np.setdiff1d(np.arange(len(self.names)), self.out_idx)
+        self.W_mat = np.ascontiguousarray(self.W[mat])  # the state forms, shared by the regions
         self.G = current
         self.h, self.levels = h, levels
         self.n, self.m = B.shape
@@ -459,8 +471,9 @@ class RegionCache:
         rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat, L[n:] @ A2, self.G @ L @ A2]
         _, (scale, _) = sla.matrix_balance(Ahat, permute=False, separate=True)
         balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
+        L = np.ascontiguousarray(L.T).T  # kept transposed: L.T is what the Taylor pieces multiply by
         return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.S, self.out_idx, self.h, self.levels, self.store,
-                      balanced, scale)
+                      balanced, scale, self.W_mat)
 
     def deferred_totals(self) -> NDArray[np.float64]:
         """``(k,)``: every form's deferred integrals, summed over the regions (the state forms'

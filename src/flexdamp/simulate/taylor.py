@@ -64,7 +64,7 @@ class TaylorPiece:
         r, m = self.region, self.m
         out = np.empty(len(r.W))
         if _kernels.series_forms is not None:
-            for idx, CT, W in ((r.mat_idx, r.LT, r.W_mat), (r.out_idx, r.YT, r.S)):
+            for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)):
                 if idx.size:
                     out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
             return out
