@@ -55,3 +55,23 @@ def test_deferred_totals_match_quadrature_of_the_flow(pattern):
     np.testing.assert_allclose(got[:2], expect[:2], rtol=1e-11)
     assert got[2] == pytest.approx(expect[2], rel=1e-10)
     np.testing.assert_array_equal(cache.deferred_totals(), got)  # what the engine adds (all state forms here)
+
+
+def test_many_gram_additions_are_compensated():
+    # a fixed fine step adds thousands of blocks to one level: past the first plain additions the
+    # sum is compensated, so its error does not grow with their number (math.fsum: exact)
+    import math
+
+    p, d, _ = study_proof_masses()
+    loop = ClosedLoop(p, d.K, d.Q, d.R)
+    cache = RegionCache(p.A, p.B, d.K, loop.V_max, {"J": loop.forms["J"]}, loop.current_matrix, 1e-3, 12)
+    region = cache[(0, 0, 0)]
+    parts = RNG.uniform(0.0, 1.0, size=(20000, 3, 3)) * np.array([1.0, 1e-3, 1e3])
+    for G in parts:
+        region.add_gram(5, G)
+    exact = np.array([[math.fsum(parts[:, i, j]) for j in range(3)] for i in range(3)])
+    plain = np.zeros((3, 3))
+    for G in parts:
+        plain += G
+    err, plain_err = np.abs(region.grams[5] - exact) / exact, np.abs(plain - exact) / exact
+    assert err.max() < 4e-16 < plain_err.max()

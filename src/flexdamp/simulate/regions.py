@@ -9,18 +9,20 @@ linear, or saturated at ``+V_max`` / ``-V_max``). In augmented coordinates
 Steps come in dyadic levels ``h_j = h 2^-j``. ``X`` starts from its Taylor series at the
 coarsest level with ``||Ahat||_1 tau <= 1`` (the norm of the balanced matrix) and is doubled
 up from there, ``X(2 tau) = X(tau) + Phi(tau)' X(tau) Phi(tau)``, and kept packed (upper
-triangle).
+triangle). The exact engine never builds the state forms' ``X``: it adds up the Gram
+matrices of the steps' starts and integrates them once per region at the end (:mod:`.gram`).
 
 The electrical indices (motor powers ``V i``, copper loss ``R_a i^2``) are *output
 forms*: the current is a small difference of large terms, which ``z' X z`` loses (measured
 on a 206-state model: 1e-4 of ``J_R`` per step once the state has decayed). Over a step
 short enough (``||Ahat|| tau <= 4``; on small models, where ``X`` is cheap, ``<= 1``) they are
 integrated from the values of ``y = [V; i]`` at Gauss nodes instead, ``y = C(s) z`` with
-node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps).
+node rows ``C(s)`` from the series of the outputs (1e-11 on the same steps); on large models
+a step up to 4 times longer is as many panels, each with that rule (a composite rule).
 
 Propagators and integrals of every region live in one least-recently-used store under a
-byte budget, so a long run with many visited regions keeps a bounded memory (an evicted
-matrix is rebuilt when needed again).
+byte budget (the deferred Gram matrices are counted in it too), so a long run with many
+visited regions keeps a bounded memory (an evicted matrix is rebuilt when needed again).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ _DIRECT = 4  # levels between direct exponentials (3 squarings: error <= ~8 eps 
 _SMALL = 64  # a model of fewer states is "small": its n x n matrices are cheap to build and keep
 _PADE_THETA = 5.37  # ||A||_1 up to which expm needs no squaring (Higham's theta_13)
 _NODE_THETA = 4.0  # longest panel (in 1/||Ahat||_1) whose output forms come from one Gauss rule
+_PLAIN_ADDS = 64  # Gram matrices added plainly up to this many times, then compensated
 _PANELS = 4  # a longer step (large models) is up to this many panels, a composite rule
 
 
@@ -162,6 +165,8 @@ class Region:
         self._node_theta = 1.0 if self.small else _NODE_THETA
         self._max_panels = 1 if self.small else _PANELS
         self.grams: dict[int, NDArray[np.float64]] = {}  # per level, for deferred state forms (add_gram)
+        self._carry: dict[int, NDArray[np.float64]] = {}  # their compensation terms (see add_gram)
+        self._adds: dict[int, int] = {}
 
     def phi(self, j: int) -> NDArray[np.float64]:
         """``expm(Ahat h 2^-j)``: directly every ``_DIRECT`` levels, by squaring in between
@@ -349,11 +354,26 @@ class Region:
     def add_gram(self, j: int, G: NDArray[np.float64]) -> None:
         """Add the Gram matrix ``sum z z'`` of level-``j`` steps' starts: their state forms are
         integrated at the end of the run (:func:`.gram.deferred_totals`)."""
-        if j in self.grams:
-            self.grams[j] += G
-        else:
+        acc = self.grams.get(j)
+        if acc is None:
             self.grams[j] = G.copy()
             self.store.pin(G.nbytes)  # within the store's budget, never evicted
+            self._adds[j] = 1
+            return
+        self._adds[j] += 1
+        c = self._carry.get(j)
+        if c is None and self._adds[j] <= _PLAIN_ADDS:
+            acc += G
+            return
+        if c is None:
+            c = self._carry[j] = np.zeros_like(G)
+            self.store.pin(G.nbytes)
+        # compensated (Kahan) sum past _PLAIN_ADDS adds: <X, G> cancels, and a plain sum's
+        # rounding grows with their number (a fixed fine step's millions of steps moved J by 2e-7)
+        y = G - c
+        t = acc + y
+        c[...] = (t - acc) - y
+        acc[...] = t
 
     def integrals(self, j: int, z: NDArray[np.float64], defer: bool = False) -> NDArray[np.float64]:
         """Every form's integral over a level-``j`` step from ``z`` (with ``defer``, the state
