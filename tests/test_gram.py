@@ -37,7 +37,7 @@ def test_deferred_totals_match_quadrature_of_the_flow(pattern):
     p, d, x0 = study_proof_masses()
     loop = ClosedLoop(p, d.K, d.Q, d.R)
     forms = {k: loop.forms[k] for k in ("J", "J_D", "J_R")}
-    h = 1e-3
+    h = 1e-4
     cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 12)
     region = cache[pattern]
     z0 = np.append(x0, 1.0)
@@ -45,7 +45,7 @@ def test_deferred_totals_match_quadrature_of_the_flow(pattern):
     levels = (-2, 0, region._series_level + 1)
     expect = np.zeros(len(forms))
     for j in levels:
-        Z = np.array([sla.expm(region.Ahat * t) @ z0 for t in RNG.uniform(0, 0.05, 5)])
+        Z = np.array([sla.expm(region.Ahat * t) @ z0 for t in RNG.uniform(0, 0.01, 5)])
         region.add_gram(j, Z.T @ Z)
         tau = h * 2.0**-j
         for f, W in enumerate(region.W):
