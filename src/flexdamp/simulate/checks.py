@@ -61,7 +61,7 @@ def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, t
     cubic Hermite interpolant (exact end values and slopes) against ``bounds``
     (see :func:`region_bounds`).
     """
-    if _kernels.hermite_first_exit is not None:
+    if _kernels.hermite_first_sample is not None:  # the end and 3 interior points: 4 samples
         return _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 4) < 0
     g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
     vals = _HB4 @ g

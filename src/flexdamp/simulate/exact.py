@@ -382,9 +382,9 @@ def run_exact(
     if tally.last_time != t:
         pr = region.probe @ z
         tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
+    tally.add_sums(cache.deferred_totals())  # the state forms of every exact step
     info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest,
                 store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
-    tally.add_sums(cache.deferred_totals())  # the state forms of every exact step
     cache.store.clear()  # before the series are assembled
     return tally.finish(t, z[:n], ended_by, integrator="exact", **info)
 
