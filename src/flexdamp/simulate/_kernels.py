@@ -27,7 +27,10 @@ def __getattr__(name: str):
         import numba
 
         jit = numba.njit(cache=True, nogil=True)
-        globals().update({key: jit(f) for key, f in _LOOPS.items()})
+        # the helpers under their own names (the kernels call them), before the kernels compile
+        helpers = {f.__name__: jit(f) for f in _HELPERS}
+        globals().update(helpers)
+        globals().update({key: helpers.get(f.__name__) or jit(f) for key, f in _LOOPS.items()})
     else:
         globals().update(dict.fromkeys(_LOOPS))
     return globals()[name]
@@ -63,20 +66,11 @@ def _poly_first_exit(cmd, lo, hi, units, samples):
 
 
 def _hermite_first_exit(PR, m, tau, lo, hi):
-    """:func:`.checks.first_exit`: first step of a block whose command (its end and the cubic
-    Hermite interpolant at 1/4, 1/2, 3/4) leaves ``[lo, hi]``, or -1."""
+    """:func:`.checks.first_exit`: first step of a block whose command (the cubic Hermite
+    interpolant at 1/4, 1/2, 3/4 and the end) leaves ``[lo, hi]``, or -1."""
     for s in range(PR.shape[0] - 1):
-        for j in range(m):
-            u0, d0 = PR[s, j], tau * PR[s, m + j]
-            u1, d1 = PR[s + 1, j], tau * PR[s + 1, m + j]
-            if u1 < lo[j] or u1 > hi[j]:
-                return s
-            for q in range(1, 4):
-                x = 0.25 * q
-                v = ((2 * x**3 - 3 * x**2 + 1) * u0 + (x**3 - 2 * x**2 + x) * d0
-                     + (-2 * x**3 + 3 * x**2) * u1 + (x**3 - x**2) * d1)
-                if v < lo[j] or v > hi[j]:
-                    return s
+        if _hermite_first_sample(PR[s], PR[s + 1], m, tau, lo, hi, 4) >= 0:
+            return s
     return -1
 
 
@@ -113,19 +107,25 @@ def _series_forms(a, CT, W, sigma, tau):
     return out
 
 
-def _packed_outer(z):
-    """:meth:`.Region.integrals`: the upper triangle of ``z z'``, off-diagonal entries doubled
-    (``z' X z`` as a packed dot product, summed by BLAS as the NumPy path does)."""
-    n1 = z.size
+def _triu_doubled(G):
+    """The upper triangle of the symmetric ``G`` row by row (as ``numpy.triu_indices`` orders
+    it), off-diagonal entries doubled: ``<X, G>`` as a packed dot product."""
+    n1 = G.shape[0]
     g = np.empty(n1 * (n1 + 1) // 2)
     q = 0
     for i in range(n1):
-        g[q] = z[i] * z[i]
+        g[q] = G[i, i]
         q += 1
         for j in range(i + 1, n1):
-            g[q] = z[i] * z[j] * 2.0
+            g[q] = 2.0 * G[i, j]
             q += 1
     return g
+
+
+def _packed_outer(z):
+    """:meth:`.Region.integrals`: ``z z'`` packed (:func:`_triu_doubled`), for ``z' X z`` summed by
+    BLAS as the NumPy path does."""
+    return _triu_doubled(np.outer(z, z))
 
 
 def _block_states(z, PT, steps):
@@ -145,17 +145,7 @@ def _block_states(z, PT, steps):
 def _gram_packed(Z):
     """:meth:`.Region.block_integrals`: the upper triangle of ``Z'Z``, off-diagonal entries
     doubled (``<X, Z'Z>`` as a packed dot product)."""
-    G = Z.T @ Z
-    n1 = G.shape[0]
-    g = np.empty(n1 * (n1 + 1) // 2)
-    q = 0
-    for i in range(n1):
-        g[q] = G[i, i]
-        q += 1
-        for j in range(i + 1, n1):
-            g[q] = 2.0 * G[i, j]
-            q += 1
-    return g
+    return _triu_doubled(Z.T @ Z)
 
 
 def _row_energies(Z, WE, n):
@@ -192,3 +182,4 @@ def _poly_states(a, sigma):
 
 
 _LOOPS = {name: globals()["_" + name] for name in __all__[1:]}
+_HELPERS = (_triu_doubled, _hermite_first_sample)  # called by kernels: compiled under their own names

@@ -13,27 +13,19 @@ every form at once (instead of one per form), and per region instead of per leve
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["deferred_totals"]
 
-_TRUNC = 1e-17
-
-
 def _series_total(region, j: int, G: NDArray[np.float64]) -> NDArray[np.float64]:
     """``<X_j, G>`` for every state form, from the series at level ``j`` (``||Ahat|| tau <= 1``)."""
-    tau = region.h * 2.0**-j
-    theta2 = 2 * region.balanced_norm * tau
-    acc, Gk, k, rest = G.copy(), G, 0, theta2 * math.exp(theta2)
-    while rest > _TRUNC:  # the same terms as Region._finest, whose bound this is
-        k += 1
+    tau, K = region.integral_series(j)  # the terms Region._finest takes
+    acc, Gk = G.copy(), G
+    for k in range(1, K + 1):
         H = region.Ahat @ Gk
         Gk = (tau / (k + 1)) * (H + H.T)
         acc += Gk
-        rest *= theta2 / (k + 2)
     # <T_0, acc> with T_0 = tau L' W L: <W, L acc L'> for every form from one product
     return tau * np.einsum("fij,ij->f", region.W_mat, region.L @ acc @ region.L.T)
 

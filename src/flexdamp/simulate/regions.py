@@ -168,11 +168,11 @@ class Region:
     def doubling(self, j: int, layers: int) -> NDArray[np.float64]:
         """``(layers, n+1, n+1)``: ``phi(j - k).T`` for ``k < layers`` (a block's doubling, for the
         compiled kernel; small models only, where keeping the stack costs little)."""
-        key = (self.pattern, "doubling", j, layers)
+        key = (self.pattern, "doubling", j)
         D = self.store.get(key)
-        if D is None:
+        if D is None or D.shape[0] < layers:  # one stack per level, grown as blocks grow
             D = self.store.put(key, np.ascontiguousarray(np.stack([self.phi(j - k).T for k in range(layers)])))
-        return D
+        return D[:layers]
 
     def series(self, K: int) -> NDArray[np.float64]:
         """``(K+1, n+1, n+1)``: ``Ahat^k / k!`` (the Taylor pieces' terms on small models; the
@@ -221,6 +221,17 @@ class Region:
         out[:, self._iu[1], self._iu[0]] = X
         return out
 
+    def integral_series(self, j: int) -> tuple[float, int]:
+        """The step ``tau`` of level ``j`` and the number ``K`` of terms after ``T_0`` of the
+        integrals' Taylor series there (see :meth:`_finest`; also :mod:`.gram`)."""
+        tau = self.h * 2.0**-j
+        theta2 = 2 * self.balanced_norm * tau
+        K, rest = 0, theta2 * math.exp(theta2)
+        while rest > _TRUNC:
+            K += 1
+            rest *= theta2 / (K + 2)
+        return tau, K
+
     def _finest(self, j: int, W: NDArray[np.float64]) -> NDArray[np.float64]:
         """Integrals over a level-``j`` step: their Taylor series at the coarsest level with
         ``theta = ||Ahat||_1 tau <= 1`` (balanced), doubled up to ``j`` (not stored).
@@ -229,16 +240,13 @@ class Region:
         (``M = L'WL``), so ``||T_k|| <= tau ||M|| (2 theta)^k / (k+1)!``: cut where the rest is below
         1e-17 of the first term."""
         top = max(j, self._series_level)
-        tau = self.h * 2.0**-top
-        theta2 = 2 * self.balanced_norm * tau
+        tau, K = self.integral_series(top)
         T = tau * np.matmul(self.L.T, np.matmul(W, self.L))  # tau L' W_k L: the forms in z
-        full, k, rest = T, 0, theta2 * math.exp(theta2)
-        while rest > _TRUNC:
-            k += 1
+        full = T
+        for k in range(1, K + 1):
             TA = np.matmul(T, self.Ahat)
             T = (tau / (k + 1)) * (TA + TA.transpose(0, 2, 1))
             full = full + T
-            rest *= theta2 / (k + 2)
         for P in self._chain(top, j + 1):
             full = full + np.matmul(P.T, np.matmul(full, P))
         return full
@@ -330,14 +338,16 @@ class Region:
         """Every form's integral over a level-``j`` step from ``z`` (with ``defer``, the state
         forms' are added to the Gram matrices instead, and zero here)."""
         out = np.empty(len(self.W))
-        zz = _kernels.packed_outer(z) if _kernels.packed_outer is not None else z[self._iu[0]] * z[self._iu[1]] * self._w
+        nodes = self.uses_nodes(j)
+        if (self.mat_idx.size and not defer) or (self.out_idx.size and not nodes):  # an X path
+            zz = _kernels.packed_outer(z) if _kernels.packed_outer is not None else z[self._iu[0]] * z[self._iu[1]] * self._w
         if self.mat_idx.size and defer:
             self.add_gram(j, np.outer(z, z))
             out[self.mat_idx] = 0.0
         elif self.mat_idx.size:
             out[self.mat_idx] = self._packed(j) @ zz
         if self.out_idx.size:
-            out[self.out_idx] = self._output_rows(j, z[None])[0] if self.uses_nodes(j) else self._packed(j, "Xo") @ zz
+            out[self.out_idx] = self._output_rows(j, z[None])[0] if nodes else self._packed(j, "Xo") @ zz
         return out
 
     def output_integrals(self, j: int, Z: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -61,19 +61,19 @@ class TaylorPiece:
     def integrals(self, sigma: float) -> NDArray[np.float64]:
         """Every form's integral over ``[0, sigma tau]`` (the output forms from the coefficients of
         ``y = [V; i]``, which keep the current's small difference of large terms)."""
-        r, m = self.region, self.m
+        r = self.region
         out = np.empty(len(r.W))
+        groups = [(idx, CT, W) for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)) if idx.size]
         if _kernels.series_forms is not None:
-            for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)):
-                if idx.size:
-                    out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
+            for idx, CT, W in groups:
+                out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
             return out
         p = self._powers(np.array([sigma]))[0]
         weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
-        for idx, c, W in ((r.mat_idx, self.a @ r.L.T, r.W[r.mat_idx]), (r.out_idx, self.a @ r.probe[2 * m : 4 * m].T, r.S)):
-            if idx.size:
-                G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
-                out[idx] = self.tau * (G.reshape(G.shape[0], -1) @ weights)
+        for idx, CT, W in groups:
+            c = self.a @ CT
+            G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
+            out[idx] = self.tau * (G.reshape(G.shape[0], -1) @ weights)
         return out
 
     def power_split(self, sigma: float, totals: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
