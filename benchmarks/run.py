@@ -44,9 +44,11 @@ import scipy.linalg as sla  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 from flexdamp.actuators import DCMotor, ProofMass  # noqa: E402
-from flexdamp.control import closed_loop_gramians, lqr  # noqa: E402
+from flexdamp.control import lqr  # noqa: E402
+from flexdamp.metrics import closed_loop_gramians  # noqa: E402
 from flexdamp.metrics import lyapunov_indices  # noqa: E402
-from flexdamp.plant import assemble, index_changes, reduce_modes  # noqa: E402
+from flexdamp.explore.reduction import index_changes  # noqa: E402
+from flexdamp.plant import assemble, reduce_modes  # noqa: E402
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate  # noqa: E402
 from flexdamp.structure import Beam  # noqa: E402
 from flexdamp.study import load_scenario  # noqa: E402

@@ -37,5 +37,6 @@ def run(n_elements: int, t_max: float, reduce_to: int | None) -> str:
         # (ru_maxrss is no use here: Linux keeps the parent's high-water mark across exec)
         "tracemalloc_peak_MB": round(peak, 1),
         "ended_by": res.ended_by,
-        **{k: float(v) for k, v in (n.split("=") for n in res.notes if n.startswith(("store_MB=", "rebuilt=")))},
+        "store_MB": res.stats.store_MB,
+        "rebuilt": float(res.stats.rebuilt),
     })

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from .motor import DCMotor
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..plant.kinematics import Kinematics
+    from .kinematics import Kinematics
     from ..structure import Beam
 
 __all__ = ["Frame", "RigidBody", "Drive", "Actuator"]

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["DCMotor"]
+__all__ = ["DCMotor", "armature_current"]
+
+
+def armature_current(V, omega, K_B, R_a):
+    """Armature current ``i = (V - K_B omega) / R_a`` (A) of motors at voltage ``V`` (V) and shaft
+    speed ``omega`` (rad/s); arrays broadcast. The one place this law is written: plants, index
+    forms and the integrators all come through here."""
+    return (V - K_B * omega) / R_a
 
 
 @dataclass(frozen=True)

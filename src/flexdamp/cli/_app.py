@@ -71,7 +71,7 @@ def _positive(name: str, value: Optional[float], unit: str) -> Optional[float]:
 
 
 def _scenario(path: Optional[Path]):
-    from ..study import load_scenario
+    from ..scenario import load_scenario
 
     return load_scenario(path)
 

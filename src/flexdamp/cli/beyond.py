@@ -76,8 +76,8 @@ def place(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
-    from ..study.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
-    from ..study.scenario import CONTROLLERS
+    from ..explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
+    from ..scenario import CONTROLLERS
 
     if rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
@@ -91,7 +91,7 @@ def place(
         if elements < 1:
             raise InputError(f"elements: must be >= 1 (got {elements})")
         overrides["beam"] = {"n_elements": elements}
-    from ..study.scenario import load_scenario
+    from ..scenario import load_scenario
 
     sc = load_scenario(scenario, overrides)
     beam = sc.beam()
@@ -236,7 +236,7 @@ def sweep(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Run a grid/list of scenario variations; incremental, resumable tidy results (CSV, Parquet)."""
-    from ..study.sweep import load_spec, run_sweep
+    from ..explore.sweep import load_spec, run_sweep
 
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
@@ -270,7 +270,7 @@ def export(
     from ..plant import export_plant
     from ..plant.export import EXPORT_FORMATS
     from ..study.cases import prepare
-    from ..study.scenario import CONTROLLERS
+    from ..scenario import CONTROLLERS
 
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:

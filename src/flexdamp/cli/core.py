@@ -89,7 +89,7 @@ def simulate(
 
 
 def _controller(name: Optional[str]) -> None:
-    from ..study.scenario import CONTROLLERS
+    from ..scenario import CONTROLLERS
 
     if name is not None and name not in CONTROLLERS:
         raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {name!r})")

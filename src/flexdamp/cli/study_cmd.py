@@ -16,7 +16,7 @@ DEFAULT_STUDY_OUT = Path("flexdamp-study")
 
 
 def _controllers(text: str) -> list[str]:
-    from ..study.scenario import CONTROLLERS
+    from ..scenario import CONTROLLERS
 
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:

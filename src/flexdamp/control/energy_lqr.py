@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..metrics import copper_loss_form
 from ..plant import Plant
 from .lqr import LQRDesign, lqr
 
@@ -47,12 +48,9 @@ def energy_weights(
     if not stroke_weight >= 0:
         raise ValueError(f"energy_lqr.stroke_weight: must be >= 0, got {stroke_weight!r}")
     n = plant.n_states
-    D = np.diag(1.0 / plant.R_a)
-    Sx = plant.motor_speed_matrix
-    KB = np.diag(plant.K_B)
-    # R_a i^2 summed = (V - K_B w)' D (V - K_B w)
-    Q_cu = Sx.T @ KB @ D @ KB @ Sx
-    N_cu = -Sx.T @ KB @ D
+    # copper loss sum_k R_a i_k^2 = w' W_R w over w = [x; V], split into its state, cross and voltage blocks
+    W_R = copper_loss_form(plant)
+    Q_cu, N_cu, D = W_R[:n, :n], W_R[:n, n:], W_R[n:, n:]
     Q = 2 * ((1 - weight) * plant.energy_matrix + weight * Q_cu)
     stroke = np.zeros(n)
     stroke[plant.actuator_coordinates] = stroke_weight

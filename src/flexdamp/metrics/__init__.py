@@ -1,6 +1,18 @@
-"""The study's performance indices: J, J_P, J_D, the energy audit, and closed-loop damping."""
+"""The study's performance indices, in one home: their definitions as quadratic forms
+(J, J_P net / drawn / absolute, J_R, J_D), their integrals to infinity along a linear
+closed loop (Lyapunov equations), the energy audit, and closed-loop damping per mode.
+
+Layer 4 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`,
+:mod:`flexdamp.plant`. A closed loop is given here as a gain matrix ``K`` (``V = -K x``), so
+the indices do not depend on how the gain was designed.
+"""
 
 from .damping import modal_damping
+from .forms import INDEX_NAMES, copper_loss_form, output_forms, quadratic_forms
+from .indices import Indices, energy_audit
+from .gramians import closed_loop_gramians, lyapunov_many, solve_lyapunov
 from .lyapunov import fast_indices, lyapunov_indices, state_integral
 
-__all__ = ["lyapunov_indices", "fast_indices", "state_integral", "modal_damping"]
+__all__ = ["Indices", "energy_audit", "INDEX_NAMES", "quadratic_forms", "copper_loss_form", "output_forms",
+           "closed_loop_gramians", "lyapunov_many",
+           "solve_lyapunov", "lyapunov_indices", "fast_indices", "state_integral", "modal_damping"]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.gramians import closed_loop_gramians, solve_lyapunov
+from .gramians import closed_loop_gramians, solve_lyapunov
+from ..actuators.motor import armature_current
 from ..plant import Plant
 
 __all__ = ["lyapunov_indices", "fast_indices", "state_integral"]
@@ -54,7 +55,7 @@ def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) 
     # rows of voltage and current as functions of x, formed before the quadratic form
     # (V and the back-emf nearly cancel in i: expanding i'i first would lose digits)
     Vrow = -np.asarray(K)
-    Irow = (Vrow - plant.K_B[:, None] * plant.motor_speed_matrix) / plant.R_a[:, None]
+    Irow = armature_current(Vrow, plant.motor_speed_matrix, plant.K_B[:, None], plant.R_a[:, None])
     VY = Vrow @ Y
     vals = {
         "J": 0.5 * float(np.sum(Q * Y) + np.sum(R * (VY @ Vrow.T))),

@@ -1,13 +1,14 @@
-"""Plant assembly: named coordinates, ``M, C, K, F``, state space and energy matrices."""
+"""Plant assembly: named coordinates, ``M, C, K, F``, state space, energy and motor-speed
+matrices, modal initial conditions, rigid-body deflation, modal reduction and export.
+
+Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
+"""
 
 from .assembly import Plant, assemble
-from .forms import INDEX_NAMES, output_forms, quadratic_forms
 from .export import export_plant, read_export, to_statespace
-from .kinematics import Kinematics
+from .initial import modal_initial_state, parse_modes
+from .reduction import ReducedPlant, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
 
-from .reduction import ReducedPlant, index_changes, reduce_modes
-
-__all__ = ["Plant", "assemble", "Kinematics", "quadratic_forms", "output_forms", "INDEX_NAMES",
-           "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export", "to_statespace",
-           "ReducedPlant", "reduce_modes", "index_changes"]
+__all__ = ["Plant", "assemble", "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export",
+           "to_statespace", "ReducedPlant", "reduce_modes", "modal_initial_state", "parse_modes"]

@@ -11,9 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..actuators.base import Actuator, Drive, Frame
-from ..actuators.motor import DCMotor
+from ..actuators.motor import DCMotor, armature_current
 from ..structure import Beam, Modes, hermite_shape_functions, normal_modes
-from .kinematics import Kinematics
+from ..actuators.kinematics import Kinematics
 
 __all__ = ["Plant", "assemble"]
 
@@ -155,11 +155,20 @@ class Plant:
         return np.array([np.inf if m.V_max is None else m.V_max for m in self.motors])
 
     def currents(self, x: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Armature currents ``i = (V - K_B omega) / R_a`` (A); ``x`` ``(n_x, ...)``, ``V`` ``(n_m, ...)``."""
+        """Armature currents (A, :func:`~flexdamp.actuators.motor.armature_current`); ``x``
+        ``(n_x, ...)``, ``V`` ``(n_m, ...)``."""
         omega = np.tensordot(self.motor_speed_matrix, x, axes=1)
-        return (V - self.K_B.reshape((-1,) + (1,) * (omega.ndim - 1)) * omega) / self.R_a.reshape(
-            (-1,) + (1,) * (omega.ndim - 1)
-        )
+        shape = (-1,) + (1,) * (omega.ndim - 1)
+        return armature_current(V, omega, self.K_B.reshape(shape), self.R_a.reshape(shape))
+
+    @cached_property
+    def current_matrix(self) -> NDArray[np.float64]:
+        """``G`` with currents ``i = G [x; V]`` (A), shape ``(n_m, n_x + n_m)``: the law of
+        :func:`~flexdamp.actuators.motor.armature_current` as a linear map,
+        ``G = [-R_a^-1 K_B S_x, R_a^-1]``."""
+        D = np.diag(1.0 / self.R_a)
+        # as products with D (not a division), the arithmetic every index has been computed with
+        return np.hstack([-D @ np.diag(self.K_B) @ self.motor_speed_matrix, D])
 
     def energy(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Total mechanical energy (J) of state(s) ``x`` ``(n_x,)`` or ``(n_x, n_t)``."""

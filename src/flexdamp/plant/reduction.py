@@ -10,7 +10,7 @@ and :func:`flexdamp.simulate.simulate` take as it is. Its locked system is
 ``diag(1)`` / ``diag(omega_k^2)``: its frequencies are the full model's first
 ``N`` locked frequencies exactly. The indices are quadratic forms of the state,
 so they do not depend on the coordinates; only the truncation changes them, and
-:func:`index_changes` reports by how much.
+:func:`flexdamp.explore.reduction.index_changes` reports by how much.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .assembly import Plant
 
-__all__ = ["ReducedPlant", "reduce_modes", "index_changes"]
+__all__ = ["ReducedPlant", "reduce_modes"]
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -103,50 +103,3 @@ def reduce_modes(plant: Plant, n_modes: int) -> ReducedPlant:
     return ReducedPlant(
         **{f.name: getattr(projected, f.name) for f in fields(Plant)}, full=plant, basis=T, n_modes=int(n_modes)
     )
-
-
-def index_changes(
-    plant: Plant,
-    reduced: ReducedPlant,
-    x0: ArrayLike,
-    *,
-    Q: float | ArrayLike = 1e4,
-    R: float | ArrayLike = 1.0,
-    saturated: bool = True,
-    **simulate_options,
-) -> dict[str, dict[str, float]]:
-    """Each index of the full and the reduced model from the same initial state.
-
-    Each model gets its own LQR design with the same physical weights (``Q`` of the
-    full state, mapped by :meth:`ReducedPlant.weight`); ``x0`` is a full-model state
-    (projected onto the reduced basis). ``saturated``: simulate with the motors'
-    voltage limits (indices only), else the exact unsaturated (Lyapunov) indices.
-
-    Returns
-    -------
-    dict
-        ``{index: {"full": ..., "reduced": ..., "relative_change": ...}}`` for
-        ``J``, ``J_P`` (net), ``J_D``, ``J_R``.
-    """
-    from ..control import lqr
-    from ..metrics import lyapunov_indices
-    from ..simulate import simulate
-
-    x0 = np.asarray(x0, dtype=float)
-    xr = reduced.reduce_state(x0)
-    Qr = reduced.weight(Q)
-    full_design = lqr(plant.A, plant.B, Q, R)
-    red_design = lqr(reduced.A, reduced.B, Qr, R)
-    if saturated:
-        options = {"power_split": False, **simulate_options}
-        f = simulate(plant, full_design, x0, **options).indices
-        r = simulate(reduced, red_design, xr, **options).indices
-        vals = [(k, getattr(f, a), getattr(r, a)) for k, a in (("J", "J"), ("J_P", "J_P_net"), ("J_D", "J_D"), ("J_R", "J_R"))]
-    else:
-        f = lyapunov_indices(plant, full_design.K, x0, full_design.Q, full_design.R)
-        r = lyapunov_indices(reduced, red_design.K, xr, red_design.Q, red_design.R)
-        vals = [(k, f[k], r[k]) for k in ("J", "J_P", "J_D", "J_R")]
-    return {
-        k: {"full": float(a), "reduced": float(b), "relative_change": float((b - a) / a) if a != 0 else float(b - a)}
-        for k, a, b in vals
-    }

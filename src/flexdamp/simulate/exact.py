@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
 
-from ..plant import output_forms
+from ..metrics import output_forms
 from . import _kernels
 from .checks import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
 from .loop import ClosedLoop

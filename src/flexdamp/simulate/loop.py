@@ -8,8 +8,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.gramians import closed_loop_gramians, solve_lyapunov
-from ..plant import Plant, quadratic_forms
+from ..metrics.gramians import closed_loop_gramians, solve_lyapunov
+from ..metrics import quadratic_forms
+from ..plant import Plant
 
 __all__ = ["ClosedLoop"]
 
@@ -59,12 +60,10 @@ class ClosedLoop:
     def forms(self) -> dict[str, NDArray[np.float64]]:
         return self._forms
 
-    @cached_property
+    @property
     def current_matrix(self) -> NDArray[np.float64]:
-        """``i = G [x; V]`` (A)."""
-        p = self.plant
-        D = np.diag(1.0 / p.R_a)
-        return np.hstack([-D @ np.diag(p.K_B) @ p.motor_speed_matrix, D])
+        """``i = G [x; V]`` (A): the plant's :attr:`~flexdamp.plant.Plant.current_matrix`."""
+        return self.plant.current_matrix
 
     @cached_property
     def Acl(self) -> NDArray[np.float64]:

@@ -8,35 +8,41 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-__all__ = ["Indices", "SimulationResult"]
+from ..metrics.indices import Indices
+
+__all__ = ["Indices", "RunStats", "SimulationResult"]  # Indices: defined in flexdamp.metrics
 
 
 @dataclass(frozen=True)
-class Indices:
-    """The study's indices of one run.
+class RunStats:
+    """How a run was stepped and what it kept (``None`` where the method does not have it).
 
     Attributes
     ----------
-    J : float
-        LQR cost ``1/2 int (x'Qx + V'RV) dt`` with the applied (saturated) voltages.
-    J_P_net, J_P_drawn, J_P_abs : float
-        Electrical energy ``int sum_k V_k i_k dt`` (J): net; drawn only (positive
-        power of each motor); absolute (``int sum_k |V_k i_k| dt``).
-    J_D : float
-        ``int E dt`` (J s), ``E`` the total mechanical energy.
-    J_R : float
-        Copper loss ``int sum_k R_a i_k^2 dt`` (J).
+    step : float or None
+        Base step (s): the exact engine's switch-detection step at the start, or RK2's step.
+    longest_step : float or None
+        Longest base step the exact engine reached (s).
+    regions : int or None
+        Saturation patterns (regions) the exact engine visited.
+    store_MB : float or None
+        Peak memory of the exact engine's propagators and integral matrices (MiB).
+    rebuilt : int or None
+        Matrices the exact engine rebuilt after evicting them from its store.
+    rtol : float or None
+        Relative tolerance of the Radau run.
     """
 
-    J: float
-    J_P_net: float
-    J_P_drawn: float | None
-    J_P_abs: float | None
-    J_D: float
-    J_R: float
+    step: float | None = None
+    longest_step: float | None = None
+    regions: int | None = None
+    store_MB: float | None = None
+    rebuilt: int | None = None
+    rtol: float | None = None
 
-    def as_dict(self) -> dict[str, float | None]:
-        return dict(self.__dict__)
+    def as_dict(self) -> dict[str, float | int]:
+        """The statistics the method reported."""
+        return {k: v for k, v in self.__dict__.items() if v is not None}
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,10 @@ class SimulationResult:
         First time the energy falls below 1 % of ``E0`` (s).
     t, x, V, current, energy : ndarray
         Time series at the output rate.
+    stats : RunStats
+        How the run was stepped (typed).
+    notes : tuple of str
+        Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
     """
 
     integrator: str
@@ -84,6 +94,7 @@ class SimulationResult:
     V: NDArray[np.float64]
     current: NDArray[np.float64]
     energy: NDArray[np.float64]
+    stats: RunStats = field(default_factory=RunStats)
     notes: tuple[str, ...] = field(default=())
 
     @property

@@ -6,7 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .loop import ClosedLoop
-from .result import Indices, SimulationResult
+from ..metrics.indices import Indices, energy_audit
+from .result import RunStats, SimulationResult
 
 __all__ = ["Tally", "positive_part", "power_derivatives"]
 
@@ -188,7 +189,7 @@ class Tally:
         if "J_P" not in vals:  # integrated per motor only
             vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
         E_end = float(p.energy(x_end))
-        audit = (self.E0 - E_end + vals["J_P"] - vals["J_R"]) / self.E0
+        audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"])
         tail_added = False
         if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
             tail = loop.tail(x_end)
@@ -207,16 +208,7 @@ class Tally:
         for k, v in vals.items():
             if not np.isfinite(v):
                 raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
-        idx = Indices(
-            J=float(vals["J"]),
-            J_P_net=float(vals["J_P"]),
-            J_P_drawn=float(self.drawn.sum()) if self.power_split else None,
-            J_P_abs=float((self.drawn - self.returned).sum()) if self.power_split else None,
-            J_D=float(vals["J_D"]),
-            J_R=float(vals["J_R"]),
-        )
-        for key, value in info.items():
-            self.notes.append(f"{key}={value}")
+        idx = Indices.from_totals(vals, *((self.drawn, self.returned) if self.power_split else ()))
         states = self._stack(1)
         self.result = SimulationResult(
             integrator=integrator,
@@ -238,6 +230,7 @@ class Tally:
             V=self._stack(2),
             current=self._stack(3),
             energy=np.sum((states @ p.energy_matrix) * states, axis=1),
+            stats=RunStats(**info),
             notes=tuple(self.notes),
         )
         return self.result

@@ -1,12 +1,15 @@
-"""The study: scenario files, running cases, comparing actuators, plots.
+"""The reproduction of Clark's study: running its cases, Table 1 beside the study's, the
+findings of its Sec. 7.1 tested on the numbers, its figures, the report and ``results.json``.
 
 Plots live in :mod:`flexdamp.study.plots` (imported on demand: matplotlib is slow to load).
+
+Layer 8 of the pipeline. May import every layer below it, up to :mod:`flexdamp.scenario`
+(re-exported here: ``flexdamp.study.load_scenario`` keeps working).
 """
 
+from ..scenario import CaseSpec, Param, Scenario, ScenarioError, load_scenario
 from .cases import CaseResult, compare, run_case
-from .params import Param, ScenarioError
 from .reference import table1
-from .scenario import CaseSpec, Scenario, load_scenario
 
 __all__ = ["Scenario", "CaseSpec", "Param", "ScenarioError", "load_scenario", "run_case", "compare",
            "CaseResult", "table1"]

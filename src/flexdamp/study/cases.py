@@ -12,9 +12,9 @@ import pandas as pd
 from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, energy_lqr, lqr
 from ..plant import Plant, assemble, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
-from .params import ScenarioError
+from ..scenario.params import ScenarioError
 from .reference import with_table1
-from .scenario import CaseSpec, Scenario
+from ..scenario import CaseSpec, Scenario
 
 __all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
 

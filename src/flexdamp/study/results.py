@@ -22,7 +22,7 @@ import pandas as pd
 from ..metrics import modal_damping
 from .cases import CaseResult, prepare, run_case
 from .reference import TABLE1_JP_COLUMN, table1
-from .scenario import Scenario
+from ..scenario import Scenario
 
 __all__ = ["StudyRun", "run_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
            "FIGURE_SPAN", "TABLE_COLUMNS"]

@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable
 import pandas as pd
 
 from .cases import prepare, run_case
-from .scenario import Scenario, load_scenario
+from ..scenario import Scenario, load_scenario
 
 __all__ = ["Variation", "default_variations", "run_sensitivity", "SENS_INDICES"]
 

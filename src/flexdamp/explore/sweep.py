@@ -47,8 +47,8 @@ from typing import Any, Callable
 
 import pandas as pd
 
-from .params import ScenarioError, deep_merge
-from .scenario import CONTROLLERS, read_toml, scenario_from_dict
+from ..scenario.params import ScenarioError, deep_merge
+from ..scenario import CONTROLLERS, read_toml, scenario_from_dict
 
 __all__ = ["SweepSpec", "SweepCase", "SweepResult", "load_spec", "run_sweep", "run_one", "SPECIAL_KEYS"]
 
@@ -238,7 +238,7 @@ def run_one(raw: dict, params: dict[str, Any]) -> dict[str, Any]:
 
     ``error`` is empty on success, else ``Type: message``.
     """
-    from .cases import ROW_COLUMNS, run_case
+    from ..study.cases import ROW_COLUMNS, run_case
 
     case = SweepCase("", params, "")
     t0 = time.perf_counter()

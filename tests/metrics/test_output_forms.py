@@ -9,12 +9,13 @@ import pytest
 
 from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
-from flexdamp.plant import assemble, output_forms, quadratic_forms
+from flexdamp.metrics import output_forms, quadratic_forms
+from flexdamp.plant import assemble
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
 from flexdamp.simulate.regions import RegionCache
 from flexdamp.structure import Beam
 
-from test_exact_engine import MOTOR, study_proof_masses
+from support import MOTOR, study_proof_masses
 
 
 def test_output_forms_are_the_quadratic_forms():

@@ -5,7 +5,8 @@ import pytest
 
 from flexdamp.actuators import DCMotor, PlanarTruss, ProofMass, ReactionWheel
 from flexdamp.control import lqr
-from flexdamp.plant import Plant, assemble, index_changes, reduce_modes
+from flexdamp.explore.reduction import index_changes
+from flexdamp.plant import Plant, assemble, reduce_modes
 from flexdamp.simulate import modal_initial_state, simulate
 from flexdamp.structure import Beam
 

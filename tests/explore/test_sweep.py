@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from flexdamp.study import ScenarioError, load_scenario, run_case
-from flexdamp.study import sweep as sweep_mod
-from flexdamp.study.sweep import load_spec, run_sweep
+from flexdamp.explore import sweep as sweep_mod
+from flexdamp.explore.sweep import load_spec, run_sweep
 
 SPEC = """
 name = "tiny"

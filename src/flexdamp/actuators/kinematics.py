@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ..actuators.base import Actuator, Frame
+from .base import Actuator, Frame
 from ..structure import Beam
 
 __all__ = ["Kinematics"]

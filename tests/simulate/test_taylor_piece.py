@@ -18,7 +18,7 @@ from flexdamp.simulate.taylor import MAX_THETA, TaylorPiece, positive_integral, 
 
 from flexdamp.structure import Beam
 
-from test_exact_engine import MOTOR, study_proof_masses
+from support import MOTOR, study_proof_masses
 
 
 @pytest.fixture(scope="module")

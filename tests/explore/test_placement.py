@@ -10,7 +10,7 @@ from flexdamp.metrics import lyapunov_indices
 from flexdamp.plant import assemble
 from flexdamp.simulate import modal_initial_state
 from flexdamp.study import load_scenario
-from flexdamp.study.placement import ActuatorFactory, PlacementProblem, design_fast, pareto_front, place
+from flexdamp.explore.placement import ActuatorFactory, PlacementProblem, design_fast, pareto_front, place
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from flexdamp.actuators import DCMotor, ProofMass, ReactionWheel
-from flexdamp.plant import assemble, quadratic_forms
+from flexdamp.metrics import quadratic_forms
+from flexdamp.plant import assemble
 from flexdamp.structure import Beam
 
 K_T, K_B, R_A = 0.4237, 0.4237, 2.3

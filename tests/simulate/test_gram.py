@@ -10,7 +10,7 @@ from flexdamp.simulate import ClosedLoop
 from flexdamp.simulate.gram import deferred_totals
 from flexdamp.simulate.regions import RegionCache
 
-from test_exact_engine import study_proof_masses
+from support import study_proof_masses
 
 RNG = np.random.default_rng(3)
 

@@ -8,7 +8,9 @@ Every index is ``int w' W w dt``:
 * ``J_R`` = int sum_k R_a i_k^2 dt                     (copper loss, J; for the energy audit)
 * ``P[k]`` = int V_k i_k dt per motor                  (to split drawn and regenerated energy)
 
-with ``i = (V - K_B omega) / R_a`` and ``omega = S_x x`` the motor shaft speeds.
+with ``i = G w`` the armature currents (:attr:`~flexdamp.plant.Plant.current_matrix`, the motor law
+of :func:`~flexdamp.actuators.motor.armature_current`). The reported values are named and
+assembled in :mod:`.indices`; this module only defines the integrands.
 """
 
 from __future__ import annotations
@@ -16,21 +18,23 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .assembly import Plant
+from ..plant import Plant
 
-__all__ = ["quadratic_forms", "output_forms", "INDEX_NAMES"]
+__all__ = ["quadratic_forms", "output_forms", "copper_loss_form", "INDEX_NAMES"]
 
 INDEX_NAMES = ("J", "J_P", "J_D", "J_R")
+
+
+def copper_loss_form(plant: Plant) -> NDArray[np.float64]:
+    """``W_R`` with ``sum_k R_a i_k^2 = w' W_R w`` over ``w = [x; V]`` (W): the integrand of ``J_R``."""
+    G = plant.current_matrix
+    return G.T @ np.diag(plant.R_a) @ G
 
 
 def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[np.float64]]:
     """Symmetric ``W`` of each index over ``w = [x; V]``; keys ``J, J_P, J_D, J_R, P0, P1, ...``."""
     n, m = plant.n_states, plant.n_motors
-    Sx = plant.motor_speed_matrix  # (m, n)
-    D = np.diag(1.0 / plant.R_a)
-    KB = np.diag(plant.K_B)
-    # current i = G w with G = [-D KB Sx, D]
-    G = np.hstack([-D @ KB @ Sx, D])
+    G = plant.current_matrix  # i = G w
     Vsel = np.hstack([np.zeros((m, n)), np.eye(m)])
     out: dict[str, NDArray[np.float64]] = {}
     WJ = np.zeros((n + m, n + m))
@@ -47,7 +51,7 @@ def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[n
         out[f"P{k}"] = Pk
         total += Pk
     out["J_P"] = total
-    out["J_R"] = G.T @ np.diag(plant.R_a) @ G
+    out["J_R"] = copper_loss_form(plant)
     return out
 
 

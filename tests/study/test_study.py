@@ -6,7 +6,7 @@ from flexdamp.cli import main
 from flexdamp.study import results as results_mod
 from flexdamp.study.results import diff_results
 
-from test_report import TINY
+from support import TINY
 
 
 def run(capsys, *args):

@@ -8,13 +8,15 @@ import mpmath as mp
 import numpy as np
 
 from flexdamp.actuators import ProofMass
-from flexdamp.control import closed_loop_gramians, lqr
-from flexdamp.control.gramians import solve_lyapunov
-from flexdamp.plant import assemble, quadratic_forms
+from flexdamp.control import lqr
+from flexdamp.metrics import closed_loop_gramians
+from flexdamp.metrics import solve_lyapunov
+from flexdamp.metrics import quadratic_forms
+from flexdamp.plant import assemble
 from flexdamp.simulate import modal_initial_state
 from flexdamp.structure import Beam
 
-from test_exact_engine import MOTOR
+from support import MOTOR
 
 
 def _state_integral_mp(Acl, x0):

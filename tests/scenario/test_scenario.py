@@ -9,7 +9,7 @@ import pytest
 
 from flexdamp.actuators import Actuator, ProofMass
 from flexdamp.study import ScenarioError, load_scenario
-from flexdamp.study.scenario import default_scenario_path
+from flexdamp.scenario import default_scenario_path
 
 PHYSICAL = ("beam", "motor", "proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass",
             "control", "initial", "simulation")

@@ -6,7 +6,8 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..plant import Plant, quadratic_forms
+from ..plant import Plant
+from .forms import quadratic_forms
 
 __all__ = ["closed_loop_gramians", "lyapunov_many", "solve_lyapunov"]
 

@@ -24,12 +24,12 @@ from numpy.typing import NDArray
 
 from ..actuators import Actuator
 from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
-from ..control.gramians import solve_lyapunov
+from ..metrics.gramians import solve_lyapunov
 from ..control.lqr import care_hamiltonian
 from ..metrics.lyapunov import fast_indices
 from ..metrics.damping import modal_damping
 from ..plant import assemble, deflate_rigid_body
-from ..simulate.initial import modal_initial_state
+from ..plant.initial import modal_initial_state
 from ..structure import Beam
 
 __all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]

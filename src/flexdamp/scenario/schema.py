@@ -433,7 +433,7 @@ def load_scenario(path: str | Path | None = None, overrides: dict | None = None)
 def scenario_from_dict(raw: dict, overrides: dict | None = None) -> Scenario:
     """Validate an already merged scenario dict (e.g. one shipped to a sweep worker), then ``overrides``.
 
-    ``raw`` is what :func:`read_toml` and :func:`~flexdamp.study.params.deep_merge` give
+    ``raw`` is what :func:`read_toml` and :func:`~flexdamp.scenario.params.deep_merge` give
     for the default plus a user file; errors are the same one-liners as :func:`load_scenario`.
     """
     if overrides:

@@ -5,14 +5,13 @@ import re
 
 import pytest
 
-from conftest import scenario_text
+from support import TINY, scenario_text
 from flexdamp.cli import main
 from flexdamp.study import load_scenario, table1
 from flexdamp.study.findings import FINDINGS, findings, paragraph
 from flexdamp.study.results import run_study
 from flexdamp.study.sensitivity import Variation, run_sensitivity
 
-TINY = scenario_text(0.3, ["mode1", "mode2", "mode3", "all"])
 
 NUM = re.compile(r"(?<![\w.])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])", re.I)
 REF = re.compile(r"\b(?:Sec|Secs|Fig|Figs|Table|Eq|Eqs)\.? ?\d+(?:\.\d+)?(?:-\d+)?", re.I)

@@ -15,13 +15,8 @@ from flexdamp.control import lqr
 from flexdamp.plant import assemble
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
 from flexdamp.structure import Beam
+from support import MOTOR, study_proof_masses
 
-MOTOR = DCMotor(0.4237, 0.4237, 2.3)
-
-
-def study_proof_masses(n_elements=4):
-    p = assemble(Beam(20.16, 1.339e7, 34.3, n_elements), [ProofMass(k, MOTOR) for k in (2, 3, 4)])
-    return p, lqr(p.A, p.B, 1e4, 1.0), modal_initial_state(p, "1,2,3,4,5,6,7,8")
 
 
 def indices(r):
@@ -33,9 +28,8 @@ def test_store_eviction_rebuilds_the_same_run():
     p, d, x0 = study_proof_masses()
     full = simulate(p, d, x0, t_max=1.0)
     small = simulate(p, d, x0, t_max=1.0, cache_mb=0.3)  # a few 23x23 matrices: constant eviction
-    notes = dict(n.split("=") for n in small.notes if "=" in n)
-    assert int(notes["rebuilt"]) > 100  # the budget really forced rebuilds
-    assert float(notes["store_MB"]) < 0.35
+    assert small.stats.rebuilt > 100  # the budget really forced rebuilds
+    assert small.stats.store_MB < 0.35
     assert small.n_switches == full.n_switches > 20
     np.testing.assert_allclose(indices(small), indices(full), rtol=1e-12)
     np.testing.assert_allclose(small.x, full.x, rtol=0, atol=1e-12 * np.abs(x0).max())
@@ -160,8 +154,7 @@ def test_measured_coarsening_keeps_a_large_run_exact():
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     run = simulate(p, d, x0, power_split=False, t_max=0.03)
     ref = simulate(p, d, x0, power_split=False, t_max=0.03, dt=checks.default_step(loop, 0.01) / 8)
-    notes = dict(n.split("=") for n in run.notes if "=" in n)
-    assert float(notes["longest_step"]) >= 2 * float(notes["step"])
+    assert run.stats.longest_step >= 2 * run.stats.step
     assert run.n_switches == ref.n_switches > 10
     for k in ("J", "J_P_net", "J_D", "J_R"):
         assert abs(getattr(run.indices, k) - getattr(ref.indices, k)) <= 1e-8 * abs(getattr(ref.indices, k)), k

@@ -1,0 +1,17 @@
+"""Scenarios: the TOML schema (pydantic), file reading and merging over the built-in default,
+parameters with units and provenance, and building beams, motors, actuators and plants from a
+validated scenario on request.
+
+Layer 7 of the pipeline. May import every layer below it: :mod:`flexdamp.structure`,
+:mod:`flexdamp.actuators`, :mod:`flexdamp.plant`, :mod:`flexdamp.metrics`,
+:mod:`flexdamp.control`, :mod:`flexdamp.simulate`.
+"""
+
+from .params import Param, ScenarioError
+from .schema import (
+    CONTROLLERS, CaseSpec, Scenario, actuator_fields, default_scenario_path, load_scenario, read_toml,
+    scenario_from_dict,
+)
+
+__all__ = ["Scenario", "CaseSpec", "Param", "ScenarioError", "CONTROLLERS", "load_scenario", "read_toml",
+           "default_scenario_path", "actuator_fields", "scenario_from_dict"]

@@ -1,0 +1,47 @@
+"""What several test modules share (plain helpers, not tests): the study's proof-mass plant
+and a small four-actuator scenario text."""
+
+import json
+
+from flexdamp.actuators import DCMotor, ProofMass
+from flexdamp.control import lqr
+from flexdamp.plant import assemble, modal_initial_state
+from flexdamp.structure import Beam
+
+MOTOR = DCMotor(0.4237, 0.4237, 2.3)  # the study's K_T, K_B and the assumed R_a (default.toml)
+
+
+def study_proof_masses(n_elements=4):
+    """Three proof masses at nodes 2-4 of the 4-element Mini-Mast, the study's LQR, modes 1-8 start."""
+    p = assemble(Beam(20.16, 1.339e7, 34.3, n_elements), [ProofMass(k, MOTOR) for k in (2, 3, 4)])
+    return p, lqr(p.A, p.B, 1e4, 1.0), modal_initial_state(p, "1,2,3,4,5,6,7,8")
+
+
+def scenario_text(t_max: float, initials: list[str]) -> str:
+    """A 2-element scenario with all four actuators (fast runs)."""
+    return f"""
+[beam]
+n_elements = 2
+[simulation]
+t_max = {t_max}
+out_dt = 0.05
+[study]
+initials = {json.dumps(initials)}
+[[study.cases]]
+actuator = "proof_mass"
+nodes = [1, 2]
+[[study.cases]]
+actuator = "reaction_wheel"
+nodes = [1, 2]
+[[study.cases]]
+actuator = "planar_truss"
+[[study.cases]]
+actuator = "planar_truss_proof_mass"
+"""
+
+
+SMALL = scenario_text(0.5, ["mode1", "all"])
+
+
+SMALL = scenario_text(0.5, ["mode1", "all"])
+TINY = scenario_text(0.3, ["mode1", "mode2", "mode3", "all"])
