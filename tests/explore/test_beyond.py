@@ -100,6 +100,7 @@ def test_free_free_beam_frequencies():
     np.testing.assert_allclose(beta_L, [4.7300, 7.8532, 10.9956], rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_free_floating_deflated_conserves_momentum_and_undeflated_not_stabilizable():
     sc = load_scenario(None, {"beam": {"n_elements": 4, "boundary": "free"}, "study": {"cases": []}})
     plant = assemble(sc.beam(), sc.actuators("proof_mass", [0, 2, 4]), boundary="free")

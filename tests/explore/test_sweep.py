@@ -101,6 +101,7 @@ def test_spec_is_validated_before_running(tmp_path):
         load_spec(text='bogus = 1\n[grid]\nactuator = ["proof_mass"]\n')
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_local(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     spec = load_spec(text=SPEC)

@@ -6,6 +6,7 @@ with ``c = V^-1 x0``, independent of any Schur-based solver."""
 
 import mpmath as mp
 import numpy as np
+import pytest
 
 from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
@@ -31,6 +32,7 @@ def _state_integral_mp(Acl, x0):
     return V * Y * V.T
 
 
+@pytest.mark.slow
 def test_indices_of_a_46_state_beam_match_25_digits():
     p = assemble(Beam(20.16, 1.339e7, 34.3, 10), [ProofMass(k, MOTOR) for k in (5, 8, 10)])
     n = p.n_states

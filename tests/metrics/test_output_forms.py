@@ -68,6 +68,7 @@ def _reference(region, z, tau, Vrow, Irow, R_a, panels=1, terms=45):
     return np.array([float(x * h) for x in P]), float(JR * h)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pattern", [(0, 0, 0), (1, 0, -1)])
 def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     # a state decayed for 10^4 steps: the currents are then small differences of large terms
@@ -102,6 +103,7 @@ def test_saturated_run_of_206_states_balances_its_energy(beam_206):
     assert abs(r.energy_audit) < 1e-9
 
 
+@pytest.mark.slow
 def test_composite_panels_against_40_digit_truth():
     """A step longer than one Gauss rule reaches (large models): 2 and 4 panels, each with the
     rule, against the 40-digit flow, at a decayed state of an 86-state model."""

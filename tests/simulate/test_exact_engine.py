@@ -143,6 +143,7 @@ def test_measured_coarsening_against_the_interpolation_error(wtau):
         assert _hermite_error(a, w, tau * 2**q) <= tol / 2
 
 
+@pytest.mark.slow
 def test_measured_coarsening_keeps_a_large_run_exact():
     # 206 states: the modal bound asks for the finest base throughout (its eigenbasis is
     # ill-conditioned); the measured content coarsens it, and the run stays the reference's

@@ -177,6 +177,7 @@ def test_saturated_energy_audit_and_limits():
     assert r.indices.J > 0.5 * x0 @ d.S @ x0
 
 
+@pytest.mark.slow
 def test_saturated_exact_agrees_with_radau():
     p, d, x0 = saturating_case()
     T = 0.5

@@ -122,6 +122,7 @@ def test_power_split_matches_a_dense_quadrature(setting):
     assert (drawn >= 0).all() and (returned <= 1e-15 * scale).all()
 
 
+@pytest.mark.slow
 def test_a_run_whose_switches_are_all_taylor_pieces_agrees_with_radau():
     # a base step short enough for the series: every failed step is closed in on by one piece
     p = assemble(Beam(20.16, 1.339e7, 34.3, 8), [ProofMass(k, MOTOR) for k in (4, 6, 8)])
