@@ -25,49 +25,13 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .kinematics import Frame, Kinematics
 from .motor import DCMotor
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .kinematics import Kinematics
     from ..structure import Beam
 
 __all__ = ["Frame", "RigidBody", "Drive", "Actuator"]
-
-
-@dataclass(frozen=True)
-class Frame:
-    """Small motion of a frame as linear maps (rows of length ``n_q``) of ``q``.
-
-    ``lateral @ q`` is the lateral displacement (m), ``axial @ q`` the axial
-    displacement (m), ``rotation @ q`` the rotation (rad); the same rows map
-    ``qdot`` to velocities.
-    """
-
-    lateral: NDArray[np.float64]
-    axial: NDArray[np.float64]
-    rotation: NDArray[np.float64]
-
-    @classmethod
-    def fixed(cls, n_q: int) -> "Frame":
-        z = np.zeros(n_q)
-        return cls(z, z.copy(), z.copy())
-
-    def at(self, lateral_offset: float = 0.0, axial_offset: float = 0.0) -> "Frame":
-        """The frame of a point rigidly attached at the given nominal offsets (m)."""
-        return Frame(
-            self.lateral + self.rotation * axial_offset,
-            self.axial - self.rotation * lateral_offset,
-            self.rotation,
-        )
-
-    def moved(self, lateral=None, axial=None, rotation=None) -> "Frame":
-        """This frame plus a relative motion (rows), linearised: ``absolute = frame + relative``."""
-        z = 0.0
-        return Frame(
-            self.lateral + (lateral if lateral is not None else z),
-            self.axial + (axial if axial is not None else z),
-            self.rotation + (rotation if rotation is not None else z),
-        )
 
 
 @dataclass(frozen=True)

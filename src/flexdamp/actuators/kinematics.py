@@ -11,14 +11,57 @@ lower segment (it carries the bay's base).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import Actuator, Frame
 from ..structure import Beam
 
-__all__ = ["Kinematics"]
+__all__ = ["Frame", "Kinematics", "Carrier"]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Small motion of a frame as linear maps (rows of length ``n_q``) of ``q``.
+
+    ``lateral @ q`` is the lateral displacement (m), ``axial @ q`` the axial
+    displacement (m), ``rotation @ q`` the rotation (rad); the same rows map
+    ``qdot`` to velocities.
+    """
+
+    lateral: NDArray[np.float64]
+    axial: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+
+    @classmethod
+    def fixed(cls, n_q: int) -> "Frame":
+        z = np.zeros(n_q)
+        return cls(z, z.copy(), z.copy())
+
+    def at(self, lateral_offset: float = 0.0, axial_offset: float = 0.0) -> "Frame":
+        """The frame of a point rigidly attached at the given nominal offsets (m)."""
+        return Frame(
+            self.lateral + self.rotation * axial_offset,
+            self.axial - self.rotation * lateral_offset,
+            self.rotation,
+        )
+
+    def moved(self, lateral=None, axial=None, rotation=None) -> "Frame":
+        """This frame plus a relative motion (rows), linearised: ``absolute = frame + relative``."""
+        z = 0.0
+        return Frame(
+            self.lateral + (lateral if lateral is not None else z),
+            self.axial + (axial if axial is not None else z),
+            self.rotation + (rotation if rotation is not None else z),
+        )
+
+
+class Carrier(Protocol):
+    """An actuator that carries the beam above a node (a truss bay): it gives the frame of its
+    plate, on which the segment above hangs."""
+
+    def carrier_frame(self, kin: "Kinematics") -> Frame: ...
 
 
 @dataclass
@@ -40,7 +83,7 @@ class Kinematics:
     beam: Beam
     coordinates: tuple[str, ...]
     labels: dict[int, str]
-    carriers: dict[int, Actuator] = field(default_factory=dict)
+    carriers: dict[int, Carrier] = field(default_factory=dict)
     boundary: str = "clamped"
     _index: dict[str, int] = field(init=False, repr=False)
     _memo: dict[object, Frame] = field(init=False, repr=False)
@@ -59,7 +102,7 @@ class Kinematics:
         row[self._index[name]] = 1.0
         return row
 
-    def coordinate(self, actuator: Actuator, local: str) -> NDArray[np.float64]:
+    def coordinate(self, actuator: object, local: str) -> NDArray[np.float64]:
         """Row selecting one of ``actuator``'s own coordinates."""
         return self.unit(f"{self.labels[id(actuator)]}.{local}")
 

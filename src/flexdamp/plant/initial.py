@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..plant import Plant
+from .assembly import Plant
 
 __all__ = ["modal_initial_state", "parse_modes"]
 
