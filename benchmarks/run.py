@@ -275,7 +275,8 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True, whole=()):
         t, res = alternate({"flexdamp": lambda: fd_indices(simulate(plant, d, x0, power_split=False, t_max=T)),
                             name: lambda: run(T)}, reps=reps)
         if T not in refs:  # reference: exact with a fixed switch-detection step 8x finer than the worst case
-            refs[T] = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(loop, 0.01) / 8))
+            refs[T] = fd_indices(simulate(plant, d, x0, options={"switch_step": default_step(loop, 0.01) / 8},
+                                        power_split=False, t_max=T))
             acc_rows.append(dict(workload=f"4: accuracy, {label}", method="flexdamp", span=f"{T:g} s",
                                  **{k: res["flexdamp"][k] for k in INDEX},
                                  **{f"{k}_rel_err": rel(res["flexdamp"][k], refs[T][k]) for k in INDEX},
@@ -315,7 +316,8 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True, whole=()):
         for name in whole:
             t, res = alternate({"flexdamp": lambda: fd_indices(simulate(plant, d, x0, power_split=False, t_max=T)),
                                 name: lambda: baselines[name](T)}, reps=1)
-            ref = fd_indices(simulate(plant, d, x0, power_split=False, t_max=T, dt=default_step(loop, 0.01) / 8))
+            ref = fd_indices(simulate(plant, d, x0, options={"switch_step": default_step(loop, 0.01) / 8},
+                                      power_split=False, t_max=T))
             span_note = f"whole run: {T:g} s" + (" + exact tail" if res[name]["tail"] else " (truncated)")
             rows.append(dict(workload=f"2: one saturated run, {label}", states=plant.n_states, flexdamp_s=t["flexdamp"],
                              baseline=name, span=span_note, baseline_s=t[name], ratio=t[name] / t["flexdamp"],

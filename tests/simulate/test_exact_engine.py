@@ -27,7 +27,7 @@ def indices(r):
 def test_store_eviction_rebuilds_the_same_run():
     p, d, x0 = study_proof_masses()
     full = simulate(p, d, x0, t_max=1.0)
-    small = simulate(p, d, x0, t_max=1.0, cache_mb=0.3)  # a few 23x23 matrices: constant eviction
+    small = simulate(p, d, x0, options={"cache_mb": 0.3}, t_max=1.0)  # a few 23x23 matrices: constant eviction
     assert small.stats.rebuilt > 100  # the budget really forced rebuilds
     assert small.stats.store_MB < 0.35
     assert small.n_switches == full.n_switches > 20
@@ -90,7 +90,7 @@ def test_adaptive_step_agrees_with_a_fixed_fine_step():
     p, d, x0 = study_proof_masses()
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     adaptive = simulate(p, d, x0, t_max=2.0)
-    fine = simulate(p, d, x0, t_max=2.0, dt=checks.default_step(loop, 0.01) / 8)
+    fine = simulate(p, d, x0, options={"switch_step": checks.default_step(loop, 0.01) / 8}, t_max=2.0)
     assert adaptive.saturated_time_any > 0.05 and adaptive.n_switches > 50
     # every index, the drawn / absolute split included (sign changes are bisected exactly)
     np.testing.assert_allclose(indices(adaptive), indices(fine), rtol=1e-9)
@@ -154,7 +154,8 @@ def test_measured_coarsening_keeps_a_large_run_exact():
     x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
     loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S)
     run = simulate(p, d, x0, power_split=False, t_max=0.03)
-    ref = simulate(p, d, x0, power_split=False, t_max=0.03, dt=checks.default_step(loop, 0.01) / 8)
+    ref = simulate(p, d, x0, options={"switch_step": checks.default_step(loop, 0.01) / 8},
+                   power_split=False, t_max=0.03)
     assert run.stats.longest_step >= 2 * run.stats.step
     assert run.n_switches == ref.n_switches > 10
     for k in ("J", "J_P_net", "J_D", "J_R"):

@@ -12,7 +12,7 @@ from flexdamp.actuators import DCMotor, ProofMass, ReactionWheel
 from flexdamp.control import lqr
 from flexdamp.metrics import lyapunov_indices
 from flexdamp.plant import assemble
-from flexdamp.simulate import modal_initial_state, simulate
+from flexdamp.simulate import RadauOptions, RK2Options, modal_initial_state, simulate
 from flexdamp.structure import Beam
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")  # inf - inf in the region check when V_max = inf
@@ -181,8 +181,8 @@ def test_saturated_energy_audit_and_limits():
 def test_saturated_exact_agrees_with_radau():
     p, d, x0 = saturating_case()
     T = 0.5
-    ex = simulate(p, d, x0, t_max=T, integrator="exact")
-    ra = simulate(p, d, x0, t_max=T, integrator="radau", rtol=1e-9)
+    ex = simulate(p, d, x0, "exact", t_max=T)
+    ra = simulate(p, d, x0, "radau", RadauOptions(rtol=1e-9), t_max=T)
     assert ex.saturated_time_any > 0.1
     assert ex.ended_by == ra.ended_by == "time_limit"
     assert ex.saturated_time_any == pytest.approx(ra.saturated_time_any, rel=1e-5)
@@ -217,7 +217,7 @@ def test_rk2_converges_at_second_order(V_max):
     for N in (6000, 12000):
         dt = T / N
         assert dt < 2 / lam_max  # inside the stability limit
-        r = simulate(p, d, x0, t_max=T, V_max=V_max, integrator="rk2", dt=dt, energy_tol=1e-12)
+        r = simulate(p, d, x0, "rk2", RK2Options(step=dt), t_max=T, V_max=V_max, energy_tol=1e-12)
         assert r.t[-1] == pytest.approx(T)
         errs.append(np.abs(r.x[-1] - ref.x[-1]).max() / np.abs(ref.x[-1]).max())
         jerrs.append(abs(r.indices.J_D / ref.indices.J_D - 1))
@@ -229,10 +229,10 @@ def test_rk2_converges_at_second_order(V_max):
 def test_rk2_step_above_stability_limit_raises():
     p, d, x0 = tiny_case()
     lam_max = max(np.abs(np.linalg.eigvals(p.A - p.B @ d.K)).max(), np.abs(np.linalg.eigvals(p.A)).max())
-    with pytest.raises(ValueError, match="dt"):
-        simulate(p, d, x0, t_max=0.1, integrator="rk2", dt=3.0 / lam_max)
-    with pytest.raises(ValueError, match="dt"):
-        simulate(p, d, x0, t_max=0.1, integrator="rk2")  # no step given
+    with pytest.raises(ValueError, match="options.step: RK2 is unstable"):
+        simulate(p, d, x0, "rk2", {"step": 3.0 / lam_max}, t_max=0.1)
+    with pytest.raises(ValueError, match="options.step: required by method 'rk2'"):
+        simulate(p, d, x0, "rk2", t_max=0.1)  # no step given
 
 
 # ---- modal initial conditions --------------------------------------------------------

@@ -133,8 +133,8 @@ def test_a_run_whose_switches_are_all_taylor_pieces_agrees_with_radau():
     cache = RegionCache(p.A, p.B, d.K, loop.V_max, loop.forms, loop.current_matrix, dt, 16)
     assert max(cache[pat].balanced_norm for pat in ((0, 0, 0), (1, 1, 1), (-1, 0, 1))) * dt <= MAX_THETA
     T = 0.05
-    ex = simulate(p, d, x0, t_max=T, dt=dt)
-    ra = simulate(p, d, x0, t_max=T, integrator="radau", rtol=1e-10)
+    ex = simulate(p, d, x0, options={"switch_step": dt}, t_max=T)
+    ra = simulate(p, d, x0, "radau", {"rtol": 1e-10}, t_max=T)
     assert ex.n_switches > 10
     for key in ("J", "J_P_net", "J_D", "J_R", "J_P_drawn", "J_P_abs"):
         assert getattr(ex.indices, key) == pytest.approx(getattr(ra.indices, key), rel=1e-7), key

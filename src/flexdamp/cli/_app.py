@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 import re
 import sys
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
 from rich.console import Console
@@ -74,6 +75,37 @@ def _scenario(path: Optional[Path]):
     from ..scenario import load_scenario
 
     return load_scenario(path)
+
+
+def _method_options(sc, integrator: Optional[str], dt: Optional[float]) -> tuple[Optional[str], Optional[dict]]:
+    """``--integrator`` and ``--dt`` as ``simulate``'s ``method`` and ``options`` (``None``: the
+    scenario's). ``--dt`` is the step of the method run: the exact engine's switch-detection
+    step (``switch_step``) or RK2's fixed step (``step``), :data:`flexdamp.scenario.DT_OPTION`."""
+    from ..scenario import dt_options
+    from ..simulate import INTEGRATORS
+
+    if integrator is not None and integrator not in INTEGRATORS:
+        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
+    _positive("dt", dt, "s")
+    method = integrator or sc.simulation.integrator.value
+    scenario_step = sc.simulation.dt is not None and method == sc.simulation.integrator.value
+    if method == "rk2" and dt is None and not scenario_step:
+        raise InputError("dt: the rk2 integrator needs --dt (s)")
+    return integrator, (dt_options(method, dt, field="dt") if dt is not None else None)
+
+
+@contextmanager
+def _dt_named(sc, integrator: Optional[str]) -> Iterator[None]:
+    """Errors about the step option that ``--dt`` (or the scenario's ``dt``) set name ``dt``."""
+    from ..scenario import DT_OPTION
+
+    prefix = f"options.{DT_OPTION.get(integrator or sc.simulation.integrator.value)}: "
+    try:
+        yield
+    except ValueError as exc:
+        if str(exc).startswith(prefix):
+            raise InputError("dt: " + str(exc)[len(prefix):]) from None
+        raise
 
 
 ScenarioOpt = typer.Option(None, "--scenario", "-s", help="Scenario TOML overriding the default (any subset).")

@@ -7,7 +7,10 @@ from typing import Any, Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _nodes, _positive, _scenario, _vmax, app
+from ._app import (
+    DEFAULT_OUT, InputError, ScenarioOpt, _console, _dt_named, _method_options, _nodes, _positive, _scenario, _vmax,
+    app,
+)
 
 @app.command()
 def modes(
@@ -60,7 +63,8 @@ def simulate(
     initial: str = typer.Option("mode1", "--initial", "-i", help="mode1, mode2, mode3, all, or a list like 1,3."),
     scenario: Optional[Path] = ScenarioOpt,
     integrator: Optional[str] = typer.Option(None, "--integrator", help="exact, rk2 or radau."),
-    dt: Optional[float] = typer.Option(None, "--dt", help="Base / RK2 step (s)."),
+    dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
+                                       "(default adaptive) or RK2's fixed step (required)."),
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
@@ -68,17 +72,16 @@ def simulate(
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
     from ..metrics import modal_damping
-    from ..simulate import INTEGRATORS
     from ..study import run_case
     from ..study.tables import damping_table, run_table
 
     sc = _scenario(scenario)
-    if integrator is not None and integrator not in INTEGRATORS:
-        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
+    method, options = _method_options(sc, integrator, dt)
     node_list = _nodes(nodes)
     _controller(controller)
-    res = run_case(sc, actuator, node_list, initial, integrator=integrator, dt=_positive("dt", dt, "s"),
-                   V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
+    with _dt_named(sc, integrator):
+        res = run_case(sc, actuator, node_list, initial, method=method, options=options,
+                       V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
     damping = modal_damping(res.plant, res.design.K)

@@ -10,7 +10,7 @@ from typing import Iterator, Optional
 
 import typer
 
-from ._app import InputError, ScenarioOpt, _console, _positive, _scenario, app
+from ._app import InputError, ScenarioOpt, _console, _dt_named, _method_options, _scenario, app
 
 DEFAULT_STUDY_OUT = Path("flexdamp-study")
 
@@ -67,7 +67,8 @@ def study(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display (for scripts)."),
     integrator: Optional[str] = typer.Option(None, "--integrator", help="exact (default), rk2 or radau; "
                                              "a non-exact run is also compared with exact."),
-    dt: Optional[float] = typer.Option(None, "--dt", help="Base / RK2 step (s)."),
+    dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
+                                       "(default adaptive) or RK2's fixed step (required)."),
     compare_to: Optional[Path] = typer.Option(None, "--compare-to", help="An older results.json: print what changed."),
     rtol: float = typer.Option(1e-6, "--rtol", help="Relative tolerance of --compare-to."),
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
@@ -75,7 +76,6 @@ def study(
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
-    from ..simulate import INTEGRATORS
     from ..study.report import write_outputs
     from ..study.results import run_study
     from ..study.sensitivity import run_sensitivity
@@ -84,16 +84,13 @@ def study(
     # every input is checked before any case runs
     sc = _scenario(scenario)
     ctrls = _controllers(controllers)
-    if integrator is not None and integrator not in INTEGRATORS:
-        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
-    _positive("dt", dt, "s")
-    if (integrator or sc.simulation.integrator.value) == "rk2" and dt is None and sc.simulation.dt is None:
-        raise InputError("dt: the rk2 integrator needs --dt (s)")
+    method, options = _method_options(sc, integrator, dt)
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
     with _progress(quiet) as update:
-        run = run_study(sc, ctrls, on_case=update, integrator=integrator, dt=dt)
+        with _dt_named(sc, integrator):
+            run = run_study(sc, ctrls, on_case=update, method=method, options=options)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table

@@ -32,7 +32,7 @@ from .params import (
 )
 
 __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
-           "scenario_from_dict"]
+           "scenario_from_dict", "DT_OPTION", "dt_options"]
 
 _INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
 
@@ -50,6 +50,22 @@ def OneOf(allowed: tuple[str, ...]):  # noqa: N802 - used as a type
         return p
 
     return Annotated[Text, AfterValidator(check)]
+
+
+#: The option a scenario's (or the command line's) ``dt`` sets, per method: the exact
+#: engine's switch-detection step, RK2's fixed step. Radau has no step.
+DT_OPTION = {"exact": "switch_step", "rk2": "step"}
+
+
+def dt_options(method: str, dt: float | None, field: str = "simulation.dt") -> dict[str, float]:
+    """The options of ``simulate(method=method)`` that a step ``dt`` (s) sets: ``{}`` when
+    ``dt`` is ``None``; ``ScenarioError`` naming ``field`` for a method without a step."""
+    if dt is None:
+        return {}
+    if method not in DT_OPTION:
+        raise ScenarioError(f"{field}: the {method} integrator has no step (dt is used by "
+                            f"{' and '.join(DT_OPTION)}); leave it out")
+    return {DT_OPTION[method]: dt}
 
 
 ControllerName = OneOf(CONTROLLERS)
@@ -127,6 +143,11 @@ class SimulationSection(_Section):
     energy_tol: Fraction
     out_dt: Positive
     dt: OptionalPositive = None
+
+    @model_validator(mode="after")
+    def _dt_has_a_meaning(self) -> "SimulationSection":
+        dt_options(self.integrator.value, self.dt.value if self.dt is not None else None)
+        return self
 
 
 
@@ -308,13 +329,13 @@ class Scenario(BaseModel):
         return self.initial.single_mode_energy.value if len(modes) == 1 else self.initial.per_mode_energy.value
 
     def simulation_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of :func:`flexdamp.simulate.simulate` from ``[simulation]``."""
+        """Keyword arguments of :func:`flexdamp.simulate.simulate` from ``[simulation]``:
+        ``method`` is ``integrator``, and ``dt`` goes into that method's ``options``
+        (:func:`dt_options`)."""
         s = self.simulation
-        out = {"integrator": s.integrator.value, "t_max": s.t_max.value, "energy_tol": s.energy_tol.value,
-               "out_dt": s.out_dt.value}
-        if s.dt is not None:
-            out["dt"] = s.dt.value
-        return out
+        method = s.integrator.value
+        return {"method": method, "options": dt_options(method, s.dt.value if s.dt is not None else None),
+                "t_max": s.t_max.value, "energy_tol": s.energy_tol.value, "out_dt": s.out_dt.value}
 
     # ---- provenance -----------------------------------------------------
     def provenance(self) -> pd.DataFrame:

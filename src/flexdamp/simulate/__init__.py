@@ -2,6 +2,10 @@
 state, by the exact piecewise matrix-exponential engine (default), RK2 or Radau, with every
 index accumulated along the run and the exact remainder to infinity added.
 
+``simulate(plant, controller, x0, method="exact", options=None, ...)``: each method of
+:data:`METHODS` has its own options class (:class:`ExactOptions`, :class:`RK2Options`,
+:class:`RadauOptions`); ``options`` may also be a dict of that method's fields.
+
 Layer 6 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`,
 :mod:`flexdamp.plant`, :mod:`flexdamp.metrics`, :mod:`flexdamp.control`.
 """
@@ -9,6 +13,10 @@ Layer 6 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 from ..plant.initial import modal_initial_state, parse_modes
 from .api import INTEGRATORS, simulate
 from .loop import ClosedLoop
-from .result import Indices, SimulationResult
+from .methods import METHODS, Method, make_options
+from .options import ExactOptions, RadauOptions, RK2Options
+from .result import Indices, RunStats, SimulationResult
 
-__all__ = ["simulate", "INTEGRATORS", "modal_initial_state", "parse_modes", "ClosedLoop", "Indices", "SimulationResult"]
+__all__ = ["simulate", "INTEGRATORS", "METHODS", "Method", "make_options", "ExactOptions", "RK2Options",
+           "RadauOptions", "modal_initial_state", "parse_modes", "ClosedLoop", "Indices", "RunStats",
+           "SimulationResult"]

@@ -2,16 +2,17 @@
 
 Both integrate the state together with the index integrands (an augmented
 ODE), so they serve as an independent check of the exact integrator, and RK2
-reproduces the study's ACSL method.
+reproduces the study's ACSL method. Their options: :class:`.options.RK2Options`,
+:class:`.options.RadauOptions`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 from .loop import ClosedLoop
+from .options import RadauOptions, RK2Options
 from .result import SimulationResult
 from .tally import Tally
 
@@ -67,16 +68,19 @@ def _finish(tally: Tally, ints: _Integrands, acc: NDArray, sat_time, sat_any, t,
 
 
 def run_rk2(
-    loop: ClosedLoop, x0: NDArray, *, dt: float, t_max: float, energy_tol: float, t_record: float, out_dt: float
+    loop: ClosedLoop, x0: NDArray, options: RK2Options, *, t_max: float, energy_tol: float, t_record: float,
+    out_dt: float, power_split: bool = True,
 ) -> SimulationResult:
-    """Heun's method (explicit RK2) with a fixed step ``dt`` (s)."""
+    """Heun's method (explicit RK2) with the fixed step ``options.step`` (s)."""
+    dt = options.step
     rate = loop.fastest_rate
     if dt * rate > 2.0:
         raise ValueError(
-            f"dt: RK2 is unstable for this plant above {2.0 / rate:.3g} s (fastest pole |lambda| = {rate:.3g} 1/s), got {dt:g}"
+            f"options.step: RK2 is unstable for this plant above {2.0 / rate:.3g} s "
+            f"(fastest pole |lambda| = {rate:.3g} 1/s), got {dt:g}"
         )
     ints = _Integrands(loop)
-    tally = Tally(loop, x0, ints.names, power_split=True)
+    tally = Tally(loop, x0, ints.names, power_split=power_split)
     p = loop.plant
     x = np.array(x0, dtype=float)
     acc = np.zeros(ints.n_int)
@@ -100,7 +104,7 @@ def run_rk2(
         t = step * dt
         E = float(x @ p.energy_matrix @ x)
         if not np.isfinite(E):
-            raise ArithmeticError(f"rk2: the run diverged at t = {t:.4g} s (step dt = {dt:g} s unresolved)")
+            raise ArithmeticError(f"rk2: the run diverged at t = {t:.4g} s (step = {dt:g} s unresolved)")
         tally.watch_energy(t, E)
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
         u = loop.applied(x)
@@ -118,11 +122,16 @@ def run_rk2(
 
 
 def run_radau(
-    loop: ClosedLoop, x0: NDArray, *, t_max: float, energy_tol: float, t_record: float, out_dt: float, rtol: float
+    loop: ClosedLoop, x0: NDArray, options: RadauOptions, *, t_max: float, energy_tol: float, t_record: float,
+    out_dt: float, power_split: bool = True,
 ) -> SimulationResult:
-    """SciPy ``solve_ivp(method="Radau")`` with the analytic Jacobian, on the augmented ODE."""
+    """SciPy ``solve_ivp(method="Radau")`` with the analytic Jacobian, on the augmented ODE,
+    to the relative tolerance ``options.rtol``."""
+    from scipy.integrate import solve_ivp
+
+    rtol = options.rtol
     ints = _Integrands(loop)
-    tally = Tally(loop, x0, ints.names, power_split=True)
+    tally = Tally(loop, x0, ints.names, power_split=power_split)
     p = loop.plant
     n = p.n_states
     m = ints.m

@@ -73,13 +73,12 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
 def _sim_kwargs(scenario: Scenario, overrides: dict[str, Any]) -> dict[str, Any]:
     kw = scenario.simulation_kwargs()
     # None means "not given" (e.g. a CLI option left out); V_max = inf means "no limit"
-    kw.update({k: v for k, v in overrides.items() if v is not None})
-    if kw.get("integrator") in ("rk2", "radau"):
-        import importlib.util
-
-        if importlib.util.find_spec("flexdamp.simulate.ode") is None:
-            raise ScenarioError(f"simulation.integrator: {kw['integrator']!r} is not available in this engine build "
-                                "(flexdamp.simulate.ode is missing); use 'exact'")
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if given.get("method", kw["method"]) != kw["method"]:
+        kw["options"] = {}  # the scenario's options (its dt) belong to its own method
+    if isinstance(given.get("options"), dict):
+        given["options"] = {**kw["options"], **given["options"]}
+    kw.update(given)
     return kw
 
 
@@ -103,7 +102,9 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
         Override the scenario's ``control.controller``.
     **sim_overrides
         Keyword arguments of :func:`flexdamp.simulate.simulate` replacing the
-        scenario's ``[simulation]`` (``integrator, dt, t_max, V_max, ...``); ``None`` is ignored.
+        scenario's ``[simulation]`` (``method, options, t_max, V_max, ...``); ``None`` is
+        ignored. A dict of ``options`` updates the scenario's for the same method; another
+        ``method`` starts from its own defaults.
     """
     kw = _sim_kwargs(scenario, sim_overrides)
     plant, design = prepared if prepared is not None else prepare(scenario, kind, nodes, controller=controller)

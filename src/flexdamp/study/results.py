@@ -11,6 +11,7 @@ and no wall time or date goes into the CSV or the JSON (the report states run ti
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -20,9 +21,10 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import modal_damping
-from .cases import CaseResult, prepare, run_case
+from .cases import CaseResult, _sim_kwargs, prepare, run_case
 from .reference import TABLE1_JP_COLUMN, table1
-from ..scenario import Scenario
+from ..scenario import DT_OPTION, Scenario
+from ..simulate import make_options
 
 __all__ = ["StudyRun", "run_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
            "FIGURE_SPAN", "TABLE_COLUMNS"]
@@ -87,7 +89,7 @@ class StudyRun:
     table : DataFrame
         One row per run: :data:`TABLE_COLUMNS` plus ``zeta_1..zeta_n`` (closed-loop damping ratios).
     sim : dict
-        The simulation settings used (integrator, dt, ...).
+        The simulation settings used, in the scenario's names (integrator, dt, ...).
     reference : DataFrame or None
         The same table from the exact integrator when ``sim`` used another one.
     """
@@ -152,15 +154,17 @@ def run_study(
     on_case : callable, optional
         ``on_case(description, done, total)`` after each run (progress display).
     **sim_overrides
-        ``integrator, dt, ...`` replacing the scenario's ``[simulation]``; when the
-        integrator is not ``"exact"``, every case is also run with the exact
-        integrator (indices only) and the table is stored in ``reference``.
+        ``method, options, ...`` of :func:`flexdamp.simulate.simulate` replacing the
+        scenario's ``[simulation]`` (as in :func:`~flexdamp.study.run_case`); when the
+        method is not ``"exact"``, every case is also run with the exact method (its
+        default options, indices only) and the table is stored in ``reference``.
     """
     controllers = list(dict.fromkeys(controllers))
     cases = scenario.cases()
     initials = list(scenario.study.initials)
-    integrator = sim_overrides.get("integrator") or scenario.simulation.integrator.value
-    other = integrator != "exact"
+    settings = _sim_kwargs(scenario, sim_overrides)
+    options = make_options(settings["method"], settings["options"])  # bad options fail before any run
+    other = settings["method"] != "exact"
     total = len(cases) * len(controllers) * len(initials) * (2 if other else 1)
     # build every plant and design first: a bad case fails before any simulation runs
     prepared = {}
@@ -170,8 +174,8 @@ def run_study(
                                                              where=f"study.cases[{i}].nodes", controller=ctrl))
     if other:
         # a one-step run of each plant checks the fixed step (e.g. RK2 stability) before the real runs
-        dt = sim_overrides.get("dt") or (scenario.simulation.dt.value if scenario.simulation.dt else None)
-        probe = {**sim_overrides, "t_max": 2 * dt if dt else 1e-3, "power_split": False}
+        step = getattr(options, "step", None)
+        probe = {**sim_overrides, "t_max": 2 * step if step else 1e-3, "power_split": False}
         for (kind, ctrl), (case, prep) in prepared.items():
             run_case(scenario, kind, case.nodes, initials[0], prepared=prep, controller=ctrl, **probe)
     runs: dict[tuple[str, str, str], CaseResult] = {}
@@ -187,17 +191,29 @@ def run_study(
             if on_case:
                 on_case(f"{kind} {ctrl} {initial}", done, total)
             if other:
-                exact_kw = {k: v for k, v in sim_overrides.items() if k not in ("integrator", "dt")}
+                exact_kw = {k: v for k, v in sim_overrides.items() if k not in ("method", "options")}
                 ref_runs[(kind, ctrl, initial)] = run_case(scenario, kind, case.nodes, initial, prepared=prep,
-                                                           controller=ctrl, integrator="exact", **exact_kw)
+                                                           controller=ctrl, method="exact", **exact_kw)
                 done += 1
                 if on_case:
                     on_case(f"{kind} {ctrl} {initial} (exact, for comparison)", done, total)
-    sim = scenario.simulation_kwargs()
-    sim.update({k: v for k, v in sim_overrides.items() if v is not None})
-    sim["t_record"] = t_record
-    return StudyRun(scenario, runs, damping, case_rows(runs, damping), sim,
+    return StudyRun(scenario, runs, damping, case_rows(runs, damping), _settings_record(settings, t_record),
                     case_rows(ref_runs, damping) if other else None)
+
+
+def _settings_record(settings: dict[str, Any], t_record: float) -> dict[str, Any]:
+    """The simulation settings in the scenario's names: ``integrator``, ``dt`` (the method's
+    step option, :data:`flexdamp.scenario.DT_OPTION`), any other option under its own name."""
+    sim = dict(settings)
+    method, options = sim.pop("method"), sim.pop("options")
+    opts = dict(options) if isinstance(options, dict) else dataclasses.asdict(options)
+    opts = {k: v for k, v in opts.items() if v is not None}
+    sim = {"integrator": method, **sim}
+    if DT_OPTION.get(method) in opts:
+        sim["dt"] = opts.pop(DT_OPTION[method])
+    sim.update(opts)
+    sim["t_record"] = t_record
+    return sim
 
 
 def diff_results(old: Any, new: Any, rtol: float = 1e-6, atol: float = 1e-12, path: str = "") -> list[tuple[str, Any, Any]]:

@@ -111,7 +111,7 @@ def run_sensitivity(
         prep = prepare(sc, case.actuator, case.nodes, controller=controller)
         for ini in initials:
             res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
-                           power_split=False, integrator="exact", dt=None)
+                           power_split=False, method="exact")
             row = {"parameter": var.parameter, "variation": var.label, "actuator": case.actuator, "initial": ini,
                    "ended_by": res.row["ended_by"]}
             if var.label == DEFAULT:
