@@ -10,7 +10,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..control import LQRDesign
 from ..plant import Plant
 from .loop import ClosedLoop
-from .methods import METHODS, make_options
+from . import methods
+from .methods import METHODS
 from .result import SimulationResult
 
 __all__ = ["simulate", "INTEGRATORS"]
@@ -123,7 +124,7 @@ def simulate(
     >>> run = simulate(plant, design.K, x0, "rk2", {"step": 5e-5})      # doctest: +SKIP
     >>> run = simulate(plant, design, x0, options=ExactOptions(cache_mb=512))  # doctest: +SKIP
     """
-    opts = make_options(method, options)
+    chosen, opts = methods.resolve(method, options)
     if not t_max > 0:
         raise ValueError(f"t_max: must be > 0 s, got {t_max!r}")
     if not 0 < energy_tol < 1:
@@ -134,5 +135,5 @@ def simulate(
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
     loop = _loop(plant, controller, V_max, J_weights)
-    return METHODS[method].run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record,
-                               out_dt=out_dt, power_split=power_split)
+    return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
+                      power_split=power_split)

@@ -29,7 +29,8 @@ from .ode import run_radau, run_rk2
 from .options import ExactOptions, RadauOptions, RK2Options
 from .result import SimulationResult
 
-__all__ = ["Method", "METHODS", "ExactOptions", "RK2Options", "RadauOptions", "make_options", "run_exact_method"]
+__all__ = ["Method", "METHODS", "ExactOptions", "RK2Options", "RadauOptions", "make_options", "resolve",
+           "run_exact_method"]
 
 
 def run_exact_method(loop: ClosedLoop, x0: NDArray, options: ExactOptions, *, t_max: float, energy_tol: float,
@@ -74,6 +75,11 @@ def make_options(method: str, options: Any = None) -> Any:
     method does not have, a missing required option, an options object of another method,
     or a value out of range.
     """
+    return resolve(method, options)[1]
+
+
+def resolve(method: str, options: Any = None) -> tuple[Method, Any]:
+    """The registered :class:`Method` named ``method`` and its options object (see :func:`make_options`)."""
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method: must be one of {', '.join(METHODS)}, got {method!r}")
     m = METHODS[method]
@@ -81,7 +87,7 @@ def make_options(method: str, options: Any = None) -> Any:
     if options is None:
         options = {}
     if isinstance(options, m.options):
-        return options
+        return m, options
     if isinstance(options, Mapping):
         for key in options:
             if key not in m.fields:
@@ -89,7 +95,7 @@ def make_options(method: str, options: Any = None) -> Any:
         for f in dataclasses.fields(m.options):
             if f.name not in options and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise ValueError(f"options.{f.name}: required by method {method!r} (no default); {its}")
-        return m.options(**options)
+        return m, m.options(**options)
     for other in METHODS.values():
         if isinstance(options, other.options):
             raise ValueError(f"options: {type(options).__name__} is for method {other.name!r}, not {method!r}; "
