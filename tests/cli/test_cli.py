@@ -43,6 +43,12 @@ def assert_one_line_error(rc, err, field):
     (["modes", "--actuator", "magnet"], "actuator:"),
     (["compare", "--actuator", "magnet"], "actuator:"),
     (["nosuchcommand"], "command:"),
+    # every command checks controller names against the one registry, with its one message
+    (["simulate", "-a", "proof_mass", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["compare", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr (got 'pid')"),
 ])
 def test_bad_cli_input(capsys, args, field):
     rc, out, err = run(capsys, *args)
@@ -60,11 +66,17 @@ def test_missing_and_malformed_scenario(capsys, tmp_path, write_toml):
     assert_one_line_error(rc, err, "beam.n_elements: must be an integer >= 1 (got 0)")
 
 
+def test_scenario_controller_name_is_checked_by_the_registry(capsys, write_toml):
+    bad = write_toml('[control]\ncontroller = "pid"\n', "ctrl.toml")
+    rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "--scenario", bad)
+    assert_one_line_error(rc, err, "control.controller: must be one of lqr, energy_lqr (got 'pid')")
+
+
 def test_not_stabilizable(capsys, small_toml, monkeypatch):
     def refuse(*a, **k):
         raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
 
-    monkeypatch.setattr(cases_mod, "lqr", refuse)
+    monkeypatch.setattr(cases_mod, "design_controller", refuse)
     rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "-s", small_toml)
     assert_one_line_error(rc, err, "control: proof_mass plant: (A, B) is not stabilizable")
 
@@ -131,7 +143,7 @@ def test_compare_writes_every_row(capsys, small_toml, tmp_path):
 
 
 def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch):
-    real = cases_mod.lqr
+    real = cases_mod.design_controller
     calls = []
 
     def second_fails(*a, **k):
@@ -140,7 +152,7 @@ def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch
             raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
         return real(*a, **k)
 
-    monkeypatch.setattr(cases_mod, "lqr", second_fails)
+    monkeypatch.setattr(cases_mod, "design_controller", second_fails)
     rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q")
     assert_one_line_error(rc, err, "control: reaction_wheel plant")
     df = pd.read_csv(tmp_path / "compare.csv")

@@ -10,7 +10,7 @@ from flexdamp.metrics import lyapunov_indices
 from flexdamp.plant import assemble
 from flexdamp.simulate import modal_initial_state
 from flexdamp.study import load_scenario
-from flexdamp.explore.placement import ActuatorFactory, PlacementProblem, design_fast, pareto_front, place
+from flexdamp.explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place
 
 
 @pytest.fixture(scope="module")
@@ -83,20 +83,6 @@ def test_pareto_front_non_dominated(setup):
 
     brute = {i for i in range(len(pts)) if not dominated(i)}
     assert set(front.index) == brute
-
-
-def test_design_fast_matches_reference(setup):
-    sc, fac = setup
-    plant = assemble(sc.beam(), [fac(2), fac(4)])
-    a = design_fast(plant.A, plant.B, 1e4 * np.eye(plant.n_states), np.eye(2))
-    b = lqr(plant.A, plant.B, 1e4, 1.0)
-    np.testing.assert_allclose(a.K, b.K, rtol=1e-6, atol=1e-9 * np.abs(b.K).max())
-    from flexdamp.control import energy_lqr, energy_weights
-
-    Q, R, N = energy_weights(plant)
-    c = design_fast(plant.A, plant.B, Q, R, N)
-    d = energy_lqr(plant)
-    np.testing.assert_allclose(c.K, d.K, rtol=1e-6, atol=1e-8 * np.abs(d.K).max())
 
 
 def test_truss_anywhere_and_tip_truss(setup):

@@ -66,6 +66,6 @@ def test_not_stabilizable_is_a_field_error(small_toml, monkeypatch):
     def refuse(*a, **k):
         raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
 
-    monkeypatch.setattr(cases_mod, "lqr", refuse)
+    monkeypatch.setattr(cases_mod, "design_controller", refuse)
     with pytest.raises(ScenarioError, match=r"^control: proof_mass plant: \(A, B\) is not stabilizable"):
         run_case(load_scenario(small_toml), "proof_mass", [1], "mode1")

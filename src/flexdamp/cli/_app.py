@@ -70,6 +70,13 @@ def _positive(name: str, value: Optional[float], unit: str) -> Optional[float]:
     return value
 
 
+def _controller(name: Optional[str], field: str = "controller") -> Optional[str]:
+    """``name`` if it is a registered controller (or ``None``: the scenario's)."""
+    from ..control import check_controller
+
+    return None if name is None else check_controller(name, field)
+
+
 def _scenario(path: Optional[Path]):
     from ..scenario import load_scenario
 

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _nodes, _scenario, app
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
 
 _INDICES = ("J_D", "J_P", "J", "J_R")
 
@@ -77,12 +77,10 @@ def place(
 ) -> None:
     """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
     from ..explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
-    from ..scenario import CONTROLLERS
 
     if rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
-    if controller not in CONTROLLERS:
-        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    _controller(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
     w = _weights(weights)
@@ -270,13 +268,11 @@ def export(
     from ..plant import export_plant
     from ..plant.export import EXPORT_FORMATS
     from ..study.cases import prepare
-    from ..scenario import CONTROLLERS
 
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
-    if controller is not None and controller not in CONTROLLERS:
-        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    _controller(controller)
     sc = _scenario(scenario)
     plant, design = prepare(sc, actuator, _nodes(nodes), controller=controller)
     path = export_plant(plant, out, f, K=design.K)

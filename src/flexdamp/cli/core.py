@@ -7,7 +7,7 @@ from typing import Any, Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _nodes, _positive, _scenario, _vmax, app
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _positive, _scenario, _vmax, app
 
 @app.command()
 def modes(
@@ -88,11 +88,6 @@ def simulate(
         damping.drop(columns="eigenvalue").to_csv(out / "damping.csv", index=False)
 
 
-def _controller(name: Optional[str]) -> None:
-    from ..scenario import CONTROLLERS
-
-    if name is not None and name not in CONTROLLERS:
-        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {name!r})")
 
 
 def _write_run(out: Path, res) -> None:
@@ -130,6 +125,8 @@ def compare(
     from ..study.tables import compare_table
 
     sc = _scenario(scenario)
+    for c in controller or []:
+        _controller(c)
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "compare.csv"
     rows: list[dict[str, Any]] = []
@@ -142,8 +139,6 @@ def compare(
     if initial:
         for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
-    for c in controller or []:
-        _controller(c)
     df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=not quiet, on_row=save,
                      controllers=controller or None)
     df.to_csv(csv, index=False)

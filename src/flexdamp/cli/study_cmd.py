@@ -10,21 +10,18 @@ from typing import Iterator, Optional
 
 import typer
 
-from ._app import InputError, ScenarioOpt, _console, _positive, _scenario, app
+from ._app import InputError, ScenarioOpt, _console, _controller, _positive, _scenario, app
 
 DEFAULT_STUDY_OUT = Path("flexdamp-study")
 
 
 def _controllers(text: str) -> list[str]:
-    from ..scenario import CONTROLLERS
+    from ..control import controller_names
 
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:
-        raise InputError("controllers: give at least one of lqr, energy_lqr")
-    for c in names:
-        if c not in CONTROLLERS:
-            raise InputError(f"controllers: must be a comma-separated list of {', '.join(CONTROLLERS)} (got {c!r})")
-    return list(dict.fromkeys(names))
+        raise InputError(f"controllers: give at least one of {', '.join(controller_names())}")
+    return list(dict.fromkeys(_controller(c, "controllers") for c in names))
 
 
 def _read_old(path: Optional[Path]) -> Optional[dict]:

@@ -20,19 +20,15 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 
 from ..actuators import Actuator
-from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
-from ..metrics.gramians import solve_lyapunov
-from ..control.lqr import care_hamiltonian
-from ..metrics.lyapunov import fast_indices
-from ..metrics.damping import modal_damping
+from ..control import ControlSettings, check_controller, design_fast, get_controller
+from ..metrics import fast_indices, modal_damping
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
 from ..structure import Beam
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]
 
 INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
 
@@ -97,13 +93,13 @@ class PlacementProblem:
             raise ValueError(f"count: must be an integer >= 1, got {self.count!r}")
         if len(set(self.candidates)) < self.count:
             raise ValueError(f"candidates: need at least {self.count} distinct nodes, got {len(set(self.candidates))}")
-        if self.controller not in ("lqr", "energy_lqr"):
-            raise ValueError(f"controller: must be one of lqr, energy_lqr (got {self.controller!r})")
+        check_controller(self.controller)
 
     def evaluate(self, nodes: Sequence[int]) -> dict:
         """Indices of one placement; errors are recorded, not raised.
 
-        The design is the LQR of the problem's ``controller`` (see :func:`design_fast`),
+        The design is the LQR of the problem's ``controller`` (solved by
+        :func:`flexdamp.control.design_fast`),
         the indices are exact for the unsaturated loop (one Lyapunov solve,
         :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_mode1`` are
         closed-loop damping ratios of the labelled beam modes (the open-loop labelling
@@ -122,77 +118,25 @@ class PlacementProblem:
         return row
 
     def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
-        if True:
-            plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
-            if plant.boundary == "free":
-                plant, _ = deflate_rigid_body(plant)
-            n, m = plant.n_states, plant.n_motors
-            if self.controller == "energy_lqr":
-                Qd, Rd, Nd = energy_weights(plant, self.energy_weight, self.stroke_weight)
-            else:
-                Qd, Rd, Nd = self.Q * np.eye(n), self.R * np.eye(m), None
-            design = design_fast(plant.A, plant.B, Qd, Rd, Nd)
-            x0 = modal_initial_state(plant, self.initial, energy=self.energy)
-            # J is always the study's index (Q I, R I), whatever the controller minimised
-            Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
-            vals = fast_indices(plant, design.K, x0, Qs, Rs)
-            row.update({k: vals[k] for k in INDEX_COLUMNS})
-            if self.controller == "lqr":
-                row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
-            damping = modal_damping(plant, design.K, open_loop=False)
-            row["zeta_min"] = float(damping["zeta_closed"].min())
-            row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
-            row["riccati_residual"] = design.residual
-            row["error"] = ""
-
-
-def _residual(A, B, Q, R, N, S) -> tuple[NDArray, float]:
-    SBN = S @ B + N
-    K = np.linalg.solve(R, SBN.T)
-    terms = [A.T @ S, S @ A, SBN @ K, Q]
-    res = terms[0] + terms[1] - terms[2] + terms[3]
-    return K, float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
-
-
-def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps: int = 4) -> LQRDesign:
-    """LQR design for searches: Schur CARE, refined by Newton (Kleinman) steps when needed.
-
-    :func:`flexdamp.control.lqr.care_hamiltonian` solves the Riccati equation (the
-    Newton steps work on the cross-term-free form ``A - B R^-1 N'``, ``Q - N R^-1 N'``). On the study's stiff
-    plants with many elements its relative residual sometimes lands just above
-    ``residual_tol``; one Newton step (the Lyapunov equation of the current gain's
-    closed loop, ``Acl' S + S Acl + Q + K'RK - ... = 0``) converges quadratically and
-    fixes it for the cost of one Lyapunov solve. The same checks as
-    :func:`flexdamp.control.lqr` apply (residual, asymptotic stability); if they still
-    fail, the reference :func:`flexdamp.control.lqr` decides (and raises).
-    """
-    A = np.asarray(A, float)
-    B = np.asarray(B, float)
-    n, m = B.shape
-    N = np.zeros((n, m)) if N is None else np.asarray(N, float)
-    Rinv_Nt = np.linalg.solve(R, N.T)
-    A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
-    Q0 = 0.5 * (Q0 + Q0.T)
-    try:
-        S = care_hamiltonian(A, B, Q, R, N)
-        S = 0.5 * (S + S.T)
-        K, rel = _residual(A, B, Q, R, N, S)
-        for _ in range(newton_steps):
-            if np.isfinite(rel) and rel <= residual_tol:
-                break
-            # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
-            K0 = K - Rinv_Nt
-            Acl = A0 - B @ K0
-            S = solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0))
-            S = 0.5 * (S + S.T)
-            K, rel = _residual(A, B, Q, R, N, S)
-        eig = np.linalg.eigvals(A - B @ K)
-        ok = np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max())
-    except (RiccatiAccuracyError, np.linalg.LinAlgError, ValueError):
-        ok = False
-    if not ok:
-        return lqr(A, B, Q, R, N, residual_tol=residual_tol)
-    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig)
+        plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
+        if plant.boundary == "free":
+            plant, _ = deflate_rigid_body(plant)
+        n, m = plant.n_states, plant.n_motors
+        controller = get_controller(self.controller)
+        settings = ControlSettings(self.Q, self.R, self.energy_weight, self.stroke_weight)
+        design = controller.design(plant, settings, solver=design_fast)
+        x0 = modal_initial_state(plant, self.initial, energy=self.energy)
+        # J is always the study's index (Q I, R I), whatever the controller minimised
+        Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
+        vals = fast_indices(plant, design.K, x0, Qs, Rs)
+        row.update({k: vals[k] for k in INDEX_COLUMNS})
+        if controller.minimises_J:
+            row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
+        damping = modal_damping(plant, design.K, open_loop=False)
+        row["zeta_min"] = float(damping["zeta_closed"].min())
+        row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
+        row["riccati_residual"] = design.residual
+        row["error"] = ""
 
 
 def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:

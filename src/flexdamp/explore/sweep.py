@@ -47,8 +47,9 @@ from typing import Any, Callable
 
 import pandas as pd
 
+from ..control import check_controller
 from ..scenario.params import ScenarioError, deep_merge
-from ..scenario import CONTROLLERS, read_toml, scenario_from_dict
+from ..scenario import read_toml, scenario_from_dict
 
 __all__ = ["SweepSpec", "SweepCase", "SweepResult", "load_spec", "run_sweep", "run_one", "SPECIAL_KEYS"]
 
@@ -216,8 +217,8 @@ def _validate_case(raw: dict, case: SweepCase) -> None:
     p = case.params
     try:
         sc = scenario_from_dict(raw, case.overrides(raw))
-        if p.get("controller") is not None and p["controller"] not in CONTROLLERS:
-            raise ScenarioError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {p['controller']!r})")
+        if p.get("controller") is not None:
+            check_controller(p["controller"])
         nodes = p.get("nodes")
         if nodes is not None and (not isinstance(nodes, list) or not all(isinstance(n, int) for n in nodes)):
             raise ScenarioError(f"nodes: must be a list of integers (got {nodes!r})")

@@ -9,9 +9,9 @@ Layer 7 of the pipeline. May import every layer below it: :mod:`flexdamp.structu
 
 from .params import Param, ScenarioError
 from .schema import (
-    CONTROLLERS, CaseSpec, Scenario, actuator_fields, default_scenario_path, load_scenario, read_toml,
+    CaseSpec, Scenario, actuator_fields, default_scenario_path, load_scenario, read_toml,
     scenario_from_dict,
 )
 
-__all__ = ["Scenario", "CaseSpec", "Param", "ScenarioError", "CONTROLLERS", "load_scenario", "read_toml",
+__all__ = ["Scenario", "CaseSpec", "Param", "ScenarioError", "load_scenario", "read_toml",
            "default_scenario_path", "actuator_fields", "scenario_from_dict"]

@@ -23,6 +23,7 @@ import pandas as pd
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..actuators import Actuator, DCMotor, actuator_class
+from ..control import check_controller
 from ..plant import assemble
 from ..simulate import INTEGRATORS
 from ..structure import Beam
@@ -37,7 +38,6 @@ __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenar
 _INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
 
 
-CONTROLLERS = ("lqr", "energy_lqr")
 BOUNDARIES = ("clamped", "free")
 
 
@@ -52,7 +52,12 @@ def OneOf(allowed: tuple[str, ...]):  # noqa: N802 - used as a type
     return Annotated[Text, AfterValidator(check)]
 
 
-ControllerName = OneOf(CONTROLLERS)
+def _controller(p: Param) -> Param:
+    check_controller(p.value, field="")  # the registry's names and message; pydantic adds the path
+    return p
+
+
+ControllerName = Annotated[Text, AfterValidator(_controller)]
 BoundaryName = OneOf(BOUNDARIES)
 IntegratorName = OneOf(INTEGRATORS)
 

@@ -9,7 +9,7 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, energy_lqr, lqr
+from ..control import ControlSettings, LQRDesign, NotStabilizableError, RiccatiAccuracyError, get_controller
 from ..plant import Plant, assemble, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
@@ -40,14 +40,14 @@ class CaseResult:
 
 
 def design_controller(scenario: Scenario, plant: Plant, controller: str | None = None) -> LQRDesign:
-    """The scenario's controller (or ``controller``) for ``plant``."""
+    """The scenario's controller (or ``controller``, a name of :data:`flexdamp.control.CONTROLLERS`) for ``plant``."""
+    try:
+        chosen = get_controller(controller) if controller else get_controller(scenario.control.controller.value,
+                                                                               "control.controller")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
     c = scenario.control
-    name = controller or c.controller.value
-    if name == "energy_lqr":
-        return energy_lqr(plant, weight=c.energy_weight.value, stroke_weight=c.stroke_weight.value)
-    if name != "lqr":
-        raise ScenarioError(f"control.controller: must be one of lqr, energy_lqr (got {name!r})")
-    return lqr(plant.A, plant.B, Q=c.Q.value, R=c.R.value)
+    return chosen.design(plant, ControlSettings(c.Q.value, c.R.value, c.energy_weight.value, c.stroke_weight.value))
 
 
 def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,

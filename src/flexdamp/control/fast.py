@@ -1,0 +1,67 @@
+"""LQR for searches: the Hamiltonian-Schur Riccati solution, refined by Newton steps when needed.
+
+A placement search designs hundreds of controllers for plants of the same family; SciPy's
+balanced solver (:func:`flexdamp.control.lqr`) is the reference, and stays the fallback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..metrics.gramians import solve_lyapunov
+from .lqr import LQRDesign, RiccatiAccuracyError, _checked, care_hamiltonian, lqr
+
+__all__ = ["design_fast"]
+
+
+def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps: int = 4) -> LQRDesign:
+    """LQR design for searches: Schur CARE, refined by Newton (Kleinman) steps when needed.
+
+    :func:`flexdamp.control.lqr.care_hamiltonian` solves the Riccati equation (the
+    Newton steps work on the cross-term-free form ``A - B R^-1 N'``, ``Q - N R^-1 N'``).
+    On the study's stiff plants with many elements its relative residual sometimes lands
+    just above ``residual_tol``; one Newton step (the Lyapunov equation of the current
+    gain's closed loop, ``Acl' S + S Acl + Q + K'RK - ... = 0``) converges quadratically
+    and fixes it for the cost of one Lyapunov solve. The same checks as
+    :func:`flexdamp.control.lqr` apply (residual, asymptotic stability); if they still
+    fail, the reference :func:`flexdamp.control.lqr` decides (and raises).
+
+    Parameters
+    ----------
+    A, B : array_like
+        State-space matrices, ``(n, n)`` and ``(n, m)``.
+    Q, R : ndarray
+        Weight matrices, ``(n, n)`` and ``(m, m)`` (no scalars: a search builds them once).
+    N : ndarray, optional
+        State-input cross weight ``(n, m)``.
+    residual_tol : float
+        Largest accepted relative Riccati residual.
+    newton_steps : int
+        Most Newton steps before handing over to :func:`flexdamp.control.lqr`.
+
+    Returns
+    -------
+    LQRDesign
+    """
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    n, m = B.shape
+    N = np.zeros((n, m)) if N is None else np.asarray(N, float)
+    Rinv_Nt = np.linalg.solve(R, N.T)
+    A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
+    Q0 = 0.5 * (Q0 + Q0.T)
+    try:
+        S, K, rel, eig = _checked(A, B, Q, R, N, care_hamiltonian(A, B, Q, R, N))
+        for _ in range(newton_steps):
+            if np.isfinite(rel) and rel <= residual_tol:
+                break
+            # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
+            K0 = K - Rinv_Nt
+            Acl = A0 - B @ K0
+            S, K, rel, eig = _checked(A, B, Q, R, N, solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0)))
+        ok = np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max())
+    except (RiccatiAccuracyError, np.linalg.LinAlgError, ValueError):
+        ok = False
+    if not ok:
+        return lqr(A, B, Q, R, N, residual_tol=residual_tol)
+    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig)
