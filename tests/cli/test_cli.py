@@ -1,5 +1,6 @@
 """The command line: outputs, files, and one-line errors with exit status 2."""
 
+import re
 import subprocess
 import sys
 
@@ -169,3 +170,26 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
     rc, stdout, _ = run(capsys, "params", "--out", tmp_path)
     assert rc == 0 and "derived" in stdout
     assert set(pd.read_csv(tmp_path / "provenance.csv")["source"]) <= {"study", "derived", "assumed"}
+
+
+def test_place_a_new_actuator_type_needs_no_cli_change(capsys, tmp_path):
+    from dataclasses import dataclass
+
+    from flexdamp.actuators import Actuator, ReactionWheel
+
+    saved = dict(Actuator.registry)
+
+    @dataclass(frozen=True)
+    class LightWheel(ReactionWheel):
+        kind = "light_wheel"
+        wheel_inertia: float = 6.0
+
+    try:
+        rc, out, _ = run(capsys, "place", "-a", "light_wheel", "-e", "4", "-q", "-o", tmp_path)
+    finally:
+        Actuator.registry.clear()
+        Actuator.registry.update(saved)
+    assert rc == 0
+    df = pd.read_csv(tmp_path / "placement.csv")
+    assert len(df) == 4 and (df["error"].isna() | (df["error"] == "")).all()  # C(4, 3) placements
+    assert re.search(r"study \d+ .*2,3,4", out)  # the class's study placement, ranked

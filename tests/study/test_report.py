@@ -153,3 +153,11 @@ def test_sensitivity_tiny(tmp_path):
     assert (sens["J_change"].iloc[:4] == 0.0).all()
     changed = sens.iloc[4]
     assert changed["actuator"] == "proof_mass" and changed["J_change"] != 0.0 and abs(changed["J_change"]) < 10
+
+
+def test_display_names_come_from_the_actuator_classes(monkeypatch):
+    from flexdamp.actuators import ProofMass
+
+    monkeypatch.setattr(ProofMass, "display_name", "linear proof mass")
+    text = " ".join(f["ours"]["text"] for f in findings(table1(), None, "J_P"))
+    assert "linear proof mass" in text and "reaction wheel" in text

@@ -31,6 +31,16 @@ class InertialActuator(Actuator):
     stator_mass: float
     stator_inertia: float
 
+    study_units = 3
+
+    @classmethod
+    def study_nodes(cls, n_elements: int) -> tuple[int, ...]:
+        """L/2, 3L/4 and the tip (Sec. 6.1), on the nearest nodes of a mesh not divisible by 4."""
+        n = n_elements
+        if n % 4 == 0:
+            return (n // 2, 3 * n // 4, n)
+        return tuple(sorted({max(1, round(n / 2)), max(1, round(3 * n / 4)), n}))
+
     def moving(self) -> tuple[float, float, float]:
         """Moving part's mass (kg), inertia (kg m^2) and transmission gain."""
         raise NotImplementedError

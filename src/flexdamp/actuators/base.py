@@ -18,6 +18,7 @@ root to tip, *rotation* is positive in the sense of a positive beam slope
 
 from __future__ import annotations
 
+import dataclasses
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
@@ -105,13 +106,43 @@ class Actuator(ABC):
 
     kind: ClassVar[str]
     registry: ClassVar[dict[str, type["Actuator"]]] = {}
+    #: How reports and figures name the type ("proof mass"); default: ``kind`` with spaces.
+    display_name: ClassVar[str]
     #: True if no other such actuator may share its node (the truss bays).
     exclusive_node: ClassVar[bool] = False
+    #: Units of the type in the study's placement (see :meth:`study_nodes`).
+    study_units: ClassVar[int] = 1
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
         if "kind" in cls.__dict__:
+            if "display_name" not in cls.__dict__:  # a subclass with its own kind is not its parent
+                cls.display_name = cls.kind.replace("_", " ")
             Actuator.registry[cls.kind] = cls
+
+    # ---- where units of the type may sit (before any beam is built) --------
+    @classmethod
+    def node_rule(cls) -> str:
+        """``"required"`` (units sit at chosen nodes), ``"optional"`` (the class has its own place,
+        e.g. the tip or the root) or ``"none"`` (no ``node`` field: a fixed place)."""
+        f = {f.name: f for f in dataclasses.fields(cls)}.get("node")
+        if f is None:
+            return "none"
+        has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        return "optional" if has_default else "required"
+
+    @classmethod
+    def candidate_nodes(cls, n_elements: int, boundary: str = "clamped") -> list[int]:
+        """Nodes one unit may take on an ``n_elements`` beam (a placement search's default).
+
+        Default: any node but the clamped root. :meth:`check_fits` and the plant decide.
+        """
+        return list(range(1 if boundary == "clamped" else 0, n_elements + 1))
+
+    @classmethod
+    def study_nodes(cls, n_elements: int) -> tuple[int, ...]:
+        """The study's placement of :attr:`study_units` units, scaled to ``n_elements`` (default: the tip)."""
+        return (n_elements,)
 
     @abstractmethod
     def coordinate_names(self) -> tuple[str, ...]:

@@ -166,8 +166,18 @@ class PlanarTruss(TrussBay):
     """
 
     kind = "planar_truss"
+    display_name = "planar truss"
 
     node: int = 0
+
+    @classmethod
+    def candidate_nodes(cls, n_elements: int, boundary: str = "clamped") -> list[int]:
+        """The root (clamped beams only: a free beam has no ground to react on) and every inner node."""
+        return list(range(0 if boundary == "clamped" else 1, n_elements))
+
+    @classmethod
+    def study_nodes(cls, n_elements: int) -> tuple[int, ...]:
+        return (0,)  # the root
 
     def check_fits(self, beam) -> None:
         if not isinstance(self.node, int) or not 0 <= self.node < beam.n_elements:

@@ -31,6 +31,7 @@ class PlanarTrussProofMass(TrussBay):
     """
 
     kind = "planar_truss_proof_mass"
+    display_name = "planar truss proof mass"
 
     node: int | None = None
 
@@ -38,6 +39,10 @@ class PlanarTrussProofMass(TrussBay):
         super().__post_init__()
         if isinstance(self.node, int) and self.node == 0:
             raise ValueError(f"{self.kind}.node: node 0 is the clamped root; use the planar_truss actuator there")
+
+    @classmethod
+    def candidate_nodes(cls, n_elements: int, boundary: str = "clamped") -> list[int]:
+        return list(range(1, n_elements + 1))  # node 0 is the planar_truss's place
 
     def node_on(self, beam) -> int:
         """The node the bay sits on for ``beam`` (the tip when ``node`` is ``None``)."""

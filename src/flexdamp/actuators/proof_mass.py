@@ -32,6 +32,7 @@ class ProofMass(InertialActuator):
     """
 
     kind = "proof_mass"
+    display_name = "proof mass"
     coordinate = "x"
     motion = "lateral"
     moving_name = "secondary_mass"

@@ -32,6 +32,7 @@ class ReactionWheel(InertialActuator):
     """
 
     kind = "reaction_wheel"
+    display_name = "reaction wheel"
     coordinate = "theta"
     motion = "rotation"
     moving_name = "wheel"

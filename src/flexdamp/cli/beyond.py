@@ -36,32 +36,11 @@ def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
     return out or None
 
 
-def default_candidates(kind: str, n: int, boundary: str) -> list[int]:
-    """Nodes a unit of ``kind`` may take on an ``n``-element beam."""
-    if kind == "planar_truss":
-        return list(range(0 if boundary == "clamped" else 1, n))
-    if kind == "planar_truss_proof_mass":
-        return list(range(1, n + 1))
-    return list(range(1 if boundary == "clamped" else 0, n + 1))
-
-
-def study_placement(kind: str, count: int, n: int) -> Optional[tuple[int, ...]]:
-    """The study's placement scaled to an ``n``-element mesh: L/2, 3L/4, tip; root truss; tip truss."""
-    if kind == "planar_truss":
-        return (0,) if count == 1 else None
-    if kind == "planar_truss_proof_mass":
-        return (n,) if count == 1 else None
-    if count == 3 and n % 4 == 0:
-        return (n // 2, 3 * n // 4, n)
-    if count == 3:
-        return tuple(sorted({max(1, round(n / 2)), max(1, round(3 * n / 4)), n}))
-    return None
-
-
 @app.command()
 def place(
     actuator: str = typer.Option("proof_mass", "--actuator", "-a", help="Actuator type to place."),
-    count: Optional[int] = typer.Option(None, "--count", "-k", help="Units to place (default 3; 1 for the trusses)."),
+    count: Optional[int] = typer.Option(None, "--count", "-k",
+                                        help="Units to place (default the study's: 3; 1 for the trusses)."),
     elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
     rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
@@ -97,10 +76,9 @@ def place(
     boundary = sc.beam_params.boundary.value
     from ..actuators import actuator_class
 
-    actuator_class(actuator)
-    is_truss = actuator in ("planar_truss", "planar_truss_proof_mass")
-    count = count if count is not None else (1 if is_truss else 3)
-    cand = _nodes(nodes) or default_candidates(actuator, n, boundary)
+    cls = actuator_class(actuator)  # where units may sit and the study's placement are the class's
+    count = count if count is not None else cls.study_units
+    cand = _nodes(nodes) or cls.candidate_nodes(n, boundary)
     if len(set(cand)) < count:
         raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
     energy = sc.initial_energy(initial)
@@ -132,7 +110,7 @@ def place(
                                       exhaustive_limit=exhaustive_limit,
                                       progress=lambda k: bar.update(task, advance=k))
     wall = time.perf_counter() - t0
-    study = study_placement(actuator, count, n)
+    study = cls.study_nodes(n) if count == cls.study_units else None
     study_row = None
     if study is not None:
         hit = table[table["nodes"] == study]

@@ -179,15 +179,6 @@ def actuator_fields(kind: str) -> dict[str, dataclasses.Field]:
     }
 
 
-def _node_rule(kind: str) -> str:
-    """``"required"``, ``"optional"`` (has a default, e.g. the tip) or ``"none"`` (no node field)."""
-    f = {f.name: f for f in dataclasses.fields(actuator_class(kind))}.get("node")
-    if f is None:
-        return "none"
-    has_default = f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
-    return "optional" if has_default else "required"
-
-
 _SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study")
 
 
@@ -276,7 +267,7 @@ class Scenario(BaseModel):
         beam = _beam if _beam is not None else self.beam()
         if nodes is None:
             nodes = next((c.nodes for c in self.study.cases if c.actuator == kind), None)
-        rule = _node_rule(kind)
+        rule = actuator_class(kind).node_rule()
         if rule == "none" and nodes:
             raise ScenarioError(f"{where}: {kind} sits at a fixed place on the beam and takes no nodes (got {nodes})")
         if rule == "required" and not nodes:
@@ -301,7 +292,7 @@ class Scenario(BaseModel):
         n = self.beam().n_elements
         for kind in sorted(Actuator.registry):
             if kind not in listed:
-                nodes = [n] if _node_rule(kind) == "required" else None
+                nodes = [n] if actuator_class(kind).node_rule() == "required" else None
                 cases.append(CaseSpec(actuator=kind, nodes=nodes, source="assumed",
                                       note="not in the scenario: one unit at the class's place or the tip"))
         return cases
@@ -368,7 +359,7 @@ def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
         else:
             raise ValueError(f"{kind}.{name}: missing (the class has no default)")
     # the class's own checks (positive masses, link_offset < h, ...) with a placeholder node
-    kw = {"node": 1} if _node_rule(kind) == "required" else {}
+    kw = {"node": 1} if actuator_class(kind).node_rule() == "required" else {}
     try:
         actuator_class(kind)(motor=DCMotor(1.0, 1.0, 1.0), **kw, **{k: p.value for k, p in out.items()})
     except ValueError as exc:

@@ -12,16 +12,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..actuators import actuator_class
 from . import plots
 from .plots import plt  # Agg backend set by plots
 
 __all__ = ["study_figures", "FIGURE_NUMBERS", "crop"]
 
-NAMES = {"proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
-         "planar_truss_proof_mass": "planar truss proof mass"}
 #: The study's figure number of each actuator's response (Figs. 11-14).
 FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "planar_truss_proof_mass": 14}
 _META = {"Software": "flexdamp"}  # no dates in PNG metadata (reproducible files)
+
+
+def _name(kind: str) -> str:
+    return actuator_class(kind).display_name
 
 
 def crop(result, span: float):
@@ -66,7 +69,7 @@ def initial_shape_figure(path: Path, run) -> Path:
         if ctrl != run.primary or ini != "all":
             continue
         x = np.linspace(0.0, res.plant.beam.length, 201)
-        ax.plot(x, res.plant.deflection(res.x0[: res.plant.n_q], x), label=NAMES.get(kind, kind))
+        ax.plot(x, res.plant.deflection(res.x0[: res.plant.n_q], x), label=_name(kind))
     ax.set_xlabel("position along the beam x (m)")
     ax.set_ylabel("lateral deflection (m)")
     ax.set_title("Fig. 10: initial shape, all modes at equal strain energy")
@@ -88,7 +91,7 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
         for i, kind in enumerate(kinds):
             sub = t[t["actuator"] == kind].set_index("initial").reindex(initials)
             xs = np.arange(len(initials)) + (i - (len(kinds) - 1) / 2) * width
-            ax.bar(xs, sub[col].abs(), width, color=f"C{i}", label=f"{NAMES.get(kind, kind)} (ours)")
+            ax.bar(xs, sub[col].abs(), width, color=f"C{i}", label=f"{_name(kind)} (ours)")
             ax.plot(xs, sub[ref], "k_", ms=12, mew=2, label="study's Table 1" if i == 0 else None)
         ax.set_yscale("log")
         ax.set_xticks(np.arange(len(initials)), initials)
@@ -109,7 +112,7 @@ def damping_figure(path: Path, run) -> Path:
     for (kind, ctrl), d in run.damping.items():
         i = kinds.index(kind)
         ax.plot(d["mode"], d["zeta_closed"], "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
-                label=f"{NAMES.get(kind, kind)}, {ctrl}")
+                label=f"{_name(kind)}, {ctrl}")
     ax.set_yscale("log")
     ax.set_xlabel("beam mode number")
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
@@ -136,7 +139,7 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame) -> Path:
                 sub = sens[(sens["initial"] == ini) & (sens["actuator"] == kind)].set_index("variation")
                 vals = sub.reindex(labels)[f"{idx}_change"].astype(float) * 100
                 ys = np.arange(len(labels)) + (i - (len(kinds) - 1) / 2) * h
-                ax.barh(ys, vals.fillna(0.0), h, color=f"C{i}", label=NAMES.get(kind, kind))
+                ax.barh(ys, vals.fillna(0.0), h, color=f"C{i}", label=_name(kind))
             ax.axvline(0, color="k", lw=0.6)
             ax.set_xscale("symlog", linthresh=10.0)
             ax.set_yticks(np.arange(len(labels)), labels, fontsize=7)
@@ -160,9 +163,9 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         if kind in seen:
             continue
         seen.add(kind)
-        figs.append((f"Fig. 2: mode shapes of the beam with the {NAMES.get(kind, kind)} actuator system",
+        figs.append((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system",
                      plots.plot_mode_shapes(out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
-                                            f"Fig. 2: mode shapes, {NAMES.get(kind, kind)}")))
+                                            f"Fig. 2: mode shapes, {_name(kind)}")))
     pc = run.primary
     if any(c == pc and i == "all" for _, c, i in run.runs):
         figs.append(("Fig. 10: initial shape of the all-mode initial condition",
@@ -174,9 +177,9 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
-            cap = f"Fig. {num}: response of the {NAMES[kind]} system to the all-mode initial condition ({span:g} s)"
+            cap = f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition ({span:g} s)"
             figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, res.result, span,
-                                              f"Fig. {num}: {NAMES[kind]}, all modes, {pc}")))
+                                              f"Fig. {num}: {_name(kind)}, all modes, {pc}")))
     res = run.runs.get(("planar_truss", pc, "all"))
     if res is not None:
         figs.append(("Fig. 15: planar truss coordinates during control (5 s)",

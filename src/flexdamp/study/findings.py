@@ -15,12 +15,13 @@ from typing import Any, Callable
 
 import pandas as pd
 
+from ..actuators import actuator_class
+
 __all__ = ["Finding", "FINDINGS", "findings", "THRESHOLDS", "paragraph"]
 
+# the study's claims name its four actuators (Table 1's rows), so the findings do too
 INERTIAL = ("proof_mass", "reaction_wheel")
 TRUSS = ("planar_truss", "planar_truss_proof_mass")
-NAMES = {"proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
-         "planar_truss_proof_mass": "planar truss proof mass"}
 
 #: Thresholds of the tests (stated in the report; part of results.json).
 THRESHOLDS = {
@@ -39,6 +40,10 @@ class Finding:
     holds: bool | None  # None: the table lacks the rows to judge
     numbers: dict[str, Any] = field(default_factory=dict)
     text: str = ""
+
+
+def _name(kind: str) -> str:
+    return actuator_class(kind).display_name
 
 
 def _val(t: pd.DataFrame, kind: str, initial: str, col: str) -> float | None:
@@ -65,7 +70,7 @@ def truss_most_damping(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     worst_truss = max(v[k] for k in TRUSS)
     best_inertial = min(v[k] for k in INERTIAL)
     holds = worst_truss < best_inertial
-    text = ("J_D (all modes): " + ", ".join(f"{NAMES[k]} {_g(v[k])}" for k in TRUSS + INERTIAL) + " J s; "
+    text = ("J_D (all modes): " + ", ".join(f"{_name(k)} {_g(v[k])}" for k in TRUSS + INERTIAL) + " J s; "
             f"the larger truss value ({_g(worst_truss)}) is {'below' if holds else 'not below'} "
             f"the smaller inertial value ({_g(best_inertial)})")
     return Finding("truss_most_damping", claim, test, holds, {f"J_D.{k}.all": v[k] for k in v}, text)
@@ -84,7 +89,7 @@ def planar_truss_mode1(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     best = min(v.values())
     factor = best / pt if pt > 0 else float("inf")
     holds = factor >= f
-    text = (f"J_D (mode 1): planar truss {_g(pt)} J s against " + ", ".join(f"{NAMES[k]} {_g(v[k])}" for k in others)
+    text = (f"J_D (mode 1): planar truss {_g(pt)} J s against " + ", ".join(f"{_name(k)} {_g(v[k])}" for k in others)
             + f"; the best inertia-type value is {_g(factor)} times the planar truss's "
             f"({'at least' if holds else 'less than'} {f:g})")
     nums = {"J_D.planar_truss.mode1": pt, **{f"J_D.{k}.mode1": v[k] for k in others}, "factor": factor}
@@ -125,7 +130,7 @@ def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         for k, x in v.items():
             nums[f"J_P.{k}.{ini}"] = x
         top = max(v, key=lambda k: v[k])
-        parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {NAMES[top]} {_g(v[top])} J"
+        parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {_name(top)} {_g(v[top])} J"
                      if top != "planar_truss" else f"{ini}: planar truss {_g(v['planar_truss'])} J (largest)")
         if top != "planar_truss":
             exceptions.append(ini)
@@ -146,10 +151,10 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         for i, x in enumerate(v, 1):
             nums[f"J_D.{k}.mode{i}"] = x
         ok = v[0] > v[1] > v[2]
-        parts.append(f"{NAMES[k]} {' > '.join(_g(x) for x in v) if ok else ', '.join(_g(x) for x in v)} J s"
+        parts.append(f"{_name(k)} {' > '.join(_g(x) for x in v) if ok else ', '.join(_g(x) for x in v)} J s"
                      + ("" if ok else " (not decreasing)"))
         if not ok:
-            fails.append(NAMES[k])
+            fails.append(_name(k))
     if not parts:
         return _missing("higher_modes_better", claim, test)
     return Finding("higher_modes_better", claim, test, not fails, nums,

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..actuators import actuator_class
 from .findings import THRESHOLDS, findings
 from .reference import TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
@@ -26,9 +27,11 @@ from .tables import fmt
 
 __all__ = ["build_results", "write_outputs", "render_blocks", "to_markdown", "to_html"]
 
-NAMES = {"proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
-         "planar_truss_proof_mass": "planar truss proof mass"}
 INDEX_COLS = ("J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D")
+
+
+def _name(kind: str) -> str:
+    return actuator_class(kind).display_name
 
 
 def _id(*parts: str) -> str:
@@ -165,7 +168,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
 
     B.append(("h", 2, "Table 1 regenerated, beside the study's"))
     hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
-    rows = [[NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
+    rows = [[_name(r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
              _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
              _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == res["primary_controller"]]
     B.append(("table", hdr, rows))
@@ -173,7 +176,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "and diagnostics:"))
     hdr = ["actuator", "controller", "initial", "J", "J_P net (J)", "J_P drawn (J)", "J_P abs (J)", "J_D (J s)",
            "peak V (V)", "saturated (%)", "t to 1 % E0 (s)", "energy audit", "ended by"]
-    rows = [[NAMES.get(r["actuator"], r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
+    rows = [[_name(r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
              _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r["saturated_pct"]),
              _f(r["time_to_1pct"]), _f(r["energy_audit"], 2), r["ended_by"]] for r in res["table"]]
     B.append(("table", hdr, rows))
@@ -181,7 +184,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("h", 3, "What the energy LQR (Sec. 7.2) buys over the diagonal LQR"))
         B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)."))
         B.append(("table", ["actuator", "initial", "J ratio", "J_P abs ratio", "J_D ratio"],
-                  [[NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
+                  [[_name(r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
                     _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
 
     B.append(("h", 2, "Closed-loop damping ratio of each beam mode"))
@@ -190,7 +193,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     for d in res["damping"]:
         groups.setdefault((d["actuator"], d["controller"]), {})[d["mode"]] = d["zeta_closed"]
     B.append(("table", ["actuator", "controller"] + [f"zeta mode {m}" for m in modes],
-              [[NAMES.get(k, k), c] + [_f(z.get(m)) for m in modes] for (k, c), z in groups.items()]))
+              [[_name(k), c] + [_f(z.get(m)) for m in modes] for (k, c), z in groups.items()]))
     B.append(("p", "Unsaturated loop: eigenvalues of A - B K, each labelled by the locked beam mode it resembles most."))
 
     ic = res.get("integrator_comparison")
@@ -200,7 +203,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f"Relative difference of each index, {ic['integrator']} (dt = {ic['dt']} s) / exact - 1. "
                        "Largest magnitude: " + ", ".join(f"{k} {_f(v)}" for k, v in mx.items()) + "."))
         B.append(("table", ["actuator", "controller", "initial"] + [f"{k} diff" for k in INDEX_COLS],
-                  [[NAMES.get(r["actuator"], r["actuator"]), r["controller"], r["initial"]]
+                  [[_name(r["actuator"]), r["controller"], r["initial"]]
                    + [_f(r[f"{k}_rel_diff"]) for k in INDEX_COLS] for r in ic["rows"]]))
 
     sens = res.get("sensitivity")
@@ -210,7 +213,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                        f"from the default run. Note: {sens['note']}."))
         B.append(("table", ["variation", "actuator", "initial", "J", "J change", "J_P net (J)", "J_P net change",
                             "J_D (J s)", "J_D change"],
-                  [[r["variation"], NAMES.get(r["actuator"], r["actuator"]), r["initial"], _f(r["J"]),
+                  [[r["variation"], _name(r["actuator"]), r["initial"], _f(r["J"]),
                     _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]), _f(r["J_D_change"])]
                    for r in sens["rows"]]))
         keys = [f["id"] for f in res["findings"]]

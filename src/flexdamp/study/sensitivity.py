@@ -19,13 +19,15 @@ from typing import Any, Callable, Iterable
 
 import pandas as pd
 
+from ..actuators import actuator_class
 from .cases import prepare, run_case
 from ..scenario import Scenario, load_scenario
 
 __all__ = ["Variation", "default_variations", "run_sensitivity", "SENS_INDICES"]
 
 SENS_INDICES = ("J", "J_P_net", "J_D")
-TRUSS_KINDS = ("planar_truss", "planar_truss_proof_mass")
+#: The truss links' inertias (assumed in parameters.md), varied on every type that has them.
+LINK_INERTIAS = ("link_pivot_inertia", "link_extension_inertia")
 
 
 @dataclass(frozen=True)
@@ -47,25 +49,27 @@ def default_variations(scenario: Scenario) -> list[Variation]:
         val = [f * r for r in rho] if isinstance(rho, list) else f * rho
         out.append(Variation("beam.mass_per_length", f"rho x{f:g}", {"beam": {"mass_per_length": val}}))
     n = scenario.beam_params.n_elements.value
+    boundary = scenario.beam_params.boundary.value
     cases = [c.model_dump() for c in scenario.study.cases]
-    for kind in ("proof_mass", "reaction_wheel"):
+    # the nodes of the types placed at chosen nodes (the inertial actuators) are assumed
+    for kind in dict.fromkeys(c["actuator"] for c in cases):
+        cls = actuator_class(kind)
         idx = next((i for i, c in enumerate(cases) if c["actuator"] == kind and c["nodes"]), None)
-        if idx is None:
+        if idx is None or cls.node_rule() != "required":
             continue
         default = tuple(cases[idx]["nodes"])
-        for alt in combinations(range(1, n + 1), len(default)):
+        for alt in combinations(cls.candidate_nodes(n, boundary), len(default)):
             if alt == tuple(sorted(default)):
                 continue
             new = [dict(c) for c in cases]
             new[idx]["nodes"] = list(alt)
             out.append(Variation(f"study.cases.{kind}.nodes", f"nodes {','.join(map(str, alt))}",
                                  {"study": {"cases": new}}, (kind,)))
+    linked = tuple(k for k, p in scenario.actuator_params.items() if any(name in p for name in LINK_INERTIAS))
     for f in (0.5, 2.0):
-        ov = {}
-        for kind in TRUSS_KINDS:
-            p = scenario.actuator_params.get(kind, {})
-            ov[kind] = {name: f * p[name].value for name in ("link_pivot_inertia", "link_extension_inertia") if name in p}
-        out.append(Variation("truss link inertias", f"link inertias x{f:g}", ov, TRUSS_KINDS))
+        ov = {kind: {name: f * scenario.actuator_params[kind][name].value
+                     for name in LINK_INERTIAS if name in scenario.actuator_params[kind]} for kind in linked}
+        out.append(Variation("truss link inertias", f"link inertias x{f:g}", ov, linked))
     return out
 
 
