@@ -4,11 +4,11 @@ matrices, modal initial conditions, rigid-body deflation, modal reduction and ex
 Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
 """
 
-from .assembly import Plant, assemble
+from .assembly import Plant, assemble, check_placement
 from .export import export_plant, read_export, to_statespace
 from .initial import modal_initial_state, parse_modes
 from .reduction import ReducedPlant, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
 
-__all__ = ["Plant", "assemble", "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export",
+__all__ = ["Plant", "assemble", "check_placement", "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export",
            "to_statespace", "ReducedPlant", "reduce_modes", "modal_initial_state", "parse_modes"]

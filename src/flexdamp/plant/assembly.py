@@ -15,7 +15,7 @@ from ..actuators.motor import DCMotor, armature_current
 from ..structure import Beam, Modes, hermite_shape_functions, normal_modes
 from ..actuators.kinematics import Kinematics
 
-__all__ = ["Plant", "assemble"]
+__all__ = ["Plant", "assemble", "check_placement"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,8 +240,12 @@ def _labels(actuators: Sequence[Actuator]) -> list[str]:
     return out
 
 
-def _check(beam: Beam, actuators: Sequence[Actuator], boundary: str) -> dict[int, Actuator]:
-    """Validate the set; return the carriers by node."""
+def check_placement(beam: Beam, actuators: Sequence[Actuator], boundary: str = "clamped") -> dict[int, Actuator]:
+    """Every fit and clash check of :func:`assemble`, without building any matrix.
+
+    Raises ``ValueError`` naming the field (``proof_mass.node: ...``); returns the
+    actuators that carry the beam, by node.
+    """
     if boundary not in ("clamped", "free"):
         raise ValueError(f"boundary: must be 'clamped' or 'free', got {boundary!r}")
     for a in actuators:
@@ -291,7 +295,7 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
     Nothing here knows which actuator kinds exist.
     """
     actuators = tuple(actuators)
-    carriers = _check(beam, actuators, boundary)
+    carriers = check_placement(beam, actuators, boundary)
     labels = _labels(actuators)
     label_of = {id(a): lab for a, lab in zip(actuators, labels)}
     first = [a for a in actuators if a.carries_beam_from(beam) == 0]

@@ -24,9 +24,10 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 
 from ..actuators import Actuator, DCMotor, actuator_class
 from ..control import check_controller
-from ..plant import assemble
+from ..plant import parse_modes
 from ..simulate import INTEGRATORS
 from ..structure import Beam
+from .build import ScenarioBuilder
 from .params import (
     Fraction, IntAtLeast1, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
     PositiveOrList, ScenarioError, Text, deep_merge, one_line,
@@ -183,16 +184,18 @@ _SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study
 
 
 class Scenario(BaseModel):
-    """A validated scenario. Build the engine's objects with :meth:`beam`, :meth:`motor`, :meth:`actuators`.
+    """A validated scenario: its sections and parameters, nothing built.
 
     Actuator sections of the file are collected into ``actuator_params`` (type ->
-    field -> :class:`Param`), completed with the classes' defaults.
+    field -> :class:`Param`), completed with the classes' defaults. The engine's
+    objects come from :class:`~flexdamp.scenario.build.ScenarioBuilder`;
+    :meth:`beam`, :meth:`motor` and :meth:`actuators` are its shortcuts.
     """
 
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
     meta: MetaSection = Field(default_factory=MetaSection)
-    # aliased so that ``beam()`` and ``motor()`` can be the builders
+    # aliased so that ``beam()`` and ``motor()`` can be the builders' shortcuts
     beam_params: BeamSection = Field(alias="beam")
     motor_params: MotorSection = Field(alias="motor")
     control: ControlSection
@@ -219,77 +222,44 @@ class Scenario(BaseModel):
     def _check_actuators_and_cases(self) -> "Scenario":
         for kind in Actuator.registry:
             self.actuator_params[kind] = _complete(kind, self.actuator_params.get(kind, {}))
-        beam = self.beam_or_error()
-        n_modes = 2 * beam.n_elements
+        build = ScenarioBuilder(self)
+        try:
+            beam = build.beam()  # per-element values against the mesh
+        except ValueError as exc:
+            raise ValueError(f"beam.{exc}") from None
+        n_modes = 2 * beam.n_elements  # the beam modes of every plant on this mesh
         for i, spec in enumerate(self.study.initials):
             _check_initial(spec, n_modes, f"study.initials[{i}]")
         for i, case in enumerate(self.study.cases):
-            self.actuators(case.actuator, case.nodes, where=f"study.cases[{i}].nodes", _beam=beam)
+            # the classes' node checks and the plant's clash checks; no plant is assembled
+            build.actuators(case.actuator, case.nodes, where=f"study.cases[{i}].nodes", beam=beam)
         return self
 
-    def beam_or_error(self) -> Beam:
-        try:
-            return self.beam()
-        except ValueError as exc:
-            raise ValueError(f"beam.{exc}") from None
-
-    # ---- builders --------------------------------------------------------
+    # ---- shortcuts to the builder (many callers) ------------------------
     def beam(self) -> Beam:
-        """The :class:`~flexdamp.structure.Beam` (m, N m^2, kg/m)."""
-        b = self.beam_params
-        as_arg = lambda v: tuple(v) if isinstance(v, list) else v  # noqa: E731
-        return Beam(b.length.value, as_arg(b.EI.value), as_arg(b.mass_per_length.value), b.n_elements.value)
+        """The :class:`~flexdamp.structure.Beam` (see :meth:`ScenarioBuilder.beam`)."""
+        return ScenarioBuilder(self).beam()
 
     def motor(self, V_max: float | None = None) -> DCMotor:
-        """The DC motor; ``V_max`` (V) overrides the scenario's, ``inf`` for no limit."""
-        m = self.motor_params
-        vmax = m.V_max.value if V_max is None else V_max
-        return DCMotor(m.K_T.value, m.K_B.value, m.R_a.value, m.rotor_inertia.value,
-                       None if math.isinf(vmax) else float(vmax))
+        """The DC motor (see :meth:`ScenarioBuilder.motor`)."""
+        return ScenarioBuilder(self).motor(V_max)
 
+    def actuators(self, kind: str, nodes: list[int] | None = None, *, where: str = "nodes",
+                  V_max: float | None = None) -> list[Actuator]:
+        """The actuators of ``kind`` on ``nodes``, checked (see :meth:`ScenarioBuilder.actuators`)."""
+        return ScenarioBuilder(self).actuators(kind, nodes, where=where, V_max=V_max)
+
+    # ---- the data --------------------------------------------------------
     def actuator_values(self, kind: str) -> dict[str, Any]:
         """Plain parameter values of actuator type ``kind`` (SI units)."""
         actuator_class(kind)
         return {k: p.value for k, p in self.actuator_params[kind].items()}
 
-    def actuators(self, kind: str, nodes: list[int] | None = None, *, where: str = "nodes",
-                  V_max: float | None = None, _beam: Beam | None = None) -> list[Actuator]:
-        """The actuators of type ``kind`` on ``nodes``, checked against the beam.
-
-        ``nodes=None`` takes the nodes of the study case of that type, else the
-        class's own placement (e.g. the tip, the root). Types without a ``node``
-        field take no nodes. Raises ``ValueError`` naming ``where`` on bad nodes.
-        """
-        try:
-            actuator_class(kind)
-        except ValueError as exc:
-            raise ScenarioError(str(exc)) from None
-        beam = _beam if _beam is not None else self.beam()
-        if nodes is None:
-            nodes = next((c.nodes for c in self.study.cases if c.actuator == kind), None)
-        rule = actuator_class(kind).node_rule()
-        if rule == "none" and nodes:
-            raise ScenarioError(f"{where}: {kind} sits at a fixed place on the beam and takes no nodes (got {nodes})")
-        if rule == "required" and not nodes:
-            raise ScenarioError(f"{where}: {kind} needs one or more beam nodes in [1, {beam.n_elements}]")
-        motor = self.motor(V_max)
-        values = self.actuator_values(kind)
-        cls = actuator_class(kind)
-        try:
-            acts = [cls(motor=motor, **values)] if not nodes else [cls(node=n, motor=motor, **values) for n in nodes]
-            assemble(beam, acts, boundary=self.beam_params.boundary.value)  # every fit and clash check
-        except ValueError as exc:
-            msg = str(exc)
-            if ".node:" in msg.split(" ", 1)[0]:
-                msg = f"{where}: {msg.split(': ', 1)[1]}"
-            raise ScenarioError(msg) from None
-        return acts
-
     def cases(self) -> list[CaseSpec]:
         """The actuator systems to compare: the study's, plus one default case per other registered type."""
         cases = list(self.study.cases)
         listed = {c.actuator for c in cases}
-        n = self.beam().n_elements
+        n = self.beam_params.n_elements.value
         for kind in sorted(Actuator.registry):
             if kind not in listed:
                 nodes = [n] if actuator_class(kind).node_rule() == "required" else None
@@ -368,8 +338,6 @@ def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
 
 
 def _check_initial(spec: str, n_modes: int, where: str) -> list[int]:
-    from ..simulate import parse_modes
-
     try:
         return parse_modes(spec, n_modes)
     except ValueError as exc:

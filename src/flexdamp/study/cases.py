@@ -9,12 +9,12 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import ControlSettings, LQRDesign, NotStabilizableError, RiccatiAccuracyError, get_controller
-from ..plant import Plant, assemble, deflate_rigid_body
+from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, get_controller
+from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
 from .reference import with_table1
-from ..scenario import CaseSpec, Scenario
+from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
 __all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
 
@@ -41,13 +41,13 @@ class CaseResult:
 
 def design_controller(scenario: Scenario, plant: Plant, controller: str | None = None) -> LQRDesign:
     """The scenario's controller (or ``controller``, a name of :data:`flexdamp.control.CONTROLLERS`) for ``plant``."""
+    name, field = (controller, "controller") if controller else (scenario.control.controller.value,
+                                                                  "control.controller")
     try:
-        chosen = get_controller(controller) if controller else get_controller(scenario.control.controller.value,
-                                                                               "control.controller")
+        chosen = get_controller(name, field)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
-    c = scenario.control
-    return chosen.design(plant, ControlSettings(c.Q.value, c.R.value, c.energy_weight.value, c.stroke_weight.value))
+    return chosen.design(plant, ScenarioBuilder(scenario).control_settings())
 
 
 def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
@@ -57,8 +57,7 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
     A free-floating beam (``beam.boundary = "free"``) is deflated to its zero-momentum
     subspace first (see :func:`flexdamp.plant.deflate_rigid_body`).
     """
-    actuators = scenario.actuators(kind, nodes, where=where)
-    plant = assemble(scenario.beam(), actuators, boundary=scenario.beam_params.boundary.value)
+    plant = ScenarioBuilder(scenario).plant(kind, nodes, where=where)
     if plant.boundary == "free":
         plant, _ = deflate_rigid_body(plant)
     try:

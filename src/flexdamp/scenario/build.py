@@ -1,0 +1,104 @@
+"""Building the engine's objects from a validated scenario: beam, motor, actuators, plant, control settings.
+
+:mod:`flexdamp.scenario.schema` validates a scenario from its data; this module turns a
+valid one into :class:`~flexdamp.structure.Beam`, :class:`~flexdamp.actuators.DCMotor`,
+actuators and :class:`~flexdamp.plant.Plant` objects, on request. Node checks are the
+actuator classes' own and the plant's (:func:`flexdamp.plant.check_placement`), so an
+error names the field the same way whether it comes from a scenario file, a sweep or
+the command line.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from ..actuators import Actuator, DCMotor, actuator_class
+from ..control import ControlSettings
+from ..plant import Plant, assemble, check_placement
+from ..structure import Beam
+from .params import ScenarioError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .schema import Scenario
+
+__all__ = ["ScenarioBuilder"]
+
+
+class ScenarioBuilder:
+    """The objects of one validated :class:`~flexdamp.scenario.Scenario`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Examples
+    --------
+    >>> from flexdamp.scenario import load_scenario
+    >>> plant = ScenarioBuilder(load_scenario()).plant("proof_mass")  # the study's nodes 2, 3, 4
+    """
+
+    def __init__(self, scenario: "Scenario") -> None:
+        self.scenario = scenario
+
+    @property
+    def boundary(self) -> str:
+        """``"clamped"`` or ``"free"`` (``beam.boundary``)."""
+        return self.scenario.beam_params.boundary.value
+
+    def beam(self) -> Beam:
+        """The :class:`~flexdamp.structure.Beam` (m, N m^2, kg/m)."""
+        b = self.scenario.beam_params
+        as_arg = lambda v: tuple(v) if isinstance(v, list) else v  # noqa: E731
+        return Beam(b.length.value, as_arg(b.EI.value), as_arg(b.mass_per_length.value), b.n_elements.value)
+
+    def motor(self, V_max: float | None = None) -> DCMotor:
+        """The DC motor; ``V_max`` (V) overrides the scenario's, ``inf`` for no limit."""
+        m = self.scenario.motor_params
+        vmax = m.V_max.value if V_max is None else V_max
+        return DCMotor(m.K_T.value, m.K_B.value, m.R_a.value, m.rotor_inertia.value,
+                       None if math.isinf(vmax) else float(vmax))
+
+    def actuators(self, kind: str, nodes: list[int] | None = None, *, where: str = "nodes",
+                  V_max: float | None = None, beam: Beam | None = None) -> list[Actuator]:
+        """The actuators of type ``kind`` on ``nodes``, checked against the beam (no plant is assembled).
+
+        ``nodes=None`` takes the nodes of the study case of that type, else the
+        class's own placement (e.g. the tip, the root). Types without a ``node``
+        field take no nodes. Raises :class:`ScenarioError` naming ``where`` on bad nodes.
+        """
+        try:
+            cls = actuator_class(kind)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        beam = beam if beam is not None else self.beam()
+        if nodes is None:
+            nodes = next((c.nodes for c in self.scenario.study.cases if c.actuator == kind), None)
+        rule = cls.node_rule()
+        if rule == "none" and nodes:
+            raise ScenarioError(f"{where}: {kind} sits at a fixed place on the beam and takes no nodes (got {nodes})")
+        if rule == "required" and not nodes:
+            raise ScenarioError(f"{where}: {kind} needs one or more beam nodes in [1, {beam.n_elements}]")
+        motor = self.motor(V_max)
+        values = self.scenario.actuator_values(kind)
+        try:
+            units = [cls(motor=motor, **values)] if not nodes else [cls(node=n, motor=motor, **values) for n in nodes]
+            check_placement(beam, units, self.boundary)
+        except ValueError as exc:
+            msg = str(exc)
+            if ".node:" in msg.split(" ", 1)[0]:  # "proof_mass.node: ..." is the caller's field
+                msg = f"{where}: {msg.split(': ', 1)[1]}"
+            raise ScenarioError(msg) from None
+        return units
+
+    def plant(self, kind: str, nodes: list[int] | None = None, *, where: str = "nodes",
+              V_max: float | None = None) -> Plant:
+        """The plant of the beam carrying :meth:`actuators` (the scenario's boundary; not deflated)."""
+        beam = self.beam()
+        return assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
+                        boundary=self.boundary)
+
+    def control_settings(self) -> ControlSettings:
+        """The ``[control]`` weights for a :class:`flexdamp.control.Controller`."""
+        c = self.scenario.control
+        return ControlSettings(c.Q.value, c.R.value, c.energy_weight.value, c.stroke_weight.value)
