@@ -141,15 +141,6 @@ def test_export_round_trip(tmp_path, fmt):
     assert list(back["states"]) == list(plant.state_names)
 
 
-def test_export_cli(tmp_path):
-    from flexdamp.cli import main
-
-    out = tmp_path / "p.json"
-    assert main(["export", "-a", "proof_mass", "--format", "json", "--out", str(out), "-c", "energy_lqr"]) == 0
-    assert "gain" in read_export(out)
-    assert main(["export", "-a", "proof_mass", "--format", "xls", "--out", str(out)]) == 2
-
-
 def test_to_statespace_matches_simulate():
     control = pytest.importorskip("control")
     sc = load_scenario(None, {"beam": {"n_elements": 2}, "study": {"cases": []}})
@@ -163,32 +154,3 @@ def test_to_statespace_matches_simulate():
     resp = control.initial_response(sys, T=t, X0=x0)
     y = np.asarray(resp.outputs)
     np.testing.assert_allclose(y.T, res.x[: len(t)], rtol=1e-6, atol=1e-7 * np.abs(res.x).max())
-
-
-def test_place_cli(tmp_path):
-    import pandas as pd
-
-    from flexdamp.cli import main
-
-    out = tmp_path / "pl"
-    assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "4", "-q", "--out", str(out)]) == 0
-    df = pd.read_csv(out / "placement.csv")
-    assert len(df) == 6 and (out / "pareto.png").exists() and df["pareto"].any()
-    assert main(["place", "-a", "planar_truss", "-q", "--out", str(out)]) == 0
-    assert main(["place", "--rank-by", "Z"]) == 2
-    assert main(["place", "-a", "planar_truss", "--nodes", "0,9", "-q", "--out", str(out)]) == 2
-
-
-def test_sweep_cli(tmp_path):
-    import pandas as pd
-
-    from flexdamp.cli import main
-
-    spec = tmp_path / "s.toml"
-    spec.write_text('[defaults]\nactuator = "proof_mass"\nnodes = [1, 2]\n"beam.n_elements" = 2\n'
-                    '"simulation.t_max" = 0.2\n[grid]\n"motor.R_a" = [1.0, 2.0]\n')
-    out = tmp_path / "sw"
-    assert main(["sweep", str(spec), "--out", str(out), "-q"]) == 0
-    assert len(pd.read_csv(out / "results.csv")) == 2
-    assert main(["sweep", str(spec), "--out", str(out), "-q"]) == 0  # resume: nothing to do
-    assert len(list((out / "parts").glob("*.json"))) == 2

@@ -41,6 +41,17 @@ def test_grid_runs_and_equals_run_case(tmp_path):
             assert r[k] == pytest.approx(direct[k], rel=1e-12, abs=1e-12), k
 
 
+def test_progress_once_per_case_with_its_parameter_values(tmp_path):
+    spec = load_spec(text=SPEC)
+    calls = []
+    run_sweep(spec, tmp_path / "out", limit=3, progress=lambda *a: calls.append(a))
+    assert [(done, total) for _, done, total in calls] == [(1, 4), (2, 4), (3, 4)]
+    assert calls[0][0] == "R_a=1.0 initial=mode1"  # what varies, not the hash id
+    calls.clear()
+    run_sweep(spec, tmp_path / "out", progress=lambda *a: calls.append(a))  # resumed: one case left
+    assert calls == [("R_a=2.3 initial=all", 4, 4)]
+
+
 def test_case_ids_are_stable():
     a = [c.case_id for c in load_spec(text=SPEC).cases]
     b = [c.case_id for c in load_spec(text=SPEC).cases]

@@ -33,8 +33,12 @@ def test_run_case_overrides(small_toml):
 
 def test_compare_every_case_and_initial(small_toml):
     s = load_scenario(small_toml)
-    df = compare(s, progress=False)
+    calls = []
+    df = compare(s, progress=lambda *a: calls.append(a))
     assert len(df) == 4 * 2
+    # the progress callback: once per run, counting up to the total, naming the run
+    assert [(done, total) for _, done, total in calls] == [(i, 8) for i in range(1, 9)]
+    assert [what for what, _, _ in calls] == [f"{r.actuator} {r.controller} {r.initial}" for r in df.itertuples()]
     assert set(df["actuator"]) == {"proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"}
     # Table 1 beside ours, joined on (actuator, initial)
     ref = table1().set_index(["actuator", "initial"])
@@ -56,10 +60,10 @@ def test_table1_is_the_studys():
 
 def test_compare_filters_and_unknown_kind(small_toml):
     s = load_scenario(small_toml)
-    df = compare(s, kinds=["planar_truss"], initials=["mode2"], progress=False)
+    df = compare(s, kinds=["planar_truss"], initials=["mode2"])
     assert list(df["actuator"]) == ["planar_truss"] and list(df["initial"]) == ["mode2"]
     with pytest.raises(ScenarioError, match="^actuator: unknown actuator 'magnet'"):
-        compare(s, kinds=["magnet"], progress=False)
+        compare(s, kinds=["magnet"])
 
 
 def test_not_stabilizable_is_a_field_error(small_toml, monkeypatch):

@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
+from .progress import progress_bars
 
 _INDICES = ("J_D", "J_P", "J", "J_R")
 
@@ -68,14 +69,14 @@ def place(
         if elements < 1:
             raise InputError(f"elements: must be >= 1 (got {elements})")
         overrides["beam"] = {"n_elements": elements}
-    from ..scenario import load_scenario
+    from ..actuators import actuator_class
+    from ..plant import check_placement
+    from ..scenario import ScenarioBuilder, load_scenario
 
     sc = load_scenario(scenario, overrides)
-    beam = sc.beam()
+    build = ScenarioBuilder(sc)
+    beam, boundary = build.beam(), build.boundary
     n = beam.n_elements
-    boundary = sc.beam_params.boundary.value
-    from ..actuators import actuator_class
-
     cls = actuator_class(actuator)  # where units may sit and the study's placement are the class's
     count = count if count is not None else cls.study_units
     cand = _nodes(nodes) or cls.candidate_nodes(n, boundary)
@@ -83,32 +84,19 @@ def place(
         raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
     energy = sc.initial_energy(initial)
     c = sc.control
-    factory = ActuatorFactory(actuator, sc.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
-    from ..plant import assemble
-
+    factory = ActuatorFactory(actuator, build.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
     for k in sorted(set(cand)):  # every candidate must fit the beam on its own
         try:
-            assemble(beam, [factory(k)], boundary=boundary)
+            check_placement(beam, [factory(k)], boundary)
         except ValueError as exc:
             raise InputError(f"nodes: node {k}: {str(exc).split(': ', 1)[-1]}") from None
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
-    total = math.comb(len(set(cand)), count)
     t0 = time.perf_counter()
-    if quiet:
+    with progress_bars(quiet) as bars:
         table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
-                                  exhaustive_limit=exhaustive_limit)
-    else:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("[bold]place"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as bar:
-            task = bar.add_task("place", total=total if total <= exhaustive_limit else None)
-            table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
-                                      exhaustive_limit=exhaustive_limit,
-                                      progress=lambda k: bar.update(task, advance=k))
+                                  exhaustive_limit=exhaustive_limit, progress=bars.task("place"))
     wall = time.perf_counter() - t0
     study = cls.study_nodes(n) if count == cls.study_units else None
     study_row = None
@@ -220,8 +208,9 @@ def sweep(
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
     _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
-    res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
-                    progress=not quiet)
+    with progress_bars(quiet) as bars:
+        res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
+                        progress=bars.task("sweep"))
     _console().print(f"ran {len(res.ran)} case(s) in {res.wall:.1f} s, {len(res.skipped)} already done, "
                      f"{len(res.failed)} failed; {len(res.table)} of {len(s.cases)} in the table")
     if res.failed:

@@ -8,6 +8,7 @@ from typing import Any, Optional
 import typer
 
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _positive, _scenario, _vmax, app
+from .progress import progress_bars
 
 @app.command()
 def modes(
@@ -139,8 +140,9 @@ def compare(
     if initial:
         for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
-    df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=not quiet, on_row=save,
-                     controllers=controller or None)
+    with progress_bars(quiet) as bars:
+        df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=bars.task("compare"),
+                         on_row=save, controllers=controller or None)
     df.to_csv(csv, index=False)
     _console().print(compare_table(df))
     _console().print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")

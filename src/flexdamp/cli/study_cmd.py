@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import time
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Optional
+from typing import Optional
 
 import typer
 
 from ._app import InputError, ScenarioOpt, _console, _controller, _positive, _scenario, app
+from .progress import progress_bars
 
 DEFAULT_STUDY_OUT = Path("flexdamp-study")
 
@@ -33,28 +33,6 @@ def _read_old(path: Optional[Path]) -> Optional[dict]:
         raise InputError(f"compare-to: {path}: no such file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"compare-to: {path}: not a readable results.json ({exc.__class__.__name__})") from None
-
-
-@contextmanager
-def _progress(quiet: bool) -> Iterator:
-    """A callback ``(description, done, total)`` driving a rich progress bar on stderr (no-op if ``quiet``)."""
-    if quiet:
-        yield lambda what, done, total: None
-        return
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=Console(stderr=True)) as bar:
-        tasks: dict[str, int] = {}
-
-        def update(what: str, done: int, total: int) -> None:
-            group = "sensitivity" if what.startswith("sensitivity") else "cases"
-            if group not in tasks:
-                tasks[group] = bar.add_task(group, total=total)
-            bar.update(tasks[group], completed=done, total=total, description=f"{group}: {what}")
-
-        yield update
 
 
 @app.command()
@@ -89,12 +67,12 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
-    with _progress(quiet) as update:
-        run = run_study(sc, ctrls, on_case=update, integrator=integrator, dt=dt)
+    with progress_bars(quiet) as bars:
+        run = run_study(sc, ctrls, on_case=bars.task("cases"), integrator=integrator, dt=dt)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=update)
+            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"))
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures)
     con = _console()
     if not quiet:

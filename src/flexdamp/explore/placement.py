@@ -14,7 +14,6 @@ import itertools
 import math
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
@@ -27,8 +26,9 @@ from ..metrics import fast_indices, modal_damping
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
 from ..structure import Beam
+from .pool import map_local
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "ActuatorFactory", "INDEX_COLUMNS"]
 
 INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
 
@@ -147,46 +147,16 @@ def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
     return float(row[rank_by])
 
 
-def limit_blas_threads(n: int = 1):
-    """Limit BLAS/LAPACK threads (a context manager; a no-op without ``threadpoolctl``).
-
-    The matrices of a placement search are small (~100-200 square): OpenBLAS's
-    threads cost more than they give (a 172-square Schur is 3x slower with 2 threads
-    on a 2-core machine), and worker processes would fight over the cores.
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(n)
-
-
-_WORKER_LIMIT = None
-
-
-def _worker_init() -> None:
-    global _WORKER_LIMIT
-    _WORKER_LIMIT = limit_blas_threads(1)
-
-
-def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int, progress) -> list[dict]:
+def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int,
+                  on_row: Callable[[dict], None]) -> list[dict]:
     if workers <= 1 or len(placements) < 4 * workers:
-        out = []
-        with limit_blas_threads(1):
-            for p in placements:
-                out.append(problem.evaluate(p))
-                if progress:
-                    progress(1)
-        return out
-    chunk = max(1, min(16, len(placements) // (workers * 8)))
+        workers, chunk = 1, 1  # too few to pay for the processes
+    else:
+        chunk = max(1, min(16, len(placements) // (workers * 8)))
     out = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
-        for row in pool.map(problem.evaluate, placements, chunksize=chunk):
-            out.append(row)
-            if progress:
-                progress(1)
+    for row in map_local(problem.evaluate, placements, workers, chunksize=chunk):
+        out.append(row)
+        on_row(row)
     return out
 
 
@@ -197,7 +167,7 @@ def place(
     weights: dict[str, float] | None = None,
     workers: int = 1,
     exhaustive_limit: int = 5000,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[str, int, int | None], None] | None = None,
 ) -> tuple[pd.DataFrame, str]:
     """Rank placements; returns the table (best first) and the method used.
 
@@ -211,6 +181,10 @@ def place(
         Local processes.
     exhaustive_limit : int
         Largest number of combinations searched exhaustively.
+    progress : callable, optional
+        ``progress(description, done, total)`` after each placement: its nodes, the
+        placements evaluated so far, and their number (``None`` for the heuristic, whose
+        count is not known in advance).
     """
     if rank_by not in INDEX_COLUMNS:
         raise ValueError(f"rank_by: must be one of {', '.join(INDEX_COLUMNS)}, got {rank_by!r}")
@@ -222,13 +196,22 @@ def place(
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     nodes = tuple(sorted(set(problem.candidates)))
     total = math.comb(len(nodes), problem.count)
+    exhaustive = total <= exhaustive_limit
+    evaluated = 0
+
+    def tick(row: dict) -> None:
+        nonlocal evaluated
+        evaluated += 1
+        if progress is not None:
+            progress(f"nodes {','.join(map(str, row['nodes']))}", evaluated, total if exhaustive else None)
+
     greedy = None
-    if total <= exhaustive_limit:
+    if exhaustive:
         placements = list(itertools.combinations(nodes, problem.count))
-        rows = _evaluate_all(problem, placements, workers, progress)
+        rows = _evaluate_all(problem, placements, workers, tick)
         method = f"exhaustive ({total} placements)"
     else:
-        rows, method, greedy = _greedy_then_local(problem, nodes, rank_by, weights, workers, progress)
+        rows, method, greedy = _greedy_then_local(problem, nodes, rank_by, weights, workers, tick)
     table = pd.DataFrame.from_records(rows)
     table["score"] = [_score(r, rank_by, weights) for r in rows]
     table = table.sort_values(["score", "nodes"], kind="stable").reset_index(drop=True)
@@ -238,12 +221,12 @@ def place(
     return table, method
 
 
-def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress):
+def _greedy_then_local(problem, nodes, rank_by, weights, workers, on_row):
     seen: dict[tuple[int, ...], dict] = {}
 
     def run(batch: Iterable[tuple[int, ...]]) -> None:
         todo = sorted({tuple(sorted(b)) for b in batch} - seen.keys())
-        for row in _evaluate_all(problem, todo, workers, progress):
+        for row in _evaluate_all(problem, todo, workers, on_row):
             seen[row["nodes"]] = row
 
     def best(batch):

@@ -154,7 +154,8 @@ def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initial
 
 
 def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
-            progress: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None,
+            progress: Callable[[str, int, int], None] | None = None,
+            on_row: Callable[[dict[str, Any]], None] | None = None,
             controllers: Iterable[str] | None = None, **sim_overrides: Any) -> pd.DataFrame:
     """Every actuator system of the scenario against every initial condition, with Table 1 beside.
 
@@ -165,8 +166,8 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
         Restrict to these actuator types.
     initials : iterable of str, optional
         Default the scenario's ``study.initials``.
-    progress : bool
-        Show a rich progress bar (on stderr).
+    progress : callable, optional
+        ``progress(description, done, total)`` after each run (e.g. ``"proof_mass lqr mode1"``).
     on_row : callable, optional
         Called with each row as soon as it is computed (e.g. to save partial results).
     controllers : iterable of str, optional
@@ -179,29 +180,16 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     """
     initials = list(initials) if initials is not None else list(scenario.study.initials)
     cases = _selected(scenario, kinds)
-    rows: list[dict[str, Any]] = []
     n_ctrl = len(list(controllers)) if controllers is not None else 1
     total = len(cases) * len(initials) * n_ctrl
-
-    def collect(advance: Callable[[str], None]) -> None:
-        it = iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
-                          controllers, **sim_overrides)
-        for row in it:
-            rows.append(row)
-            if on_row is not None:
-                on_row(row)
-            advance(f"{row['actuator']} {row['controller']} {row['initial']}")
-
-    if progress:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                      TimeElapsedColumn(), console=Console(stderr=True), transient=False) as bar:
-            task = bar.add_task("compare", total=total)
-            collect(lambda what: bar.update(task, advance=1, description=f"done {what}"))
-    else:
-        collect(lambda what: None)
+    rows: list[dict[str, Any]] = []
+    for row in iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
+                            controllers, **sim_overrides):
+        rows.append(row)
+        if on_row is not None:
+            on_row(row)
+        if progress:
+            progress(f"{row['actuator']} {row['controller']} {row['initial']}", len(rows), total)
     return results_frame(rows)
 
 

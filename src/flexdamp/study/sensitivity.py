@@ -127,7 +127,7 @@ def run_sensitivity(
             rows.append(row)
             done += 1
             if on_run:
-                on_run(f"sensitivity {var.label}: {case.actuator} {ini}", done, total)
+                on_run(f"{var.label}: {case.actuator} {ini}", done, total)
     return pd.DataFrame(rows)
 
 

@@ -1,0 +1,50 @@
+"""The one progress display of the command line: a rich bar per task on stderr.
+
+The layers below report progress through a plain callback ``progress(description, done,
+total)`` (``total`` may be ``None`` when unknown); :func:`progress_bars` turns each named
+task into such a callback, so every command shows progress the same way.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Callable, Iterator, Optional
+
+__all__ = ["Progress", "progress_bars"]
+
+Callback = Callable[[str, int, Optional[int]], None]
+
+
+class Progress:
+    """Named tasks of one rich display; :meth:`task` gives each its callback."""
+
+    def __init__(self, bar=None) -> None:
+        self._bar = bar
+        self._tasks: dict[str, int] = {}
+
+    def task(self, name: str) -> Optional[Callback]:
+        """The callback of task ``name`` (its bar appears at the first call); ``None`` when quiet."""
+        if self._bar is None:
+            return None
+
+        def update(what: str, done: int, total: Optional[int]) -> None:
+            if name not in self._tasks:
+                self._tasks[name] = self._bar.add_task(name, total=total)
+            self._bar.update(self._tasks[name], completed=done, total=total, description=f"{name}: {what}")
+
+        return update
+
+
+@contextmanager
+def progress_bars(quiet: bool = False) -> Iterator[Progress]:
+    """A :class:`Progress` whose tasks draw rich bars on stderr (none when ``quiet``)."""
+    if quiet:
+        yield Progress()
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress as Bars, TextColumn, TimeElapsedColumn, \
+        TimeRemainingColumn
+
+    with Bars(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+              TimeRemainingColumn(), console=Console(stderr=True)) as bar:
+        yield Progress(bar)

@@ -1,0 +1,64 @@
+"""``flexdamp place``, ``sweep``, ``export``, and the one progress display every command uses."""
+
+import pandas as pd
+
+from flexdamp.cli import main
+from flexdamp.cli.progress import progress_bars
+from flexdamp.plant import read_export
+
+SWEEP = ('[defaults]\nactuator = "proof_mass"\nnodes = [1, 2]\n"beam.n_elements" = 2\n'
+         '"simulation.t_max" = 0.2\n[grid]\n"motor.R_a" = [1.0, 2.0]\n')
+
+
+def test_export_cli(tmp_path):
+    out = tmp_path / "p.json"
+    assert main(["export", "-a", "proof_mass", "--format", "json", "--out", str(out), "-c", "energy_lqr"]) == 0
+    assert "gain" in read_export(out)
+    assert main(["export", "-a", "proof_mass", "--format", "xls", "--out", str(out)]) == 2
+
+
+def test_place_cli(tmp_path):
+    out = tmp_path / "pl"
+    assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "4", "-q", "--out", str(out)]) == 0
+    df = pd.read_csv(out / "placement.csv")
+    assert len(df) == 6 and (out / "pareto.png").exists() and df["pareto"].any()
+    assert main(["place", "-a", "planar_truss", "-q", "--out", str(out)]) == 0
+    assert main(["place", "--rank-by", "Z"]) == 2
+    assert main(["place", "-a", "planar_truss", "--nodes", "0,9", "-q", "--out", str(out)]) == 2
+
+
+def test_sweep_cli(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    out = tmp_path / "sw"
+    assert main(["sweep", str(spec), "--out", str(out), "-q"]) == 0
+    assert len(pd.read_csv(out / "results.csv")) == 2
+    assert main(["sweep", str(spec), "--out", str(out), "-q"]) == 0  # resume: nothing to do
+    assert len(list((out / "parts").glob("*.json"))) == 2
+
+
+def test_quiet_progress_has_no_callbacks():
+    with progress_bars(quiet=True) as bars:
+        assert bars.task("cases") is None
+
+
+def test_progress_bars_draw_each_task_on_stderr(capsys):
+    with progress_bars() as bars:
+        cases, sens = bars.task("cases"), bars.task("sensitivity")
+        for i in (1, 2):
+            cases(f"proof_mass lqr mode{i}", i, 2)
+        sens("R_a = 1 Ohm: proof_mass mode1", 1, None)  # total unknown
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert "cases: proof_mass lqr mode2" in err and "2/2" in err
+    assert "sensitivity: R_a = 1 Ohm: proof_mass mode1" in err
+
+
+def test_sweep_progress_shows_parameter_values(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "sw")]) == 0
+    err = capsys.readouterr().err
+    assert "sweep: R_a=" in err and "2/2" in err
+    for cid in pd.read_csv(tmp_path / "sw" / "results.csv")["case_id"]:
+        assert cid not in err  # values, not hash ids
