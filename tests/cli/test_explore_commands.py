@@ -50,8 +50,9 @@ def test_progress_bars_draw_each_task_on_stderr(capsys):
         sens("R_a = 1 Ohm: proof_mass mode1", 1, None)  # total unknown
     out, err = capsys.readouterr()
     assert out == ""
-    assert "cases: proof_mass lqr mode2" in err and "2/2" in err
-    assert "sensitivity: R_a = 1 Ohm: proof_mass mode1" in err
+    cases_line = next(line for line in err.splitlines() if line.startswith("cases:"))
+    assert "2/2" in cases_line and cases_line.rstrip().endswith("proof_mass lqr mode2")
+    assert "R_a = 1 Ohm: proof_mass mode1" in next(line for line in err.splitlines() if line.startswith("sensitivity:"))
 
 
 def test_sweep_progress_shows_parameter_values(tmp_path, capsys):
@@ -59,6 +60,7 @@ def test_sweep_progress_shows_parameter_values(tmp_path, capsys):
     spec.write_text(SWEEP)
     assert main(["sweep", str(spec), "--out", str(tmp_path / "sw")]) == 0
     err = capsys.readouterr().err
-    assert "sweep: R_a=" in err and "2/2" in err
+    line = next(line for line in err.splitlines() if line.startswith("sweep:"))
+    assert "2/2" in line and "R_a=" in line
     for cid in pd.read_csv(tmp_path / "sw" / "results.csv")["case_id"]:
         assert cid not in err  # values, not hash ids

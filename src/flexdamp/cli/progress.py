@@ -7,6 +7,7 @@ task into such a callback, so every command shows progress the same way.
 
 from __future__ import annotations
 
+import sys
 from contextlib import contextmanager
 from typing import Callable, Iterator, Optional
 
@@ -29,8 +30,8 @@ class Progress:
 
         def update(what: str, done: int, total: Optional[int]) -> None:
             if name not in self._tasks:
-                self._tasks[name] = self._bar.add_task(name, total=total)
-            self._bar.update(self._tasks[name], completed=done, total=total, description=f"{name}: {what}")
+                self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="")
+            self._bar.update(self._tasks[name], completed=done, total=total, what=what)
 
         return update
 
@@ -45,6 +46,8 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress as Bars, TextColumn, TimeElapsedColumn, \
         TimeRemainingColumn
 
+    # the last item done goes last: a narrow terminal cuts it, not the counts
+    console = Console(stderr=True, width=None if sys.stderr.isatty() else 200)
     with Bars(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-              TimeRemainingColumn(), console=Console(stderr=True)) as bar:
+              TimeRemainingColumn(), TextColumn("{task.fields[what]}"), console=console) as bar:
         yield Progress(bar)
