@@ -1,9 +1,12 @@
-"""Shared fixtures: a small, fast scenario (2 elements, 0.5 s runs)."""
+"""Shared fixtures: a small, fast scenario (2 elements, 0.5 s runs), a fifth actuator type."""
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from support import SMALL
+from support import SMALL, restored_registry
+
+from flexdamp.actuators import ProofMass
 
 @pytest.fixture
 def small_toml(tmp_path: Path) -> Path:
@@ -20,3 +23,15 @@ def write_toml(tmp_path: Path):
         return path
 
     return write
+
+
+@pytest.fixture
+def fifth_type():
+    """A fifth actuator type (a lighter proof mass), registered only while the test runs."""
+    with restored_registry():
+        @dataclass(frozen=True)
+        class SoftProofMass(ProofMass):
+            kind = "soft_proof_mass"
+            secondary_mass: float = 3.0
+
+        yield SoftProofMass

@@ -1,9 +1,10 @@
-"""What several test modules share (plain helpers, not tests): the study's proof-mass plant
-and a small four-actuator scenario text."""
+"""What several test modules share (plain helpers, not tests): the study's proof-mass plant,
+a small four-actuator scenario text, and a registry that forgets test-only actuator types."""
 
 import json
+from contextlib import contextmanager
 
-from flexdamp.actuators import DCMotor, ProofMass
+from flexdamp.actuators import Actuator, DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble, modal_initial_state
 from flexdamp.structure import Beam
@@ -41,7 +42,15 @@ actuator = "planar_truss_proof_mass"
 
 
 SMALL = scenario_text(0.5, ["mode1", "all"])
-
-
-SMALL = scenario_text(0.5, ["mode1", "all"])
 TINY = scenario_text(0.3, ["mode1", "mode2", "mode3", "all"])
+
+
+@contextmanager
+def restored_registry():
+    """Actuator types defined inside the block are registered only until it ends."""
+    saved = dict(Actuator.registry)
+    try:
+        yield
+    finally:
+        Actuator.registry.clear()
+        Actuator.registry.update(saved)

@@ -1,9 +1,5 @@
 """What the CLI, the scenario and the reports read from an actuator class instead of its kind."""
 
-from dataclasses import dataclass
-
-import pytest
-
 from flexdamp.actuators import Actuator, PlanarTruss, PlanarTrussProofMass, ProofMass, ReactionWheel, actuator_class
 
 
@@ -11,19 +7,6 @@ def test_display_names_through_the_registry():
     assert {k: actuator_class(k).display_name for k in Actuator.registry} == {
         "proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
         "planar_truss_proof_mass": "planar truss proof mass"}
-
-
-@pytest.fixture
-def fifth_type():
-    saved = dict(Actuator.registry)
-
-    @dataclass(frozen=True)
-    class SoftProofMass(ProofMass):
-        kind = "soft_proof_mass"
-
-    yield SoftProofMass
-    Actuator.registry.clear()
-    Actuator.registry.update(saved)
 
 
 def test_a_new_kind_gets_its_own_display_name(fifth_type):

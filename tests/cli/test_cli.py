@@ -175,20 +175,16 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
 def test_place_a_new_actuator_type_needs_no_cli_change(capsys, tmp_path):
     from dataclasses import dataclass
 
-    from flexdamp.actuators import Actuator, ReactionWheel
+    from flexdamp.actuators import ReactionWheel
+    from support import restored_registry
 
-    saved = dict(Actuator.registry)
+    with restored_registry():
+        @dataclass(frozen=True)
+        class LightWheel(ReactionWheel):
+            kind = "light_wheel"
+            wheel_inertia: float = 6.0
 
-    @dataclass(frozen=True)
-    class LightWheel(ReactionWheel):
-        kind = "light_wheel"
-        wheel_inertia: float = 6.0
-
-    try:
         rc, out, _ = run(capsys, "place", "-a", "light_wheel", "-e", "4", "-q", "-o", tmp_path)
-    finally:
-        Actuator.registry.clear()
-        Actuator.registry.update(saved)
     assert rc == 0
     df = pd.read_csv(tmp_path / "placement.csv")
     assert len(df) == 4 and (df["error"].isna() | (df["error"] == "")).all()  # C(4, 3) placements

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flexdamp.actuators import PlanarTruss, ProofMass
+from flexdamp.actuators import PlanarTruss
 from flexdamp.control import NotStabilizableError, energy_lqr, lqr
 from flexdamp.plant import assemble, deflate_rigid_body, export_plant, read_export, rigid_body_modes, to_statespace
 from flexdamp.simulate import modal_initial_state, simulate

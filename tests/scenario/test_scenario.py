@@ -2,12 +2,10 @@
 
 import math
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 
 import pytest
 
-from flexdamp.actuators import Actuator, ProofMass
 from flexdamp.study import ScenarioError, load_scenario
 from flexdamp.scenario import default_scenario_path
 
@@ -145,21 +143,6 @@ def test_nodes_outside_beam_from_the_builder():
         load_scenario().actuators("proof_mass", [2, 5])
     with pytest.raises(ScenarioError, match=r"^actuator: unknown type 'magnet'"):
         load_scenario().actuators("magnet")
-
-
-@pytest.fixture
-def fifth_type():
-    """A fifth actuator type, registered only while the test runs."""
-    saved = dict(Actuator.registry)
-
-    @dataclass(frozen=True)
-    class SoftProofMass(ProofMass):
-        kind = "soft_proof_mass"
-        secondary_mass: float = 3.0
-
-    yield SoftProofMass
-    Actuator.registry.clear()
-    Actuator.registry.update(saved)
 
 
 def test_a_new_actuator_type_needs_no_scenario_change(fifth_type, write_toml):

@@ -1,6 +1,8 @@
 """The ``flexdamp`` command line.
 
-Each command group lives in its own module and registers on the shared app.
+Each command group lives in its own module and registers on the shared app; every
+command's progress display comes from :mod:`flexdamp.cli.progress`. The CLI may import
+every layer; nothing imports it.
 Bad input of any kind ends with ONE line ``error: <field>: <message>`` on stderr
 and exit status 2, never a traceback; results computed before the error are
 still written.
