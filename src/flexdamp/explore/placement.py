@@ -68,8 +68,9 @@ class PlacementProblem:
     boundary : str
         ``"clamped"`` or ``"free"`` (a free beam is deflated to its zero-momentum subspace).
     controller : str
-        ``"lqr"`` (the study's ``Q I, R I``) or ``"energy_lqr"`` (Sec. 7.2, with
-        ``energy_weight`` and ``stroke_weight``); ``J`` is always the study's index.
+        A name of :data:`flexdamp.control.CONTROLLERS`: ``"lqr"`` (the study's ``Q I, R I``)
+        or ``"energy_lqr"`` (Sec. 7.2, with ``energy_weight`` and ``stroke_weight``); ``J``
+        is always the study's index.
     energy : float, optional
         Strain energy per mode of the initial condition (J); default 100 J for one
         mode, 20 J each for several.
