@@ -1,5 +1,6 @@
 """The command line: outputs, files, and one-line errors with exit status 2."""
 
+import re
 import subprocess
 import sys
 
@@ -43,6 +44,12 @@ def assert_one_line_error(rc, err, field):
     (["modes", "--actuator", "magnet"], "actuator:"),
     (["compare", "--actuator", "magnet"], "actuator:"),
     (["nosuchcommand"], "command:"),
+    # every command checks controller names against the one registry, with its one message
+    (["simulate", "-a", "proof_mass", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["compare", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
+    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr (got 'pid')"),
 ])
 def test_bad_cli_input(capsys, args, field):
     rc, out, err = run(capsys, *args)
@@ -60,11 +67,17 @@ def test_missing_and_malformed_scenario(capsys, tmp_path, write_toml):
     assert_one_line_error(rc, err, "beam.n_elements: must be an integer >= 1 (got 0)")
 
 
+def test_scenario_controller_name_is_checked_by_the_registry(capsys, write_toml):
+    bad = write_toml('[control]\ncontroller = "pid"\n', "ctrl.toml")
+    rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "--scenario", bad)
+    assert_one_line_error(rc, err, "control.controller: must be one of lqr, energy_lqr (got 'pid')")
+
+
 def test_not_stabilizable(capsys, small_toml, monkeypatch):
     def refuse(*a, **k):
         raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
 
-    monkeypatch.setattr(cases_mod, "lqr", refuse)
+    monkeypatch.setattr(cases_mod, "design_controller", refuse)
     rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "-s", small_toml)
     assert_one_line_error(rc, err, "control: proof_mass plant: (A, B) is not stabilizable")
 
@@ -131,7 +144,7 @@ def test_compare_writes_every_row(capsys, small_toml, tmp_path):
 
 
 def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch):
-    real = cases_mod.lqr
+    real = cases_mod.design_controller
     calls = []
 
     def second_fails(*a, **k):
@@ -140,7 +153,7 @@ def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch
             raise NotStabilizableError("(A, B) is not stabilizable: uncontrollable mode(s) at 0+5j")
         return real(*a, **k)
 
-    monkeypatch.setattr(cases_mod, "lqr", second_fails)
+    monkeypatch.setattr(cases_mod, "design_controller", second_fails)
     rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q")
     assert_one_line_error(rc, err, "control: reaction_wheel plant")
     df = pd.read_csv(tmp_path / "compare.csv")
@@ -157,3 +170,22 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
     rc, stdout, _ = run(capsys, "params", "--out", tmp_path)
     assert rc == 0 and "derived" in stdout
     assert set(pd.read_csv(tmp_path / "provenance.csv")["source"]) <= {"study", "derived", "assumed"}
+
+
+def test_place_a_new_actuator_type_needs_no_cli_change(capsys, tmp_path):
+    from dataclasses import dataclass
+
+    from flexdamp.actuators import ReactionWheel
+    from support import restored_registry
+
+    with restored_registry():
+        @dataclass(frozen=True)
+        class LightWheel(ReactionWheel):
+            kind = "light_wheel"
+            wheel_inertia: float = 6.0
+
+        rc, out, _ = run(capsys, "place", "-a", "light_wheel", "-e", "4", "-q", "-o", tmp_path)
+    assert rc == 0
+    df = pd.read_csv(tmp_path / "placement.csv")
+    assert len(df) == 4 and (df["error"].isna() | (df["error"] == "")).all()  # C(4, 3) placements
+    assert re.search(r"study \d+ .*2,3,4", out)  # the class's study placement, ranked

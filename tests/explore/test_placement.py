@@ -10,7 +10,7 @@ from flexdamp.metrics import lyapunov_indices
 from flexdamp.plant import assemble
 from flexdamp.simulate import modal_initial_state
 from flexdamp.study import load_scenario
-from flexdamp.explore.placement import ActuatorFactory, PlacementProblem, design_fast, pareto_front, place
+from flexdamp.explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +42,14 @@ def test_exhaustive_equals_brute_force(setup):
     assert list(table["J_D"]) == sorted(table["J_D"])
 
 
+def test_progress_once_per_placement(setup):
+    sc, fac = setup
+    calls = []
+    table, _ = place(PlacementProblem(sc.beam(), fac, 2, (1, 2, 3, 4)), progress=lambda *a: calls.append(a))
+    assert [(done, total) for _, done, total in calls] == [(i, 6) for i in range(1, 7)]
+    assert sorted(what for what, _, _ in calls) == sorted(f"nodes {a},{b}" for a, b in table["nodes"])
+
+
 def test_weighted_ranking(setup):
     sc, fac = setup
     prob = PlacementProblem(sc.beam(), fac, 1, (1, 2, 3, 4))
@@ -54,8 +62,10 @@ def test_heuristic_at_least_greedy_and_local(setup):
     sc, fac = setup
     sc8 = load_scenario(None, {"beam": {"n_elements": 8}, "study": {"cases": []}})
     prob = PlacementProblem(sc8.beam(), fac, 3, tuple(range(1, 9)))
-    table, method = place(prob, rank_by="J_D", exhaustive_limit=10)
+    calls = []
+    table, method = place(prob, rank_by="J_D", exhaustive_limit=10, progress=lambda *a: calls.append(a))
     assert "local optimum" in method and "greedy start" in method
+    assert [c[1:] for c in calls] == [(i, None) for i in range(1, len(table) + 1)]  # the count is not known ahead
     greedy = table.attrs["greedy_start"]
     best = table.iloc[0]
     by_nodes = table.set_index("nodes")
@@ -83,20 +93,6 @@ def test_pareto_front_non_dominated(setup):
 
     brute = {i for i in range(len(pts)) if not dominated(i)}
     assert set(front.index) == brute
-
-
-def test_design_fast_matches_reference(setup):
-    sc, fac = setup
-    plant = assemble(sc.beam(), [fac(2), fac(4)])
-    a = design_fast(plant.A, plant.B, 1e4 * np.eye(plant.n_states), np.eye(2))
-    b = lqr(plant.A, plant.B, 1e4, 1.0)
-    np.testing.assert_allclose(a.K, b.K, rtol=1e-6, atol=1e-9 * np.abs(b.K).max())
-    from flexdamp.control import energy_lqr, energy_weights
-
-    Q, R, N = energy_weights(plant)
-    c = design_fast(plant.A, plant.B, Q, R, N)
-    d = energy_lqr(plant)
-    np.testing.assert_allclose(c.K, d.K, rtol=1e-6, atol=1e-8 * np.abs(d.K).max())
 
 
 def test_truss_anywhere_and_tip_truss(setup):

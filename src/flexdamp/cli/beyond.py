@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _nodes, _scenario, app
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
+from .progress import progress_bars
 
 _INDICES = ("J_D", "J_P", "J", "J_R")
 
@@ -36,32 +37,11 @@ def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
     return out or None
 
 
-def default_candidates(kind: str, n: int, boundary: str) -> list[int]:
-    """Nodes a unit of ``kind`` may take on an ``n``-element beam."""
-    if kind == "planar_truss":
-        return list(range(0 if boundary == "clamped" else 1, n))
-    if kind == "planar_truss_proof_mass":
-        return list(range(1, n + 1))
-    return list(range(1 if boundary == "clamped" else 0, n + 1))
-
-
-def study_placement(kind: str, count: int, n: int) -> Optional[tuple[int, ...]]:
-    """The study's placement scaled to an ``n``-element mesh: L/2, 3L/4, tip; root truss; tip truss."""
-    if kind == "planar_truss":
-        return (0,) if count == 1 else None
-    if kind == "planar_truss_proof_mass":
-        return (n,) if count == 1 else None
-    if count == 3 and n % 4 == 0:
-        return (n // 2, 3 * n // 4, n)
-    if count == 3:
-        return tuple(sorted({max(1, round(n / 2)), max(1, round(3 * n / 4)), n}))
-    return None
-
-
 @app.command()
 def place(
     actuator: str = typer.Option("proof_mass", "--actuator", "-a", help="Actuator type to place."),
-    count: Optional[int] = typer.Option(None, "--count", "-k", help="Units to place (default 3; 1 for the trusses)."),
+    count: Optional[int] = typer.Option(None, "--count", "-k",
+                                        help="Units to place (default the study's: 3; 1 for the trusses)."),
     elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
     rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
@@ -77,12 +57,10 @@ def place(
 ) -> None:
     """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
     from ..explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
-    from ..scenario import CONTROLLERS
 
     if rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
-    if controller not in CONTROLLERS:
-        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    _controller(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
     w = _weights(weights)
@@ -91,50 +69,36 @@ def place(
         if elements < 1:
             raise InputError(f"elements: must be >= 1 (got {elements})")
         overrides["beam"] = {"n_elements": elements}
-    from ..scenario import load_scenario
+    from ..actuators import actuator_class
+    from ..plant import check_placement
+    from ..scenario import ScenarioBuilder, load_scenario
 
     sc = load_scenario(scenario, overrides)
-    beam = sc.beam()
+    build = ScenarioBuilder(sc)
+    beam, boundary = build.beam(), build.boundary
     n = beam.n_elements
-    boundary = sc.beam_params.boundary.value
-    from ..actuators import actuator_class
-
-    actuator_class(actuator)
-    is_truss = actuator in ("planar_truss", "planar_truss_proof_mass")
-    count = count if count is not None else (1 if is_truss else 3)
-    cand = _nodes(nodes) or default_candidates(actuator, n, boundary)
+    cls = actuator_class(actuator)  # where units may sit and the study's placement are the class's
+    count = count if count is not None else cls.study_units
+    cand = _nodes(nodes) or cls.candidate_nodes(n, boundary)
     if len(set(cand)) < count:
         raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
     energy = sc.initial_energy(initial)
     c = sc.control
-    factory = ActuatorFactory(actuator, sc.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
-    from ..plant import assemble
-
+    factory = ActuatorFactory(actuator, build.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
     for k in sorted(set(cand)):  # every candidate must fit the beam on its own
         try:
-            assemble(beam, [factory(k)], boundary=boundary)
+            check_placement(beam, [factory(k)], boundary)
         except ValueError as exc:
             raise InputError(f"nodes: node {k}: {str(exc).split(': ', 1)[-1]}") from None
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
-    total = math.comb(len(set(cand)), count)
     t0 = time.perf_counter()
-    if quiet:
+    with progress_bars(quiet) as bars:
         table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
-                                  exhaustive_limit=exhaustive_limit)
-    else:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("[bold]place"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=Console(stderr=True)) as bar:
-            task = bar.add_task("place", total=total if total <= exhaustive_limit else None)
-            table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
-                                      exhaustive_limit=exhaustive_limit,
-                                      progress=lambda k: bar.update(task, advance=k))
+                                  exhaustive_limit=exhaustive_limit, progress=bars.task("place"))
     wall = time.perf_counter() - t0
-    study = study_placement(actuator, count, n)
+    study = cls.study_nodes(n) if count == cls.study_units else None
     study_row = None
     if study is not None:
         hit = table[table["nodes"] == study]
@@ -244,8 +208,9 @@ def sweep(
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
     _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
-    res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
-                    progress=not quiet)
+    with progress_bars(quiet) as bars:
+        res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
+                        progress=bars.task("sweep"))
     _console().print(f"ran {len(res.ran)} case(s) in {res.wall:.1f} s, {len(res.skipped)} already done, "
                      f"{len(res.failed)} failed; {len(res.table)} of {len(s.cases)} in the table")
     if res.failed:
@@ -270,13 +235,11 @@ def export(
     from ..plant import export_plant
     from ..plant.export import EXPORT_FORMATS
     from ..study.cases import prepare
-    from ..scenario import CONTROLLERS
 
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
-    if controller is not None and controller not in CONTROLLERS:
-        raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    _controller(controller)
     sc = _scenario(scenario)
     plant, design = prepare(sc, actuator, _nodes(nodes), controller=controller)
     path = export_plant(plant, out, f, K=design.K)

@@ -14,25 +14,21 @@ import itertools
 import math
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 
 from ..actuators import Actuator
-from ..control import LQRDesign, RiccatiAccuracyError, energy_weights, lqr
-from ..metrics.gramians import solve_lyapunov
-from ..control.lqr import care_hamiltonian
-from ..metrics.lyapunov import fast_indices
-from ..metrics.damping import modal_damping
+from ..control import ControlSettings, check_controller, design_fast, get_controller
+from ..metrics import fast_indices, modal_damping
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
 from ..structure import Beam
+from .pool import map_local
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "design_fast", "limit_blas_threads", "ActuatorFactory", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "ActuatorFactory", "INDEX_COLUMNS"]
 
 INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
 
@@ -72,8 +68,9 @@ class PlacementProblem:
     boundary : str
         ``"clamped"`` or ``"free"`` (a free beam is deflated to its zero-momentum subspace).
     controller : str
-        ``"lqr"`` (the study's ``Q I, R I``) or ``"energy_lqr"`` (Sec. 7.2, with
-        ``energy_weight`` and ``stroke_weight``); ``J`` is always the study's index.
+        A name of :data:`flexdamp.control.CONTROLLERS`: ``"lqr"`` (the study's ``Q I, R I``)
+        or ``"energy_lqr"`` (Sec. 7.2, with ``energy_weight`` and ``stroke_weight``); ``J``
+        is always the study's index.
     energy : float, optional
         Strain energy per mode of the initial condition (J); default 100 J for one
         mode, 20 J each for several.
@@ -97,13 +94,13 @@ class PlacementProblem:
             raise ValueError(f"count: must be an integer >= 1, got {self.count!r}")
         if len(set(self.candidates)) < self.count:
             raise ValueError(f"candidates: need at least {self.count} distinct nodes, got {len(set(self.candidates))}")
-        if self.controller not in ("lqr", "energy_lqr"):
-            raise ValueError(f"controller: must be one of lqr, energy_lqr (got {self.controller!r})")
+        check_controller(self.controller)
 
     def evaluate(self, nodes: Sequence[int]) -> dict:
         """Indices of one placement; errors are recorded, not raised.
 
-        The design is the LQR of the problem's ``controller`` (see :func:`design_fast`),
+        The design is the LQR of the problem's ``controller`` (solved by
+        :func:`flexdamp.control.design_fast`),
         the indices are exact for the unsaturated loop (one Lyapunov solve,
         :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_mode1`` are
         closed-loop damping ratios of the labelled beam modes (the open-loop labelling
@@ -122,77 +119,25 @@ class PlacementProblem:
         return row
 
     def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
-        if True:
-            plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
-            if plant.boundary == "free":
-                plant, _ = deflate_rigid_body(plant)
-            n, m = plant.n_states, plant.n_motors
-            if self.controller == "energy_lqr":
-                Qd, Rd, Nd = energy_weights(plant, self.energy_weight, self.stroke_weight)
-            else:
-                Qd, Rd, Nd = self.Q * np.eye(n), self.R * np.eye(m), None
-            design = design_fast(plant.A, plant.B, Qd, Rd, Nd)
-            x0 = modal_initial_state(plant, self.initial, energy=self.energy)
-            # J is always the study's index (Q I, R I), whatever the controller minimised
-            Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
-            vals = fast_indices(plant, design.K, x0, Qs, Rs)
-            row.update({k: vals[k] for k in INDEX_COLUMNS})
-            if self.controller == "lqr":
-                row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
-            damping = modal_damping(plant, design.K, open_loop=False)
-            row["zeta_min"] = float(damping["zeta_closed"].min())
-            row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
-            row["riccati_residual"] = design.residual
-            row["error"] = ""
-
-
-def _residual(A, B, Q, R, N, S) -> tuple[NDArray, float]:
-    SBN = S @ B + N
-    K = np.linalg.solve(R, SBN.T)
-    terms = [A.T @ S, S @ A, SBN @ K, Q]
-    res = terms[0] + terms[1] - terms[2] + terms[3]
-    return K, float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
-
-
-def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps: int = 4) -> LQRDesign:
-    """LQR design for searches: Schur CARE, refined by Newton (Kleinman) steps when needed.
-
-    :func:`flexdamp.control.lqr.care_hamiltonian` solves the Riccati equation (the
-    Newton steps work on the cross-term-free form ``A - B R^-1 N'``, ``Q - N R^-1 N'``). On the study's stiff
-    plants with many elements its relative residual sometimes lands just above
-    ``residual_tol``; one Newton step (the Lyapunov equation of the current gain's
-    closed loop, ``Acl' S + S Acl + Q + K'RK - ... = 0``) converges quadratically and
-    fixes it for the cost of one Lyapunov solve. The same checks as
-    :func:`flexdamp.control.lqr` apply (residual, asymptotic stability); if they still
-    fail, the reference :func:`flexdamp.control.lqr` decides (and raises).
-    """
-    A = np.asarray(A, float)
-    B = np.asarray(B, float)
-    n, m = B.shape
-    N = np.zeros((n, m)) if N is None else np.asarray(N, float)
-    Rinv_Nt = np.linalg.solve(R, N.T)
-    A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
-    Q0 = 0.5 * (Q0 + Q0.T)
-    try:
-        S = care_hamiltonian(A, B, Q, R, N)
-        S = 0.5 * (S + S.T)
-        K, rel = _residual(A, B, Q, R, N, S)
-        for _ in range(newton_steps):
-            if np.isfinite(rel) and rel <= residual_tol:
-                break
-            # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
-            K0 = K - Rinv_Nt
-            Acl = A0 - B @ K0
-            S = solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0))
-            S = 0.5 * (S + S.T)
-            K, rel = _residual(A, B, Q, R, N, S)
-        eig = np.linalg.eigvals(A - B @ K)
-        ok = np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max())
-    except (RiccatiAccuracyError, np.linalg.LinAlgError, ValueError):
-        ok = False
-    if not ok:
-        return lqr(A, B, Q, R, N, residual_tol=residual_tol)
-    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig)
+        plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
+        if plant.boundary == "free":
+            plant, _ = deflate_rigid_body(plant)
+        n, m = plant.n_states, plant.n_motors
+        controller = get_controller(self.controller)
+        settings = ControlSettings(self.Q, self.R, self.energy_weight, self.stroke_weight)
+        design = controller.design(plant, settings, solver=design_fast)
+        x0 = modal_initial_state(plant, self.initial, energy=self.energy)
+        # J is always the study's index (Q I, R I), whatever the controller minimised
+        Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
+        vals = fast_indices(plant, design.K, x0, Qs, Rs)
+        row.update({k: vals[k] for k in INDEX_COLUMNS})
+        if controller.minimises_J:
+            row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
+        damping = modal_damping(plant, design.K, open_loop=False)
+        row["zeta_min"] = float(damping["zeta_closed"].min())
+        row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
+        row["riccati_residual"] = design.residual
+        row["error"] = ""
 
 
 def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
@@ -203,46 +148,16 @@ def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
     return float(row[rank_by])
 
 
-def limit_blas_threads(n: int = 1):
-    """Limit BLAS/LAPACK threads (a context manager; a no-op without ``threadpoolctl``).
-
-    The matrices of a placement search are small (~100-200 square): OpenBLAS's
-    threads cost more than they give (a 172-square Schur is 3x slower with 2 threads
-    on a 2-core machine), and worker processes would fight over the cores.
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(n)
-
-
-_WORKER_LIMIT = None
-
-
-def _worker_init() -> None:
-    global _WORKER_LIMIT
-    _WORKER_LIMIT = limit_blas_threads(1)
-
-
-def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int, progress) -> list[dict]:
+def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int,
+                  on_row: Callable[[dict], None]) -> list[dict]:
     if workers <= 1 or len(placements) < 4 * workers:
-        out = []
-        with limit_blas_threads(1):
-            for p in placements:
-                out.append(problem.evaluate(p))
-                if progress:
-                    progress(1)
-        return out
-    chunk = max(1, min(16, len(placements) // (workers * 8)))
+        workers, chunk = 1, 1  # too few to pay for the processes
+    else:
+        chunk = max(1, min(16, len(placements) // (workers * 8)))
     out = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
-        for row in pool.map(problem.evaluate, placements, chunksize=chunk):
-            out.append(row)
-            if progress:
-                progress(1)
+    for row in map_local(problem.evaluate, placements, workers, chunksize=chunk):
+        out.append(row)
+        on_row(row)
     return out
 
 
@@ -253,7 +168,7 @@ def place(
     weights: dict[str, float] | None = None,
     workers: int = 1,
     exhaustive_limit: int = 5000,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[str, int, int | None], None] | None = None,
 ) -> tuple[pd.DataFrame, str]:
     """Rank placements; returns the table (best first) and the method used.
 
@@ -267,6 +182,10 @@ def place(
         Local processes.
     exhaustive_limit : int
         Largest number of combinations searched exhaustively.
+    progress : callable, optional
+        ``progress(description, done, total)`` after each placement: its nodes, the
+        placements evaluated so far, and their number (``None`` for the heuristic, whose
+        count is not known in advance).
     """
     if rank_by not in INDEX_COLUMNS:
         raise ValueError(f"rank_by: must be one of {', '.join(INDEX_COLUMNS)}, got {rank_by!r}")
@@ -278,13 +197,22 @@ def place(
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     nodes = tuple(sorted(set(problem.candidates)))
     total = math.comb(len(nodes), problem.count)
+    exhaustive = total <= exhaustive_limit
+    evaluated = 0
+
+    def tick(row: dict) -> None:
+        nonlocal evaluated
+        evaluated += 1
+        if progress is not None:
+            progress(f"nodes {','.join(map(str, row['nodes']))}", evaluated, total if exhaustive else None)
+
     greedy = None
-    if total <= exhaustive_limit:
+    if exhaustive:
         placements = list(itertools.combinations(nodes, problem.count))
-        rows = _evaluate_all(problem, placements, workers, progress)
+        rows = _evaluate_all(problem, placements, workers, tick)
         method = f"exhaustive ({total} placements)"
     else:
-        rows, method, greedy = _greedy_then_local(problem, nodes, rank_by, weights, workers, progress)
+        rows, method, greedy = _greedy_then_local(problem, nodes, rank_by, weights, workers, tick)
     table = pd.DataFrame.from_records(rows)
     table["score"] = [_score(r, rank_by, weights) for r in rows]
     table = table.sort_values(["score", "nodes"], kind="stable").reset_index(drop=True)
@@ -294,12 +222,12 @@ def place(
     return table, method
 
 
-def _greedy_then_local(problem, nodes, rank_by, weights, workers, progress):
+def _greedy_then_local(problem, nodes, rank_by, weights, workers, on_row):
     seen: dict[tuple[int, ...], dict] = {}
 
     def run(batch: Iterable[tuple[int, ...]]) -> None:
         todo = sorted({tuple(sorted(b)) for b in batch} - seen.keys())
-        for row in _evaluate_all(problem, todo, workers, progress):
+        for row in _evaluate_all(problem, todo, workers, on_row):
             seen[row["nodes"]] = row
 
     def best(batch):

@@ -9,12 +9,12 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, energy_lqr, lqr
-from ..plant import Plant, assemble, deflate_rigid_body
+from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, get_controller
+from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
 from .reference import with_table1
-from ..scenario import CaseSpec, Scenario
+from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
 __all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
 
@@ -40,14 +40,14 @@ class CaseResult:
 
 
 def design_controller(scenario: Scenario, plant: Plant, controller: str | None = None) -> LQRDesign:
-    """The scenario's controller (or ``controller``) for ``plant``."""
-    c = scenario.control
-    name = controller or c.controller.value
-    if name == "energy_lqr":
-        return energy_lqr(plant, weight=c.energy_weight.value, stroke_weight=c.stroke_weight.value)
-    if name != "lqr":
-        raise ScenarioError(f"control.controller: must be one of lqr, energy_lqr (got {name!r})")
-    return lqr(plant.A, plant.B, Q=c.Q.value, R=c.R.value)
+    """The scenario's controller (or ``controller``, a name of :data:`flexdamp.control.CONTROLLERS`) for ``plant``."""
+    name, field = (controller, "controller") if controller else (scenario.control.controller.value,
+                                                                  "control.controller")
+    try:
+        chosen = get_controller(name, field)
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    return chosen.design(plant, ScenarioBuilder(scenario).control_settings())
 
 
 def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
@@ -57,8 +57,7 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
     A free-floating beam (``beam.boundary = "free"``) is deflated to its zero-momentum
     subspace first (see :func:`flexdamp.plant.deflate_rigid_body`).
     """
-    actuators = scenario.actuators(kind, nodes, where=where)
-    plant = assemble(scenario.beam(), actuators, boundary=scenario.beam_params.boundary.value)
+    plant = ScenarioBuilder(scenario).plant(kind, nodes, where=where)
     if plant.boundary == "free":
         plant, _ = deflate_rigid_body(plant)
     try:
@@ -156,7 +155,8 @@ def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initial
 
 
 def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
-            progress: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None,
+            progress: Callable[[str, int, int], None] | None = None,
+            on_row: Callable[[dict[str, Any]], None] | None = None,
             controllers: Iterable[str] | None = None, **sim_overrides: Any) -> pd.DataFrame:
     """Every actuator system of the scenario against every initial condition, with Table 1 beside.
 
@@ -167,8 +167,8 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
         Restrict to these actuator types.
     initials : iterable of str, optional
         Default the scenario's ``study.initials``.
-    progress : bool
-        Show a rich progress bar (on stderr).
+    progress : callable, optional
+        ``progress(description, done, total)`` after each run (e.g. ``"proof_mass lqr mode1"``).
     on_row : callable, optional
         Called with each row as soon as it is computed (e.g. to save partial results).
     controllers : iterable of str, optional
@@ -181,29 +181,16 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     """
     initials = list(initials) if initials is not None else list(scenario.study.initials)
     cases = _selected(scenario, kinds)
-    rows: list[dict[str, Any]] = []
     n_ctrl = len(list(controllers)) if controllers is not None else 1
     total = len(cases) * len(initials) * n_ctrl
-
-    def collect(advance: Callable[[str], None]) -> None:
-        it = iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
-                          controllers, **sim_overrides)
-        for row in it:
-            rows.append(row)
-            if on_row is not None:
-                on_row(row)
-            advance(f"{row['actuator']} {row['controller']} {row['initial']}")
-
-    if progress:
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                      TimeElapsedColumn(), console=Console(stderr=True), transient=False) as bar:
-            task = bar.add_task("compare", total=total)
-            collect(lambda what: bar.update(task, advance=1, description=f"done {what}"))
-    else:
-        collect(lambda what: None)
+    rows: list[dict[str, Any]] = []
+    for row in iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
+                            controllers, **sim_overrides):
+        rows.append(row)
+        if on_row is not None:
+            on_row(row)
+        if progress:
+            progress(f"{row['actuator']} {row['controller']} {row['initial']}", len(rows), total)
     return results_frame(rows)
 
 
