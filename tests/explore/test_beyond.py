@@ -158,7 +158,7 @@ def test_to_statespace_matches_simulate():
     x0 = modal_initial_state(plant, "mode1")
     res = simulate(plant, d, x0, V_max=np.inf, t_max=2.0, t_record=2.0, out_dt=0.01)
     sys = to_statespace(plant, d.K)
-    assert sys.nstates == plant.n_states and list(sys.input_labels) == [m.replace(".", "_") for m in plant.drive_names]
+    assert sys.nstates == plant.n_states and list(sys.input_labels) == ["proof_mass1_motor_u", "proof_mass2_motor_u"]
     t = res.t[res.t <= 2.0]
     resp = control.initial_response(sys, T=t, X0=x0)
     y = np.asarray(resp.outputs)

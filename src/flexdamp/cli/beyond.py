@@ -261,15 +261,23 @@ def sweep(
 def export(
     actuator: str = typer.Option(..., "--actuator", "-a", help="Actuator type, e.g. proof_mass."),
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes (default the study's)."),
-    fmt: Optional[str] = typer.Option(None, "--format", "-f", help="mat, npz or json (default from --out's suffix)."),
+    fmt: Optional[str] = typer.Option(None, "--format", "-f", help="mat, npz, json or m (default from --out's suffix)."),
     out: Path = typer.Option(..., "--out", "-o", help="File to write."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain)."),
+    initial: Optional[str] = typer.Option(None, "--initial", "-i",
+                                          help="m: the initial condition the script simulates (default the study's first)."),
+    t_final: Optional[float] = typer.Option(None, "--t-final",
+                                            help="m: seconds to integrate (default: as long as flexdamp's run, to 1e-6 of E0)."),
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
-    """Write M, C, K, F, A, B, the LQR gain and the coordinate names (MATLAB/Octave, NumPy, JSON)."""
-    from ..plant import export_plant
+    """Write M, C, K, F, A, B, the gain, Q, R, V_max, motor constants, output rows and the study's
+    initial states (MATLAB/Octave .mat, NumPy, JSON), or an Octave/MATLAB script (m) that rebuilds
+    the saturated loop, simulates one initial condition with ode15s and prints J, J_P and J_D."""
+    import numpy as np
+
+    from ..plant import export_plant, modal_initial_state
     from ..plant.export import EXPORT_FORMATS
-    from ..study.cases import prepare
+    from ..study.cases import prepare, run_case
     from ..scenario import CONTROLLERS
 
     f = (fmt or out.suffix.lstrip(".")).lower()
@@ -277,9 +285,25 @@ def export(
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
     if controller is not None and controller not in CONTROLLERS:
         raise InputError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
+        raise InputError(f"t-final: must be a finite number of seconds > 0 (got {t_final!r})")
     sc = _scenario(scenario)
-    plant, design = prepare(sc, actuator, _nodes(nodes), controller=controller)
-    path = export_plant(plant, out, f, K=design.K)
+    kinds_nodes = _nodes(nodes)
+    plant, design = prepare(sc, actuator, kinds_nodes, controller=controller)
+    initials = list(sc.study.initials)
+    if initial is not None and initial not in initials:
+        initials.append(initial)
+    states = {i: modal_initial_state(plant, i, energy=sc.initial_energy(i)) for i in initials}
+    c = sc.control  # J is the study's index whatever the controller minimised
+    Q, R = c.Q.value * np.eye(plant.n_states), c.R.value * np.eye(plant.n_motors)
+    extra: dict = {}
+    if f == "m":
+        ini = initial or initials[0]
+        run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
+                       t_max=t_final)
+        extra = dict(initial=ini, t_final=t_final or run.result.t_end, reference=run.result.indices.as_dict())
+    path = export_plant(plant, out, f, design=design, Q=Q, R=R, initial_states=states, **extra)
     note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
+    what = f"; simulates {extra['initial']} to {extra['t_final']:.4g} s" if extra else f"; initial states {', '.join(states)}"
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
-                     f"gain of {controller or sc.control.controller.value}{note}")
+                     f"gain of {controller or sc.control.controller.value}{what}{note}")

@@ -1,14 +1,16 @@
 """Plant assembly: named coordinates, ``M, C, K, F``, state space, energy and motor-speed
-matrices, modal initial conditions, rigid-body deflation, modal reduction and export.
+matrices, named physical signals, modal initial conditions, rigid-body deflation, modal reduction and export.
 
 Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
 """
 
 from .assembly import Plant, assemble
-from .export import export_plant, read_export, to_statespace
+from .export import export_plant, read_export
+from .pycontrol import to_nonlinear_iosystem, to_statespace
+from .signals import available_signals, signal_rows
 from .initial import modal_initial_state, parse_modes
 from .reduction import ReducedPlant, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
 
 __all__ = ["Plant", "assemble", "deflate_rigid_body", "rigid_body_modes", "export_plant", "read_export",
-           "to_statespace", "ReducedPlant", "reduce_modes", "modal_initial_state", "parse_modes"]
+           "to_statespace", "to_nonlinear_iosystem", "available_signals", "signal_rows", "ReducedPlant", "reduce_modes", "modal_initial_state", "parse_modes"]
