@@ -10,7 +10,68 @@ from numpy.typing import NDArray
 
 from ..metrics.indices import Indices
 
-__all__ = ["Indices", "RunStats", "SimulationResult"]  # Indices: defined in flexdamp.metrics
+__all__ = ["Indices", "RunStats", "ResultLabels", "SimulationResult"]  # Indices: defined in flexdamp.metrics
+
+
+@dataclass(frozen=True, eq=False)
+class ResultLabels:
+    """Names, units and output rows of a run's series, taken from the plant when the result is
+    made, so a result labels itself (``to_dataframe``, ``to_xarray``) without the plant.
+
+    Attributes
+    ----------
+    states, state_units : tuple of str
+        ``plant.state_names`` and their units.
+    motors : tuple of str
+        ``plant.drive_names``.
+    outputs : dict of str to ndarray
+        Rows on ``q`` of the linear outputs recorded beside the states: ``tip`` (m) and the
+        actuators' own (``plant.outputs``, e.g. link length changes).
+    output_units : dict of str to str
+    speed : ndarray ``(n_motors, n_x)``
+        Shaft speeds (rad/s) from the state.
+    summary : dict
+        A few facts of the plant for reprs (coordinates, first frequencies).
+    """
+
+    states: tuple[str, ...]
+    state_units: tuple[str, ...]
+    motors: tuple[str, ...]
+    outputs: dict[str, NDArray[np.float64]]
+    output_units: dict[str, str]
+    speed: NDArray[np.float64]
+    summary: dict[str, object] = field(default_factory=dict)
+
+    @classmethod
+    def from_plant(cls, plant) -> "ResultLabels":
+        from ..plant.signals import coordinate_unit, state_units
+
+        outputs = {"tip": plant.tip_row, **plant.outputs}
+        return cls(
+            states=tuple(plant.state_names), state_units=state_units(plant), motors=tuple(plant.drive_names),
+            outputs=outputs, output_units={k: ("m" if k == "tip" else coordinate_unit(k)) for k in outputs},
+            speed=plant.motor_speed_matrix,
+            summary={"n_states": plant.n_states, "actuators": ", ".join(plant.labels) or "none"},
+        )
+
+    def columns(self, x: NDArray, V: NDArray, current: NDArray) -> dict[str, tuple[NDArray, str, str]]:
+        """``name -> (series, unit, long name)`` of the states, outputs and motor quantities."""
+        n_q = len(self.states) // 2
+        cols: dict[str, tuple[NDArray, str, str]] = {}
+        for name, row in self.outputs.items():
+            if name == "tip":
+                cols[name] = (x[:, :n_q] @ row, "m", "tip displacement")
+        for i, (name, unit) in enumerate(zip(self.states, self.state_units)):
+            cols[name] = (x[:, i], unit, f"state {name}")
+        for name, row in self.outputs.items():
+            if name != "tip":
+                cols[name] = (x[:, :n_q] @ row, self.output_units[name], name)
+        omega = x @ self.speed.T
+        for k, name in enumerate(self.motors):
+            cols[f"{name}.V"] = (V[:, k], "V", f"voltage of motor {name}")
+            cols[f"{name}.i"] = (current[:, k], "A", f"armature current of motor {name}")
+            cols[f"{name}.omega"] = (omega[:, k], "rad/s", f"shaft speed of motor {name}")
+        return cols
 
 
 @dataclass(frozen=True)
@@ -73,6 +134,8 @@ class SimulationResult:
         How the run was stepped (typed).
     notes : tuple of str
         Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
+    labels : ResultLabels or None
+        Names and units of the series (filled by the integrators from the plant).
     """
 
     integrator: str
@@ -96,6 +159,7 @@ class SimulationResult:
     energy: NDArray[np.float64]
     stats: RunStats = field(default_factory=RunStats)
     notes: tuple[str, ...] = field(default=())
+    labels: ResultLabels | None = field(default=None, repr=False, compare=False)
 
     @property
     def saturated_fraction(self) -> float:
@@ -120,23 +184,43 @@ class SimulationResult:
         )
         return out
 
+    def _columns(self, plant=None) -> dict[str, tuple[NDArray, str, str]]:
+        labels = ResultLabels.from_plant(plant) if plant is not None else self.labels
+        cols: dict[str, tuple[NDArray, str, str]] = {"t": (self.t, "s", "time"),
+                                                     "E": (self.energy, "J", "mechanical energy")}
+        if labels is not None:
+            cols.update(labels.columns(self.x, self.V, self.current))
+            return cols
+        for i in range(self.x.shape[1]):
+            cols[f"x{i}"] = (self.x[:, i], "", f"state {i}")
+        for k in range(self.V.shape[1]):
+            cols[f"motor{k}.V"] = (self.V[:, k], "V", f"voltage of motor {k}")
+            cols[f"motor{k}.i"] = (self.current[:, k], "A", f"armature current of motor {k}")
+        return cols
+
     def to_dataframe(self, plant=None) -> pd.DataFrame:
-        """Time series as a wide table: ``t``, ``E``, ``tip`` (if ``plant``), states, the actuators'
-        named outputs (e.g. truss link length changes, m), volts, amps."""
-        cols: dict[str, NDArray] = {"t": self.t, "E": self.energy}
-        if plant is not None:
-            cols["tip"] = self.x[:, : plant.n_q] @ plant.tip_row
-            names = plant.state_names
-            motors = plant.drive_names
-        else:
-            names = [f"x{i}" for i in range(self.x.shape[1])]
-            motors = [f"motor{k}" for k in range(self.V.shape[1])]
-        for i, name in enumerate(names):
-            cols[name] = self.x[:, i]
-        if plant is not None:
-            for name, row in plant.outputs.items():
-                cols[name] = self.x[:, : plant.n_q] @ row
-        for k, name in enumerate(motors):
-            cols[f"{name}.V"] = self.V[:, k]
-            cols[f"{name}.i"] = self.current[:, k]
-        return pd.DataFrame(cols)
+        """Time series as a wide table: ``t`` (s), ``E`` (J), ``tip`` (m), the states, the
+        actuators' named outputs (e.g. truss link length changes, m), and per motor ``.V``
+        (V), ``.i`` (A), ``.omega`` (rad/s). Units in ``df.attrs["units"]`` (column -> unit).
+
+        The names come with the result (``labels``); ``plant`` is only needed for a result
+        made without them."""
+        cols = self._columns(plant)
+        df = pd.DataFrame({k: v[0] for k, v in cols.items()})
+        df.attrs["units"] = {k: v[1] for k, v in cols.items()}
+        return df
+
+    def to_xarray(self, plant=None):
+        """The time series as an ``xarray.Dataset``: coordinate ``t`` (s), one variable per
+        column of :meth:`to_dataframe`, each with ``units`` and ``long_name``; the indices and
+        the run's diagnostics as attributes. Needs ``pip install 'flexdamp[xarray]'``."""
+        try:
+            import xarray as xr
+        except ImportError as exc:  # pragma: no cover - optional dependency
+            raise ImportError("to_xarray needs xarray: pip install 'flexdamp[xarray]'") from exc
+        cols = self._columns(plant)
+        t, t_unit, t_name = cols.pop("t")
+        data = {k: ("t", v, {"units": u, "long_name": ln}) for k, (v, u, ln) in cols.items()}
+        attrs = {k: v for k, v in self.summary().items() if v is not None and not isinstance(v, bool)}
+        attrs["tail_added"] = int(self.tail_added)
+        return xr.Dataset(data, coords={"t": ("t", t, {"units": t_unit, "long_name": t_name})}, attrs=attrs)

@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 
 from .loop import ClosedLoop
 from ..metrics.indices import Indices, energy_audit
-from .result import RunStats, SimulationResult
+from .result import ResultLabels, RunStats, SimulationResult
 
 __all__ = ["Tally", "positive_part", "power_derivatives"]
 
@@ -232,5 +232,6 @@ class Tally:
             energy=np.sum((states @ p.energy_matrix) * states, axis=1),
             stats=RunStats(**info),
             notes=tuple(self.notes),
+            labels=ResultLabels.from_plant(p),
         )
         return self.result

@@ -1,0 +1,84 @@
+"""A sweep's tidy results table as an ``xarray.Dataset`` over its grid axes.
+
+>>> from flexdamp.explore.datasets import sweep_dataset
+>>> ds = sweep_dataset(pd.read_csv("sweep-out/results.csv"))       # doctest: +SKIP
+>>> ds.J_D.sel(controller="lqr").plot()                              # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import pandas as pd
+
+__all__ = ["sweep_dataset", "INDEX_UNITS"]
+
+#: Units and descriptions of the summary columns of a run (``run_case``'s row).
+INDEX_UNITS: dict[str, tuple[str, str]] = {
+    "J": ("1", "LQR cost 1/2 int (x'Qx + V'RV) dt (weighted)"),
+    "J_P_net": ("J", "net electrical energy int sum V i dt"),
+    "J_P_drawn": ("J", "electrical energy drawn (positive power only)"),
+    "J_P_abs": ("J", "absolute electrical energy int sum |V i| dt"),
+    "J_D": ("J s", "integrated mechanical energy int E dt"),
+    "J_R": ("J", "copper loss int sum R_a i^2 dt"),
+    "E0": ("J", "initial mechanical energy"),
+    "peak_voltage": ("V", "largest applied voltage"),
+    "saturated_fraction": ("1", "fraction of the run with a motor saturated"),
+    "saturated_time": ("s", "time with a motor saturated"),
+    "time_to_1pct": ("s", "time to 1 % of the initial energy"),
+    "energy_audit": ("1", "energy balance residual relative to E0"),
+    "riccati_residual": ("1", "relative Riccati residual"),
+    "t_end": ("s", "simulated span"),
+    "wall_time": ("s", "wall-clock time of the run"),
+}
+
+_SPECIAL = ("actuator", "nodes", "controller", "initial")
+
+
+def _default_axes(table: pd.DataFrame) -> list[str]:
+    """Varied grid keys: the special keys and dotted scenario paths with more than one value."""
+    cand = [c for c in table.columns if c in _SPECIAL or "." in c]
+    return [c for c in cand if table[c].nunique(dropna=False) > 1]
+
+
+def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
+                  variables: Sequence[str] | None = None):
+    """The sweep's table (``SweepResult.table`` or ``results.csv``) as a Dataset.
+
+    Parameters
+    ----------
+    table : DataFrame
+        One row per case.
+    axes : sequence of str, optional
+        Grid dimensions; default the varied keys (``actuator, nodes, controller, initial`` and
+        dotted parameters like ``motor.R_a`` taking more than one value). Cells of the grid
+        that no case ran are NaN.
+    variables : sequence of str, optional
+        Columns to carry (default every numeric non-axis column). Known indices get ``units``
+        and ``long_name`` attributes (:data:`INDEX_UNITS`).
+    """
+    try:
+        import xarray  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - optional dependency
+        raise ImportError("sweep_dataset needs xarray: pip install 'flexdamp[xarray]'") from exc
+    axes = list(_default_axes(table) if axes is None else axes)
+    missing = [a for a in axes if a not in table.columns]
+    if missing:
+        raise KeyError(f"axes: no column {missing[0]!r}; the table has {', '.join(map(str, table.columns))}")
+    if not axes:
+        raise ValueError("axes: the table varies nothing; name the axes (columns) to use")
+    if variables is None:
+        variables = [c for c in table.columns if c not in axes and c != "case_id"
+                     and pd.api.types.is_numeric_dtype(table[c]) and not pd.api.types.is_bool_dtype(table[c])]
+    bad = [v for v in variables if v not in table.columns]
+    if bad:
+        raise KeyError(f"variables: no column {bad[0]!r}; the table has {', '.join(map(str, table.columns))}")
+    keyed = table.set_index(axes)
+    if keyed.index.has_duplicates:
+        dup = keyed.index[keyed.index.duplicated()][0]
+        raise ValueError(f"axes: {', '.join(axes)} do not identify the cases (repeated {dup!r}); add the other varied columns")
+    ds = keyed[list(variables)].to_xarray()
+    for v in variables:
+        if v in INDEX_UNITS:
+            ds[v].attrs.update(units=INDEX_UNITS[v][0], long_name=INDEX_UNITS[v][1])
+    return ds

@@ -1,0 +1,51 @@
+"""Labelled results: a run's series as DataFrame/Dataset with units, a sweep as a Dataset."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexdamp.explore.datasets import sweep_dataset
+from flexdamp.simulate import simulate
+from support import study_proof_masses
+
+
+@pytest.fixture(scope="module")
+def run():
+    plant, design, x0 = study_proof_masses(4)
+    return plant, simulate(plant, design, x0, t_max=1.0, t_record=1.0)
+
+
+def test_dataframe_labels_itself(run):
+    plant, res = run
+    df = res.to_dataframe()  # no plant passed back
+    motor = plant.drive_names[0]
+    assert {"t", "E", "tip", plant.state_names[0], f"{motor}.V", f"{motor}.i", f"{motor}.omega"} <= set(df.columns)
+    units = df.attrs["units"]
+    assert units["t"] == "s" and units["tip"] == "m" and units[f"{motor}.i"] == "A" and units["beam.beta1"] == "rad"
+    np.testing.assert_allclose(df["tip"], res.x[:, : plant.n_q] @ plant.tip_row)
+    np.testing.assert_allclose(df[f"{motor}.omega"], res.x @ plant.motor_speed_matrix[0])
+    pd.testing.assert_frame_equal(df, res.to_dataframe(plant))  # the old call still works
+
+
+def test_xarray_dataset(run):
+    pytest.importorskip("xarray")
+    plant, res = run
+    ds = res.to_xarray()
+    assert ds["tip"].dims == ("t",) and ds["t"].attrs["units"] == "s"
+    assert ds["tip"].attrs == {"units": "m", "long_name": "tip displacement"}
+    assert ds.attrs["J_D"] == res.indices.J_D
+    np.testing.assert_allclose(ds["E"].values, res.energy)
+
+
+def test_sweep_table_as_dataset():
+    pytest.importorskip("xarray")
+    rows = [{"case_id": f"c{i}{j}", "motor.R_a": ra, "controller": c, "actuator": "proof_mass", "J_D": 10 * ra + j,
+             "ended_by": "energy_tolerance"} for i, ra in enumerate([1.0, 2.3]) for j, c in enumerate(["lqr", "energy_lqr"])]
+    ds = sweep_dataset(pd.DataFrame(rows))
+    assert set(ds.dims) == {"motor.R_a", "controller"} and list(ds.data_vars) == ["J_D"]
+    assert float(ds.J_D.sel({"motor.R_a": 2.3, "controller": "energy_lqr"})) == pytest.approx(24.0)
+    assert ds.J_D.attrs["units"] == "J s"
+    with pytest.raises(KeyError, match="axes: no column 'nope'"):
+        sweep_dataset(pd.DataFrame(rows), axes=["nope"])
+    with pytest.raises(ValueError, match="do not identify the cases"):
+        sweep_dataset(pd.DataFrame(rows), axes=["controller"])
