@@ -50,6 +50,33 @@ class LQRDesign:
         """``-max Re(lambda)`` of the closed loop (1/s); > 0 when stable."""
         return float(-np.max(self.closed_loop_eigenvalues.real))
 
+    def _summary(self) -> list[tuple[str, object]]:
+        def weight(W: NDArray) -> str:
+            d = np.diag(W)
+            if np.allclose(W, np.diag(d)) and np.allclose(d, d[0]):
+                return f"{d[0]:.4g} I"
+            return f"matrix ({W.shape[0]}x{W.shape[1]})"
+
+        lam = self.closed_loop_eigenvalues
+        zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
+        return [
+            ("states", self.K.shape[1]), ("motors", self.K.shape[0]), ("Q", weight(self.Q)), ("R", weight(self.R)),
+            ("Riccati residual", self.residual), ("stability margin (1/s)", self.stability_margin),
+            ("least damping ratio", float(zeta.min()) if zeta.size else float("nan")),
+        ]
+
+    def __repr__(self) -> str:
+        from .._repr import text_line
+
+        s = dict(self._summary())
+        return text_line("LQRDesign", [("states", s["states"]), ("motors", s["motors"]), ("Q", s["Q"]), ("R", s["R"]),
+                                       ("residual", self.residual), ("margin", self.stability_margin)])
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_table
+
+        return html_table("LQRDesign", self._summary())
+
 
 def weight_matrix(value: float | ArrayLike, n: int, name: str) -> NDArray[np.float64]:
     """Expand a scalar, a diagonal or a full matrix into an ``n x n`` weight."""

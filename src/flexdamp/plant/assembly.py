@@ -60,6 +60,32 @@ class Plant:
     boundary: str = "clamped"
     outputs: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
 
+    # ---- summaries (notebooks) -------------------------------------------
+    def _summary(self) -> list[tuple[str, object]]:
+        try:
+            f = self.locked_modes().omega[:3] / (2 * np.pi)
+            freqs = ", ".join(f"{v:.4g}" for v in f) + " Hz"
+        except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - singular reduced models
+            freqs = "n/a"
+        return [
+            ("beam", f"{self.beam.n_elements} elements, {self.beam.length:g} m, {self.boundary}"),
+            ("actuators", ", ".join(self.labels) or "none"),
+            ("states", self.n_states),
+            ("motors", self.n_motors),
+            ("first locked modes", freqs),
+        ]
+
+    def __repr__(self) -> str:
+        from .._repr import text_line
+
+        return text_line("Plant", [("actuators", "+".join(self.labels) or "none"), ("beam_elements", self.beam.n_elements),
+                                   ("states", self.n_states), ("motors", self.n_motors), ("boundary", self.boundary)])
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_table
+
+        return html_table("Plant", self._summary())
+
     # ---- sizes and names -------------------------------------------------
     @property
     def n_q(self) -> int:

@@ -166,6 +166,34 @@ class SimulationResult:
         """Fraction of the simulated span with any motor saturated."""
         return self.saturated_time_any / self.t_end if self.t_end > 0 else 0.0
 
+    def _brief(self) -> list[tuple[str, object]]:
+        i = self.indices
+        rows: list[tuple[str, object]] = []
+        if self.labels is not None:
+            rows.append(("plant", f"{self.labels.summary.get('actuators')}, {self.labels.summary.get('n_states')} states"))
+        rows += [
+            ("integrator", self.integrator), ("J", i.J), ("J_P net (J)", i.J_P_net), ("J_P abs (J)", i.J_P_abs),
+            ("J_D (J s)", i.J_D), ("E0 (J)", self.E0),
+            ("peak voltage (V)", float(np.max(self.peak_voltage)) if self.peak_voltage.size else 0.0),
+            ("saturated fraction", self.saturated_fraction), ("energy audit", self.energy_audit),
+            ("ended by", f"{self.ended_by} at {self.t_end:.4g} s" + (" + exact tail" if self.tail_added else "")),
+        ]
+        rows += [("note", n) for n in self.notes]
+        return rows
+
+    def __repr__(self) -> str:
+        from .._repr import text_line
+
+        i = self.indices
+        return text_line("SimulationResult", [("J", i.J), ("J_P_net", i.J_P_net), ("J_P_abs", i.J_P_abs), ("J_D", i.J_D),
+                                              ("t_end", self.t_end), ("ended_by", self.ended_by),
+                                              ("samples", len(self.t))])
+
+    def _repr_html_(self) -> str:
+        from .._repr import html_table
+
+        return html_table("SimulationResult", self._brief())
+
     def summary(self) -> dict[str, float | str | None]:
         """Flat dictionary of indices and diagnostics (for tables)."""
         out: dict[str, float | str | None] = dict(self.indices.as_dict())
