@@ -314,6 +314,8 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         beam.axial``). Its rigid-body modes cannot be controlled by internal
         actuators: see :func:`flexdamp.plant.deflate_rigid_body`.
 
+    Notes
+    -----
     Nothing here knows which actuator kinds exist.
     """
     actuators = tuple(actuators)

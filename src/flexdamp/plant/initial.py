@@ -51,6 +51,8 @@ def modal_initial_state(
     energy : float or sequence, optional
         Strain energy per mode (J), > 0. Default 100 J for one mode, 20 J each for several.
 
+    Notes
+    -----
     Each shape is signed so the tip deflection is positive; the modes are
     ``K``-orthogonal, so the strain energies add.
     """
