@@ -267,7 +267,7 @@ def export(
     initial: Optional[str] = typer.Option(None, "--initial", "-i",
                                           help="m: the initial condition the script simulates (default the study's first)."),
     t_final: Optional[float] = typer.Option(None, "--t-final",
-                                            help="m: seconds to integrate (default: as long as flexdamp's run, to 1e-6 of E0)."),
+                                            help="m: seconds to integrate (default: as long as flexdamp's run, to simulation.energy_tol of E0)."),
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
     """Write M, C, K, F, A, B, the gain, Q, R, V_max, motor constants, output rows and the study's
