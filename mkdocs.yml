@@ -26,6 +26,7 @@ plugins:
 nav:
   - Getting started: index.md
   - The study: study.md
+  - Architecture: architecture.md
   - Theory: theory.md
   - How-tos:
       - A new actuator: howto/new-actuator.md
