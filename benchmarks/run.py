@@ -78,7 +78,7 @@ def eight_modes(plant):
 @contextmanager
 def numpy_only():
     """flexdamp with its optional compiled kernels (numba) off: the NumPy routines they replace."""
-    from flexdamp.simulate import _kernels
+    from flexdamp.simulate.exact import kernels as _kernels
 
     saved = {k: getattr(_kernels, k) for k in _kernels.__all__[1:]}
     for k in saved:
@@ -91,7 +91,7 @@ def numpy_only():
 
 
 def kernels_label() -> str:
-    from flexdamp.simulate import _kernels
+    from flexdamp.simulate.exact import kernels as _kernels
 
     if not _kernels.ENABLED:
         return "off (numba not installed)"
@@ -265,7 +265,7 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True, whole=()):
         "SciPy Radau(jac)": lambda T: run_radau(plant, d.K, Q, R, x0, T),
     }
     loop = ClosedLoop(plant, d.K, Q, R, S=d.S)
-    from flexdamp.simulate.checks import default_step
+    from flexdamp.simulate.exact.switch import default_step
 
     reps = 1 if plant.n_states > 100 and not ARGS.quick else REPS
     simulate(plant, d, x0, power_split=False, t_max=0.01)  # warm-up: compiled kernels load on first use

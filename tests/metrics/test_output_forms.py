@@ -12,7 +12,7 @@ from flexdamp.control import lqr
 from flexdamp.metrics import output_forms, quadratic_forms
 from flexdamp.plant import assemble
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
-from flexdamp.simulate.regions import RegionCache
+from flexdamp.simulate.exact.regions import RegionCache
 from flexdamp.structure import Beam
 
 from support import MOTOR, study_proof_masses

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-import flexdamp.simulate.checks as checks
+import flexdamp.simulate.exact.switch as checks
 from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
@@ -165,7 +165,7 @@ def test_integral_chain_propagators_are_the_stored_ones_without_being_kept():
     # on a large model the integrals' doubling chain builds its fine propagators without
     # keeping them; they must be the very matrices phi() would build and keep
     from flexdamp.actuators import ProofMass
-    from flexdamp.simulate.regions import RegionCache
+    from flexdamp.simulate.exact.regions import RegionCache
 
     p = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (10, 15, 20)])  # 86 states
     d = lqr(p.A, p.B, 1e4, 1.0)

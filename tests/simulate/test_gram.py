@@ -7,8 +7,8 @@ import pytest
 import scipy.linalg as sla
 
 from flexdamp.simulate import ClosedLoop
-from flexdamp.simulate.gram import deferred_totals
-from flexdamp.simulate.regions import RegionCache
+from flexdamp.simulate.exact.gram import deferred_totals
+from flexdamp.simulate.exact.regions import RegionCache
 
 from support import study_proof_masses
 

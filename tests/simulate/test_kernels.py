@@ -9,7 +9,8 @@ from scipy.integrate import quad
 from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
-from flexdamp.simulate import _kernels, modal_initial_state, simulate
+from flexdamp.simulate import modal_initial_state, simulate
+from flexdamp.simulate.exact import kernels as _kernels
 from flexdamp.structure import Beam
 
 pytestmark = pytest.mark.skipif(not _kernels.ENABLED, reason="numba not installed (the kernels are optional)")

@@ -12,9 +12,9 @@ from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
-from flexdamp.simulate.checks import region_bounds
-from flexdamp.simulate.regions import RegionCache
-from flexdamp.simulate.taylor import MAX_THETA, TaylorPiece, positive_integral, terms_for
+from flexdamp.simulate.exact.switch import region_bounds
+from flexdamp.simulate.exact.regions import RegionCache
+from flexdamp.simulate.exact.taylor import MAX_THETA, TaylorPiece, positive_integral, terms_for
 
 from flexdamp.structure import Beam
 

@@ -30,15 +30,15 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
 
-from ..metrics import output_forms
-from . import _kernels
-from .checks import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
-from .loop import ClosedLoop
+from ...metrics import output_forms
+from . import kernels as _kernels
+from .switch import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
+from ..loop import ClosedLoop
 from .power_split import split_block, split_step
 from .regions import Region, RegionCache
-from .result import SimulationResult
+from ..result import SimulationResult
 from .taylor import MAX_THETA, TaylorPiece
-from .tally import Tally
+from ..tally import Tally
 
 __all__ = ["run_exact"]
 

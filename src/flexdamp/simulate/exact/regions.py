@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from . import _kernels
+from . import kernels as _kernels
 from .gram import deferred_totals
 from .store import MatrixStore
 

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from .regions import Region
 from .taylor import TaylorPiece
-from .tally import positive_part, power_derivatives
+from ..tally import positive_part, power_derivatives
 
 __all__ = ["split_step", "split_block"]
 

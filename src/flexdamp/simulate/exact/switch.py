@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels
-from .loop import ClosedLoop
+from . import kernels as _kernels
+from ..loop import ClosedLoop
 
 __all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
            "SWITCH_TOL"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels
+from . import kernels as _kernels
 from .regions import Region, terms_for
 
 __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
