@@ -78,22 +78,16 @@ def eight_modes(plant):
 @contextmanager
 def numpy_only():
     """flexdamp with its optional compiled kernels (numba) off: the NumPy routines they replace."""
-    from flexdamp.simulate.exact import kernels as _kernels
+    from flexdamp.simulate.exact import kernels
 
-    saved = {k: getattr(_kernels, k) for k in _kernels.__all__[1:]}
-    for k in saved:
-        setattr(_kernels, k, None)
-    try:
+    with kernels.numpy_only():
         yield
-    finally:
-        for k, v in saved.items():
-            setattr(_kernels, k, v)
 
 
 def kernels_label() -> str:
-    from flexdamp.simulate.exact import kernels as _kernels
+    from flexdamp.simulate.exact import kernels
 
-    if not _kernels.ENABLED:
+    if not kernels.ENABLED:
         return "off (numba not installed)"
     import numba
 

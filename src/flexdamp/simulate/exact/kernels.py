@@ -1,185 +1,204 @@
-"""Compiled versions of the exact engine's innermost loops, used when numba is installed.
+"""The exact engine's innermost routines: numba's compiled loops where numba is installed, else NumPy.
 
-Each is the loop form of a NumPy routine it replaces (named in its docstring) and gives the
-same result up to rounding; without numba (or with ``NUMBA_DISABLE_JIT=1``) every name here
-is ``None`` and the NumPy routine runs. On a small model the engine is bound by the number
-of NumPy calls per switch (about 500), not by arithmetic: here one call does a routine's work.
+The choice is made once, when a routine is first asked for (importing numba takes a second:
+not at import): every name of :data:`NAMES` is then either the compiled loop of
+:mod:`._loops` or the NumPy routine below, with the same signature and the same result up to
+rounding, so callers never ask which. Without numba, or with ``NUMBA_DISABLE_JIT=1``, the
+NumPy routines run. :data:`COMPILED` says which set is in use (two step-size policies of the
+engine depend on what a call costs); :func:`numpy_only` swaps in the NumPy set for a while
+(the tests and the benchmark compare the two).
+
+Probe rows are laid out as :class:`.probe.ProbeLayout` says: the commands (V), then their rates (V/s).
 """
 
 from __future__ import annotations
 
 import importlib.util
 import os
+from contextlib import contextmanager
+from functools import lru_cache
+from types import SimpleNamespace
 
 import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["ENABLED", "poly_first_exit", "hermite_first_exit", "hermite_first_sample", "series_forms", "packed_outer",
-           "block_states", "gram_packed", "row_energies", "series_coeffs", "poly_states"]
+__all__ = ["ENABLED", "NAMES", "NUMPY", "numpy_only", "packing"]
 
 ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+NAMES = ("poly_first_exit", "hermite_first_exit", "hermite_first_sample", "hermite_stays", "series_forms",
+         "packed_outer", "block_states", "gram_packed", "row_energies", "series_coeffs", "poly_states")
 
 
-def __getattr__(name: str):
-    """The kernels, compiled on first use (importing numba takes a second: not at import)."""
-    if name not in _LOOPS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    if ENABLED:
-        import numba
+@lru_cache(maxsize=4)
+def packing(n1: int) -> tuple[tuple[NDArray, NDArray], NDArray]:
+    """Upper-triangle indices of an ``n1 x n1`` matrix, and the weights (2 off the diagonal,
+    where a symmetric form's terms appear twice) that make ``<X, zz'>`` a packed dot product."""
+    iu = np.triu_indices(n1)
+    return iu, np.where(iu[0] == iu[1], 1.0, 2.0)
 
-        jit = numba.njit(cache=True, nogil=True)
-        # the helpers under their own names (the kernels call them), before the kernels compile
-        helpers = {f.__name__: jit(f) for f in _HELPERS}
-        globals().update(helpers)
-        globals().update({key: helpers.get(f.__name__) or jit(f) for key, f in _LOOPS.items()})
-    else:
-        globals().update(dict.fromkeys(_LOOPS))
-    return globals()[name]
+
+def _hermite_basis_at(s: NDArray) -> NDArray:
+    """Cubic Hermite basis at the points ``s``, applied to ``[g0, tau g0', g1, tau g1']``."""
+    return np.stack([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2], axis=1)
+
+
+_HB = _hermite_basis_at(np.array([0.25, 0.5, 0.75]))  # interior points of a checked step
+_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and its end value
+
+
+@lru_cache(maxsize=4)
+def _hermite_samples(samples: int) -> NDArray:
+    """The basis at ``samples`` equally spaced points ``1/samples .. 1`` of a step."""
+    return _hermite_basis_at(np.arange(1, samples + 1) / samples)
+
+
+def _hermite_values(pr0, pr1, m, tau) -> NDArray:
+    """``(4, m)``: ``[u0, tau u0', u1, tau u1']`` from the probes at a step's ends."""
+    return np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
 
 
 def _poly_first_exit(cmd, lo, hi, units, samples):
-    """:meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
-    polynomial commands ``sum_k cmd[k] sigma^k`` leave ``[lo, hi]``, or ``units``."""
-    K1, m = cmd.shape
-    start, stop = 0, units
+    """First of ``units`` sub-steps at whose end the polynomial commands ``sum_k cmd[k] sigma^k``
+    leave ``[lo, hi]`` (1-based), or ``units``: ``samples`` samples, then as many inside the first
+    interval that ends outside, and so on down to single sub-steps."""
+    start, stop = 0, units  # the first exit lies in (start, stop]
     while True:
         gap = -(-(stop - start) // samples)
-        prev, found, e = start, -1, start
-        while e < stop:
-            e = min(e + gap, stop)
-            s = e / units
-            for j in range(m):
-                v, p = 0.0, 1.0
-                for k in range(K1):
-                    v += cmd[k, j] * p
-                    p *= s
-                if v < lo[j] or v > hi[j]:
-                    found = e
-                    break
-            if found >= 0:
-                break
-            prev = e
-        if found < 0:  # first round only: a later round's last sample is the outside one
+        ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
+        vals = np.vander(np.asarray(ends / units, dtype=float), cmd.shape[0], increasing=True) @ cmd
+        bad = np.any((vals < lo) | (vals > hi), axis=1)
+        if not bad.any():  # first round only: a later round's last sample is the outside one
             return units
+        c = int(np.argmax(bad))
         if gap == 1:
-            return found
-        start, stop = prev, found
+            return int(ends[c])
+        start, stop = (int(ends[c - 1]) if c else start), int(ends[c])
 
 
 def _hermite_first_exit(PR, m, tau, lo, hi):
-    """:func:`.checks.first_exit`: first step of a block whose command (the cubic Hermite
-    interpolant at 1/4, 1/2, 3/4 and the end) leaves ``[lo, hi]``, or -1."""
-    for s in range(PR.shape[0] - 1):
-        if _hermite_first_sample(PR[s], PR[s + 1], m, tau, lo, hi, 4) >= 0:
-            return s
-    return -1
+    """First step of a block (probes ``PR`` at its step ends) whose command, the cubic Hermite
+    interpolant at 1/4, 1/2, 3/4 and the end, leaves ``[lo, hi]``, or -1."""
+    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
+    interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
+    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
+    high = np.maximum(u1, interior.max(axis=0))
+    bad = np.any((low < lo) | (high > hi), axis=1)
+    return int(np.argmax(bad)) if bad.any() else -1
 
 
 def _hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
-    """:func:`.checks.descent`: first of ``samples`` equally spaced points (``1/samples .. 1``)
-    of the cubic Hermite interpolant of the command over a step outside ``[lo, hi]``, or -1."""
-    for k in range(samples):
-        x = (k + 1) / samples
-        h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
-        for j in range(m):
-            v = h00 * pr0[j] + h10 * tau * pr0[m + j] + h01 * pr1[j] + h11 * tau * pr1[m + j]
-            if v < lo[j] or v > hi[j]:
-                return k
-    return -1
+    """First of ``samples`` equally spaced points (``1/samples .. 1``) of the cubic Hermite
+    interpolant of the command over a step outside ``[lo, hi]``, or -1."""
+    vals = _hermite_samples(samples) @ _hermite_values(pr0, pr1, m, tau)
+    bad = np.any((vals < lo) | (vals > hi), axis=1)
+    return int(np.argmax(bad)) if bad.any() else -1
+
+
+def _hermite_stays(pr0, pr1, m, tau, lo, hi):
+    """Does the command stay in ``[lo, hi]`` at the step's end and at 1/4, 1/2, 3/4 of it?"""
+    vals = _HB4 @ _hermite_values(pr0, pr1, m, tau)
+    return bool(((vals >= lo) & (vals <= hi)).all())
 
 
 def _series_forms(a, CT, W, sigma, tau):
-    """:meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
-    ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
+    """``tau int_0^sigma c(s)' W_f c(s) ds`` for each form ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
+    k = np.arange(a.shape[0])
+    p = np.vander(np.asarray(np.array([sigma]), dtype=float), k.size, increasing=True)[0]
+    weights = (sigma * np.outer(p, p) / (k[:, None] + k[None, :] + 1)).ravel()
     c = a @ CT
-    K1 = c.shape[0]
-    p = np.empty(K1)
-    p[0] = 1.0
-    for k in range(1, K1):
-        p[k] = p[k - 1] * sigma
-    wts = np.empty((K1, K1))
-    for k in range(K1):
-        for l in range(K1):
-            wts[k, l] = sigma * p[k] * p[l] / (k + l + 1)
-    out = np.empty(W.shape[0])
-    for f in range(W.shape[0]):
-        G = (c @ W[f]) @ c.T
-        out[f] = tau * np.sum(G * wts)
-    return out
-
-
-def _triu_doubled(G):
-    """The upper triangle of the symmetric ``G`` row by row (as ``numpy.triu_indices`` orders
-    it), off-diagonal entries doubled: ``<X, G>`` as a packed dot product."""
-    n1 = G.shape[0]
-    g = np.empty(n1 * (n1 + 1) // 2)
-    q = 0
-    for i in range(n1):
-        g[q] = G[i, i]
-        q += 1
-        for j in range(i + 1, n1):
-            g[q] = 2.0 * G[i, j]
-            q += 1
-    return g
+    G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
+    return tau * (G.reshape(G.shape[0], -1) @ weights)
 
 
 def _packed_outer(z):
-    """:meth:`.Region.integrals`: ``z z'`` packed (:func:`_triu_doubled`), for ``z' X z`` summed by
-    BLAS as the NumPy path does."""
-    return _triu_doubled(np.outer(z, z))
+    """``z z'`` packed (:func:`packing`), for ``z' X z`` as a dot product with a packed ``X``."""
+    iu, w = packing(z.size)
+    return z[iu[0]] * z[iu[1]] * w
 
 
 def _block_states(z, PT, steps):
-    """:func:`.exact._block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
-    transposed propagator of ``2^k`` steps."""
+    """``steps + 1`` states from ``z`` by doubling: the states ``2^k .. 2^(k+1)-1`` are the first
+    ``2^k`` advanced by ``PT[k]``, the transposed propagator of ``2^k`` steps."""
     Z = np.empty((steps + 1, z.size))
     Z[0] = z
     done, k = 1, 0
     while done <= steps:
         take = min(done, steps + 1 - done)
-        Z[done : done + take] = Z[:take] @ PT[k]
+        np.matmul(Z[:take], PT[k], out=Z[done : done + take])
         done += take
         k += 1
     return Z
 
 
 def _gram_packed(Z):
-    """:meth:`.Region.block_integrals`: the upper triangle of ``Z'Z``, off-diagonal entries
-    doubled (``<X, Z'Z>`` as a packed dot product)."""
-    return _triu_doubled(Z.T @ Z)
+    """The upper triangle of ``Z'Z``, off-diagonal entries doubled (``<X, Z'Z>`` as a packed dot product)."""
+    iu, w = packing(Z.shape[1])
+    return (Z.T @ Z)[iu] * w
 
 
 def _row_energies(Z, WE, n):
-    """:func:`.exact._energies`: ``x' W_E x`` of each row's first ``n`` entries."""
-    X = np.ascontiguousarray(Z[:, :n])
-    Y = X @ WE
-    E = np.empty(Z.shape[0])
-    for r in range(Z.shape[0]):
-        E[r] = np.dot(Y[r], X[r])
-    return E
+    """``x' W_E x`` (J) of each row's first ``n`` entries (``W_E`` dense or sparse)."""
+    X = Z[:, :n]
+    return np.sum((WE @ X.T).T * X, axis=1)
 
 
 def _series_coeffs(S, z, tau, K1, cmdT):
-    """:class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
-    ``S[k] = Ahat^k / k!`` (``k < K1``), and the commands' ``a @ cmdT``."""
-    n1 = z.size
-    a = (np.ascontiguousarray(S[:K1]).reshape((K1 * n1, n1)) @ z).reshape((K1, n1))
-    t = 1.0
-    for k in range(1, K1):
-        t *= tau
-        a[k] *= t
+    """The flow's coefficients ``a_k = tau^k Ahat^k z / k!`` (``k < K1``) from the kept
+    ``S[k] = Ahat^k / k!``, and the commands' ``a @ cmdT``."""
+    a = S[:K1] @ z * (tau ** np.arange(K1))[:, None]
     return a, a @ cmdT
 
 
 def _poly_states(a, sigma):
-    """:meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
-    Z = np.zeros((sigma.size, a.shape[1]))
-    for r in range(sigma.size):
-        p = 1.0
-        for k in range(a.shape[0]):
-            Z[r] += p * a[k]
-            p *= sigma[r]
-    return Z
+    """``sum_k sigma^k a_k`` for each ``sigma``."""
+    return np.vander(np.asarray(sigma, dtype=float), a.shape[0], increasing=True) @ a
 
 
-_LOOPS = {name: globals()["_" + name] for name in __all__[1:]}
-_HELPERS = (_triu_doubled, _hermite_first_sample)  # called by kernels: compiled under their own names
+NUMPY = SimpleNamespace(**{name: globals()["_" + name] for name in NAMES})
+"""The NumPy routines, always (a large model's block of states takes them with numba too)."""
+
+
+def _compiled() -> dict:
+    import numba
+
+    from . import _loops
+
+    loops = _loops.compiled(numba.njit(cache=True, nogil=True))
+    first_sample, energies = loops["hermite_first_sample"], loops["row_energies"]
+
+    def hermite_stays(pr0, pr1, m, tau, lo, hi):  # the end and 3 interior points: 4 samples
+        return first_sample(pr0, pr1, m, tau, lo, hi, 4) < 0
+
+    def row_energies(Z, WE, n):  # the loop takes a dense W_E, NumPy a sparse one
+        return energies(Z, WE, n) if isinstance(WE, np.ndarray) else _row_energies(Z, WE, n)
+
+    return {**loops, "hermite_stays": hermite_stays, "row_energies": row_energies}
+
+
+_loaded: dict | None = None
+
+
+def _load() -> None:
+    global _loaded
+    if _loaded is None:
+        _loaded = {**(_compiled() if ENABLED else vars(NUMPY)), "COMPILED": ENABLED}
+        globals().update(_loaded)
+
+
+def __getattr__(name: str):
+    """The routines (and ``COMPILED``), chosen and loaded on first use."""
+    if name not in NAMES and name != "COMPILED":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    _load()
+    return globals()[name]
+
+
+@contextmanager
+def numpy_only():
+    """The NumPy routines in place of the compiled ones while in the block (``COMPILED`` false)."""
+    _load()
+    globals().update(vars(NUMPY), COMPILED=False)
+    try:
+        yield
+    finally:
+        globals().update(_loaded)

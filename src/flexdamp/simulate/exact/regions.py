@@ -29,13 +29,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from . import kernels as _kernels
+from . import kernels
 from .gram import deferred_totals
 from .store import MatrixStore
 
@@ -69,14 +68,6 @@ def terms_for(theta: float) -> int:
     return K
 
 
-@lru_cache(maxsize=4)
-def _packing(n1: int) -> tuple[tuple[NDArray, NDArray], NDArray]:
-    """Upper-triangle indices of an ``n1 x n1`` matrix, and the weights (2 off the diagonal,
-    where a symmetric form's terms appear twice) that make ``<X, zz'>`` a packed dot product."""
-    iu = np.triu_indices(n1)
-    return iu, np.where(iu[0] == iu[1], 1.0, 2.0)
-
-
 @dataclass(eq=False)
 class Region:
     """One saturation pattern: ``pattern[i]`` is 0 (linear), +1 or -1 (saturated)."""
@@ -99,7 +90,7 @@ class Region:
         p = np.array(self.pattern, dtype=int)
         self.saturated = p != 0
         self.any_saturated = bool(self.saturated.any())
-        self._iu, self._w = _packing(self.Ahat.shape[0])
+        self._iu, self._w = kernels.packing(self.Ahat.shape[0])
         state_form = np.ones(len(self.W), bool)
         state_form[self.out_idx] = False
         self.mat_idx = np.flatnonzero(state_form)  # the forms of the state (not output forms)
@@ -107,7 +98,7 @@ class Region:
         self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
         if self.W_mat is None:
             self.W_mat = np.ascontiguousarray(self.W[self.mat_idx])
-        # contiguous pieces for the compiled kernels (see _kernels)
+        # contiguous pieces for the compiled kernels (see .kernels)
         self.cmdT = np.ascontiguousarray(self.probe[: self.m].T)  # z -> commanded voltages
         self.YT = np.ascontiguousarray(self.probe[2 * self.m : 4 * self.m].T)
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
@@ -340,7 +331,7 @@ class Region:
         out = np.empty(len(self.W))
         nodes = self.uses_nodes(j)
         if (self.mat_idx.size and not defer) or (self.out_idx.size and not nodes):  # an X path
-            zz = _kernels.packed_outer(z) if _kernels.packed_outer is not None else z[self._iu[0]] * z[self._iu[1]] * self._w
+            zz = kernels.packed_outer(z)
         if self.mat_idx.size and defer:
             self.add_gram(j, np.outer(z, z))
             out[self.mat_idx] = 0.0
@@ -374,7 +365,7 @@ class Region:
             self.add_gram(j, Z.T @ Z)
             totals[self.mat_idx] = 0.0
         if (self.mat_idx.size and not defer) or not nodes:
-            g = _kernels.gram_packed(Z) if _kernels.gram_packed is not None else (Z.T @ Z)[self._iu] * self._w
+            g = kernels.gram_packed(Z)
             if self.mat_idx.size and not defer:
                 totals[self.mat_idx] = self._packed(j) @ g
         rows = self.output_integrals(j, Z) if (per_row or nodes) and self.out_idx.size else None

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 
 from ...metrics import output_forms
-from . import kernels as _kernels
+from . import kernels
 from .switch import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
 from ..loop import ClosedLoop
 from .power_split import split_block, split_step
@@ -57,17 +57,10 @@ def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray
     advanced by one step of ``2^k`` times the length (level ``level - k``), so a
     block costs ``log2(steps)`` matrix products instead of ``steps`` matrix-vector ones.
     """
-    if _kernels.block_states is not None and region.small:
-        return _kernels.block_states(z, region.doubling(level, steps.bit_length()), steps)
-    Z = np.empty((steps + 1, z.size))
-    Z[0] = z
-    done, k = 1, 0
-    while done <= steps:
-        take = min(done, steps + 1 - done)
-        np.matmul(Z[:take], region.phi(level - k).T, out=Z[done : done + take])
-        done += take
-        k += 1
-    return Z
+    layers = steps.bit_length()
+    if region.small and kernels.COMPILED:  # the compiled loop takes the kept stack (small models only)
+        return kernels.block_states(z, region.doubling(level, layers), steps)
+    return kernels.NUMPY.block_states(z, [region.phi(level - k).T for k in range(layers)], steps)
 
 
 def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice | None):
@@ -86,10 +79,7 @@ def _energy_matrix(WE: NDArray):
 
 def _energies(Z: NDArray, WE, n: int) -> NDArray:
     """Mechanical energy ``x' W_E x`` of each row of ``Z``."""
-    if _kernels.row_energies is not None and isinstance(WE, np.ndarray):
-        return _kernels.row_energies(Z, WE, n)
-    X = Z[:, :n]
-    return np.sum((WE @ X.T).T * X, axis=1)
+    return kernels.row_energies(Z, WE, n)
 
 
 def _last_energy(Z: NDArray, WE, n: int, steps: int) -> NDArray:
@@ -226,7 +216,7 @@ def run_exact(
         propagators for the long binary digits, by one Taylor piece for the short ones (on a
         small model only with the compiled kernels: without, the piece costs more than building
         the propagators)."""
-        cap = 0.0 if region.small and _kernels.series_coeffs is None else piece_cap()
+        cap = 0.0 if region.small and not kernels.COMPILED else piece_cap()
         short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
         for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:

@@ -11,20 +11,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import kernels as _kernels
+from . import kernels
 from ..loop import ClosedLoop
 
 __all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
            "SWITCH_TOL"]
 
-_S = np.array([0.25, 0.5, 0.75])
-# cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
-_HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
-_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
-# cubic Hermite basis at 256 points per step, to estimate where a failed step leaves its region
-_BITS = 8
-_SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
-_HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
+_BITS = 8  # a failed step's interpolant is sampled at 2^_BITS points to say where it leaves its region
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 
 
@@ -61,11 +54,7 @@ def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, t
     cubic Hermite interpolant (exact end values and slopes) against ``bounds``
     (see :func:`region_bounds`).
     """
-    if _kernels.hermite_first_sample is not None:  # the end and 3 interior points: 4 samples
-        return _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 4) < 0
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HB4 @ g
-    return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
+    return kernels.hermite_stays(pr0, pr1, m, tau, bounds[0], bounds[1])
 
 
 def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
@@ -77,13 +66,7 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
     per failed step instead of one, and then a step of one sample, which should straddle
     the switch. Every planned step is still checked.
     """
-    if _kernels.hermite_first_sample is not None:
-        safe = _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 2**_BITS)
-    else:
-        g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-        vals = _HN @ g
-        bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
-        safe = int(np.argmax(bad)) if bad.any() else -1
+    safe = kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 2**_BITS)
     safe = safe if safe >= 0 else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
     return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
@@ -92,14 +75,7 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
 def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`stays`)."""
-    if _kernels.hermite_first_exit is not None:
-        return _kernels.hermite_first_exit(PR, m, tau, bounds[0], bounds[1])
-    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
-    interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
-    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
-    high = np.maximum(u1, interior.max(axis=0))
-    bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
-    return int(np.argmax(bad)) if bad.any() else -1
+    return kernels.hermite_first_exit(PR, m, tau, bounds[0], bounds[1])
 
 
 def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) -> int:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import kernels as _kernels
+from . import kernels
 from .regions import Region, terms_for
 
 __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
@@ -33,47 +33,31 @@ class TaylorPiece:
     def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
         K = terms_for(region.balanced_norm * tau)
         kept = region.small and K <= _K_MAX  # one product with the region's kept A^k / k!, not K of them
-        cmd = None
-        if kept and _kernels.series_coeffs is not None:
-            a, cmd = _kernels.series_coeffs(region.series(_K_MAX), z, tau, K + 1, region.cmdT)
-        elif kept:
-            a = region.series(_K_MAX)[: K + 1] @ z * (tau ** np.arange(K + 1))[:, None]
+        if kept:
+            a, cmd = kernels.series_coeffs(region.series(_K_MAX), z, tau, K + 1, region.cmdT)
         else:
             At = region.Ahat * tau
             a = np.empty((K + 1, z.size))
             a[0] = z
             for k in range(K):
                 a[k + 1] = (At @ a[k]) / (k + 1)
+            cmd = a @ region.cmdT
         self.region, self.tau, self.a = region, tau, a
         self.m = m
-        self._cmd = a @ region.cmdT if cmd is None else cmd  # (K+1, m) coefficients of the commands
-        self._k = np.arange(K + 1)
-
-    def _powers(self, sigma: NDArray) -> NDArray:
-        return np.vander(np.asarray(sigma, dtype=float), self._k.size, increasing=True)
+        self._cmd = cmd  # (K+1, m) coefficients of the commands
 
     def states(self, sigma: NDArray) -> NDArray[np.float64]:
         """``z(sigma tau)`` for each ``sigma``, shape ``(len(sigma), n+1)``."""
-        if _kernels.poly_states is not None:
-            return _kernels.poly_states(self.a, np.asarray(sigma, dtype=float))
-        return self._powers(sigma) @ self.a
+        return kernels.poly_states(self.a, np.asarray(sigma, dtype=float))
 
     def integrals(self, sigma: float) -> NDArray[np.float64]:
         """Every form's integral over ``[0, sigma tau]`` (the output forms from the coefficients of
         ``y = [V; i]``, which keep the current's small difference of large terms)."""
         r = self.region
         out = np.empty(len(r.W))
-        groups = [(idx, CT, W) for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)) if idx.size]
-        if _kernels.series_forms is not None:
-            for idx, CT, W in groups:
-                out[idx] = _kernels.series_forms(self.a, CT, W, sigma, self.tau)
-            return out
-        p = self._powers(np.array([sigma]))[0]
-        weights = (sigma * np.outer(p, p) / (self._k[:, None] + self._k[None, :] + 1)).ravel()
-        for idx, CT, W in groups:
-            c = self.a @ CT
-            G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
-            out[idx] = self.tau * (G.reshape(G.shape[0], -1) @ weights)
+        for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)):
+            if idx.size:
+                out[idx] = kernels.series_forms(self.a, CT, W, sigma, self.tau)
         return out
 
     def power_split(self, sigma: float, totals: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
@@ -99,24 +83,7 @@ class TaylorPiece:
         interval that ends outside, and so on down to single sub-steps (over a piece the
         fastest mode turns by at most ``MAX_THETA`` radians, so the samples resolve it).
         """
-        lo, hi = bounds
-        if _kernels.poly_first_exit is not None:
-            return _kernels.poly_first_exit(self._cmd, lo, hi, units, _SAMPLES)
-        start, stop = 0, units  # the first exit lies in (start, stop]
-        while True:
-            gap = -(-(stop - start) // _SAMPLES)
-            ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
-            bad = self._outside(ends, units, lo, hi)
-            if not bad.any():  # first round only: a later round's last sample is the outside one
-                return units
-            c = int(np.argmax(bad))
-            if gap == 1:
-                return int(ends[c])
-            start, stop = (int(ends[c - 1]) if c else start), int(ends[c])
-
-    def _outside(self, ends: NDArray, units: int, lo: NDArray, hi: NDArray) -> NDArray:
-        vals = self._powers(ends / units) @ self._cmd
-        return np.any((vals < lo) | (vals > hi), axis=1)
+        return kernels.poly_first_exit(self._cmd, bounds[0], bounds[1], units, _SAMPLES)
 
 
 _GRID = np.linspace(0.0, 1.0, 65)
