@@ -10,6 +10,7 @@ import pytest
 import scipy.linalg as sla
 
 import flexdamp.simulate.exact.switch as checks
+from flexdamp.simulate.exact.probe import probe_layout
 from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
@@ -106,7 +107,7 @@ def test_descent_plans_steps_that_stop_short_of_the_crossing(crossing):
     pr0 = np.array([u0, slope])
     pr1 = np.array([u0 + slope * tau, slope])
     bounds = (np.array([-100.0]), np.array([100.0]))
-    plan = checks.descent(bounds, pr0, pr1, m, tau, level, finest=level + 16)
+    plan = checks.descent(bounds, pr0, pr1, probe_layout(m), tau, level, finest=level + 16)
     covered = sum(2.0 ** -(j - level) for j in plan)  # fractions of the failed step
     assert all(j > level for j in plan) and plan == sorted(plan)
     assert plan[-1] == level + checks._BITS  # last, a step of one sample, across the switch
@@ -136,7 +137,7 @@ def test_measured_coarsening_against_the_interpolation_error(wtau):
     w = wtau / tau
     t = tau * np.arange(129)
     PR = np.stack([a * np.sin(w * t + 0.3), a * w * np.cos(w * t + 0.3)], axis=1)
-    q = checks.measured_coarsening(PR, 1, tau, tol, most=6)
+    q = checks.measured_coarsening(PR, probe_layout(1), tau, tol, most=6)
     if q < 6:  # refused the next level: its interpolation error exceeds the margin
         assert _hermite_error(a, w, tau * 2 ** (q + 1)) > tol / 4
     if q > 0:  # accepted windows of 2^q steps: their error (dense, every phase) is within tol

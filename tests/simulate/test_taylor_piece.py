@@ -36,7 +36,7 @@ def test_state_and_integrals_match_the_exponential(setting, pattern):
     p, loop, cache, z, h = setting
     region = cache[pattern]
     j = math.ceil(math.log2(region.balanced_norm * h / MAX_THETA))  # the coarsest level a piece may span
-    piece = TaylorPiece(region, z, h * 2.0**-j, p.n_motors)
+    piece = TaylorPiece(region, z, h * 2.0**-j)
     for sigma, level in ((1.0, j), (0.5, j + 1), (0.25, j + 2)):
         ref = sla.expm(region.Ahat * h * 2.0**-level) @ z
         np.testing.assert_allclose(piece.states(np.array([sigma]))[0], ref, rtol=1e-12, atol=1e-13 * np.abs(z).max())
@@ -54,9 +54,9 @@ def test_first_exit_is_the_first_sub_step_outside(setting):
     zk, cmd = z.copy(), []
     for _ in range(units):
         zk = Phi @ zk
-        cmd.append(region.probe[:m] @ zk)
+        cmd.append(region.probe[region.layout.command] @ zk)
     cmd = np.array(cmd)
-    piece = TaylorPiece(region, z, tau, m)
+    piece = TaylorPiece(region, z, tau)
     for k in (3, 200, 731, 999):  # a limit crossed first at sub-step k
         mot = int(np.argmax(np.abs(cmd[k] - cmd[0])))
         lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
@@ -95,16 +95,16 @@ def test_power_split_matches_a_dense_quadrature(setting):
     m = p.n_motors
     tau = MAX_THETA / region.balanced_norm
     # move the state so that motor k's current crosses zero at sigma = 0.2, 0.4, 0.6 of the piece
-    rows = np.array([region.probe[3 * m + k] @ sla.expm(region.Ahat * s * tau) for k, s in enumerate((0.2, 0.4, 0.6))])
+    rows = np.array([region.probe[region.layout.current][k] @ sla.expm(region.Ahat * s * tau) for k, s in enumerate((0.2, 0.4, 0.6))])
     D = np.vstack([rows[:, :-1].T, np.zeros(m)])  # directions that keep z[-1] = 1
     z = z - D @ np.linalg.solve(rows @ D, rows @ z)
-    piece = TaylorPiece(region, z, tau, m)
+    piece = TaylorPiece(region, z, tau)
     sigma = 0.8
     totals = piece.integrals(sigma)[3:6]
     drawn, returned = piece.power_split(sigma, totals)
     s = np.linspace(0.0, sigma * tau, 20001)
-    V = lambda zz: zz @ region.probe[2 * m : 3 * m].T  # noqa: E731
-    i = lambda zz: zz @ region.probe[3 * m : 4 * m].T  # noqa: E731
+    V = lambda zz: zz @ region.probe[region.layout.voltage].T  # noqa: E731
+    i = lambda zz: zz @ region.probe[region.layout.current].T  # noqa: E731
     # the power on a fine grid along the exact flow (repeated exact small steps)
     Phi = sla.expm(region.Ahat * (s[1] - s[0]))
     zk, P = z.copy(), []

@@ -73,10 +73,12 @@ def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
     return drawn.reshape(shape), (flat - drawn).reshape(shape)
 
 
-def power_derivatives(probe: NDArray, m: int) -> tuple[NDArray, NDArray, NDArray]:
-    """Motor powers ``p = V i`` and their first two time derivatives from probe rows
-    ``[u, u', V, i, V', i', V'', i'']`` (leading axis)."""
-    V, i, dV, di, ddV, ddi = (probe[k * m : (k + 1) * m] for k in range(2, 8))
+def power_derivatives(probe: NDArray, layout) -> tuple[NDArray, NDArray, NDArray]:
+    """Motor powers ``p = V i`` (W) and their first two time derivatives from probes (last axis,
+    laid out as ``layout``, a :class:`~.exact.probe.ProbeLayout`, says)."""
+    V, i = probe[..., layout.voltage], probe[..., layout.current]
+    dV, di = probe[..., layout.voltage_rate], probe[..., layout.current_rate]
+    ddV, ddi = probe[..., layout.voltage_accel], probe[..., layout.current_accel]
     return V * i, dV * i + V * di, ddV * i + 2 * dV * di + V * ddi
 
 
@@ -125,29 +127,32 @@ class Tally:
     def times(self) -> NDArray:
         return self._stack(0)
 
-    def add_step(self, tau, region, integrals, probe1, m, split=None) -> None:
-        """One exact step of ``region``: ``integrals`` of every form, the probe at its end,
-        and (with the power split) the motors' ``(drawn, returned)`` energies over it."""
+    def add_step(self, tau, region, integrals, probe1, split=None) -> None:
+        """One exact step of ``region``: ``integrals`` of every form, the probe at its end (laid
+        out as ``region.layout`` says), and (with the power split) the motors' ``(drawn,
+        returned)`` energies over it."""
+        layout = region.layout
         self.acc += integrals
         if region.any_saturated:
             self.sat_time += tau * region.saturated
             self.sat_any += tau
-        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[:m]))
-        self.peak_V = np.maximum(self.peak_V, np.abs(probe1[2 * m : 3 * m]))
+        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[layout.command]))
+        self.peak_V = np.maximum(self.peak_V, np.abs(probe1[layout.voltage]))
         if split is not None:
             self.drawn += split[0]
             self.returned += split[1]
 
-    def add_block(self, tau, region, totals, PR, m, split=None) -> None:
+    def add_block(self, tau, region, totals, PR, split=None) -> None:
         """Many equal steps of one region at once: ``totals`` of every form ``(k,)``, probes
-        ``PR`` ``(s+1, 8m)``, and the motors' ``(drawn, returned)`` energies summed over them."""
-        s = PR.shape[0] - 1
+        ``PR`` ``(s+1, 8m)`` at their ends (laid out as ``region.layout`` says), and the motors'
+        ``(drawn, returned)`` energies summed over them."""
+        s, layout = PR.shape[0] - 1, region.layout
         self.acc += totals
         if region.any_saturated:
             self.sat_time += s * tau * region.saturated
             self.sat_any += s * tau
-        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, :m]).max(axis=0))
-        self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, 2 * m : 3 * m]).max(axis=0))
+        self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, layout.command]).max(axis=0))
+        self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, layout.voltage]).max(axis=0))
         if split is not None:
             self.drawn += split[0]
             self.returned += split[1]

@@ -22,6 +22,8 @@ from types import SimpleNamespace
 import numpy as np
 from numpy.typing import NDArray
 
+from .probe import probe_layout
+
 __all__ = ["ENABLED", "NAMES", "NUMPY", "numpy_only", "packing"]
 
 ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
@@ -54,7 +56,8 @@ def _hermite_samples(samples: int) -> NDArray:
 
 def _hermite_values(pr0, pr1, m, tau) -> NDArray:
     """``(4, m)``: ``[u0, tau u0', u1, tau u1']`` from the probes at a step's ends."""
-    return np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
+    u, du = probe_layout(m).command, probe_layout(m).command_rate
+    return np.concatenate([pr0[u], tau * pr0[du], pr1[u], tau * pr1[du]]).reshape(4, m)
 
 
 def _poly_first_exit(cmd, lo, hi, units, samples):
@@ -78,7 +81,8 @@ def _poly_first_exit(cmd, lo, hi, units, samples):
 def _hermite_first_exit(PR, m, tau, lo, hi):
     """First step of a block (probes ``PR`` at its step ends) whose command, the cubic Hermite
     interpolant at 1/4, 1/2, 3/4 and the end, leaves ``[lo, hi]``, or -1."""
-    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
+    u, du = probe_layout(m).command, probe_layout(m).command_rate
+    u0, du0, u1, du1 = PR[:-1, u], PR[:-1, du], PR[1:, u], PR[1:, du]
     interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
     low = np.minimum(u1, interior.min(axis=0))  # (s, m)
     high = np.maximum(u1, interior.max(axis=0))

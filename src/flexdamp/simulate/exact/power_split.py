@@ -24,24 +24,20 @@ _SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of 
 _SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
 
 
-def split_step(region: Region, level: int, z, pr, pr1, total, m: int, p_forms: slice):
+def split_step(region: Region, level: int, z, pr, pr1, total, p_forms: slice):
     """``(drawn, returned)`` electrical energy of each motor over one level-``level`` step
     from ``z`` (probes ``pr``, ``pr1`` at its ends, exact integrals ``total`` of the motor powers)."""
-    drawn = _split_rows(region, level, z[None], pr[None], pr1[None], np.asarray(total)[None], m, p_forms)[0]
+    drawn = _split_rows(region, level, z[None], pr[None], pr1[None], np.asarray(total)[None], p_forms)[0]
     return drawn, total - drawn
 
 
-def split_block(region: Region, level: int, Z, PR, steps_p, m: int, p_forms: slice):
+def split_block(region: Region, level: int, Z, PR, steps_p, p_forms: slice):
     """:func:`split_step` summed over the steps of a block (rows of ``Z``, probes ``PR``)."""
-    drawn = _split_rows(region, level, Z[: len(steps_p)], PR[:-1], PR[1:], steps_p, m, p_forms)
+    drawn = _split_rows(region, level, Z[: len(steps_p)], PR[:-1], PR[1:], steps_p, p_forms)
     return drawn.sum(axis=0), (steps_p - drawn).sum(axis=0)
 
 
-def _derivatives(PR: NDArray, m: int) -> tuple[NDArray, NDArray, NDArray]:
-    return tuple(a.T for a in power_derivatives(PR.T, m))
-
-
-def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms: slice, depth: int = _SPLIT_DEPTH,
+def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, depth: int = _SPLIT_DEPTH,
                 whole=None):
     """Drawn energy ``(rows, m)`` of level-``level`` steps from the rows of ``Z``.
 
@@ -54,8 +50,9 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms:
     one level are halved together: one pass per level, not per step.
     """
     tau = region.h * 2.0**-level
+    layout = region.layout
     drawn, returned = whole if whole is not None else \
-        positive_part(total, *_derivatives(PR0, m), *_derivatives(PR1, m), tau)
+        positive_part(total, *power_derivatives(PR0, layout), *power_derivatives(PR1, layout), tau)
     mixed = (drawn != 0) & (returned != 0)
     rows = np.nonzero(mixed.any(axis=1))[0]
     if depth == 0 or not rows.size:
@@ -63,16 +60,16 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms:
     out = drawn.copy()
     if region.balanced_norm * tau <= _SERIES_THETA:  # exact: the power as a polynomial
         for i in rows:
-            series, _ = TaylorPiece(region, Z[i], tau, m).power_split(1.0, total[i])
+            series, _ = TaylorPiece(region, Z[i], tau).power_split(1.0, total[i])
             out[i] = np.where(mixed[i], series, drawn[i])
         return out
     z, pr0, pr1, tot, mix = Z[rows], PR0[rows], PR1[rows], total[rows], mixed[rows]
     zm = z @ region.phi(level + 1).T
     prm = zm @ region.probe.T
     first = region.output_integrals(level + 1, z)[:, p_forms]
-    mid = _derivatives(prm, m)
-    h1 = positive_part(first, *_derivatives(pr0, m), *mid, tau / 2)
-    h2 = positive_part(tot - first, *mid, *_derivatives(pr1, m), tau / 2)
+    mid = power_derivatives(prm, layout)
+    h1 = positive_part(first, *power_derivatives(pr0, layout), *mid, tau / 2)
+    h2 = positive_part(tot - first, *mid, *power_derivatives(pr1, layout), tau / 2)
     halves = h1[0] + h2[0]
     d, r = drawn[rows], returned[rows]
     done = ~mix | (np.abs(halves - d) <= _SPLIT_RTOL * (np.abs(d) + np.abs(r)))
@@ -80,7 +77,7 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, m: int, p_forms:
     if need.size:  # both halves of every unfinished step, in one pass
         k = need.size
         sub = _split_rows(region, level + 1, np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]),
-                          np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]), m,
+                          np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]),
                           p_forms, depth - 1, (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
         halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
     out[rows] = np.where(mix, halves, d)

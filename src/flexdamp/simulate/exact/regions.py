@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from . import kernels
 from .gram import deferred_totals
+from .probe import probe_layout
 from .store import MatrixStore
 
 __all__ = ["Region", "RegionCache", "MatrixStore", "terms_for"]
@@ -95,12 +96,13 @@ class Region:
         state_form[self.out_idx] = False
         self.mat_idx = np.flatnonzero(state_form)  # the forms of the state (not output forms)
         self.m = len(self.pattern)
+        self.layout = probe_layout(self.m)
         self.small = self.Ahat.shape[0] <= _SMALL  # n + 1 <= 64 (see _SMALL)
         if self.W_mat is None:
             self.W_mat = np.ascontiguousarray(self.W[self.mat_idx])
         # contiguous pieces for the compiled kernels (see .kernels)
-        self.cmdT = np.ascontiguousarray(self.probe[: self.m].T)  # z -> commanded voltages
-        self.YT = np.ascontiguousarray(self.probe[2 * self.m : 4 * self.m].T)
+        self.cmdT = np.ascontiguousarray(self.probe[self.layout.command].T)  # z -> commanded voltages
+        self.YT = np.ascontiguousarray(self.probe[self.layout.outputs].T)  # z -> y = [V; i]
         self._S_flat = self.S.reshape(len(self.S), 4 * self.m * self.m).T
         self._series_level = math.ceil(math.log2(max(self.balanced_norm * self.h, 1e-300)))  # theta <= 1
         # a small model's X costs less than 16 nodes a step (measured: 4 % of a 22-state run)
@@ -286,7 +288,7 @@ class Region:
         if C is None:
             K = terms_for(theta)
             T = np.empty((K + 1, 2 * self.m, self.Ahat.shape[0]))  # outputs' series: C A^k / k!
-            T[0] = self.probe[2 * self.m : 4 * self.m]
+            T[0] = self.probe[self.layout.outputs]
             for k in range(K):
                 T[k + 1] = (T[k] @ self.Ahat) / (k + 1)
             coef = (tau * nodes[:, None]) ** np.arange(K + 1)
@@ -440,11 +442,13 @@ class RegionCache:
         L[n:, n] = c
         cmd = np.hstack([-self.K, np.zeros((m, 1))])
         A2 = Ahat @ Ahat
-        rows = [cmd, cmd @ Ahat, L[n:], self.G @ L, L[n:] @ Ahat, self.G @ L @ Ahat, L[n:] @ A2, self.G @ L @ A2]
+        V, i = L[n:], self.G @ L  # z -> applied voltage, armature current
+        probe = probe_layout(m).stack(command=cmd, command_rate=cmd @ Ahat, voltage=V, current=i, voltage_rate=V @ Ahat,
+                                      current_rate=i @ Ahat, voltage_accel=V @ A2, current_accel=i @ A2)
         _, (scale, _) = sla.matrix_balance(Ahat, permute=False, separate=True)
         balanced = float((np.abs(Ahat) * (scale[None, :] / scale[:, None])).sum(axis=0).max())
         L = np.ascontiguousarray(L.T).T  # kept transposed: L.T is what the Taylor pieces multiply by
-        return Region(pattern, Ahat, L, np.vstack(rows), self.W, self.S, self.out_idx, self.h, self.levels, self.store,
+        return Region(pattern, Ahat, L, probe, self.W, self.S, self.out_idx, self.h, self.levels, self.store,
                       balanced, scale, self.W_mat)
 
     def deferred_totals(self) -> NDArray[np.float64]:

@@ -35,6 +35,7 @@ from . import kernels
 from .switch import SWITCH_TOL, content_step, descent, first_exit, measured_coarsening, region_bounds, stays
 from ..loop import ClosedLoop
 from .power_split import split_block, split_step
+from .probe import probe_layout
 from .regions import Region, RegionCache
 from ..result import SimulationResult
 from .taylor import MAX_THETA, TaylorPiece
@@ -112,6 +113,7 @@ def run_exact(
     """
     plant = loop.plant
     n, m = plant.n_states, plant.n_motors
+    lay = probe_layout(m)
     adaptive = h is None
     # a power-of-two number of steps per output interval lets the steps stay aligned to it
     h = h or content_step(loop, x0, out_dt)
@@ -143,7 +145,7 @@ def run_exact(
     E0 = tally.E0
     region = cache[cache.classify(loop.command(z[:n]))]
     pr = region.probe @ z
-    tally.record(0.0, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
+    tally.record(0.0, z[:n], pr[lay.voltage], pr[lay.current])
     t_units = 0
     # the base level: it starts where the modal content of x0 (with any saturated input) puts it
     # and coarsens down to where that bound says it may go (``target``); after each switch (and
@@ -184,8 +186,8 @@ def run_exact(
     def account(j: int, z0: NDArray, pr0: NDArray, pr1: NDArray) -> None:
         """Add one exact level-``j`` step from ``z0`` (probes at both ends) to the tally."""
         integrals = region.integrals(j, z0, defer=True)
-        split = split_step(region, j, z0, pr0, pr1, integrals[per_step], m, per_step) if per_step else None
-        tally.add_step(h * 2.0**-j, region, integrals, pr1, m, split)
+        split = split_step(region, j, z0, pr0, pr1, integrals[per_step], per_step) if per_step else None
+        tally.add_step(h * 2.0**-j, region, integrals, pr1, split)
 
     def piece_cap() -> float:
         """The longest Taylor piece of the current region, in finest units."""
@@ -201,7 +203,7 @@ def run_exact(
         if span(j) <= cap:
             taylor_units = span(j)
             return [None]
-        steps = descent(bounds, pr0, pr1, m, tau, j, base + levels)
+        steps = descent(bounds, pr0, pr1, lay, tau, j, base + levels)
         units, cut = 0, len(steps)
         while cut and units + span(steps[cut - 1]) <= cap:
             cut -= 1
@@ -222,7 +224,7 @@ def run_exact(
             if r >> bit & 1:
                 Z = Z @ region.phi(levels - bit).T
         if short:
-            Z = np.array([TaylorPiece(region, row, short / unit * h, m).states(np.ones(1))[0] for row in Z])
+            Z = np.array([TaylorPiece(region, row, short / unit * h).states(np.ones(1))[0] for row in Z])
         return Z
 
     def record_steps(Z: NDArray, t0_units: int, count: int, size: int) -> None:
@@ -237,7 +239,7 @@ def run_exact(
         r = size - t0_units % size
         rows = Z[hit + 1] if r == size else advance(Z[hit], r)
         PR = rows @ region.probe.T
-        tally.record_many(outs / unit * h, rows[:, :n], PR[:, 2 * m : 3 * m], PR[:, 3 * m : 4 * m])
+        tally.record_many(outs / unit * h, rows[:, :n], PR[:, lay.voltage], PR[:, lay.current])
 
     while t_units < max_units:
         if adaptive and level == base and since_check >= _RECHECK:
@@ -257,7 +259,7 @@ def run_exact(
             steps = min(block, (max_units - t_units) // size)
             Z = _block_states(region, z, steps, base)
             PR = Z @ region.probe.T
-            exit_at = first_exit(bounds, PR, m, tau)
+            exit_at = first_exit(bounds, PR, lay, tau)
             # every step's energy while the 1 % time is still to be found, else the block end's
             E = _energies(Z[1:], WEb, n) if tally.t_1pct is None else _last_energy(Z, WEb, n, steps)
             tu = t_units + size * np.arange(1, steps + 1)
@@ -268,15 +270,15 @@ def run_exact(
                 count = int(stop[0]) + 1
             if count:
                 totals, steps_p = _block_integrals(region, base, Z[:count], per_step)
-                split = split_block(region, base, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
-                tally.add_block(tau, region, totals, PR[: count + 1], m, split)
+                split = split_block(region, base, Z, PR[: count + 1], steps_p, per_step) if per_step else None
+                tally.add_block(tau, region, totals, PR[: count + 1], split)
                 tally.watch_block(t[:count], E[:count])
                 record_steps(Z, t_units, count, size)
                 t_units += count * size
                 z, pr = Z[count], PR[count]
             if probing and count >= _PROBE_MIN:
                 probing = False
-                base = max(floor(), base - measured_coarsening(PR[: count + 1], m, tau, vtol, _MAX_COARSEN))
+                base = max(floor(), base - measured_coarsening(PR[: count + 1], lay, tau, vtol, _MAX_COARSEN))
                 longest = min(longest, base)
             if stop.size and stop[0] < count + (exit_at >= 0):
                 ended_by = "energy_tolerance"
@@ -298,25 +300,25 @@ def run_exact(
         elif level is None:  # the rest of a switch's approach
             piece_from, units = None, taylor_units
         if level is None:  # one Taylor piece (see .taylor)
-            piece = TaylorPiece(region, z, units / unit * h, m)
+            piece = TaylorPiece(region, z, units / unit * h)
             r = piece.first_exit(bounds, units)
             z1 = piece.states(np.array([r / units]))[0]
             pr1 = region.probe @ z1
             integrals = piece.integrals(r / units)
             split = piece.power_split(r / units, integrals[per_step]) if per_step else None
-            tally.add_step(r / unit * h, region, integrals, pr1, m, split)
+            tally.add_step(r / unit * h, region, integrals, pr1, split)
             outs = out_units * np.arange(t_units // out_units + 1, (t_units + r) // out_units + 1)
             if outs.size:
                 rows = piece.states((outs - t_units) / units)
                 PRo = rows @ region.probe.T
-                tally.record_many(outs / unit * h, rows[:, :n], PRo[:, 2 * m : 3 * m], PRo[:, 3 * m : 4 * m])
+                tally.record_many(outs / unit * h, rows[:, :n], PRo[:, lay.voltage], PRo[:, lay.current])
             t_units += r
-            new = cache.classify(pr1[:m])
+            new = cache.classify(pr1[lay.command])
         else:
             tau = h * 2.0**-level
             z1 = region.phi(level) @ z
             pr1 = region.probe @ z1
-            if level < base + levels and not stays(bounds, pr, pr1, m, tau):
+            if level < base + levels and not stays(bounds, pr, pr1, lay, tau):
                 plan = approach(level, pr, pr1)
                 level = plan.pop(0)
                 continue
@@ -327,7 +329,7 @@ def run_exact(
             if level == base:
                 since_check += 1
             # a checked step ends inside its region (to 1e-12 V_max): only unchecked ones can switch
-            new = cache.classify(pr1[:m]) if level >= base + levels else region.pattern
+            new = cache.classify(pr1[lay.command]) if level >= base + levels else region.pattern
         z = z1
         if new != region.pattern:
             region = cache[new]
@@ -364,14 +366,14 @@ def run_exact(
                 t_units += 1 << bit
                 z, pr = z1, pr1
         if t_units % out_units == 0:
-            tally.record(t_units / unit * h, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
+            tally.record(t_units / unit * h, z[:n], pr[lay.voltage], pr[lay.current])
         t_units, z, ended_by = _linear_phase(
             loop, tally, region, z, t_units, unit, h, out_units, max_units, rec_units, energy_tol, per_step
         )
     t = t_units / unit * h
     if tally.last_time != t:
         pr = region.probe @ z
-        tally.record(t, z[:n], pr[2 * m : 3 * m], pr[3 * m : 4 * m])
+        tally.record(t, z[:n], pr[lay.voltage], pr[lay.current])
     tally.add_sums(cache.deferred_totals())  # the state forms of every exact step
     info = dict(regions=len(cache.visited), step=h, longest_step=h * 2.0**-longest,
                 store_MB=round(cache.store.peak / 2**20, 1), rebuilt=cache.store.rebuilt)
@@ -384,6 +386,7 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
     never past the output interval) as the fast modes die out."""
     plant = loop.plant
     n, m = plant.n_states, plant.n_motors
+    lay = probe_layout(m)
     WEb = _energy_matrix(plant.energy_matrix)  # for blocks of states
     E0 = tally.E0
     max_coarse = int(math.log2(out_units // unit)) + 10  # beyond the output interval only after t_record
@@ -406,12 +409,12 @@ def _linear_phase(loop, tally, region, z, t_units, unit, h, out_units, max_units
         stop = np.nonzero((tu >= rec_units) & (E <= energy_tol * E0))[0]
         count = int(stop[0]) + 1 if stop.size else steps
         totals, steps_p = _block_integrals(region, -k, Z[:count], per_step)
-        split = split_block(region, -k, Z, PR[: count + 1], steps_p, m, per_step) if per_step else None
-        tally.add_block(h * 2**k, region, totals, PR[: count + 1], m, split)
+        split = split_block(region, -k, Z, PR[: count + 1], steps_p, per_step) if per_step else None
+        tally.add_block(h * 2**k, region, totals, PR[: count + 1], split)
         tally.watch_block(t[:count], E[:count])
         js = np.arange(count) if size > out_units else np.nonzero(tu[:count] % out_units == 0)[0]
         if js.size:
-            tally.record_many(t[js], Z[js + 1, :n], PR[js + 1, 2 * m : 3 * m], PR[js + 1, 3 * m : 4 * m])
+            tally.record_many(t[js], Z[js + 1, :n], PR[js + 1, lay.voltage], PR[js + 1, lay.current])
         t_units += count * size
         z = Z[count]
         if stop.size:

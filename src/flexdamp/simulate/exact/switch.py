@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from . import kernels
 from ..loop import ClosedLoop
+from .probe import ProbeLayout
 
 __all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
            "SWITCH_TOL"]
@@ -47,17 +48,17 @@ def region_bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDA
     return lo, hi
 
 
-def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
+def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, layout: ProbeLayout, tau: float) -> bool:
     """Does the commanded voltage stay within the region over the step?
 
     The command is checked at the step's end and at three interior points of its
     cubic Hermite interpolant (exact end values and slopes) against ``bounds``
     (see :func:`region_bounds`).
     """
-    return kernels.hermite_stays(pr0, pr1, m, tau, bounds[0], bounds[1])
+    return kernels.hermite_stays(pr0, pr1, layout.m, tau, bounds[0], bounds[1])
 
 
-def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
+def descent(bounds, pr0: NDArray, pr1: NDArray, layout: ProbeLayout, tau: float, level: int, finest: int) -> list[int]:
     """Levels of the steps to take after a level-``level`` step failed the region check.
 
     The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
@@ -66,19 +67,19 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
     per failed step instead of one, and then a step of one sample, which should straddle
     the switch. Every planned step is still checked.
     """
-    safe = kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 2**_BITS)
+    safe = kernels.hermite_first_sample(pr0, pr1, layout.m, tau, bounds[0], bounds[1], 2**_BITS)
     safe = safe if safe >= 0 else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
     return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
 
 
-def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
+def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, layout: ProbeLayout, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`stays`)."""
-    return kernels.hermite_first_exit(PR, m, tau, bounds[0], bounds[1])
+    return kernels.hermite_first_exit(PR, layout.m, tau, bounds[0], bounds[1])
 
 
-def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) -> int:
+def measured_coarsening(PR: NDArray, layout: ProbeLayout, tau: float, tol: float, most: int) -> int:
     """How many levels coarser than ``tau`` the switch check may step, measured on exact samples.
 
     ``PR`` holds the probes at the ends of consecutive steps of ``tau`` (rows ``0..s``). For
@@ -90,7 +91,7 @@ def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) 
     cancel), for modes the samples resolve: it is measured at the base step ``content_step``
     gives, right after each switch, where new content is excited.
     """
-    u, du = PR[:, :m], PR[:, m : 2 * m]
+    u, du = PR[:, layout.command], PR[:, layout.command_rate]
     q = 0
     while q < most:
         s = 2 ** (q + 1)

@@ -30,7 +30,7 @@ _K_MAX = terms_for(MAX_THETA)
 class TaylorPiece:
     """The flow of ``region`` from ``z`` over ``[0, tau]`` as a polynomial in ``sigma = s / tau``."""
 
-    def __init__(self, region: Region, z: NDArray[np.float64], tau: float, m: int):
+    def __init__(self, region: Region, z: NDArray[np.float64], tau: float):
         K = terms_for(region.balanced_norm * tau)
         kept = region.small and K <= _K_MAX  # one product with the region's kept A^k / k!, not K of them
         if kept:
@@ -43,7 +43,6 @@ class TaylorPiece:
                 a[k + 1] = (At @ a[k]) / (k + 1)
             cmd = a @ region.cmdT
         self.region, self.tau, self.a = region, tau, a
-        self.m = m
         self._cmd = cmd  # (K+1, m) coefficients of the commands
 
     def states(self, sigma: NDArray) -> NDArray[np.float64]:
@@ -67,11 +66,11 @@ class TaylorPiece:
         exactly between its roots (located on a 64-point grid, refined by Newton steps), and
         ``returned`` is what is left of the exact integrals ``totals``.
         """
-        m = self.m
-        V = self.a @ self.region.probe[2 * m : 3 * m].T  # (K+1, m)
-        i = self.a @ self.region.probe[3 * m : 4 * m].T
-        drawn = np.empty(m)
-        for k in range(m):
+        probe, layout = self.region.probe, self.region.layout
+        V = self.a @ probe[layout.voltage].T  # (K+1, m)
+        i = self.a @ probe[layout.current].T
+        drawn = np.empty(layout.m)
+        for k in range(layout.m):
             drawn[k] = self.tau * positive_integral(np.convolve(V[:, k], i[:, k]), sigma)
         return drawn, totals - drawn
 
