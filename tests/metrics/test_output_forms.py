@@ -80,16 +80,16 @@ def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16,
                         outputs={k: S for k, S in output_forms(p).items() if k in forms})
     lin = cache[(0, 0, 0)]
-    z = np.linalg.matrix_power(lin.phi(0), 10_000) @ np.append(x0, 1.0)
+    z = np.linalg.matrix_power(lin.flow.phi(0), 10_000) @ np.append(x0, 1.0)
     region = cache[pattern]
-    assert region.uses_nodes(0)
+    assert region.integrals.uses_nodes(0)
     m = 3
     P_ref, JR_ref = _reference(region, z, h, region.probe[region.layout.voltage], region.probe[region.layout.current], p.R_a)
-    got = region.integrals(0, z)
+    got = region.integrals.step(0, z)
     np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)
     np.testing.assert_allclose(got[2], JR_ref, rtol=1e-8)
     # the block path the same per step (to the rounding of a small current: BLAS sums differ)
-    totals, rows = region.block_integrals(0, np.vstack([z, z]), per_row=True)
+    totals, rows = region.integrals.block(0, np.vstack([z, z]), per_row=True)
     np.testing.assert_allclose(rows[0, 3:6], got[3:6], rtol=1e-9)
     np.testing.assert_allclose(totals, 2 * got, rtol=1e-9)
 
@@ -117,14 +117,14 @@ def test_composite_panels_against_40_digit_truth():
     h = 3.0 / probe[(1, 0, -1)].balanced_norm  # level 0: one rule (theta 3); level -1: 2 panels, -2: 4
     cache = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16, outputs=outputs)
     x0 = modal_initial_state(p, "1,2,3,4,5,6,7,8")
-    z = np.linalg.matrix_power(cache[(0, 0, 0)].phi(0), 3000) @ np.append(x0, 1.0)
+    z = np.linalg.matrix_power(cache[(0, 0, 0)].flow.phi(0), 3000) @ np.append(x0, 1.0)
     region = cache[(1, 0, -1)]
-    assert not region.small and region.coarsest_node_level == -2 and region.uses_nodes(-2)
+    assert not region.small and region.integrals.coarsest_node_level == -2 and region.integrals.uses_nodes(-2)
     m = 3
     for j, panels in ((-1, 2), (-2, 4)):
-        assert region._node_rows(j)[0].shape[0] == panels * 16 * 2 * m
+        assert region.integrals.node_rows(j)[0].shape[0] == panels * 16 * 2 * m
         P_ref, JR_ref = _reference(region, z, h * 2.0**-j, region.probe[region.layout.voltage], region.probe[region.layout.current],
                                    p.R_a, panels=panels, terms=70)
-        got = region.integrals(j, z)
+        got = region.integrals.step(j, z)
         np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)
         np.testing.assert_allclose(got[2], JR_ref, rtol=1e-8)

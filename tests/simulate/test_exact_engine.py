@@ -175,8 +175,8 @@ def test_integral_chain_propagators_are_the_stored_ones_without_being_kept():
     h = 1e-4
     kept = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16)[(1, 0, -1)]
     transient = RegionCache(p.A, p.B, d.K, loop.V_max, forms, loop.current_matrix, h, 16)[(1, 0, -1)]
-    chain = list(transient._chain(9, -2))
+    chain = list(transient.flow.chain(9, -2))
     assert not any((transient.pattern, "phi", k) in transient.store for k in range(-2, 10))
     for k, P in zip(range(9, -3, -1), chain):
-        np.testing.assert_array_equal(P, kept.phi(k))
+        np.testing.assert_array_equal(P, kept.flow.phi(k))
     np.testing.assert_allclose(chain[-1], sla.expm(kept.Ahat * h * 4), rtol=1e-10, atol=1e-12)

@@ -42,13 +42,13 @@ def test_deferred_totals_match_quadrature_of_the_flow(pattern):
     region = cache[pattern]
     z0 = np.append(x0, 1.0)
     # steps on three levels, one of them finer than the series level, from states along the flow
-    levels = (-2, 0, region._series_level + 1)
+    levels = (-2, 0, region.series_level + 1)
     expect = np.zeros(len(forms))
     for j in levels:
         Z = np.array([sla.expm(region.Ahat * t) @ z0 for t in RNG.uniform(0, 0.01, 5)])
-        region.add_gram(j, Z.T @ Z)
+        region.grams.add(j, Z.T @ Z)
         tau = h * 2.0**-j
-        for f, W in enumerate(region.W):
+        for f, W in enumerate(region.forms.W):
             expect[f] += _quadrature(region.Ahat, region.L.T @ W @ region.L, tau, Z)
     got = deferred_totals(region)
     # J_R (the copper loss) as a state form is a small current from large terms: looser
@@ -68,10 +68,10 @@ def test_many_gram_additions_are_compensated():
     region = cache[(0, 0, 0)]
     parts = RNG.uniform(0.0, 1.0, size=(20000, 3, 3)) * np.array([1.0, 1e-3, 1e3])
     for G in parts:
-        region.add_gram(5, G)
+        region.grams.add(5, G)
     exact = np.array([[math.fsum(parts[:, i, j]) for j in range(3)] for i in range(3)])
     plain = np.zeros((3, 3))
     for G in parts:
         plain += G
-    err, plain_err = np.abs(region.grams[5] - exact) / exact, np.abs(plain - exact) / exact
+    err, plain_err = np.abs(region.grams.by_level[5] - exact) / exact, np.abs(plain - exact) / exact
     assert err.max() < 4e-16 < plain_err.max()

@@ -40,7 +40,7 @@ def test_state_and_integrals_match_the_exponential(setting, pattern):
     for sigma, level in ((1.0, j), (0.5, j + 1), (0.25, j + 2)):
         ref = sla.expm(region.Ahat * h * 2.0**-level) @ z
         np.testing.assert_allclose(piece.states(np.array([sigma]))[0], ref, rtol=1e-12, atol=1e-13 * np.abs(z).max())
-        np.testing.assert_allclose(piece.integrals(sigma), region.integrals(level, z), rtol=1e-11)
+        np.testing.assert_allclose(piece.integrals(sigma), region.integrals.step(level, z), rtol=1e-11)
 
 
 def test_first_exit_is_the_first_sub_step_outside(setting):

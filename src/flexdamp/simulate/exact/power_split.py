@@ -64,9 +64,9 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
             out[i] = np.where(mixed[i], series, drawn[i])
         return out
     z, pr0, pr1, tot, mix = Z[rows], PR0[rows], PR1[rows], total[rows], mixed[rows]
-    zm = z @ region.phi(level + 1).T
+    zm = z @ region.flow.phi(level + 1).T
     prm = zm @ region.probe.T
-    first = region.output_integrals(level + 1, z)[:, p_forms]
+    first = region.integrals.outputs(level + 1, z)[:, p_forms]
     mid = power_derivatives(prm, layout)
     h1 = positive_part(first, *power_derivatives(pr0, layout), *mid, tau / 2)
     h2 = positive_part(tot - first, *mid, *power_derivatives(pr1, layout), tau / 2)

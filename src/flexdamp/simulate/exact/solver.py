@@ -36,6 +36,7 @@ from .switch import SWITCH_TOL, content_step, descent, first_exit, measured_coar
 from ..loop import ClosedLoop
 from .power_split import split_block, split_step
 from .probe import probe_layout
+from .propagators import block_states as _block_states
 from .regions import Region, RegionCache
 from ..result import SimulationResult
 from .taylor import MAX_THETA, TaylorPiece
@@ -51,24 +52,11 @@ _PROBE_MIN = 8  # ... from at least this many
 _MAX_COARSEN = 5  # levels the measured content may coarsen the base step by
 
 
-def _block_states(region: Region, z: NDArray, steps: int, level: int) -> NDArray:
-    """``steps + 1`` states from ``z`` by repeated level-``level`` steps, shape ``(steps+1, n+1)``.
-
-    Built by doubling: the states ``2^k .. 2^(k+1)-1`` are the first ``2^k``
-    advanced by one step of ``2^k`` times the length (level ``level - k``), so a
-    block costs ``log2(steps)`` matrix products instead of ``steps`` matrix-vector ones.
-    """
-    layers = steps.bit_length()
-    if region.small and kernels.COMPILED:  # the compiled loop takes the kept stack (small models only)
-        return kernels.block_states(z, region.doubling(level, layers), steps)
-    return kernels.NUMPY.block_states(z, [region.phi(level - k).T for k in range(layers)], steps)
-
-
 def _block_integrals(region: Region, level: int, start: NDArray, per_step: slice | None):
     """Integrals of every form over level-``level`` steps from each row of ``start``: the totals
     over the block ``(k,)`` and, if ``per_step`` names (output) forms, their value on each step
     ``(s, len(per_step))`` (see :meth:`.Region.block_integrals`)."""
-    totals, rows = region.block_integrals(level, start, per_row=per_step is not None, defer=True)
+    totals, rows = region.integrals.block(level, start, per_row=per_step is not None, defer=True)
     return totals, (rows[:, per_step] if per_step is not None else None)
 
 
@@ -158,7 +146,7 @@ def run_exact(
     def floor() -> int:
         """The coarsest base a measurement may give: the output grid, and no coarser than the
         motor powers' Gauss nodes reach (the current is kept exact there)."""
-        return max(coarsest, region.coarsest_node_level) if region.out_idx.size else coarsest
+        return max(coarsest, region.integrals.coarsest_node_level) if region.forms.out_idx.size else coarsest
 
     probing = adaptive and finite.any() and floor() < base  # (without a limit nothing switches)
     longest = 0  # the coarsest base level the run took
@@ -185,7 +173,7 @@ def run_exact(
 
     def account(j: int, z0: NDArray, pr0: NDArray, pr1: NDArray) -> None:
         """Add one exact level-``j`` step from ``z0`` (probes at both ends) to the tally."""
-        integrals = region.integrals(j, z0, defer=True)
+        integrals = region.integrals.step(j, z0, defer=True)
         split = split_step(region, j, z0, pr0, pr1, integrals[per_step], per_step) if per_step else None
         tally.add_step(h * 2.0**-j, region, integrals, pr1, split)
 
@@ -222,7 +210,7 @@ def run_exact(
         short = r & ((1 << int(math.log2(cap))) - 1) if cap >= 1 else 0
         for bit in range(short.bit_length(), r.bit_length()):
             if r >> bit & 1:
-                Z = Z @ region.phi(levels - bit).T
+                Z = Z @ region.flow.phi(levels - bit).T
         if short:
             Z = np.array([TaylorPiece(region, row, short / unit * h).states(np.ones(1))[0] for row in Z])
         return Z
@@ -316,7 +304,7 @@ def run_exact(
             new = cache.classify(pr1[lay.command])
         else:
             tau = h * 2.0**-level
-            z1 = region.phi(level) @ z
+            z1 = region.flow.phi(level) @ z
             pr1 = region.probe @ z1
             if level < base + levels and not stays(bounds, pr, pr1, lay, tau):
                 plan = approach(level, pr, pr1)
@@ -360,7 +348,7 @@ def run_exact(
         gap = min((-t_units) % out_units, max_units - t_units)
         for bit in reversed(range(gap.bit_length())):
             if gap >> bit & 1:
-                z1 = region.phi(levels - bit) @ z
+                z1 = region.flow.phi(levels - bit) @ z
                 pr1 = region.probe @ z1
                 account(levels - bit, z, pr, pr1)
                 t_units += 1 << bit

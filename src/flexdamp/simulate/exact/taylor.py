@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import kernels
-from .regions import Region, terms_for
+from .integrals import terms_for
+from .regions import Region
 
 __all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
 
@@ -34,7 +35,7 @@ class TaylorPiece:
         K = terms_for(region.balanced_norm * tau)
         kept = region.small and K <= _K_MAX  # one product with the region's kept A^k / k!, not K of them
         if kept:
-            a, cmd = kernels.series_coeffs(region.series(_K_MAX), z, tau, K + 1, region.cmdT)
+            a, cmd = kernels.series_coeffs(region.flow.series(_K_MAX), z, tau, K + 1, region.cmdT)
         else:
             At = region.Ahat * tau
             a = np.empty((K + 1, z.size))
@@ -53,8 +54,9 @@ class TaylorPiece:
         """Every form's integral over ``[0, sigma tau]`` (the output forms from the coefficients of
         ``y = [V; i]``, which keep the current's small difference of large terms)."""
         r = self.region
-        out = np.empty(len(r.W))
-        for idx, CT, W in ((r.mat_idx, r.L.T, r.W_mat), (r.out_idx, r.YT, r.S)):
+        f = r.forms
+        out = np.empty(len(f.W))
+        for idx, CT, W in ((f.mat_idx, r.L.T, f.W_mat), (f.out_idx, r.YT, f.S)):
             if idx.size:
                 out[idx] = kernels.series_forms(self.a, CT, W, sigma, self.tau)
         return out
