@@ -3,20 +3,25 @@
 A step stays in its region if the commanded voltage does, checked at the step's end and
 along the cubic Hermite interpolant of the command (exact end values and slopes); the
 switch-detection step is chosen so that this interpolation errs by at most
-``SWITCH_TOL * V_max`` (:func:`content_step`).
+``SWITCH_TOL * V_max`` (:func:`content_step`). A step that fails the check is followed by the
+steps its interpolant says stop short of the switch (:func:`descent`), the last stretch as a
+Taylor piece where it is short enough (:func:`approach`).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
-from . import kernels
 from ..loop import ClosedLoop
+from . import kernels
+from .grid import TimeGrid
 from .probe import ProbeLayout
 
-__all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
-           "SWITCH_TOL"]
+__all__ = ["default_step", "content_step", "base_level", "measured_coarsening", "region_bounds", "stays", "descent",
+           "approach", "first_exit", "SWITCH_TOL"]
 
 _BITS = 8  # a failed step's interpolant is sampled at 2^_BITS points to say where it leaves its region
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
@@ -37,6 +42,12 @@ def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
     if not vm.size:  # nothing can saturate: the step only sets the output grid
         return out_dt
     return loop.switch_step(x, SWITCH_TOL * float(vm.min()), out_dt)
+
+
+def base_level(loop: ClosedLoop, x: NDArray, out_dt: float, grid: TimeGrid) -> int:
+    """The base level :func:`content_step` allows from ``x`` (never coarser than the output grid)."""
+    step = content_step(loop, x, out_dt)
+    return min(0, max(grid.coarsest, math.ceil(math.log2(grid.h / step) - 1e-9)))
 
 
 def region_bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
@@ -71,6 +82,24 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, layout: ProbeLayout, tau: float,
     safe = safe if safe >= 0 else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
     return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
+
+
+def approach(bounds, pr0: NDArray, pr1: NDArray, layout: ProbeLayout, grid: TimeGrid, j: int, finest: int,
+             cap: float) -> tuple[list[int | None], int]:
+    """Plan the approach to a switch inside the failed level-``j`` step from probes ``pr0`` to
+    ``pr1``: the levels of the steps to take (:func:`descent`, down to level ``finest``), their
+    last part (or all of it) one Taylor piece (``None``) where that is at most ``cap`` units long.
+    Returns the plan and the units of its Taylor piece (0 if it has none)."""
+    if grid.span(j) <= cap:
+        return [None], grid.span(j)
+    steps = descent(bounds, pr0, pr1, layout, grid.h * 2.0**-j, j, finest)
+    units, cut = 0, len(steps)
+    while cut and units + grid.span(steps[cut - 1]) <= cap:
+        cut -= 1
+        units += grid.span(steps[cut])
+    if cut == len(steps):
+        return steps, 0
+    return steps[:cut] + [None], units
 
 
 def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, layout: ProbeLayout, tau: float) -> int:

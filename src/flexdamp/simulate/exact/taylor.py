@@ -21,11 +21,17 @@ from . import kernels
 from .integrals import terms_for
 from .regions import Region
 
-__all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "positive_integral"]
+__all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "piece_units", "positive_integral"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _SAMPLES = 32  # samples of the command per round of the search for its first exit
 _K_MAX = terms_for(MAX_THETA)
+
+
+def piece_units(region: Region, grid) -> float:
+    """The longest Taylor piece of ``region``, ``MAX_THETA / ||Ahat||_1``, in units of ``grid``
+    (a :class:`.grid.TimeGrid`)."""
+    return MAX_THETA * grid.unit / (region.balanced_norm * grid.h)
 
 
 class TaylorPiece:
