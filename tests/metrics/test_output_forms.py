@@ -84,7 +84,8 @@ def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     region = cache[pattern]
     assert region.integrals.uses_nodes(0)
     m = 3
-    P_ref, JR_ref = _reference(region, z, h, region.probe[region.layout.voltage], region.probe[region.layout.current], p.R_a)
+    V, i = region.probe[region.layout.voltage], region.probe[region.layout.current]
+    P_ref, JR_ref = _reference(region, z, h, V, i, p.R_a)
     got = region.integrals.step(0, z)
     np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)
     np.testing.assert_allclose(got[2], JR_ref, rtol=1e-8)
@@ -123,8 +124,8 @@ def test_composite_panels_against_40_digit_truth():
     m = 3
     for j, panels in ((-1, 2), (-2, 4)):
         assert region.integrals.node_rows(j)[0].shape[0] == panels * 16 * 2 * m
-        P_ref, JR_ref = _reference(region, z, h * 2.0**-j, region.probe[region.layout.voltage], region.probe[region.layout.current],
-                                   p.R_a, panels=panels, terms=70)
+        V, i = region.probe[region.layout.voltage], region.probe[region.layout.current]
+        P_ref, JR_ref = _reference(region, z, h * 2.0**-j, V, i, p.R_a, panels=panels, terms=70)
         got = region.integrals.step(j, z)
         np.testing.assert_allclose(got[3:6], P_ref, rtol=1e-8)
         np.testing.assert_allclose(got[2], JR_ref, rtol=1e-8)

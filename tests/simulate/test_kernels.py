@@ -59,7 +59,8 @@ def test_without_numba_the_engine_loads_the_numpy_routines():
         "assert r.n_switches > 10, r.n_switches",
     ])
     path = os.pathsep.join([str(Path(__file__).resolve().parents[1]), *sys.path])
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, "PYTHONPATH": path})
+    env = {**os.environ, "PYTHONPATH": path}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert run.returncode == 0, run.stderr
 
 

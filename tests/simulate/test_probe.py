@@ -29,10 +29,12 @@ def test_named_blocks_are_the_loop_quantities(pattern):
     V = np.where(np.array(pattern) == 0, loop.command(x0), np.array(pattern) * loop.V_max)
     np.testing.assert_allclose(pr[lay.command], loop.command(x0), rtol=1e-14)
     np.testing.assert_allclose(pr[lay.voltage], V, rtol=1e-14)
-    np.testing.assert_allclose(pr[lay.current], p.currents(x0, V), rtol=1e-10, atol=1e-12 * np.abs(p.currents(x0, V)).max())
+    i = p.currents(x0, V)
+    np.testing.assert_allclose(pr[lay.current], i, rtol=1e-10, atol=1e-12 * np.abs(i).max())
     np.testing.assert_array_equal(pr[lay.outputs], np.concatenate([pr[lay.voltage], pr[lay.current]]))
     # the rates: each block of the probe at z' = Ahat z is the next one (the region's flow)
     dz = region.Ahat @ z
     for value, rate in (("command", "command_rate"), ("voltage", "voltage_rate"), ("current", "current_rate"),
                         ("voltage_rate", "voltage_accel"), ("current_rate", "current_accel")):
-        np.testing.assert_allclose(pr[getattr(lay, rate)], (region.probe @ dz)[getattr(lay, value)], rtol=1e-12, atol=1e-9)
+        ahead = (region.probe @ dz)[getattr(lay, value)]
+        np.testing.assert_allclose(pr[getattr(lay, rate)], ahead, rtol=1e-12, atol=1e-9)

@@ -17,8 +17,8 @@ def _indices(r):
     return np.array([i.J, i.J_P_net, i.J_P_drawn, i.J_P_abs, i.J_D, i.J_R])
 
 
-@pytest.mark.parametrize("options", [dict(power_split=True), dict(power_split=False), dict(power_split=True, t_max=0.3)],
-                         ids=["linear-phase", "invariant-set", "time-limit"])
+@pytest.mark.parametrize("options", [dict(power_split=True), dict(power_split=False),
+                                     dict(power_split=True, t_max=0.3)], ids=["linear-phase", "invariant-set", "time-limit"])
 def test_stepping_by_hand_is_the_run(options):
     p, d, x0 = study_proof_masses()
     solver = ExactSolver(ClosedLoop(p, d.K, d.Q, d.R, S=d.S), x0, **{**DEFAULTS, **options})

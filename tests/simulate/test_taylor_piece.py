@@ -95,7 +95,8 @@ def test_power_split_matches_a_dense_quadrature(setting):
     m = p.n_motors
     tau = MAX_THETA / region.balanced_norm
     # move the state so that motor k's current crosses zero at sigma = 0.2, 0.4, 0.6 of the piece
-    rows = np.array([region.probe[region.layout.current][k] @ sla.expm(region.Ahat * s * tau) for k, s in enumerate((0.2, 0.4, 0.6))])
+    current = region.probe[region.layout.current]
+    rows = np.array([current[k] @ sla.expm(region.Ahat * s * tau) for k, s in enumerate((0.2, 0.4, 0.6))])
     D = np.vstack([rows[:, :-1].T, np.zeros(m)])  # directions that keep z[-1] = 1
     z = z - D @ np.linalg.solve(rows @ D, rows @ z)
     piece = TaylorPiece(region, z, tau)

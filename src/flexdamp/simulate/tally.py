@@ -144,8 +144,8 @@ class Tally:
 
     def add_block(self, tau, region, totals, PR, split=None) -> None:
         """Many equal steps of one region at once: ``totals`` of every form ``(k,)``, probes
-        ``PR`` ``(s+1, 8m)`` at their ends (laid out as ``region.layout`` says), and the motors'
-        ``(drawn, returned)`` energies summed over them."""
+        ``PR`` ``(s+1, 8m)`` at the steps' ends (row 0: the start; laid out as ``region.layout``
+        says), and the motors' ``(drawn, returned)`` energies summed over them."""
         s, layout = PR.shape[0] - 1, region.layout
         self.acc += totals
         if region.any_saturated:

@@ -17,7 +17,7 @@ LOOPS = ("poly_first_exit", "hermite_first_exit", "hermite_first_sample", "serie
 
 
 def poly_first_exit(cmd, lo, hi, units, samples):
-    """:meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
+    """For :meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
     polynomial commands ``sum_k cmd[k] sigma^k`` leave ``[lo, hi]``, or ``units``."""
     K1, m = cmd.shape
     start, stop = 0, units
@@ -46,7 +46,7 @@ def poly_first_exit(cmd, lo, hi, units, samples):
 
 
 def hermite_first_exit(PR, m, tau, lo, hi):
-    """:func:`.checks.first_exit`: first step of a block whose command (the cubic Hermite
+    """For :func:`.switch.first_exit`: first step of a block whose command (the cubic Hermite
     interpolant at 1/4, 1/2, 3/4 and the end) leaves ``[lo, hi]``, or -1."""
     for s in range(PR.shape[0] - 1):
         if hermite_first_sample(PR[s], PR[s + 1], m, tau, lo, hi, 4) >= 0:
@@ -55,8 +55,9 @@ def hermite_first_exit(PR, m, tau, lo, hi):
 
 
 def hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
-    """:func:`.checks.descent`: first of ``samples`` equally spaced points (``1/samples .. 1``)
-    of the cubic Hermite interpolant of the command over a step outside ``[lo, hi]``, or -1."""
+    """For :func:`.switch.descent` and :func:`.switch.stays`: first of ``samples`` equally spaced
+    points (``1/samples .. 1``) of the cubic Hermite interpolant of the command over a step
+    outside ``[lo, hi]``, or -1."""
     for k in range(samples):
         x = (k + 1) / samples
         h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
@@ -68,7 +69,7 @@ def hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
 
 
 def series_forms(a, CT, W, sigma, tau):
-    """:meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
+    """For :meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
     ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
     c = a @ CT
     K1 = c.shape[0]
@@ -103,13 +104,13 @@ def triu_doubled(G):
 
 
 def packed_outer(z):
-    """:meth:`.Region.integrals`: ``z z'`` packed (:func:`triu_doubled`), for ``z' X z`` summed by
+    """For :meth:`.Integrals.step`: ``z z'`` packed (:func:`triu_doubled`), for ``z' X z`` summed by
     BLAS as the NumPy path does."""
     return triu_doubled(np.outer(z, z))
 
 
 def block_states(z, PT, steps):
-    """:func:`.exact.block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
+    """For :func:`.propagators.block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
     transposed propagator of ``2^k`` steps."""
     Z = np.empty((steps + 1, z.size))
     Z[0] = z
@@ -123,13 +124,13 @@ def block_states(z, PT, steps):
 
 
 def gram_packed(Z):
-    """:meth:`.Region.block_integrals`: the upper triangle of ``Z'Z``, off-diagonal entries
+    """For :meth:`.Integrals.block`: the upper triangle of ``Z'Z``, off-diagonal entries
     doubled (``<X, Z'Z>`` as a packed dot product)."""
     return triu_doubled(Z.T @ Z)
 
 
 def row_energies(Z, WE, n):
-    """:func:`.exact._energies`: ``x' W_E x`` of each row's first ``n`` entries."""
+    """For the blocks' stop tests: ``x' W_E x`` (J) of each row's first ``n`` entries."""
     X = np.ascontiguousarray(Z[:, :n])
     Y = X @ WE
     E = np.empty(Z.shape[0])
@@ -139,7 +140,7 @@ def row_energies(Z, WE, n):
 
 
 def series_coeffs(S, z, tau, K1, cmdT):
-    """:class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
+    """For :class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
     ``S[k] = Ahat^k / k!`` (``k < K1``), and the commands' ``a @ cmdT``."""
     n1 = z.size
     a = (np.ascontiguousarray(S[:K1]).reshape((K1 * n1, n1)) @ z).reshape((K1, n1))
@@ -151,7 +152,7 @@ def series_coeffs(S, z, tau, K1, cmdT):
 
 
 def poly_states(a, sigma):
-    """:meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
+    """For :meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
     Z = np.zeros((sigma.size, a.shape[1]))
     for r in range(sigma.size):
         p = 1.0

@@ -90,7 +90,8 @@ class SaturatedPhase:
             self.z, self.pr = Z[count], PR[count]
         if self._probing and count >= _PROBE_MIN:
             self._probing = False
-            self.base = max(self._floor(), base - measured_coarsening(PR[: count + 1], lay, tau, self._vtol, _MAX_COARSEN))
+            finer = measured_coarsening(PR[: count + 1], lay, tau, self._vtol, _MAX_COARSEN)
+            self.base = max(self._floor(), base - finer)
             self._longest = min(self._longest, self.base)
         if stop.size and stop[0] < count + (exit_at >= 0):
             return "energy_tolerance"

@@ -133,8 +133,8 @@ class ExactSolver(SaturatedPhase, LinearPhase):
             if self.tally.last_time != t:
                 self.records.sample(t, self.z, self.region.probe @ self.z)
             self.tally.add_sums(self.cache.deferred_totals())  # the state forms of every exact step
-            store = self.cache.store
-            stats = dict(regions=len(self.cache.visited), step=self.grid.h, longest_step=self.grid.h * 2.0**-self._longest,
+            store, h = self.cache.store, self.grid.h
+            stats = dict(regions=len(self.cache.visited), step=h, longest_step=h * 2.0**-self._longest,
                          store_MB=round(store.peak / 2**20, 1), rebuilt=store.rebuilt)
             store.clear()  # before the series are assembled
             self._result = self.tally.finish(t, self.x, self.ended_by, integrator="exact", **stats)
