@@ -324,7 +324,7 @@ def workload_2_4(rows, acc_rows, plant, label, spans, full_run=True, whole=()):
 
 def workload_3(rows, sizes):
     """LQR + exact (Lyapunov) indices: flexdamp vs python-control lqr + SciPy Lyapunov per index."""
-    from flexdamp.plant import quadratic_forms
+    from flexdamp.metrics import quadratic_forms
 
     for ne in sizes:
         plant = beam_with_proof_masses(ne)
