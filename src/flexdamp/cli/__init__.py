@@ -20,6 +20,7 @@ from ._app import _FIELD, InputError, app, clickexc
 from . import core  # noqa: F401,E402  (importing registers the commands)
 from . import beyond  # noqa: F401,E402  (place, sweep, export)
 from . import study_cmd  # noqa: F401,E402  (study)
+from . import calibrate_cmd  # noqa: F401,E402  (calibrate)
 
 __all__ = ["app", "main", "InputError"]
 

@@ -19,8 +19,9 @@ __all__ = [
     "OptionalPositive",
 ]
 
-#: Allowed provenance: parameters.md's three, plus "user" for values a scenario file sets bare.
-SOURCES = ("study", "derived", "assumed", "user")
+#: Allowed provenance: parameters.md's three, "user" for values a scenario file sets bare, and
+#: "fitted" for constants fitted to the study's Table 1 (``flexdamp calibrate``).
+SOURCES = ("study", "derived", "assumed", "user", "fitted")
 
 
 class ScenarioError(ValueError):
@@ -37,7 +38,7 @@ class Param(BaseModel):
     unit : str
         Unit of ``value`` (SI; "" for dimensionless). Not converted: a user table
         must use the default's unit.
-    source : {"study", "derived", "assumed", "user"}
+    source : {"study", "derived", "assumed", "user", "fitted"}
     note : str
     """
 
@@ -45,7 +46,7 @@ class Param(BaseModel):
 
     value: Any
     unit: str = ""
-    source: Literal["study", "derived", "assumed", "user"] = "user"
+    source: Literal["study", "derived", "assumed", "user", "fitted"] = "user"
     note: str = ""
 
     @model_validator(mode="before")

@@ -370,11 +370,21 @@ def default_scenario_path():
     return resources.files("flexdamp") / "data" / "default.toml"
 
 
+def shipped_scenario(path: str | Path):
+    """``path``, or the packaged scenario of that name (``"study-fitted"``) when no such file exists."""
+    p = Path(path)
+    if not p.exists() and p.parent == Path(".") and p.suffix in ("", ".toml"):
+        cand = resources.files("flexdamp") / "data" / f"{p.stem}.toml"
+        if p.stem not in ("default", "table1") and cand.is_file():
+            return cand
+    return path
+
+
 def read_toml(path: str | Path | None) -> dict:
     """Parse a TOML file; ``ScenarioError`` ``scenario FILE: ...`` when missing or malformed."""
     if path is None:
         return tomllib.loads(default_scenario_path().read_text(encoding="utf-8"))
-    p = Path(path)
+    p = path if hasattr(path, "read_text") and not isinstance(path, (str, Path)) else Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -411,7 +421,7 @@ def load_scenario(path: str | Path | None = None, overrides: dict | None = None)
     """
     raw = read_toml(None)
     if path is not None:
-        raw = deep_merge(raw, read_toml(path))
+        raw = deep_merge(raw, read_toml(shipped_scenario(path)))
     return scenario_from_dict(raw, overrides)
 
 

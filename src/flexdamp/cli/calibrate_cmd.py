@@ -1,0 +1,121 @@
+"""``flexdamp calibrate``: fit the lost constants to Table 1 and explain where it contradicts itself."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._app import InputError, ScenarioOpt, _console, app
+
+DEFAULT_CAL_OUT = Path("flexdamp-calibrate")
+
+
+@app.command()
+def calibrate(
+    param: Optional[list[str]] = typer.Option(None, "--param", "-p",
+                                              help="Constant to fit (repeatable): rho, R_a, V_max, d, h, m_i, r_i, "
+                                                   "J_phi, J_l. Default rho and R_a."),
+    scenario: Optional[Path] = ScenarioOpt,
+    out: Path = typer.Option(DEFAULT_CAL_OUT, "--out", "-o", help="Output folder."),
+    j_full: bool = typer.Option(False, "--j-full", help="Read Table 1's J without the 1/2 of Eq. 5.1."),
+    jp: str = typer.Option("abs", "--jp", help="Read J_P as 'abs' (absolute) or 'net' (|net|)."),
+    jd: str = typer.Option("total", "--jd", help="Read J_D over 'total' or 'beam' energy."),
+    starts: int = typer.Option(3, "--starts", help="Extra starts of the search (Latin hypercube)."),
+    downweight: float = typer.Option(0.1, "--downweight", help="Weight of the cells no fit reproduces, in the refit."),
+    no_readings: bool = typer.Option(False, "--no-readings", help="Skip refitting under the other readings."),
+    no_confirm: bool = typer.Option(False, "--no-confirm", help="Skip the saturated runs (Lyapunov only)."),
+    write_scenario: Optional[Path] = typer.Option(None, "--write-scenario",
+                                                  help="Also write the fitted constants as a scenario TOML."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress lines."),
+) -> None:
+    """Fit lost constants to Table 1 (Lyapunov search, saturated confirmation); readings, consistency, bounds."""
+    from ..study.calibrate import DEFAULT_PARAMS, PARAMS, Reading, fitted_scenario_toml
+    from ..study.calibration_run import run_calibration
+    from ..study.results import dumps
+
+    params = tuple(dict.fromkeys(param or DEFAULT_PARAMS))
+    bad = [p for p in params if p not in PARAMS]
+    if bad:
+        raise InputError(f"param: unknown constant {bad[0]!r}; choose from {', '.join(PARAMS)}")
+    if jp not in ("abs", "net"):
+        raise InputError(f"jp: must be 'abs' or 'net' (got {jp!r})")
+    if jd not in ("total", "beam"):
+        raise InputError(f"jd: must be 'total' or 'beam' (got {jd!r})")
+    if starts < 0:
+        raise InputError(f"starts: must be >= 0 (got {starts})")
+    if not 0 <= downweight <= 1:
+        raise InputError(f"downweight: must be in [0, 1] (got {downweight})")
+    if scenario is not None:
+        from ..scenario import load_scenario
+
+        load_scenario(scenario)  # bad input before any run
+    con = _console()
+    step = (lambda s: None) if quiet else (lambda s: con.print(f"[dim]{s}...[/dim]"))
+    rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
+                                        downweight=downweight, readings=not no_readings, confirm=not no_confirm,
+                                        on_step=step)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "calibration.json").write_text(dumps(rec), encoding="utf-8")
+    for name, t in tables.items():
+        t.to_csv(out / name, index=False, float_format="%.10g", lineterminator="\n")
+    toml = fitted_scenario_toml(main)
+    (out / "study-fitted.toml").write_text(toml, encoding="utf-8")
+    if write_scenario is not None:
+        write_scenario.write_text(toml, encoding="utf-8")
+    print_summary(con, rec)
+    con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}")
+
+
+def print_summary(con, rec: dict) -> None:
+    """Terminal summary (tables fit in 100 columns)."""
+    from rich.table import Table
+
+    m = rec["main"]
+    fom = m["figure_of_merit"]
+    t = Table(title=f"Consistent with Table 1 ({m['reading']['label']})", width=100)
+    for c in ("constant", "fitted", "default", "range", "identified"):
+        t.add_column(c)
+    for n, f in m["fitted"].items():
+        idn = m["identifiability"].get("params", {}).get(n, {})
+        t.add_row(n, f"{f['value']:.4g} {f['unit']}", f"{f['default']:.4g}", f"{f['range'][0]:g}-{f['range'][1]:g}",
+                  f"{idn.get('identified', '-')} ({idn.get('spread', '-')})" + (" at bound" if idn.get("at_bound") else ""))
+    con.print(t)
+    if m["identifiability"].get("degenerate"):
+        con.print("[yellow]the fit is degenerate: constants are not separately identified[/yellow]")
+    t = Table(title="RMS of log10(ours / Table 1)", width=100)
+    for c in ("", "overall", "proof_mass", "reaction_wheel", "planar_truss", "pt_proof_mass"):
+        t.add_column(c, justify="right")
+
+    def row(label: str, f: dict | None) -> None:
+        if f:
+            a = f["per_actuator"]
+            t.add_row(label, *(f"{v:.3f}" for v in (f["overall"], a.get("proof_mass"), a.get("reaction_wheel"),
+                                                    a.get("planar_truss"), a.get("planar_truss_proof_mass"))))
+    row("default (Lyapunov)", fom["default"])
+    row("fitted (Lyapunov)", fom["fitted"])
+    sat = fom.get("fitted_saturated") or {}
+    row("default (saturated)", sat.get("default"))
+    row("fitted (saturated)", sat.get("fitted"))
+    dw = rec.get("downweighted")
+    if dw:
+        row("down-weighted refit", dw["figure_of_merit"]["fitted"])
+        row("  ... weighted", dw["figure_of_merit"]["fitted_weighted"])
+    con.print(t)
+    t = Table(title="Reading switches (refit per reading; J_P on saturated runs)", width=100)
+    t.add_column("reading", max_width=70)
+    t.add_column("RMS", justify="right")
+    for r in rec["reading_switches"]:
+        v = r.get("fom_unsaturated")
+        if v is None or v != v:  # NaN in the saturated rows
+            v = r.get("fom_saturated")
+        t.add_row(r["reading"], "-" if v is None else f"{v:.3f}")
+    con.print(t)
+    if rec["unreproducible"]:
+        t = Table(title="Cells no fitted set brings within a factor 2", width=100)
+        for c in ("cell", "best", "reason"):
+            t.add_column(c, max_width=70 if c == "reason" else None)
+        for u in rec["unreproducible"]:
+            t.add_row(f"{u['actuator']} {u['initial']} {u['index']}", f"x{u['best_factor']:.2g}", u["reason"])
+        con.print(t)

@@ -1,0 +1,143 @@
+"""Calibration against independent truth: modal superposition against direct Lyapunov runs,
+the fit recovering constants from synthetic Table 1 numbers made by flexdamp, the J_D bound
+against simulated runs, and the shipped fitted scenario."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from threadpoolctl import threadpool_limits
+
+from flexdamp.metrics import lyapunov_indices
+from flexdamp.plant import modal_initial_state
+from flexdamp.scenario import load_scenario
+from flexdamp.study.bounds import jd_lower_bound
+from flexdamp.study.calibrate import PARAMS, Model, Reading, calibrate, cell_table, lyapunov_cells
+from flexdamp.study.cases import prepare, run_case
+from flexdamp.study.consistency import psd_sum_range, superposition, text_vs_table
+from flexdamp.study.grams import beam_energy_matrix, modal_grams
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+def _design(kind, nodes=None, overrides=None):
+    sc = load_scenario(None, overrides)
+    plant, design = prepare(sc, kind, nodes)
+    n, m = plant.n_states, plant.n_motors
+    return sc, plant, design, 1e4 * np.eye(n), np.eye(m)
+
+
+@pytest.mark.parametrize("kind", ["proof_mass", "planar_truss"])
+def test_modal_grams_superpose_to_direct_lyapunov(kind):
+    sc, plant, design, Q, R = _design(kind, [2, 3, 4] if kind == "proof_mass" else None)
+    g = modal_grams(plant, design.K, Q, R, energy=20.0)
+    x_all = modal_initial_state(plant, "all", energy=20.0)
+    direct = lyapunov_indices(plant, design.K, x_all, Q, R)
+    for idx in ("J", "J_D", "J_R"):
+        assert g.combined(idx) == pytest.approx(direct[idx], rel=1e-8)
+    # the cross terms are what the sum of the single-mode values misses
+    singles = sum(lyapunov_indices(plant, design.K, modal_initial_state(plant, k, energy=20.0), Q, R)["J_D"]
+                  for k in range(1, g.n_modes + 1))
+    assert g.combined("J_D") - singles == pytest.approx(g.cross("J_D"), rel=1e-6, abs=1e-9 * singles)
+    x2 = modal_initial_state(plant, 2, energy=100.0)
+    assert g.single("J", 2, 100.0) == pytest.approx(lyapunov_indices(plant, design.K, x2, Q, R)["J"], rel=1e-8)
+    # beam-only J_D: below the total, and its form is the beam's energy
+    assert 0 < g.combined("J_D_beam") <= g.combined("J_D") * (1 + 1e-12)
+    W = beam_energy_matrix(plant)
+    assert x_all @ W @ x_all == pytest.approx(plant.energy(x_all), rel=1e-9)  # at rest: strain energy only
+
+
+def test_psd_sum_range_against_random_vectors():
+    rng = np.random.default_rng(1)
+    norms = np.array([3.0, 1.0, 0.5])
+    lo, hi = psd_sum_range(norms ** 2)
+    for _ in range(2000):
+        v = rng.normal(size=(3, 3))
+        v = v / np.linalg.norm(v, axis=1)[:, None] * norms[:, None]
+        s = float(np.sum(v.sum(axis=0) ** 2))
+        assert lo * (1 - 1e-12) <= s <= hi * (1 + 1e-12)
+    assert lo == pytest.approx((3.0 - 1.5) ** 2) and hi == pytest.approx(4.5 ** 2)
+
+
+def test_superposition_of_model_numbers_is_exact():
+    # Table 1 replaced by the model's own numbers: the implied 'all' must equal it
+    m = Model(("rho", "R_a"))
+    g = m.grams({})
+    cells = lyapunov_cells(g, 100.0, Reading())
+    table = cells[["actuator", "initial", "J", "J_D"]].assign(J_P=cells["J_P_net"].abs())
+    sup = superposition(g, table=table)
+    for r in sup[sup["index"] != "J_R"].to_dict("records"):
+        assert r["ratio"] == pytest.approx(1.0, rel=1e-8)
+        assert r["possible"]
+
+
+def test_text_vs_table_flags_higher_modes():
+    res = {f["id"]: f["holds_on_table1"] for f in text_vs_table()}
+    assert res["higher_modes_better"] is False  # the truss rows are not decreasing mode 1 -> 2
+
+
+def test_readings_and_params_are_checked():
+    with pytest.raises(ValueError, match="reading.J_P"):
+        Reading(J_P="drawn")
+    with pytest.raises(ValueError, match="params"):
+        Model(("nope",))
+    p = PARAMS["rho"]
+    assert p.value(p.unit_coord(17.0)) == pytest.approx(17.0)
+
+
+@pytest.mark.slow
+def test_fit_recovers_known_constants_from_synthetic_table():
+    truth = {"rho": 12.0, "R_a": 6.0}
+    m = Model(("rho", "R_a"))
+    syn = m.cells(truth, Reading())[["actuator", "initial", "J", "J_P", "J_D"]]
+    cal = calibrate(("rho", "R_a"), Reading(), model=m, target=syn, confirm=False, n_starts=0)
+    assert cal.values["rho"] == pytest.approx(truth["rho"], rel=1e-3)
+    assert cal.values["R_a"] == pytest.approx(truth["R_a"], rel=1e-3)
+    assert cal.fom["overall"] < 1e-4
+    assert not cal.identifiability["degenerate"]
+    # and the reading switch: synthetic numbers made WITHOUT the 1/2 are fitted best by that reading
+    syn2 = m.cells(truth, Reading(J_half=False))[["actuator", "initial", "J", "J_P", "J_D"]]
+    c_half = calibrate(("rho", "R_a"), Reading(), model=m, target=syn2, confirm=False, n_starts=0)
+    c_full = calibrate(("rho", "R_a"), Reading(J_half=False), model=m, target=syn2, confirm=False, n_starts=0)
+    assert c_full.fom["overall"] < 1e-4 < c_half.fom["overall"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("overrides", [None, {"motor": {"V_max": 20.0}},
+                                       {"motor": {"V_max": 20.0, "R_a": 20.0}, "beam": {"mass_per_length": 3.0}},
+                                       {"motor": {"V_max": 300.0}, "beam": {"mass_per_length": 45.0}}])
+def test_every_inertial_run_respects_the_jd_bound(overrides):
+    sc = load_scenario(None, overrides)
+    for kind in ("proof_mass", "reaction_wheel"):
+        prepared = prepare(sc, kind, [2, 3, 4])
+        for mode in (1, 2, 3):
+            b = jd_lower_bound(prepared[0], mode, 100.0)
+            row = run_case(sc, kind, [2, 3, 4], f"mode{mode}", prepared=prepared).row
+            assert b["bound"] > 0
+            assert row["J_D"] >= b["bound"], (kind, mode, row["J_D"], b["bound"])
+
+
+def test_bound_scales_with_velocity_authority():
+    _, p100, _, _, _ = _design("proof_mass", [2, 3, 4])
+    _, p50, _, _, _ = _design("proof_mass", [2, 3, 4], {"motor": {"V_max": 50.0}})
+    b100, b50 = jd_lower_bound(p100, 1, 100.0), jd_lower_bound(p50, 1, 100.0)
+    assert b50["bound"] == pytest.approx(2 * b100["bound"], rel=0.05)  # c ~ V_max up to the small lag term
+
+
+def test_shipped_fitted_scenario_loads_by_name():
+    sc = load_scenario("study-fitted")
+    prov = sc.provenance().set_index("parameter")
+    fitted = prov[prov["source"] == "fitted"]
+    assert len(fitted) >= 1
+    assert sc.beam_params.mass_per_length.source == "fitted"
+    assert load_scenario().beam_params.mass_per_length.source == "assumed"
+
+
+def test_cell_table_against_table1():
+    m = Model(("rho",))
+    c = cell_table(m.cells({}, Reading()))
+    assert len(c) == 48 and set(c["index"]) == {"J", "J_P", "J_D"}
+    assert np.allclose(c["ratio"], c["ours"] / c["study"])
