@@ -141,3 +141,24 @@ def test_cell_table_against_table1():
     c = cell_table(m.cells({}, Reading()))
     assert len(c) == 48 and set(c["index"]) == {"J", "J_P", "J_D"}
     assert np.allclose(c["ratio"], c["ours"] / c["study"])
+
+
+@pytest.mark.slow
+def test_cli_calibrate_writes_outputs_and_report_section(tmp_path):
+    import json
+
+    from flexdamp.cli import main
+
+    out = tmp_path / "cal"
+    rc = main(["calibrate", "-p", "rho", "--starts", "0", "--no-readings", "--no-confirm", "--downweight", "1",
+               "-q", "-o", str(out)])
+    assert rc == 0
+    rec = json.loads((out / "calibration.json").read_text())
+    assert rec["main"]["fitted"]["rho"]["source"] == "fitted"
+    assert (out / "calibration_cells.csv").exists() and (out / "study-fitted.toml").exists()
+    assert load_scenario(out / "study-fitted.toml").beam_params.mass_per_length.source == "fitted"
+    from flexdamp.study.calibration_run import report_blocks
+
+    blocks = report_blocks(rec)
+    assert blocks[0] == ("h", 2, "Why our numbers differ from Table 1")
+    assert main(["calibrate", "-p", "nope", "-o", str(out)]) == 2

@@ -49,6 +49,8 @@ def study(
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
     controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
+    calibration: Optional[Path] = typer.Option(None, "--calibration", help="A calibration.json (flexdamp calibrate): "
+                                               "adds the section 'Why our numbers differ from Table 1'."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import write_outputs
@@ -63,6 +65,15 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    cal = None
+    if calibration is not None:
+        try:
+            cal = json.loads(Path(calibration).read_text(encoding="utf-8"))
+            cal["main"], cal["consistency"]  # noqa: B018 - a calibration record
+        except FileNotFoundError:
+            raise InputError(f"calibration: {calibration}: no such file") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise InputError(f"calibration: {calibration}: not a calibration.json ({exc.__class__.__name__})") from None
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
             run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
@@ -70,7 +81,8 @@ def study(
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
             sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"))
-    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures)
+    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
+                          calibration=cal)
     con = _console()
     if not quiet:
         _summary(con, out)

@@ -289,11 +289,14 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
 
 
 def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
-                  figures: bool = True) -> dict[str, Path]:
+                  figures: bool = True, calibration: dict[str, Any] | None = None) -> dict[str, Path]:
     """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     res = build_results(run, sens)
+    if calibration is not None:  # only then: the default results.json stays as it was
+        res["calibration"] = to_jsonable({k: calibration[k] for k in ("main", "reading_switches", "unreproducible",
+                                                                      "consistency", "bounds")})
     csv = out / "table1.csv"
     run.table.to_csv(csv, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
     files["table1.csv"] = csv
@@ -310,6 +313,11 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             figs.append((cap, path.name))
             files[path.name] = path
     blocks = render_blocks(res, figs, run_time)
+    if calibration is not None:
+        from .calibration_run import report_blocks
+
+        at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
+        blocks[at:at] = report_blocks(calibration)
     (out / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
     (out / "report.html").write_text(to_html(blocks, out), encoding="utf-8")
     files["report.md"], files["report.html"] = out / "report.md", out / "report.html"
