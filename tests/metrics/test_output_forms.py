@@ -83,7 +83,6 @@ def test_power_integrals_from_nodes_keep_the_small_current(beam_206, pattern):
     z = np.linalg.matrix_power(lin.flow.phi(0), 10_000) @ np.append(x0, 1.0)
     region = cache[pattern]
     assert region.integrals.uses_nodes(0)
-    m = 3
     V, i = region.probe[region.layout.voltage], region.probe[region.layout.current]
     P_ref, JR_ref = _reference(region, z, h, V, i, p.R_a)
     got = region.integrals.step(0, z)

@@ -11,7 +11,7 @@ import scipy.linalg as sla
 
 import flexdamp.simulate.exact.switch as checks
 from flexdamp.simulate.exact.probe import probe_layout
-from flexdamp.actuators import DCMotor, ProofMass
+from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
 from flexdamp.plant import assemble
 from flexdamp.simulate import ClosedLoop, modal_initial_state, simulate
@@ -148,7 +148,6 @@ def test_measured_coarsening_against_the_interpolation_error(wtau):
 def test_measured_coarsening_keeps_a_large_run_exact():
     # 206 states: the modal bound asks for the finest base throughout (its eigenbasis is
     # ill-conditioned); the measured content coarsens it, and the run stays the reference's
-    from flexdamp.actuators import ProofMass
 
     p = assemble(Beam(20.16, 1.339e7, 34.3, 50), [ProofMass(k, MOTOR) for k in (25, 38, 50)])
     d = lqr(p.A, p.B, 1e4, 1.0)
@@ -166,7 +165,6 @@ def test_measured_coarsening_keeps_a_large_run_exact():
 def test_integral_chain_propagators_are_the_stored_ones_without_being_kept():
     # on a large model the integrals' doubling chain builds its fine propagators without
     # keeping them; they must be the very matrices phi() would build and keep
-    from flexdamp.actuators import ProofMass
     from flexdamp.simulate.exact.regions import RegionCache
 
     p = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (10, 15, 20)])  # 86 states

@@ -3,7 +3,6 @@ the fit recovering constants from synthetic Table 1 numbers made by flexdamp, th
 against simulated runs, and the shipped fitted scenario."""
 
 import numpy as np
-import pandas as pd
 import pytest
 from threadpoolctl import threadpool_limits
 

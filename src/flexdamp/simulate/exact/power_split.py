@@ -11,7 +11,6 @@ interpolant (:func:`~.tally.positive_part`).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .regions import Region
 from .taylor import TaylorPiece
