@@ -2,7 +2,11 @@
 
 Every module in this package is imported here, so an actuator type defined in a
 new file registers itself (``Actuator.registry[kind]``) and is exported under its
-class name: adding a fifth actuator touches one new file and nothing else.
+class name: adding a fifth actuator touches one new file and nothing else. The kinematics
+contract (:mod:`.kinematics`: what an actuator may ask of the plant) and the motor's current
+law (:func:`.motor.armature_current`) live here.
+
+Layer 2 of the pipeline. May import: :mod:`flexdamp.structure`.
 """
 
 import importlib
