@@ -49,6 +49,8 @@ def study(
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
     controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
+                                       "machine with 2 cores or more)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import write_outputs
@@ -63,13 +65,19 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    from ..study.parallel import default_jobs
+
+    if jobs is not None and jobs < 1:
+        raise InputError(f"jobs: must be >= 1 (got {jobs})")
+    jobs = jobs or default_jobs()
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
-            run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
+            run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options, jobs=jobs)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"))
+            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"),
+                                   jobs=jobs)
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures)
     con = _console()
     if not quiet:

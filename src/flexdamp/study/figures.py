@@ -152,6 +152,15 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame) -> Path:
     return _save(fig, path)
 
 
+def _series(run, key):
+    """The time series a figure draws: the series-only run of ``key`` (or the index run's own)."""
+    got = run.series_of(key) if hasattr(run, "series_of") else None
+    if got is not None:
+        return got
+    res = run.runs.get(key)
+    return None if res is None else res.result
+
+
 def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tuple[str, Path]]:
     """Write every figure into ``out``; returns ``(caption, path)`` in report order."""
     from ..plant import assemble
@@ -172,19 +181,21 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
                      initial_shape_figure(out / "fig10_initial_shape.png", run)))
     for kind, num in FIGURE_NUMBERS.items():
         res = run.runs.get((kind, pc, "all"))
-        if res is None:
+        series = _series(run, (kind, pc, "all"))
+        if res is None or series is None:
             continue
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
             cap = f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition ({span:g} s)"
-            figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, res.result, span,
+            figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
                                               f"Fig. {num}: {_name(kind)}, all modes, {pc}")))
     res = run.runs.get(("planar_truss", pc, "all"))
-    if res is not None:
+    series = _series(run, ("planar_truss", pc, "all"))
+    if res is not None and series is not None:
         figs.append(("Fig. 15: planar truss coordinates during control (5 s)",
                      plots.plot_actuator_coordinates(out / "fig15_truss_coordinates.png", res.plant,
-                                                     crop(res.result, 5.0),
+                                                     crop(series, 5.0),
                                                      f"Fig. 15: planar truss coordinates, all modes, {pc}")))
     figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table, pc)))
     figs.append(("Closed-loop damping ratio of each beam mode", damping_figure(out / "damping.png", run)))

@@ -1,9 +1,10 @@
 """The study run: every case simulated once, its numbers as a deterministic table and JSON.
 
 :func:`run_study` simulates each (actuator system, controller, initial condition)
-exactly once, recording the time series for the figures (``t_record`` = the longest
-figure span) and running on to the energy tolerance for the indices. The same runs
-feed Table 1, the findings, the figures and ``results.json``.
+exactly once for its indices (to the energy tolerance, recording only what the run needs),
+and the few runs a figure draws once more for their time series only (``t_record`` = the
+longest figure span, sampled finely enough for the modes that carry energy). The same
+index runs feed Table 1, the findings and ``results.json``.
 
 Determinism: numbers are rounded to :data:`SIG` significant digits, keys are sorted,
 and no wall time or date goes into the CSV or the JSON (the report states run time).
@@ -22,17 +23,24 @@ import pandas as pd
 
 from ..metrics import modal_damping
 from .cases import CaseResult, _sim_kwargs, prepare, run_case
+from .parallel import run_jobs
 from .reference import TABLE1_JP_COLUMN, table1
 from ..scenario import DT_OPTION, Scenario
 from ..simulate import make_options
 
 __all__ = ["StudyRun", "run_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
-           "FIGURE_SPAN", "TABLE_COLUMNS"]
+           "FIGURE_SPAN", "TABLE_COLUMNS", "SERIES_DT", "FIGURE_PLOTS"]
 
 #: Significant digits kept in the CSV and JSON.
 SIG = 10
 #: Longest time span of a figure (s): Figs. 11-14 cover 20 s.
 FIGURE_SPAN = 20.0
+#: Output interval (s) of the time series drawn in figures: 1 ms samples the fastest mode
+#: that carries energy in the study's plants (134 Hz) about 7 times a period; the default
+#: 10 ms of the index runs would alias it (their indices do not depend on it).
+SERIES_DT = 1e-3
+#: Initial conditions whose time series a figure draws (Figs. 11-15: the all-mode runs).
+FIGURE_PLOTS = ("all",)
 #: Columns of the regenerated Table 1 (per case), before the per-mode damping columns.
 TABLE_COLUMNS = (
     "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
@@ -92,6 +100,10 @@ class StudyRun:
         The simulation settings used, in the scenario's names (integrator, dt, ...).
     reference : DataFrame or None
         The same table from the exact integrator when ``sim`` used another one.
+    series : dict
+        ``(actuator, controller, initial) -> SimulationResult`` of the runs the figures draw,
+        recorded every :data:`SERIES_DT` over ``t_record`` (series only: their indices are
+        the index runs' in ``runs``).
     """
 
     scenario: Scenario
@@ -102,6 +114,11 @@ class StudyRun:
     reference: pd.DataFrame | None = None
     wall_time: float = 0.0
     extras: dict[str, Any] = field(default_factory=dict)
+    series: dict[tuple[str, str, str], Any] = field(default_factory=dict)
+
+    def series_of(self, key: tuple[str, str, str]):
+        """The recorded time series (a ``SimulationResult``) of run ``key`` for a figure, or ``None``."""
+        return self.series.get(key)
 
     @property
     def primary(self) -> str:
@@ -140,6 +157,7 @@ def run_study(
     *,
     t_record: float = FIGURE_SPAN,
     on_case: Callable[[str, int, int], None] | None = None,
+    jobs: int = 1,
     **sim_overrides: Any,
 ) -> StudyRun:
     """Simulate every study case once per controller and initial condition.
@@ -150,9 +168,14 @@ def run_study(
     controllers : iterable of str
         ``"lqr"`` (the study's) and/or ``"energy_lqr"`` (Sec. 7.2).
     t_record : float
-        Record the time series at least this long (s); the run goes on to the energy tolerance.
+        Span (s) of the time series of the runs a figure draws (the primary controller's
+        all-mode runs, :data:`FIGURE_PLOTS`), recorded every :data:`SERIES_DT` by a second,
+        series-only run; the index runs record nothing they need not, and stop at the
+        energy tolerance whatever the figures span (so no index depends on it).
     on_case : callable, optional
         ``on_case(description, done, total)`` after each run (progress display).
+    jobs : int
+        Local processes for the independent runs (:func:`~flexdamp.study.parallel.run_jobs`).
     **sim_overrides
         ``method, options, ...`` of :func:`flexdamp.simulate.simulate` replacing the
         scenario's ``[simulation]`` (as in :func:`~flexdamp.study.run_case`); when the
@@ -165,7 +188,7 @@ def run_study(
     settings = _sim_kwargs(scenario, sim_overrides)
     options = make_options(settings["method"], settings["options"])  # bad options fail before any run
     other = settings["method"] != "exact"
-    total = len(cases) * len(controllers) * len(initials) * (2 if other else 1)
+    primary = "lqr" if "lqr" in controllers else controllers[0]
     # build every plant and design first: a bad case fails before any simulation runs
     prepared = {}
     for i, case in enumerate(cases):
@@ -178,27 +201,50 @@ def run_study(
         probe = {**sim_overrides, "t_max": 2 * step if step else 1e-3, "power_split": False}
         for (kind, ctrl), (case, prep) in prepared.items():
             run_case(scenario, kind, case.nodes, initials[0], prepared=prep, controller=ctrl, **probe)
+    exact_kw = {k: v for k, v in sim_overrides.items() if k not in ("method", "options")}
+    series_kw = {**sim_overrides, "t_max": min(t_record, settings["t_max"]), "t_record": t_record,
+                 "power_split": False, "out_dt": min(SERIES_DT, settings["out_dt"])}
+    tasks: list[tuple[str, tuple[str, str, str], str, dict[str, Any]]] = []
+    for (kind, ctrl), (case, prep) in prepared.items():
+        for initial in initials:
+            key = (kind, ctrl, initial)
+            tasks.append(("run", key, f"{kind} {ctrl} {initial}", sim_overrides))
+            if other:
+                tasks.append(("ref", key, f"{kind} {ctrl} {initial} (exact, for comparison)",
+                              {**exact_kw, "method": "exact"}))
+            if t_record > 0 and ctrl == primary and initial in FIGURE_PLOTS:
+                tasks.append(("series", key, f"{kind} {ctrl} {initial} (time series for the figures)", series_kw))
+
+    def job(kind: str, ctrl: str, initial: str, kw: dict[str, Any]) -> Callable[[], tuple]:
+        case, prep = prepared[(kind, ctrl)]
+
+        def go() -> tuple:
+            res = run_case(scenario, kind, case.nodes, initial, prepared=prep, controller=ctrl, **kw)
+            return res.row, res.result, res.x0
+        return go
+
+    finished = 0
+
+    def done(i: int, _: Any) -> None:
+        nonlocal finished
+        finished += 1
+        if on_case:
+            on_case(tasks[i][2], finished, len(tasks))
+
+    out = run_jobs([job(*key, kw) for _, key, _, kw in tasks], jobs, done)
     runs: dict[tuple[str, str, str], CaseResult] = {}
     ref_runs: dict[tuple[str, str, str], CaseResult] = {}
-    damping: dict[tuple[str, str], pd.DataFrame] = {}
-    done = 0
-    for (kind, ctrl), (case, prep) in prepared.items():
-        damping[(kind, ctrl)] = modal_damping(prep[0], prep[1].K)
-        for initial in initials:
-            runs[(kind, ctrl, initial)] = run_case(scenario, kind, case.nodes, initial, prepared=prep,
-                                                   controller=ctrl, t_record=t_record, **sim_overrides)
-            done += 1
-            if on_case:
-                on_case(f"{kind} {ctrl} {initial}", done, total)
-            if other:
-                exact_kw = {k: v for k, v in sim_overrides.items() if k not in ("method", "options")}
-                ref_runs[(kind, ctrl, initial)] = run_case(scenario, kind, case.nodes, initial, prepared=prep,
-                                                           controller=ctrl, method="exact", **exact_kw)
-                done += 1
-                if on_case:
-                    on_case(f"{kind} {ctrl} {initial} (exact, for comparison)", done, total)
+    series: dict[tuple[str, str, str], Any] = {}
+    for (what, key, _, _), (row, result, x0) in zip(tasks, out):
+        if what == "series":
+            series[key] = result
+            continue
+        case, (plant, design) = prepared[key[:2]]
+        (runs if what == "run" else ref_runs)[key] = CaseResult(key[0], case.nodes, key[2], plant, design, x0,
+                                                               result, row)
+    damping = {key: modal_damping(prep[0], prep[1].K) for key, (_, prep) in prepared.items()}
     return StudyRun(scenario, runs, damping, case_rows(runs, damping), _settings_record(settings, t_record),
-                    case_rows(ref_runs, damping) if other else None)
+                    case_rows(ref_runs, damping) if other else None, series=series)
 
 
 def _settings_record(settings: dict[str, Any], t_record: float) -> dict[str, Any]:

@@ -6,7 +6,7 @@ plausible range, one at a time, and the affected actuator systems are re-run.
 
 The cheaper honest path: indices-only runs (``power_split=False``; exact ``J``,
 ``J_P`` net and ``J_D``, with the exact unsaturated remainder) on the exact
-integrator. ``EI`` stays fixed when the mass per length moves: the study's
+integrator; the default is the study's own runs (the same exact indices). ``EI`` stays fixed when the mass per length moves: the study's
 20 J / 0.089 m relation fixes ``EI / L^3`` independently of the mass.
 """
 
@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from .cases import prepare, run_case
+from .parallel import run_jobs
 from ..scenario import Scenario, load_scenario
 
 __all__ = ["Variation", "default_variations", "run_sensitivity", "SENS_INDICES"]
@@ -84,51 +85,84 @@ def run_sensitivity(
     initials: Iterable[str] | None = None,
     controller: str = "lqr",
     on_run: Callable[[str, int, int], None] | None = None,
+    jobs: int = 1,
 ) -> pd.DataFrame:
     """One row per (variation, actuator, initial): the indices and their relative change from the default.
-
-    The default scenario is run the same way first (variation ``"default"``), so every
-    change compares like with like (indices-only runs, exact integrator).
 
     Parameters
     ----------
     path : path or None
         The scenario file ``scenario`` was loaded from (variations overlay it).
     baseline : DataFrame, optional
-        Unused (kept for callers passing the study table); the baseline is always re-run.
+        The study's own table (:attr:`~flexdamp.study.StudyRun.table`, exact integrator):
+        its ``controller`` rows are the default (``J``, ``J_P_net``, ``J_D`` are exact to
+        ``t = inf`` whichever way a run was stepped, so they are the same numbers an
+        indices-only run gives, to rounding). Without it the default is run here.
     initials : iterable of str, optional
         Default the scenario's.
+    jobs : int
+        Local processes (:func:`~flexdamp.study.parallel.run_jobs`).
     """
     variations = list(variations) if variations is not None else default_variations(scenario)
-    variations = [Variation("(default)", DEFAULT, {})] + [v for v in variations if v.label != DEFAULT]
     initials = list(initials) if initials is not None else list(scenario.study.initials)
-    base: dict[tuple[str, str], dict[str, float]] = {}
+    base_rows = _baseline_rows(baseline, controller, initials, scenario)
+    variations = ([] if base_rows is not None else [Variation("(default)", DEFAULT, {})]) + \
+        [v for v in variations if v.label != DEFAULT]
     plan = []
     for var in variations:
         sc = load_scenario(path, var.overrides)
         for case in sc.cases():
             if var.actuators is None or case.actuator in var.actuators:
                 plan.append((var, sc, case))
-    total = len(plan) * len(initials)
-    rows, done = [], 0
-    for var, sc, case in plan:
-        prep = prepare(sc, case.actuator, case.nodes, controller=controller)
+
+    def job(var: Variation, sc: Scenario, case) -> Callable[[], list[dict[str, Any]]]:
+        def go() -> list[dict[str, Any]]:
+            prep = prepare(sc, case.actuator, case.nodes, controller=controller)
+            out = []
+            for ini in initials:
+                res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
+                               power_split=False, method="exact")
+                out.append({"parameter": var.parameter, "variation": var.label, "actuator": case.actuator,
+                            "initial": ini, "ended_by": res.row["ended_by"], **{k: res.row[k] for k in SENS_INDICES}})
+            return out
+        return go
+
+    finished = 0
+
+    def done(i: int, got: list[dict[str, Any]]) -> None:
+        nonlocal finished
+        finished += len(got)
+        if on_run:
+            var, _, case = plan[i]
+            on_run(f"{var.label}: {case.actuator}", finished, len(plan) * len(initials))
+
+    computed = [r for rows in run_jobs([job(*p) for p in plan], jobs, done) for r in rows]
+    rows = (base_rows or []) + computed
+    base = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == DEFAULT}
+    for row in rows:
+        for k in SENS_INDICES:
+            b = base.get((row["actuator"], row["initial"]), {}).get(k)
+            row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
+    cols = ["parameter", "variation", "actuator", "initial", "ended_by"]
+    cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")]
+    return pd.DataFrame(rows)[cols] if rows else pd.DataFrame(columns=cols)
+
+
+def _baseline_rows(baseline: pd.DataFrame | None, controller: str, initials: list[str],
+                   scenario: Scenario) -> list[dict[str, Any]] | None:
+    """The default rows from the study's table, or ``None`` when it lacks any case (then it is run)."""
+    if baseline is None or not len(baseline):
+        return None
+    t = baseline[baseline["controller"] == controller].set_index(["actuator", "initial"])
+    rows = []
+    for case in scenario.cases():
         for ini in initials:
-            res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
-                           power_split=False, method="exact")
-            row = {"parameter": var.parameter, "variation": var.label, "actuator": case.actuator, "initial": ini,
-                   "ended_by": res.row["ended_by"]}
-            if var.label == DEFAULT:
-                base[(case.actuator, ini)] = {k: res.row[k] for k in SENS_INDICES}
-            for k in SENS_INDICES:
-                row[k] = res.row[k]
-                b = base.get((case.actuator, ini), {}).get(k)
-                row[f"{k}_change"] = (res.row[k] / b - 1.0) if b else None
-            rows.append(row)
-            done += 1
-            if on_run:
-                on_run(f"{var.label}: {case.actuator} {ini}", done, total)
-    return pd.DataFrame(rows)
+            if (case.actuator, ini) not in t.index:
+                return None
+            r = t.loc[(case.actuator, ini)]
+            rows.append({"parameter": "(default)", "variation": DEFAULT, "actuator": case.actuator, "initial": ini,
+                         "ended_by": r["ended_by"], **{k: float(r[k]) for k in SENS_INDICES}})
+    return rows
 
 
 def variation_tables(sens: pd.DataFrame) -> dict[str, pd.DataFrame]:
