@@ -16,7 +16,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 from ..plant import Plant
 
@@ -39,6 +38,8 @@ def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     num = np.abs(phi.T @ Mb @ V) ** 2
     den = np.einsum("ij,ik,kj->j", V.conj(), Mb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mb, phi)[:, None]
     part = num / np.where(den > 0, den, np.inf)
+    from scipy.optimize import linear_sum_assignment  # here: importing it costs 0.3 s (the CLI's --help, params)
+
     rows, cols = linear_sum_assignment(-part)
     order = np.argsort(rows)
     return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]
