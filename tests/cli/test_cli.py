@@ -101,7 +101,7 @@ def test_simulate_writes_csv_and_pngs(capsys, small_toml, tmp_path):
     rc, stdout, err = run(capsys, "simulate", "--actuator", "proof_mass", "--nodes", "1,2", "--initial", "mode1",
                           "--scenario", small_toml, "--out", out)
     assert rc == 0, err
-    for word in ("J_P net", "J_P drawn", "J_P absolute", "J_D", "peak voltage", "saturation", "energy audit",
+    for word in ("J_P_net", "J_P_drawn", "J_P_abs", "J_D", "peak voltage", "saturated time", "energy audit",
                  "Riccati residual", "run ended by"):
         assert word in stdout
     for name in ("timeseries.csv", "summary.csv", "energy.png", "tip.png", "voltage.png", "actuator_coordinates.png"):

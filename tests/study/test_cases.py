@@ -27,7 +27,7 @@ def test_run_case_overrides(small_toml):
     s = load_scenario(small_toml)
     row = run_case(s, "reaction_wheel", None, "all", V_max=np.inf, t_max=0.2).row
     assert row["E0"] == pytest.approx(4 * 20.0)  # 2 elements: 4 modes, 20 J each
-    assert row["saturated_fraction"] == 0.0
+    assert row["saturated_time"] == 0.0
     assert row["t_end"] <= 0.2 + 1e-12
 
 

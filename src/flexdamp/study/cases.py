@@ -16,13 +16,24 @@ from ..scenario.params import ScenarioError
 from .reference import with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
-__all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS"]
+__all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
+           "TABLE1_COLUMNS"]
 
-ROW_COLUMNS = (
-    "actuator", "nodes", "initial", "controller", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
-    "peak_voltage", "saturated_fraction", "saturated_time", "time_to_1pct", "energy_audit",
-    "riccati_residual", "ended_by", "t_end", "integrator", "wall_time",
+#: The one column schema of every results table (``table1.csv``, ``compare.csv``, sweep
+#: results), in this order. Each J_P column names its variant: ``J_P_net`` (``int sum V i dt``),
+#: ``J_P_drawn`` (positive power only), ``J_P_abs`` (``int sum |V i| dt``). ``saturated_time``
+#: (s) is the time with any motor at its voltage limit, over the whole run (the one
+#: saturation figure: a percentage would depend on how long a run was stepped).
+#: ``peak_voltage`` (V) is the largest applied voltage (at most the limit).
+RESULT_COLUMNS = (
+    "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
+    "peak_voltage", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
+    "integrator",
 )
+#: Table 1's values and the ratios ours / Table 1 (after :data:`RESULT_COLUMNS` where a table has them).
+TABLE1_COLUMNS = ("J_table1", "J_P_table1", "J_D_table1", "J_ratio", "J_P_ratio", "J_D_ratio")
+#: One run's row: :data:`RESULT_COLUMNS` and its wall time (s; not deterministic, so not in table1.csv).
+ROW_COLUMNS = RESULT_COLUMNS + ("wall_time",)
 
 
 @dataclass(frozen=True)
@@ -118,10 +129,16 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     s = result.summary()
     row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial,
                            "controller": controller or scenario.control.controller.value}
-    for key in ROW_COLUMNS[3:]:
+    for key in ROW_COLUMNS[4:]:
         if key in s:
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
+    # the applied voltage is sat(-K x), within the limit by definition; the exact engine's
+    # probe may read a few 1e-5 over it at a located switch (its switch-location tolerance)
+    vmax = kw.get("V_max")
+    vmax = np.broadcast_to(np.asarray(plant.V_max if vmax is None else vmax, float), (m,))
+    peaks = np.minimum(np.asarray(result.peak_voltage, float), vmax)
+    row["peak_voltage"] = float(peaks.max()) if peaks.size else 0.0
     row["riccati_residual"] = float(design.residual)
     row["wall_time"] = wall
     row = {k: row.get(k) for k in ROW_COLUMNS}
@@ -177,7 +194,8 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     Returns
     -------
     pandas.DataFrame
-        :data:`ROW_COLUMNS` plus Table 1's ``J, J_P, J_D`` and the ratios ours / Table 1.
+        :data:`RESULT_COLUMNS`, :data:`TABLE1_COLUMNS` (Table 1's ``J, J_P, J_D`` and the
+        ratios ours / Table 1), ``wall_time``.
     """
     initials = list(initials) if initials is not None else list(scenario.study.initials)
     cases = _selected(scenario, kinds)
@@ -196,5 +214,5 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
 
 def results_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     """Result rows as a DataFrame with Table 1 beside (works for partial results)."""
-    df = pd.DataFrame(rows, columns=list(ROW_COLUMNS))
-    return with_table1(df)
+    df = with_table1(pd.DataFrame(rows, columns=list(ROW_COLUMNS)))
+    return df[list(RESULT_COLUMNS + TABLE1_COLUMNS) + ["wall_time"]]

@@ -17,7 +17,20 @@ import pandas as pd
 
 from ..actuators import actuator_class
 
-__all__ = ["Finding", "FINDINGS", "findings", "THRESHOLDS", "paragraph"]
+__all__ = ["Finding", "FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "jp_label"]
+
+#: The J_P variant our findings on energy are judged on, in the study table and in every
+#: sensitivity variation alike: the magnitude of the net electrical energy ``|J_P_net|``.
+#: It is exact to t = inf (Lyapunov remainder), so it does not depend on where a run stops,
+#: and indices-only runs (the sensitivity's) give it; ``J_P_abs`` is not converged where the
+#: energy decays slowly (the reaction wheel from mode 1 reaches the 600 s limit with 0.9 % of
+#: E0 left: 167.6 J there, 168.1 J at 1171 s). Both readings fit Table 1's signs and sizes.
+FINDINGS_JP = "J_P_net_mag"
+
+
+def jp_label(jp: str) -> str:
+    """How a J_P column is named in a sentence."""
+    return {"J_P_net_mag": "|J_P_net|", "J_P": "J_P (Table 1)"}.get(jp, jp)
 
 # the study's claims name its four actuators (Table 1's rows), so the findings do too
 INERTIAL = ("proof_mass", "reaction_wheel")
@@ -99,7 +112,8 @@ def planar_truss_mode1(t: pd.DataFrame, jp: str = "J_P") -> Finding:
 def inertial_similar_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     r = THRESHOLDS["similar_ratio"]
     claim = "The inertia-type actuators consume very similar energy for every initial condition."
-    test = f"for each initial condition, the larger J_P of proof mass and reaction wheel is at most {r:g} times the smaller"
+    test = (f"for each initial condition, the larger {jp_label(jp)} of proof mass and reaction wheel is at most "
+            f"{r:g} times the smaller")
     initials = [i for i in dict.fromkeys(t["initial"])]
     nums, parts, holds = {}, [], True
     for ini in initials:
@@ -115,12 +129,12 @@ def inertial_similar_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     if not parts:
         return _missing("inertial_similar_energy", claim, test)
     return Finding("inertial_similar_energy", claim, test, holds, nums,
-                   "J_P proof mass / reaction wheel: " + "; ".join(parts))
+                   f"{jp_label(jp)} proof mass / reaction wheel: " + "; ".join(parts))
 
 
 def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     claim = "The planar truss consumes the most energy."
-    test = "for each initial condition, the planar truss has the largest J_P of the four actuators"
+    test = f"for each initial condition, the planar truss has the largest {jp_label(jp)} of the four actuators"
     initials = [i for i in dict.fromkeys(t["initial"])]
     nums, parts, exceptions = {}, [], []
     for ini in initials:
@@ -166,8 +180,13 @@ FINDINGS: tuple[Callable[..., Finding], ...] = (
 )
 
 
-def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = "J_P_abs") -> list[dict[str, Any]]:
-    """Each finding judged on our table (``ours_jp`` as J_P) and on the study's Table 1."""
+def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = FINDINGS_JP) -> list[dict[str, Any]]:
+    """Each finding judged on our table (``ours_jp`` as J_P) and on the study's Table 1.
+
+    ``J_P_net_mag`` (:data:`FINDINGS_JP`) is made from ``J_P_net`` when the table lacks it.
+    """
+    if ours_jp == "J_P_net_mag" and ours_jp not in ours.columns and "J_P_net" in ours.columns:
+        ours = ours.assign(J_P_net_mag=ours["J_P_net"].abs())
     out = []
     for fn in FINDINGS:
         a = fn(ours, ours_jp)

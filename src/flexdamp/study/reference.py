@@ -31,9 +31,13 @@ def table1() -> pd.DataFrame:
 
 
 def with_table1(results: pd.DataFrame) -> pd.DataFrame:
-    """Add ``J_table1, J_P_table1, J_D_table1`` and the ratios ours / Table 1 (NaN where Table 1 has no row)."""
+    """Add ``J_table1, J_P_table1, J_D_table1`` and the ratios ours / Table 1 (NaN where Table 1 has no
+    row, and on rows of a controller other than the study's LQR)."""
     ref = table1().drop(columns="source").rename(columns={"J": "J_table1", "J_P": "J_P_table1", "J_D": "J_D_table1"})
     out = results.merge(ref, on=["actuator", "initial"], how="left")
+    if "controller" in out:  # Table 1 is the study's LQR: no ratio of another controller's run to it
+        other = out["controller"].notna() & (out["controller"] != "lqr")
+        out.loc[other, ["J_table1", "J_P_table1", "J_D_table1"]] = np.nan
     out["J_ratio"] = out["J"] / out["J_table1"]
     out["J_P_ratio"] = out[TABLE1_JP_COLUMN] / out["J_P_table1"]
     out["J_D_ratio"] = out["J_D"] / out["J_D_table1"]

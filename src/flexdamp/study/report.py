@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
-from .findings import THRESHOLDS, findings
+from .findings import FINDINGS_JP, THRESHOLDS, findings, jp_label
 from .reference import TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
 from .tables import fmt
@@ -105,7 +105,8 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         "table": rows,
         "study_table1": [dict(r, id=_id(r["actuator"], r["initial"])) for r in study.to_dict("records")],
         "damping": damping,
-        "findings": findings(lqr, study, TABLE1_JP_COLUMN),
+        "findings": findings(lqr, study, FINDINGS_JP),
+        "findings_jp": FINDINGS_JP,
         "energy_lqr_vs_lqr": _energy_lqr_gain(table),
         "diagnostics": {"riccati_residual": riccati, "riccati_residual_max": max(riccati.values()),
                         "energy_audit_max_abs": max(audits) if audits else None},
@@ -124,12 +125,13 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         srows = [dict(r, id=_id(r["variation"], r["actuator"], r["initial"])) for r in sens.to_dict("records")]
         judged = {}
         for label, t in variation_tables(sens).items():
-            judged[label] = findings(t, None, "J_P_mag")
+            judged[label] = findings(t, None, FINDINGS_JP)
         verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs}}
                     for label, fs in judged.items()]
         out["sensitivity"] = {"rows": srows, "findings_by_variation": verdicts,
-                              "note": "indices-only runs on the exact integrator, the default included (power not split: "
-                                      "J_P is the net value); findings on J_P use |J_P net| here"}
+                              "note": "indices-only runs on the exact integrator (the default rows are the study's "
+                                      "own runs); J_P here is J_P_net, and the findings are judged on |J_P_net| "
+                                      "as in the findings table"}
     return to_jsonable(out)
 
 
@@ -148,15 +150,35 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B: list[tuple] = []
     sc = res["scenario"]
     B.append(("h", 1, f"flexdamp study: {sc['name']}"))
-    B.append(("p", f"{sc['description']}. Reproduces Clark's planar comparison of actuators: Table 1, "
-                   "Fig. 2 and Figs. 10-15, and the qualitative findings of Sec. 7.1, with our numbers beside the study's."))
-    if run_time is not None:
-        B.append(("p", f"Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)"))
+    B.append(("p", f"**What was compared.** {sc['description']}. Four actuator systems (proof mass, reaction wheel, "
+                   "planar truss, planar truss proof mass), each driven by the same DC motor under full-state LQR "
+                   "with voltage saturation, damping the cantilevered truss-beam from four initial conditions; "
+                   "our numbers beside Clark's Table 1 and his findings of Sec. 7.1 tested on both."))
+    B.append(("h", 2, "Verdicts"))
+    B.append(("table", ["finding (Sec. 7.1)", "our numbers", "the study's Table 1", "agree?"],
+              [[f["claim"], _yes(f["ours"]["holds"]), _yes((f["study"] or {}).get("holds")),
+                _agree(f["ours"]["holds"], (f["study"] or {}).get("holds"))] for f in res["findings"]]))
+    B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
+                   f"(ours) and J_P (Table 1); J_P beside Table 1 below is {res['jp_column_beside_table1']}. "
+                   + sensitivity_sentence(res)))
+    key = _key_numbers(res)
+    if key:
+        B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
+        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1", "|J_P_net| (J)", "J_P_abs (J)",
+                            "J_P Table 1", "saturated time (s)"], key))
+    assumed = [p for p in sc["parameters"] if p.get("source") == "assumed" and not p["parameter"].startswith("simulation.")]
+    B.append(("box", "What was assumed (the study's values were lost)",
+              [f"{p['parameter']} = {p['value']} {p['unit'] or ''}".rstrip() for p in assumed]
+              + ["notes and the other parameters: 'Parameters and provenance' below"] if assumed else ["nothing: every constant is the study's or derived"]))
     sim = res["simulation"]
     B.append(("p", f"Integrator: {sim.get('integrator')}" + (f", dt = {sim['dt']} s" if sim.get("dt") else "")
-                   + f"; runs stop below {sim.get('energy_tol')} of E(0) or at t_max = {sim.get('t_max')} s; "
-                   f"time series recorded for the first {min(sim.get('t_record'), sim.get('t_max'))} s. J_P beside the study's Table 1 is "
-                   f"{res['jp_column_beside_table1']} (see README)."))
+                   + f"; runs stop below {sim.get('energy_tol')} of E(0) or at t_max = {sim.get('t_max')} s "
+                   "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn end there); "
+                   f"the figures' time series cover {min(sim.get('t_record'), sim.get('t_max'))} s, sampled every "
+                   "1 ms. Saturated time: the time any motor is at its voltage limit."
+                   + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
+                      if run_time is not None else "")))
+    B.append(("toc",))
 
     B.append(("h", 2, "Findings of Sec. 7.1"))
     th = res["thresholds"]
@@ -167,23 +189,23 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f["paragraph"]))
 
     B.append(("h", 2, "Table 1 regenerated, beside the study's"))
-    hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
+    hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P_abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
     rows = [[_name(r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
              _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
              _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == res["primary_controller"]]
     B.append(("table", hdr, rows))
     B.append(("p", "T1 = the study's Table 1; ratio = ours / T1. Every run (both controllers) with the other indices "
-                   "and diagnostics:"))
-    hdr = ["actuator", "controller", "initial", "J", "J_P net (J)", "J_P drawn (J)", "J_P abs (J)", "J_D (J s)",
-           "peak V (V)", "saturated (%)", "t to 1 % E0 (s)", "energy audit", "ended by"]
+                   "and diagnostics is in the appendix."))
+    hdr = ["actuator", "controller", "initial", "J", "J_P_net (J)", "J_P_drawn (J)", "J_P_abs (J)", "J_D (J s)",
+           "peak voltage (V)", "saturated time (s)", "t to 1 % E0 (s)", "energy audit", "ended by"]
     rows = [[_name(r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
-             _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r["saturated_pct"]),
+             _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r["saturated_time"]),
              _f(r["time_to_1pct"]), _f(r["energy_audit"], 2), r["ended_by"]] for r in res["table"]]
-    B.append(("table", hdr, rows))
+    all_runs = ("table", hdr, rows)
     if res["energy_lqr_vs_lqr"]:
         B.append(("h", 3, "What the energy LQR (Sec. 7.2) buys over the diagonal LQR"))
         B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)."))
-        B.append(("table", ["actuator", "initial", "J ratio", "J_P abs ratio", "J_D ratio"],
+        B.append(("table", ["actuator", "initial", "J ratio", "J_P_abs ratio", "J_D ratio"],
                   [[_name(r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
                     _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
 
@@ -209,22 +231,29 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     sens = res.get("sensitivity")
     if sens:
         B.append(("h", 2, "Sensitivity to the assumed constants"))
-        B.append(("p", "Each assumed constant moved alone over its plausible range; relative change of each index "
-                       f"from the default run. Note: {sens['note']}."))
-        B.append(("table", ["variation", "actuator", "initial", "J", "J change", "J_P net (J)", "J_P net change",
-                            "J_D (J s)", "J_D change"],
-                  [[r["variation"], _name(r["actuator"]), r["initial"], _f(r["J"]),
-                    _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]), _f(r["J_D_change"])]
-                   for r in sens["rows"]]))
+        B.append(("p", "Each assumed constant moved alone over its plausible range, the findings judged again on "
+                       f"the same definitions. {sensitivity_sentence(res)} Note: {sens['note']}. The change of "
+                       "every index in every run is in the appendix and in sensitivity.csv."))
         keys = [f["id"] for f in res["findings"]]
-        B.append(("h", 3, "Findings under each variation"))
         B.append(("table", ["variation"] + keys,
                   [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))
+        sens_rows = ("table", ["variation", "actuator", "initial", "J", "J change", "J_P_net (J)", "J_P_net change",
+                               "J_D (J s)", "J_D change"],
+                     [[r["variation"], _name(r["actuator"]), r["initial"], _f(r["J"]),
+                       _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]),
+                       _f(r["J_D_change"])] for r in sens["rows"]])
+    else:
+        sens_rows = None
 
     B.append(("h", 2, "Figures"))
     for cap, file in figures:
         B.append(("img", cap, file))
 
+    B.append(("h", 2, "Appendix A: every run"))
+    B.append(all_runs)
+    if sens_rows is not None:
+        B.append(("h", 2, "Appendix B: sensitivity, every run"))
+        B.append(sens_rows)
     B.append(("h", 2, "Solver diagnostics"))
     d = res["diagnostics"]
     B.append(("p", f"Largest relative Riccati residual: {_f(d['riccati_residual_max'])}; largest |energy audit| "
@@ -238,6 +267,51 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Software"))
     B.append(("p", ", ".join(f"{k} {v}" for k, v in res["software"].items())))
     return B
+
+
+def _agree(a: Any, b: Any) -> str:
+    if a is None or b is None:
+        return "-"
+    return "yes" if a == b else "no"
+
+
+def sensitivity_sentence(res: dict[str, Any]) -> str:
+    """One generated sentence: which variations of the assumed constants flip which of our findings.
+
+    The README quotes it (a test keeps the two the same)."""
+    sens = res.get("sensitivity") or {}
+    verdicts = sens.get("findings_by_variation") or []
+    if not verdicts:
+        return "No sensitivity runs."
+    base = next((v for v in verdicts if v["variation"] == "default"), None)
+    keys = [f["id"] for f in res["findings"]]
+    if base is None:
+        base = {f["id"]: f["ours"]["holds"] for f in res["findings"]}
+    flips = []
+    for v in verdicts:
+        if v["variation"] == "default":
+            continue
+        changed = [k for k in keys if v.get(k) != base.get(k)]
+        if changed:
+            flips.append(f"{v['variation']} flips {len(changed)} ({', '.join(changed)})")
+    n = sum(v["variation"] != "default" for v in verdicts)
+    if not flips:
+        return f"None of the {n} variations of the assumed constants flips a finding."
+    return f"Of the {n} variations of the assumed constants, only " + "; ".join(flips) + "."
+
+
+def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
+    rows = []
+    for r in res["table"]:
+        if r["controller"] != res["primary_controller"] or r["initial"] != "all":
+            continue
+        rows.append([_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(abs(r["J_P_net"])),
+                     _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"])])
+    return rows
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
 
 
 def _md_cell(s: Any) -> str:
@@ -257,11 +331,20 @@ def to_markdown(blocks: list[tuple]) -> str:
             out += ["| " + " | ".join(map(_md_cell, r)) + " |" for r in b[2]]
         elif b[0] == "img":
             out.append(f"![{b[1]}]({b[2]})\n\n*{b[1]}*")
+        elif b[0] == "box":
+            out.append(f"> **{b[1]}**\n>")
+            out += [f"> - {line}" for line in b[2]]
+        elif b[0] == "toc":
+            out.append("**Contents:** " + " · ".join(f"[{h[2]}](#{_slug(h[2])})" for h in blocks
+                                                       if h[0] == "h" and h[1] == 2 and h[2] != "Verdicts"
+                                                       and not h[2].startswith("Key numbers")))
         out.append("")
     return "\n".join(out)
 
 
-_CSS = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;line-height:1.4}"
+_CSS = ("body{font-family:sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;line-height:1.35}"
+        ".box{border:2px solid #3a6ea5;background:#f2f7fc;padding:0.3em 1em;margin:0.8em 0;font-size:0.9em}"
+        ".box ul{margin:0.3em 0;columns:3}.toc{font-size:0.9em}td:first-child{text-align:left}"
         "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px}"
         "th{background:#eee}td{text-align:right}img{max-width:100%}figure{margin:1.5em 0}")
 
@@ -273,9 +356,16 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
     inline = lambda s: re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", html.escape(str(s)))  # noqa: E731
     for b in blocks:
         if b[0] == "h":
-            out.append(f"<h{b[1]}>{html.escape(b[2])}</h{b[1]}>")
+            out.append(f"<h{b[1]} id='{_slug(b[2])}'>{html.escape(b[2])}</h{b[1]}>")
         elif b[0] == "p":
             out.append(f"<p>{inline(b[1])}</p>")
+        elif b[0] == "box":
+            out.append(f"<div class='box'><strong>{html.escape(b[1])}</strong><ul>"
+                       + "".join(f"<li>{html.escape(line)}</li>" for line in b[2]) + "</ul></div>")
+        elif b[0] == "toc":
+            out.append("<p class='toc'><strong>Contents:</strong> " + " &middot; ".join(
+                f"<a href='#{_slug(h[2])}'>{html.escape(h[2])}</a>" for h in blocks
+                if h[0] == "h" and h[1] == 2 and h[2] != "Verdicts" and not h[2].startswith("Key numbers")) + "</p>")
         elif b[0] == "table":
             out.append("<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in b[1]) + "</tr>")
             out += ["<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in b[2]]

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import modal_damping
-from .cases import CaseResult, _sim_kwargs, prepare, run_case
+from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, prepare, run_case
 from .parallel import run_jobs
 from .reference import TABLE1_JP_COLUMN, table1
 from ..scenario import DT_OPTION, Scenario
@@ -41,12 +41,9 @@ FIGURE_SPAN = 20.0
 SERIES_DT = 1e-3
 #: Initial conditions whose time series a figure draws (Figs. 11-15: the all-mode runs).
 FIGURE_PLOTS = ("all",)
-#: Columns of the regenerated Table 1 (per case), before the per-mode damping columns.
-TABLE_COLUMNS = (
-    "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
-    "peak_voltage", "saturated_pct", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
-    "integrator", "J_table1", "J_P_table1", "J_D_table1", "J_ratio", "J_P_ratio", "J_D_ratio",
-)
+#: Columns of the regenerated Table 1 (per case), before the per-mode damping columns: the
+#: one schema of every results table (:data:`~flexdamp.study.cases.RESULT_COLUMNS`) and Table 1's.
+TABLE_COLUMNS = RESULT_COLUMNS + TABLE1_COLUMNS
 
 
 def rnd(v: Any, sig: int = SIG) -> Any:
@@ -135,7 +132,6 @@ def case_rows(runs: dict[tuple[str, str, str], CaseResult],
     for (kind, ctrl, initial), res in runs.items():
         r = res.row
         out = {k: r.get(k) for k in TABLE_COLUMNS if k in r}
-        out["saturated_pct"] = 100.0 * r["saturated_fraction"]
         out["nodes"] = r["nodes"] or "-"
         have = ctrl == "lqr" and (kind, initial) in ref.index
         for ours, col in (("J", "J"), (TABLE1_JP_COLUMN, "J_P"), ("J_D", "J_D")):

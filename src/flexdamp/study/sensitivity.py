@@ -168,7 +168,8 @@ def _baseline_rows(baseline: pd.DataFrame | None, controller: str, initials: lis
 def variation_tables(sens: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Per variation, a full table (the default run's rows replaced by the variation's) to re-judge the findings on.
 
-    ``J_P_mag`` is the magnitude of the net value (indices-only runs do not split the power).
+    ``J_P_net_mag`` is the magnitude of the net value, the J_P the findings are judged on
+    everywhere (:data:`~flexdamp.study.findings.FINDINGS_JP`).
     """
     base = sens[sens["variation"] == DEFAULT][["actuator", "initial", "J", "J_P_net", "J_D"]].copy()
     out = {}
@@ -177,6 +178,6 @@ def variation_tables(sens: pd.DataFrame) -> dict[str, pd.DataFrame]:
         for r in grp.itertuples():
             t.loc[(r.actuator, r.initial), ["J", "J_P_net", "J_D"]] = [r.J, r.J_P_net, r.J_D]
         t = t.reset_index()
-        t["J_P_mag"] = t["J_P_net"].abs()
+        t["J_P_net_mag"] = t["J_P_net"].abs()
         out[label] = t
     return out

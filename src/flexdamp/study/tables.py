@@ -47,15 +47,14 @@ def run_table(row: dict[str, Any], title: str) -> Table:
     sat = row.get("saturated_time")
     lines = [
         ("J (LQR cost, applied voltages)", row["J"], ""),
-        ("J_P net (electrical energy)", row["J_P_net"], "J"),
-        ("J_P drawn (positive power only)", row["J_P_drawn"], "J"),
-        ("J_P absolute (|V i|)", row["J_P_abs"], "J"),
+        ("J_P_net (int sum V i dt)", row["J_P_net"], "J"),
+        ("J_P_drawn (positive power only)", row["J_P_drawn"], "J"),
+        ("J_P_abs (int sum |V i| dt)", row["J_P_abs"], "J"),
         ("J_D (integral of system energy)", row["J_D"], "J s"),
         ("J_R (copper loss)", row["J_R"], "J"),
         ("E(0)", row["E0"], "J"),
         ("peak voltage", row["peak_voltage"], "V"),
-        ("time in saturation (any motor)", sat, "s"),
-        ("fraction of run saturated", 100 * row["saturated_fraction"], "%"),
+        ("saturated time (any motor at its limit)", sat, "s"),
         ("time to 1 % of E(0)", row["time_to_1pct"], "s"),
         ("energy audit (E0-E+J_P-J_R)/E0", row["energy_audit"], ""),
         ("Riccati residual (relative)", row["riccati_residual"], ""),
@@ -69,21 +68,45 @@ def run_table(row: dict[str, Any], title: str) -> Table:
     return t
 
 
-def compare_table(df: pd.DataFrame, title: str = "Actuator comparison (ours beside the study's Table 1)") -> Table:
-    """Each actuator system x initial condition: our J, J_P, J_D beside Table 1's, with ratios."""
-    t = Table(title=title, caption="J_P ratio uses J_P abs; T1 = the study's Table 1; ratio = ours / T1")
-    for name in ("actuator", "initial", "J", "J T1", "ratio", "J_P net", "J_P drawn", "J_P abs", "J_P T1", "ratio",
-                 "J_D (J s)", "J_D T1", "ratio", "peak V", "sat %", "audit", "ended by"):
-        t.add_column(name, justify="left" if name in ("actuator", "initial", "ended by") else "right")
+#: Short names of the study's actuators in terminal tables (a legend goes with the table).
+SHORT = {"proof_mass": "PM", "reaction_wheel": "RW", "planar_truss": "PT", "planar_truss_proof_mass": "PTPM"}
+
+
+def _display(kind: str) -> str:
+    from ..actuators import actuator_class
+
+    try:
+        return actuator_class(kind).display_name
+    except (KeyError, ValueError):
+        return kind
+
+
+def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's Table 1 (T1, LQR)") -> Table:
+    """Each actuator system x initial condition: J, J_P_abs, J_D beside Table 1's with ratios (fits 100 columns).
+
+    The other columns of :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
+    """
+    from rich import box
+
+    ctrls = list(dict.fromkeys(df["controller"])) if "controller" in df else []
+    kinds = list(dict.fromkeys(df["actuator"]))
+    legend = "; ".join(f"{SHORT.get(k, k)} {_display(k)}" for k in kinds)
+    t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
+              collapse_padding=True,
+              caption=f"{legend}.\nratio = ours / T1 (J_P: J_P_abs); sat = saturated time (s); every column "
+                      "(J_P_net,\nJ_P_drawn, peak voltage, energy audit, ...) is in the CSV", caption_justify="left")
+    names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", "T1", "ratio", "J_P_abs", "T1",
+                                                                   "ratio", "J_D (J s)", "T1", "ratio", "sat (s)"]
+    for name in names:
+        t.add_column(name, justify="left" if name in ("actuator", "ctrl", "initial") else "right")
     for _, r in df.iterrows():
-        t.add_row(
-            r["actuator"] + (f" @{r['nodes']}" if isinstance(r["nodes"], str) and r["nodes"] else ""),
-            r["initial"], fmt(r["J"]), fmt(r["J_table1"]), fmt(r["J_ratio"], 2),
-            fmt(r["J_P_net"]), fmt(r["J_P_drawn"]), fmt(r["J_P_abs"]), fmt(r["J_P_table1"]), fmt(r["J_P_ratio"], 2),
-            fmt(r["J_D"]), fmt(r["J_D_table1"]), fmt(r["J_D_ratio"], 2),
-            fmt(r["peak_voltage"]), fmt(100 * r["saturated_fraction"], 2), fmt(r["energy_audit"], 2),
-            str(r["ended_by"]),
-        )
+        cells = [SHORT.get(r["actuator"], r["actuator"])]
+        if len(ctrls) > 1:
+            cells.append({"lqr": "LQR", "energy_lqr": "E-LQR"}.get(r["controller"], r["controller"]))
+        t.add_row(*cells, r["initial"], fmt(r["J"]), fmt(r["J_table1"]), fmt(r["J_ratio"], 2),
+                  fmt(r["J_P_abs"]), fmt(r["J_P_table1"]), fmt(r["J_P_ratio"], 2),
+                  fmt(r["J_D"]), fmt(r["J_D_table1"]), fmt(r["J_D_ratio"], 2),
+                  "-" if pd.isna(r["saturated_time"]) else f"{r['saturated_time']:.2f}")
     return t
 
 
