@@ -25,7 +25,8 @@ from .reference import TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
 from .tables import fmt
 
-__all__ = ["build_results", "write_outputs", "render_blocks", "to_markdown", "to_html"]
+__all__ = ["build_results", "write_outputs", "render_blocks", "to_markdown", "to_html", "sensitivity_sentence",
+           "verdict_sentence"]
 
 INDEX_COLS = ("J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D")
 
@@ -298,6 +299,15 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
     if not flips:
         return f"None of the {n} variations of the assumed constants flips a finding."
     return f"Of the {n} variations of the assumed constants, only " + "; ".join(flips) + "."
+
+
+def verdict_sentence(res: dict[str, Any]) -> str:
+    """One generated sentence: each finding's verdict on our numbers and on the study's Table 1 (the README quotes it)."""
+    parts = []
+    for f in res["findings"]:
+        ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
+        parts.append(f"{f['id']}: ours {_yes(ours)}, Table 1 {_yes(study)}")
+    return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."
 
 
 def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
