@@ -51,6 +51,8 @@ def study(
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
     calibration: Optional[Path] = typer.Option(None, "--calibration", help="A calibration.json (flexdamp calibrate): "
                                                "adds the section 'Why our numbers differ from Table 1'."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
+                                       "machine with 2 cores or more)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import write_outputs
@@ -74,13 +76,19 @@ def study(
             raise InputError(f"calibration: {calibration}: no such file") from None
         except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
             raise InputError(f"calibration: {calibration}: not a calibration.json ({exc.__class__.__name__})") from None
+    from ..study.parallel import default_jobs
+
+    if jobs is not None and jobs < 1:
+        raise InputError(f"jobs: must be >= 1 (got {jobs})")
+    jobs = jobs or default_jobs()
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
-            run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
+            run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options, jobs=jobs)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"))
+            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"),
+                                   jobs=jobs)
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
                           calibration=cal)
     con = _console()
