@@ -10,9 +10,12 @@ still written.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import sys
+import threading
 
 import typer
 
@@ -71,13 +74,53 @@ def _blas_threads():
     return threadpool_limits(limits=limit, user_api="blas")
 
 
+class Stopped(BaseException):
+    """Ctrl-C or SIGTERM: raised from the signal handler so that every ``finally`` runs (pools
+    end their workers, sweeps and studies write what they finished). A ``BaseException`` that
+    is not ``KeyboardInterrupt``: neither click nor typer nor ``except Exception`` swallows it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _stop(signum, frame) -> None:
+    raise Stopped(signum)
+
+
+@contextlib.contextmanager
+def _signals():
+    """SIGINT and SIGTERM end the command through :class:`Stopped` (main thread only), then the
+    previous handlers come back (``main`` is also called in-process, by tests)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+_STOP_MESSAGE = {signal.SIGINT: ("error: interrupted", 130), signal.SIGTERM: ("error: terminated", 143)}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0, 2 for bad input, 1 for an internal error)."""
+    """Run the CLI; returns the exit status (0; 2 for bad input; 1 for an internal error;
+    130 after Ctrl-C, 143 after SIGTERM, each with one ``error:`` line)."""
     command = typer.main.get_command(app)
     try:
-        with _blas_threads():
-            rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+        with _signals():
+            with _blas_threads():
+                rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+        if rc == 130:  # typer turns a KeyboardInterrupt into Exit(130), silently
+            print("error: interrupted", file=sys.stderr)
         return rc if isinstance(rc, int) else 0
+    except Stopped as exc:
+        message, rc = _STOP_MESSAGE.get(exc.signum, ("error: interrupted", 130))
+        print(message, file=sys.stderr)
+        return rc
     except clickexc.UsageError as exc:
         if type(exc).__name__ == "NoArgsIsHelpError" and exc.ctx is not None:
             print(exc.ctx.get_help())  # bare `flexdamp` (or a bare group): the help, status 2 as click does

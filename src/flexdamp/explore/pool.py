@@ -8,12 +8,17 @@ the cores, so every path here runs BLAS single-threaded.
 from __future__ import annotations
 
 import contextlib
+import os
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..scenario import ScenarioError
 
-__all__ = ["limit_blas_threads", "map_local", "run_all"]
+__all__ = ["limit_blas_threads", "map_local", "run_all", "local_pool"]
 
 
 def limit_blas_threads(n: int = 1):
@@ -29,12 +34,91 @@ def limit_blas_threads(n: int = 1):
 
 
 _WORKER_LIMIT = None
+_PR_SET_PDEATHSIG = 1
+#: How often (s) a worker's watch thread checks that its parent is still there.
+PARENT_WATCH_S = 0.5
 
 
-def _worker_init() -> None:
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process that started it ends, however it ends (SIGKILL and OOM too).
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` makes the kernel kill us the moment our
+    parent dies. Everywhere (and in case the parent died before the prctl): a daemon thread
+    that exits the process as soon as our parent process id changes (re-parented to init or
+    a subreaper). Without this, a killed ``flexdamp sweep -j N`` left its workers running
+    for good, holding its pipes open.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the thread below suffices
+            pass
+    # our parent is the main process (fork, spawn) or a fork server that lives as long as it
+    start = os.getppid()
+    if start == 1 or not _alive(parent):
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_WATCH_S)
+            if os.getppid() != start or not _alive(parent):
+                os._exit(1)
+
+    threading.Thread(target=watch, name="flexdamp-parent-watch", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _worker_init(parent: int | None = None) -> None:
+    # a worker ignores Ctrl-C (the main process handles it and ends the pool) and dies with its parent
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:
+        _die_with_parent(parent)
     # kept in a global: the limit lasts as long as the worker process
     global _WORKER_LIMIT
     _WORKER_LIMIT = limit_blas_threads(1)
+
+
+@contextlib.contextmanager
+def local_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A process pool whose workers die with this process, and are ended at once when the caller stops.
+
+    The one cleanup path of every local pool: on any exit other than a normal one (an
+    exception, Ctrl-C, SIGTERM turned into an exception by the CLI, a generator closed
+    early) the queued jobs are cancelled and the workers terminated, not waited for.
+    """
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
+    try:
+        yield pool
+    except BaseException:
+        _end_pool(pool)
+        raise
+    else:
+        pool.shutdown(wait=True)
+
+
+def _end_pool(pool: ProcessPoolExecutor) -> None:
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=5)
+            if proc.is_alive():  # pragma: no cover - SIGTERM ignored
+                proc.kill()
 
 
 def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, *,
@@ -48,7 +132,7 @@ def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, 
             for item in items:
                 yield fn(item)
         return
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+    with local_pool(workers) as pool:
         yield from pool.map(fn, items, chunksize=chunksize)
 
 
@@ -79,7 +163,7 @@ def run_all(fn: Callable[[Any, Any], Any], shared: Any, jobs: Iterable[tuple[str
             for name, arg in jobs:
                 yield name, fn(shared, arg)
     else:
-        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+        with local_pool(workers) as pool:
             futs = {pool.submit(fn, shared, arg): name for name, arg in jobs}
             for fut in as_completed(futs):
                 yield futs[fut], fut.result()
