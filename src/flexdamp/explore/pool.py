@@ -81,8 +81,10 @@ def _alive(pid: int) -> bool:
 
 
 def _worker_init(parent: int | None = None) -> None:
-    # a worker ignores Ctrl-C (the main process handles it and ends the pool) and dies with its parent
+    # a worker ignores Ctrl-C (the main process handles it and ends the pool), takes SIGTERM plainly
+    # (not the handler a forked worker inherits from the CLI) and dies with its parent
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if parent is not None:
         _die_with_parent(parent)
     # kept in a global: the limit lasts as long as the worker process
@@ -111,14 +113,14 @@ def local_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
 def _end_pool(pool: ProcessPoolExecutor) -> None:
     procs = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
+    # SIGKILL: a worker holds nothing to save (the parts are written here), and a worker still
+    # starting up could otherwise run the handlers it inherited and print a traceback
     for proc in procs:
         with contextlib.suppress(Exception):
-            proc.terminate()
+            proc.kill()
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.join(timeout=5)
-            if proc.is_alive():  # pragma: no cover - SIGTERM ignored
-                proc.kill()
 
 
 def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, *,
