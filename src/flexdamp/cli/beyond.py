@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
+from ..outputs import atomic_path, check_out_dir, check_out_file
 from .progress import progress_bars
 
 _INDICES = ("J_D", "J_P", "J", "J_R")
@@ -93,6 +94,7 @@ def place(
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
+    check_out_dir(out)
     t0 = time.perf_counter()
     with progress_bars(quiet) as bars:
         table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
@@ -103,9 +105,8 @@ def place(
     if study is not None:
         hit = table[table["nodes"] == study]
         study_row = hit.iloc[0].to_dict() if len(hit) else problem.evaluate(study)
+    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)  # before printing
     _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers)
-    out.mkdir(parents=True, exist_ok=True)
-    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)
     _console().print("wrote " + ", ".join(str(f) for f in files))
 
 
@@ -144,11 +145,13 @@ def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
     df["nodes"] = [",".join(map(str, t)) for t in df["nodes"]]
     df["pareto"] = table.index.isin(front.index)
     files = [out / "placement.csv"]
-    df.to_csv(files[0], index=False)
+    with atomic_path(files[0]) as tmp:
+        df.to_csv(tmp, index=False)
     try:
         import pyarrow  # noqa: F401
 
-        df.to_parquet(out / "placement.parquet", index=False)
+        with atomic_path(out / "placement.parquet") as tmp:
+            df.to_parquet(tmp, index=False)
         files.append(out / "placement.parquet")
     except ImportError:
         _console().print("pyarrow is not installed: placement.parquet not written (pip install 'flexdamp[parquet]')")
@@ -184,8 +187,11 @@ def plot_pareto(path: Path, table, front, study, title: str) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -194,18 +200,23 @@ def sweep(
     spec: Path = typer.Argument(..., help="Sweep spec TOML (base scenario, [grid] and/or [[cases]])."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Directory (default flexdamp-out/sweep-<spec name>)."),
     workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask distributed scheduler address."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="Dask distributed scheduler address, e.g. tcp://host:8786. Use only a scheduler "
+        "you trust: Dask's protocol deserialises pickles, so the scheduler can run code in this process."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished cases (default) or start over."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Rerun cases recorded with an error."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Run a grid/list of scenario variations; incremental, resumable tidy results (CSV, Parquet)."""
+    from ..explore.pool import check_scheduler
     from ..explore.sweep import load_spec, run_sweep
 
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
+    check_scheduler(scheduler)
     s = load_spec(spec)  # validates every case before anything runs
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
+    check_out_dir(out)
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
     _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
     with progress_bars(quiet) as bars:
@@ -217,6 +228,8 @@ def sweep(
         errs = res.table.set_index("case_id").loc[res.failed, "error"]
         for cid, e in list(errs.items())[:5]:
             _console().print(f"  {cid}: {e}")
+    for note in res.notes:
+        _console().print(note)
     if res.parquet_note:
         _console().print(res.parquet_note)
     _console().print("wrote " + ", ".join(str(f) for f in res.files))
@@ -239,10 +252,16 @@ def export(
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
+    if out.suffix.lstrip(".").lower() != f:
+        raise InputError(f"out: the file name must end in .{f} for --format {f} (got {out.name!r})")
     _controller(controller)
     sc = _scenario(scenario)
-    plant, design = prepare(sc, actuator, _nodes(nodes), controller=controller)
-    path = export_plant(plant, out, f, K=design.K)
+    node_list = _nodes(nodes)
+    check_out_file(out)
+    plant, design = prepare(sc, actuator, node_list, controller=controller)
+    with atomic_path(out) as tmp:
+        export_plant(plant, tmp, f, K=design.K)
+    path = out
     note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
                      f"gain of {controller or sc.control.controller.value}{note}")

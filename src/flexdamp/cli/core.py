@@ -11,6 +11,7 @@ from ._app import (
     DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _dt_named, _method_options, _nodes, _positive,
     _scenario, _vmax, app,
 )
+from ..outputs import atomic_path, check_out_dir
 from .progress import progress_bars
 
 @app.command()
@@ -34,6 +35,7 @@ def modes(
         if nodes is not None:
             raise InputError("nodes: give --actuator with --nodes")
         cases = [(c.actuator, c.nodes) for c in sc.cases()]
+    check_out_dir(out)
     plants = []
     for kind, nd in cases:
         plants.append((kind, nd, assemble(beam, sc.actuators(kind, nd))))
@@ -80,6 +82,8 @@ def simulate(
     method, options = _method_options(sc, integrator, dt)
     node_list = _nodes(nodes)
     _controller(controller)
+    if out is not None:
+        check_out_dir(out)
     with _dt_named(sc, integrator):
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                        V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
@@ -88,8 +92,9 @@ def simulate(
     damping = modal_damping(res.plant, res.design.K)
     _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:
+        with atomic_path(out / "damping.csv") as tmp:
+            damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
         _write_run(out, res)
-        damping.drop(columns="eigenvalue").to_csv(out / "damping.csv", index=False)
 
 
 
@@ -99,10 +104,12 @@ def _write_run(out: Path, res) -> None:
 
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "timeseries.csv"
-    res.result.to_dataframe(res.plant).to_csv(csv, index=False)
     import pandas as pd
 
-    pd.DataFrame([res.row]).to_csv(out / "summary.csv", index=False)
+    with atomic_path(out / "summary.csv") as tmp:  # the numbers first: a plot failing later keeps them
+        pd.DataFrame([res.row]).to_csv(tmp, index=False)
+    with atomic_path(csv) as tmp:
+        res.result.to_dataframe(res.plant).to_csv(tmp, index=False)
     name = f"{res.kind}, {res.initial}"
     files = [csv, out / "summary.csv",
              plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
@@ -131,22 +138,24 @@ def compare(
     sc = _scenario(scenario)
     for c in controller or []:
         _controller(c)
-    out.mkdir(parents=True, exist_ok=True)
     csv = out / "compare.csv"
     rows: list[dict[str, Any]] = []
 
     def save(row: dict[str, Any]) -> None:
         # rewrite after every case so an error or Ctrl-C later keeps what was computed
         rows.append(row)
-        results_frame(rows).to_csv(csv, index=False)
+        with atomic_path(csv) as tmp:
+            results_frame(rows).to_csv(tmp, index=False)
 
     if initial:
         for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
+    check_out_dir(out)
     with progress_bars(quiet) as bars:
         df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=bars.task("compare"),
                          on_row=save, controllers=controller or None)
-    df.to_csv(csv, index=False)
+    with atomic_path(csv) as tmp:
+        df.to_csv(tmp, index=False)
     _console().print(compare_table(df))
     _console().print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")
 
@@ -158,6 +167,8 @@ def params(scenario: Optional[Path] = ScenarioOpt,
     from rich.table import Table
 
     df = _scenario(scenario).provenance()
+    if out is not None:
+        check_out_dir(out)
     t = Table(title="Scenario parameters and provenance")
     for c in df.columns:
         t.add_column(c)
@@ -165,5 +176,5 @@ def params(scenario: Optional[Path] = ScenarioOpt,
         t.add_row(*[str(v) for v in r])
     _console().print(t)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        df.to_csv(out / "provenance.csv", index=False)
+        with atomic_path(out / "provenance.csv") as tmp:
+            df.to_csv(tmp, index=False)

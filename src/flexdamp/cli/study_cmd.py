@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import InputError, ScenarioOpt, _console, _controller, _dt_named, _method_options, _scenario, app
+from ..outputs import check_out_dir
 from .progress import progress_bars
 
 DEFAULT_STUDY_OUT = Path("flexdamp-study")
@@ -51,7 +52,7 @@ def study(
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
-    from ..study.report import write_outputs
+    from ..study.report import remove_stale, write_outputs
     from ..study.results import run_study
     from ..study.sensitivity import run_sensitivity
 
@@ -63,18 +64,31 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    check_out_dir(out)
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
             run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"))
+            try:
+                sens = run_sensitivity(scenario, sc, baseline, controller=run.primary,
+                                       on_run=bars.task("sensitivity"))
+            except BaseException:  # Ctrl-C or a failure in the sensitivity runs: keep the cases
+                write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False)
+                raise
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures)
+    removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:
         _summary(con, out)
     con.print(f"wrote {len(files)} files into {out} (report: {files['report.html']})")
+    if removed:
+        con.print(f"removed {len(removed)} file(s) of the earlier run that this report does not mention: "
+                  + ", ".join(removed))
+    if listed:
+        con.print(f"left {len(listed)} file(s) in {out} that this run did not write (not flexdamp's list, "
+                  "so not removed): " + ", ".join(listed))
     if old is not None:
         _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
 

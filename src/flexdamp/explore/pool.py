@@ -9,16 +9,18 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..scenario import ScenarioError
 
-__all__ = ["limit_blas_threads", "map_local", "run_all", "local_pool"]
+__all__ = ["limit_blas_threads", "map_local", "run_all", "local_pool", "check_scheduler", "PoolError"]
 
 
 def limit_blas_threads(n: int = 1):
@@ -168,7 +170,32 @@ def run_all(fn: Callable[[Any, Any], Any], shared: Any, jobs: Iterable[tuple[str
         with local_pool(workers) as pool:
             futs = {pool.submit(fn, shared, arg): name for name, arg in jobs}
             for fut in as_completed(futs):
-                yield futs[fut], fut.result()
+                try:
+                    res = fut.result()
+                except BrokenProcessPool as exc:
+                    raise PoolError(f"workers: a worker process died while running {futs[fut]} (killed, out of "
+                                    f"memory?); the finished jobs are kept: {exc}") from None
+                yield futs[fut], res
+
+
+class PoolError(ScenarioError):
+    """A worker process or Dask worker died (not the job's own error: jobs record theirs)."""
+
+
+_ADDRESS = re.compile(r"^(tcp|tls|ucx|ws|wss)://\[?[\w.\-:]+\]?:\d{1,5}$")
+
+
+def check_scheduler(address: str | None) -> None:
+    """``ScenarioError`` naming ``scheduler`` unless ``address`` looks like ``tcp://host:8786``.
+
+    Only connect to a scheduler you trust: Dask's protocol deserialises pickles, so a
+    scheduler (or anyone who can pose as one) can run code in this process.
+    """
+    if address is None:
+        return
+    if not isinstance(address, str) or not _ADDRESS.match(address.strip()):
+        raise ScenarioError(f"scheduler: expected a Dask scheduler address PROTOCOL://HOST:PORT with PROTOCOL "
+                            f"tcp, tls, ucx, ws or wss, e.g. tcp://127.0.0.1:8786 (got {address!r})")
 
 
 def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
@@ -178,6 +205,7 @@ def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
         raise ScenarioError("scheduler: Dask is not installed; pip install 'flexdamp[dask]'") from None
     own = client is None
     if own:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
@@ -186,7 +214,12 @@ def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
         data = client.scatter(shared, broadcast=True)
         futs = {client.submit(fn, data, arg, key=f"flexdamp-{name}", pure=False): name for name, arg in jobs}
         for fut in dask_completed(list(futs)):
-            yield futs[fut], fut.result()
+            try:
+                res = fut.result()
+            except Exception as exc:  # fn never raises: a worker died, the scheduler cancelled or went away
+                raise PoolError(f"scheduler: {futs[fut]} did not finish on Dask ({type(exc).__name__}: "
+                                f"{' '.join(str(exc).split())[:200]}); the finished jobs are kept") from None
+            yield futs[fut], res
     finally:
         if own:
             client.close()

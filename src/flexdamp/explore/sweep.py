@@ -67,6 +67,7 @@ class SweepResult:
     files: list[Path] = field(default_factory=list)
     wall: float = 0.0
     parquet_note: str = ""
+    notes: list[str] = field(default_factory=list)
 
 
 def run_sweep(
@@ -105,7 +106,7 @@ def run_sweep(
     if not isinstance(workers, int) or workers < 1:
         raise ScenarioError(f"workers: must be an integer >= 1 (got {workers!r})")
     store = SweepStore(spec, out)
-    done = store.open(resume)
+    done = store.open(resume)  # takes the folder's lock: released in the finally below
     wanted = {c.case_id for c in spec.cases}
     if retry_failed:
         done = {k: v for k, v in done.items() if not v.get("error")}
@@ -129,12 +130,18 @@ def run_sweep(
                 result.ran.append(case.case_id)
                 if row.get("error"):
                     result.failed.append(case.case_id)
+                if store.tables_due():  # incremental: the tables follow the parts
+                    store.write_tables({k: v for k, v in done.items() if k in wanted})
                 if progress is not None:
                     progress(spec.describe(case), len(skipped) + len(result.ran), len(spec.cases))
     finally:
         # whatever happened (Ctrl-C included), the table holds every finished case
-        finished = {k: v for k, v in done.items() if k in wanted}
-        result.files, result.parquet_note = store.write_tables(finished)
-        result.table = store.table(finished)
-        result.wall = time.perf_counter() - t0
+        try:
+            finished = {k: v for k, v in done.items() if k in wanted}
+            result.files, result.parquet_note = store.write_tables(finished)
+            result.table = store.table(finished)
+            result.wall = time.perf_counter() - t0
+            result.notes = list(store.notes)
+        finally:
+            store.close()
     return result

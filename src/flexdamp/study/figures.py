@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
+from ..outputs import atomic_path
 from . import plots
 from .plots import plt  # Agg backend set by plots
 
@@ -36,8 +37,11 @@ def crop(result, span: float):
 
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, metadata=_META)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100, metadata=_META)
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..outputs import atomic_path  # noqa: E402
 from ..plant import Plant  # noqa: E402
 from ..simulate import SimulationResult  # noqa: E402
 from ..structure import Modes  # noqa: E402
@@ -139,6 +140,9 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
     return path

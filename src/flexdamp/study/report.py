@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
+from ..outputs import atomic_path, write_text
 from .findings import THRESHOLDS, findings
 from .reference import TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
@@ -290,18 +291,24 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
 
 def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
                   figures: bool = True) -> dict[str, Path]:
-    """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``."""
+    """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``.
+
+    Each file is written atomically (:func:`flexdamp.outputs.atomic_path`), the tables and
+    ``results.json`` first, so a failure later (a figure, a full disk) keeps them; the names
+    written go to ``.flexdamp-files`` for :func:`remove_stale`.
+    """
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     res = build_results(run, sens)
     csv = out / "table1.csv"
-    run.table.to_csv(csv, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+    with atomic_path(csv) as tmp:
+        run.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
     files["table1.csv"] = csv
     if sens is not None and len(sens):
-        sens.to_csv(out / "sensitivity.csv", index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+        with atomic_path(out / "sensitivity.csv") as tmp:
+            sens.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["sensitivity.csv"] = out / "sensitivity.csv"
-    (out / "results.json").write_text(dumps(res), encoding="utf-8")
-    files["results.json"] = out / "results.json"
+    files["results.json"] = write_text(out / "results.json", dumps(res))
     figs: list[tuple[str, str]] = []
     if figures:
         from .figures import study_figures
@@ -310,7 +317,37 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             figs.append((cap, path.name))
             files[path.name] = path
     blocks = render_blocks(res, figs, run_time)
-    (out / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
-    (out / "report.html").write_text(to_html(blocks, out), encoding="utf-8")
-    files["report.md"], files["report.html"] = out / "report.md", out / "report.html"
+    files["report.md"] = write_text(out / "report.md", to_markdown(blocks))
+    files["report.html"] = write_text(out / "report.html", to_html(blocks, out))
     return files
+
+
+#: The list of files the last study run wrote into its folder (one name a line).
+MANIFEST = ".flexdamp-files"
+_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
+                          r"(damping|indices|sensitivity)\.png)$")
+
+
+def remove_stale(out: Path, files: dict[str, Path]) -> tuple[list[str], list[str]]:
+    """Remove the files an earlier study run wrote into ``out`` that this run did not write.
+
+    The earlier run's files are those of its ``.flexdamp-files``; study-like files not in
+    it (a folder written by an older flexdamp, before the list existed) are only listed.
+    Returns ``(removed, listed)`` names; writes this run's list.
+    """
+    out = Path(out)
+    names = {Path(p).name for p in files.values()}
+    manifest = out / MANIFEST
+    earlier: set[str] = set()
+    if manifest.is_file():
+        earlier = {n for n in manifest.read_text(encoding="utf-8").splitlines() if n and "/" not in n}
+    removed = []
+    for name in sorted(earlier - names):
+        f = out / name
+        if f.is_file():
+            f.unlink()
+            removed.append(name)
+    listed = sorted(f.name for f in out.iterdir()
+                    if f.is_file() and f.name not in names and f.name not in earlier and _STUDY_FILES.match(f.name))
+    write_text(manifest, "".join(n + "\n" for n in sorted(names)))
+    return removed, listed

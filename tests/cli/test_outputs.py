@@ -1,0 +1,235 @@
+"""Issue 14 items 4, 6 and 7: outputs checked before any work, written atomically, stale files
+removed, sweep state that survives damage, a lock, incremental tables, a dying worker."""
+
+import errno
+import fcntl
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from flexdamp import outputs
+from flexdamp.cli import main
+from flexdamp.explore import pool
+from flexdamp.explore.sweep_store import SweepStore
+
+SWEEP = ('[defaults]\nactuator = "proof_mass"\nnodes = [1, 2]\n"beam.n_elements" = 2\n'
+         '"simulation.t_max" = 0.2\n[grid]\n"motor.R_a" = [1.0, 2.0, 3.0]\n')
+
+
+def one_error(capsys, rc, field):
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {field}:"), err
+    return lines[0]
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Any computation fails the test: the output check must come first."""
+    import flexdamp.explore.placement as placement
+    import flexdamp.explore.sweep as sweep
+    import flexdamp.study as study
+    import flexdamp.study.cases as cases
+    import flexdamp.study.results as results
+
+    def work(*a, **k):
+        raise AssertionError("computed before the output was checked")
+
+    for mod, name in ((results, "run_study"), (study, "run_case"), (cases, "compare"), (placement, "place"),
+                      (sweep, "run_all"), (cases, "prepare")):
+        monkeypatch.setattr(mod, name, work)
+
+
+@pytest.mark.parametrize("kind", ["file", "under-file", "unreachable"])
+@pytest.mark.parametrize("command", [
+    ["study", "--no-sensitivity"], ["place", "-a", "planar_truss", "-q"], ["compare", "-q"],
+    ["simulate", "-a", "proof_mass"], ["modes"], ["params"], ["sweep", "SPEC", "-q"],
+])
+def test_bad_output_folder_fails_before_any_work(tmp_path, capsys, no_work, command, kind):
+    afile = tmp_path / "afile"
+    afile.write_text("not a folder")
+    out = {"file": afile, "under-file": afile / "sub", "unreachable": Path("/proc/flexdamp-nowhere/out")}[kind]
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    args = [str(spec) if a == "SPEC" else a for a in command]
+    rc = main(args + ["-o", str(out)])
+    one_error(capsys, rc, "out")
+    assert afile.read_text() == "not a folder"
+
+
+@pytest.mark.parametrize("target", ["dir", "under-file"])
+def test_export_bad_output_file_fails_before_work(tmp_path, capsys, no_work, target):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    (tmp_path / "d.json").mkdir()
+    out = tmp_path / "d.json" if target == "dir" else afile / "p.json"
+    one_error(capsys, main(["export", "-a", "proof_mass", "--out", str(out)]), "out")
+
+
+def test_export_extension_must_match_format(tmp_path, capsys):
+    line = one_error(capsys, main(["export", "-a", "proof_mass", "-f", "json", "--out", str(tmp_path / "x.mat")]),
+                     "out")
+    assert ".json" in line and not (tmp_path / "x.mat").exists()
+
+
+def _enospc(*a, **k):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_atomic_writer_keeps_the_old_file_on_a_full_disk(tmp_path, monkeypatch):
+    f = tmp_path / "results.json"
+    outputs.write_text(f, "complete old file")
+    monkeypatch.setattr(Path, "write_text", _enospc)
+    with pytest.raises(outputs.OutputError, match=r"^out: cannot write .*results.json \(No space left on device\)"):
+        outputs.write_text(f, "new")
+    assert f.read_text(encoding="utf-8") == "complete old file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]  # no temporary left behind
+
+
+def test_study_on_a_full_disk_keeps_what_was_written(small_toml, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "st"
+    out.mkdir()
+    (out / "results.json").write_text("earlier complete results")
+    import flexdamp.study.report as report
+
+    def full_at_results(path, text, field="out"):  # the disk fills up at results.json
+        with outputs.atomic_path(path, field) as tmp:
+            if Path(path).name == "results.json":
+                _enospc()
+            tmp.write_text(text, encoding="utf-8")
+        return Path(path)
+
+    monkeypatch.setattr(report, "write_text", full_at_results)
+    rc = main(["study", "-s", str(small_toml), "-o", str(out), "-q", "--no-sensitivity", "--no-figures",
+               "--controllers", "lqr"])
+    line = one_error(capsys, rc, "out")
+    assert "No space left on device" in line
+    assert (out / "results.json").read_text() == "earlier complete results"
+    assert len(pd.read_csv(out / "table1.csv")) > 0  # written before, kept
+    assert not [p for p in out.iterdir() if ".tmp" in p.name]
+
+
+@pytest.mark.slow
+def test_study_rerun_removes_the_earlier_runs_files(small_toml, tmp_path, capsys):
+    out = tmp_path / "st"
+    base = ["study", "-s", str(small_toml), "-o", str(out), "-q", "--no-sensitivity", "--controllers", "lqr"]
+    assert main(base) == 0
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs
+    (out / "mine.txt").write_text("the user's own")
+    capsys.readouterr()
+    assert main(base + ["--no-figures"]) == 0
+    said = [line for line in capsys.readouterr().out.splitlines() if line.startswith("removed")]
+    assert len(said) == 1 and f"removed {len(pngs)} file(s)" in said[0]
+    assert not list(out.glob("*.png")) and (out / "mine.txt").exists()
+    html = (out / "report.html").read_text()
+    assert all(name not in html for name in pngs)
+
+
+def test_a_legacy_folder_lists_its_stale_files(tmp_path):
+    from flexdamp.study.report import remove_stale
+
+    (tmp_path / "fig11_proof_mass.png").write_bytes(b"old")
+    (tmp_path / "notes.txt").write_text("mine")
+    f = outputs.write_text(tmp_path / "results.json", "{}")
+    removed, listed = remove_stale(tmp_path, {"results.json": f})
+    assert removed == [] and listed == ["fig11_proof_mass.png"]
+    assert (tmp_path / ".flexdamp-files").read_text() == "results.json\n"
+    removed, _ = remove_stale(tmp_path, {})
+    assert removed == ["results.json"] and not f.exists()
+
+
+# ---- sweep state (item 7) ---------------------------------------------------------------
+
+@pytest.fixture
+def swept(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    out = tmp_path / "sw"
+    assert main(["sweep", str(spec), "-o", str(out), "-q"]) == 0
+    return spec, out, pd.read_csv(out / "results.csv")
+
+
+def _same_rows(a, b):
+    drop = ["case_seconds", "host", "wall_time"]
+    pd.testing.assert_frame_equal(a.drop(columns=drop), b.drop(columns=drop))
+
+
+@pytest.mark.parametrize("damage", ["", "{not json", "[1, 2]"])
+def test_damaged_manifest_is_reported_and_recomputed(swept, capsys, damage):
+    spec, out, ref = swept
+    (out / "sweep.json").write_text(damage)
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "-o", str(out), "-q"]) == 0
+    o, err = capsys.readouterr()
+    assert err == "" and "ran 3 case(s)" in o
+    assert len([line for line in o.splitlines() if "sweep.json" in line and "damaged" in line]) == 1
+    _same_rows(pd.read_csv(out / "results.csv"), ref)
+    assert json.loads((out / "sweep.json").read_text())["n_cases"] == 3
+
+
+@pytest.mark.parametrize("damage", ["", "{}", "[1, 2]", '{"case_id": "someone-else"}', "\xff\xfe"])
+def test_damaged_part_is_reported_and_recomputed(swept, capsys, damage):
+    spec, out, ref = swept
+    part = sorted((out / "parts").glob("*.json"))[0]
+    part.write_bytes(damage.encode("latin-1"))
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "-o", str(out), "-q"]) == 0
+    o, err = capsys.readouterr()
+    assert err == "" and "ran 1 case(s)" in o and "2 already done" in o
+    assert len([line for line in o.splitlines() if part.name in line and "damaged" in line]) == 1
+    _same_rows(pd.read_csv(out / "results.csv"), ref)
+
+
+def test_second_sweep_into_a_folder_is_locked_out(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    out = tmp_path / "sw"
+    out.mkdir()
+    with open(out / ".lock", "a+") as fh:  # a first sweep holding the folder
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        line = one_error(capsys, main(["sweep", str(spec), "-o", str(out), "-q"]), "out")
+    assert "another sweep is writing to" in line
+    assert not list((out / "parts").glob("*.json"))
+    assert main(["sweep", str(spec), "-o", str(out), "-q"]) == 0  # released: runs
+
+
+def test_tables_are_written_as_parts_arrive(tmp_path, monkeypatch):
+    from flexdamp.explore.sweep import load_spec, run_sweep
+
+    monkeypatch.setattr(SweepStore, "TABLE_EVERY_S", 0.0)
+    seen = []
+
+    def progress(what, done, total):
+        seen.append(len(pd.read_csv(tmp_path / "sw" / "results.csv")))
+
+    run_sweep(load_spec(text=SWEEP), tmp_path / "sw", progress=progress)
+    assert seen == [1, 2, 3]
+
+
+def _die(shared, arg):
+    if arg == 1:
+        os._exit(3)
+    return arg
+
+
+def test_a_dying_local_worker_is_one_clear_error():
+    with pytest.raises(pool.PoolError, match=r"^workers: a worker process died while running"):
+        list(pool.run_all(_die, None, [(f"j{i}", i) for i in range(3)], workers=2))
+
+
+@pytest.mark.parametrize("address", ["inproc://x", "localhost", "tcp://", "tcp://host:port", "http://h:1"])
+def test_scheduler_address_is_checked(tmp_path, capsys, address):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SWEEP)
+    one_error(capsys, main(["sweep", str(spec), "--scheduler", address, "-o", str(tmp_path / "o")]), "scheduler")
+
+
+def test_scheduler_help_says_it_must_be_trusted(capsys):
+    main(["sweep", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "trust" in text and "pickle" in text
