@@ -64,7 +64,7 @@ def test_missing_and_malformed_scenario(capsys, tmp_path, write_toml):
     assert_one_line_error(rc, err, f"scenario {bad}: invalid TOML at line 1:")
     neg = write_toml("[beam]\nn_elements = 0\n", "neg.toml")
     rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "--scenario", neg)
-    assert_one_line_error(rc, err, "beam.n_elements: must be an integer >= 1 (got 0)")
+    assert_one_line_error(rc, err, "beam.n_elements: must be an integer in [1, 400] (got 0")
 
 
 def test_scenario_controller_name_is_checked_by_the_registry(capsys, write_toml):

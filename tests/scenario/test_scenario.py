@@ -88,7 +88,7 @@ def test_override_merge(write_toml):
 
 
 BAD = [
-    ("[beam]\nn_elements = 0\n", "beam.n_elements: must be an integer >= 1 (got 0)"),
+    ("[beam]\nn_elements = 0\n", "beam.n_elements: must be an integer in [1, 400] (got 0"),
     ("[beam]\nn_elements = 2.5\n", "beam.n_elements: must be an integer"),
     ("[beam]\nlength = -1.0\n", "beam.length: must be a finite number > 0 m"),
     ("[beam]\nEI = 0\n", "beam.EI: must be a finite number > 0"),

@@ -103,6 +103,30 @@ def _signals():
             signal.signal(s, h)
 
 
+class _Held:
+    ok = False
+
+
+@contextlib.contextmanager
+def _held_warnings():
+    """Numerical warnings (overflow, LAPACK) are held back: after an error its one line says
+    what went wrong and they are dropped; after a success each distinct one is shown once,
+    one line ``warning: <category>: <message>``."""
+    import warnings
+
+    held = _Held()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        yield held
+    if held.ok:
+        seen = set()
+        for w in caught:
+            line = f"warning: {w.category.__name__}: {' '.join(str(w.message).split())}"
+            if line not in seen:
+                seen.add(line)
+                print(line, file=sys.stderr)
+
+
 _STOP_MESSAGE = {signal.SIGINT: ("error: interrupted", 130), signal.SIGTERM: ("error: terminated", 143)}
 
 
@@ -111,9 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     130 after Ctrl-C, 143 after SIGTERM, each with one ``error:`` line)."""
     command = typer.main.get_command(app)
     try:
-        with _signals():
+        with _signals(), _held_warnings() as held:
             with _blas_threads():
                 rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+            held.ok = True
         if rc == 130:  # typer turns a KeyboardInterrupt into Exit(130), silently
             print("error: interrupted", file=sys.stderr)
         return rc if isinstance(rc, int) else 0

@@ -67,8 +67,12 @@ def place(
     w = _weights(weights)
     overrides: dict = {"study": {"cases": []}}
     if elements is not None:
-        if elements < 1:
-            raise InputError(f"elements: must be >= 1 (got {elements})")
+        from ..scenario.params import MAX_ELEMENTS
+
+        if not 1 <= elements <= MAX_ELEMENTS:
+            raise InputError(f"elements: must be an integer in [1, {MAX_ELEMENTS}] (got {elements}; the limit keeps "
+                             f"memory and run time bounded: a {MAX_ELEMENTS}-element beam has {4 * MAX_ELEMENTS} "
+                             "states, and a placement search assembles one plant per candidate)")
         overrides["beam"] = {"n_elements": elements}
     from ..actuators import actuator_class
     from ..plant import check_placement

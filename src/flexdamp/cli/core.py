@@ -86,7 +86,7 @@ def simulate(
         check_out_dir(out)
     with _dt_named(sc, integrator):
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
-                       V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
+                       V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
     damping = modal_damping(res.plant, res.design.K)
@@ -97,6 +97,18 @@ def simulate(
         _write_run(out, res)
 
 
+
+
+def _t_end(sc, t_end: Optional[float]) -> Optional[float]:
+    from ..simulate.api import check_output_grid
+
+    _positive("t-end", t_end, "s")
+    if t_end is not None:
+        try:
+            check_output_grid(t_end, sc.simulation.out_dt.value, "t-end", "simulation.out_dt")
+        except ValueError as exc:
+            raise InputError("t-end: " + str(exc).split(": ", 1)[1]) from None
+    return t_end
 
 
 def _write_run(out: Path, res) -> None:

@@ -7,10 +7,10 @@ Layer 5 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 
 from .energy_lqr import energy_lqr, energy_weights
 from .fast import design_fast
-from .lqr import LQRDesign, NotStabilizableError, RiccatiAccuracyError, lqr, weight_matrix
+from .lqr import LQRDesign, NotStabilizableError, PlantScaleError, RiccatiAccuracyError, lqr, weight_matrix
 from .registry import CONTROLLERS, ControlSettings, Controller, check_controller, controller_names, get_controller
 
-__all__ = ["LQRDesign", "lqr", "weight_matrix", "NotStabilizableError", "RiccatiAccuracyError",
+__all__ = ["LQRDesign", "lqr", "weight_matrix", "NotStabilizableError", "RiccatiAccuracyError", "PlantScaleError",
            "energy_lqr", "energy_weights", "design_fast",
            "CONTROLLERS", "Controller", "ControlSettings", "controller_names", "check_controller",
            "get_controller"]

@@ -15,6 +15,32 @@ class NotStabilizableError(ValueError):
     """The pair ``(A, B)`` has an uncontrollable mode with ``Re(lambda) >= 0``."""
 
 
+#: The largest entry of A or B a design accepts (1/s^2 for a stiffness block: natural
+#: frequencies to ~1e15 rad/s; a 400-element beam reaches ~1e15). Past it the
+#: controllability and Riccati computations lose all accuracy against the O(1) entries
+#: (modes reported "uncontrollable" at 1e49 rad/s) and then overflow.
+MAX_ENTRY = 1e30
+
+
+class PlantScaleError(ValueError):
+    """Non-finite or overflowing matrices: an input out of range, not an unstabilizable plant."""
+
+
+def check_scale(**matrices: NDArray) -> None:
+    """``PlantScaleError`` naming the first matrix with a non-finite entry or one beyond :data:`MAX_ENTRY`.
+
+    Overflowed plants used to surface as "not stabilizable" with modes at 1e88+1e153j.
+    """
+    for name, X in matrices.items():
+        X = np.asarray(X, dtype=float)
+        if not np.all(np.isfinite(X)):
+            raise PlantScaleError(f"{name} has non-finite entries (an input overflowed)")
+        big = float(np.abs(X).max()) if X.size else 0.0
+        if big > MAX_ENTRY:
+            raise PlantScaleError(f"{name} has entries up to {big:.3g}, beyond the {MAX_ENTRY:.0e} an LQR design "
+                                  "resolves in double precision: the model's values span too many orders of magnitude")
+
+
 class RiccatiAccuracyError(ArithmeticError):
     """The Riccati solution fails its residual check or does not stabilize."""
 
@@ -190,6 +216,8 @@ def lqr(
     if np.linalg.eigvalsh(Rm).min() <= 0:
         raise ValueError("R: must be positive definite")
     Nm = np.zeros((n, m)) if N is None else np.asarray(N, dtype=float).reshape(n, m)
+    check_scale(A=A, B=B, Q=Qm, R=Rm)
+
     def not_stabilizable() -> NotStabilizableError | None:
         # diagnosed only when the solve fails or leaves a marginal mode: no false alarms on good plants
         bad = uncontrollable_modes(A, B)

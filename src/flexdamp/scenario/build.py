@@ -95,10 +95,35 @@ class ScenarioBuilder:
               V_max: float | None = None) -> Plant:
         """The plant of the beam carrying :meth:`actuators` (the scenario's boundary; not deflated)."""
         beam = self.beam()
-        return assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
-                        boundary=self.boundary)
+        plant = assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
+                         boundary=self.boundary)
+        _check_matrices(plant)
+        return plant
 
     def control_settings(self) -> ControlSettings:
         """The ``[control]`` weights for a :class:`flexdamp.control.Controller`."""
         c = self.scenario.control
         return ControlSettings(c.Q.value, c.R.value, c.energy_weight.value, c.stroke_weight.value)
+
+
+def _check_matrices(plant: Plant) -> None:
+    """A field error when the plant's matrices overflowed (values far apart in magnitude)."""
+    import numpy as np
+
+    from ..control import PlantScaleError
+    from ..control.lqr import check_scale
+
+    with np.errstate(all="ignore"):
+        for what, X, field in (("stiffness", plant.K, "beam.EI"), ("mass", plant.M, "beam.mass_per_length"),
+                               ("damping", plant.C, "motor.K_T"), ("input", plant.F, "motor.K_T")):
+            if not np.all(np.isfinite(X)):
+                raise ScenarioError(f"{field}: gives a non-finite {what} matrix (overflow); use values of less "
+                                    "extreme magnitude")
+        A, B, n = plant.A, plant.B, plant.n_q
+        for field, why, X in (("beam", "beam.EI against beam.mass_per_length", A[n:, :n]),
+                              ("motor", "the back-emf damping K_T K_B / R_a against the masses", A[n:, n:]),
+                              ("motor", "the torque per volt K_T / R_a against the masses", B)):
+            try:
+                check_scale(**{"the plant's state matrix A" if X is not B else "the plant's input matrix B": X})
+            except PlantScaleError as exc:
+                raise ScenarioError(f"{field}: {exc} ({why})") from None

@@ -16,7 +16,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, mod
 __all__ = [
     "SOURCES", "Param", "ScenarioError", "one_line", "deep_merge", "is_param_table",
     "Positive", "PositiveOrList", "NonNegative", "PositiveOrInf", "IntAtLeast1", "Fraction", "Text",
-    "OptionalPositive",
+    "OptionalPositive", "ElementCount", "MAX_ELEMENTS",
 ]
 
 #: Allowed provenance: parameters.md's three, plus "user" for values a scenario file sets bare.
@@ -72,22 +72,35 @@ def _unit(p: Param) -> str:
     return f" {p.unit}" if p.unit else ""
 
 
+#: Every physical value lies within [1e-100, 1e100] (zero where allowed): the plant's matrices
+#: multiply several of them, and a Riccati solve squares its entries; beyond this range they
+#: overflow double precision (inf, NaN, or modes "at 1e88+1e153j") instead of giving a result.
+MAGNITUDE = (1e-100, 1e100)
+_RANGE = f"in [{MAGNITUDE[0]:.0e}, {MAGNITUDE[1]:.0e}]"
+
+
+def in_range(v: Any) -> bool:
+    """Whether ``v`` is a number with ``MAGNITUDE[0] <= |v| <= MAGNITUDE[1]``."""
+    return _is_number(v) and math.isfinite(v) and MAGNITUDE[0] <= abs(v) <= MAGNITUDE[1]
+
+
 def _positive(p: Param) -> Param:
-    if not (_is_number(p.value) and math.isfinite(p.value) and p.value > 0):
-        raise ValueError(f"must be a finite number > 0{_unit(p)} (got {_fmt(p.value)})")
+    if not (_is_number(p.value) and p.value > 0 and in_range(p.value)):
+        raise ValueError(f"must be a finite number > 0{_unit(p)}, {_RANGE} (got {_fmt(p.value)})")
     return p
 
 
 def _positive_or_list(p: Param) -> Param:
     values = p.value if isinstance(p.value, list) else [p.value]
-    if not values or not all(_is_number(v) and math.isfinite(v) and v > 0 for v in values):
-        raise ValueError(f"must be a finite number > 0{_unit(p)}, or a list of them, one per element (got {_fmt(p.value)})")
+    if not values or not all(_is_number(v) and v > 0 and in_range(v) for v in values):
+        raise ValueError(f"must be a finite number > 0{_unit(p)} {_RANGE}, or a list of them, one per element "
+                         f"(got {_fmt(p.value)})")
     return p
 
 
 def _non_negative(p: Param) -> Param:
-    if not (_is_number(p.value) and math.isfinite(p.value) and p.value >= 0):
-        raise ValueError(f"must be a finite number >= 0{_unit(p)} (got {_fmt(p.value)})")
+    if not (_is_number(p.value) and p.value >= 0 and (p.value == 0 or in_range(p.value))):
+        raise ValueError(f"must be 0 or a finite number > 0{_unit(p)} {_RANGE} (got {_fmt(p.value)})")
     return p
 
 
@@ -95,14 +108,28 @@ def _positive_or_inf(p: Param) -> Param:
     # TOML has no null: "no limit" is written inf (or "none")
     if isinstance(p.value, str) and p.value.strip().lower() == "none":
         return p.model_copy(update={"value": math.inf})
-    if not (_is_number(p.value) and p.value > 0):
-        raise ValueError(f"must be a number > 0{_unit(p)}, or inf / \"none\" for no limit (got {_fmt(p.value)})")
+    if not (_is_number(p.value) and p.value > 0 and (math.isinf(p.value) or in_range(p.value))):
+        raise ValueError(f"must be a number > 0{_unit(p)} {_RANGE}, or inf / \"none\" for no limit "
+                         f"(got {_fmt(p.value)})")
     return p
 
 
 def _int_at_least_1(p: Param) -> Param:
     if not (isinstance(p.value, int) and not isinstance(p.value, bool) and p.value >= 1):
         raise ValueError(f"must be an integer >= 1 (got {_fmt(p.value)})")
+    return p
+
+
+#: The most beam elements a scenario may have. A 400-element beam has 1600 states (more with
+#: actuators): its matrix exponentials and Riccati equations take minutes and ~100 MB each,
+#: growing as the cube of the size; the study uses 4 elements, models to 100 are routine.
+MAX_ELEMENTS = 400
+
+
+def _element_count(p: Param) -> Param:
+    if not (isinstance(p.value, int) and not isinstance(p.value, bool) and 1 <= p.value <= MAX_ELEMENTS):
+        raise ValueError(f"must be an integer in [1, {MAX_ELEMENTS}] (got {_fmt(p.value)}; the limit keeps memory "
+                         f"and run time bounded: a {MAX_ELEMENTS}-element beam has {4 * MAX_ELEMENTS} states)")
     return p
 
 
@@ -123,6 +150,7 @@ PositiveOrList = Annotated[Param, AfterValidator(_positive_or_list)]
 NonNegative = Annotated[Param, AfterValidator(_non_negative)]
 PositiveOrInf = Annotated[Param, AfterValidator(_positive_or_inf)]
 IntAtLeast1 = Annotated[Param, AfterValidator(_int_at_least_1)]
+ElementCount = Annotated[Param, AfterValidator(_element_count)]
 Fraction = Annotated[Param, AfterValidator(_fraction)]
 Text = Annotated[Param, AfterValidator(_text)]
 OptionalPositive = Annotated[Param | None, AfterValidator(lambda p: None if p is None else _positive(p))]

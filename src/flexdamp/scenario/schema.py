@@ -26,11 +26,12 @@ from ..actuators import Actuator, DCMotor, actuator_class
 from ..control import check_controller
 from ..plant import parse_modes
 from ..simulate import INTEGRATORS
+from ..simulate.api import check_output_grid
 from ..structure import Beam
 from .build import ScenarioBuilder
 from .params import (
-    Fraction, IntAtLeast1, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
-    PositiveOrList, ScenarioError, Text, deep_merge, one_line,
+    ElementCount, Fraction, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
+    PositiveOrList, ScenarioError, Text, deep_merge, in_range, one_line,
 )
 
 __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
@@ -94,7 +95,7 @@ class BeamSection(_Section):
     length: Positive
     EI: PositiveOrList
     mass_per_length: PositiveOrList
-    n_elements: IntAtLeast1
+    n_elements: ElementCount
     boundary: BoundaryName = Param(value="clamped", source="study", note="clamped-free; 'free' = free-floating (Sec. 7.4)")
 
 
@@ -153,6 +154,10 @@ class SimulationSection(_Section):
     @model_validator(mode="after")
     def _dt_has_a_meaning(self) -> "SimulationSection":
         dt_options(self.integrator.value, self.dt.value if self.dt is not None else None)
+        try:
+            check_output_grid(self.t_max.value, self.out_dt.value)
+        except ValueError as exc:
+            raise ValueError(f"simulation.{exc}") from None
         return self
 
 
@@ -341,8 +346,9 @@ def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
             p = given[name]
             if isinstance(p.value, bool) or not isinstance(p.value, (int, float)):
                 raise ValueError(f"{kind}.{name}: must be a number (got {p.value!r})")
-            if not math.isfinite(p.value):
-                raise ValueError(f"{kind}.{name}: must be finite (got {p.value!r})")
+            if not (p.value == 0 or in_range(p.value)):
+                raise ValueError(f"{kind}.{name}: must be 0 or a finite number of magnitude in [1e-100, 1e100] "
+                                 f"(got {p.value!r})")
             out[name] = p
         elif f.default is not dataclasses.MISSING:
             out[name] = Param(value=f.default, source="assumed",

@@ -42,6 +42,21 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
     return ClosedLoop(plant, K, Q, R, V_max=V_max)
 
 
+#: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
+#: state, voltages, currents and energy: 2e6 samples of the study's 22-state plant are about
+#: 0.5 GB, of a 200-state model 3.5 GB. The default (600 s at 0.01 s) records 6e4.
+MAX_OUTPUT_SAMPLES = 2_000_000
+
+
+def check_output_grid(t_max: float, out_dt: float, t_field: str = "t_max", dt_field: str = "out_dt") -> None:
+    """``ValueError`` naming ``dt_field`` when ``t_max / out_dt`` exceeds :data:`MAX_OUTPUT_SAMPLES`."""
+    n = t_max / out_dt
+    if not n <= MAX_OUTPUT_SAMPLES * (1 + 1e-9):  # rounding of t_max / (t_max / cap)
+        raise ValueError(f"{dt_field}: {t_field} / {dt_field} = {n:.3g} output samples, above the limit of "
+                         f"{MAX_OUTPUT_SAMPLES:,} (memory: each sample keeps the whole state); use an output "
+                         f"interval of at least {t_max / MAX_OUTPUT_SAMPLES:.3g} s or a shorter {t_field}")
+
+
 def simulate(
     plant: Plant,
     controller: LQRDesign | ArrayLike | None,
@@ -131,6 +146,9 @@ def simulate(
         raise ValueError(f"energy_tol: must be in (0, 1), got {energy_tol!r}")
     if not out_dt > 0:
         raise ValueError(f"out_dt: must be > 0 s, got {out_dt!r}")
+    if not np.isfinite(t_max):
+        raise ValueError(f"t_max: must be finite, got {t_max!r}")
+    check_output_grid(t_max, out_dt)
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")

@@ -9,7 +9,7 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, RiccatiAccuracyError, get_controller
+from ..control import LQRDesign, NotStabilizableError, PlantScaleError, RiccatiAccuracyError, get_controller
 from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
@@ -64,7 +64,7 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
         design = design_controller(scenario, plant, controller)
     except NotStabilizableError as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
-    except RiccatiAccuracyError as exc:
+    except (RiccatiAccuracyError, PlantScaleError) as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
     return plant, design
 
