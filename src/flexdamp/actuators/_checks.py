@@ -23,4 +23,6 @@ def non_negative(owner: str, **values: float) -> None:
 def node_on_beam(owner: str, node: int, n_elements: int, *, allow_root: bool = False) -> None:
     low = 0 if allow_root else 1
     if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or not (low <= node <= n_elements):
-        raise ValueError(f"{owner}.node: must be an integer in [{low}, {n_elements}] for a {n_elements}-element beam, got {node!r}")
+        where = (f"[1, {n_elements}] on a clamped {n_elements}-element beam, [0, {n_elements}] on a free-floating one"
+                 if allow_root else f"[1, {n_elements}] for a {n_elements}-element beam")
+        raise ValueError(f"{owner}.node: must be an integer in {where}, got {node!r}")

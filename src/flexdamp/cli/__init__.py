@@ -68,9 +68,11 @@ def _blas_threads():
 
     value = os.environ.get("FLEXDAMP_BLAS_THREADS", "1")
     try:
-        limit = None if value.lower() in ("", "default", "none") else int(value)
+        limit = None if value.strip().lower() in ("", "default", "none") else int(value)
     except ValueError:
-        raise InputError(f"FLEXDAMP_BLAS_THREADS: must be an integer >= 1 or 'default' (got {value!r})") from None
+        limit = 0
+    if limit is not None and not 1 <= limit <= 4096:
+        raise InputError(f"FLEXDAMP_BLAS_THREADS: must be an integer in [1, 4096] or 'default' (got {value!r})")
     return threadpool_limits(limits=limit, user_api="blas")
 
 

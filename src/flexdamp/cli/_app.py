@@ -44,11 +44,11 @@ def _console() -> Console:
 def _nodes(text: Optional[str]) -> Optional[list[int]]:
     if text is None:
         return None
-    try:
-        nodes = [int(p) for p in text.split(",") if p.strip()]
-    except ValueError:
-        raise InputError(f"nodes: expected comma-separated integers such as 2,3,4 (got {text!r})") from None
-    return nodes or None
+    parts = [p.strip() for p in text.split(",")]
+    if not all(re.fullmatch(r"\d+", p) for p in parts):
+        raise InputError(f"nodes: expected comma-separated node numbers such as 2,3,4, no empty entries "
+                         f"(got {text!r})")
+    return [int(p) for p in parts]
 
 
 def _vmax(text: Optional[str]) -> Optional[float]:
@@ -94,6 +94,9 @@ def _method_options(sc, integrator: Optional[str], dt: Optional[float]) -> tuple
     if integrator is not None and integrator not in INTEGRATORS:
         raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
     _positive("dt", dt, "s")
+    if dt is not None and dt > sc.simulation.t_max.value:
+        raise InputError(f"dt: must be at most the run's time limit simulation.t_max = {sc.simulation.t_max.value:g} s "
+                         f"(got {dt:g})")
     method = integrator or sc.simulation.integrator.value
     scenario_step = sc.simulation.dt is not None and method == sc.simulation.integrator.value
     if method == "rk2" and dt is None and not scenario_step:

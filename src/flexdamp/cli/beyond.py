@@ -17,12 +17,10 @@ _INDICES = ("J_D", "J_P", "J", "J_R")
 
 
 def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
-    if not text:
+    if text is None:
         return None
     out: dict[str, float] = {}
     for part in text.split(","):
-        if not part.strip():
-            continue
         name, sep, val = part.partition("=")
         name = name.strip()
         if not sep or name not in _INDICES:
@@ -34,8 +32,12 @@ def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
             w = math.nan
         if not (math.isfinite(w) and w >= 0):
             raise InputError(f"weights: {name}: must be a finite number >= 0 (got {val.strip()!r})")
+        if name in out:
+            raise InputError(f"weights: {name} is given twice")
         out[name] = w
-    return out or None
+    if not any(out.values()):
+        raise InputError(f"weights: at least one weight must be > 0 (got {text!r})")
+    return out
 
 
 @app.command()
@@ -44,7 +46,7 @@ def place(
     count: Optional[int] = typer.Option(None, "--count", "-k",
                                         help="Units to place (default the study's: 3; 1 for the trusses)."),
     elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
-    rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
+    rank_by: Optional[str] = typer.Option(None, "--rank-by", "-r", help="J_D (default), J_P, J or J_R (minimised)."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
     initial: str = typer.Option("all", "--initial", "-i", help="Initial condition: all, mode1, 1,3, ..."),
     workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
@@ -59,8 +61,11 @@ def place(
     """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
     from ..explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
 
-    if rank_by not in _INDICES:
+    if rank_by is not None and rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
+    if rank_by is not None and weights is not None:
+        raise InputError("weights: give --weights or --rank-by, not both (the weighted sum is the ranking)")
+    rank_by = rank_by or "J_D"
     _controller(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")

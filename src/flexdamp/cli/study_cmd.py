@@ -29,7 +29,11 @@ def _read_old(path: Optional[Path]) -> Optional[dict]:
     if path is None:
         return None
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        old = json.loads(Path(path).read_text(encoding="utf-8"))
+        if not isinstance(old, dict) or "table" not in old or "findings" not in old:
+            raise InputError(f"compare-to: {path}: not a results.json of flexdamp study (a JSON "
+                             f"{type(old).__name__} without its tables)")
+        return old
     except FileNotFoundError:
         raise InputError(f"compare-to: {path}: no such file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

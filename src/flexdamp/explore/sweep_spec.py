@@ -195,12 +195,13 @@ def _expand(spec: dict, raw: dict) -> list[SweepCase]:
 def _validate_case(raw: dict, case: SweepCase) -> None:
     p = case.params
     try:
+        nodes = p.get("nodes")
+        if nodes is not None and (not isinstance(nodes, list)
+                                  or not all(isinstance(n, int) and not isinstance(n, bool) for n in nodes)):
+            raise ScenarioError(f"nodes: must be a list of integers (got {nodes!r})")
         sc = scenario_from_dict(raw, case.overrides(raw))
         if p.get("controller") is not None:
             check_controller(p["controller"])
-        nodes = p.get("nodes")
-        if nodes is not None and (not isinstance(nodes, list) or not all(isinstance(n, int) for n in nodes)):
-            raise ScenarioError(f"nodes: must be a list of integers (got {nodes!r})")
         ScenarioBuilder(sc).actuators(p["actuator"], nodes or None, where="nodes")
         sc.initial_energy(str(p["initial"]))
     except ValueError as exc:

@@ -21,14 +21,18 @@ def parse_modes(spec: str | int | Sequence[int], n_modes: int) -> list[int]:
         if s == "all":
             modes = list(range(1, n_modes + 1))
         else:
-            try:
-                modes = [int(part.strip().removeprefix("mode")) for part in s.split(",") if part.strip()]
-            except ValueError:
-                raise ValueError(f"initial: expected 'all', 'modeN' or a list of mode numbers, got {spec!r}") from None
+            parts = [part.strip().removeprefix("mode") for part in s.split(",")]
+            if not all(p.isdigit() for p in parts):
+                raise ValueError(f"initial: expected 'all', 'modeN' or a comma-separated list of mode numbers such "
+                                 f"as 1,3 (no empty entries), got {spec!r}")
+            modes = [int(p) for p in parts]
     else:
         modes = [int(m) for m in spec]
     if not modes:
         raise ValueError("initial: no mode given")
+    twice = sorted({m for m in modes if modes.count(m) > 1})
+    if twice:
+        raise ValueError(f"initial: mode {twice[0]} is given twice (each mode starts with its own energy once)")
     bad = [m for m in modes if not 1 <= m <= n_modes]
     if bad:
         raise ValueError(f"initial: mode {bad[0]} is outside [1, {n_modes}] (the model has {n_modes} beam modes)")

@@ -20,7 +20,9 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import pandas as pd
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator, BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError, field_validator, model_validator,
+)
 
 from ..actuators import Actuator, DCMotor, actuator_class
 from ..control import check_controller
@@ -154,6 +156,9 @@ class SimulationSection(_Section):
     @model_validator(mode="after")
     def _dt_has_a_meaning(self) -> "SimulationSection":
         dt_options(self.integrator.value, self.dt.value if self.dt is not None else None)
+        if self.dt is not None and self.dt.value > self.t_max.value:
+            raise ValueError(f"simulation.dt: must be at most simulation.t_max = {self.t_max.value:g} s "
+                             f"(got {self.dt.value:g})")
         try:
             check_output_grid(self.t_max.value, self.out_dt.value)
         except ValueError as exc:
@@ -165,8 +170,8 @@ class SimulationSection(_Section):
 class CaseSpec(_Section):
     """One actuator system of the study: a type and the beam nodes its units sit on."""
 
-    actuator: str
-    nodes: list[int] | None = None
+    actuator: StrictStr
+    nodes: list[StrictInt] | None = None
     source: str = "user"
     note: str = ""
 
@@ -183,12 +188,28 @@ class CaseSpec(_Section):
 
 
 class StudySection(_Section):
-    initials: list[str] = Field(default_factory=lambda: ["mode1", "mode2", "mode3", "all"])
+    initials: list[StrictStr] = Field(default_factory=lambda: ["mode1", "mode2", "mode3", "all"])
     cases: list[CaseSpec] = Field(default_factory=list)
+
+    @field_validator("cases")
+    @classmethod
+    def _one_case_per_type(cls, cases: list[CaseSpec]) -> list[CaseSpec]:
+        # Table 1, the findings and the figures have one row per actuator type: a second case of a
+        # type was run by compare but silently dropped by study, so it is refused
+        first: dict[str, int] = {}
+        for i, c in enumerate(cases):
+            if c.actuator in first:
+                raise ValueError(f"study.cases[{i}].actuator: {c.actuator} already has a case "
+                                 f"(study.cases[{first[c.actuator]}]); one case per actuator type (Table 1 has one "
+                                 "row per type); compare other placements with flexdamp place or a sweep")
+            first[c.actuator] = i
+        return cases
 
     @field_validator("initials")
     @classmethod
     def _initial_format(cls, values: list[str]) -> list[str]:
+        if not values:
+            raise ValueError("study.initials: give at least one initial condition, e.g. [\"mode1\"]")
         for v in values:
             if not _INITIAL.match(v.strip().lower()):
                 raise ValueError(f"expected 'all', 'modeN' or a list like '1,3' (got {v!r})")
