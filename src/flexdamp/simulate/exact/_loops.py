@@ -1,43 +1,23 @@
-"""Compiled versions of the exact engine's innermost loops, used when numba is installed.
+"""The loop forms of the exact engine's innermost routines, compiled by numba (see :mod:`.kernels`).
 
-Each is the loop form of a NumPy routine it replaces (named in its docstring) and gives the
-same result up to rounding; without numba (or with ``NUMBA_DISABLE_JIT=1``) every name here
-is ``None`` and the NumPy routine runs. On a small model the engine is bound by the number
-of NumPy calls per switch (about 500), not by arithmetic: here one call does a routine's work.
+Each is the loop form of a NumPy routine of :mod:`.kernels` (named in its docstring) and gives
+the same result up to rounding. On a small model the engine is bound by the number of NumPy
+calls per switch (about 500), not by arithmetic: here one call does a routine's work. Probe
+rows are laid out as :class:`.probe.ProbeLayout` says: the commands, then their rates.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import os
-
 import numpy as np
 
-__all__ = ["ENABLED", "poly_first_exit", "hermite_first_exit", "hermite_first_sample", "series_forms", "packed_outer",
-           "block_states", "gram_packed", "row_energies", "series_coeffs", "poly_states"]
+__all__ = ["LOOPS", "compiled"]
 
-ENABLED = importlib.util.find_spec("numba") is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
-
-
-def __getattr__(name: str):
-    """The kernels, compiled on first use (importing numba takes a second: not at import)."""
-    if name not in _LOOPS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    if ENABLED:
-        import numba
-
-        jit = numba.njit(cache=True, nogil=True)
-        # the helpers under their own names (the kernels call them), before the kernels compile
-        helpers = {f.__name__: jit(f) for f in _HELPERS}
-        globals().update(helpers)
-        globals().update({key: helpers.get(f.__name__) or jit(f) for key, f in _LOOPS.items()})
-    else:
-        globals().update(dict.fromkeys(_LOOPS))
-    return globals()[name]
+LOOPS = ("poly_first_exit", "hermite_first_exit", "hermite_first_sample", "series_forms", "packed_outer",
+         "block_states", "gram_packed", "row_energies", "series_coeffs", "poly_states")
 
 
-def _poly_first_exit(cmd, lo, hi, units, samples):
-    """:meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
+def poly_first_exit(cmd, lo, hi, units, samples):
+    """For :meth:`.TaylorPiece.first_exit`: first of ``units`` sub-steps at whose end the
     polynomial commands ``sum_k cmd[k] sigma^k`` leave ``[lo, hi]``, or ``units``."""
     K1, m = cmd.shape
     start, stop = 0, units
@@ -65,18 +45,19 @@ def _poly_first_exit(cmd, lo, hi, units, samples):
         start, stop = prev, found
 
 
-def _hermite_first_exit(PR, m, tau, lo, hi):
-    """:func:`.checks.first_exit`: first step of a block whose command (the cubic Hermite
+def hermite_first_exit(PR, m, tau, lo, hi):
+    """For :func:`.switch.first_exit`: first step of a block whose command (the cubic Hermite
     interpolant at 1/4, 1/2, 3/4 and the end) leaves ``[lo, hi]``, or -1."""
     for s in range(PR.shape[0] - 1):
-        if _hermite_first_sample(PR[s], PR[s + 1], m, tau, lo, hi, 4) >= 0:
+        if hermite_first_sample(PR[s], PR[s + 1], m, tau, lo, hi, 4) >= 0:
             return s
     return -1
 
 
-def _hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
-    """:func:`.checks.descent`: first of ``samples`` equally spaced points (``1/samples .. 1``)
-    of the cubic Hermite interpolant of the command over a step outside ``[lo, hi]``, or -1."""
+def hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
+    """For :func:`.switch.descent` and :func:`.switch.stays`: first of ``samples`` equally spaced
+    points (``1/samples .. 1``) of the cubic Hermite interpolant of the command over a step
+    outside ``[lo, hi]``, or -1."""
     for k in range(samples):
         x = (k + 1) / samples
         h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
@@ -87,8 +68,8 @@ def _hermite_first_sample(pr0, pr1, m, tau, lo, hi, samples):
     return -1
 
 
-def _series_forms(a, CT, W, sigma, tau):
-    """:meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
+def series_forms(a, CT, W, sigma, tau):
+    """For :meth:`.TaylorPiece.integrals`: ``tau int_0^sigma c(s)' W_f c(s) ds`` for each form
     ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
     c = a @ CT
     K1 = c.shape[0]
@@ -107,7 +88,7 @@ def _series_forms(a, CT, W, sigma, tau):
     return out
 
 
-def _triu_doubled(G):
+def triu_doubled(G):
     """The upper triangle of the symmetric ``G`` row by row (as ``numpy.triu_indices`` orders
     it), off-diagonal entries doubled: ``<X, G>`` as a packed dot product."""
     n1 = G.shape[0]
@@ -122,14 +103,14 @@ def _triu_doubled(G):
     return g
 
 
-def _packed_outer(z):
-    """:meth:`.Region.integrals`: ``z z'`` packed (:func:`_triu_doubled`), for ``z' X z`` summed by
+def packed_outer(z):
+    """For :meth:`.Integrals.step`: ``z z'`` packed (:func:`triu_doubled`), for ``z' X z`` summed by
     BLAS as the NumPy path does."""
-    return _triu_doubled(np.outer(z, z))
+    return triu_doubled(np.outer(z, z))
 
 
-def _block_states(z, PT, steps):
-    """:func:`.exact._block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
+def block_states(z, PT, steps):
+    """For :func:`.propagators.block_states`: ``steps + 1`` states from ``z`` by doubling, ``PT[k]`` the
     transposed propagator of ``2^k`` steps."""
     Z = np.empty((steps + 1, z.size))
     Z[0] = z
@@ -142,14 +123,14 @@ def _block_states(z, PT, steps):
     return Z
 
 
-def _gram_packed(Z):
-    """:meth:`.Region.block_integrals`: the upper triangle of ``Z'Z``, off-diagonal entries
+def gram_packed(Z):
+    """For :meth:`.Integrals.block`: the upper triangle of ``Z'Z``, off-diagonal entries
     doubled (``<X, Z'Z>`` as a packed dot product)."""
-    return _triu_doubled(Z.T @ Z)
+    return triu_doubled(Z.T @ Z)
 
 
-def _row_energies(Z, WE, n):
-    """:func:`.exact._energies`: ``x' W_E x`` of each row's first ``n`` entries."""
+def row_energies(Z, WE, n):
+    """For the blocks' stop tests: ``x' W_E x`` (J) of each row's first ``n`` entries."""
     X = np.ascontiguousarray(Z[:, :n])
     Y = X @ WE
     E = np.empty(Z.shape[0])
@@ -158,8 +139,8 @@ def _row_energies(Z, WE, n):
     return E
 
 
-def _series_coeffs(S, z, tau, K1, cmdT):
-    """:class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
+def series_coeffs(S, z, tau, K1, cmdT):
+    """For :class:`.TaylorPiece`: the flow's coefficients ``a_k = tau^k Ahat^k z / k!`` from the kept
     ``S[k] = Ahat^k / k!`` (``k < K1``), and the commands' ``a @ cmdT``."""
     n1 = z.size
     a = (np.ascontiguousarray(S[:K1]).reshape((K1 * n1, n1)) @ z).reshape((K1, n1))
@@ -170,8 +151,8 @@ def _series_coeffs(S, z, tau, K1, cmdT):
     return a, a @ cmdT
 
 
-def _poly_states(a, sigma):
-    """:meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
+def poly_states(a, sigma):
+    """For :meth:`.TaylorPiece.states`: ``sum_k sigma^k a_k`` for each ``sigma``."""
     Z = np.zeros((sigma.size, a.shape[1]))
     for r in range(sigma.size):
         p = 1.0
@@ -181,5 +162,13 @@ def _poly_states(a, sigma):
     return Z
 
 
-_LOOPS = {name: globals()["_" + name] for name in __all__[1:]}
-_HELPERS = (_triu_doubled, _hermite_first_sample)  # called by kernels: compiled under their own names
+def compiled(jit) -> dict:
+    """Every loop of :data:`LOOPS` compiled by ``jit``, by name.
+
+    The helpers that loops call (``triu_doubled``, ``hermite_first_sample``) are compiled first
+    and replace their Python forms in this module, so the loops calling them compile against them.
+    """
+    names = globals()
+    for helper in (triu_doubled, hermite_first_sample):
+        names[helper.__name__] = jit(helper)
+    return {name: names[name] if name == "hermite_first_sample" else jit(names[name]) for name in LOOPS}

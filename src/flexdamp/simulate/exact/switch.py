@@ -3,28 +3,27 @@
 A step stays in its region if the commanded voltage does, checked at the step's end and
 along the cubic Hermite interpolant of the command (exact end values and slopes); the
 switch-detection step is chosen so that this interpolation errs by at most
-``SWITCH_TOL * V_max`` (:func:`content_step`).
+``SWITCH_TOL * V_max`` (:func:`content_step`). A step that fails the check is followed by the
+steps its interpolant says stop short of the switch (:func:`descent`), the last stretch as a
+Taylor piece where it is short enough (:func:`approach`).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _kernels
-from .loop import ClosedLoop
+from ..loop import ClosedLoop
+from . import kernels
+from .grid import TimeGrid
+from .probe import ProbeLayout
 
-__all__ = ["default_step", "content_step", "measured_coarsening", "region_bounds", "stays", "descent", "first_exit",
-           "SWITCH_TOL"]
+__all__ = ["default_step", "content_step", "base_level", "measured_coarsening", "region_bounds", "stays", "descent",
+           "approach", "first_exit", "SWITCH_TOL"]
 
-_S = np.array([0.25, 0.5, 0.75])
-# cubic Hermite basis at interior points, applied to [g0, tau g0', g1, tau g1']
-_HB = np.stack([2 * _S**3 - 3 * _S**2 + 1, _S**3 - 2 * _S**2 + _S, -2 * _S**3 + 3 * _S**2, _S**3 - _S**2], axis=1)
-_HB4 = np.vstack([_HB, [0.0, 0.0, 1.0, 0.0]])  # and the end value
-# cubic Hermite basis at 256 points per step, to estimate where a failed step leaves its region
-_BITS = 8
-_SN = np.arange(1, 2**_BITS + 1) / 2**_BITS
-_HN = np.stack([2 * _SN**3 - 3 * _SN**2 + 1, _SN**3 - 2 * _SN**2 + _SN, -2 * _SN**3 + 3 * _SN**2, _SN**3 - _SN**2], axis=1)
+_BITS = 8  # a failed step's interpolant is sampled at 2^_BITS points to say where it leaves its region
 SWITCH_TOL = 1e-4  # a mode moving the command by less than this fraction of V_max need not be resolved
 
 
@@ -45,6 +44,12 @@ def content_step(loop: ClosedLoop, x: NDArray, out_dt: float) -> float:
     return loop.switch_step(x, SWITCH_TOL * float(vm.min()), out_dt)
 
 
+def base_level(loop: ClosedLoop, x: NDArray, out_dt: float, grid: TimeGrid) -> int:
+    """The base level :func:`content_step` allows from ``x`` (never coarser than the output grid)."""
+    step = content_step(loop, x, out_dt)
+    return min(0, max(grid.coarsest, math.ceil(math.log2(grid.h / step) - 1e-9)))
+
+
 def region_bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDArray, NDArray]:
     """Per motor, the range ``[lo, hi]`` the command must stay in for the region not to change."""
     tol = 1e-12 * vmax
@@ -54,21 +59,17 @@ def region_bounds(pattern: NDArray, vmax: NDArray, finite: NDArray) -> tuple[NDA
     return lo, hi
 
 
-def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, m: int, tau: float) -> bool:
+def stays(bounds: tuple[NDArray, NDArray], pr0: NDArray, pr1: NDArray, layout: ProbeLayout, tau: float) -> bool:
     """Does the commanded voltage stay within the region over the step?
 
     The command is checked at the step's end and at three interior points of its
     cubic Hermite interpolant (exact end values and slopes) against ``bounds``
     (see :func:`region_bounds`).
     """
-    if _kernels.hermite_first_sample is not None:  # the end and 3 interior points: 4 samples
-        return _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 4) < 0
-    g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-    vals = _HB4 @ g
-    return bool(((vals >= bounds[0]) & (vals <= bounds[1])).all())
+    return kernels.hermite_stays(pr0, pr1, layout.m, tau, bounds[0], bounds[1])
 
 
-def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, finest: int) -> list[int]:
+def descent(bounds, pr0: NDArray, pr1: NDArray, layout: ProbeLayout, tau: float, level: int, finest: int) -> list[int]:
     """Levels of the steps to take after a level-``level`` step failed the region check.
 
     The cubic Hermite interpolant of the command says (to 2^-8 of the step) where it
@@ -77,32 +78,37 @@ def descent(bounds, pr0: NDArray, pr1: NDArray, m: int, tau: float, level: int, 
     per failed step instead of one, and then a step of one sample, which should straddle
     the switch. Every planned step is still checked.
     """
-    if _kernels.hermite_first_sample is not None:
-        safe = _kernels.hermite_first_sample(pr0, pr1, m, tau, bounds[0], bounds[1], 2**_BITS)
-    else:
-        g = np.concatenate([pr0[:m], tau * pr0[m : 2 * m], pr1[:m], tau * pr1[m : 2 * m]]).reshape(4, m)
-        vals = _HN @ g
-        bad = np.any((vals < bounds[0]) | (vals > bounds[1]), axis=1)
-        safe = int(np.argmax(bad)) if bad.any() else -1
+    safe = kernels.hermite_first_sample(pr0, pr1, layout.m, tau, bounds[0], bounds[1], 2**_BITS)
     safe = safe if safe >= 0 else 2**_BITS - 1  # samples that stay inside
     plan = [level + 1 + i for i in range(_BITS) if safe >> (_BITS - 1 - i) & 1 and level + 1 + i <= finest]
     return plan + [min(level + _BITS, finest)]  # then a step of one sample, across the switch
 
 
-def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, m: int, tau: float) -> int:
+def approach(bounds, pr0: NDArray, pr1: NDArray, layout: ProbeLayout, grid: TimeGrid, j: int, finest: int,
+             cap: float) -> tuple[list[int | None], int]:
+    """Plan the approach to a switch inside the failed level-``j`` step from probes ``pr0`` to
+    ``pr1``: the levels of the steps to take (:func:`descent`, down to level ``finest``), their
+    last part (or all of it) one Taylor piece (``None``) where that is at most ``cap`` units long.
+    Returns the plan and the units of its Taylor piece (0 if it has none)."""
+    if grid.span(j) <= cap:
+        return [None], grid.span(j)
+    steps = descent(bounds, pr0, pr1, layout, grid.h * 2.0**-j, j, finest)
+    units, cut = 0, len(steps)
+    while cut and units + grid.span(steps[cut - 1]) <= cap:
+        cut -= 1
+        units += grid.span(steps[cut])
+    if cut == len(steps):
+        return steps, 0
+    return steps[:cut] + [None], units
+
+
+def first_exit(bounds: tuple[NDArray, NDArray], PR: NDArray, layout: ProbeLayout, tau: float) -> int:
     """Index of the first step of a block whose command leaves the region, or -1 (the
     block version of :func:`stays`)."""
-    if _kernels.hermite_first_exit is not None:
-        return _kernels.hermite_first_exit(PR, m, tau, bounds[0], bounds[1])
-    u0, du0, u1, du1 = PR[:-1, :m], PR[:-1, m : 2 * m], PR[1:, :m], PR[1:, m : 2 * m]
-    interior = np.einsum("pc,csm->psm", _HB, np.array([u0, tau * du0, u1, tau * du1]))
-    low = np.minimum(u1, interior.min(axis=0))  # (s, m)
-    high = np.maximum(u1, interior.max(axis=0))
-    bad = np.any((low < bounds[0]) | (high > bounds[1]), axis=1)
-    return int(np.argmax(bad)) if bad.any() else -1
+    return kernels.hermite_first_exit(PR, layout.m, tau, bounds[0], bounds[1])
 
 
-def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) -> int:
+def measured_coarsening(PR: NDArray, layout: ProbeLayout, tau: float, tol: float, most: int) -> int:
     """How many levels coarser than ``tau`` the switch check may step, measured on exact samples.
 
     ``PR`` holds the probes at the ends of consecutive steps of ``tau`` (rows ``0..s``). For
@@ -114,7 +120,7 @@ def measured_coarsening(PR: NDArray, m: int, tau: float, tol: float, most: int) 
     cancel), for modes the samples resolve: it is measured at the base step ``content_step``
     gives, right after each switch, where new content is excited.
     """
-    u, du = PR[:, :m], PR[:, m : 2 * m]
+    u, du = PR[:, layout.command], PR[:, layout.command_rate]
     q = 0
     while q < most:
         s = 2 ** (q + 1)
