@@ -233,3 +233,24 @@ def test_scheduler_help_says_it_must_be_trusted(capsys):
     main(["sweep", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "trust" in text and "pickle" in text
+
+
+def _die_on_dask(shared, arg):
+    if arg == 1:
+        os._exit(3)
+    return arg
+
+
+@pytest.mark.slow
+def test_a_dying_dask_worker_is_one_clear_error_and_keeps_the_finished():
+    distributed = pytest.importorskip("dask.distributed")
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                     dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        got = []
+        with pytest.raises(pool.PoolError, match=r"^scheduler: job-1 did not finish on Dask \(KilledWorker"):
+            for name, res in pool.run_all(_die_on_dask, None, [("job-0", 0), ("job-1", 1)], client=client):
+                got.append(name)
+    assert got in ([], ["job-0"])

@@ -19,7 +19,7 @@ from .propagators import block_states
 __all__ = ["LinearPhase"]
 
 _BLOCK = 256  # most steps of a block
-_BEYOND_OUTPUT = 10  # levels coarser than the output interval a step may take after t_record
+_BEYOND_OUTPUT = 10  # levels coarser than the output interval (or MAX_STEP) a step may take after t_record
 
 
 class LinearPhase:
@@ -27,10 +27,12 @@ class LinearPhase:
     the solver's state (``z``, ``pr``, ``t_units``, ``region``, ``tally``; see there)."""
 
     def _enter_linear_phase(self) -> None:
-        """Realign to the output grid by exact steps of the finest levels, record there, and
-        go on in blocks (:meth:`_linear_step`)."""
+        """Realign to the grid of ``min(out_dt, MAX_STEP)`` by exact steps of the finest levels,
+        record there if it is an output time, and go on in blocks (:meth:`_linear_step`)."""
         g = self.grid
-        gap = min((-self.t_units) % g.out_units, g.max_units - self.t_units)
+        # to the grid of min(out_dt, MAX_STEP): a realignment to a coarse output grid (100 s) took
+        # steps of up to half of it, over which the power split missed the powers' sign changes
+        gap = min((-self.t_units) % (g.per_max * g.unit), g.max_units - self.t_units)
         for bit in reversed(range(gap.bit_length())):
             if gap >> bit & 1:
                 z1 = self.region.flow.phi(g.levels - bit) @ self.z
@@ -47,7 +49,8 @@ class LinearPhase:
     def _linear_step(self) -> None:
         """One block of equal steps, as long as the modes still moving allow."""
         g = self.grid
-        max_coarse = int(math.log2(g.out_units // g.unit)) + _BEYOND_OUTPUT
+        # not the output interval itself: 100 s steps hid the motor powers' sign changes (J_P drawn)
+        max_coarse = int(math.log2(g.per_max)) + _BEYOND_OUTPUT
         w = self.loop.relevant_frequency(self.x)
         step = math.inf if w <= 0 else 2 * math.pi / w / 16
         k = 0

@@ -1,0 +1,46 @@
+"""Issue 14 item 3: the indices do not depend on the output grid, and a run ends where it is told."""
+
+import numpy as np
+import pytest
+from support import study_proof_masses
+
+from flexdamp.simulate import simulate
+
+INDICES = ("J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R")
+
+
+@pytest.fixture(scope="module")
+def case():
+    return study_proof_masses()
+
+
+@pytest.fixture(scope="module")
+def reference(case):
+    p, d, x0 = case
+    return simulate(p, d, x0, out_dt=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("out_dt", [0.1, 1.0, 10.0, 100.0, 1e6])
+def test_indices_do_not_depend_on_the_output_interval(case, reference, out_dt):
+    p, d, x0 = case
+    run = simulate(p, d, x0, out_dt=out_dt)
+    ref = reference.indices.as_dict()
+    got = run.indices.as_dict()
+    for k in INDICES:
+        assert got[k] == pytest.approx(ref[k], rel=1e-9), (k, got[k], ref[k])
+    assert run.indices.J_P_drawn > 0
+    assert run.t_end == pytest.approx(reference.t_end, rel=1e-3)
+    # the series is on the asked grid (and its last sample at the end)
+    on_grid = run.t[:-1] / out_dt
+    assert np.allclose(on_grid, np.round(on_grid), atol=1e-9)
+
+
+@pytest.mark.parametrize("t_max, out_dt", [(1e-9, 0.01), (0.37, 0.1), (0.5, 0.3), (0.05, 10.0), (2.0, 0.01)])
+def test_a_run_ends_where_it_is_told(case, t_max, out_dt):
+    p, d, x0 = case
+    run = simulate(p, d, x0, t_max=t_max, out_dt=out_dt)
+    assert run.ended_by == "time_limit"
+    assert run.t_end <= t_max * (1 + 1e-12)
+    assert run.t_end == pytest.approx(t_max, rel=1e-6)
+    assert run.t[-1] == run.t_end
