@@ -250,7 +250,9 @@ def test_a_dying_dask_worker_is_one_clear_error_and_keeps_the_finished():
             distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                      dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         got = []
-        with pytest.raises(pool.PoolError, match=r"^scheduler: job-1 did not finish on Dask \(KilledWorker"):
+        # the dying job's worker takes the other job with it, or not: either is one clear error
+        dead = r"^scheduler: job-[01] did not finish on Dask \((KilledWorker|FutureCancelledError)"
+        with pytest.raises(pool.PoolError, match=dead):
             for name, res in pool.run_all(_die_on_dask, None, [("job-0", 0), ("job-1", 1)], client=client):
                 got.append(name)
     assert got in ([], ["job-0"])
