@@ -10,9 +10,12 @@ still written.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import sys
+import threading
 
 import typer
 
@@ -66,19 +69,86 @@ def _blas_threads():
 
     value = os.environ.get("FLEXDAMP_BLAS_THREADS", "1")
     try:
-        limit = None if value.lower() in ("", "default", "none") else int(value)
+        limit = None if value.strip().lower() in ("", "default", "none") else int(value)
     except ValueError:
-        raise InputError(f"FLEXDAMP_BLAS_THREADS: must be an integer >= 1 or 'default' (got {value!r})") from None
+        limit = 0
+    if limit is not None and not 1 <= limit <= 4096:
+        raise InputError(f"FLEXDAMP_BLAS_THREADS: must be an integer in [1, 4096] or 'default' (got {value!r})")
     return threadpool_limits(limits=limit, user_api="blas")
 
 
+class Stopped(BaseException):
+    """Ctrl-C or SIGTERM: raised from the signal handler so that every ``finally`` runs (pools
+    end their workers, sweeps and studies write what they finished). A ``BaseException`` that
+    is not ``KeyboardInterrupt``: neither click nor typer nor ``except Exception`` swallows it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _stop(signum, frame) -> None:
+    raise Stopped(signum)
+
+
+@contextlib.contextmanager
+def _signals():
+    """SIGINT and SIGTERM end the command through :class:`Stopped` (main thread only), then the
+    previous handlers come back (``main`` is also called in-process, by tests)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+class _Held:
+    ok = False
+
+
+@contextlib.contextmanager
+def _held_warnings():
+    """Numerical warnings (overflow, LAPACK) are held back: after an error its one line says
+    what went wrong and they are dropped; after a success each distinct one is shown once,
+    one line ``warning: <category>: <message>``."""
+    import warnings
+
+    held = _Held()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        yield held
+    if held.ok:
+        seen = set()
+        for w in caught:
+            line = f"warning: {w.category.__name__}: {' '.join(str(w.message).split())}"
+            if line not in seen:
+                seen.add(line)
+                print(line, file=sys.stderr)
+
+
+_STOP_MESSAGE = {signal.SIGINT: ("error: interrupted", 130), signal.SIGTERM: ("error: terminated", 143)}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0, 2 for bad input, 1 for an internal error)."""
+    """Run the CLI; returns the exit status (0; 2 for bad input; 1 for an internal error;
+    130 after Ctrl-C, 143 after SIGTERM, each with one ``error:`` line)."""
     command = typer.main.get_command(app)
     try:
-        with _blas_threads():
-            rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+        with _signals(), _held_warnings() as held:
+            with _blas_threads():
+                rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
+            held.ok = True
+        if rc == 130:  # typer turns a KeyboardInterrupt into Exit(130), silently
+            print("error: interrupted", file=sys.stderr)
         return rc if isinstance(rc, int) else 0
+    except Stopped as exc:
+        message, rc = _STOP_MESSAGE.get(exc.signum, ("error: interrupted", 130))
+        print(message, file=sys.stderr)
+        return rc
     except clickexc.UsageError as exc:
         if type(exc).__name__ == "NoArgsIsHelpError" and exc.ctx is not None:
             print(exc.ctx.get_help())  # bare `flexdamp` (or a bare group): the help, status 2 as click does

@@ -10,18 +10,17 @@ from typing import Optional
 import typer
 
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
+from ..outputs import atomic_path, check_out_dir, check_out_file
 from .progress import progress_bars
 
 _INDICES = ("J_D", "J_P", "J", "J_R")
 
 
 def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
-    if not text:
+    if text is None:
         return None
     out: dict[str, float] = {}
     for part in text.split(","):
-        if not part.strip():
-            continue
         name, sep, val = part.partition("=")
         name = name.strip()
         if not sep or name not in _INDICES:
@@ -33,8 +32,12 @@ def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
             w = math.nan
         if not (math.isfinite(w) and w >= 0):
             raise InputError(f"weights: {name}: must be a finite number >= 0 (got {val.strip()!r})")
+        if name in out:
+            raise InputError(f"weights: {name} is given twice")
         out[name] = w
-    return out or None
+    if not any(out.values()):
+        raise InputError(f"weights: at least one weight must be > 0 (got {text!r})")
+    return out
 
 
 @app.command()
@@ -43,7 +46,7 @@ def place(
     count: Optional[int] = typer.Option(None, "--count", "-k",
                                         help="Units to place (default the study's: 3; 1 for the trusses)."),
     elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
-    rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
+    rank_by: Optional[str] = typer.Option(None, "--rank-by", "-r", help="J_D (default), J_P, J or J_R (minimised)."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
     initial: str = typer.Option("all", "--initial", "-i", help="Initial condition: all, mode1, 1,3, ..."),
     workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
@@ -58,16 +61,23 @@ def place(
     """Rank actuator placements by an index (exhaustive when affordable, greedy + local moves otherwise)."""
     from ..explore.placement import ActuatorFactory, PlacementProblem, pareto_front, place as run_place
 
-    if rank_by not in _INDICES:
+    if rank_by is not None and rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
+    if rank_by is not None and weights is not None:
+        raise InputError("weights: give --weights or --rank-by, not both (the weighted sum is the ranking)")
+    rank_by = rank_by or "J_D"
     _controller(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
     w = _weights(weights)
     overrides: dict = {"study": {"cases": []}}
     if elements is not None:
-        if elements < 1:
-            raise InputError(f"elements: must be >= 1 (got {elements})")
+        from ..scenario.params import MAX_ELEMENTS
+
+        if not 1 <= elements <= MAX_ELEMENTS:
+            raise InputError(f"elements: must be an integer in [1, {MAX_ELEMENTS}] (got {elements}; the limit keeps "
+                             f"memory and run time bounded: a {MAX_ELEMENTS}-element beam has {4 * MAX_ELEMENTS} "
+                             "states, and a placement search assembles one plant per candidate)")
         overrides["beam"] = {"n_elements": elements}
     from ..actuators import actuator_class
     from ..plant import check_placement
@@ -93,6 +103,7 @@ def place(
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
+    check_out_dir(out)
     t0 = time.perf_counter()
     with progress_bars(quiet) as bars:
         table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
@@ -103,9 +114,8 @@ def place(
     if study is not None:
         hit = table[table["nodes"] == study]
         study_row = hit.iloc[0].to_dict() if len(hit) else problem.evaluate(study)
+    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)  # before printing
     _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers)
-    out.mkdir(parents=True, exist_ok=True)
-    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)
     _console().print("wrote " + ", ".join(str(f) for f in files))
 
 
@@ -144,11 +154,13 @@ def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
     df["nodes"] = [",".join(map(str, t)) for t in df["nodes"]]
     df["pareto"] = table.index.isin(front.index)
     files = [out / "placement.csv"]
-    df.to_csv(files[0], index=False)
+    with atomic_path(files[0]) as tmp:
+        df.to_csv(tmp, index=False)
     try:
         import pyarrow  # noqa: F401
 
-        df.to_parquet(out / "placement.parquet", index=False)
+        with atomic_path(out / "placement.parquet") as tmp:
+            df.to_parquet(tmp, index=False)
         files.append(out / "placement.parquet")
     except ImportError:
         _console().print("pyarrow is not installed: placement.parquet not written (pip install 'flexdamp[parquet]')")
@@ -184,8 +196,11 @@ def plot_pareto(path: Path, table, front, study, title: str) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -194,18 +209,23 @@ def sweep(
     spec: Path = typer.Argument(..., help="Sweep spec TOML (base scenario, [grid] and/or [[cases]])."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Directory (default flexdamp-out/sweep-<spec name>)."),
     workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask distributed scheduler address."),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="Dask distributed scheduler address, e.g. tcp://host:8786. Use only a scheduler "
+        "you trust: Dask's protocol deserialises pickles, so the scheduler can run code in this process."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Keep finished cases (default) or start over."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Rerun cases recorded with an error."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Run a grid/list of scenario variations; incremental, resumable tidy results (CSV, Parquet)."""
+    from ..explore.pool import check_scheduler
     from ..explore.sweep import load_spec, run_sweep
 
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
+    check_scheduler(scheduler)
     s = load_spec(spec)  # validates every case before anything runs
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
+    check_out_dir(out)
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
     _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
     with progress_bars(quiet) as bars:
@@ -217,6 +237,8 @@ def sweep(
         errs = res.table.set_index("case_id").loc[res.failed, "error"]
         for cid, e in list(errs.items())[:5]:
             _console().print(f"  {cid}: {e}")
+    for note in res.notes:
+        _console().print(note)
     if res.parquet_note:
         _console().print(res.parquet_note)
     _console().print("wrote " + ", ".join(str(f) for f in res.files))
@@ -247,11 +269,14 @@ def export(
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
+    if out.suffix.lstrip(".").lower() != f:
+        raise InputError(f"out: the file name must end in .{f} for --format {f} (got {out.name!r})")
     _controller(controller)
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
         raise InputError(f"t-final: must be a finite number of seconds > 0 (got {t_final!r})")
     sc = _scenario(scenario)
     kinds_nodes = _nodes(nodes)
+    check_out_file(out)
     plant, design = prepare(sc, actuator, kinds_nodes, controller=controller)
     initials = list(sc.study.initials)
     if initial is not None and initial not in initials:
@@ -265,7 +290,9 @@ def export(
         run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
                        t_max=t_final)
         extra = dict(initial=ini, t_final=t_final or run.result.t_end, reference=run.result.indices.as_dict())
-    path = export_plant(plant, out, f, design=design, Q=Q, R=R, initial_states=states, **extra)
+    with atomic_path(out) as tmp:
+        export_plant(plant, tmp, f, design=design, Q=Q, R=R, initial_states=states, **extra)
+    path = out
     note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
     what = f"; simulates {extra['initial']} to {extra['t_final']:.4g} s" if extra else f"; initial states {', '.join(states)}"
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "

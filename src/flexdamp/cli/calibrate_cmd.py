@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from ._app import InputError, ScenarioOpt, _console, app
+from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
 
 DEFAULT_CAL_OUT = Path("flexdamp-calibrate")
 
@@ -51,19 +52,22 @@ def calibrate(
         from ..scenario import load_scenario
 
         load_scenario(scenario)  # bad input before any run
+    check_out_dir(out)  # outputs checked before the fit (minutes), not after
+    if write_scenario is not None:
+        check_out_file(write_scenario, "write-scenario")
     con = _console()
     step = (lambda s: None) if quiet else (lambda s: con.print(f"[dim]{s}...[/dim]"))
     rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
                                         on_step=step)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "calibration.json").write_text(dumps(rec), encoding="utf-8")
+    write_text(out / "calibration.json", dumps(rec))
     for name, t in tables.items():
-        t.to_csv(out / name, index=False, float_format="%.10g", lineterminator="\n")
+        with atomic_path(out / name) as tmp:
+            t.to_csv(tmp, index=False, float_format="%.10g", lineterminator="\n")
     toml = fitted_scenario_toml(main)
-    (out / "study-fitted.toml").write_text(toml, encoding="utf-8")
+    write_text(out / "study-fitted.toml", toml)
     if write_scenario is not None:
-        write_scenario.write_text(toml, encoding="utf-8")
+        write_text(write_scenario, toml, "write-scenario")
     print_summary(con, rec)
     con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}")
 

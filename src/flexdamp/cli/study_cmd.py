@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import InputError, ScenarioOpt, _console, _controller, _dt_named, _method_options, _scenario, app
+from ..outputs import check_out_dir
 from .progress import progress_bars
 
 DEFAULT_STUDY_OUT = Path("flexdamp-study")
@@ -28,7 +29,11 @@ def _read_old(path: Optional[Path]) -> Optional[dict]:
     if path is None:
         return None
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        old = json.loads(Path(path).read_text(encoding="utf-8"))
+        if not isinstance(old, dict) or "table" not in old or "findings" not in old:
+            raise InputError(f"compare-to: {path}: not a results.json of flexdamp study (a JSON "
+                             f"{type(old).__name__} without its tables)")
+        return old
     except FileNotFoundError:
         raise InputError(f"compare-to: {path}: no such file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -55,7 +60,7 @@ def study(
                                        "machine with 2 cores or more)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
-    from ..study.report import write_outputs
+    from ..study.report import remove_stale, write_outputs
     from ..study.results import run_study
     from ..study.sensitivity import run_sensitivity
 
@@ -81,20 +86,32 @@ def study(
     if jobs is not None and jobs < 1:
         raise InputError(f"jobs: must be >= 1 (got {jobs})")
     jobs = jobs or default_jobs()
+    check_out_dir(out)
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
             run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options, jobs=jobs)
         sens = None
         if not no_sensitivity:
             baseline = run.reference if run.reference is not None else run.table
-            sens = run_sensitivity(scenario, sc, baseline, controller=run.primary, on_run=bars.task("sensitivity"),
-                                   jobs=jobs)
+            try:
+                sens = run_sensitivity(scenario, sc, baseline, controller=run.primary,
+                                       on_run=bars.task("sensitivity"), jobs=jobs)
+            except BaseException:  # Ctrl-C or a failure in the sensitivity runs: keep the cases
+                write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False, calibration=cal)
+                raise
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
                           calibration=cal)
+    removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:
         _summary(con, out)
     con.print(f"wrote {len(files)} files into {out} (report: {files['report.html']})")
+    if removed:
+        con.print(f"removed {len(removed)} file(s) of the earlier run that this report does not mention: "
+                  + ", ".join(removed))
+    if listed:
+        con.print(f"left {len(listed)} file(s) in {out} that this run did not write (not flexdamp's list, "
+                  "so not removed): " + ", ".join(listed))
     if old is not None:
         _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
 

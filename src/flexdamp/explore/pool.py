@@ -8,12 +8,19 @@ the cores, so every path here runs BLAS single-threaded.
 from __future__ import annotations
 
 import contextlib
+import os
+import re
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..scenario import ScenarioError
 
-__all__ = ["limit_blas_threads", "map_local", "run_all"]
+__all__ = ["limit_blas_threads", "map_local", "run_all", "local_pool", "check_scheduler", "PoolError"]
 
 
 def limit_blas_threads(n: int = 1):
@@ -29,12 +36,93 @@ def limit_blas_threads(n: int = 1):
 
 
 _WORKER_LIMIT = None
+_PR_SET_PDEATHSIG = 1
+#: How often (s) a worker's watch thread checks that its parent is still there.
+PARENT_WATCH_S = 0.5
 
 
-def _worker_init() -> None:
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process that started it ends, however it ends (SIGKILL and OOM too).
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` makes the kernel kill us the moment our
+    parent dies. Everywhere (and in case the parent died before the prctl): a daemon thread
+    that exits the process as soon as our parent process id changes (re-parented to init or
+    a subreaper). Without this, a killed ``flexdamp sweep -j N`` left its workers running
+    for good, holding its pipes open.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl: the thread below suffices
+            pass
+    # our parent is the main process (fork, spawn) or a fork server that lives as long as it
+    start = os.getppid()
+    if start == 1 or not _alive(parent):
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_WATCH_S)
+            if os.getppid() != start or not _alive(parent):
+                os._exit(1)
+
+    threading.Thread(target=watch, name="flexdamp-parent-watch", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _worker_init(parent: int | None = None) -> None:
+    # a worker ignores Ctrl-C (the main process handles it and ends the pool), takes SIGTERM plainly
+    # (not the handler a forked worker inherits from the CLI) and dies with its parent
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent is not None:
+        _die_with_parent(parent)
     # kept in a global: the limit lasts as long as the worker process
     global _WORKER_LIMIT
     _WORKER_LIMIT = limit_blas_threads(1)
+
+
+@contextlib.contextmanager
+def local_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A process pool whose workers die with this process, and are ended at once when the caller stops.
+
+    The one cleanup path of every local pool: on any exit other than a normal one (an
+    exception, Ctrl-C, SIGTERM turned into an exception by the CLI, a generator closed
+    early) the queued jobs are cancelled and the workers terminated, not waited for.
+    """
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
+    try:
+        yield pool
+    except BaseException:
+        _end_pool(pool)
+        raise
+    else:
+        pool.shutdown(wait=True)
+
+
+def _end_pool(pool: ProcessPoolExecutor) -> None:
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    # SIGKILL: a worker holds nothing to save (the parts are written here), and a worker still
+    # starting up could otherwise run the handlers it inherited and print a traceback
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.kill()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=5)
 
 
 def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, *,
@@ -48,7 +136,7 @@ def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, 
             for item in items:
                 yield fn(item)
         return
-    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+    with local_pool(workers) as pool:
         yield from pool.map(fn, items, chunksize=chunksize)
 
 
@@ -79,10 +167,35 @@ def run_all(fn: Callable[[Any, Any], Any], shared: Any, jobs: Iterable[tuple[str
             for name, arg in jobs:
                 yield name, fn(shared, arg)
     else:
-        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_init) as pool:
+        with local_pool(workers) as pool:
             futs = {pool.submit(fn, shared, arg): name for name, arg in jobs}
             for fut in as_completed(futs):
-                yield futs[fut], fut.result()
+                try:
+                    res = fut.result()
+                except BrokenProcessPool as exc:
+                    raise PoolError(f"workers: a worker process died while running {futs[fut]} (killed, out of "
+                                    f"memory?); the finished jobs are kept: {exc}") from None
+                yield futs[fut], res
+
+
+class PoolError(ScenarioError):
+    """A worker process or Dask worker died (not the job's own error: jobs record theirs)."""
+
+
+_ADDRESS = re.compile(r"^(tcp|tls|ucx|ws|wss)://\[?[\w.\-:]+\]?:\d{1,5}$")
+
+
+def check_scheduler(address: str | None) -> None:
+    """``ScenarioError`` naming ``scheduler`` unless ``address`` looks like ``tcp://host:8786``.
+
+    Only connect to a scheduler you trust: Dask's protocol deserialises pickles, so a
+    scheduler (or anyone who can pose as one) can run code in this process.
+    """
+    if address is None:
+        return
+    if not isinstance(address, str) or not _ADDRESS.match(address.strip()):
+        raise ScenarioError(f"scheduler: expected a Dask scheduler address PROTOCOL://HOST:PORT with PROTOCOL "
+                            f"tcp, tls, ucx, ws or wss, e.g. tcp://127.0.0.1:8786 (got {address!r})")
 
 
 def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
@@ -92,6 +205,7 @@ def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
         raise ScenarioError("scheduler: Dask is not installed; pip install 'flexdamp[dask]'") from None
     own = client is None
     if own:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
@@ -100,7 +214,12 @@ def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
         data = client.scatter(shared, broadcast=True)
         futs = {client.submit(fn, data, arg, key=f"flexdamp-{name}", pure=False): name for name, arg in jobs}
         for fut in dask_completed(list(futs)):
-            yield futs[fut], fut.result()
+            try:
+                res = fut.result()
+            except Exception as exc:  # fn never raises: a worker died, the scheduler cancelled or went away
+                raise PoolError(f"scheduler: {futs[fut]} did not finish on Dask ({type(exc).__name__}: "
+                                f"{' '.join(str(exc).split())[:200]}); the finished jobs are kept") from None
+            yield futs[fut], res
     finally:
         if own:
             client.close()
