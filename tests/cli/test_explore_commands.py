@@ -1,6 +1,7 @@
 """``flexdamp place``, ``sweep``, ``export``, and the one progress display every command uses."""
 
 import pandas as pd
+import pytest
 
 from flexdamp.cli import main
 from flexdamp.cli.progress import progress_bars
@@ -42,7 +43,21 @@ def test_quiet_progress_has_no_callbacks():
         assert bars.task("cases") is None
 
 
-def test_progress_bars_draw_each_task_on_stderr(capsys):
+@pytest.fixture
+def terminal(monkeypatch):
+    """Pretend stdout and stderr are terminals (pytest captures them)."""
+    import flexdamp.cli.progress as progress
+
+    monkeypatch.setattr(progress, "on_terminal", lambda: True)
+
+
+def test_progress_bars_off_a_terminal_print_nothing(capsys):
+    with progress_bars() as bars:
+        assert bars.task("cases") is None
+    assert capsys.readouterr() == ("", "")
+
+
+def test_progress_bars_draw_each_task_on_stderr(capsys, terminal):
     with progress_bars() as bars:
         cases, sens = bars.task("cases"), bars.task("sensitivity")
         for i in (1, 2):
@@ -55,7 +70,23 @@ def test_progress_bars_draw_each_task_on_stderr(capsys):
     assert "R_a = 1 Ohm: proof_mass mode1" in next(line for line in err.splitlines() if line.startswith("sensitivity:"))
 
 
-def test_sweep_progress_shows_parameter_values(tmp_path, capsys):
+def test_simulate_progress_shows_simulated_seconds(capsys, terminal, monkeypatch):
+    import flexdamp.simulate.api as api
+
+    monkeypatch.setattr(api._Every.__init__, "__defaults__", (0.0,))
+    assert main(["simulate", "-a", "proof_mass", "--t-end", "0.5"]) == 0
+    out, err = capsys.readouterr()
+    line = next(line for line in err.splitlines() if line.startswith("simulate:"))
+    assert "of 0.5 s simulated" in line and "simulate:" not in out
+
+
+def test_simulate_off_a_terminal_prints_only_results(capsys):
+    assert main(["simulate", "-a", "proof_mass", "--t-end", "0.5"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "simulate:" not in out
+
+
+def test_sweep_progress_shows_parameter_values(tmp_path, capsys, terminal):
     spec = tmp_path / "s.toml"
     spec.write_text(SWEEP)
     assert main(["sweep", str(spec), "--out", str(tmp_path / "sw")]) == 0

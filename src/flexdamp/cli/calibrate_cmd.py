@@ -52,7 +52,9 @@ def calibrate(
 
         load_scenario(scenario)  # bad input before any run
     con = _console()
-    step = (lambda s: None) if quiet else (lambda s: con.print(f"[dim]{s}...[/dim]"))
+    from .progress import on_terminal
+
+    step = (lambda s: None) if quiet or not on_terminal() else (lambda s: con.print(f"[dim]{s}...[/dim]"))
     rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
                                         on_step=step)

@@ -70,6 +70,7 @@ def simulate(
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
     from ..metrics import modal_damping
@@ -80,9 +81,12 @@ def simulate(
     method, options = _method_options(sc, integrator, dt)
     node_list = _nodes(nodes)
     _controller(controller)
-    with _dt_named(sc, integrator):
+    with _dt_named(sc, integrator), progress_bars(quiet) as bars:
+        bar = bars.task("simulate")
+        seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.4g} of {t_max:g} s simulated", t, t_max))
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
-                       V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller)
+                       V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller,
+                       progress=seconds)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
     damping = modal_damping(res.plant, res.design.K)

@@ -11,7 +11,7 @@ import sys
 from contextlib import contextmanager
 from typing import Callable, Iterator, Optional
 
-__all__ = ["Progress", "progress_bars"]
+__all__ = ["Progress", "progress_bars", "on_terminal"]
 
 Callback = Callable[[str, int, Optional[int]], None]
 
@@ -36,10 +36,16 @@ class Progress:
         return update
 
 
+def on_terminal() -> bool:
+    """Whether stdout and stderr are both terminals (else only results are printed)."""
+    return sys.stdout.isatty() and sys.stderr.isatty()
+
+
 @contextmanager
 def progress_bars(quiet: bool = False) -> Iterator[Progress]:
-    """A :class:`Progress` whose tasks draw rich bars on stderr (none when ``quiet``)."""
-    if quiet:
+    """A :class:`Progress` whose tasks draw rich bars on stderr (none when ``quiet``, or when stdout
+    or stderr is not a terminal: then only results are printed)."""
+    if quiet or not on_terminal():
         yield Progress()
         return
     from rich.console import Console
@@ -47,7 +53,7 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
         TimeRemainingColumn
 
     # the last item done goes last: a narrow terminal cuts it, not the counts
-    console = Console(stderr=True, width=None if sys.stderr.isatty() else 200)
+    console = Console(stderr=True)
     with Bars(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
               TimeRemainingColumn(), TextColumn("{task.fields[what]}"), console=console) as bar:
         yield Progress(bar)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+import math
+import time
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,6 +58,7 @@ def simulate(
     out_dt: float = 0.01,
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -98,6 +101,11 @@ def simulate(
     J_weights : (Q, R), optional
         Weights of the reported ``J``; default the controller's (an ``LQRDesign``), else
         zero state weight and ``R = I``.
+    progress : callable, optional
+        ``progress(t, t_max)``: the simulated time reached (s) and the time limit, at most
+        every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's
+        ``t_end`` (which may be before ``t_max``: a run stops at the energy tolerance). It
+        only observes: the results are bit-identical without it.
 
     Returns
     -------
@@ -135,5 +143,29 @@ def simulate(
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
     loop = _loop(plant, controller, V_max, J_weights)
-    return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
-                      power_split=power_split)
+    if progress is None:
+        return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
+                          power_split=power_split)
+    every = _Every(progress, t_max)
+    res = chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
+                     power_split=power_split, progress=every)
+    every.end(res.t_end)
+    return res
+
+
+class _Every:
+    """``progress(t, t_max)`` at most every ``interval`` s of wall time, ``t`` increasing."""
+
+    def __init__(self, progress: Callable[[float, float], None], t_max: float, interval: float = 0.2):
+        self.progress, self.t_max, self.interval = progress, t_max, interval
+        self.last_t, self.next_wall = -math.inf, time.monotonic() + interval
+
+    def __call__(self, t: float, _t_max: float | None = None) -> None:
+        now = time.monotonic()
+        if now >= self.next_wall and t > self.last_t:
+            self.next_wall = now + self.interval
+            self.last_t = t = min(float(t), self.t_max)
+            self.progress(t, self.t_max)
+
+    def end(self, t_end: float) -> None:
+        self.progress(float(t_end), self.t_max)

@@ -3,9 +3,9 @@
 :data:`METHODS` maps a method's name to a :class:`Method`: its options class (a frozen
 dataclass that validates itself) and its runner. Every runner has one signature::
 
-    run(loop, x0, options, *, t_max, energy_tol, t_record, out_dt, power_split) -> SimulationResult
+    run(loop, x0, options, *, t_max, energy_tol, t_record, out_dt, power_split, progress=None) -> SimulationResult
 
-so adding an integrator is one new module (its options class and runner) and one entry
+(``progress(t, t_max)``, s, reports how far the run is; it must not change the stepping) so adding an integrator is one new module (its options class and runner) and one entry
 in :data:`METHODS`; :func:`~flexdamp.simulate.simulate` needs no change.
 
 The built-in methods' options classes are in :mod:`.options`. The exact engine
@@ -34,11 +34,12 @@ __all__ = ["Method", "METHODS", "ExactOptions", "RK2Options", "RadauOptions", "m
 
 
 def run_exact_method(loop: ClosedLoop, x0: NDArray, options: ExactOptions, *, t_max: float, energy_tol: float,
-                     t_record: float, out_dt: float, power_split: bool) -> SimulationResult:
+                     t_record: float, out_dt: float, power_split: bool,
+                     progress: Callable[[float, float], None] | None = None) -> SimulationResult:
     """The exact engine (:func:`.exact.run_exact`) with :class:`ExactOptions`."""
     return run_exact(loop, x0, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                      h=options.switch_step, levels=options.levels, power_split=power_split,
-                     store_bytes=options.cache_mb * 2**20)
+                     store_bytes=options.cache_mb * 2**20, progress=progress)
 
 
 Runner = Callable[..., SimulationResult]

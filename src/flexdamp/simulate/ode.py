@@ -8,6 +8,8 @@ reproduces the study's ACSL method. Their options: :class:`.options.RK2Options`,
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -69,9 +71,10 @@ def _finish(tally: Tally, ints: _Integrands, acc: NDArray, sat_time, sat_any, t,
 
 def run_rk2(
     loop: ClosedLoop, x0: NDArray, options: RK2Options, *, t_max: float, energy_tol: float, t_record: float,
-    out_dt: float, power_split: bool = True,
+    out_dt: float, power_split: bool = True, progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
-    """Heun's method (explicit RK2) with the fixed step ``options.step`` (s)."""
+    """Heun's method (explicit RK2) with the fixed step ``options.step`` (s); ``progress(t, t_max)``
+    every 256 steps if given."""
     dt = options.step
     rate = loop.fastest_rate
     if dt * rate > 2.0:
@@ -111,6 +114,8 @@ def run_rk2(
         tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
         if step % every == 0:
             tally.record(t, x, u, p.currents(x, u))
+        if progress is not None and step % 256 == 0:
+            progress(t, t_max)
         if t >= t_record and E <= energy_tol * E0:
             ended_by = "energy_tolerance"
             break
@@ -123,10 +128,11 @@ def run_rk2(
 
 def run_radau(
     loop: ClosedLoop, x0: NDArray, options: RadauOptions, *, t_max: float, energy_tol: float, t_record: float,
-    out_dt: float, power_split: bool = True,
+    out_dt: float, power_split: bool = True, progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
     """SciPy ``solve_ivp(method="Radau")`` with the analytic Jacobian, on the augmented ODE,
-    to the relative tolerance ``options.rtol``."""
+    to the relative tolerance ``options.rtol``; ``progress(t, t_max)`` after each accepted step
+    if given (an event function that never fires: the steps are unchanged)."""
     from scipy.integrate import solve_ivp
 
     rtol = options.rtol
@@ -156,6 +162,16 @@ def run_radau(
 
     low_energy.terminal = True
     low_energy.direction = -1
+
+    reached = [0.0]
+
+    def report(t, y):  # evaluated at each accepted step; constant, so it never fires
+        # the step before: the end event may be located inside the step just taken
+        progress(reached[0], t_max)
+        reached[0] = max(reached[0], float(t))
+        return 1.0
+
+    watch = [report] if progress is not None else []
     y = np.concatenate([np.asarray(x0, float), np.zeros(ints.n_int + m + 1)])
     scale = np.concatenate([np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0))), np.ones(ints.n_int + m + 1)])
     atol = rtol * scale
@@ -166,7 +182,9 @@ def run_radau(
             continue
         grid = np.arange(np.floor(t0 / out_dt + 1) * out_dt, t_end, out_dt)
         grid = np.append(grid[grid < t_end * (1 - 1e-12)], t_end)
-        sol = solve_ivp(fun, (t0, t_end), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=grid, events=events)
+        evs = ([events] if events is not None else []) + watch  # low_energy stays t_events[0]
+        sol = solve_ivp(fun, (t0, t_end), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=grid,
+                        events=evs or None)
         if sol.status < 0:
             raise ArithmeticError(f"radau: {sol.message}")
         times += list(sol.t)

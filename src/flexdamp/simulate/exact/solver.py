@@ -7,6 +7,8 @@ step adds to the tally and the samples go through :class:`.records.Records`.
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
@@ -118,10 +120,12 @@ class ExactSolver(SaturatedPhase, LinearPhase):
                 self._end(why)
         return self.ended_by
 
-    def run(self) -> SimulationResult:
-        """Step to the end and :meth:`finish`."""
+    def run(self, progress: Callable[[float, float], None] | None = None) -> SimulationResult:
+        """Step to the end and :meth:`finish`; ``progress(t, t_max)`` (s) after each step if given."""
         while self.status == "running":
             self.step()
+            if progress is not None:
+                progress(self.t, self.grid.seconds(self.grid.max_units))
         return self.finish()
 
     def finish(self) -> SimulationResult:
@@ -162,6 +166,7 @@ def run_exact(
     levels: int,
     power_split: bool,
     store_bytes: float = 2**27,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SimulationResult:
     """Integrate from ``x0`` until the energy falls below ``energy_tol * E0`` (after ``t_record``,
     s), the loop provably stops saturating (indices-only runs), or ``t_max`` (s): an
@@ -170,7 +175,7 @@ def run_exact(
     ``out_dt`` is the output interval (s); ``h`` fixes the base (switch-detection) step (s; by
     default adaptive); ``levels`` dyadic refinements of it locate the switches; ``power_split``
     also splits each motor's electrical energy into drawn and returned; ``store_bytes`` bounds
-    the propagators and integral matrices kept.
+    the propagators and integral matrices kept; ``progress(t, t_max)`` is called after each step.
     """
     return ExactSolver(loop, x0, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt, h=h,
-                       levels=levels, power_split=power_split, store_bytes=store_bytes).run()
+                       levels=levels, power_split=power_split, store_bytes=store_bytes).run(progress)
