@@ -38,6 +38,23 @@ def test_sweep_cli(tmp_path):
     assert len(list((out / "parts").glob("*.json"))) == 2
 
 
+def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "pl"
+    assert main(["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "ranked by J_P_abs, minimised, of the unsaturated loop (no voltage limit)" in " ".join(text.split())
+    assert "re-run with the voltage limit" in text and "rank sat." in text
+    meta = json.loads((out / "placement.json").read_text())
+    assert meta["ranked_by"].startswith("J_P_abs") and len(meta["verify"]) == 2
+    assert {"rank_unsaturated", "rank_saturated", "score_saturated", "saturated_time"} <= set(meta["verify"][0])
+    df = pd.read_csv(out / "placement.csv")
+    assert list(df["J_P_abs"]) == sorted(df["J_P_abs"]) and "J_P" not in df
+    assert main(["place", "--verify", "-1"]) == 2 and main(["place", "--jp", "J_P_drawn"]) == 2
+
+
 def test_quiet_progress_has_no_callbacks():
     with progress_bars(quiet=True) as bars:
         assert bars.task("cases") is None

@@ -36,7 +36,7 @@ def test_exhaustive_equals_brute_force(setup):
         b = brute[r["nodes"]]
         assert r["J"] == pytest.approx(b["J"], rel=1e-7)
         assert r["J_D"] == pytest.approx(b["J_D"], rel=1e-7)
-        assert r["J_P"] == pytest.approx(b["J_P"], rel=1e-5)
+        assert r["J_P_net"] == pytest.approx(b["J_P"], rel=1e-5)
         assert r["J_R"] == pytest.approx(b["J_R"], rel=1e-5)
     assert table.iloc[0]["nodes"] == min(brute, key=lambda k: brute[k]["J_D"])
     assert list(table["J_D"]) == sorted(table["J_D"])
@@ -85,8 +85,8 @@ def test_pareto_front_non_dominated(setup):
     prob = PlacementProblem(load_scenario(None, {"beam": {"n_elements": 6}, "study": {"cases": []}}).beam(),
                             fac, 2, tuple(range(1, 7)))
     table, _ = place(prob)
-    front = pareto_front(table, "J_P", "J_D")
-    pts = table[["J_P", "J_D"]].to_numpy()
+    front = pareto_front(table, "J_P_net", "J_D")
+    pts = table[["J_P_net", "J_D"]].to_numpy()
 
     def dominated(i):
         return any((pts[j] <= pts[i]).all() and (pts[j] < pts[i]).any() for j in range(len(pts)) if j != i)
@@ -101,3 +101,30 @@ def test_truss_anywhere_and_tip_truss(setup):
         fac = ActuatorFactory(kind, sc.motor(), tuple(sorted(sc.actuator_values(kind).items())))
         table, _ = place(PlacementProblem(sc.beam(), fac, 1, nodes))
         assert len(table) == 4 and (table["error"] == "").all()
+
+
+def test_rank_by_J_P_is_table1s_variant_and_says_so(setup):
+    from flexdamp.explore.placement import DEFAULT_JP
+    from flexdamp.study.reference import TABLE1_JP_COLUMN
+
+    sc, fac = setup
+    prob = PlacementProblem(sc.beam(), fac, 1, (2, 3, 4), initial="mode1")
+    table, _ = place(prob, rank_by="J_P")
+    assert DEFAULT_JP == TABLE1_JP_COLUMN == "J_P_abs"
+    assert list(table["J_P_abs"]) == sorted(table["J_P_abs"]) and (table["J_P_abs"] > 0).all()
+    assert table.attrs["ranked_by"].startswith("J_P_abs, minimised, of the unsaturated loop")
+    net, _ = place(prob, rank_by="J_P", jp="J_P_net")
+    assert "J_P_abs" not in net and list(net["J_P_net"]) == sorted(net["J_P_net"])
+    # J_P_abs >= |J_P_net|: the absolute energy bounds the net one
+    both = table[["nodes", "J_P_abs", "J_P_net"]].merge(net[["nodes", "J_P_net"]], on="nodes", suffixes=("", "_n"))
+    assert (both["J_P_abs"] >= both["J_P_net_n"].abs() * (1 - 1e-6)).all()
+
+
+def test_saturated_rerun_of_a_placement(setup):
+    sc, fac = setup
+    prob = PlacementProblem(sc.beam(), fac, 1, (2, 3, 4), initial="mode1")
+    lin = prob.evaluate((4,))
+    sat = prob.saturated((4,), t_max=60.0)
+    assert set(sat) >= {"J", "J_P_net", "J_P_abs", "J_D", "J_R", "saturated_time"}
+    assert sat["saturated_time"] > 0  # the study's 100 J start saturates the 100 V motors
+    assert sat["J"] > lin["J"]  # the saturated loop cannot beat the LQR optimum

@@ -12,7 +12,7 @@ import typer
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
 from .progress import progress_bars
 
-_INDICES = ("J_D", "J_P", "J", "J_R")
+_INDICES = ("J_D", "J_P", "J_P_abs", "J_P_net", "J", "J_R")
 
 
 def _weights(text: Optional[str]) -> Optional[dict[str, float]]:
@@ -43,7 +43,12 @@ def place(
     count: Optional[int] = typer.Option(None, "--count", "-k",
                                         help="Units to place (default the study's: 3; 1 for the trusses)."),
     elements: Optional[int] = typer.Option(None, "--elements", "-e", help="Beam elements (default the scenario's)."),
-    rank_by: str = typer.Option("J_D", "--rank-by", "-r", help="J_D, J_P, J or J_R (minimised)."),
+    rank_by: str = typer.Option("J_D", "--rank-by", "-r",
+                                help="J_D, J_P, J_P_abs, J_P_net, J or J_R (minimised); J_P is --jp's variant."),
+    jp: str = typer.Option("J_P_abs", "--jp", help="What J_P means: J_P_abs (the variant beside Table 1 in the "
+                           "study report; one stepped run per placement) or J_P_net (exact, no stepping)."),
+    verify: int = typer.Option(0, "--verify", help="Re-run the top K placements with the voltage limit "
+                               "(time-stepped, the scenario's [simulation]) and print both rankings."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
     initial: str = typer.Option("all", "--initial", "-i", help="Initial condition: all, mode1, 1,3, ..."),
     workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
@@ -60,6 +65,10 @@ def place(
 
     if rank_by not in _INDICES:
         raise InputError(f"rank-by: must be one of {', '.join(_INDICES)} (got {rank_by!r})")
+    if jp not in ("J_P_abs", "J_P_net"):
+        raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
+    if verify < 0:
+        raise InputError(f"verify: must be >= 0 (got {verify})")
     _controller(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
@@ -96,17 +105,78 @@ def place(
     t0 = time.perf_counter()
     with progress_bars(quiet) as bars:
         table, method = run_place(problem, rank_by=rank_by, weights=w, workers=workers,
-                                  exhaustive_limit=exhaustive_limit, progress=bars.task("place"))
-    wall = time.perf_counter() - t0
+                                  exhaustive_limit=exhaustive_limit, progress=bars.task("place"), jp=jp)
+        wall = time.perf_counter() - t0
+        if verify:
+            checked = _verify(problem, table, verify, sc.simulation_kwargs(), rank_by, w, jp, bars.task("verify"))
     study = cls.study_nodes(n) if count == cls.study_units else None
     study_row = None
     if study is not None:
         hit = table[table["nodes"] == study]
         study_row = hit.iloc[0].to_dict() if len(hit) else problem.evaluate(study)
     _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers)
+    if verify:
+        _print_verify(checked, table.attrs["ranked_by"])
     out.mkdir(parents=True, exist_ok=True)
-    files = _write_place(table, out, study, pareto_front(table, "J_P", "J_D"), actuator, n)
+    jp_col = "J_P_abs" if "J_P_abs" in table else "J_P_net"
+    files = _write_place(table, out, study, pareto_front(table, jp_col, "J_D"), actuator, n)
+    files.append(_write_place_meta(out, table, method, checked if verify else None))
     _console().print("wrote " + ", ".join(str(f) for f in files))
+
+
+def _verify(problem, table, k, sim_kwargs, rank_by, w, jp, progress):
+    """The top ``k`` placements re-run WITH the voltage limit, ranked by the same key."""
+    import pandas as pd
+
+    from ..explore.placement import rank_column
+
+    key = {rank_column(a, jp): b for a, b in w.items()} if w else {rank_column(rank_by, jp): 1.0}
+    rows = []
+    top = table[table["error"] == ""].head(k)
+    for i, (_, r) in enumerate(top.iterrows()):
+        try:
+            row = problem.saturated(r["nodes"], **sim_kwargs)
+        except (ValueError, ArithmeticError) as exc:
+            row = {"nodes": r["nodes"], "error": f"{type(exc).__name__}: {exc}"}
+        row["rank_unsaturated"] = int(r["rank"])
+        row["score_unsaturated"] = float(r["score"])
+        rows.append(row)
+        if progress is not None:
+            progress(f"nodes {','.join(map(str, r['nodes']))}", i + 1, len(top))
+    df = pd.DataFrame(rows)
+    df["score_saturated"] = [sum(b * row.get(a, math.nan) for a, b in key.items()) if not row.get("error") else math.inf
+                             for row in rows]
+    df = df.sort_values(["score_saturated", "rank_unsaturated"], kind="stable").reset_index(drop=True)
+    df.insert(0, "rank_saturated", range(1, len(df) + 1))
+    return df
+
+
+def _print_verify(df, ranked_by) -> None:
+    from rich.table import Table
+
+    t = Table(title=f"Top {len(df)} re-run with the voltage limit (time-stepped)",
+              caption=f"both ranked by {ranked_by.split(',')[0]}: the unsaturated loop vs runs with the voltage limit")
+    cols = ["rank_unsaturated", "rank_saturated", "nodes", "score_unsaturated", "score_saturated", "saturated_time"]
+    heads = ["rank unsat.", "rank sat.", "nodes", "score unsat.", "score sat.", "saturated (s)"]
+    for c, h in zip(cols, heads):
+        t.add_column(h, justify="left" if c == "nodes" else "right")
+    for _, r in df.sort_values("rank_unsaturated").iterrows():
+        t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
+    _console().print(t)
+
+
+def _write_place_meta(out: Path, table, method, checked) -> Path:
+    import json
+
+    meta = {"ranked_by": table.attrs["ranked_by"], "method": method,
+            "indices": "J, J_P_net, J_D, J_R exact to t = inf for the unsaturated loop (Lyapunov); J_P_abs, "
+                       "when present, from one time-stepped unsaturated run per placement"}
+    if checked is not None:
+        rows = checked.assign(nodes=[",".join(map(str, t)) for t in checked["nodes"]])
+        meta["verify"] = json.loads(rows.to_json(orient="records"))
+    path = out / "placement.json"
+    path.write_text(json.dumps(meta, indent=1), encoding="utf-8")
+    return path
 
 
 def _fmt(v) -> str:
@@ -118,10 +188,11 @@ def _fmt(v) -> str:
 def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers) -> None:
     from rich.table import Table
 
-    key = " + ".join(f"{v:g} {k}" for k, v in w.items()) if w else rank_by
-    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}), ranked by {key}",
-              caption=f"{method}; {len(table)} evaluated in {wall:.1f} s with {workers} worker(s)")
-    cols = ["rank", "nodes", "J", "J_P", "J_D", "J_R", "zeta_mode1", "zeta_min", "error"]
+    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller})",
+              caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
+                      f"with {workers} worker(s)")
+    cols = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
+        ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if (table["error"] != "").any() else [])
     for col in cols:
         t.add_column(col, justify="right" if col not in ("nodes", "error") else "left")
     for _, r in table.head(top).iterrows():
@@ -164,21 +235,22 @@ def plot_pareto(path: Path, table, front, study, title: str) -> Path:
     import matplotlib.pyplot as plt
 
     ok = table[table["error"] == ""]
+    jp = "J_P_abs" if "J_P_abs" in table else "J_P_net"
     fig, ax = plt.subplots(figsize=(7, 5))
-    ax.scatter(ok["J_P"], ok["J_D"], s=10, c="0.6", label=f"placements ({len(ok)})")
-    f = front.sort_values("J_P")
-    ax.plot(f["J_P"], f["J_D"], "-o", color="C3", ms=4, label=f"Pareto front ({len(f)})")
+    ax.scatter(ok[jp], ok["J_D"], s=10, c="0.6", label=f"placements ({len(ok)})")
+    f = front.sort_values(jp)
+    ax.plot(f[jp], f["J_D"], "-o", color="C3", ms=4, label=f"Pareto front ({len(f)})")
     if study is not None:
         hit = ok[ok["nodes"] == tuple(study)]
         if len(hit):
-            ax.scatter(hit["J_P"], hit["J_D"], marker="*", s=220, color="C0", zorder=5,
+            ax.scatter(hit[jp], hit["J_D"], marker="*", s=220, color="C0", zorder=5,
                        label=f"study placement {','.join(map(str, study))}")
     best = ok.iloc[0] if len(ok) else None
     if best is not None:
-        ax.annotate(",".join(map(str, best["nodes"])), (best["J_P"], best["J_D"]), fontsize=8)
-    if len(ok) and ok["J_P"].min() > 0 and ok["J_P"].max() / ok["J_P"].min() > 100:
+        ax.annotate(",".join(map(str, best["nodes"])), (best[jp], best["J_D"]), fontsize=8)
+    if len(ok) and ok[jp].min() > 0 and ok[jp].max() / ok[jp].min() > 100:
         ax.set_xscale("log")
-    ax.set_xlabel("J_P, net electrical energy (J)")
+    ax.set_xlabel("J_P_abs, absolute electrical energy (J)" if jp == "J_P_abs" else "J_P_net, net electrical energy (J)")
     ax.set_ylabel("J_D, integral of system energy (J s)")
     ax.set_title(f"Placement: damping vs energy ({title})")
     ax.grid(alpha=0.3)

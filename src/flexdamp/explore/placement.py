@@ -10,6 +10,7 @@ reported as such).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
@@ -25,12 +26,27 @@ from ..control import ControlSettings, check_controller, design_fast, get_contro
 from ..metrics import fast_indices, modal_damping
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
+from ..simulate import simulate
 from ..structure import Beam
+from ..study.reference import TABLE1_JP_COLUMN
 from .pool import map_local
 
-__all__ = ["PlacementProblem", "place", "pareto_front", "ActuatorFactory", "INDEX_COLUMNS"]
+__all__ = ["PlacementProblem", "place", "pareto_front", "ActuatorFactory", "INDEX_COLUMNS", "RANK_KEYS",
+           "rank_column", "DEFAULT_JP"]
 
-INDEX_COLUMNS = ("J", "J_P", "J_D", "J_R")
+#: The indices of every placement (exact for the unsaturated loop); ``J_P_abs`` is added when ranked by.
+INDEX_COLUMNS = ("J", "J_P_net", "J_D", "J_R")
+#: What :func:`place` can rank by; ``J_P`` is the variant Table 1 is compared with (:data:`DEFAULT_JP`).
+RANK_KEYS = ("J", "J_P", "J_P_net", "J_P_abs", "J_D", "J_R")
+#: The J_P variant ``J_P`` means: the one the study report sets beside Table 1's J_P.
+DEFAULT_JP = TABLE1_JP_COLUMN
+
+
+def rank_column(key: str, jp: str = DEFAULT_JP) -> str:
+    """The table column ``key`` ranks by: ``J_P`` is ``jp`` (``J_P_abs`` or ``J_P_net``)."""
+    if key not in RANK_KEYS:
+        raise ValueError(f"rank_by: must be one of {', '.join(RANK_KEYS)}, got {key!r}")
+    return jp if key == "J_P" else key
 
 
 @dataclass(frozen=True)
@@ -74,6 +90,9 @@ class PlacementProblem:
     energy : float, optional
         Strain energy per mode of the initial condition (J); default 100 J for one
         mode, 20 J each for several.
+    abs_power : bool
+        Also ``J_P_abs``, the integral of ``|p|`` of the unsaturated loop: one time-stepped exact
+        run per placement (to the energy tolerance ``1e-6 E0`` or 600 s), so only when ranked by.
     """
 
     beam: Beam
@@ -88,6 +107,7 @@ class PlacementProblem:
     energy_weight: float = 0.5
     stroke_weight: float = 1.0
     energy: float | None = None
+    abs_power: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.count, int) or self.count < 1:
@@ -113,24 +133,41 @@ class PlacementProblem:
                 warnings.simplefilter("ignore", RuntimeWarning)
                 self._evaluate_into(row, nodes)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            row.update({k: np.nan for k in INDEX_COLUMNS})
+            row.update({k: np.nan for k in INDEX_COLUMNS + (("J_P_abs",) if self.abs_power else ())})
             row["error"] = f"{type(exc).__name__}: {exc}"
         row["seconds"] = time.perf_counter() - t0
         return row
 
-    def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
+    def _setup(self, nodes: Sequence[int]):
         plant = assemble(self.beam, [self.factory(k) for k in nodes], boundary=self.boundary)
         if plant.boundary == "free":
             plant, _ = deflate_rigid_body(plant)
-        n, m = plant.n_states, plant.n_motors
         controller = get_controller(self.controller)
         settings = ControlSettings(self.Q, self.R, self.energy_weight, self.stroke_weight)
         design = controller.design(plant, settings, solver=design_fast)
         x0 = modal_initial_state(plant, self.initial, energy=self.energy)
         # J is always the study's index (Q I, R I), whatever the controller minimised
-        Qs, Rs = self.Q * np.eye(n), self.R * np.eye(m)
+        weights = (self.Q * np.eye(plant.n_states), self.R * np.eye(plant.n_motors))
+        return plant, controller, design, x0, weights
+
+    def saturated(self, nodes: Sequence[int], **simulate_kwargs) -> dict:
+        """Indices of one placement from a time-stepped run WITH the motors' voltage limit
+        (:func:`flexdamp.simulate.simulate`; ``simulate_kwargs`` e.g. the scenario's
+        ``method, options, t_max, energy_tol``): ``J, J_P_net, J_P_abs, J_D, J_R, saturated_time``."""
+        plant, _, design, x0, weights = self._setup(nodes)
+        kw = {k: v for k, v in simulate_kwargs.items() if k not in ("out_dt",)}
+        res = simulate(plant, design, x0, J_weights=weights, **kw)
+        ind = res.indices
+        return {"nodes": tuple(int(k) for k in nodes), "J": ind.J, "J_P_net": ind.J_P_net, "J_P_abs": ind.J_P_abs,
+                "J_D": ind.J_D, "J_R": ind.J_R, "saturated_time": res.saturated_time_any, "error": ""}
+
+    def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
+        plant, controller, design, x0, (Qs, Rs) = self._setup(nodes)
         vals = fast_indices(plant, design.K, x0, Qs, Rs)
-        row.update({k: vals[k] for k in INDEX_COLUMNS})
+        row.update({"J": vals["J"], "J_P_net": vals["J_P"], "J_D": vals["J_D"], "J_R": vals["J_R"]})
+        if self.abs_power:
+            run = simulate(plant, design, x0, V_max=np.inf, J_weights=(Qs, Rs), out_dt=0.1)
+            row["J_P_abs"] = float(run.indices.J_P_abs)
         if controller.minimises_J:
             row["J"] = 0.5 * float(x0 @ design.S @ x0)  # exact from the Riccati solution
         damping = modal_damping(plant, design.K, open_loop=False)
@@ -169,13 +206,16 @@ def place(
     workers: int = 1,
     exhaustive_limit: int = 5000,
     progress: Callable[[str, int, int | None], None] | None = None,
+    jp: str = DEFAULT_JP,
 ) -> tuple[pd.DataFrame, str]:
     """Rank placements; returns the table (best first) and the method used.
 
     Parameters
     ----------
-    rank_by : {"J", "J_P", "J_D", "J_R"}
-        Index to minimise (ignored when ``weights`` is given).
+    rank_by : {"J", "J_P", "J_P_net", "J_P_abs", "J_D", "J_R"}
+        Index to minimise (ignored when ``weights`` is given); ``J_P`` is ``jp``. Every index is
+        of the unsaturated loop (no voltage limit): exact to t = inf, except ``J_P_abs`` (one
+        time-stepped run per placement, computed only when ranked by).
     weights : dict, optional
         Minimise ``sum(w * index)``, e.g. ``{"J_D": 1.0, "J_R": 10.0}``.
     workers : int
@@ -186,13 +226,21 @@ def place(
         ``progress(description, done, total)`` after each placement: its nodes, the
         placements evaluated so far, and their number (``None`` for the heuristic, whose
         count is not known in advance).
+    jp : {"J_P_abs", "J_P_net"}
+        The variant ``J_P`` means (default :data:`DEFAULT_JP`, the one set beside Table 1).
+
+    The table's ``attrs["ranked_by"]`` says what it is ranked by.
     """
-    if rank_by not in INDEX_COLUMNS:
-        raise ValueError(f"rank_by: must be one of {', '.join(INDEX_COLUMNS)}, got {rank_by!r}")
+    if jp not in ("J_P_abs", "J_P_net"):
+        raise ValueError(f"jp: must be J_P_abs or J_P_net, got {jp!r}")
+    rank_by = rank_column(rank_by, jp)
     if weights:
-        unknown = [k for k in weights if k not in INDEX_COLUMNS]
+        unknown = [k for k in weights if k not in RANK_KEYS]
         if unknown:
-            raise ValueError(f"weights: unknown index {unknown[0]!r}; use {', '.join(INDEX_COLUMNS)}")
+            raise ValueError(f"weights: unknown index {unknown[0]!r}; use {', '.join(RANK_KEYS)}")
+        weights = {rank_column(k, jp): w for k, w in weights.items()}
+    if "J_P_abs" in ([rank_by] if not weights else list(weights)) and not problem.abs_power:
+        problem = dataclasses.replace(problem, abs_power=True)
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     nodes = tuple(sorted(set(problem.candidates)))
@@ -219,6 +267,8 @@ def place(
     table.insert(0, "rank", np.arange(1, len(table) + 1))
     table.attrs["method"] = method
     table.attrs["greedy_start"] = greedy  # None when exhaustive
+    key = " + ".join(f"{w:g} {k}" for k, w in weights.items()) if weights else rank_by
+    table.attrs["ranked_by"] = f"{key}, minimised, of the unsaturated loop (no voltage limit)"
     return table, method
 
 
@@ -253,7 +303,7 @@ def _greedy_then_local(problem, nodes, rank_by, weights, workers, on_row):
     ), greedy
 
 
-def pareto_front(table: pd.DataFrame, x: str = "J_P", y: str = "J_D") -> pd.DataFrame:
+def pareto_front(table: pd.DataFrame, x: str = "J_P_net", y: str = "J_D") -> pd.DataFrame:
     """Placements not dominated in (``x``, ``y``), both minimised, sorted by ``x``."""
     ok = table[table["error"] == ""].sort_values([x, y])
     front, best_y = [], math.inf
