@@ -61,7 +61,26 @@ def test_deterministic_and_compare_to(capsys, tmp_path):
                      "--compare-to", tmp_path / "a" / "results.json")
     assert rc == 0
     assert "Changed against" in out and "motor.R_a" in out
-    assert "table.proof_mass|lqr|all.J" in out
+    assert "number(s) differ beyond rtol 1e-6; largest" in out
+
+
+def test_compare_to_summary_ignores_round_off_and_timing():
+    from rich.console import Console
+
+    from flexdamp.cli.study_cmd import _print_changes
+
+    old = {"table": [{"id": "a", "J": 1.0, "J_D": 2.0, "wall_time": 0.5}], "software": {"numpy": "1"}, "v": 2.0}
+    same = {"table": [{"id": "a", "J": 1.0 + 1e-9, "J_D": 2.0, "wall_time": 0.7}], "software": {"numpy": "2"},
+            "v": 2.0}
+    con = Console(record=True, width=100)
+    _print_changes(con, old, same, 1e-6, "old.json")
+    assert con.export_text().splitlines()[0].startswith("no change beyond rtol 1e-6 against old.json")
+    moved = dict(same, v=3.0, table=[{"id": "a", "J": 1.1, "J_D": 2.0, "wall_time": 0.1}])
+    con = Console(record=True, width=100)
+    _print_changes(con, old, moved, 1e-6, "old.json")
+    text = con.export_text()
+    assert text.splitlines()[0].startswith("2 number(s) differ beyond rtol 1e-6; largest 0.333 (relative) at v")
+    assert "wall_time" not in text and "numpy" not in text
 
 
 def test_diff_results():

@@ -25,6 +25,7 @@ __all__ = ["app", "InputError", "ScenarioOpt", "DEFAULT_OUT"]
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts are plain: their [brackets] (TOML tables, extras) are shown
     help="Compare actuators for vibration control of a flexible beam (Clark's planar comparison).",
 )
 
@@ -37,8 +38,9 @@ class InputError(ValueError):
 
 
 def _console() -> Console:
-    # rich defaults to 80 columns off a terminal, which folds the wide comparison table
-    return Console(width=None if sys.stdout.isatty() else 200)
+    # rich defaults to 80 columns off a terminal, which folds the wide comparison table;
+    # no markup: messages and table cells show their [brackets] (extras, TOML tables, ids)
+    return Console(width=None if sys.stdout.isatty() else 200, markup=False)
 
 
 def _nodes(text: Optional[str]) -> Optional[list[int]]:

@@ -54,7 +54,7 @@ def calibrate(
     con = _console()
     from .progress import on_terminal
 
-    step = (lambda s: None) if quiet or not on_terminal() else (lambda s: con.print(f"[dim]{s}...[/dim]"))
+    step = (lambda s: None) if quiet or not on_terminal() else (lambda s: con.print(f"{s}...", style="dim"))
     rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
                                         on_step=step)
@@ -85,7 +85,7 @@ def print_summary(con, rec: dict) -> None:
                   f"{idn.get('identified', '-')} ({idn.get('spread', '-')})" + (" at bound" if idn.get("at_bound") else ""))
     con.print(t)
     if m["identifiability"].get("degenerate"):
-        con.print("[yellow]the fit is degenerate: constants are not separately identified[/yellow]")
+        con.print("the fit is degenerate: constants are not separately identified", style="yellow")
     t = Table(title="RMS of log10(ours / Table 1)", width=100)
     for c in ("", "overall", "proof_mass", "reaction_wheel", "planar_truss", "pt_proof_mass"):
         t.add_column(c, justify="right")

@@ -55,5 +55,5 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
     # the last item done goes last: a narrow terminal cuts it, not the counts
     console = Console(stderr=True)
     with Bars(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-              TimeRemainingColumn(), TextColumn("{task.fields[what]}"), console=console) as bar:
+              TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False), console=console) as bar:
         yield Progress(bar)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 from typing import Optional
@@ -112,21 +113,41 @@ def _summary(con, out: Path) -> None:
     con.print(t)
 
 
+#: results.json fields that are not results: timing and the host's software, never compared
+_NOT_RESULTS = re.compile(r"(^software(\.|$)|(^|\.)(wall_time|run_time|seconds|host|hostname|created)(\.|\[|$))")
+_SHOWN_CHANGES = 20
+
+
 def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
     from rich.table import Table
 
     from ..study.results import diff_results
 
-    changes = [c for c in diff_results(old, new, rtol=rtol) if not c[0].startswith("software.")]
+    changes = [c for c in diff_results(old, new, rtol=rtol) if not _NOT_RESULTS.search(c[0])]
+    tol = f"{rtol:g}".replace("e-0", "e-").replace("e+0", "e+")
+
+    def rel(a, b) -> float | None:
+        num = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b))
+        return (abs(b - a) / max(abs(a), abs(b))) if num and (a or b) else None
+
+    numbers = sorted(((w, a, b, rel(a, b)) for w, a, b in changes if rel(a, b) is not None),
+                     key=lambda c: -c[3])
+    others = [(w, a, b, None) for w, a, b in changes if rel(a, b) is None]
     if not changes:
-        con.print(f"no change beyond rtol = {rtol:g} against {path}")
+        con.print(f"no change beyond rtol {tol} against {path} (timing and software fields ignored)")
         return
-    t = Table(title=f"Changed against {path} (rtol = {rtol:g}): {len(changes)}")
+    line = f"{len(numbers)} number(s) differ beyond rtol {tol}"
+    if numbers:
+        w, a, b, r = numbers[0]
+        line += f"; largest {r:.3g} (relative) at {w}: {a!r} -> {b!r}"
+    if others:
+        line += f"; {len(others)} other value(s) changed"
+    con.print(f"{line} (against {path}; timing and software fields ignored)")
+    shown = (others + numbers)[:_SHOWN_CHANGES]
+    t = Table(title=f"Changed against {path} (rtol {tol})" + (
+        f": the first {len(shown)} of {len(changes)}" if len(shown) < len(changes) else ""))
     for c in ("where", "old", "new", "relative change"):
-        t.add_column(c, justify="left" if c == "where" else "right")
-    for where, a, b in changes:
-        rel = ""
-        if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool) and a:
-            rel = f"{b / a - 1:+.3g}"
-        t.add_row(where, str(a), str(b), rel)
+        t.add_column(c, justify="left" if c == "where" else "right", overflow="fold")
+    for where, a, b, r in shown:
+        t.add_row(where, str(a), str(b), "" if r is None else f"{r:.3g}")
     con.print(t)
