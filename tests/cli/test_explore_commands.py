@@ -55,6 +55,26 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     assert main(["place", "--verify", "-1"]) == 2 and main(["place", "--jp", "J_P_drawn"]) == 2
 
 
+@pytest.mark.parametrize("args", [
+    ["simulate", "-a", "proof_mass", "--t-end", "0.5"],
+    ["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2", "-q"],
+])
+def test_terminal_tables_fit_100_columns(args, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "100")
+    assert main(args + ["--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "┃" in out and max(len(line) for line in out.splitlines()) <= 100
+
+
+def test_help_and_hints_show_their_brackets(capsys):
+    assert main(["sweep", "--help"]) == 0
+    assert "[grid] and/or [[cases]]" in " ".join(capsys.readouterr().out.split())
+    from flexdamp.cli._app import _console
+
+    _console().print("pip install 'flexdamp[parquet]'")
+    assert "flexdamp[parquet]" in capsys.readouterr().out
+
+
 def test_quiet_progress_has_no_callbacks():
     with progress_bars(quiet=True) as bars:
         assert bars.task("cases") is None

@@ -8,6 +8,7 @@ still written.
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 from contextlib import contextmanager
@@ -40,7 +41,8 @@ class InputError(ValueError):
 def _console() -> Console:
     # rich defaults to 80 columns off a terminal, which folds the wide comparison table;
     # no markup: messages and table cells show their [brackets] (extras, TOML tables, ids)
-    return Console(width=None if sys.stdout.isatty() else 200, markup=False)
+    # (COLUMNS, when set, is the width either way)
+    return Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 200, markup=False)
 
 
 def _nodes(text: Optional[str]) -> Optional[list[int]]:

@@ -193,8 +193,9 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
                       f"with {workers} worker(s)")
     cols = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
         ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if (table["error"] != "").any() else [])
-    for col in cols:
-        t.add_column(col, justify="right" if col not in ("nodes", "error") else "left")
+    for col in cols:  # the error text folds: the table stays within the terminal
+        t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",
+                     overflow="fold", max_width=40 if col == "error" else None)
     for _, r in table.head(top).iterrows():
         t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
     if study_row is not None:
