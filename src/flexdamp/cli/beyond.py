@@ -10,7 +10,7 @@ from typing import Optional
 import typer
 
 from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
-from .progress import progress_bars
+from .progress import on_terminal, progress_bars
 
 _INDICES = ("J_D", "J_P", "J_P_abs", "J_P_net", "J", "J_R")
 
@@ -280,7 +280,8 @@ def sweep(
     s = load_spec(spec)  # validates every case before anything runs
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"
     where = f"Dask at {scheduler}" if scheduler else f"{workers} local process(es)"
-    _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
+    if on_terminal():  # off a terminal only results are printed
+        _console().print(f"sweep {s.name!r}: {len(s.cases)} case(s) on {where} -> {out}")
     with progress_bars(quiet) as bars:
         res = run_sweep(s, out, workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
                         progress=bars.task("sweep"))

@@ -83,7 +83,7 @@ def simulate(
     _controller(controller)
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
-        seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.4g} of {t_max:g} s simulated", t, t_max))
+        seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                        V_max=_vmax(vmax), t_max=_positive("t-end", t_end, "s"), controller=controller,
                        progress=seconds)
