@@ -1,6 +1,7 @@
 """``flexdamp place``, ``sweep``, ``export``, and the one progress display every command uses."""
 
 import pandas as pd
+import pytest
 
 from flexdamp.cli import main
 from flexdamp.cli.progress import progress_bars
@@ -37,12 +38,63 @@ def test_sweep_cli(tmp_path):
     assert len(list((out / "parts").glob("*.json"))) == 2
 
 
+def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "pl"
+    assert main(["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "ranked by J_P_abs, minimised, of the unsaturated loop (no voltage limit)" in " ".join(text.split())
+    assert "re-run with the voltage limit" in text and "rank sat." in text
+    meta = json.loads((out / "placement.json").read_text())
+    assert meta["ranked_by"].startswith("J_P_abs") and len(meta["verify"]) == 2
+    assert {"rank_unsaturated", "rank_saturated", "score_saturated", "saturated_time"} <= set(meta["verify"][0])
+    df = pd.read_csv(out / "placement.csv")
+    assert list(df["J_P_abs"]) == sorted(df["J_P_abs"]) and "J_P" not in df
+    assert main(["place", "--verify", "-1"]) == 2 and main(["place", "--jp", "J_P_drawn"]) == 2
+
+
+@pytest.mark.parametrize("args", [
+    ["simulate", "-a", "proof_mass", "--t-end", "0.5"],
+    ["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2", "-q"],
+])
+def test_terminal_tables_fit_100_columns(args, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "100")
+    assert main(args + ["--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "┃" in out and max(len(line) for line in out.splitlines()) <= 100
+
+
+def test_help_and_hints_show_their_brackets(capsys):
+    assert main(["sweep", "--help"]) == 0
+    assert "[grid] and/or [[cases]]" in " ".join(capsys.readouterr().out.split())
+    from flexdamp.cli._app import _console
+
+    _console().print("pip install 'flexdamp[parquet]'")
+    assert "flexdamp[parquet]" in capsys.readouterr().out
+
+
 def test_quiet_progress_has_no_callbacks():
     with progress_bars(quiet=True) as bars:
         assert bars.task("cases") is None
 
 
-def test_progress_bars_draw_each_task_on_stderr(capsys):
+@pytest.fixture
+def terminal(monkeypatch):
+    """Pretend stdout and stderr are terminals (pytest captures them)."""
+    import flexdamp.cli.progress as progress
+
+    monkeypatch.setattr(progress, "on_terminal", lambda: True)
+
+
+def test_progress_bars_off_a_terminal_print_nothing(capsys):
+    with progress_bars() as bars:
+        assert bars.task("cases") is None
+    assert capsys.readouterr() == ("", "")
+
+
+def test_progress_bars_draw_each_task_on_stderr(capsys, terminal):
     with progress_bars() as bars:
         cases, sens = bars.task("cases"), bars.task("sensitivity")
         for i in (1, 2):
@@ -55,7 +107,23 @@ def test_progress_bars_draw_each_task_on_stderr(capsys):
     assert "R_a = 1 Ohm: proof_mass mode1" in next(line for line in err.splitlines() if line.startswith("sensitivity:"))
 
 
-def test_sweep_progress_shows_parameter_values(tmp_path, capsys):
+def test_simulate_progress_shows_simulated_seconds(capsys, terminal, monkeypatch):
+    import flexdamp.simulate.api as api
+
+    monkeypatch.setattr(api._Every.__init__, "__defaults__", (0.0,))
+    assert main(["simulate", "-a", "proof_mass", "--t-end", "0.5"]) == 0
+    out, err = capsys.readouterr()
+    line = next(line for line in err.splitlines() if line.startswith("simulate:"))
+    assert "of 0.5 s simulated" in line and "simulate:" not in out
+
+
+def test_simulate_off_a_terminal_prints_only_results(capsys):
+    assert main(["simulate", "-a", "proof_mass", "--t-end", "0.5"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "simulate:" not in out
+
+
+def test_sweep_progress_shows_parameter_values(tmp_path, capsys, terminal):
     spec = tmp_path / "s.toml"
     spec.write_text(SWEEP)
     assert main(["sweep", str(spec), "--out", str(tmp_path / "sw")]) == 0

@@ -8,6 +8,7 @@ still written.
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 from contextlib import contextmanager
@@ -25,6 +26,7 @@ __all__ = ["app", "InputError", "ScenarioOpt", "DEFAULT_OUT"]
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts are plain: their [brackets] (TOML tables, extras) are shown
     help="Compare actuators for vibration control of a flexible beam (Clark's planar comparison).",
 )
 
@@ -37,8 +39,10 @@ class InputError(ValueError):
 
 
 def _console() -> Console:
-    # rich defaults to 80 columns off a terminal, which folds the wide comparison table
-    return Console(width=None if sys.stdout.isatty() else 200)
+    # rich defaults to 80 columns off a terminal, which folds the wide comparison table;
+    # no markup: messages and table cells show their [brackets] (extras, TOML tables, ids)
+    # (COLUMNS, when set, is the width either way)
+    return Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 200, markup=False)
 
 
 def _nodes(text: Optional[str]) -> Optional[list[int]]:
