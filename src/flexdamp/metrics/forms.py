@@ -6,6 +6,8 @@ Every index is ``int w' W w dt``:
 * ``J_P`` = int sum_k V_k i_k dt                       (electrical energy drawn, net, J; Eq. 5.7)
 * ``J_D`` = int E dt                                   (time integral of mechanical energy, J s; Eq. 5.8)
 * ``J_R`` = int sum_k R_a i_k^2 dt                     (copper loss, J; for the energy audit)
+* ``J_S`` = int qdot' C_s qdot dt                      (structural dissipation, J; only for a plant
+                                                        with structural damping ``C_s``)
 * ``P[k]`` = int V_k i_k dt per motor                  (to split drawn and regenerated energy)
 
 with ``i = G w`` the armature currents (:attr:`~flexdamp.plant.Plant.current_matrix`, the motor law
@@ -20,7 +22,7 @@ from numpy.typing import NDArray
 
 from ..plant import Plant
 
-__all__ = ["quadratic_forms", "output_forms", "copper_loss_form", "INDEX_NAMES"]
+__all__ = ["quadratic_forms", "output_forms", "copper_loss_form", "structural_loss_form", "INDEX_NAMES"]
 
 INDEX_NAMES = ("J", "J_P", "J_D", "J_R")
 
@@ -29,6 +31,17 @@ def copper_loss_form(plant: Plant) -> NDArray[np.float64]:
     """``W_R`` with ``sum_k R_a i_k^2 = w' W_R w`` over ``w = [x; V]`` (W): the integrand of ``J_R``."""
     G = plant.current_matrix
     return G.T @ np.diag(plant.R_a) @ G
+
+
+def structural_loss_form(plant: Plant) -> NDArray[np.float64] | None:
+    """``W_S`` with ``qdot' C_s qdot = w' W_S w`` (W): the integrand of ``J_S``; ``None`` for an
+    undamped structure (:attr:`~flexdamp.plant.Plant.structural_C`)."""
+    if plant.structural_C is None:
+        return None
+    n, m = plant.n_q, plant.n_motors
+    W = np.zeros((2 * n + m, 2 * n + m))
+    W[n:2 * n, n:2 * n] = plant.structural_C
+    return W
 
 
 def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[np.float64]]:
@@ -52,6 +65,9 @@ def quadratic_forms(plant: Plant, Q: NDArray, R: NDArray) -> dict[str, NDArray[n
         total += Pk
     out["J_P"] = total
     out["J_R"] = copper_loss_form(plant)
+    WS = structural_loss_form(plant)
+    if WS is not None:  # only a damped structure has it: the study's runs integrate what they did
+        out["J_S"] = WS
     return out
 
 

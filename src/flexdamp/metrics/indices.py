@@ -12,11 +12,14 @@ import numpy as np
 __all__ = ["Indices", "energy_audit"]
 
 
-def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float) -> float:
-    """``(E0 - E_end + J_P_net - J_R) / E0``: the energy balance over a span, relative to the
+def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None) -> float:
+    """``(E0 - E_end + J_P_net - J_R - J_S) / E0``: the energy balance over a span, relative to the
     initial mechanical energy ``E0`` (J); zero for an exact run (what the motors put in, net,
-    minus the copper loss, is what the structure lost)."""
-    return (E0 - E_end + J_P_net - J_R) / E0
+    minus the copper loss and the structural dissipation ``J_S``, is what the structure lost).
+    ``J_S=None``: an undamped structure (the study's)."""
+    if J_S is None:
+        return (E0 - E_end + J_P_net - J_R) / E0
+    return (E0 - E_end + J_P_net - J_R - J_S) / E0
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,9 @@ class Indices:
         ``int E dt`` (J s), ``E`` the total mechanical energy.
     J_R : float
         Copper loss ``int sum_k R_a i_k^2 dt`` (J).
+    J_S : float or None
+        Structural dissipation ``int qdot' C_s qdot dt`` (J); ``None`` for an undamped structure
+        (and then left out of :meth:`as_dict`, so the study's tables are unchanged).
     """
 
     J: float
@@ -42,9 +48,13 @@ class Indices:
     J_P_abs: float | None
     J_D: float
     J_R: float
+    J_S: float | None = None
 
     def as_dict(self) -> dict[str, float | None]:
-        return dict(self.__dict__)
+        out = dict(self.__dict__)
+        if out["J_S"] is None:
+            del out["J_S"]
+        return out
 
     @classmethod
     def from_totals(cls, totals: dict[str, float], drawn=None, returned=None) -> "Indices":
@@ -58,4 +68,5 @@ class Indices:
             J_P_abs=float(np.sum(drawn) - np.sum(returned)) if split else None,
             J_D=float(totals["J_D"]),
             J_R=float(totals["J_R"]),
+            J_S=float(totals["J_S"]) if "J_S" in totals else None,
         )

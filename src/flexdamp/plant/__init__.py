@@ -4,7 +4,8 @@ matrices, named physical signals, modal initial conditions, rigid-body deflation
 Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
 """
 
-from .assembly import Plant, assemble, check_placement
+from .assembly import Plant, assemble, check_placement, structural_damping_matrix
+from .frequency import disturbance_input, disturbance_matrix, frequency_response, white_noise_rms
 from .export import export_plant, read_export
 from .pycontrol import to_nonlinear_iosystem, to_statespace
 from .signals import available_signals, signal_rows
@@ -12,6 +13,7 @@ from .initial import modal_initial_state, parse_modes
 from .reduction import ReducedPlant, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
 
-__all__ = ["Plant", "assemble", "check_placement", "deflate_rigid_body", "rigid_body_modes", "export_plant",
+__all__ = ["Plant", "assemble", "check_placement", "structural_damping_matrix", "deflate_rigid_body", "rigid_body_modes", "export_plant",
            "read_export", "to_statespace", "to_nonlinear_iosystem", "available_signals", "signal_rows",
-           "ReducedPlant", "reduce_modes", "modal_initial_state", "parse_modes"]
+           "ReducedPlant", "reduce_modes", "disturbance_input", "disturbance_matrix", "frequency_response",
+           "white_noise_rms", "modal_initial_state", "parse_modes"]

@@ -15,7 +15,7 @@ from ..actuators.motor import DCMotor, armature_current
 from ..structure import Beam, Modes, hermite_shape_functions, normal_modes
 from ..actuators.kinematics import Kinematics
 
-__all__ = ["Plant", "assemble", "check_placement"]
+__all__ = ["Plant", "assemble", "check_placement", "structural_damping_matrix"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +59,8 @@ class Plant:
     frames: dict[str, Frame] = field(repr=False)
     boundary: str = "clamped"
     outputs: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
+    #: the structural part of ``C`` (N s/m...; ``None``: an undamped structure, the study's)
+    structural_C: NDArray[np.float64] | None = field(default=None, repr=False)
 
     # ---- summaries (notebooks) -------------------------------------------
     def _summary(self) -> list[tuple[str, object]]:
@@ -213,6 +215,13 @@ class Plant:
         """Modes of the whole undamped system, actuators free (rigid-body modes at 0 Hz)."""
         return normal_modes(self.M, self.K)
 
+    def disturbance_input(self, node: int | str = "tip", kind: str = "force") -> NDArray[np.float64]:
+        """Load vector ``d`` over ``q`` of a unit force (N) or moment (N m) at a beam node:
+        ``M q'' + C q' + K q = F V + d w`` (:func:`flexdamp.plant.frequency.disturbance_input`)."""
+        from .frequency import disturbance_input
+
+        return disturbance_input(self, node, kind)
+
     @cached_property
     def tip_row(self) -> NDArray[np.float64]:
         """Row mapping ``q`` to the absolute tip deflection (m)."""
@@ -254,6 +263,7 @@ class Plant:
             mass_parts={k: sym(v) for k, v in self.mass_parts.items()},
             frames={k: Frame(f.lateral @ T, f.axial @ T, f.rotation @ T) for k, f in self.frames.items()},
             outputs={k: row @ T for k, row in self.outputs.items()},
+            structural_C=None if self.structural_C is None else sym(self.structural_C),
         )
 
 
@@ -302,7 +312,36 @@ def check_placement(beam: Beam, actuators: Sequence[Actuator], boundary: str = "
     return carriers
 
 
-def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = "clamped") -> Plant:
+def structural_damping_matrix(M_bb: NDArray[np.float64], K_bb: NDArray[np.float64], ratios=None,
+                               rayleigh: tuple[float, float] | None = None) -> NDArray[np.float64]:
+    """Structural damping on the beam's coordinates, from its mass and stiffness ``M_bb, K_bb``.
+
+    ``ratios``: a modal damping ratio for every mode (a number), or per mode from the lowest
+    (a sequence; the modes past its end take its last value): ``C_s = M Phi diag(2 zeta omega)
+    Phi' M`` with ``Phi`` the mass-normalised modes of ``(M_bb, K_bb)``, so each of those modes
+    has exactly its ratio. ``rayleigh=(alpha, beta)`` adds ``alpha M_bb + beta K_bb``.
+    """
+    n = M_bb.shape[0]
+    C = np.zeros((n, n))
+    if ratios is not None:
+        z = np.atleast_1d(np.asarray(ratios, dtype=float))
+        if z.ndim != 1 or z.size == 0 or not np.all(np.isfinite(z)) or np.any(z < 0) or np.any(z >= 1):
+            raise ValueError(f"structural_damping: modal damping ratios must lie in [0, 1), got {ratios!r}")
+        m = normal_modes(M_bb, K_bb)
+        k = len(m.omega)
+        zeta = np.concatenate([z[:k], np.full(max(k - z.size, 0), z[-1])])
+        MP = M_bb @ m.shapes
+        C += MP @ np.diag(2.0 * zeta * m.omega) @ MP.T
+    if rayleigh is not None:
+        alpha, beta = (float(v) for v in rayleigh)
+        if not (np.isfinite(alpha) and np.isfinite(beta) and alpha >= 0 and beta >= 0):
+            raise ValueError(f"rayleigh: alpha and beta must be finite and >= 0, got {rayleigh!r}")
+        C += alpha * M_bb + beta * K_bb
+    return 0.5 * (C + C.T)
+
+
+def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = "clamped",
+             structural_damping=None, rayleigh: tuple[float, float] | None = None) -> Plant:
     """Build the plant of ``beam`` carrying ``actuators``.
 
     Parameters
@@ -317,6 +356,13 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         beam's axial translation are coordinates (``beam.y0, beam.beta0,
         beam.axial``). Its rigid-body modes cannot be controlled by internal
         actuators: see :func:`flexdamp.plant.deflate_rigid_body`.
+    structural_damping : float or sequence of float, optional
+        Modal damping ratio(s) of the structure (default none, the study's undamped beam),
+        applied to the modes with every actuator coordinate locked (:meth:`Plant.locked_modes`:
+        the whole mass on the beam's coordinates), so those modes have exactly these ratios;
+        see :func:`structural_damping_matrix`.
+    rayleigh : (alpha, beta), optional
+        Rayleigh damping ``alpha M + beta K`` on the beam's coordinates (same masses).
 
     Notes
     -----
@@ -374,6 +420,14 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         outputs.update({f"{lab}.{name}": row for name, row in a.outputs(kin).items()})
 
     M = sum(mass_parts.values())
+    C_s = None
+    if structural_damping is not None or rayleigh is not None:
+        b = np.array([i for i, c in enumerate(kin.coordinates) if c.startswith("beam.")], dtype=np.intp)
+        Mf = 0.5 * (M + M.T)
+        C_s = np.zeros((kin.n_q, kin.n_q))
+        C_s[np.ix_(b, b)] = structural_damping_matrix(Mf[np.ix_(b, b)], 0.5 * (K + K.T)[np.ix_(b, b)],
+                                                      structural_damping, rayleigh)
+        C = C + C_s
     S = np.array([d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q)
     F = np.array([d.motor.torque_per_volt * d.shaft_speed for d in drives]).reshape(len(drives), kin.n_q).T
     return Plant(
@@ -394,4 +448,5 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         frames=frames,
         boundary=boundary,
         outputs=outputs,
+        structural_C=C_s,
     )

@@ -52,6 +52,13 @@ class ScenarioBuilder:
         as_arg = lambda v: tuple(v) if isinstance(v, list) else v  # noqa: E731
         return Beam(b.length.value, as_arg(b.EI.value), as_arg(b.mass_per_length.value), b.n_elements.value)
 
+    def structural_damping(self) -> float | list[float] | None:
+        """``beam.damping_ratio`` for :func:`~flexdamp.plant.assemble`; ``None`` when all zero (the study's
+        undamped beam, assembled exactly as before the field existed)."""
+        z = self.scenario.beam_params.damping_ratio.value
+        values = z if isinstance(z, list) else [z]
+        return None if all(v == 0 for v in values) else (list(map(float, z)) if isinstance(z, list) else float(z))
+
     def motor(self, V_max: float | None = None) -> DCMotor:
         """The DC motor; ``V_max`` (V) overrides the scenario's, ``inf`` for no limit."""
         m = self.scenario.motor_params
@@ -96,7 +103,7 @@ class ScenarioBuilder:
         """The plant of the beam carrying :meth:`actuators` (the scenario's boundary; not deflated)."""
         beam = self.beam()
         plant = assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
-                         boundary=self.boundary)
+                         boundary=self.boundary, structural_damping=self.structural_damping())
         _check_matrices(plant)
         return plant
 

@@ -140,6 +140,14 @@ def _fraction(p: Param) -> Param:
     return p
 
 
+def _damping_ratio(p: Param) -> Param:
+    values = p.value if isinstance(p.value, list) else [p.value]
+    if not values or not all(_is_number(v) and 0 <= v < 1 for v in values):
+        raise ValueError(f"must be a modal damping ratio in [0, 1), or a list of them from the lowest mode "
+                         f"(got {_fmt(p.value)})")
+    return p
+
+
 def _text(p: Param) -> Param:
     if not isinstance(p.value, str):
         raise ValueError(f"must be a string (got {_fmt(p.value)})")
@@ -154,6 +162,7 @@ IntAtLeast1 = Annotated[Param, AfterValidator(_int_at_least_1)]
 ElementCount = Annotated[Param, AfterValidator(_element_count)]
 Fraction = Annotated[Param, AfterValidator(_fraction)]
 Text = Annotated[Param, AfterValidator(_text)]
+DampingRatio = Annotated[Param, AfterValidator(_damping_ratio)]
 OptionalPositive = Annotated[Param | None, AfterValidator(lambda p: None if p is None else _positive(p))]
 
 

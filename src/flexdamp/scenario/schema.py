@@ -31,7 +31,7 @@ from ..simulate.api import check_output_grid
 from ..structure import Beam
 from .build import ScenarioBuilder
 from .params import (
-    ElementCount, Fraction, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
+    DampingRatio, ElementCount, Fraction, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
     PositiveOrList, ScenarioError, Text, deep_merge, in_range, one_line,
 )
 
@@ -90,6 +90,11 @@ class MetaSection(_Section):
     description: str = ""
 
 
+#: Effects beyond the study, at their "off" value: the parameter table lists them only when set,
+#: so the study's tables stay what they were.
+_OFF_BY_DEFAULT = {("beam", "damping_ratio", 0.0)}
+
+
 class BeamSection(_Section):
     """Uniform (or per-element) clamped-free beam."""
 
@@ -98,6 +103,10 @@ class BeamSection(_Section):
     mass_per_length: PositiveOrList
     n_elements: ElementCount
     boundary: BoundaryName = Param(value="clamped", source="study", note="clamped-free; 'free' = free-floating (Sec. 7.4)")
+    damping_ratio: DampingRatio = Param(value=0.0, unit="", source="assumed",
+                                        note="modal structural damping ratio (one, or per mode from the lowest; "
+                                             "the rest take the last); 0 = undamped, as in the study; "
+                                             "real truss-beams about 0.01-0.02")
 
 
     @model_validator(mode="after")
@@ -343,7 +352,7 @@ class Scenario(BaseModel):
                                ("initial", self.initial), ("simulation", self.simulation)):
             for name in type(model).model_fields:
                 p = getattr(model, name)
-                if p is not None:
+                if p is not None and not (section, name, p.value) in _OFF_BY_DEFAULT:  # effects off: unlisted
                     rows.append((f"{section}.{name}", p.value, p.unit, p.source, p.note))
         for kind, params in self.actuator_params.items():
             for name, p in params.items():
