@@ -87,10 +87,11 @@ def test_damped_saturated_exact_agrees_with_radau_and_audit_closes():
     ex = simulate(p, d, x0, "exact", t_max=T)
     ra = simulate(p, d, x0, "radau", RadauOptions(rtol=1e-9), t_max=T)
     assert ex.saturated_time_any > 0.02
-    for key in ("J", "J_P_net", "J_D", "J_R"):
+    for key in ("J", "J_P_net", "J_D", "J_R", "J_S"):
         assert getattr(ex.indices, key) == pytest.approx(getattr(ra.indices, key), rel=1e-6), key
     assert ra.indices.J_S > 0.01 * ra.E0  # the structure takes a visible share
     assert abs(ra.energy_audit) < 1e-8
+    assert abs(ex.energy_audit) < 1e-9  # the exact engine tallies J_S too: its balance closes
     # without J_S the balance would not close
     assert abs((ra.E0 - ra.E_end + ra.indices.J_P_net - ra.indices.J_R) / ra.E0) > 1e-3
     np.testing.assert_allclose(ex.x[-1], ra.x[-1], atol=1e-6 * np.abs(x0).max())

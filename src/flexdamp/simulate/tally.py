@@ -194,11 +194,8 @@ class Tally:
         if "J_P" not in vals:  # integrated per motor only
             vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
         E_end = float(p.energy(x_end))
-        if p.structural_C is not None and "J_S" not in vals:
-            # an integrator with a fixed list of forms (the exact engine's): the balance names it
-            vals["J_S"] = float("nan")
-            self.notes.append(f"{integrator}: the structural dissipation J_S is not tallied by this integrator; "
-                              "the energy audit is not closed (use method='radau' for J_S)")
+        if p.structural_C is not None and "J_S" not in vals:  # every method must tally what the plant dissipates
+            raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
         audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"))
         tail_added = False
         if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
@@ -216,7 +213,7 @@ class Tally:
             why = "could still saturate" if loop.asymptotically_stable else "is not asymptotically stable"
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by} while the loop {why}: indices are truncated there")
         for k, v in vals.items():
-            if not np.isfinite(v) and not (k == "J_S" and np.isnan(v)):
+            if not np.isfinite(v):
                 raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
         idx = Indices.from_totals(vals, *((self.drawn, self.returned) if self.power_split else ()))
         states = self._stack(1)

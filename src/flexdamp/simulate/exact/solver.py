@@ -67,6 +67,7 @@ class ExactSolver(SaturatedPhase, LinearPhase):
         self.grid = g = TimeGrid.build(h or content_step(loop, x0, out_dt), out_dt, levels, t_max, t_record)
         # only the forms this run reports: with the power split, J_P is the sum of the motors' P_k
         keep = ["J", "J_D", "J_R"] + ([f"P{k}" for k in range(m)] if power_split else ["J_P"])
+        keep += [k for k in ("J_S",) if k in loop.forms]  # structural dissipation, on a damped plant only
         forms = {k: loop.forms[k] for k in keep}
         outputs = {k: S for k, S in output_forms(plant).items() if k in forms}
         self.cache = RegionCache(plant.A, plant.B, loop.K, loop.V_max, forms, loop.current_matrix, g.h, levels,
