@@ -138,9 +138,38 @@ class ControlSection(_Section):
     stroke_weight: NonNegative = Param(value=1.0, unit="J/m^2", source="assumed",
                                        note="energy_lqr: keeps actuator coordinates detectable")
 
+    @model_validator(mode="after")
+    def _weights_the_riccati_solve_resolves(self) -> "ControlSection":
+        # Only Q/R shapes the gain. Outside [Q_OVER_R_MIN, Q_OVER_R_MAX] the study's plants fail the
+        # Riccati residual or stability checks (reaction_wheel at 1e-6 and 1e16, all three at 1e-12 and 1e20),
+        # which surfaced as "control: ... Riccati solve failed" instead of naming the weight
+        q, r = self.Q.value, self.R.value
+        for name, v in (("Q", q), ("R", r)):
+            if v > MAX_WEIGHT:
+                raise ValueError(f"control.{name}: must be at most {MAX_WEIGHT:.0e} (the largest matrix entry an "
+                                 f"LQR design resolves in double precision; got {v:g})")
+        ratio = q / r
+        if not Q_OVER_R_MIN <= ratio <= Q_OVER_R_MAX:
+            import math
+            name = "Q" if abs(math.log10(q)) >= abs(math.log10(r)) else "R"
+            raise ValueError(f"control.{name}: Q/R = {ratio:.3g} is outside [{Q_OVER_R_MIN:.0e}, {Q_OVER_R_MAX:.0e}], "
+                             "the range where the Riccati solve is trustworthy on the study's plants "
+                             f"(Q = {q:g}, R = {r:g}; the study's Q/R is 1e4)")
+        return self
+
+
+
+#: Weights an LQR design resolves (see ``flexdamp.control.lqr.MAX_ENTRY``) and the trusted range of Q/R.
+MAX_WEIGHT = 1e30
+Q_OVER_R_MIN, Q_OVER_R_MAX = 1e-4, 1e12
 
 
 class InitialSection(_Section):
+    """Strain energy per mode (J). Capped in :meth:`Scenario._check_actuators_and_cases` at
+    ``1.5 EI / L`` (stiffest EI): the energy of a static tip deflection equal to the beam's
+    length (cantilever tip stiffness ``3 EI / L^3``), past which the small-deflection beam
+    model means nothing (1e100 J did not finish: ``simulate`` still ran after 120 s)."""
+
     single_mode_energy: Positive
     per_mode_energy: Positive
 
@@ -273,6 +302,7 @@ class Scenario(BaseModel):
             beam = build.beam()  # per-element values against the mesh
         except ValueError as exc:
             raise ValueError(f"beam.{exc}") from None
+        _check_energies(self)
         n_modes = 2 * beam.n_elements  # the beam modes of every plant on this mesh
         for i, spec in enumerate(self.study.initials):
             _check_initial(spec, n_modes, f"study.initials[{i}]")
@@ -382,6 +412,23 @@ def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
     except ValueError as exc:
         raise ValueError(str(exc)) from None
     return out
+
+
+def max_initial_energy(scenario: "Scenario") -> float:
+    """``1.5 EI / L`` (J, stiffest EI): a static tip deflection of the beam's own length."""
+    b = scenario.beam_params
+    EI = b.EI.value
+    EI = max(EI) if isinstance(EI, list) else EI
+    return 1.5 * float(EI) / float(b.length.value)
+
+
+def _check_energies(scenario: "Scenario") -> None:
+    limit = max_initial_energy(scenario)
+    for name in ("single_mode_energy", "per_mode_energy"):
+        v = getattr(scenario.initial, name).value
+        if v > limit:
+            raise ValueError(f"initial.{name}: must be at most 1.5 EI / L = {limit:.4g} J (a tip deflection of the "
+                             f"beam's own length, where the linear small-deflection model ends; got {v:g})")
 
 
 def _check_initial(spec: str, n_modes: int, where: str) -> list[int]:
