@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from typing import TYPE_CHECKING
+
 from numpy.typing import NDArray
 
-from .assembly import Plant
+if TYPE_CHECKING:  # annotations only: assembly's Plant.disturbance_input imports this module
+    from .assembly import Plant
 
 __all__ = ["disturbance_input", "disturbance_matrix", "frequency_response", "white_noise_rms"]
 
