@@ -45,10 +45,11 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+@plots.styled
 def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
     """Figs. 11-14: (a) system energy (J) and (b) beam tip deflection (m) versus time (s)."""
     r = crop(result, span)
-    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     a.plot(r.t, r.energy, "C0-", label="system energy E")
     a.axhline(0.01 * result.E0, color="C3", ls=":", lw=0.8, label="1 % of E(0)")
     a.set_ylabel("energy (J)")
@@ -59,36 +60,58 @@ def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
     b.set_title("b. beam tip deflection")
     for ax in (a, b):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend()
         ax.set_xlim(0, span)
     fig.suptitle(title)
     fig.tight_layout()
     return _save(fig, path)
 
 
+@plots.styled
 def initial_shape_figure(path: Path, run) -> Path:
-    """Fig. 10: beam deflection (m) along the beam (m) of the all-mode initial condition, per system."""
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    """Fig. 10: (a) beam deflection (m) along the beam (m) of the all-mode initial condition, per system;
+    (b) each system's deflection minus their mean (mm), where near-equal shapes separate.
+
+    Each system has its own line style and marker (the proof-mass and reaction-wheel shapes nearly coincide).
+    """
+    styles = [("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ((0, (5, 1, 1, 1)), "v"), ((0, (1, 2)), "x")]
+    curves = []
     for (kind, ctrl, ini), res in run.runs.items():
         if ctrl != run.primary or ini != "all":
             continue
         x = np.linspace(0.0, res.plant.beam.length, 201)
-        ax.plot(x, res.plant.deflection(res.x0[: res.plant.n_q], x), label=_name(kind))
-    ax.set_xlabel("position along the beam x (m)")
-    ax.set_ylabel("lateral deflection (m)")
-    ax.set_title("Fig. 10: initial shape, all modes at equal strain energy")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+        curves.append((kind, x, res.plant.deflection(res.x0[: res.plant.n_q], x), res.plant))
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    grid = curves[0][1] if curves else np.zeros(1)
+    same_grid = all(len(c[1]) == len(grid) and np.allclose(c[1], grid) for c in curves)
+    mean = np.mean([c[2] for c in curves], axis=0) if curves and same_grid else None
+    for i, (kind, x, y, plant) in enumerate(curves):
+        ls, mk = styles[i % len(styles)]
+        kw = dict(color=f"C{i}", ls=ls, lw=1.8, marker=mk, ms=6, mfc="none",
+                  markevery=(4 * i, 25))  # staggered markers: a hidden line still shows its marks
+        a.plot(x, y, label=plots.describe_layout(plant), **kw)
+        if mean is not None:
+            b.plot(x, (y - mean) * 1e3, **kw)
+    a.set_ylabel("lateral deflection w (m)")
+    a.set_title("a. initial deflection")
+    b.set_ylabel("w minus the mean\nof the systems (mm)")
+    b.set_title("b. difference from the mean of the four shapes")
+    b.set_xlabel("position along the beam x (m)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    a.legend(fontsize=9, loc="upper left")
+    fig.suptitle("Fig. 10: initial shape, all modes at equal strain energy")
     fig.tight_layout()
     return _save(fig, path)
 
 
+@plots.styled
 def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> Path:
     """Bar chart of J, J_P (abs) and J_D per actuator and initial condition; the study's Table 1 as markers."""
     t = table[table["controller"] == controller]
     kinds = list(dict.fromkeys(t["actuator"]))
     initials = list(dict.fromkeys(t["initial"]))
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(11.5, 4.6))
     width = 0.8 / max(1, len(kinds))
     for ax, (col, ref, label) in zip(axes, (("J", "J_table1", "J (-)"), ("J_P_abs", "J_P_table1", "J_P abs (J)"),
                                             ("J_D", "J_D_table1", "J_D (J s)"))):
@@ -103,15 +126,16 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
         ax.set_ylabel(label)
         ax.set_title(label.split(" (")[0])
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(fontsize=7)
+    axes[0].legend(fontsize=9)
     fig.suptitle(f"Indices across actuators and initial conditions ({controller}; bars ours, markers the study's)")
     fig.tight_layout()
     return _save(fig, path)
 
 
+@plots.styled
 def damping_figure(path: Path, run) -> Path:
     """Closed-loop damping ratio (-) of each beam mode versus mode number, per actuator and controller."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(8, 5))
     kinds = list(dict.fromkeys(k for k, _ in run.damping))
     for (kind, ctrl), d in run.damping.items():
         i = kinds.index(kind)
@@ -122,37 +146,84 @@ def damping_figure(path: Path, run) -> Path:
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
     ax.set_title("Closed-loop damping of each beam mode (unsaturated loop)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=9, ncol=2)
     fig.tight_layout()
     return _save(fig, path)
 
 
-def sensitivity_figure(path: Path, sens: pd.DataFrame) -> Path:
-    """Relative change (%) of J and J_D per variation, actuator and initial condition."""
+#: The varied assumed constants in words (sensitivity.csv's ``parameter``); unknown ones keep their name.
+_PARAMETER_WORDS = {"motor.R_a": "armature resistance R_a", "motor.V_max": "voltage limit V_max",
+                    "beam.mass_per_length": "beam mass per length rho", "truss link inertias": "truss link inertias"}
+#: The indices of the sensitivity chart: column, title as the report labels it.
+_SENS_INDICES = (("J", "J (-)"), ("J_P_net", "J_P_net (J)"), ("J_D", "J_D (J s)"))
+
+
+def _parameter_words(name: str) -> str:
+    if name.startswith("study.cases.") and name.endswith(".nodes"):
+        return "nodes of the units"
+    return _PARAMETER_WORDS.get(name, name)
+
+
+@plots.styled
+def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> Path:
+    """Tornado charts: relative change (%) of J, J_P_net and J_D per varied assumed constant.
+
+    One panel per actuator system (rows) and index (columns), for the ``initial`` condition
+    (the figures' all-mode case; every condition is in sensitivity.csv and the appendix table).
+    Each constant is a row, sorted by its largest change (largest on top); its low and high
+    variation are two bars from 0, each labelled with the value and the change.
+    """
     sens = sens[sens["variation"] != "default"]
-    initials = list(dict.fromkeys(sens["initial"]))
-    labels = list(dict.fromkeys(sens["variation"]))
+    if initial not in set(sens["initial"]):
+        initial = list(dict.fromkeys(sens["initial"]))[-1]
+    sens = sens[sens["initial"] == initial]
     kinds = list(dict.fromkeys(sens["actuator"]))
-    fig, axes = plt.subplots(2, len(initials), figsize=(4.2 * len(initials) + 1, 0.32 * len(labels) * 2 + 3),
-                             squeeze=False, sharey=True)
-    h = 0.8 / max(1, len(kinds))
-    for col, ini in enumerate(initials):
-        for row, idx in enumerate(("J", "J_D")):
-            ax = axes[row, col]
-            for i, kind in enumerate(kinds):
-                sub = sens[(sens["initial"] == ini) & (sens["actuator"] == kind)].set_index("variation")
-                vals = sub.reindex(labels)[f"{idx}_change"].astype(float) * 100
-                ys = np.arange(len(labels)) + (i - (len(kinds) - 1) / 2) * h
-                ax.barh(ys, vals.fillna(0.0), h, color=f"C{i}", label=_name(kind))
-            ax.axvline(0, color="k", lw=0.6)
-            ax.set_xscale("symlog", linthresh=10.0)
-            ax.set_yticks(np.arange(len(labels)), labels, fontsize=7)
-            ax.set_xlabel(f"change of {idx} from the default (%, symlog)")
-            ax.set_title(f"{idx}, initial {ini}", fontsize=9)
+    rows_of = {k: sens[sens["actuator"] == k] for k in kinds}
+    n_bars = [len(rows_of[k]) + len(dict.fromkeys(rows_of[k]["parameter"])) for k in kinds]  # bars and gaps
+    fig, axes = plt.subplots(len(kinds), len(_SENS_INDICES), figsize=(11.5, sum(0.26 * n + 1.0 for n in n_bars) + 1.2),
+                             squeeze=False, gridspec_kw={"height_ratios": [n + 3 for n in n_bars]})
+    colours = {"low": "C0", "high": "C3", "other": "C7"}
+    for r, kind in enumerate(kinds):
+        sub = rows_of[kind]
+        params = list(dict.fromkeys(sub["parameter"]))
+        for c, (idx, label) in enumerate(_SENS_INDICES):
+            ax = axes[r, c]
+            groups = []
+            for prm in params:
+                g = sub[sub["parameter"] == prm]
+                vals = [(str(v), float(x) * 100) for v, x in zip(g["variation"], g[f"{idx}_change"]) if pd.notna(x)]
+                groups.append((vals, max((abs(x) for _, x in vals), default=0.0)))
+            groups.sort(key=lambda t: t[1])  # largest on top (barh draws from the bottom)
+            span = max((t[1] for t in groups), default=0.0) or 1.0
+            y, ticks, names = 0.0, [], []
+            for vals, _ in groups:
+                for j, (var, x) in enumerate(reversed(vals)):  # the low value on top of its pair
+                    role = "high" if j == 0 else "low" if j == len(vals) - 1 else "other"
+                    ax.barh(y, x, 0.8, color=colours[role])
+                    ax.text(x + (0.03 * span if x >= 0 else -0.03 * span), y, f"{x:+.2g} %",
+                            va="center", ha="left" if x >= 0 else "right", fontsize=10)
+                    ticks.append(y)
+                    names.append(var)
+                    y += 1
+                y += 0.6  # a gap between constants
+            ax.axvline(0, color="k", lw=0.8)
+            xs_all = [x for vals, _ in groups for _, x in vals] or [0.0]
+            ax.set_xlim(min(0.0, min(xs_all)) - 0.75 * span, max(0.0, max(xs_all)) + 0.75 * span)
+            ax.set_ylim(-0.7, y - 0.9)
+            ax.set_yticks(ticks, names)
+            ax.tick_params(axis="y", length=0)
             ax.grid(alpha=0.3, axis="x")
-    axes[0, 0].legend(fontsize=7)
-    fig.suptitle("Sensitivity to the assumed constants (one at a time, LQR)")
-    fig.tight_layout()
+            ax.set_title(f"{_name(kind)}: {label.split(' (')[0]}")
+            ax.set_xlabel(f"change of {idx} (%)")
+    from matplotlib.patches import Patch
+
+    fig.legend(handles=[Patch(color=colours["low"], label="low value of the constant"),
+                        Patch(color=colours["high"], label="high value"),
+                        Patch(color=colours["other"], label="other alternative nodes")],
+               loc="lower center", ncol=3, frameon=False)
+    fig.suptitle(f"Sensitivity of J, J_P_net and J_D to the assumed constants\n"
+                 f"(one at a time, LQR, initial condition '{initial}'; change from the default run)")
+    fig.tight_layout(rect=(0, 0.025, 1, 0.985))
     return _save(fig, path)
 
 

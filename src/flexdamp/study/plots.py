@@ -19,7 +19,37 @@ from ..simulate import SimulationResult  # noqa: E402
 from ..structure import Modes  # noqa: E402
 
 __all__ = ["plot_mode_shapes", "plot_energy", "plot_tip", "plot_voltage", "plot_actuator_coordinates",
-           "coordinate_unit"]
+           "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
+           "styled"]
+
+#: Font sizes (pt) of every study figure: legible at the report's display width (figures are
+#: saved at most ~11.5 in wide at 100 dpi, so the browser shows them at 1:1 or larger).
+FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "xtick.labelsize": 10,
+        "ytick.labelsize": 10, "legend.fontsize": 10, "figure.titlesize": 13}
+
+
+def styled(func):
+    """Run a figure function with :data:`FONT` (a context: other users of matplotlib keep theirs)."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        with plt.rc_context(FONT):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+#: Words for an actuator's local coordinate names, per actuator kind (``None``: any kind).
+#: The one place figures get coordinate names in words; units come from :func:`coordinate_unit`.
+_COORDINATE_WORDS: dict[tuple[str | None, str], str] = {
+    (None, "Z_x"): "plate lateral",
+    (None, "Z_y"): "plate axial",
+    (None, "theta"): "plate rotation",
+    ("reaction_wheel", "theta"): "wheel rotation",
+    ("proof_mass", "x"): "proof-mass stroke",
+    (None, "x"): "stroke",
+    (None, "motor"): "motor",
+}
 
 _RIGID_HZ = 1e-6  # modes below this are rigid-body motions of free actuator coordinates
 
@@ -41,6 +71,7 @@ def _shapes_along(plant: Plant, modes: Modes, n: int, x: np.ndarray) -> list[tup
     return out
 
 
+@styled
 def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, n_modes: int = 4,
                      title: str = "") -> Path:
     """Mode shapes of the bare beam, and (if ``plant``) with actuators locked and free.
@@ -55,21 +86,31 @@ def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, 
                  ("actuators free", plant, plant.modes(), "C3:")]
     shapes = [(label, style, _shapes_along(p, m, n_modes, x)) for label, p, m, style in sets]
     n = max(len(s) for _, _, s in shapes)
-    fig, axes = plt.subplots(n, 1, figsize=(7, 1.9 * n + 0.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
+    nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
     for i, ax in enumerate(axes[:, 0]):
         for label, style, s in shapes:
             if i < len(s):
                 f, y = s[i]
-                ax.plot(x, y, style, label=f"{label}: {f:.3f} Hz")
-        ax.set_ylabel(f"mode {i + 1}\n(normalised)")
+                # the bare beam dashed on top: where the actuators do not change a mode, both stay visible
+                ax.plot(x, y, style, lw=2.2 if label == "bare beam" else 1.6,
+                        zorder=3 if label == "bare beam" else 2, label=f"{label}: {f:.3f} Hz")
+        for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
+            ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
+                       label="actuator node" if k == 0 and i == 0 else None)
+        ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
         ax.axhline(0, color="0.8", lw=0.5)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
     axes[-1, 0].set_xlabel("position along the beam x (m)")
-    fig.suptitle(title or "Mode shapes (lateral deflection)")
+    head = title or "Mode shapes (lateral deflection)"
+    if plant is not None:
+        head += "\n" + describe_layout(plant)
+    fig.suptitle(head)
     fig.tight_layout()
     return _save(fig, path)
 
 
+@styled
 def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> Path:
     """Total mechanical energy (J) versus time (s), linear and logarithmic."""
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -87,6 +128,7 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
     return _save(fig, path)
 
 
+@styled
 def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
     """Absolute tip deflection (m) versus time (s)."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -100,15 +142,16 @@ def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: st
     return _save(fig, path)
 
 
+@styled
 def plot_voltage(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
     """Applied motor voltages (V) versus time (s)."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for k, name in enumerate(plant.drive_names):
-        ax.plot(result.t, result.V[:, k], lw=0.8, label=name)
+        ax.plot(result.t, result.V[:, k], lw=0.8, label=describe_coordinate(name, unit=True))
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("voltage (V)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend()
     ax.set_title(title or "Applied motor voltages")
     fig.tight_layout()
     return _save(fig, path)
@@ -119,18 +162,87 @@ def coordinate_unit(local_name: str) -> str:
     return "rad" if local_name.startswith(("theta", "phi")) else "m"
 
 
+def _split(name: str) -> tuple[str, int | None, str]:
+    """``"planar_truss[1].Z_x"`` -> ``("planar_truss", 1, "Z_x")``; ``"Z_x"`` -> ``("", None, "Z_x")``."""
+    head, _, local = name.rpartition(".")
+    kind, _, num = head.partition("[")
+    return kind, (int(num.rstrip("]")) if num.rstrip("]").isdigit() else None), local
+
+
+def describe_unit(label: str) -> str:
+    """``"proof_mass[2]"`` -> ``"proof mass 2"``; a kind without a number -> its display name."""
+    kind, _, num = label.partition("[")
+    try:
+        from ..actuators import actuator_class
+
+        words = actuator_class(kind).display_name
+    except Exception:  # an unknown kind: its name with spaces
+        words = kind.replace("_", " ")
+    num = num.rstrip("]")
+    return f"{words} {num}" if num else words
+
+
+def describe_coordinate(name: str, unit: bool = False) -> str:
+    """A coordinate (``"planar_truss[1].Z_x"`` or local ``"Z_x"``) in words with its unit.
+
+    ``"plate lateral Z_x (m)"``, ``"plate rotation theta (rad)"``, ``"proof-mass stroke x (m)"``;
+    with ``unit=True`` prefixed by the actuator unit (``"planar truss 1: plate lateral Z_x (m)"``).
+    Drives (``"planar_truss[1].link2"``) read ``"link 2"``.
+    """
+    kind, num, local = _split(name)
+    if local.startswith("link") and local[4:].isdigit():
+        text = f"link {local[4:]}"
+    elif local == "motor":
+        text = "motor"
+    else:
+        words = _COORDINATE_WORDS.get((kind, local)) or _COORDINATE_WORDS.get((None, local))
+        text = f"{words + ' ' if words else ''}{local} ({coordinate_unit(local)})"
+    if unit and kind:
+        text = f"{describe_unit(f'{kind}[{num}]' if num is not None else kind)}: {text}"
+    return text
+
+
+def describe_layout(plant: Plant) -> str:
+    """Which actuator units sit where, in words: ``"3 proof mass units at nodes 2, 3, 4 (x = 10.1, 15.1, 20.2 m)"``."""
+    xs = plant.beam.node_positions
+    groups: dict[str, list[int]] = {}
+    for act in plant.actuators:
+        groups.setdefault(describe_unit(act.kind), []).extend(act.nodes_on(plant.beam))
+    parts = []
+    for words, nodes in groups.items():
+        n = len([a for a in plant.actuators if describe_unit(a.kind) == words])
+        what = f"{n} {words} units" if n > 1 else f"one {words}"
+        where = ", ".join(map(str, nodes))
+        at = ", ".join(f"{xs[k]:.4g}" for k in nodes)
+        parts.append(f"{what} at node{'s' if len(nodes) > 1 else ''} {where} (x = {at} m)")
+    return "; ".join(parts) or "no actuators"
+
+
+def legend_texts(fig) -> list[str]:
+    """Every legend entry of ``fig`` (for tests: words, no raw ids)."""
+    out = []
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is not None:
+            out += [t.get_text() for t in leg.get_texts()]
+    for leg in getattr(fig, "legends", []):
+        out += [t.get_text() for t in leg.get_texts()]
+    return out
+
+
+@styled
 def plot_actuator_coordinates(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
     """Each actuator coordinate versus time (s): one panel per local name (e.g. ``Z_x, Z_y, theta``)."""
     names = [c for c in plant.coordinates if not c.startswith("beam.")]
     locals_ = list(dict.fromkeys(c.split(".", 1)[1] for c in names))
-    fig, axes = plt.subplots(len(locals_), 1, figsize=(7, 2.2 * len(locals_) + 0.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(locals_), 1, figsize=(8, 2.4 * len(locals_) + 0.8), sharex=True, squeeze=False)
     for ax, local in zip(axes[:, 0], locals_):
         for c in names:
             if c.split(".", 1)[1] == local:
-                ax.plot(result.t, result.x[:, plant.index(c)], lw=0.9, label=c)
-        ax.set_ylabel(f"{local} ({coordinate_unit(local)})")
+                ax.plot(result.t, result.x[:, plant.index(c)], lw=1.2, label=describe_coordinate(c, unit=True))
+        ax.set_ylabel(describe_coordinate(local))
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(loc="best")
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(title or "Actuator coordinates")
     fig.tight_layout()
