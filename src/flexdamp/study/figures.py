@@ -24,6 +24,10 @@ FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "p
 _META = {"Software": "flexdamp"}  # no dates in PNG metadata (reproducible files)
 
 
+#: Controllers in words (legends).
+_CONTROLLER_WORDS = {"lqr": "LQR", "energy_lqr": "energy LQR"}
+
+
 def _name(kind: str) -> str:
     return actuator_class(kind).display_name
 
@@ -87,8 +91,8 @@ def initial_shape_figure(path: Path, run) -> Path:
     mean = np.mean([c[2] for c in curves], axis=0) if curves and same_grid else None
     for i, (kind, x, y, plant) in enumerate(curves):
         ls, mk = styles[i % len(styles)]
-        kw = dict(color=f"C{i}", ls=ls, lw=1.8, marker=mk, ms=6, mfc="none",
-                  markevery=(4 * i, 25))  # staggered markers: a hidden line still shows its marks
+        kw = {"color": f"C{i}", "ls": ls, "lw": 1.8, "marker": mk, "ms": 6, "mfc": "none",
+              "markevery": (4 * i, 25)}  # staggered markers: a hidden line still shows its marks
         a.plot(x, y, label=plots.describe_layout(plant), **kw)
         if mean is not None:
             b.plot(x, (y - mean) * 1e3, **kw)
@@ -111,9 +115,9 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
     t = table[table["controller"] == controller]
     kinds = list(dict.fromkeys(t["actuator"]))
     initials = list(dict.fromkeys(t["initial"]))
-    fig, axes = plt.subplots(1, 3, figsize=(11.5, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=(11.5, 5.0))
     width = 0.8 / max(1, len(kinds))
-    for ax, (col, ref, label) in zip(axes, (("J", "J_table1", "J (-)"), ("J_P_abs", "J_P_table1", "J_P abs (J)"),
+    for ax, (col, ref, label) in zip(axes, (("J", "J_table1", "J (-)"), ("J_P_abs", "J_P_table1", "J_P_abs (J)"),
                                             ("J_D", "J_D_table1", "J_D (J s)"))):
         for i, kind in enumerate(kinds):
             sub = t[t["actuator"] == kind].set_index("initial").reindex(initials)
@@ -126,27 +130,28 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
         ax.set_ylabel(label)
         ax.set_title(label.split(" (")[0])
         ax.grid(alpha=0.3, axis="y")
-    axes[0].legend(fontsize=9)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=10, frameon=False)
     fig.suptitle(f"Indices across actuators and initial conditions ({controller}; bars ours, markers the study's)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     return _save(fig, path)
 
 
 @plots.styled
 def damping_figure(path: Path, run) -> Path:
     """Closed-loop damping ratio (-) of each beam mode versus mode number, per actuator and controller."""
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(11, 5))
     kinds = list(dict.fromkeys(k for k, _ in run.damping))
     for (kind, ctrl), d in run.damping.items():
         i = kinds.index(kind)
         ax.plot(d["mode"], d["zeta_closed"], "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
-                label=f"{_name(kind)}, {ctrl}")
+                label=f"{_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
     ax.set_yscale("log")
     ax.set_xlabel("beam mode number")
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
     ax.set_title("Closed-loop damping of each beam mode (unsaturated loop)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=9, ncol=2)
+    ax.legend(fontsize=10, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return _save(fig, path)
 
@@ -192,13 +197,13 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
             for prm in params:
                 g = sub[sub["parameter"] == prm]
                 vals = [(str(v), float(x) * 100) for v, x in zip(g["variation"], g[f"{idx}_change"]) if pd.notna(x)]
-                groups.append((vals, max((abs(x) for _, x in vals), default=0.0)))
+                groups.append((vals, max((abs(x) for _, x in vals), default=0.0), prm.endswith(".nodes")))
             groups.sort(key=lambda t: t[1])  # largest on top (barh draws from the bottom)
             span = max((t[1] for t in groups), default=0.0) or 1.0
             y, ticks, names = 0.0, [], []
-            for vals, _ in groups:
+            for vals, _, nodes in groups:
                 for j, (var, x) in enumerate(reversed(vals)):  # the low value on top of its pair
-                    role = "high" if j == 0 else "low" if j == len(vals) - 1 else "other"
+                    role = "other" if nodes else "high" if j == 0 else "low" if j == len(vals) - 1 else "other"
                     ax.barh(y, x, 0.8, color=colours[role])
                     ax.text(x + (0.03 * span if x >= 0 else -0.03 * span), y, f"{x:+.2g} %",
                             va="center", ha="left" if x >= 0 else "right", fontsize=10)
@@ -207,7 +212,7 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
                     y += 1
                 y += 0.6  # a gap between constants
             ax.axvline(0, color="k", lw=0.8)
-            xs_all = [x for vals, _ in groups for _, x in vals] or [0.0]
+            xs_all = [x for vals, _, _ in groups for _, x in vals] or [0.0]
             ax.set_xlim(min(0.0, min(xs_all)) - 0.75 * span, max(0.0, max(xs_all)) + 0.75 * span)
             ax.set_ylim(-0.7, y - 0.9)
             ax.set_yticks(ticks, names)
@@ -219,7 +224,7 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
 
     fig.legend(handles=[Patch(color=colours["low"], label="low value of the constant"),
                         Patch(color=colours["high"], label="high value"),
-                        Patch(color=colours["other"], label="other alternative nodes")],
+                        Patch(color=colours["other"], label="other nodes for the units")],
                loc="lower center", ncol=3, frameon=False)
     fig.suptitle(f"Sensitivity of J, J_P_net and J_D to the assumed constants\n"
                  f"(one at a time, LQR, initial condition '{initial}'; change from the default run)")
@@ -247,12 +252,14 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         if kind in seen:
             continue
         seen.add(kind)
-        figs.append((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system",
+        figs.append(((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
+                      f"{plots.describe_layout(res.plant)} (bare beam, actuators locked and free)"),
                      plots.plot_mode_shapes(out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
                                             f"Fig. 2: mode shapes, {_name(kind)}")))
     pc = run.primary
     if any(c == pc and i == "all" for _, c, i in run.runs):
-        figs.append(("Fig. 10: initial shape of the all-mode initial condition",
+        figs.append((("Fig. 10: initial shape of the all-mode initial condition per actuator system, "
+                      "and each shape's difference from their mean"),
                      initial_shape_figure(out / "fig10_initial_shape.png", run)))
     for kind, num in FIGURE_NUMBERS.items():
         res = run.runs.get((kind, pc, "all"))
@@ -268,12 +275,15 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
-        figs.append(("Fig. 15: planar truss coordinates during control (5 s)",
+        figs.append((("Fig. 15: planar truss coordinates during control (5 s): plate lateral Z_x, axial Z_y "
+                      "and rotation theta"),
                      plots.plot_actuator_coordinates(out / "fig15_truss_coordinates.png", res.plant,
                                                      crop(series, 5.0),
                                                      f"Fig. 15: planar truss coordinates, all modes, {pc}")))
     figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table, pc)))
     figs.append(("Closed-loop damping ratio of each beam mode", damping_figure(out / "damping.png", run)))
     if sens is not None and len(sens):
-        figs.append(("Sensitivity to the assumed constants", sensitivity_figure(out / "sensitivity.png", sens)))
+        cap = ("Sensitivity to the assumed constants: change of J, J_P_net and J_D per varied constant "
+               "(all-mode initial condition; every condition in the appendix table)")
+        figs.append((cap, sensitivity_figure(out / "sensitivity.png", sens)))
     return figs

@@ -176,7 +176,7 @@ def describe_unit(label: str) -> str:
         from ..actuators import actuator_class
 
         words = actuator_class(kind).display_name
-    except Exception:  # an unknown kind: its name with spaces
+    except (KeyError, ValueError):  # an unknown kind: its name with spaces
         words = kind.replace("_", " ")
     num = num.rstrip("]")
     return f"{words} {num}" if num else words
