@@ -271,7 +271,7 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
             suffix = "" if span == 20.0 else f"_{span:g}s"
             cap = f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition ({span:g} s)"
             figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
-                                              f"Fig. {num}: {_name(kind)}, all modes, {pc}")))
+                                              f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
@@ -279,7 +279,7 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
                       "and rotation theta"),
                      plots.plot_actuator_coordinates(out / "fig15_truss_coordinates.png", res.plant,
                                                      crop(series, 5.0),
-                                                     f"Fig. 15: planar truss coordinates, all modes, {pc}")))
+                                                     f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
     figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table, pc)))
     figs.append(("Closed-loop damping ratio of each beam mode", damping_figure(out / "damping.png", run)))
     if sens is not None and len(sens):
