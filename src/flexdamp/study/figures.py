@@ -253,7 +253,7 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
             continue
         seen.add(kind)
         figs.append(((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
-                      f"{plots.describe_layout(res.plant)} (bare beam, actuators locked and free)"),
+                      f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free)"),
                      plots.plot_mode_shapes(out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
                                             f"Fig. 2: mode shapes, {_name(kind)}")))
     pc = run.primary

@@ -202,8 +202,9 @@ def describe_coordinate(name: str, unit: bool = False) -> str:
     return text
 
 
-def describe_layout(plant: Plant) -> str:
-    """Which actuator units sit where, in words: ``"3 proof mass units at nodes 2, 3, 4 (x = 10.1, 15.1, 20.2 m)"``."""
+def describe_layout(plant: Plant, positions: bool = True) -> str:
+    """Which actuator units sit where, in words: ``"3 proof mass units at nodes 2, 3, 4 (x = 10.1, 15.1, 20.2 m)"``
+    (without ``positions``: no ``(x = ...)``)."""
     xs = plant.beam.node_positions
     groups: dict[str, list[int]] = {}
     for act in plant.actuators:
@@ -214,7 +215,7 @@ def describe_layout(plant: Plant) -> str:
         what = f"{n} {words} units" if n > 1 else f"one {words}"
         where = ", ".join(map(str, nodes))
         at = ", ".join(f"{xs[k]:.4g}" for k in nodes)
-        parts.append(f"{what} at node{'s' if len(nodes) > 1 else ''} {where} (x = {at} m)")
+        parts.append(f"{what} at node{'s' if len(nodes) > 1 else ''} {where}" + (f" (x = {at} m)" if positions else ""))
     return "; ".join(parts) or "no actuators"
 
 
