@@ -144,7 +144,7 @@ def saturated_cells(model: Model, values: dict[str, float], reading: Reading,
                 jd_beam = float(rb["J"])
             rows.append({"actuator": kind, "initial": initial, "E0": r["E0"], "J_raw": r["J"], "J_P_abs": r["J_P_abs"],
                          "J_P_net": r["J_P_net"], "J_D_total": r["J_D"], "J_D_beam": jd_beam, "J_R": r["J_R"],
-                         "peak_voltage": r["peak_voltage"], "saturated_fraction": r["saturated_fraction"],
+                         "peak_voltage": r["peak_voltage"], "saturated_time": r["saturated_time"],
                          **_read(r["J"], r["J_P_abs"], abs(r["J_P_net"]), r["J_D"], jd_beam, reading)})
             if on_run:
                 on_run(f"saturated {kind} {initial}", len(rows), total)
