@@ -161,3 +161,56 @@ def test_cli_calibrate_writes_outputs_and_report_section(tmp_path):
     blocks = report_blocks(rec)
     assert blocks[0] == ("h", 2, "Why our numbers differ from Table 1")
     assert main(["calibrate", "-p", "nope", "-o", str(out)]) == 2
+
+
+def test_shipped_calibration_record_has_provenance_and_a_section():
+    from flexdamp import __version__
+    from flexdamp.study.calibration_record import report_blocks, shipped_calibration
+
+    rec = shipped_calibration()
+    assert rec is not None and rec["source"] == "shipped"
+    prov = rec["provenance"]
+    assert prov["command"].startswith("flexdamp calibrate") and prov["args"][0] == "calibrate"
+    assert prov["flexdamp_version"] == __version__ and prov["created"].endswith("Z")
+    blocks = report_blocks(rec)
+    assert blocks[0] == ("h", 2, "Why our numbers differ from Table 1")
+    assert prov["command"] in blocks[1][1] and "--calibration none" in blocks[1][1]
+
+
+def _record_numbers(rec):
+    m = rec["main"]
+    fom = m["figure_of_merit"]
+    out = {f"fitted.{n}": f["value"] for n, f in m["fitted"].items()}
+    out["fom.fitted"] = fom["fitted"]["overall"]
+    out["fom.default"] = fom["default"]["overall"]
+    if fom.get("fitted_saturated"):
+        out["fom.saturated.fitted"] = fom["fitted_saturated"]["fitted"]["overall"]
+        out["fom.saturated.default"] = fom["fitted_saturated"]["default"]["overall"]
+    for r in rec["reading_switches"]:
+        for k in ("fom_unsaturated", "fom_saturated"):
+            if r.get(k) is not None and r[k] == r[k]:
+                out[f"switch.{r['key']}.{k}"] = r[k]
+    return out
+
+
+@pytest.mark.slow
+def test_shipped_calibration_record_is_reproduced(tmp_path):
+    """Re-run the shipped record's own command: its fitted constants and figures of merit must
+    agree to 1e-6 relative, so the shipped numbers cannot silently rot."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from flexdamp.study.calibration_record import shipped_calibration
+
+    shipped = shipped_calibration()
+    out = tmp_path / "cal"
+    subprocess.run([sys.executable, "-m", "flexdamp", *shipped["provenance"]["args"], "-q", "-o", str(out)],
+                   check=True, env={**os.environ})
+    new = json.loads((out / "calibration.json").read_text(encoding="utf-8"))
+    assert new["provenance"]["args"] == shipped["provenance"]["args"]
+    a, b = _record_numbers(shipped), _record_numbers(new)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert b[k] == pytest.approx(a[k], rel=1e-6), k

@@ -60,6 +60,7 @@ def calibrate(
     rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
                                         on_step=step)
+    rec["provenance"] = provenance(params, scenario, j_full, jp, jd, starts, downweight, no_readings, no_confirm)
     write_text(out / "calibration.json", dumps(rec))
     for name, t in tables.items():
         with atomic_path(out / name) as tmp:
@@ -70,6 +71,37 @@ def calibrate(
         write_text(write_scenario, toml, "write-scenario")
     print_summary(con, rec)
     con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}")
+
+
+def command_line(params, scenario, j_full: bool, jp: str, jd: str, starts: int, downweight: float,
+                 no_readings: bool, no_confirm: bool) -> list[str]:
+    """The canonical ``flexdamp calibrate`` arguments of a run (every option that changes the record;
+    not ``--out``, ``--write-scenario`` or ``--quiet``), as a list for re-running it."""
+    args = ["calibrate"]
+    for p in params:
+        args += ["-p", p]
+    if scenario is not None:
+        args += ["--scenario", str(scenario)]
+    if j_full:
+        args.append("--j-full")
+    args += ["--jp", jp, "--jd", jd, "--starts", str(starts), "--downweight", f"{downweight:g}"]
+    if no_readings:
+        args.append("--no-readings")
+    if no_confirm:
+        args.append("--no-confirm")
+    return args
+
+
+def provenance(*options) -> dict:
+    """Which command wrote a record, with which flexdamp, when (UTC)."""
+    import datetime
+    import shlex
+
+    from .. import __version__
+
+    args = command_line(*options)
+    return {"command": "flexdamp " + shlex.join(args), "args": args, "flexdamp_version": __version__,
+            "created": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
 
 
 def print_summary(con, rec: dict) -> None:

@@ -54,8 +54,9 @@ def study(
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
     controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
     no_figures: bool = typer.Option(False, "--no-figures", help="Skip the PNG figures (tables, JSON and report only)."),
-    calibration: Optional[Path] = typer.Option(None, "--calibration", help="A calibration.json (flexdamp calibrate): "
-                                               "adds the section 'Why our numbers differ from Table 1'."),
+    calibration: Optional[Path] = typer.Option(None, "--calibration", help="A calibration.json (flexdamp calibrate) for "
+                                               "the section 'Why our numbers differ from Table 1' (default: the "
+                                               "shipped record, on the default scenario; 'none': no section)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
                                        "machine with 2 cores or more)."),
 ) -> None:
@@ -72,11 +73,14 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    from ..study.calibration_record import read_calibration, shipped_calibration
+
     cal = None
-    if calibration is not None:
+    if calibration is None:
+        cal = shipped_calibration() if scenario is None else None  # the shipped record fits the default scenario
+    elif str(calibration).lower() != "none":
         try:
-            cal = json.loads(Path(calibration).read_text(encoding="utf-8"))
-            cal["main"], cal["consistency"]  # noqa: B018 - a calibration record
+            cal = read_calibration(Path(calibration).read_text(encoding="utf-8"), str(calibration))
         except FileNotFoundError:
             raise InputError(f"calibration: {calibration}: no such file") from None
         except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:

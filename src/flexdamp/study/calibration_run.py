@@ -12,6 +12,7 @@ from typing import Any, Callable, Sequence
 import pandas as pd
 
 from .bounds import INERTIAL_KINDS, jd_lower_bound
+from .calibration_record import report_blocks  # noqa: F401  (its home before the record shipped)
 from .calibrate import DEFAULT_PARAMS, PARAMS, Calibration, Model, Reading, calibrate, cell_table, figure_of_merit
 from .cases import prepare
 from .consistency import energy_feasibility, superposition, text_vs_table
@@ -147,43 +148,3 @@ def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = R
     if down is not None:
         tables["calibration_downweighted_cells.csv"] = down.cells
     return record, tables, main
-
-
-def report_blocks(rec: dict[str, Any]) -> list[tuple]:
-    """The report section "Why our numbers differ from Table 1" from a ``calibration.json`` record
-    (blocks as :func:`flexdamp.study.report.render_blocks`)."""
-    m = rec["main"]
-    fom = m["figure_of_merit"]
-    B: list[tuple] = [("h", 2, "Why our numbers differ from Table 1")]
-    sat = (fom.get("fitted_saturated") or {})
-    B.append(("p", "Lost constants fitted to the study's own Table 1 (flexdamp calibrate; reading: "
-                   f"{m['reading']['label']}). RMS of log10(ours/Table 1) over the 48 numbers: default "
-                   f"{fom['default']['overall']:.3f}, fitted {fom['fitted']['overall']:.3f} (unsaturated)"
-                   + (f", {sat['fitted']['overall']:.3f} (saturated runs; default {sat['default']['overall']:.3f})"
-                      if sat else "") + ". The fitted set is consistent with Table 1 under that reading, "
-                   "not a recovery of the study's constants" + (" (the fit is degenerate)." if
-                                                                 m["identifiability"].get("degenerate") else ".")))
-    B.append(("table", ["constant", "fitted", "default", "identified"],
-              [[n, f"{f['value']:.4g} {f['unit']}", f"{f['default']:.4g}",
-                m["identifiability"].get("params", {}).get(n, {}).get("identified", "-")]
-               for n, f in m["fitted"].items()]))
-    B.append(("table", ["reading", "RMS"],
-              [[r["reading"], f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
-               for r in rec["reading_switches"]]))
-    if rec["unreproducible"]:
-        B.append(("table", ["cell", "best factor", "reason"],
-                  [[f"{u['actuator']} {u['initial']} {u['index']}", f"{u['best_factor']:.2g}", u["reason"]]
-                   for u in rec["unreproducible"]]))
-    sup = rec["consistency"]["superposition"]
-    B.append(("table", ["actuator", "index", "Table 1 'all'", "implied by its modes 1-3", "ratio", "possible at all"],
-              [[s["actuator"], s["index"], f"{s['table_all']:.4g}", f"{s['implied_all']:.4g}", f"{s['ratio']:.3g}",
-                "yes" if s["possible"] else "no"] for s in sup]))
-    bad = [t for t in rec["consistency"]["text_vs_table"] if t["holds_on_table1"] is False]
-    if bad:
-        B.append(("p", "Sec. 7.1 against Table 1 itself: " + "; ".join(f"{t['claim']} fails ({t['detail']})" for t in bad)))
-    below = [b for b in rec["bounds"] if b["study_below_bound"]]
-    if below:
-        B.append(("p", "Below the velocity-authority bound on J_D at the fitted constants: "
-                       + ", ".join(f"{b['actuator']} {b['initial']} ({b['J_D_study']:.4g} < {b['J_D_bound']:.4g} J s)"
-                                   for b in below) + "."))
-    return B

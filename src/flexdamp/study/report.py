@@ -400,9 +400,10 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     res = build_results(run, sens)
-    if calibration is not None:  # only then: the default results.json stays as it was
-        res["calibration"] = to_jsonable({k: calibration[k] for k in ("main", "reading_switches", "unreproducible",
-                                                                      "consistency", "bounds")})
+    if calibration is not None:  # the shipped record by default (flexdamp study), none with --calibration none
+        res["calibration"] = to_jsonable({k: calibration[k] for k in ("provenance", "main", "reading_switches",
+                                                                      "unreproducible", "consistency", "bounds")
+                                          if k in calibration})
     csv = out / "table1.csv"
     with atomic_path(csv) as tmp:
         run.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
@@ -421,7 +422,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             files[path.name] = path
     blocks = render_blocks(res, figs, run_time)
     if calibration is not None:
-        from .calibration_run import report_blocks
+        from .calibration_record import report_blocks
 
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
         blocks[at:at] = report_blocks(calibration)

@@ -1,0 +1,86 @@
+"""The calibration record ``flexdamp study`` reads: the one shipped with flexdamp
+(``flexdamp/data/calibration.json``, written by ``flexdamp calibrate``; its command line, flexdamp
+version and date inside) or another, and the report section it makes. Light on purpose: the
+default study only reads this JSON (no fit, no SciPy)."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from typing import Any
+
+__all__ = ["SHIPPED_NAME", "shipped_calibration", "read_calibration", "report_blocks"]
+
+#: The shipped record, in ``flexdamp/data``; regenerate with its ``provenance.command``
+#: (``tests/study/test_calibrate.py::test_shipped_calibration_record_is_reproduced`` does).
+SHIPPED_NAME = "calibration.json"
+
+
+def read_calibration(text: str, source: str) -> dict[str, Any]:
+    """A calibration record from JSON ``text``; ``source`` says where it came from (for the report).
+    Raises ``ValueError`` (or ``KeyError``/``TypeError``) when it is not a calibration record."""
+    rec = json.loads(text)
+    rec["main"], rec["consistency"]  # noqa: B018 - a calibration record
+    rec["source"] = source
+    return rec
+
+
+def shipped_calibration() -> dict[str, Any] | None:
+    """The shipped record (``None`` when the installation lacks it)."""
+    f = resources.files("flexdamp") / "data" / SHIPPED_NAME
+    if not f.is_file():
+        return None
+    return read_calibration(f.read_text(encoding="utf-8"), "shipped")
+
+
+def _provenance_sentence(rec: dict[str, Any]) -> str | None:
+    prov = rec.get("provenance")
+    src = rec.get("source")
+    where = ("the calibration record shipped with flexdamp (flexdamp/data/calibration.json)" if src == "shipped"
+             else f"the calibration record {src}" if src else "a calibration record")
+    if not prov:
+        return f"From {where} (no provenance recorded)."
+    return (f"From {where}, written by `{prov['command']}` (flexdamp {prov['flexdamp_version']}, "
+            f"{prov['created']})" + ("; `flexdamp study --calibration none` leaves this section out, "
+                                     "`--calibration FILE` uses another record." if src == "shipped" else "."))
+
+
+def report_blocks(rec: dict[str, Any]) -> list[tuple]:
+    """The report section "Why our numbers differ from Table 1" from a ``calibration.json`` record
+    (blocks as :func:`flexdamp.study.report.render_blocks`)."""
+    m = rec["main"]
+    fom = m["figure_of_merit"]
+    B: list[tuple] = [("h", 2, "Why our numbers differ from Table 1")]
+    B.append(("p", _provenance_sentence(rec)))
+    sat = (fom.get("fitted_saturated") or {})
+    B.append(("p", "Lost constants fitted to the study's own Table 1 (flexdamp calibrate; reading: "
+                   f"{m['reading']['label']}). RMS of log10(ours/Table 1) over the 48 numbers: default "
+                   f"{fom['default']['overall']:.3f}, fitted {fom['fitted']['overall']:.3f} (unsaturated)"
+                   + (f", {sat['fitted']['overall']:.3f} (saturated runs; default {sat['default']['overall']:.3f})"
+                      if sat else "") + ". The fitted set is consistent with Table 1 under that reading, "
+                   "not a recovery of the study's constants" + (" (the fit is degenerate)." if
+                                                                 m["identifiability"].get("degenerate") else ".")))
+    B.append(("table", ["constant", "fitted", "default", "identified"],
+              [[n, f"{f['value']:.4g} {f['unit']}", f"{f['default']:.4g}",
+                m["identifiability"].get("params", {}).get(n, {}).get("identified", "-")]
+               for n, f in m["fitted"].items()]))
+    B.append(("table", ["reading", "RMS"],
+              [[r["reading"], f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
+               for r in rec["reading_switches"]]))
+    if rec["unreproducible"]:
+        B.append(("table", ["cell", "best factor", "reason"],
+                  [[f"{u['actuator']} {u['initial']} {u['index']}", f"{u['best_factor']:.2g}", u["reason"]]
+                   for u in rec["unreproducible"]]))
+    sup = rec["consistency"]["superposition"]
+    B.append(("table", ["actuator", "index", "Table 1 'all'", "implied by its modes 1-3", "ratio", "possible at all"],
+              [[s["actuator"], s["index"], f"{s['table_all']:.4g}", f"{s['implied_all']:.4g}", f"{s['ratio']:.3g}",
+                "yes" if s["possible"] else "no"] for s in sup]))
+    bad = [t for t in rec["consistency"]["text_vs_table"] if t["holds_on_table1"] is False]
+    if bad:
+        B.append(("p", "Sec. 7.1 against Table 1 itself: " + "; ".join(f"{t['claim']} fails ({t['detail']})" for t in bad)))
+    below = [b for b in rec["bounds"] if b["study_below_bound"]]
+    if below:
+        B.append(("p", "Below the velocity-authority bound on J_D at the fitted constants: "
+                       + ", ".join(f"{b['actuator']} {b['initial']} ({b['J_D_study']:.4g} < {b['J_D_bound']:.4g} J s)"
+                                   for b in below) + "."))
+    return B
