@@ -196,7 +196,8 @@ def _record_numbers(rec):
 @pytest.mark.slow
 def test_shipped_calibration_record_is_reproduced(tmp_path):
     """Re-run the shipped record's own command: its fitted constants and figures of merit must
-    agree to 1e-6 relative, so the shipped numbers cannot silently rot."""
+    agree to 1e-4 relative, so the shipped numbers cannot silently rot (the optimiser's stopping
+    point moves by ~1e-5 with BLAS rounding; the constants are identified only to x/1.25-1.46)."""
     import json
     import os
     import subprocess
@@ -213,4 +214,4 @@ def test_shipped_calibration_record_is_reproduced(tmp_path):
     a, b = _record_numbers(shipped), _record_numbers(new)
     assert a.keys() == b.keys()
     for k in a:
-        assert b[k] == pytest.approx(a[k], rel=1e-6), k
+        assert b[k] == pytest.approx(a[k], rel=1e-4), k
