@@ -228,7 +228,9 @@ class Tally:
             tail_added=tail_added,
             saturation_time=self.sat_time.copy(),
             saturated_time_any=float(self.sat_any),
-            peak_voltage=self.peak_V.copy(),
+            # the applied voltage is sat(-K x), within the limit by definition; the exact engine's probe
+            # may read a few 1e-5 V over it at a located switch (its switch-location tolerance)
+            peak_voltage=np.minimum(self.peak_V, loop.V_max),
             peak_command=self.peak_cmd.copy(),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,

@@ -133,12 +133,6 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
         if key in s:
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
-    # the applied voltage is sat(-K x), within the limit by definition; the exact engine's
-    # probe may read a few 1e-5 over it at a located switch (its switch-location tolerance)
-    vmax = kw.get("V_max")
-    vmax = np.broadcast_to(np.asarray(plant.V_max if vmax is None else vmax, float), (m,))
-    peaks = np.minimum(np.asarray(result.peak_voltage, float), vmax)
-    row["peak_voltage"] = float(peaks.max()) if peaks.size else 0.0
     row["riccati_residual"] = float(design.residual)
     row["wall_time"] = wall
     row = {k: row.get(k) for k in ROW_COLUMNS}
