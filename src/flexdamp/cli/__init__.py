@@ -24,6 +24,7 @@ from . import core  # noqa: F401,E402  (importing registers the commands)
 from . import beyond  # noqa: F401,E402  (place, sweep, export)
 from . import study_cmd  # noqa: F401,E402  (study)
 from . import calibrate_cmd  # noqa: F401,E402  (calibrate)
+from . import frequency_cmd  # noqa: F401,E402  (frequency)
 
 __all__ = ["app", "main", "InputError"]
 

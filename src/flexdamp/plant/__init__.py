@@ -5,7 +5,8 @@ Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 """
 
 from .assembly import Plant, assemble, check_placement, structural_damping_matrix
-from .frequency import disturbance_input, disturbance_matrix, frequency_response, white_noise_rms
+from .frequency import (disturbance_input, disturbance_matrix, frequency_grid, frequency_response, impulse_state,
+                        natural_frequencies, static_response, white_noise_rms)
 from .export import export_plant, read_export
 from .pycontrol import to_nonlinear_iosystem, to_statespace
 from .signals import available_signals, signal_rows
@@ -16,4 +17,5 @@ from .rigid import deflate_rigid_body, rigid_body_modes
 __all__ = ["Plant", "assemble", "check_placement", "structural_damping_matrix", "deflate_rigid_body", "rigid_body_modes", "export_plant",
            "read_export", "to_statespace", "to_nonlinear_iosystem", "available_signals", "signal_rows",
            "ReducedPlant", "reduce_modes", "disturbance_input", "disturbance_matrix", "frequency_response",
-           "white_noise_rms", "modal_initial_state", "parse_modes"]
+           "white_noise_rms", "frequency_grid", "natural_frequencies", "static_response", "impulse_state",
+           "modal_initial_state", "parse_modes"]

@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:  # annotations only: assembly's Plant.disturbance_input imports this module
     from .assembly import Plant
 
-__all__ = ["disturbance_input", "disturbance_matrix", "frequency_response", "white_noise_rms"]
+__all__ = ["disturbance_input", "disturbance_matrix", "frequency_response", "white_noise_rms", "frequency_grid",
+           "natural_frequencies", "static_response", "impulse_state"]
 
 
 def disturbance_input(plant: Plant, node: int | str = "tip", kind: str = "force") -> NDArray[np.float64]:
@@ -43,15 +44,77 @@ def _loop(plant: Plant, K: NDArray | None) -> NDArray[np.float64]:
 
 
 def frequency_response(plant: Plant, omega: NDArray, d: NDArray, out_row: NDArray | None = None,
-                       K: NDArray | None = None) -> NDArray[np.complex128]:
+                       K: NDArray | None = None, state_row: NDArray | None = None) -> NDArray[np.complex128]:
     """``G(j omega) = c (j omega I - A_cl)^-1 E`` at ``omega`` (rad/s): output ``out_row`` over ``q``
-    (default the tip deflection, m) per unit disturbance ``d``; ``K=None`` open loop (``V = 0``)."""
+    (default the tip deflection, m) per unit disturbance ``d``; ``K=None`` open loop (``V = 0``).
+    ``state_row`` (over the state ``[q, qdot]``) replaces ``out_row``: a rate, or a signal
+    ``C x + D V`` of :func:`~flexdamp.plant.signal_rows` folded into the loop as ``C - D K``."""
     A = _loop(plant, K)
     E = disturbance_matrix(plant, d)[:, 0]
+    if state_row is not None:
+        c = np.asarray(state_row, float)
+    else:
+        row = plant.tip_row if out_row is None else np.asarray(out_row, float)
+        c = np.concatenate([row, np.zeros(plant.n_q)])
+    w = np.asarray(omega, float).reshape(-1)
+    # every frequency at once: a stack of (j w I - A) solved against E
+    Z = 1j * w[:, None, None] * np.eye(A.shape[0]) - A
+    X = np.linalg.solve(Z, np.broadcast_to(E.astype(complex), (w.size, E.size))[..., None])[..., 0]
+    return X @ c
+
+
+def natural_frequencies(A: NDArray, zeta_max: float = 0.5) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Undamped natural frequencies ``|lambda| / 2 pi`` (Hz, ascending) and damping ratios
+    ``-Re lambda / |lambda|`` of the oscillatory modes of ``x' = A x`` with ``zeta < zeta_max``."""
+    lam = np.linalg.eigvals(np.asarray(A, float))
+    lam = lam[lam.imag > 1e-9 * np.maximum(1.0, np.abs(lam))]
+    zeta = -lam.real / np.abs(lam)
+    keep = zeta < zeta_max
+    order = np.argsort(np.abs(lam[keep]))
+    return np.abs(lam[keep])[order] / (2 * np.pi), zeta[keep][order]
+
+
+def frequency_grid(loops: list[NDArray], f_min: float, f_max: float, n: int = 400) -> NDArray[np.float64]:
+    """Frequencies (Hz) for a Bode plot of the loops ``x' = A x`` (``A`` in ``loops``): ``n``
+    log-spaced points in ``[f_min, f_max]``, plus, for every lightly damped mode in range, its
+    natural frequency ``|lambda|/2 pi`` and damped frequency ``Im lambda / 2 pi`` exactly and
+    points at ``(1 + s zeta)`` times it (``s`` up to 8 half-power widths): the sharp peak of
+    a lightly damped mode (``zeta`` ~ 1e-5 here) is then never stepped over."""
+    if not 0 < f_min < f_max or not np.isfinite(f_max):
+        raise ValueError(f"f_min, f_max: need 0 < f_min < f_max < inf Hz, got {f_min}, {f_max}")
+    parts = [np.geomspace(f_min, f_max, int(n))]
+    s = np.array([-8, -4, -2, -1, -0.5, -0.25, 0.25, 0.5, 1, 2, 4, 8])
+    for A in loops:
+        f_n, zeta = natural_frequencies(A)
+        z = np.maximum(zeta, 1e-7)
+        parts += [f_n, f_n * np.sqrt(1 - zeta**2), (f_n[:, None] * (1 + s[None, :] * z[:, None])).ravel()]
+    f = np.unique(np.concatenate(parts))
+    return f[(f >= f_min) & (f <= f_max)]
+
+
+def static_response(plant: Plant, d: NDArray, out_row: NDArray | None = None) -> float:
+    """Static output (default the tip deflection, m) per unit load ``d``: ``c K^-1 d``, the
+    open loop's zero-frequency limit. Free actuator coordinates (a proof mass's stroke, a
+    wheel's angle) make ``K`` singular; the response is then unique when ``d`` and ``c``
+    do not act on or see those motions. Raises ``ValueError`` when the output does see a
+    zero-stiffness motion (a mechanism, e.g. the root truss with its motors free): no
+    static compliance exists."""
     row = plant.tip_row if out_row is None else np.asarray(out_row, float)
-    c = np.concatenate([row, np.zeros(plant.n_q)])
-    I = np.eye(A.shape[0])
-    return np.array([c @ np.linalg.solve(1j * w * I - A, E) for w in np.asarray(omega, float)])
+    d = np.asarray(d, float)
+    U, sv, Vt = np.linalg.svd(plant.K)
+    free = Vt[sv <= 1e-10 * sv.max()]  # zero-stiffness motions (rows: unit vectors over q)
+    scale = np.linalg.norm(row) * max(1.0, np.abs(free).max(initial=0.0))
+    if free.size and (np.abs(free @ row).max() > 1e-9 * scale or np.abs(free @ d).max() > 1e-9 * np.linalg.norm(d)):
+        raise ValueError("the open loop is a mechanism: the output sees a zero-stiffness motion, "
+                         "so it has no static compliance")
+    return float(row @ np.linalg.lstsq(plant.K, d, rcond=None)[0])
+
+
+def impulse_state(plant: Plant, d: NDArray, impulse: float) -> NDArray[np.float64]:
+    """State just after an impulse ``impulse`` (N s, or N m s for a moment) through load ``d``
+    from rest: ``M dq' = d * impulse``, so ``x(0+) = [0, M^-1 d impulse] = E impulse``
+    (integrating ``M q'' = d impulse delta(t)`` over an instant; ``q`` does not jump)."""
+    return disturbance_matrix(plant, d)[:, 0] * float(impulse)
 
 
 def white_noise_rms(plant: Plant, d: NDArray, intensity: float = 1.0, out_row: NDArray | None = None,

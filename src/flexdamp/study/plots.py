@@ -20,7 +20,7 @@ from ..structure import Modes  # noqa: E402
 
 __all__ = ["plot_mode_shapes", "plot_energy", "plot_tip", "plot_voltage", "plot_actuator_coordinates",
            "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
-           "styled"]
+           "styled", "plot_frequency_response"]
 
 #: Font sizes (pt) of every study figure: legible at the report's display width (figures are
 #: saved at most ~11.5 in wide at 100 dpi, so the browser shows them at 1:1 or larger).
@@ -259,3 +259,58 @@ def _save(fig, path: str | Path) -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+#: Controllers in words and their line styles (frequency responses).
+_LOOP_STYLE = {"lqr": ("LQR", "-"), "energy_lqr": ("energy LQR", "--")}
+
+
+@styled
+def plot_frequency_response(path: str | Path, table, natural: dict, title: str = "", scale: str = "dB") -> Path:
+    """Bode plot of a frequency table (:data:`flexdamp.study.frequency.FREQUENCY_COLUMNS`): one row
+    of panels per actuator system, magnitude (dB re 1 unit, or the magnitude on a log axis when
+    ``scale="log"``) and phase (deg) against frequency (Hz, log); open loop grey, closed loop in
+    the system's colour (LQR solid, energy LQR dashed), the open loop's natural frequencies
+    (``natural``: Hz per ``(actuator, nodes)``) as dotted lines."""
+    from ..actuators import actuator_class
+
+    systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
+    unit = table["unit"].iloc[0]
+    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, 2.5 * len(systems) + 1.4), sharex=True, squeeze=False)
+    handles: dict[str, object] = {}
+    for i, (kind, nodes) in enumerate(systems):
+        mag_ax, ph_ax = axes[i]
+        sub = table[(table["actuator"] == kind) & (table["nodes"] == nodes)]
+        for f0 in natural.get((kind, nodes), ()):
+            for ax in (mag_ax, ph_ax):
+                h = ax.axvline(f0, color="0.55", ls=":", lw=0.9)
+            handles.setdefault("natural frequencies of the open loop", h)
+        for (loop, ctrl), curve in sub.groupby(["loop", "controller"], sort=False):
+            if loop == "open":
+                style = dict(color="0.6", ls="-", lw=1.6)
+                key = "open loop (V = 0: motors shorted)"
+            else:
+                words, ls = _LOOP_STYLE.get(ctrl, (ctrl, "-."))
+                style = dict(color=f"C{i}", ls=ls, lw=1.3)
+                key = f"closed loop, {words}"
+            y = curve["magnitude_dB"] if scale == "dB" else curve["magnitude"]
+            mag_ax.plot(curve["frequency_Hz"], y, **style)
+            h = ph_ax.plot(curve["frequency_Hz"], curve["phase_deg"], **style)[0]
+            handles.setdefault(f"{key}, {actuator_class(kind).display_name}" if loop == "closed" else key, h)
+        where = f" at nodes {nodes}" if nodes else ""
+        mag_ax.set_title(f"{actuator_class(kind).display_name}{where}: magnitude", fontsize=11)
+        ph_ax.set_title(f"{actuator_class(kind).display_name}{where}: phase", fontsize=11)
+        mag_ax.set_ylabel(f"|G| (dB re 1 {unit})" if scale == "dB" else f"|G| ({unit})")
+        if scale != "dB":
+            mag_ax.set_yscale("log")
+        ph_ax.set_ylabel("phase (deg)")
+        for ax in (mag_ax, ph_ax):
+            ax.set_xscale("log")
+            ax.grid(alpha=0.3, which="both")
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency (Hz)")
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=3, fontsize=9, frameon=False)
+    fig.suptitle(title or "Frequency response")
+    rows = -(-len(handles) // 3)
+    fig.tight_layout(rect=(0, (0.25 * rows + 0.15) / fig.get_figheight(), 1, 1))
+    return _save(fig, path)

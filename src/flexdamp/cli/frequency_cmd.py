@@ -1,0 +1,98 @@
+"""``flexdamp frequency``: Bode magnitude and phase from a disturbance to a response, open and closed loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _positive, _scenario, app
+from ..outputs import atomic_path, check_out_dir
+from .progress import progress_bars
+
+#: A study-layer field name -> the option that sets it (error lines name the option).
+_OPTION = {"disturbance_node": "disturbance-node", "load": "disturbance-load", "response": "response",
+           "f_min": "f-min", "f_max": "f-max", "points": "points"}
+
+
+def _node(text: str) -> int | str:
+    if text.strip().lower() == "tip":
+        return "tip"
+    if not text.strip().isdigit():
+        raise InputError(f"disturbance-node: expected a beam node number or 'tip' (got {text!r})")
+    return int(text)
+
+
+@app.command()
+def frequency(
+    scenario: Optional[Path] = ScenarioOpt,
+    actuator: Optional[list[str]] = typer.Option(None, "--actuator", "-a",
+                                                 help="Only this type (repeatable); default every study case."),
+    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes of the one --actuator, e.g. 2,3,4."),
+    controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
+                                                   help="Closed loop by lqr and/or energy_lqr (repeatable; default both)."),
+    disturbance_node: str = typer.Option("tip", "--disturbance-node", help="Beam node of the disturbance, or 'tip'."),
+    disturbance_load: str = typer.Option("force", "--disturbance-load",
+                                         help="force (lateral, N) or moment (N m) at that node."),
+    response: str = typer.Option("tip", "--response", "-r",
+                                 help="Response signal: tip (displacement, m), beam.y3, beam.beta4, "
+                                 "proof_mass[1].x, d(beam.y4)/dt, proof_mass[1].motor.i, ..."),
+    f_min: float = typer.Option(0.05, "--f-min", help="Lowest frequency (Hz)."),
+    f_max: float = typer.Option(100.0, "--f-max", help="Highest frequency (Hz)."),
+    points: int = typer.Option(400, "--points", help="Log-spaced frequencies (the modes' own are added)."),
+    magnitude: str = typer.Option("dB", "--magnitude", help="dB (re 1 unit) or log (the magnitude on a log axis)."),
+    out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for frequency.csv and frequency.png."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Frequency response (Bode) from a disturbance to a response, open loop (V = 0) and closed loop
+    (unsaturated LQR / energy LQR), per actuator system; writes frequency.csv and frequency.png."""
+    from ..study import plots
+    from ..study.frequency import FrequencySpec, frequency_study
+
+    sc = _scenario(scenario)
+    for c in controller or []:
+        _controller(c)
+    if disturbance_load not in ("force", "moment"):
+        raise InputError(f"disturbance-load: must be force or moment (got {disturbance_load!r})")
+    if magnitude not in ("dB", "log"):
+        raise InputError(f"magnitude: must be dB or log (got {magnitude!r})")
+    _positive("f-min", f_min, "Hz")
+    _positive("f-max", f_max, "Hz")
+    node_list = _nodes(nodes)
+    if node_list is not None and len(actuator or []) != 1:
+        raise InputError("nodes: give exactly one --actuator with --nodes")
+    spec = FrequencySpec(_node(disturbance_node), disturbance_load, response, f_min, f_max, points)
+    check_out_dir(out)
+    with progress_bars(quiet) as bars:
+        try:
+            res = frequency_study(sc, spec, kinds=actuator or None, nodes=node_list,
+                                  controllers=list(dict.fromkeys(controller)) if controller else None,
+                                  progress=bars.task("frequency"))
+        except ValueError as exc:
+            field, sep, msg = str(exc).partition(": ")
+            if sep and field in _OPTION:
+                raise InputError(f"{_OPTION[field]}: {msg}") from None
+            raise
+    csv = out / "frequency.csv"
+    with atomic_path(csv) as tmp:  # the numbers first: a plot failing later keeps them
+        res.table.to_csv(tmp, index=False)
+    unit = res.table["unit"].iloc[0]
+    title = f"Frequency response: {spec.describe()} to {response} ({unit})"
+    png = plots.plot_frequency_response(out / "frequency.png", res.table, res.natural, title, magnitude)
+    _summary(res)
+    _console().print(f"wrote {csv} ({len(res.table)} rows), {png}")
+
+
+def _summary(res) -> None:
+    """Per curve: the peak magnitude and its frequency, and the lowest frequency's magnitude."""
+    from rich.table import Table
+
+    t = Table(title=f"Peak of each curve ({res.table['unit'].iloc[0]})")
+    for h in ("actuator", "nodes", "loop", "peak |G|", "at (Hz)", f"|G| at {res.spec.f_min:g} Hz"):
+        t.add_column(h, justify="left" if h in ("actuator", "nodes", "loop") else "right")
+    for (kind, nodes, loop, ctrl), c in res.table.groupby(["actuator", "nodes", "loop", "controller"], sort=False):
+        k = int(c["magnitude"].to_numpy().argmax())
+        t.add_row(kind, nodes, loop if loop == "open" else f"closed, {ctrl}", f"{c['magnitude'].iloc[k]:.4g}",
+                  f"{c['frequency_Hz'].iloc[k]:.4g}", f"{c['magnitude'].iloc[0]:.4g}")
+    _console().print(t)

@@ -1,0 +1,152 @@
+"""Frequency response of each actuator system: a disturbance to a response, open and closed loop.
+
+One tidy table (:data:`FREQUENCY_COLUMNS`, one row per frequency and curve) from
+:func:`flexdamp.plant.frequency_response` on the plants and gains the study runs. Open loop
+is ``V = 0`` (every motor shorted: back-emf damping only); closed loop ``V = -K x``
+unsaturated (the linear loop: a frequency response has no meaning for the saturated one).
+The grid is :func:`flexdamp.plant.frequency_grid` over every loop drawn, so each mode's
+peak is sampled at its natural frequency.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Iterable, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..control import LQRDesign
+from ..plant import Plant, frequency_grid, frequency_response, natural_frequencies, signal_rows
+from ..scenario import Scenario
+
+__all__ = ["FrequencySpec", "FrequencyResult", "FREQUENCY_COLUMNS", "system_response", "frequency_study",
+           "check_spec"]
+
+#: The one column schema of ``frequency.csv``: ``frequency_Hz`` (Hz); the curve (``actuator``,
+#: ``nodes``, ``loop`` = open/closed, ``controller``: empty for the open loop); the transfer
+#: (``disturbance``, ``response``, ``unit`` of the magnitude, e.g. m/N); ``magnitude`` (in
+#: ``unit``), ``magnitude_dB`` (dB re 1 ``unit``), ``phase_deg`` (deg, unwrapped along each
+#: curve), ``real``/``imag`` (in ``unit``); ``natural_frequency``: the row is at an open-loop
+#: natural frequency of the system.
+FREQUENCY_COLUMNS = ("frequency_Hz", "actuator", "nodes", "loop", "controller", "disturbance", "response", "unit",
+                     "magnitude", "magnitude_dB", "phase_deg", "real", "imag", "natural_frequency")
+
+_LOADS = {"force": "N", "moment": "N m"}
+
+
+@dataclass(frozen=True)
+class FrequencySpec:
+    """What is measured: a unit ``load`` (``"force"``, N, or ``"moment"``, N m) at beam node
+    ``disturbance_node`` (``"tip"``: the last node) to signal ``response`` (a name of
+    :func:`flexdamp.plant.available_signals`; ``"tip"``: the tip displacement, m), on ``points``
+    log-spaced frequencies in ``[f_min, f_max]`` Hz plus the modes' own."""
+
+    disturbance_node: int | str = "tip"
+    load: str = "force"
+    response: str = "tip"
+    f_min: float = 0.05
+    f_max: float = 100.0
+    points: int = 400
+
+    def describe(self) -> str:
+        where = "tip" if self.disturbance_node == "tip" else f"node {self.disturbance_node}"
+        return f"{self.load} at the {where}" if where == "tip" else f"{self.load} at {where}"
+
+
+@dataclass(frozen=True)
+class FrequencyResult:
+    """The table (:data:`FREQUENCY_COLUMNS`) and each system's open-loop natural frequencies
+    (Hz, within the range), by ``(actuator, nodes)``."""
+
+    table: pd.DataFrame
+    natural: dict[tuple[str, str], np.ndarray]
+    spec: FrequencySpec
+
+
+def check_spec(plant: Plant, spec: FrequencySpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """The load vector, the response's rows ``C``, ``D`` (``y = C x + D V``) and the unit of the
+    transfer; ``ValueError`` naming the option (``disturbance_node``, ``load``, ``response``,
+    ``f_min``, ``f_max``, ``points``) on bad input."""
+    try:
+        d = plant.disturbance_input(spec.disturbance_node, spec.load)
+    except ValueError as exc:
+        field, _, msg = str(exc).partition(": ")
+        raise ValueError(f"{'disturbance_node' if field == 'node' else 'load'}: {msg}") from None
+    try:
+        sig = signal_rows(plant, spec.response)
+    except KeyError as exc:
+        raise ValueError("response: " + str(exc.args[0]).split(": ", 1)[1]) from None
+    if not (np.isfinite(spec.f_min) and spec.f_min > 0):
+        raise ValueError(f"f_min: must be a finite number > 0 Hz (got {spec.f_min})")
+    if not (np.isfinite(spec.f_max) and spec.f_max > spec.f_min):
+        raise ValueError(f"f_max: must be finite and above f_min = {spec.f_min:g} Hz (got {spec.f_max})")
+    if not 10 <= spec.points <= 100_000:
+        raise ValueError(f"points: must be an integer in [10, 100000] (got {spec.points})")
+    unit = sig.units[0] or "1"
+    return d, sig.C[0], sig.D[0], f"{unit}/{_LOADS[spec.load]}"
+
+
+def system_response(plant: Plant, designs: Mapping[str, LQRDesign], spec: FrequencySpec, actuator: str,
+                    nodes: str = "", f: np.ndarray | None = None) -> tuple[pd.DataFrame, np.ndarray]:
+    """Open loop and closed loop under each design (by controller name) of one system.
+
+    Returns the rows (:data:`FREQUENCY_COLUMNS`) and the open loop's natural frequencies (Hz)
+    in range. ``f`` (Hz) overrides the grid.
+    """
+    d, C, D, unit = check_spec(plant, spec)
+    loops = [("open", "", None)] + [("closed", name, des.K) for name, des in designs.items()]
+    if f is None:
+        f = frequency_grid([plant.A] + [plant.A - plant.B @ K for _, _, K in loops[1:]], spec.f_min, spec.f_max,
+                           spec.points)
+    f_n = natural_frequencies(plant.A)[0]
+    f_n = f_n[(f_n >= spec.f_min) & (f_n <= spec.f_max)]
+    marked = np.isin(f, f_n)
+    frames = []
+    for loop, name, K in loops:
+        row = C if K is None else C - D @ K  # V = 0 open; V = -K x closed
+        G = frequency_response(plant, 2 * np.pi * f, d, K=K, state_row=row)
+        mag = np.abs(G)
+        if not np.all(np.isfinite(G)):
+            raise ArithmeticError(f"frequency: {actuator} {loop} loop: the response is not finite on the grid "
+                                  "(an undamped mode at a grid frequency)")
+        frames.append(pd.DataFrame({
+            "frequency_Hz": f, "actuator": actuator, "nodes": nodes, "loop": loop, "controller": name,
+            "disturbance": spec.describe(), "response": spec.response, "unit": unit, "magnitude": mag,
+            # a response that vanishes identically (a signal the load cannot reach) is -inf dB: floor it
+            "magnitude_dB": 20 * np.log10(np.maximum(mag, 1e-300)), "phase_deg": np.degrees(np.unwrap(np.angle(G))),
+            "real": G.real, "imag": G.imag, "natural_frequency": marked}))
+    return pd.concat(frames, ignore_index=True)[list(FREQUENCY_COLUMNS)], f_n
+
+
+def frequency_study(scenario: Scenario, spec: FrequencySpec, kinds: Iterable[str] | None = None,
+                    nodes: list[int] | None = None, controllers: Iterable[str] | None = None,
+                    progress: Callable[[str, int, int], None] | None = None) -> FrequencyResult:
+    """:func:`system_response` of every study case of ``scenario`` (or of ``kinds``; ``nodes``
+    with one kind), each closed by ``controllers`` (default LQR and energy LQR)."""
+    from .cases import _selected, prepare
+
+    controllers = list(controllers) if controllers is not None else ["lqr", "energy_lqr"]
+    if nodes is not None:
+        kinds = list(kinds or [])
+        if len(kinds) != 1:
+            raise ValueError("nodes: give exactly one actuator with nodes")
+        cases = [(kinds[0], nodes, "nodes")]
+    else:
+        cases = [(c.actuator, c.nodes, f"study.cases[{i}].nodes")
+                 for i, c in enumerate(_selected(scenario, kinds))]
+    frames, natural = [], {}
+    for i, (kind, nd, where) in enumerate(cases):
+        designs = {}
+        plant = None
+        for ctrl in controllers:
+            plant, designs[ctrl] = prepare(scenario, kind, nd, where=where, controller=ctrl)
+        if plant is None:  # the open loop only
+            plant = prepare(scenario, kind, nd, where=where)[0]
+        label = ",".join(map(str, nd)) if nd else ""
+        rows, f_n = system_response(plant, designs, spec, kind, label)
+        frames.append(rows)
+        natural[(kind, label)] = f_n
+        if progress is not None:
+            progress(kind, i + 1, len(cases))
+    return FrequencyResult(pd.concat(frames, ignore_index=True), natural, spec)
