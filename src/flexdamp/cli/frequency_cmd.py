@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
 
@@ -14,6 +15,18 @@ from .progress import progress_bars
 #: A study-layer field name -> the option that sets it (error lines name the option).
 _OPTION = {"disturbance_node": "disturbance-node", "load": "disturbance-load", "response": "response",
            "f_min": "f-min", "f_max": "f-max", "points": "points"}
+
+
+@contextmanager
+def _named() -> Iterator[None]:
+    """Errors about a :class:`~flexdamp.study.frequency.FrequencySpec` field name its option."""
+    try:
+        yield
+    except ValueError as exc:
+        field, sep, msg = str(exc).partition(": ")
+        if sep and field in _OPTION:
+            raise InputError(f"{_OPTION[field]}: {msg}") from None
+        raise
 
 
 def _node(text: str) -> int | str:
@@ -62,18 +75,13 @@ def frequency(
     node_list = _nodes(nodes)
     if node_list is not None and len(actuator or []) != 1:
         raise InputError("nodes: give exactly one --actuator with --nodes")
-    spec = FrequencySpec(_node(disturbance_node), disturbance_load, response, f_min, f_max, points)
+    with _named():
+        spec = FrequencySpec(_node(disturbance_node), disturbance_load, response, f_min, f_max, points)
     check_out_dir(out)
-    with progress_bars(quiet) as bars:
-        try:
-            res = frequency_study(sc, spec, kinds=actuator or None, nodes=node_list,
-                                  controllers=list(dict.fromkeys(controller)) if controller else None,
-                                  progress=bars.task("frequency"))
-        except ValueError as exc:
-            field, sep, msg = str(exc).partition(": ")
-            if sep and field in _OPTION:
-                raise InputError(f"{_OPTION[field]}: {msg}") from None
-            raise
+    with progress_bars(quiet) as bars, _named():
+        res = frequency_study(sc, spec, kinds=actuator or None, nodes=node_list,
+                              controllers=list(dict.fromkeys(controller)) if controller else None,
+                              progress=bars.task("frequency"))
     csv = out / "frequency.csv"
     with atomic_path(csv) as tmp:  # the numbers first: a plot failing later keeps them
         res.table.to_csv(tmp, index=False)

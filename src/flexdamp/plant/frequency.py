@@ -58,8 +58,11 @@ def frequency_response(plant: Plant, omega: NDArray, d: NDArray, out_row: NDArra
         c = np.concatenate([row, np.zeros(plant.n_q)])
     w = np.asarray(omega, float).reshape(-1)
     # every frequency at once: a stack of (j w I - A) solved against E
-    Z = 1j * w[:, None, None] * np.eye(A.shape[0]) - A
-    X = np.linalg.solve(Z, np.broadcast_to(E.astype(complex), (w.size, E.size))[..., None])[..., 0]
+    n = A.shape[0]
+    Z = np.empty((w.size, n, n), complex)
+    Z[:] = -A
+    Z[:, np.arange(n), np.arange(n)] += 1j * w[:, None]
+    X = np.linalg.solve(Z, np.broadcast_to(E.astype(complex)[:, None], (w.size, n, 1)))[..., 0]
     return X @ c
 
 

@@ -49,6 +49,16 @@ class FrequencySpec:
     f_max: float = 100.0
     points: int = 400
 
+    def __post_init__(self) -> None:
+        if self.load not in _LOADS:
+            raise ValueError(f"load: must be force or moment (got {self.load!r})")
+        if not (np.isfinite(self.f_min) and self.f_min > 0):
+            raise ValueError(f"f_min: must be a finite number > 0 Hz (got {self.f_min})")
+        if not (np.isfinite(self.f_max) and self.f_max > self.f_min):
+            raise ValueError(f"f_max: must be finite and above f_min = {self.f_min:g} Hz (got {self.f_max})")
+        if not 10 <= self.points <= 100_000:
+            raise ValueError(f"points: must be an integer in [10, 100000] (got {self.points})")
+
     def describe(self) -> str:
         where = "tip" if self.disturbance_node == "tip" else f"node {self.disturbance_node}"
         return f"{self.load} at the {where}" if where == "tip" else f"{self.load} at {where}"
@@ -77,12 +87,6 @@ def check_spec(plant: Plant, spec: FrequencySpec) -> tuple[np.ndarray, np.ndarra
         sig = signal_rows(plant, spec.response)
     except KeyError as exc:
         raise ValueError("response: " + str(exc.args[0]).split(": ", 1)[1]) from None
-    if not (np.isfinite(spec.f_min) and spec.f_min > 0):
-        raise ValueError(f"f_min: must be a finite number > 0 Hz (got {spec.f_min})")
-    if not (np.isfinite(spec.f_max) and spec.f_max > spec.f_min):
-        raise ValueError(f"f_max: must be finite and above f_min = {spec.f_min:g} Hz (got {spec.f_max})")
-    if not 10 <= spec.points <= 100_000:
-        raise ValueError(f"points: must be an integer in [10, 100000] (got {spec.points})")
     unit = sig.units[0] or "1"
     return d, sig.C[0], sig.D[0], f"{unit}/{_LOADS[spec.load]}"
 
