@@ -6,7 +6,13 @@ import control
 import numpy as np
 import pytest
 
-from flexdamp.plant import disturbance_matrix, frequency_grid, natural_frequencies, signal_rows, static_response
+from flexdamp.plant import (
+    disturbance_matrix,
+    frequency_grid,
+    natural_frequencies,
+    signal_rows,
+    static_response,
+)
 from flexdamp.scenario import load_scenario
 from flexdamp.study.cases import prepare
 from flexdamp.study.frequency import FrequencySpec, system_response
@@ -82,7 +88,7 @@ def test_open_loop_peaks_at_the_natural_frequencies_of_flexdamp_modes(systems, k
 
 @pytest.mark.parametrize("kind", ["proof_mass", "reaction_wheel", "planar_truss_proof_mass"])
 def test_low_frequency_asymptote_is_the_static_compliance(systems, kind):
-    plant, designs = systems[kind]
+    plant, _ = systems[kind]
     d = plant.disturbance_input()
     static = static_response(plant, d)
     beam = SC.beam()
@@ -96,7 +102,7 @@ def test_low_frequency_asymptote_is_the_static_compliance(systems, kind):
 def test_the_root_truss_open_loop_is_a_mechanism(systems):
     # with its motors shorted the root truss holds the beam by dampers only: no static compliance,
     # and |G| grows like 1 / omega at low frequency (a damper in series)
-    plant, designs = systems["planar_truss"]
+    plant, _ = systems["planar_truss"]
     with pytest.raises(ValueError, match="mechanism"):
         static_response(plant, plant.disturbance_input())
     rows, _ = system_response(plant, {}, FrequencySpec(f_min=1e-5, f_max=1e-4, points=10), "planar_truss")

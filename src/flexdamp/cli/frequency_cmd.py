@@ -2,14 +2,24 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _positive, _scenario, app
 from ..outputs import atomic_path, check_out_dir
+from ._app import (
+    DEFAULT_OUT,
+    InputError,
+    ScenarioOpt,
+    _console,
+    _controller,
+    _nodes,
+    _positive,
+    _scenario,
+    app,
+)
 from .progress import progress_bars
 
 #: A study-layer field name -> the option that sets it (error lines name the option).
@@ -39,11 +49,11 @@ def _node(text: str) -> int | str:
 
 @app.command()
 def frequency(
-    scenario: Optional[Path] = ScenarioOpt,
-    actuator: Optional[list[str]] = typer.Option(None, "--actuator", "-a",
+    scenario: Path | None = ScenarioOpt,
+    actuator: list[str] | None = typer.Option(None, "--actuator", "-a",
                                                  help="Only this type (repeatable); default every study case."),
-    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes of the one --actuator, e.g. 2,3,4."),
-    controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
+    nodes: str | None = typer.Option(None, "--nodes", "-n", help="Beam nodes of the one --actuator, e.g. 2,3,4."),
+    controller: list[str] | None = typer.Option(None, "--controller", "-c",
                                                    help="Closed loop by lqr and/or energy_lqr (repeatable; default both)."),
     disturbance_node: str = typer.Option("tip", "--disturbance-node", help="Beam node of the disturbance, or 'tip'."),
     disturbance_load: str = typer.Option("force", "--disturbance-load",

@@ -8,17 +8,25 @@ unsaturated. Everything here is linear algebra (no time stepping).
 
 from __future__ import annotations
 
-import numpy as np
-import scipy.linalg as sla
 from typing import TYPE_CHECKING
 
+import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # annotations only: assembly's Plant.disturbance_input imports this module
     from .assembly import Plant
 
-__all__ = ["disturbance_input", "disturbance_matrix", "frequency_response", "white_noise_rms", "frequency_grid",
-           "natural_frequencies", "static_response", "impulse_state"]
+__all__ = [
+    "disturbance_input",
+    "disturbance_matrix",
+    "frequency_grid",
+    "frequency_response",
+    "impulse_state",
+    "natural_frequencies",
+    "static_response",
+    "white_noise_rms",
+]
 
 
 def disturbance_input(plant: Plant, node: int | str = "tip", kind: str = "force") -> NDArray[np.float64]:
@@ -104,7 +112,7 @@ def static_response(plant: Plant, d: NDArray, out_row: NDArray | None = None) ->
     static compliance exists."""
     row = plant.tip_row if out_row is None else np.asarray(out_row, float)
     d = np.asarray(d, float)
-    U, sv, Vt = np.linalg.svd(plant.K)
+    _, sv, Vt = np.linalg.svd(plant.K)
     free = Vt[sv <= 1e-10 * sv.max()]  # zero-stiffness motions (rows: unit vectors over q)
     scale = np.linalg.norm(row) * max(1.0, np.abs(free).max(initial=0.0))
     if free.size and (np.abs(free @ row).max() > 1e-9 * scale or np.abs(free @ d).max() > 1e-9 * np.linalg.norm(d)):

@@ -10,18 +10,30 @@ peak is sampled at its natural frequency.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Callable, Iterable, Mapping
 
 import numpy as np
 import pandas as pd
 
 from ..control import LQRDesign
-from ..plant import Plant, frequency_grid, frequency_response, natural_frequencies, signal_rows
+from ..plant import (
+    Plant,
+    frequency_grid,
+    frequency_response,
+    natural_frequencies,
+    signal_rows,
+)
 from ..scenario import Scenario
 
-__all__ = ["FrequencySpec", "FrequencyResult", "FREQUENCY_COLUMNS", "system_response", "frequency_study",
-           "check_spec"]
+__all__ = [
+    "FREQUENCY_COLUMNS",
+    "FrequencyResult",
+    "FrequencySpec",
+    "check_spec",
+    "frequency_study",
+    "system_response",
+]
 
 #: The one column schema of ``frequency.csv``: ``frequency_Hz`` (Hz); the curve (``actuator``,
 #: ``nodes``, ``loop`` = open/closed, ``controller``: empty for the open loop); the transfer
