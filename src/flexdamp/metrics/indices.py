@@ -12,11 +12,16 @@ import numpy as np
 __all__ = ["Indices", "energy_audit"]
 
 
-def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None) -> float:
+def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None,
+                 J_W: float | None = None) -> float:
     """``(E0 - E_end + J_P_net - J_R - J_S) / E0``: the energy balance over a span, relative to the
     initial mechanical energy ``E0`` (J); zero for an exact run (what the motors put in, net,
     minus the copper loss and the structural dissipation ``J_S``, is what the structure lost).
-    ``J_S=None``: an undamped structure (the study's)."""
+    ``J_S=None``: an undamped structure (the study's). ``J_W``: the work an external disturbance
+    did (J); then ``(E0 - E_end + J_P_net + J_W - J_R - J_S) / (E0 + |J_W|)`` (a run from rest
+    has ``E0 = 0``)."""
+    if J_W is not None:
+        return (E0 - E_end + J_P_net + J_W - J_R - (J_S or 0.0)) / (E0 + abs(J_W))
     if J_S is None:
         return (E0 - E_end + J_P_net - J_R) / E0
     return (E0 - E_end + J_P_net - J_R - J_S) / E0

@@ -1,6 +1,7 @@
 """Closed-loop simulation with voltage saturation: ``x' = A x + B sat(-K x)`` from an initial
 state, by the exact piecewise matrix-exponential engine (default), RK2 or Radau, with every
-index accumulated along the run and the exact remainder to infinity added.
+index accumulated along the run and the exact remainder to infinity added; optionally under
+an external impulse, step or band-limited noise at a beam node (:class:`Disturbance`).
 
 ``simulate(plant, controller, x0, method="exact", options=None, ...)``: each method of
 :data:`METHODS` has its own options class (:class:`ExactOptions`, :class:`RK2Options`,
@@ -12,6 +13,7 @@ Layer 6 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 
 from ..plant.initial import modal_initial_state, parse_modes
 from .api import INTEGRATORS, simulate
+from .disturbance import DISTURBANCE_KINDS, Disturbance
 from .loop import ClosedLoop
 from .methods import METHODS, Method, make_options
 from .options import ExactOptions, RadauOptions, RK2Options
@@ -19,4 +21,4 @@ from .result import Indices, RunStats, SimulationResult
 
 __all__ = ["simulate", "INTEGRATORS", "METHODS", "Method", "make_options", "ExactOptions", "RK2Options",
            "RadauOptions", "modal_initial_state", "parse_modes", "ClosedLoop", "Indices", "RunStats",
-           "SimulationResult"]
+           "SimulationResult", "Disturbance", "DISTURBANCE_KINDS"]

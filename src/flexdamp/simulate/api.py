@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..control import LQRDesign
 from ..plant import Plant
+from .disturbance import Disturbance, Forcing
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
@@ -22,11 +23,11 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
-def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
+def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
+        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, forcing=forcing)
     if controller is None:
         K = np.zeros((m, n))
     else:
@@ -41,7 +42,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
         if not np.all(np.isfinite(K)):
             raise ValueError("controller: the gain matrix K must be finite")
     Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-    return ClosedLoop(plant, K, Q, R, V_max=V_max)
+    return ClosedLoop(plant, K, Q, R, V_max=V_max, forcing=forcing)
 
 
 #: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
@@ -74,6 +75,7 @@ def simulate(
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
     progress: Callable[[float, float], None] | None = None,
+    disturbance: Disturbance | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -121,6 +123,12 @@ def simulate(
         every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's
         ``t_end`` (which may be before ``t_max``: a run stops at the energy tolerance). It
         only observes: the results are bit-identical without it.
+    disturbance : Disturbance, optional
+        An external force or moment at a beam node (:mod:`flexdamp.simulate.disturbance`):
+        an ``impulse`` starts the run from ``x0`` plus its velocity jump (any method); a
+        ``step`` or ``noise`` acts over the whole run, which then goes to ``t_max`` (no energy
+        stop, no exact tail: the disturbance goes on), on a method with ``forcing`` support
+        (``radau``, ``rk2``; the exact engine has no external input). ``x0`` may then be zero.
 
     Returns
     -------
@@ -160,7 +168,17 @@ def simulate(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
-    loop = _loop(plant, controller, V_max, J_weights)
+    forcing = None
+    if disturbance is not None:
+        if not isinstance(disturbance, Disturbance):
+            raise ValueError(f"disturbance: expected a Disturbance, got {type(disturbance).__name__}")
+        x0 = x0 + disturbance.jump(plant)
+        forcing = disturbance.forcing(plant, t_max)
+        if forcing is not None and not chosen.forcing:
+            able = ", ".join(k for k, v in METHODS.items() if v.forcing)
+            raise ValueError(f"method: a {disturbance.kind} disturbance needs a method that integrates an external "
+                             f"input ({able}); {method!r} propagates x' = A x + B sat(-K x), which has none")
+    loop = _loop(plant, controller, V_max, J_weights, forcing)
     if progress is None:
         return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                           power_split=power_split)

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from ..metrics.gramians import closed_loop_gramians, solve_lyapunov
 from ..metrics import quadratic_forms
 from ..plant import Plant
+from .disturbance import Forcing
 
 __all__ = ["ClosedLoop"]
 
@@ -36,6 +37,9 @@ class ClosedLoop:
     S : ndarray, optional
         A Lyapunov matrix of the unsaturated loop (e.g. the Riccati solution); its
         level sets inside the linear region prove the loop will never saturate again.
+    forcing : Forcing, optional
+        An external input ``e w(t)`` added to ``x'`` (a step or noise disturbance,
+        :mod:`.disturbance`); only the ODE methods integrate it.
     """
 
     plant: Plant
@@ -44,6 +48,7 @@ class ClosedLoop:
     R: NDArray[np.float64]
     V_max: NDArray[np.float64] | None = None
     S: NDArray[np.float64] | None = None
+    forcing: Forcing | None = None
     _forms: dict = field(init=False, repr=False)
 
     def __post_init__(self) -> None:

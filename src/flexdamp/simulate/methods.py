@@ -6,7 +6,9 @@ dataclass that validates itself) and its runner. Every runner has one signature:
     run(loop, x0, options, *, t_max, energy_tol, t_record, out_dt, power_split, progress=None) -> SimulationResult
 
 (``progress(t, t_max)``, s, reports how far the run is; it must not change the stepping) so adding an integrator is one new module (its options class and runner) and one entry
-in :data:`METHODS`; :func:`~flexdamp.simulate.simulate` needs no change.
+in :data:`METHODS`; :func:`~flexdamp.simulate.simulate` needs no change. A method that adds
+``loop.forcing(t)`` to the state derivative (an external step or noise) says so with
+``forcing=True``.
 
 The built-in methods' options classes are in :mod:`.options`. The exact engine
 (:mod:`.exact`) keeps its own keyword signature; :func:`run_exact_method` adapts
@@ -53,6 +55,8 @@ class Method:
     name: str
     options: type
     run: Runner
+    #: Whether the runner integrates an external input ``loop.forcing`` (a step or noise disturbance).
+    forcing: bool = False
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -63,8 +67,8 @@ class Method:
 #: The registered methods, by name (the first is the default).
 METHODS: Mapping[str, Method] = MappingProxyType({m.name: m for m in (
     Method("exact", ExactOptions, run_exact_method),
-    Method("rk2", RK2Options, run_rk2),
-    Method("radau", RadauOptions, run_radau),
+    Method("rk2", RK2Options, run_rk2, forcing=True),
+    Method("radau", RadauOptions, run_radau, forcing=True),
 )})
 
 

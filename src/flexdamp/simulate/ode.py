@@ -33,17 +33,22 @@ class _Integrands:
         self.W = np.array([loop.forms[k] for k in self.names])
         self.G = loop.current_matrix
         self.m = p.n_motors
-        self.n_int = len(self.names) + 2 * self.m
+        self.forcing = loop.forcing
+        # a forced run also integrates the disturbance's work (the last integrand)
+        self.n_int = len(self.names) + 2 * self.m + (self.forcing is not None)
 
-    def __call__(self, x: NDArray) -> tuple[NDArray, NDArray]:
+    def __call__(self, x: NDArray, t: float = 0.0) -> tuple[NDArray, NDArray]:
         u = np.clip(-self.K @ x, -self.vmax, self.vmax)
         xdot = self.A @ x + self.B @ u
         w = np.concatenate([x, u])
         forms = np.einsum("i,kij,j->k", w, self.W, w)
         power = u * (self.G @ w)
-        return xdot, np.concatenate([forms, np.clip(power, 0, None), np.abs(power)])
+        if self.forcing is None:
+            return xdot, np.concatenate([forms, np.clip(power, 0, None), np.abs(power)])
+        xdot = xdot + self.forcing(t)
+        return xdot, np.concatenate([forms, np.clip(power, 0, None), np.abs(power), [self.forcing.power(t, x)]])
 
-    def jacobian(self, x: NDArray) -> tuple[NDArray, NDArray]:
+    def jacobian(self, x: NDArray, t: float = 0.0) -> tuple[NDArray, NDArray]:
         """``d xdot/dx`` and ``d integrands/dx`` (piecewise, exact away from switches)."""
         n = x.size
         cmd = -self.K @ x
@@ -57,14 +62,36 @@ class _Integrands:
         i = self.G @ w
         dpower = du * i[:, None] + u[:, None] * (self.G @ dw)
         power = u * i
-        return Jx, np.vstack([dforms, (power > 0)[:, None] * dpower, np.sign(power)[:, None] * dpower])
+        rows = [dforms, (power > 0)[:, None] * dpower, np.sign(power)[:, None] * dpower]
+        if self.forcing is not None:  # d(w d'qdot)/dx
+            nq = self.forcing.d.size
+            rows.append(np.concatenate([np.zeros(nq), self.forcing.w(t) * self.forcing.d])[None])
+        return Jx, np.vstack(rows)
+
+
+def _forced_scale(loop: ClosedLoop, x0: NDArray) -> NDArray:
+    """Absolute-tolerance scale per state of a forced run: the larger of ``|x0|`` and the
+    unsaturated loop's static response ``|A_cl^-1 e| |w|`` (or, for a loop with no static
+    response, ``|e| |w|`` over the fastest rate)."""
+    f = loop.forcing
+    size = max(abs(f.value), float(np.max(np.abs(f.values))) if f.values is not None else 0.0)
+    try:
+        static = np.abs(np.linalg.solve(loop.Acl, f.e)) * size
+    except np.linalg.LinAlgError:
+        static = np.zeros_like(f.e)
+    if not np.all(np.isfinite(static)) or not static.max() > 0:
+        static = np.abs(f.e) * size / loop.fastest_rate
+    s = np.maximum(np.abs(np.asarray(x0, float)), static)
+    return np.maximum(s, 1e-3 * s.max())
 
 
 def _finish(tally: Tally, ints: _Integrands, acc: NDArray, sat_time, sat_any, t, x, ended_by, integrator, **info):
     k = len(ints.names)
     m = ints.m
     drawn = acc[k : k + m]
-    absolute = acc[k + m :]
+    absolute = acc[k + m : k + 2 * m]
+    if ints.forcing is not None:
+        tally.work = float(acc[k + 2 * m])
     tally.add_sums(acc[:k], drawn=drawn, returned=drawn - absolute, sat_time=sat_time, sat_any=sat_any)
     return tally.finish(t, x, ended_by, integrator=integrator, **info)
 
@@ -95,10 +122,11 @@ def run_rk2(
     tally.record(0.0, x, loop.applied(x), p.currents(x, loop.applied(x)))
     ended_by = "time_limit"
     step = 0
+    forced = ints.forcing is not None  # an external step or noise: run to t_max (no free decay)
     for step in range(1, n_max + 1):
-        k1, g1 = ints(x)
+        k1, g1 = ints(x, (step - 1) * dt)
         xp = x + dt * k1
-        k2, g2 = ints(xp)
+        k2, g2 = ints(xp, step * dt)
         sat = np.abs(-loop.K @ x) > loop.V_max
         sat_time += dt * sat
         sat_any += dt * bool(sat.any())
@@ -116,7 +144,7 @@ def run_rk2(
             tally.record(t, x, u, p.currents(x, u))
         if progress is not None and step % 256 == 0:
             progress(t, t_max)
-        if t >= t_record and E <= energy_tol * E0:
+        if t >= t_record and E <= energy_tol * E0 and not forced:
             ended_by = "energy_tolerance"
             break
     t = step * dt
@@ -145,12 +173,12 @@ def run_radau(
     vmax = loop.V_max
 
     def fun(t, y):
-        xdot, g = ints(y[:n])
+        xdot, g = ints(y[:n], t)
         sat = (np.abs(-loop.K @ y[:n]) > vmax).astype(float)
         return np.concatenate([xdot, g, sat, [float(sat.any())]])
 
     def jac(t, y):
-        Jx, Jg = ints.jacobian(y[:n])
+        Jx, Jg = ints.jacobian(y[:n], t)
         J = np.zeros((y.size, y.size))
         J[:n, :n] = Jx
         J[n : n + ints.n_int, :n] = Jg
@@ -173,18 +201,26 @@ def run_radau(
 
     watch = [report] if progress is not None else []
     y = np.concatenate([np.asarray(x0, float), np.zeros(ints.n_int + m + 1)])
-    scale = np.concatenate([np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0))), np.ones(ints.n_int + m + 1)])
+    forcing = ints.forcing
+    if forcing is None:
+        x_scale = np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0)))
+        stop, extra = low_energy, {}
+    else:  # from rest, the scale is the static response to the step or to one held noise value
+        x_scale = _forced_scale(loop, x0)
+        # run to t_max (the disturbance goes on); never step over a held noise value
+        stop, extra = None, ({"max_step": forcing.hold} if forcing.values is not None else {})
+    scale = np.concatenate([x_scale, np.ones(ints.n_int + m + 1)])
     atol = rtol * scale
     t0, ended_by = 0.0, "time_limit"
     times, states = [0.0], [y.copy()]
-    for t_end, events in ((min(t_record, t_max), None), (t_max, low_energy)):
+    for t_end, events in ((min(t_record, t_max), None), (t_max, stop)):
         if t_end <= t0:
             continue
         grid = np.arange(np.floor(t0 / out_dt + 1) * out_dt, t_end, out_dt)
         grid = np.append(grid[grid < t_end * (1 - 1e-12)], t_end)
         evs = ([events] if events is not None else []) + watch  # low_energy stays t_events[0]
         sol = solve_ivp(fun, (t0, t_end), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=grid,
-                        events=evs or None)
+                        events=evs or None, **extra)
         if sol.status < 0:
             raise ArithmeticError(f"radau: {sol.message}")
         times += list(sol.t)

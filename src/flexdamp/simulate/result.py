@@ -136,6 +136,9 @@ class SimulationResult:
         Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
     labels : ResultLabels or None
         Names and units of the series (filled by the integrators from the plant).
+    disturbance_work : float or None
+        Work the external step or noise disturbance did on the structure, ``int w d'q' dt``
+        (J), in the energy audit; ``None`` without one.
     """
 
     integrator: str
@@ -160,6 +163,7 @@ class SimulationResult:
     stats: RunStats = field(default_factory=RunStats)
     notes: tuple[str, ...] = field(default=())
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
+    disturbance_work: float | None = None
 
     @property
     def saturated_fraction(self) -> float:
@@ -210,6 +214,8 @@ class SimulationResult:
             tail_added=self.tail_added,
             integrator=self.integrator,
         )
+        if self.disturbance_work is not None:
+            out["disturbance_work"] = self.disturbance_work
         return out
 
     def _columns(self, plant=None) -> dict[str, tuple[NDArray, str, str]]:

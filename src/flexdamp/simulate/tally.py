@@ -100,8 +100,9 @@ class Tally:
         self.peak_cmd = np.abs(loop.command(x0))
         self.n_switches = 0
         self.E0 = float(p.energy(np.asarray(x0, float)))
-        if not self.E0 > 0:
+        if not self.E0 > 0 and loop.forcing is None:  # a step or noise may start from rest
             raise ValueError("initial: the initial state holds no energy")
+        self.work: float | None = None  # the external disturbance's work (J), set by a forced run
         self.t_1pct: float | None = None
         self._last = (0.0, self.E0)
         # time series, in chunks of rows (one per record call or block)
@@ -196,9 +197,11 @@ class Tally:
         E_end = float(p.energy(x_end))
         if p.structural_C is not None and "J_S" not in vals:  # every method must tally what the plant dissipates
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
-        audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"))
+        audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"), self.work)
         tail_added = False
-        if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
+        if loop.forcing is not None:  # the disturbance goes on: no free decay to add
+            self.notes.append(f"an external step or noise acts until t = {t_end:.4g} s: indices are over [0, t_end]")
+        elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
             tail = loop.tail(x_end)
             for k in vals:
                 vals[k] += tail[k]
@@ -242,5 +245,6 @@ class Tally:
             stats=RunStats(**info),
             notes=tuple(self.notes),
             labels=ResultLabels.from_plant(p),
+            disturbance_work=self.work,
         )
         return self.result
