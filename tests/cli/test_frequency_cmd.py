@@ -33,3 +33,23 @@ def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, cap
     k = o["magnitude"].to_numpy().argmax()
     assert o["frequency_Hz"].iloc[k] == pytest.approx(plant.locked_modes().frequencies_hz[0], rel=1e-4)
     assert "wrote" in out and "Peak of each curve" in out
+
+
+@pytest.mark.slow
+def test_simulate_with_an_impulse_starts_from_rest_and_matches_its_velocity_jump(tmp_path, capsys, small_toml):
+    # the impulse is the only motion: the run's first sample is E * I (no displacement, a velocity)
+    from flexdamp.plant import impulse_state
+
+    rc = main(["simulate", "-a", "proof_mass", "-s", str(small_toml), "-d", "impulse", "--disturbance-amplitude", "2",
+               "--disturbance-node", "1", "--quiet", "-o", str(tmp_path)])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    summary = pd.read_csv(tmp_path / "summary.csv").iloc[0]
+    assert summary["initial"] == "rest"
+    sc = load_scenario(small_toml)
+    plant, _ = prepare(sc, "proof_mass", None)
+    x_jump = impulse_state(plant, plant.disturbance_input(1), 2.0)
+    assert summary["E0"] == pytest.approx(float(plant.energy(x_jump)), rel=1e-12)
+    ts = pd.read_csv(tmp_path / "timeseries.csv")
+    assert "initial rest, impulse force at 1" in out
+    assert len(ts) > 1

@@ -68,6 +68,8 @@ def test_step_run_equals_the_closed_form(method, options, tol):
     assert run.ended_by == "time_limit" and run.t_end == pytest.approx(0.12) and not run.tail_added
     # the energy balance closes with the disturbance's work (no E0: the run starts from rest)
     assert run.E0 == 0 and run.disturbance_work > 0 and abs(run.energy_audit) < 10 * tol
+    # a constant force's work is the force times its point's displacement
+    assert run.disturbance_work == pytest.approx(50.0 * _tip(run)[-1], rel=10 * tol)
 
 
 @pytest.mark.slow

@@ -55,6 +55,18 @@ def _nodes(text: Optional[str]) -> Optional[list[int]]:
     return [int(p) for p in parts]
 
 
+def _beam_node(text: str, field: str, n_elements: int | None = None) -> int | str:
+    """A beam node number (``0 .. n_elements``) or ``"tip"`` from the command line."""
+    if text.strip().lower() == "tip":
+        return "tip"
+    if not text.strip().isdigit():
+        raise InputError(f"{field}: expected a beam node number or 'tip' (got {text!r})")
+    k = int(text)
+    if n_elements is not None and k > n_elements:
+        raise InputError(f"{field}: must be a beam node in [0, {n_elements}] or 'tip' (got {k})")
+    return k
+
+
 def _vmax(text: Optional[str]) -> Optional[float]:
     if text is None:
         return None

@@ -8,8 +8,8 @@ from typing import Any, Optional
 import typer
 
 from ._app import (
-    DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _dt_named, _method_options, _nodes, _positive,
-    _scenario, _vmax, app,
+    DEFAULT_OUT, InputError, ScenarioOpt, _beam_node, _console, _controller, _dt_named, _method_options, _nodes,
+    _positive, _scenario, _vmax, app,
 )
 from ..outputs import atomic_path, check_out_dir
 from .progress import progress_bars
@@ -63,7 +63,8 @@ def modes(
 def simulate(
     actuator: str = typer.Option(..., "--actuator", "-a", help="Actuator type, e.g. proof_mass."),
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes, e.g. 2,3,4 (default the study's)."),
-    initial: str = typer.Option("mode1", "--initial", "-i", help="mode1, mode2, mode3, all, or a list like 1,3."),
+    initial: Optional[str] = typer.Option(None, "--initial", "-i", help="mode1 (default), mode2, mode3, all, a list "
+                                          "like 1,3, or rest (the default with --disturbance)."),
     scenario: Optional[Path] = ScenarioOpt,
     integrator: Optional[str] = typer.Option(None, "--integrator", help="exact, rk2 or radau."),
     dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
@@ -73,6 +74,17 @@ def simulate(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    disturbance: Optional[str] = typer.Option(None, "--disturbance", "-d",
+                                              help="An external load during the run: impulse, step or noise "
+                                              "(step and noise run on radau unless --integrator rk2)."),
+    disturbance_node: str = typer.Option("tip", "--disturbance-node", help="Beam node of the disturbance, or 'tip'."),
+    disturbance_load: str = typer.Option("force", "--disturbance-load", help="force (lateral, N) or moment (N m)."),
+    disturbance_amplitude: float = typer.Option(1.0, "--disturbance-amplitude",
+                                                help="impulse: N s (N m s); step: N (N m); noise: standard "
+                                                "deviation N (N m) of each held value."),
+    disturbance_bandwidth: float = typer.Option(50.0, "--disturbance-bandwidth",
+                                                help="noise: flat band (Hz); values held 1/(2 bandwidth) s."),
+    seed: int = typer.Option(0, "--seed", help="noise: the seed of its values."),
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
     from ..metrics import modal_damping
@@ -80,7 +92,17 @@ def simulate(
     from ..study.tables import damping_table, run_table
 
     sc = _scenario(scenario)
+    dist = _disturbance(sc, disturbance, disturbance_node, disturbance_load, disturbance_amplitude,
+                        disturbance_bandwidth, seed)
+    if initial is None:
+        initial = "rest" if dist is not None else "mode1"
+    if initial == "rest" and dist is None:
+        raise InputError("initial: 'rest' needs a --disturbance (nothing would move)")
+    if dist is not None and dist.kind != "impulse":
+        integrator, dt = _forced_method(sc, integrator, dt)
     method, options = _method_options(sc, integrator, dt)
+    if dist is not None and dist.kind != "impulse" and options is None and method == "radau":
+        options = {"rtol": FORCED_RTOL}
     node_list = _nodes(nodes)
     _controller(controller)
     if out is not None:
@@ -90,9 +112,12 @@ def simulate(
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                        V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
-                       progress=seconds)
+                       progress=seconds, disturbance=dist)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
-    _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
+    what = f", {dist.kind} {dist.load} at {dist.node}" if dist is not None else ""
+    _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
+    if dist is not None:
+        _disturbance_lines(res, dist)
     damping = modal_damping(res.plant, res.design.K)
     _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:
@@ -101,6 +126,68 @@ def simulate(
         _write_run(out, res)
 
 
+
+
+#: Radau's relative tolerance for a step or noise run when none is given (the scenario's and
+#: the default 1e-10 are for checking the exact engine; a forced run has no exact engine to check).
+FORCED_RTOL = 1e-6
+
+
+def _disturbance(sc, kind, node, load, amplitude, bandwidth, seed):
+    """The ``--disturbance`` options as a :class:`~flexdamp.simulate.Disturbance` (``None`` without)."""
+    from ..simulate import DISTURBANCE_KINDS, Disturbance
+
+    if kind is None:
+        return None
+    if kind not in DISTURBANCE_KINDS:
+        raise InputError(f"disturbance: must be one of {', '.join(DISTURBANCE_KINDS)} (got {kind!r})")
+    where = _beam_node(node, "disturbance-node", sc.beam().n_elements)
+    try:
+        return Disturbance(kind, where, load, amplitude, bandwidth, seed)
+    except ValueError as exc:
+        field, _, msg = str(exc).partition(": ")
+        raise InputError(f"{field.replace('.', '-')}: {msg}") from None
+
+
+def _forced_method(sc, integrator, dt):
+    """A step or noise needs an ODE method: radau unless rk2 is asked for (or the scenario's)."""
+    from ..simulate import METHODS
+
+    chosen = integrator or sc.simulation.integrator.value
+    if integrator is not None and integrator in METHODS and not METHODS[integrator].forcing:
+        able = ", ".join(k for k, v in METHODS.items() if v.forcing)
+        raise InputError(f"integrator: a step or noise disturbance needs {able} (the {integrator} engine "
+                         "propagates x' = A x + B sat(-K x), with no external input)")
+    if chosen in METHODS and METHODS[chosen].forcing:
+        return integrator, dt
+    if dt is not None:
+        raise InputError("dt: a step or noise disturbance runs on radau (adaptive); give --integrator rk2 with --dt")
+    _console().print(f"note: a step or noise disturbance runs on radau (rtol {FORCED_RTOL:g}): the exact engine "
+                     "has no external input")
+    return "radau", None
+
+
+def _disturbance_lines(res, dist) -> None:
+    """What the disturbance did, beside what a linear analysis predicts for the unsaturated loop."""
+    import numpy as np
+
+    from ..plant import frequency_response, white_noise_rms
+
+    r, p = res.result, res.plant
+    tip = r.x[:, : p.n_q] @ p.tip_row
+    d = dist.load_vector(p)
+    if r.disturbance_work is not None:
+        _console().print(f"work done by the disturbance: {r.disturbance_work:.6g} J")
+    if dist.kind == "step":
+        static = float(frequency_response(p, [0.0], d, K=res.design.K)[0].real) * dist.amplitude
+        _console().print(f"tip deflection at t = {r.t_end:.4g} s: {tip[-1]:.6g} m; the unsaturated loop's static "
+                         f"deflection -c A_cl^-1 e w: {static:.6g} m")
+    elif dist.kind == "noise":
+        late = r.t >= 0.5 * r.t_end
+        rms = float(np.sqrt(np.mean(tip[late] ** 2)))
+        pred = white_noise_rms(p, d, dist.intensity, K=res.design.K)
+        _console().print(f"tip RMS over t >= {0.5 * r.t_end:.4g} s: {rms:.6g} m; Lyapunov, unsaturated loop, "
+                         f"white noise of intensity W = {dist.intensity:.4g} N^2 s: {pred:.6g} m")
 
 
 def _t_end(sc, t_end: Optional[float]) -> Optional[float]:

@@ -14,6 +14,7 @@ from ._app import (
     InputError,
     ScenarioOpt,
     _console,
+    _beam_node,
     _controller,
     _nodes,
     _positive,
@@ -37,14 +38,6 @@ def _named() -> Iterator[None]:
         if sep and field in _OPTION:
             raise InputError(f"{_OPTION[field]}: {msg}") from None
         raise
-
-
-def _node(text: str) -> int | str:
-    if text.strip().lower() == "tip":
-        return "tip"
-    if not text.strip().isdigit():
-        raise InputError(f"disturbance-node: expected a beam node number or 'tip' (got {text!r})")
-    return int(text)
 
 
 @app.command()
@@ -86,7 +79,7 @@ def frequency(
     if node_list is not None and len(actuator or []) != 1:
         raise InputError("nodes: give exactly one --actuator with --nodes")
     with _named():
-        spec = FrequencySpec(_node(disturbance_node), disturbance_load, response, f_min, f_max, points)
+        spec = FrequencySpec(_beam_node(disturbance_node, "disturbance-node"), disturbance_load, response, f_min, f_max, points)
     check_out_dir(out)
     with progress_bars(quiet) as bars, _named():
         res = frequency_study(sc, spec, kinds=actuator or None, nodes=node_list,

@@ -16,8 +16,11 @@ from ..scenario.params import ScenarioError
 from .reference import with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
-__all__ = ["CaseResult", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
+__all__ = ["CaseResult", "REST", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
            "TABLE1_COLUMNS"]
+
+#: The initial condition "at rest" of a run a disturbance starts (``run_case(..., disturbance=...)``).
+REST = "rest"
 
 #: The one column schema of every results table (``table1.csv``, ``compare.csv``, sweep
 #: results), in this order. Each J_P column names its variant: ``J_P_net`` (``int sum V i dt``),
@@ -105,7 +108,8 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     nodes : list of int, optional
         Beam nodes; default the scenario's study case of that type.
     initial : str
-        ``"mode1"``, ``"all"``, ``"1,3"``...; strain energy from ``[initial]`` (J).
+        ``"mode1"``, ``"all"``, ``"1,3"``...; strain energy from ``[initial]`` (J); ``"rest"``
+        (:data:`REST`): from rest, for a run started by a ``disturbance``.
     prepared : (Plant, LQRDesign), optional
         Reuse a plant and design (from :func:`prepare`) across initial conditions.
     controller : {"lqr", "energy_lqr"}, optional
@@ -118,7 +122,10 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     """
     kw = _sim_kwargs(scenario, sim_overrides)
     plant, design = prepared if prepared is not None else prepare(scenario, kind, nodes, controller=controller)
-    x0 = modal_initial_state(plant, initial, energy=scenario.initial_energy(initial))
+    if initial == REST:  # a disturbance (sim_overrides' ``disturbance``) starts the motion
+        x0 = np.zeros(plant.n_states)
+    else:
+        x0 = modal_initial_state(plant, initial, energy=scenario.initial_energy(initial))
     start = time.perf_counter()
     c = scenario.control
     n, m = plant.n_states, plant.n_motors
