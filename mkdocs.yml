@@ -33,4 +33,5 @@ nav:
       - A scenario file: howto/scenario.md
       - A sweep on Dask: howto/sweep-dask.md
       - Export to MATLAB / Octave and python-control: howto/export.md
+      - Disturbances and frequency response: howto/frequency.md
   - API reference: api.md

@@ -17,7 +17,7 @@ from ..outputs import atomic_path
 from . import plots
 from .plots import plt  # Agg backend set by plots
 
-__all__ = ["study_figures", "FIGURE_NUMBERS", "crop"]
+__all__ = ["study_figures", "FIGURE_NUMBERS", "crop", "frequency_figure"]
 
 #: The study's figure number of each actuator's response (Figs. 11-14).
 FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "planar_truss_proof_mass": 14}
@@ -287,3 +287,20 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
                "(all-mode initial condition; every condition in the appendix table)")
         figs.append((cap, sensitivity_figure(out / "sensitivity.png", sens)))
     return figs
+
+
+#: The study report's frequency-response figure (``flexdamp study``; ``flexdamp frequency`` draws the same).
+FREQUENCY_FIGURE = "frequency.png"
+
+
+def frequency_figure(out: Path, result) -> tuple[str, Path]:
+    """The study's frequency-response figure from a :class:`~flexdamp.study.frequency.FrequencyResult`
+    (:func:`~flexdamp.study.frequency.study_frequency`): caption and path."""
+    spec = result.spec
+    unit = result.table["unit"].iloc[0]
+    cap = (f"Frequency response, {spec.describe()} to the tip displacement ({unit}): open loop (V = 0, motors "
+           "shorted; grey) and the unsaturated closed loop of each actuator system (coloured); dotted: the open "
+           "loop's natural frequencies")
+    path = plots.plot_frequency_response(out / FREQUENCY_FIGURE, result.table, result.natural,
+                                         f"Frequency response: {spec.describe()} to tip displacement ({unit})")
+    return cap, path
