@@ -32,7 +32,6 @@ __all__ = [
     "FrequencySpec",
     "check_spec",
     "frequency_study",
-    "peak_reduction",
     "study_frequency",
     "system_response",
 ]
@@ -186,23 +185,3 @@ def study_frequency(run, spec: FrequencySpec | None = None) -> FrequencyResult:
         natural[(kind, label)] = f_n
     table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(FREQUENCY_COLUMNS))
     return FrequencyResult(table, natural, spec)
-
-
-def peak_reduction(result: FrequencyResult, n_modes: int = 3, band: float = 0.15) -> list[dict]:
-    """Per system and open-loop mode (the first ``n_modes`` natural frequencies in range): the
-    largest ``|G|`` within ``+-band`` of the mode's frequency, open and closed loop, in dB, and
-    the closed loop's reduction (dB; > 0: the controller lowers the peak)."""
-    t = result.table
-    out = []
-    for (kind, nodes), f_n in result.natural.items():
-        sys_rows = t[(t["actuator"] == kind) & (t["nodes"] == nodes)]
-        for k, f0 in enumerate(f_n[:n_modes]):
-            near = sys_rows[(sys_rows["frequency_Hz"] >= f0 * (1 - band)) & (sys_rows["frequency_Hz"] <= f0 * (1 + band))]
-            peaks = near.groupby(["loop", "controller"])["magnitude_dB"].max()
-            for (loop, ctrl), value in peaks.items():
-                if loop == "closed":
-                    opened = float(peaks[("open", "")])
-                    out.append({"actuator": kind, "nodes": nodes, "mode": k + 1, "frequency_Hz": float(f0),
-                                "controller": ctrl, "open_dB": opened, "closed_dB": float(value),
-                                "reduction_dB": opened - float(value)})
-    return out

@@ -271,27 +271,21 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     return B
 
 
-def frequency_blocks(result, figure: tuple[str, str]) -> list[tuple]:
-    """The report's section on the frequency response (a
-    :class:`~flexdamp.study.frequency.FrequencyResult` and its figure's caption and file)."""
-    from .frequency import peak_reduction
-
+def frequency_blocks(result, figure: tuple[str, str], csv: str) -> list[tuple]:
+    """The report's section on the frequency response: a
+    :class:`~flexdamp.study.frequency.FrequencyResult`, its figure's caption and file, and the
+    CSV its numbers are in (they stay out of ``results.json``, the study's numbers)."""
     spec = result.spec
     unit = result.table["unit"].iloc[0]
-    B: list[tuple] = [("h", 2, "Frequency response, open and closed loop")]
-    B.append(("p", f"Tip displacement per unit {spec.describe()} ({unit}), from {spec.f_min:g} to {spec.f_max:g} Hz: "
-                   "the open loop (V = 0: each motor shorted, so only its back-emf damps; the proof masses and "
-                   "wheels then ring almost as if locked) beside the closed loop of each actuator system (V = -K x, "
-                   "the study's gain, unsaturated: a frequency response is the small-signal picture). The table "
-                   "gives the largest |G| within 15 % of each of the first three open-loop natural frequencies "
-                   "and how much the controller lowers it. `flexdamp frequency` draws the same for any load, node "
-                   "and response, and writes the numbers (frequency.csv)."))
-    rows = [[_name(r["actuator"]), str(r["mode"]), _f(r["frequency_Hz"], 4), r["controller"], _f(r["open_dB"], 4),
-             _f(r["closed_dB"], 4), _f(r["reduction_dB"], 3)] for r in peak_reduction(result)]
-    B.append(("table", ["actuator", "open-loop mode", "frequency (Hz)", "controller", f"open-loop peak (dB re 1 {unit})",
-                        f"closed-loop peak (dB re 1 {unit})", "reduction (dB)"], rows))
-    B.append(("img", *figure))
-    return B
+    return [("h", 2, "Frequency response, open and closed loop"),
+            ("p", f"Tip displacement per unit {spec.describe()} ({unit}): the open loop (V = 0: each motor shorted, "
+                  "so only its back-emf damps; the proof masses and wheels then ring almost as if locked, and "
+                  "the root truss is a mechanism held by dampers, its compliance growing toward low frequency) "
+                  "beside the closed loop of each actuator system (V = -K x with the study's gain, unsaturated: "
+                  "the small-signal picture of the saturated loop). The dotted lines are the open loop's natural "
+                  f"frequencies. Every curve's numbers are in {csv}; `flexdamp frequency` draws the same for any "
+                  "load, node, response and controller."),
+            ("img", *figure)]
 
 
 def _agree(a: Any, b: Any) -> str:
@@ -450,10 +444,13 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
 
         freq = study_frequency(run)
         if len(freq.table):
+            with atomic_path(out / "frequency.csv") as tmp:
+                freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+            files["frequency.csv"] = out / "frequency.csv"
             cap, path = frequency_figure(out, freq)
             files[path.name] = path
             at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
-            blocks[at:at] = frequency_blocks(freq, (cap, path.name))
+            blocks[at:at] = frequency_blocks(freq, (cap, path.name), "frequency.csv")
     if calibration is not None:
         from .calibration_record import report_blocks
 
@@ -466,7 +463,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
 
 #: The list of files the last study run wrote into its folder (one name a line).
 MANIFEST = ".flexdamp-files"
-_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
+_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|frequency\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
                           r"(damping|indices|sensitivity|frequency)\.png)$")
 
 
