@@ -272,11 +272,14 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
     ``scale="log"``) and phase (deg) against frequency (Hz, log); open loop grey, closed loop in
     the system's colour (LQR solid, energy LQR dashed), the open loop's natural frequencies
     (``natural``: Hz per ``(actuator, nodes)``) as dotted lines."""
+    from matplotlib.ticker import NullLocator
+
     from ..actuators import actuator_class
 
     systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
     unit = table["unit"].iloc[0]
-    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, 2.5 * len(systems) + 1.4), sharex=True, squeeze=False)
+    height = 2.5 * len(systems) + 1.4
+    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, height), sharex=True, squeeze=False)
     handles: dict[str, object] = {}
     for i, (kind, nodes) in enumerate(systems):
         mag_ax, ph_ax = axes[i]
@@ -306,11 +309,14 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
         ph_ax.set_ylabel("phase (deg)")
         for ax in (mag_ax, ph_ax):
             ax.set_xscale("log")
-            ax.grid(alpha=0.3, which="both")
+            ax.xaxis.set_minor_locator(NullLocator())  # minor log ticks on eight axes cost seconds to draw
+            ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)")
     fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(title or "Frequency response")
     rows = -(-len(handles) // 3)
-    fig.tight_layout(rect=(0, (0.25 * rows + 0.15) / fig.get_figheight(), 1, 1))
+    # fixed margins (inches), not tight_layout: its bounding-box pass redraws every tick
+    fig.subplots_adjust(left=0.8 / 11.5, right=1 - 0.15 / 11.5, top=1 - 0.75 / height,
+                        bottom=(0.25 * rows + 0.75) / height, hspace=0.38, wspace=0.22)
     return _save(fig, path)
