@@ -11,7 +11,13 @@ from support import MOTOR
 
 from flexdamp.actuators import ProofMass
 from flexdamp.control import lqr
-from flexdamp.plant import assemble, disturbance_matrix, frequency_response, impulse_state, white_noise_rms
+from flexdamp.plant import (
+    assemble,
+    disturbance_matrix,
+    frequency_response,
+    impulse_state,
+    white_noise_rms,
+)
 from flexdamp.simulate import Disturbance, simulate
 from flexdamp.structure import Beam
 
@@ -47,7 +53,7 @@ def test_impulse_run_equals_scipy_impulse_response(node, load):
     dist = Disturbance("impulse", node, load, amplitude=3.0)
     run = simulate(P, DESIGN, REST, disturbance=dist, V_max=np.inf, t_max=1.0, t_record=1.0, out_dt=0.01)
     E = disturbance_matrix(P, P.disturbance_input(node, load))
-    t, y = ss.impulse((ACL, E, TIP[None], np.zeros((1, 1))), T=run.t)
+    _, y = ss.impulse((ACL, E, TIP[None], np.zeros((1, 1))), T=run.t)
     np.testing.assert_allclose(_tip(run), 3.0 * y, rtol=0, atol=1e-8 * np.abs(y).max() * 3.0)
     assert abs(run.energy_audit) < 1e-9
 

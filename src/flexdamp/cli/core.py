@@ -177,7 +177,8 @@ def _disturbance_lines(res, dist) -> None:
     tip = r.x[:, : p.n_q] @ p.tip_row
     d = dist.load_vector(p)
     if r.disturbance_work is not None:
-        _console().print(f"work done by the disturbance: {r.disturbance_work:.6g} J")
+        _console().print(f"work done by the disturbance W_d: {r.disturbance_work:.6g} J (the energy audit above is "
+                         "(E0 - E + J_P_net + W_d - J_R) / (E0 + |W_d|))")
     if dist.kind == "step":
         static = float(frequency_response(p, [0.0], d, K=res.design.K)[0].real) * dist.amplitude
         _console().print(f"tip deflection at t = {r.t_end:.4g} s: {tip[-1]:.6g} m; the unsaturated loop's static "

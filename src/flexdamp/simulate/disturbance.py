@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from ..plant import Plant, disturbance_matrix, impulse_state
 
-__all__ = ["Disturbance", "Forcing", "DISTURBANCE_KINDS", "MAX_NOISE_SAMPLES"]
+__all__ = ["DISTURBANCE_KINDS", "MAX_NOISE_SAMPLES", "Disturbance", "Forcing"]
 
 #: The disturbance shapes.
 DISTURBANCE_KINDS = ("impulse", "step", "noise")

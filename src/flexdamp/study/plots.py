@@ -290,11 +290,11 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
             handles.setdefault("natural frequencies of the open loop", h)
         for (loop, ctrl), curve in sub.groupby(["loop", "controller"], sort=False):
             if loop == "open":
-                style = dict(color="0.6", ls="-", lw=1.6)
+                style = {"color": "0.6", "ls": "-", "lw": 1.6}
                 key = "open loop (V = 0: motors shorted)"
             else:
                 words, ls = _LOOP_STYLE.get(ctrl, (ctrl, "-."))
-                style = dict(color=f"C{i}", ls=ls, lw=1.3)
+                style = {"color": f"C{i}", "ls": ls, "lw": 1.3}
                 key = f"closed loop, {words}"
             y = curve["magnitude_dB"] if scale == "dB" else curve["magnitude"]
             mag_ax.plot(curve["frequency_Hz"], y, **style)

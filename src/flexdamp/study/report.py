@@ -278,13 +278,13 @@ def frequency_blocks(result, figure: tuple[str, str], csv: str) -> list[tuple]:
     spec = result.spec
     unit = result.table["unit"].iloc[0]
     return [("h", 2, "Frequency response, open and closed loop"),
-            ("p", f"Tip displacement per unit {spec.describe()} ({unit}): the open loop (V = 0: each motor shorted, "
+            ("p", (f"Tip displacement per unit {spec.describe()} ({unit}): the open loop (V = 0: each motor shorted, "
                   "so only its back-emf damps; the proof masses and wheels then ring almost as if locked, and "
                   "the root truss is a mechanism held by dampers, its compliance growing toward low frequency) "
                   "beside the closed loop of each actuator system (V = -K x with the study's gain, unsaturated: "
                   "the small-signal picture of the saturated loop). The dotted lines are the open loop's natural "
                   f"frequencies. Every curve's numbers are in {csv}; `flexdamp frequency` draws the same for any "
-                  "load, node, response and controller."),
+                  "load, node, response and controller.")),
             ("img", *figure)]
 
 
