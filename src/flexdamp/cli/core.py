@@ -100,6 +100,9 @@ def simulate(
         raise InputError("initial: 'rest' needs a --disturbance (nothing would move)")
     if dist is not None and dist.kind != "impulse":
         integrator, dt = _forced_method(sc, integrator, dt)
+        if t_end is None:  # the scenario's t_max (600 s) is for a free decay; a forced run never ends by itself
+            t_end = min(FORCED_T_END, sc.simulation.t_max.value)
+            _console().print(f"note: a step or noise runs {t_end:g} s unless --t-end says otherwise")
     method, options = _method_options(sc, integrator, dt)
     if dist is not None and dist.kind != "impulse" and options is None and method == "radau":
         options = {"rtol": FORCED_RTOL}
@@ -131,6 +134,8 @@ def simulate(
 #: Radau's relative tolerance for a step or noise run when none is given (the scenario's and
 #: the default 1e-10 are for checking the exact engine; a forced run has no exact engine to check).
 FORCED_RTOL = 1e-6
+#: How long a step or noise run lasts without ``--t-end`` (s).
+FORCED_T_END = 10.0
 
 
 def _disturbance(sc, kind, node, load, amplitude, bandwidth, seed):
@@ -187,8 +192,10 @@ def _disturbance_lines(res, dist) -> None:
         late = r.t >= 0.5 * r.t_end
         rms = float(np.sqrt(np.mean(tip[late] ** 2)))
         pred = white_noise_rms(p, d, dist.intensity, K=res.design.K)
+        settle = 2.5 / -np.max(np.linalg.eigvals(p.A - p.B @ res.design.K).real)  # variance within e^-5
         _console().print(f"tip RMS over t >= {0.5 * r.t_end:.4g} s: {rms:.6g} m; Lyapunov, unsaturated loop, "
-                         f"white noise of intensity W = {dist.intensity:.4g} N^2 s: {pred:.6g} m")
+                         f"white noise of intensity W = {dist.intensity:.4g} N^2 s: {pred:.6g} m (the steady "
+                         f"value: the run's RMS tends to it after ~{settle:.3g} s and over many times that)")
 
 
 def _t_end(sc, t_end: Optional[float]) -> Optional[float]:
