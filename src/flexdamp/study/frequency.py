@@ -101,7 +101,8 @@ def check_spec(plant: Plant, spec: FrequencySpec) -> tuple[np.ndarray, np.ndarra
     except KeyError as exc:
         raise ValueError("response: " + str(exc.args[0]).split(": ", 1)[1]) from None
     unit = sig.units[0] or "1"
-    return d, sig.C[0], sig.D[0], f"{unit}/{_LOADS[spec.load]}"
+    load = _LOADS[spec.load]
+    return d, sig.C[0], sig.D[0], f"{unit}/({load})" if " " in load else f"{unit}/{load}"
 
 
 def system_response(plant: Plant, designs: Mapping[str, LQRDesign], spec: FrequencySpec, actuator: str,
