@@ -134,11 +134,11 @@ class SimulationResult:
         How the run was stepped (typed).
     notes : tuple of str
         Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
-    labels : ResultLabels or None
-        Names and units of the series (filled by the integrators from the plant).
     disturbance_work : float or None
         Work the external step or noise disturbance did on the structure, ``int w d'q' dt``
         (J), in the energy audit; ``None`` without one.
+    labels : ResultLabels or None
+        Names and units of the series (filled by the integrators from the plant).
     """
 
     integrator: str
@@ -161,9 +161,9 @@ class SimulationResult:
     current: NDArray[np.float64]
     energy: NDArray[np.float64]
     stats: RunStats = field(default_factory=RunStats)
+    disturbance_work: float | None = None
     notes: tuple[str, ...] = field(default=())
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
-    disturbance_work: float | None = None
 
     @property
     def saturated_fraction(self) -> float:

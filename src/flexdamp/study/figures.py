@@ -156,6 +156,23 @@ def damping_figure(path: Path, run) -> Path:
     return _save(fig, path)
 
 
+#: The study report's frequency-response figure (``flexdamp study``; ``flexdamp frequency`` draws the same).
+FREQUENCY_FIGURE = "frequency.png"
+
+
+def frequency_figure(out: Path, result) -> tuple[str, Path]:
+    """The study's frequency-response figure from a :class:`~flexdamp.study.frequency.FrequencyResult`
+    (:func:`~flexdamp.study.frequency.study_frequency`): caption and path."""
+    spec = result.spec
+    unit = result.table["unit"].iloc[0]
+    cap = (f"Frequency response, {spec.describe()} to the tip displacement ({unit}): open loop (V = 0, motors "
+           "shorted; grey) and the unsaturated closed loop of each actuator system (coloured); dotted: the open "
+           "loop's natural frequencies")
+    path = plots.plot_frequency_response(out / FREQUENCY_FIGURE, result.table, result.natural,
+                                         f"Frequency response: {spec.describe()} to tip displacement ({unit})")
+    return cap, path
+
+
 #: The varied assumed constants in words (sensitivity.csv's ``parameter``); unknown ones keep their name.
 _PARAMETER_WORDS = {"motor.R_a": "armature resistance R_a", "motor.V_max": "voltage limit V_max",
                     "beam.mass_per_length": "beam mass per length rho", "truss link inertias": "truss link inertias"}
@@ -288,19 +305,3 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         figs.append((cap, sensitivity_figure(out / "sensitivity.png", sens)))
     return figs
 
-
-#: The study report's frequency-response figure (``flexdamp study``; ``flexdamp frequency`` draws the same).
-FREQUENCY_FIGURE = "frequency.png"
-
-
-def frequency_figure(out: Path, result) -> tuple[str, Path]:
-    """The study's frequency-response figure from a :class:`~flexdamp.study.frequency.FrequencyResult`
-    (:func:`~flexdamp.study.frequency.study_frequency`): caption and path."""
-    spec = result.spec
-    unit = result.table["unit"].iloc[0]
-    cap = (f"Frequency response, {spec.describe()} to the tip displacement ({unit}): open loop (V = 0, motors "
-           "shorted; grey) and the unsaturated closed loop of each actuator system (coloured); dotted: the open "
-           "loop's natural frequencies")
-    path = plots.plot_frequency_response(out / FREQUENCY_FIGURE, result.table, result.natural,
-                                         f"Frequency response: {spec.describe()} to tip displacement ({unit})")
-    return cap, path
