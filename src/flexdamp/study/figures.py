@@ -304,4 +304,3 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
                "(all-mode initial condition; every condition in the appendix table)")
         figs.append((cap, sensitivity_figure(out / "sensitivity.png", sens)))
     return figs
-
