@@ -119,7 +119,8 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
         ax.set_ylabel("energy (J)")
         ax.grid(alpha=0.3)
     ax2.set_yscale("log")
-    ax2.axhline(0.01 * result.E0, color="C3", ls=":", label="1 % of E(0)")
+    if result.E0 > 0:  # a run a disturbance starts from rest has none
+        ax2.axhline(0.01 * result.E0, color="C3", ls=":", label="1 % of E(0)")
     ax2.set_xlabel("time t (s)")
     ax1.legend()
     ax2.legend()
