@@ -1,5 +1,7 @@
 """``simulate(progress=...)``: increasing simulated time, ending at ``t_end``, results unchanged."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -40,5 +42,8 @@ def test_progress_increasing_ends_at_t_end_and_results_identical(monkeypatch, me
 def test_progress_is_throttled():
     p, d, x0 = case()
     calls = []
+    start = time.monotonic()
     simulate(p, d, x0, "rk2", {"step": 2e-5}, V_max=5.0, t_max=0.05, progress=lambda t, T: calls.append(t))
-    assert 1 <= len(calls) <= 3  # a fraction of a second: little more than the final call
+    wall = time.monotonic() - start
+    # at most one call per 0.2 s of wall time, and the final one (however loaded the machine)
+    assert 1 <= len(calls) <= wall / 0.2 + 1

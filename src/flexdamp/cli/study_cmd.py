@@ -105,7 +105,7 @@ def study(
                 write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False, calibration=cal)
                 raise
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
-                          calibration=cal)
+                          calibration=cal, jobs=jobs)
     removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:

@@ -43,34 +43,39 @@ def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
     vals = _POW @ a  # (33, K)
     flat = total.reshape(-1)
     positive = vals > 0
-    if not (positive.any(axis=0) & ~positive.all(axis=0)).any():  # no sign change anywhere
-        drawn = np.where(positive.all(axis=0), flat, 0.0)
-        return drawn.reshape(shape), (flat - drawn).reshape(shape)
+    every = positive.all(axis=0)
+    drawn = np.where(every, flat, 0.0)  # the sign kept: the whole integral to one side
+    mixed = np.nonzero(positive.any(axis=0) & ~every)[0]
+    if mixed.size:  # only the steps whose power changes sign
+        drawn[mixed] = _mixed_part(flat[mixed], a[:, mixed], vals[:, mixed], positive[:, mixed], tau)
+    return drawn.reshape(shape), (flat - drawn).reshape(shape)
+
+
+def _mixed_part(flat, a, vals, positive, tau):
+    """:func:`positive_part`'s drawn energy of steps whose interpolant changes sign."""
     prim = _ANTI @ a  # antiderivative on the grid
     cell = prim[1:] - prim[:-1]
     lo, hi = positive[:-1], positive[1:]
     pos = np.where(lo & hi, cell, 0.0)
     idx = np.nonzero(lo != hi)
-    if idx[0].size:
-        s0 = _GRID[idx[0]]
-        flo, fhi = vals[:-1][idx], vals[1:][idx]
-        coef = a[:, idx[1]]  # (6, k)
-        r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
-        for _ in range(3):
-            pw = r ** _EXP[:, None]
-            fr = np.sum(coef * pw, axis=0)
-            dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
-            r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
-        F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
-        pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
+    s0 = _GRID[idx[0]]
+    flo, fhi = vals[:-1][idx], vals[1:][idx]
+    coef = a[:, idx[1]]  # (6, k)
+    r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
+    for _ in range(3):
+        pw = r ** _EXP[:, None]
+        fr = np.sum(coef * pw, axis=0)
+        dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
+        r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
+    F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
+    pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
     pos = pos.sum(axis=0) * tau
     neg = cell.sum(axis=0) * tau - pos
     span = pos - neg
     wpos = np.divide(pos, span, out=(flat >= 0).astype(float), where=span > 0)
     delta = flat - (pos + neg)
     # neg == 0 exactly when the interpolant is >= 0 on the whole step, pos == 0 when <= 0
-    drawn = np.where(neg == 0, flat, np.where(pos == 0, 0.0, pos + delta * wpos))
-    return drawn.reshape(shape), (flat - drawn).reshape(shape)
+    return np.where(neg == 0, flat, np.where(pos == 0, 0.0, pos + delta * wpos))
 
 
 def power_derivatives(probe: NDArray, layout) -> tuple[NDArray, NDArray, NDArray]:

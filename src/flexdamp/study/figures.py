@@ -7,7 +7,9 @@ Every figure has a title, axis labels with units and a legend. Built from a
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -15,6 +17,7 @@ import pandas as pd
 from ..actuators import actuator_class
 from ..outputs import atomic_path
 from . import plots
+from .parallel import run_jobs
 from .plots import plt  # Agg backend set by plots
 
 __all__ = ["study_figures", "FIGURE_NUMBERS", "crop"]
@@ -241,11 +244,13 @@ def _series(run, key):
     return None if res is None else res.result
 
 
-def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tuple[str, Path]]:
-    """Write every figure into ``out``; returns ``(caption, path)`` in report order."""
+def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 1) -> list[tuple[str, Path]]:
+    """Write every figure into ``out`` (on up to ``jobs`` local processes: the figures are
+    independent, and drawing them is a third of a default study's time); returns
+    ``(caption, path)`` in report order."""
     from ..plant import assemble
 
-    figs: list[tuple[str, Path]] = []
+    figs: list[tuple[str, Callable[[], Path]]] = []  # (caption, the figure's drawing)
     bare = assemble(run.scenario.beam(), [])
     seen = set()
     for (kind, ctrl, ini), res in run.runs.items():
@@ -254,13 +259,13 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         seen.add(kind)
         figs.append(((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
                       f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free)"),
-                     plots.plot_mode_shapes(out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
-                                            f"Fig. 2: mode shapes, {_name(kind)}")))
+                     partial(plots.plot_mode_shapes, out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
+                             f"Fig. 2: mode shapes, {_name(kind)}")))
     pc = run.primary
     if any(c == pc and i == "all" for _, c, i in run.runs):
         figs.append((("Fig. 10: initial shape of the all-mode initial condition per actuator system, "
                       "and each shape's difference from their mean"),
-                     initial_shape_figure(out / "fig10_initial_shape.png", run)))
+                     partial(initial_shape_figure, out / "fig10_initial_shape.png", run)))
     for kind, num in FIGURE_NUMBERS.items():
         res = run.runs.get((kind, pc, "all"))
         series = _series(run, (kind, pc, "all"))
@@ -270,20 +275,24 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None) -> list[tupl
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
             cap = f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition ({span:g} s)"
-            figs.append((cap, response_figure(out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
-                                              f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
+            figs.append((cap, partial(response_figure, out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
+                                      f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
         figs.append((("Fig. 15: planar truss coordinates during control (5 s): plate lateral Z_x, axial Z_y "
                       "and rotation theta"),
-                     plots.plot_actuator_coordinates(out / "fig15_truss_coordinates.png", res.plant,
-                                                     crop(series, 5.0),
-                                                     f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
-    figs.append(("Indices across actuators and initial conditions", indices_figure(out / "indices.png", run.table, pc)))
-    figs.append(("Closed-loop damping ratio of each beam mode", damping_figure(out / "damping.png", run)))
+                     partial(plots.plot_actuator_coordinates, out / "fig15_truss_coordinates.png", res.plant,
+                             crop(series, 5.0),
+                             f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
+    figs.append(("Indices across actuators and initial conditions", partial(indices_figure, out / "indices.png",
+                                                                             run.table, pc)))
+    figs.append(("Closed-loop damping ratio of each beam mode", partial(damping_figure, out / "damping.png", run)))
     if sens is not None and len(sens):
         cap = ("Sensitivity to the assumed constants: change of J, J_P_net and J_D per varied constant "
                "(all-mode initial condition; every condition in the appendix table)")
-        figs.append((cap, sensitivity_figure(out / "sensitivity.png", sens)))
-    return figs
+        figs.append((cap, partial(sensitivity_figure, out / "sensitivity.png", sens)))
+    # the tornado chart and the mode shapes take longest: they start first
+    costs = [3.0 if "Sensitivity" in cap else 2.0 if cap.startswith("Fig. 2:") else 1.0 for cap, _ in figs]
+    paths = run_jobs([draw for _, draw in figs], jobs, costs=costs)
+    return [(cap, path) for (cap, _), path in zip(figs, paths)]

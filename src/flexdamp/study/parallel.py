@@ -29,10 +29,14 @@ def _call(i: int) -> Any:
 
 
 def run_jobs(jobs: Sequence[Callable[[], Any]], workers: int = 1,
-             done: Callable[[int, Any], None] | None = None) -> list[Any]:
+             done: Callable[[int, Any], None] | None = None,
+             costs: Sequence[float] | None = None) -> list[Any]:
     """``[job() for job in jobs]``, on up to ``workers`` processes; ``done(i, result)`` as each finishes.
 
-    An exception in a job is raised here (the first one, after the pool is shut down).
+    ``costs`` (any scale) are the jobs' expected run times: the costliest start first, so that
+    no long job starts last while the other processes sit idle (longest-processing-time
+    order); the results stay in the order of ``jobs``. An exception in a job is raised here
+    (the first one, after the pool is shut down).
     """
     global _JOBS
     workers = max(1, min(workers, len(jobs)))
@@ -43,11 +47,12 @@ def run_jobs(jobs: Sequence[Callable[[], Any]], workers: int = 1,
             if done:
                 done(i, out[-1])
         return out
+    order = range(len(jobs)) if costs is None else sorted(range(len(jobs)), key=lambda i: -costs[i])
     _JOBS = jobs
     results: list[Any] = [None] * len(jobs)
     try:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-            futures = {pool.submit(_call, i): i for i in range(len(jobs))}
+            futures = {pool.submit(_call, i): i for i in order}
             for fut in as_completed(futures):
                 i = futures[fut]
                 results[i] = fut.result()

@@ -390,12 +390,13 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
 
 
 def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
-                  figures: bool = True, calibration: dict[str, Any] | None = None) -> dict[str, Path]:
+                  figures: bool = True, calibration: dict[str, Any] | None = None, jobs: int = 1) -> dict[str, Path]:
     """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``.
 
     Each file is written atomically (:func:`flexdamp.outputs.atomic_path`), the tables and
     ``results.json`` first, so a failure later (a figure, a full disk) keeps them; the names
-    written go to ``.flexdamp-files`` for :func:`remove_stale`.
+    written go to ``.flexdamp-files`` for :func:`remove_stale`. The figures are drawn on up
+    to ``jobs`` local processes.
     """
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
@@ -417,7 +418,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     if figures:
         from .figures import study_figures
 
-        for cap, path in study_figures(out, run, sens):
+        for cap, path in study_figures(out, run, sens, jobs=jobs):
             figs.append((cap, path.name))
             files[path.name] = path
     blocks = render_blocks(res, figs, run_time)

@@ -227,7 +227,8 @@ def run_study(
         if on_case:
             on_case(tasks[i][2], finished, len(tasks))
 
-    out = run_jobs([job(*key, kw) for _, key, _, kw in tasks], jobs, done)
+    out = run_jobs([job(*key, kw) for _, key, _, kw in tasks], jobs, done,
+                   costs=[_expected_cost(what, *key) for what, key, _, _ in tasks])
     runs: dict[tuple[str, str, str], CaseResult] = {}
     ref_runs: dict[tuple[str, str, str], CaseResult] = {}
     series: dict[tuple[str, str, str], Any] = {}
@@ -241,6 +242,13 @@ def run_study(
     damping = {key: modal_damping(prep[0], prep[1].K) for key, (_, prep) in prepared.items()}
     return StudyRun(scenario, runs, damping, case_rows(runs, damping), _settings_record(settings, t_record),
                     case_rows(ref_runs, damping) if other else None, series=series)
+
+
+def _expected_cost(what: str, kind: str, ctrl: str, initial: str) -> float:
+    """A run's expected time, for the order the runs start in (:func:`.parallel.run_jobs`): the
+    energy-LQR runs saturate most and the all-mode runs switch most (measured on the default
+    study: its ten longest runs are energy-LQR or all-mode ones); series-only runs are short."""
+    return (3.0 if ctrl == "energy_lqr" else 1.0) * (2.0 if initial == "all" else 1.0) * (0.2 if what == "series" else 1.0)
 
 
 def _settings_record(settings: dict[str, Any], t_record: float) -> dict[str, Any]:

@@ -21,7 +21,7 @@ from . import kernels
 from .integrals import terms_for
 from .regions import Region
 
-__all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "piece_units", "positive_integral"]
+__all__ = ["TaylorPiece", "MAX_THETA", "terms_for", "piece_units", "positive_integral", "positive_integrals"]
 
 MAX_THETA = 1.0  # longest stretch, in units of 1/||Ahat||_1 (about 19 terms)
 _SAMPLES = 32  # samples of the command per round of the search for its first exit
@@ -77,9 +77,8 @@ class TaylorPiece:
         probe, layout = self.region.probe, self.region.layout
         V = self.a @ probe[layout.voltage].T  # (K+1, m)
         i = self.a @ probe[layout.current].T
-        drawn = np.empty(layout.m)
-        for k in range(layout.m):
-            drawn[k] = self.tau * positive_integral(np.convolve(V[:, k], i[:, k]), sigma)
+        power = np.array([np.convolve(V[:, k], i[:, k]) for k in range(layout.m)])
+        drawn = self.tau * positive_integrals(power, sigma)
         return drawn, totals - drawn
 
     def first_exit(self, bounds: tuple[NDArray, NDArray], units: int) -> int:
@@ -98,29 +97,36 @@ _GRID = np.linspace(0.0, 1.0, 65)
 
 def positive_integral(c: NDArray[np.float64], sigma: float) -> float:
     """``int_0^sigma max(p, 0)`` for the polynomial ``p(x) = sum_d c_d x^d``."""
-    d = np.arange(c.size)
+    return float(positive_integrals(np.asarray(c, dtype=float)[None], sigma)[0])
+
+
+def positive_integrals(C: NDArray[np.float64], sigma: float) -> NDArray[np.float64]:
+    """``int_0^sigma max(p_j, 0)`` for each row's polynomial ``p_j(x) = sum_d C[j, d] x^d``.
+
+    The roots are located on a 64-cell grid and refined by Newton steps (kept inside their
+    cell); the positive part is then the antiderivative ``P`` summed over the roots where
+    ``p`` turns negative, less over those where it turns positive, plus ``P(sigma)`` where
+    it ends positive (``P(0) = 0``). All rows at once: one pass, not one per polynomial.
+    """
+    J, D = C.shape
+    d = np.arange(D)
     x = sigma * _GRID
-    vals = np.vander(x, c.size, increasing=True) @ c
-    prim = np.append(0.0, c / (d + 1))  # antiderivative coefficients
-
-    def P(t):
-        return np.vander(np.atleast_1d(t), prim.size, increasing=True) @ prim
-
+    vals = np.vander(x, D, increasing=True) @ C.T  # (65, J)
+    prim = C / (d + 1)  # antiderivative coefficients of x^(d+1)
     pos = vals > 0
-    if pos.all():
-        return float(P(sigma)[0])
-    if not pos.any():
-        return 0.0
-    cuts = np.nonzero(pos[:-1] != pos[1:])[0]
-    dc = c[1:] * d[1:]  # derivative coefficients
-    r = x[cuts] - vals[cuts] * (x[cuts + 1] - x[cuts]) / (vals[cuts + 1] - vals[cuts])  # secant
-    for _ in range(4):  # Newton, kept inside the cell
-        V = np.vander(r, c.size, increasing=True)
-        f, df = V @ c, V[:, :-1] @ dc
-        step = np.divide(f, df, out=np.zeros_like(f), where=df != 0)
-        r = np.clip(r - step, x[cuts], x[cuts + 1])
-    # the sign is constant between consecutive points of [0, roots..., sigma]
-    edges = np.concatenate([[0.0], r, [sigma]])
-    inside = np.concatenate([[pos[0]], ~pos[cuts]])  # the sign just after each left edge
-    Pe = P(edges)
-    return float(np.sum((Pe[1:] - Pe[:-1])[np.asarray(inside, bool)]))
+    out = np.where(pos[-1], (prim * sigma ** (d + 1)).sum(axis=1), 0.0)  # P(sigma) where p ends positive
+    cell, col = np.nonzero(pos[:-1] != pos[1:])
+    if cell.size:
+        c = C[col]  # (k, D)
+        dc = c[:, 1:] * d[1:]  # derivative coefficients
+        v0, v1 = vals[cell, col], vals[cell + 1, col]
+        lo, hi = x[cell], x[cell + 1]
+        r = lo - v0 * (hi - lo) / (v1 - v0)  # secant
+        for _ in range(4):  # Newton, kept inside the cell
+            pw = r[:, None] ** d
+            f, df = (pw * c).sum(axis=1), (pw[:, :-1] * dc).sum(axis=1)
+            step = np.divide(f, df, out=np.zeros_like(f), where=df != 0)
+            r = np.clip(r - step, lo, hi)
+        Pr = (prim[col] * r[:, None] ** (d + 1)).sum(axis=1)
+        np.add.at(out, col, np.where(pos[cell, col], Pr, -Pr))  # + -> - ends a positive stretch
+    return out
