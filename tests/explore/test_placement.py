@@ -32,10 +32,13 @@ def test_exhaustive_equals_brute_force(setup):
         d = lqr(plant.A, plant.B, 1e4, 1.0)
         x0 = modal_initial_state(plant, "all")
         brute[nodes] = lyapunov_indices(plant, d.K, x0, d.Q, d.R)
+    # two Riccati solvers (design_fast, SciPy's) each leave a relative residual near 1e-5 on this
+    # stiff plant: their gains differ at that level, which moves J_D by ~1e-7 and J (stationary
+    # in the gain) by ~1e-11
     for _, r in table.iterrows():
         b = brute[r["nodes"]]
-        assert r["J"] == pytest.approx(b["J"], rel=1e-7)
-        assert r["J_D"] == pytest.approx(b["J_D"], rel=1e-7)
+        assert r["J"] == pytest.approx(b["J"], rel=1e-9)
+        assert r["J_D"] == pytest.approx(b["J_D"], rel=1e-6)
         assert r["J_P_net"] == pytest.approx(b["J_P"], rel=1e-5)
         assert r["J_R"] == pytest.approx(b["J_R"], rel=1e-5)
     assert table.iloc[0]["nodes"] == min(brute, key=lambda k: brute[k]["J_D"])

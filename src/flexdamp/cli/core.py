@@ -126,13 +126,17 @@ def _write_run(out: Path, res) -> None:
         pd.DataFrame([res.row]).to_csv(tmp, index=False)
     with atomic_path(csv) as tmp:
         res.result.to_dataframe(res.plant).to_csv(tmp, index=False)
+    files = [csv, out / "summary.csv"]
+    if res.result.switch_times.size:  # the exact switch times, which the output grid may not resolve
+        with atomic_path(out / "switches.csv") as tmp:
+            res.result.switches_dataframe().to_csv(tmp, index=False)
+        files.append(out / "switches.csv")
     name = f"{res.kind}, {res.initial}"
-    files = [csv, out / "summary.csv",
-             plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
-             plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
-             plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
-             plots.plot_actuator_coordinates(out / "actuator_coordinates.png", res.plant, res.result,
-                                             f"Actuator coordinates: {name}")]
+    files += [plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
+              plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
+              plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
+              plots.plot_actuator_coordinates(out / "actuator_coordinates.png", res.plant, res.result,
+                                              f"Actuator coordinates: {name}")]
     _console().print("wrote " + ", ".join(str(p) for p in files))
 
 

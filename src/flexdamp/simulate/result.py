@@ -136,6 +136,11 @@ class SimulationResult:
         Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
     labels : ResultLabels or None
         Names and units of the series (filled by the integrators from the plant).
+    switch_times, switch_patterns : ndarray
+        The exact engine's saturation switches: the time (s) each saturation pattern was entered
+        (the first at ``t = 0``, the start's) and the pattern, per motor 0 (linear), +1 or -1
+        (at the positive or negative limit); exact to the engine's switch location, whatever
+        the output interval. Empty for the other integrators.
     """
 
     integrator: str
@@ -159,7 +164,22 @@ class SimulationResult:
     energy: NDArray[np.float64]
     stats: RunStats = field(default_factory=RunStats)
     notes: tuple[str, ...] = field(default=())
+    switch_times: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False, compare=False)
+    switch_patterns: NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), np.int8), repr=False,
+                                              compare=False)
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
+
+    def saturated_intervals(self, motor: int) -> NDArray[np.float64]:
+        """``(k, 2)``: start and end (s) of each stretch with ``motor`` at its limit (the exact
+        engine's switch times; empty for the other integrators)."""
+        if not self.switch_times.size:
+            return np.zeros((0, 2))
+        sat = self.switch_patterns[:, motor] != 0
+        ends = np.append(self.switch_times[1:], self.t_end)
+        # merge consecutive saturated patterns (another motor switching) into one stretch
+        edges = np.diff(np.concatenate([[0], sat.astype(np.int8), [0]]))
+        first, last = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+        return np.column_stack([self.switch_times[first], ends[last]])
 
     @property
     def saturated_fraction(self) -> float:
@@ -236,6 +256,17 @@ class SimulationResult:
         cols = self._columns(plant)
         df = pd.DataFrame({k: v[0] for k, v in cols.items()})
         df.attrs["units"] = {k: v[1] for k, v in cols.items()}
+        return df
+
+    def switches_dataframe(self) -> pd.DataFrame:
+        """The exact engine's saturation switches as a table: ``t`` (s) each pattern was entered
+        and per motor ``<motor>.limit``: 0 (linear), +1 or -1 (at the positive or negative
+        voltage limit). Empty (no rows) for the other integrators."""
+        m = self.switch_patterns.shape[1] if self.switch_patterns.ndim == 2 else 0
+        names = self.labels.motors if self.labels is not None else tuple(f"motor{k}" for k in range(m))
+        df = pd.DataFrame({"t": self.switch_times, **{f"{name}.limit": self.switch_patterns[:, k]
+                                                     for k, name in enumerate(names[:m])}})
+        df.attrs["units"] = {"t": "s", **{f"{name}.limit": "-" for name in names[:m]}}
         return df
 
     def to_xarray(self, plant=None):

@@ -104,6 +104,7 @@ class Tally:
         self.peak_V = np.zeros(m)
         self.peak_cmd = np.abs(loop.command(x0))
         self.n_switches = 0
+        self._switches: list[tuple[float, tuple[int, ...]]] = []  # (t, pattern entered), exact engine
         self.E0 = float(p.energy(np.asarray(x0, float)))
         if not self.E0 > 0:
             raise ValueError("initial: the initial state holds no energy")
@@ -114,6 +115,10 @@ class Tally:
         self.last_time: float | None = None
         self.notes: list[str] = []
         self.result: SimulationResult | None = None
+
+    def entered(self, t: float, pattern: tuple[int, ...]) -> None:
+        """The saturation pattern (per motor 0, +1 or -1) entered at ``t`` (s): the start's, then each switch's."""
+        self._switches.append((t, pattern))
 
     def record(self, t: float, x: NDArray, V: NDArray, i: NDArray) -> None:
         """Store one output sample."""
@@ -239,6 +244,8 @@ class Tally:
             peak_command=self.peak_cmd.copy(),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
+            switch_times=np.array([t for t, _ in self._switches], dtype=float),
+            switch_patterns=np.array([pat for _, pat in self._switches], dtype=np.int8).reshape(-1, p.n_motors),
             t=self._stack(0),
             x=states,
             V=self._stack(2),

@@ -144,15 +144,37 @@ def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: st
 
 @styled
 def plot_voltage(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
-    """Applied motor voltages (V) versus time (s)."""
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    for k, name in enumerate(plant.drive_names):
-        ax.plot(result.t, result.V[:, k], lw=0.8, label=describe_coordinate(name, unit=True))
-    ax.set_xlabel("time t (s)")
+    """Applied motor voltages (V) versus time (s), and below them each motor's saturated stretches.
+
+    The voltages are the output samples (every ``out_dt``: they may miss fast switching); the
+    stretches are the exact engine's switch times, whatever the output interval, so no
+    switch goes unmarked. (Other integrators record no switch times: no strip.)
+    """
+    names = plant.drive_names
+    marks = result.switch_times.size > 0
+    if marks:
+        fig, (ax, strip) = plt.subplots(2, 1, figsize=(7, 3.5 + 0.3 * len(names)), sharex=True,
+                                        gridspec_kw={"height_ratios": [3.5, 0.5 + 0.3 * len(names)]})
+    else:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+    for k, name in enumerate(names):
+        ax.plot(result.t, result.V[:, k], lw=0.8, color=f"C{k}", label=describe_coordinate(name, unit=True))
     ax.set_ylabel("voltage (V)")
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title(title or "Applied motor voltages")
+    dt = float(np.median(np.diff(result.t))) if result.t.size > 1 else 0.0
+    ax.set_title((title or "Applied motor voltages") + (f"\n(samples every {dt:.3g} s)" if dt else ""))
+    if marks:
+        for k in range(len(names)):
+            iv = result.saturated_intervals(k)
+            strip.broken_barh(list(zip(iv[:, 0], iv[:, 1] - iv[:, 0])), (k - 0.35, 0.7), color=f"C{k}", lw=0)
+        strip.set_yticks(range(len(names)), [describe_coordinate(name).split(":")[0] for name in names])
+        strip.set_ylim(len(names) - 0.5, -0.5)
+        strip.set_title("at the voltage limit (exact switch times)", fontsize=10)
+        strip.grid(alpha=0.3, axis="x")
+        strip.set_xlabel("time t (s)")
+    else:
+        ax.set_xlabel("time t (s)")
     fig.tight_layout()
     return _save(fig, path)
 

@@ -51,6 +51,7 @@ class SaturatedPhase:
         self.level: int | None = levels  # start finely: the motors react in microseconds
         self._bounds_of: dict[tuple[int, ...], tuple[NDArray, NDArray]] = {}
         self.bounds = self._bounds_for(self.region.pattern)
+        self.tally.entered(0.0, self.region.pattern)
 
     def _saturated_pass(self) -> str | None:
         """A block of base steps, one finer step or Taylor piece, or (a step failed its check) the
@@ -160,6 +161,7 @@ class SaturatedPhase:
             self.region = self.cache[new]
             self.bounds = self._bounds_for(new)
             self.tally.n_switches += 1
+            self.tally.entered(self.t, new)
             pr1 = self.region.probe @ self.z
             if self.adaptive:  # back to the modal bound's step, to measure what the switch excited
                 self.base = max(self.base, self.target)
