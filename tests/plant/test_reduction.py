@@ -32,13 +32,14 @@ def test_all_modes_kept_reproduces_the_indices(plant):
     x0 = modal_initial_state(plant, "all")
     exact = index_changes(plant, reduced, x0, saturated=False)
     # a change of coordinates: equal up to round-off times the conditioning of the
-    # Riccati/Lyapunov equations (the reaction wheel's slow wheel mode makes J_D's ~1e7)
+    # Riccati/Lyapunov equations (the reaction wheel's slow wheel mode makes J_D's ~1e7: with
+    # Riccati residuals of 1e-11, J_D may move by 1e-4; measured 3e-6 under numpy 2.4 / SciPy 1.17)
     for name, row in exact.items():
-        assert abs(row["relative_change"]) < 1e-6, (name, row)
+        assert abs(row["relative_change"]) < 1e-5, (name, row)
     # saturated runs: round-off moves the located switch instants a little (see benchmarks/RESULTS.md)
     sat = index_changes(plant, reduced, x0, saturated=True)
     for name, row in sat.items():
-        assert abs(row["relative_change"]) < 1e-6, (name, row)
+        assert abs(row["relative_change"]) < 1e-5, (name, row)
 
 
 def test_reduced_locked_frequencies_are_the_first_full_ones():
