@@ -221,10 +221,11 @@ def _findings(sat: pd.DataFrame, reading: Reading) -> list[dict[str, Any]]:
 def fitted_scenario_toml(cal: Calibration, name: str = "study-fitted") -> str:
     """A scenario file (overrides of the default) with the fitted constants, provenance ``fitted``."""
     fom = cal.fom_saturated["fitted"]["overall"] if cal.fom_saturated else cal.fom["overall"]
+    how = "saturated runs" if cal.fom_saturated else "unsaturated Lyapunov indices: no saturated confirmation"
     lines = [
         f"# {name}: the default scenario with the lost constants fitted to the study's own Table 1",
         "# (flexdamp calibrate; reading: " + cal.reading.label + ").",
-        f"# RMS of log10(ours/Table 1) over the 48 numbers: {fom:.3f} (saturated runs). These values are",
+        f"# RMS of log10(ours/Table 1) over the 48 numbers: {fom:.3f} ({how}). These values are",
         "# CONSISTENT WITH Table 1 under that reading, not recovered constants: see the calibration's",
         "# identifiability (docs/calibration.md). Everything not listed is the default scenario's.",
         "",
