@@ -215,3 +215,35 @@ def test_shipped_calibration_record_is_reproduced(tmp_path):
     assert a.keys() == b.keys()
     for k in a:
         assert b[k] == pytest.approx(a[k], rel=1e-4), k
+
+
+def test_profile_has_its_minimum_at_the_truth_of_a_synthetic_table(tmp_path):
+    from flexdamp.study.calib_profile import profile_figure, profile_scan
+
+    truth = {"rho": 12.0}
+    m = Model(("rho",))
+    syn = m.cells(truth, Reading())[["actuator", "initial", "J", "J_P", "J_D"]]
+    prof = profile_scan(m, truth, Reading(), points=3, target=syn)
+    assert list(prof["parameter"].unique()) == ["rho"] and len(prof) == 4  # 3 points and the optimum
+    best = prof.loc[prof["rms"].idxmin()]
+    assert best["at_optimum"] and best["value"] == pytest.approx(12.0) and best["rms"] < 1e-9
+    assert (prof["rms"].iloc[[0, -1]] > 0.1).all()  # the range's ends (3 and 45 kg/m) are far from the truth
+    assert profile_figure(tmp_path / "p.png", prof, {"rho": 34.3}).stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_profile_refits_the_others_back_to_the_truth():
+    from flexdamp.study.calib_profile import profile_scan
+
+    truth = {"rho": 12.0, "R_a": 6.0}
+    m = Model(("rho", "R_a"))
+    syn = m.cells(truth, Reading())[["actuator", "initial", "J", "J_P", "J_D"]]
+    prof = profile_scan(m, truth, Reading(), points=3, target=syn, priors=False)
+    for name in ("rho", "R_a"):
+        d = prof[prof["parameter"] == name]
+        at = d[d["at_optimum"]].iloc[0]
+        assert at["rms"] < 1e-6
+        other = "R_a" if name == "rho" else "rho"
+        assert at[f"refit_{other}"] == pytest.approx(truth[other], rel=1e-3)
+        # held away from the truth, the refit cannot make the table agree: the profile rises
+        assert (d.loc[~d["at_optimum"], "rms"] > 10 * at["rms"]).all()

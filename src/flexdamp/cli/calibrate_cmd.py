@@ -29,6 +29,8 @@ def calibrate(
     no_confirm: bool = typer.Option(False, "--no-confirm", help="Skip the saturated runs (Lyapunov only)."),
     write_scenario: Optional[Path] = typer.Option(None, "--write-scenario",
                                                   help="Also write the fitted constants as a scenario TOML."),
+    profile: int = typer.Option(0, "--profile", help="Points per fitted constant of its profile (others refitted "
+                                "across its range; profile.csv, profile.png); 0: none."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress lines."),
 ) -> None:
     """Fit lost constants to Table 1 (Lyapunov search, saturated confirmation); readings, consistency, bounds."""
@@ -46,6 +48,8 @@ def calibrate(
         raise InputError(f"jd: must be 'total' or 'beam' (got {jd!r})")
     if starts < 0:
         raise InputError(f"starts: must be >= 0 (got {starts})")
+    if profile != 0 and not 2 <= profile <= 50:
+        raise InputError(f"profile: must be 0 (none) or 2-50 points (got {profile})")
     if not 0 <= downweight <= 1:
         raise InputError(f"downweight: must be in [0, 1] (got {downweight})")
     if scenario is not None:
@@ -61,12 +65,17 @@ def calibrate(
     step = (lambda s: None) if quiet or not on_terminal() else (lambda s: con.print(f"{s}...", style="dim"))
     rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
-                                        on_step=step)
-    rec["provenance"] = provenance(params, scenario, j_full, jp, jd, starts, downweight, no_readings, no_confirm)
+                                        profile=profile, on_step=step)
+    rec["provenance"] = provenance(params, scenario, j_full, jp, jd, starts, downweight, no_readings, no_confirm,
+                                   profile)
     write_text(out / "calibration.json", dumps(rec))
     for name, t in tables.items():
         with atomic_path(out / name) as tmp:
             t.to_csv(tmp, index=False, float_format="%.10g", lineterminator="\n")
+    if "profile.csv" in tables:
+        from ..study.calib_profile import profile_figure
+
+        profile_figure(out / "profile.png", tables["profile.csv"], main.defaults)
     toml = fitted_scenario_toml(main)
     write_text(out / "study-fitted.toml", toml)
     if write_scenario is not None:
@@ -76,7 +85,7 @@ def calibrate(
 
 
 def command_line(params, scenario, j_full: bool, jp: str, jd: str, starts: int, downweight: float,
-                 no_readings: bool, no_confirm: bool) -> list[str]:
+                 no_readings: bool, no_confirm: bool, profile: int = 0) -> list[str]:
     """The canonical ``flexdamp calibrate`` arguments of a run (every option that changes the record;
     not ``--out``, ``--write-scenario`` or ``--quiet``), as a list for re-running it."""
     args = ["calibrate"]
@@ -91,6 +100,8 @@ def command_line(params, scenario, j_full: bool, jp: str, jd: str, starts: int, 
         args.append("--no-readings")
     if no_confirm:
         args.append("--no-confirm")
+    if profile:
+        args += ["--profile", str(profile)]
     return args
 
 

@@ -73,10 +73,14 @@ def _reason(kind: str, initial: str, index: str, sup: pd.DataFrame, energy: pd.D
 
 def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = Reading(), *,
                     scenario: str | Path | None = None, n_starts: int = 3, downweight: float = 0.1,
-                    readings: bool = True, confirm: bool = True,
+                    readings: bool = True, confirm: bool = True, profile: int = 0,
                     on_step: Callable[[str], None] | None = None) -> tuple[dict[str, Any], dict[str, pd.DataFrame],
                                                                            Calibration]:
-    """Run everything; returns ``(record, tables, main_calibration)``."""
+    """Run everything; returns ``(record, tables, main_calibration)``.
+
+    ``profile`` points per fitted constant (0: none) add its profile (:func:`.calib_profile.profile_scan`,
+    ``profile.csv``) at the main fit's optimum, under its reading.
+    """
     step = on_step or (lambda s: None)
     t0 = time.perf_counter()
     model = Model(params, scenario)
@@ -147,4 +151,11 @@ def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = R
         tables["calibration_saturated.csv"] = main.saturated
     if down is not None:
         tables["calibration_downweighted_cells.csv"] = down.cells
+    if profile:
+        from .calib_profile import profile_scan
+
+        step(f"profiles ({profile} points per constant)")
+        fitted = {n: v for n, v in main.values.items() if PARAMS[n].lyapunov}
+        tables["profile.csv"] = profile_scan(model, fitted, reading, points=profile)
+        record["seconds"] = time.perf_counter() - t0
     return record, tables, main
