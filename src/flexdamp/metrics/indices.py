@@ -12,14 +12,18 @@ import numpy as np
 __all__ = ["Indices", "energy_audit"]
 
 
-def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None) -> float:
-    """``(E0 - E_end + J_P_net - J_R - J_S) / E0``: the energy balance over a span, relative to the
-    initial mechanical energy ``E0`` (J); zero for an exact run (what the motors put in, net,
-    minus the copper loss and the structural dissipation ``J_S``, is what the structure lost).
-    ``J_S=None``: an undamped structure (the study's)."""
-    if J_S is None:
+def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None,
+                 J_stop: float | None = None) -> float:
+    """``(E0 - E_end + J_P_net - J_R - J_S - J_stop) / E0``: the energy balance over a span, relative to
+    the initial mechanical energy ``E0`` (J); zero for an exact run (what the motors put in, net,
+    minus the copper loss, the structural dissipation ``J_S`` and what end stops took ``J_stop``, is
+    what the structure lost). ``J_S=None``: an undamped structure (the study's); ``J_stop=None``: no
+    end stops. ``E_end`` includes any energy stored outside the structure (an inductance's)."""
+    if J_S is None and J_stop is None:
         return (E0 - E_end + J_P_net - J_R) / E0
-    return (E0 - E_end + J_P_net - J_R - J_S) / E0
+    if J_stop is None:
+        return (E0 - E_end + J_P_net - J_R - J_S) / E0
+    return (E0 - E_end + J_P_net - J_R - (J_S or 0.0) - J_stop) / E0
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,9 @@ class Indices:
     J_S : float or None
         Structural dissipation ``int qdot' C_s qdot dt`` (J); ``None`` for an undamped structure
         (and then left out of :meth:`as_dict`, so the study's tables are unchanged).
+    J_stop : float or None
+        Energy the proof-mass end stops took, ``-int f x' dt`` (J); ``None`` without stops (left
+        out of :meth:`as_dict`).
     """
 
     J: float
@@ -49,11 +56,13 @@ class Indices:
     J_D: float
     J_R: float
     J_S: float | None = None
+    J_stop: float | None = None
 
     def as_dict(self) -> dict[str, float | None]:
         out = dict(self.__dict__)
-        if out["J_S"] is None:
-            del out["J_S"]
+        for k in ("J_S", "J_stop"):
+            if out[k] is None:
+                del out[k]
         return out
 
     @classmethod
@@ -69,4 +78,5 @@ class Indices:
             J_D=float(totals["J_D"]),
             J_R=float(totals["J_R"]),
             J_S=float(totals["J_S"]) if "J_S" in totals else None,
+            J_stop=float(totals["J_stop"]) if "J_stop" in totals else None,
         )

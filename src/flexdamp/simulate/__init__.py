@@ -12,11 +12,12 @@ Layer 6 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 
 from ..plant.initial import modal_initial_state, parse_modes
 from .api import INTEGRATORS, simulate
+from .hardware import Hardware
 from .loop import ClosedLoop
 from .methods import METHODS, Method, make_options
 from .options import ExactOptions, RadauOptions, RK2Options
 from .result import Indices, RunStats, SimulationResult
 
-__all__ = ["simulate", "INTEGRATORS", "METHODS", "Method", "make_options", "ExactOptions", "RK2Options",
+__all__ = ["Hardware", "simulate", "INTEGRATORS", "METHODS", "Method", "make_options", "ExactOptions", "RK2Options",
            "RadauOptions", "modal_initial_state", "parse_modes", "ClosedLoop", "Indices", "RunStats",
            "SimulationResult"]

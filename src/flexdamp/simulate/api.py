@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..control import LQRDesign
 from ..plant import Plant
+from .hardware import Hardware
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
@@ -22,11 +23,11 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
-def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
+def _loop(plant: Plant, controller: Any, V_max, J_weights, hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
+        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, hardware=hardware)
     if controller is None:
         K = np.zeros((m, n))
     else:
@@ -41,7 +42,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
         if not np.all(np.isfinite(K)):
             raise ValueError("controller: the gain matrix K must be finite")
     Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-    return ClosedLoop(plant, K, Q, R, V_max=V_max)
+    return ClosedLoop(plant, K, Q, R, V_max=V_max, hardware=hardware)
 
 
 #: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
@@ -74,6 +75,7 @@ def simulate(
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
     progress: Callable[[float, float], None] | None = None,
+    hardware: Hardware | dict | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -121,6 +123,12 @@ def simulate(
         every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's
         ``t_end`` (which may be before ``t_max``: a run stops at the energy tolerance). It
         only observes: the results are bit-identical without it.
+    hardware : Hardware or dict, optional
+        The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
+        amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
+        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``). The run's
+        ``stats`` then carry ``peak_current_A`` (and ``peak_stroke_m`` with end stops), its indices
+        ``J_stop`` (energy the stops took).
 
     Returns
     -------
@@ -160,7 +168,11 @@ def simulate(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
-    loop = _loop(plant, controller, V_max, J_weights)
+    hw = _hardware(hardware)
+    if hw is not None and chosen.name == "exact":
+        raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
+                         "use method='radau' (or 'rk2')")
+    loop = _loop(plant, controller, V_max, J_weights, hw)
     if progress is None:
         return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                           power_split=power_split)
@@ -169,6 +181,20 @@ def simulate(
                      power_split=power_split, progress=every)
     every.end(res.t_end)
     return res
+
+
+def _hardware(hardware: Hardware | dict | None) -> Hardware | None:
+    """``hardware`` as a :class:`Hardware` with some effect on, else ``None``."""
+    if hardware is None:
+        return None
+    if isinstance(hardware, dict):
+        unknown = sorted(set(hardware) - set(Hardware.field_names()))
+        if unknown:
+            raise ValueError(f"hardware.{unknown[0]}: not a hardware field; fields: {', '.join(Hardware.field_names())}")
+        hardware = Hardware(**hardware)
+    if not isinstance(hardware, Hardware):
+        raise ValueError(f"hardware: expected a Hardware or a dict of its fields, got {type(hardware).__name__}")
+    return hardware if hardware.active else None
 
 
 class _Every:

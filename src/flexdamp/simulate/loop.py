@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from ..metrics.gramians import closed_loop_gramians, solve_lyapunov
 from ..metrics import quadratic_forms
 from ..plant import Plant
+from .hardware import Hardware, stroke_coordinates
 
 __all__ = ["ClosedLoop"]
 
@@ -36,6 +37,9 @@ class ClosedLoop:
     S : ndarray, optional
         A Lyapunov matrix of the unsaturated loop (e.g. the Riccati solution); its
         level sets inside the linear region prove the loop will never saturate again.
+    hardware : Hardware, optional
+        Current and slew-rate limits, inductance, end stops (:mod:`.hardware`); ``None``: the
+        study's ideal actuators. Only the general-purpose integrators model them.
     """
 
     plant: Plant
@@ -44,6 +48,7 @@ class ClosedLoop:
     R: NDArray[np.float64]
     V_max: NDArray[np.float64] | None = None
     S: NDArray[np.float64] | None = None
+    hardware: Hardware | None = None
     _forms: dict = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -174,8 +179,36 @@ class ClosedLoop:
         return np.sqrt((x @ self.lyapunov @ x) * np.einsum("ij,jk,ik->i", self.K, Pinv, self.K))
 
     def in_invariant_set(self, x: NDArray[np.float64]) -> bool:
-        """True if the unsaturated loop from ``x`` provably never saturates."""
-        return bool(np.all(self.command_bound(x) <= (1 - 1e-9) * self.V_max))
+        """True if the unsaturated loop from ``x`` provably never saturates (nor, with
+        :attr:`hardware`, reaches a current limit or an end stop; never with added states)."""
+        if not np.all(self.command_bound(x) <= (1 - 1e-9) * self.V_max):
+            return False
+        hw = self.hardware
+        if hw is None or not hw.active:
+            return True
+        if not hw.linear_tail:
+            return False
+        p = self.plant
+        rows, limits = [], []
+        if hw.current_limit is not None:  # R_a i = -(K + K_B S_x) x on the linear loop
+            rows.append(self.K + p.K_B[:, None] * p.motor_speed_matrix)
+            limits.append(p.R_a * hw.current_limit)
+        if hw.stroke_limit is not None:
+            idx = stroke_coordinates(p)
+            rows.append(np.eye(p.n_states)[idx])
+            limits.append(np.full(idx.size, hw.stroke_limit))
+        return bool(np.all(self.row_bound(np.vstack(rows), x) <= (1 - 1e-9) * np.concatenate(limits)))
+
+    def row_bound(self, C: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Upper bound on ``sup_{t>=0} |C_i x(t)|`` along the unsaturated loop from ``x``, as
+        :meth:`command_bound` (modal sum; the ellipsoid bound when the eigenbasis is ill-conditioned)."""
+        lam, V, _, cond = self._modal
+        if cond < 1e8:
+            CV = C @ V
+            c = self._modal_inverse @ x
+            return np.abs(CV) @ np.abs(c) + 1e-12 * cond * np.abs(CV).sum(axis=1) * np.abs(c).max()
+        Pinv = np.linalg.inv(self.lyapunov)
+        return np.sqrt((x @ self.lyapunov @ x) * np.einsum("ij,jk,ik->i", C, Pinv, C))
 
     def relevant_frequency(self, x: NDArray[np.float64], rel: float = 1e-4) -> float:
         """Largest ``|Im lambda|`` (rad/s) of the closed-loop modes still carrying amplitude in ``x``."""

@@ -17,56 +17,100 @@ from .loop import ClosedLoop
 from .options import RadauOptions, RK2Options
 from .result import SimulationResult
 from .tally import Tally
+from .hardware import HardwareModel
 
 __all__ = ["run_rk2", "run_radau"]
 
 
 class _Integrands:
-    """``x -> (xdot, integrands)`` with integrands ``[forms..., drawn_k..., |p_k|...]``."""
+    """The study's loop for the runners: ``y = x``, ``y -> (xdot, integrands)`` with integrands
+    ``[forms..., drawn_k..., |p_k|...]`` (the interface :class:`.hardware.HardwareModel` shares)."""
 
     def __init__(self, loop: ClosedLoop):
         self.loop = loop
         p = loop.plant
+        self.plant = p
         self.A, self.B, self.K = p.A, p.B, loop.K
         self.vmax = loop.V_max
         self.names = list(loop.forms)
         self.W = np.array([loop.forms[k] for k in self.names])
         self.G = loop.current_matrix
         self.m = p.n_motors
+        self.n = self.n_y = p.n_states
         self.n_int = len(self.names) + 2 * self.m
 
-    def __call__(self, x: NDArray) -> tuple[NDArray, NDArray]:
+    def initial(self, x0: NDArray) -> NDArray:
+        return np.array(x0, dtype=float)
+
+    def __call__(self, x: NDArray, jacobian: bool = False):
+        """``(xdot, integrands)``; with ``jacobian`` also ``d xdot/dx`` and ``d integrands/dx``
+        (piecewise, exact away from switches)."""
         u = np.clip(-self.K @ x, -self.vmax, self.vmax)
         xdot = self.A @ x + self.B @ u
         w = np.concatenate([x, u])
         forms = np.einsum("i,kij,j->k", w, self.W, w)
         power = u * (self.G @ w)
-        return xdot, np.concatenate([forms, np.clip(power, 0, None), np.abs(power)])
-
-    def jacobian(self, x: NDArray) -> tuple[NDArray, NDArray]:
-        """``d xdot/dx`` and ``d integrands/dx`` (piecewise, exact away from switches)."""
+        g = np.concatenate([forms, np.clip(power, 0, None), np.abs(power)])
+        if not jacobian:
+            return xdot, g
         n = x.size
         cmd = -self.K @ x
         lin = (np.abs(cmd) <= self.vmax).astype(float)
         du = -(lin[:, None] * self.K)  # (m, n)
-        u = np.clip(cmd, -self.vmax, self.vmax)
         Jx = self.A + self.B @ du
-        w = np.concatenate([x, u])
         dw = np.vstack([np.eye(n), du])
         dforms = 2 * np.einsum("kij,j,ia->ka", self.W, w, dw)
         i = self.G @ w
         dpower = du * i[:, None] + u[:, None] * (self.G @ dw)
-        power = u * i
-        return Jx, np.vstack([dforms, (power > 0)[:, None] * dpower, np.sign(power)[:, None] * dpower])
+        return xdot, g, Jx, np.vstack([dforms, (power > 0)[:, None] * dpower, np.sign(power)[:, None] * dpower])
+
+    def outputs(self, x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """``x``, applied voltages and currents."""
+        u = self.loop.applied(x)
+        return x, u, self.plant.currents(x, u)
+
+    def saturated(self, x: NDArray) -> NDArray:
+        return np.abs(-self.K @ x) > self.vmax
+
+    def stored(self, y: NDArray) -> float:
+        return 0.0
+
+    def stroke(self, y: NDArray) -> float:
+        return 0.0
 
 
-def _finish(tally: Tally, ints: _Integrands, acc: NDArray, sat_time, sat_any, t, x, ended_by, integrator, **info):
+def _model(loop: ClosedLoop):
+    """The ODE the runners integrate: the study's loop, or with its :class:`.hardware.Hardware`."""
+    hw = loop.hardware
+    return HardwareModel(loop, hw) if hw is not None and hw.active else _Integrands(loop)
+
+
+class _Peaks:
+    """Largest ``|i|`` (A) and proof-mass ``|x|`` (m) over the accepted steps of a hardware run."""
+
+    def __init__(self, ints):
+        self.ints, self.current, self.stroke = ints, 0.0, 0.0
+
+    def __call__(self, y: NDArray) -> None:
+        self.current = max(self.current, float(np.abs(self.ints.outputs(y)[2]).max(initial=0.0)))
+        self.stroke = max(self.stroke, self.ints.stroke(y))
+
+    def info(self) -> dict:
+        if not isinstance(self.ints, HardwareModel):
+            return {}
+        out = {"peak_current_A": self.current}
+        if self.ints.stops.size:
+            out["peak_stroke_m"] = self.stroke
+        return out
+
+
+def _finish(tally: Tally, ints, acc: NDArray, sat_time, sat_any, t, y, ended_by, integrator, **info):
     k = len(ints.names)
     m = ints.m
     drawn = acc[k : k + m]
     absolute = acc[k + m :]
     tally.add_sums(acc[:k], drawn=drawn, returned=drawn - absolute, sat_time=sat_time, sat_any=sat_any)
-    return tally.finish(t, x, ended_by, integrator=integrator, **info)
+    return tally.finish(t, y[: ints.n], ended_by, integrator=integrator, stored=ints.stored(y), **info)
 
 
 def run_rk2(
@@ -82,38 +126,43 @@ def run_rk2(
             f"options.step: RK2 is unstable for this plant above {2.0 / rate:.3g} s "
             f"(fastest pole |lambda| = {rate:.3g} 1/s), got {dt:g}"
         )
-    ints = _Integrands(loop)
+    ints = _model(loop)
     tally = Tally(loop, x0, ints.names, power_split=power_split)
     p = loop.plant
-    x = np.array(x0, dtype=float)
+    n = ints.n
+    y = ints.initial(x0)
+    peaks = _Peaks(ints)
+    peaks(y)
     acc = np.zeros(ints.n_int)
     sat_time = np.zeros(ints.m)
     sat_any = 0.0
     every = max(1, int(round(out_dt / dt)))
     n_max = int(np.ceil(t_max / dt))
     E0 = tally.E0
-    tally.record(0.0, x, loop.applied(x), p.currents(x, loop.applied(x)))
+    tally.record(0.0, *ints.outputs(y))
     ended_by = "time_limit"
     step = 0
     for step in range(1, n_max + 1):
-        k1, g1 = ints(x)
-        xp = x + dt * k1
-        k2, g2 = ints(xp)
-        sat = np.abs(-loop.K @ x) > loop.V_max
+        k1, g1 = ints(y)
+        yp = y + dt * k1
+        k2, g2 = ints(yp)
+        sat = ints.saturated(y)
         sat_time += dt * sat
         sat_any += dt * bool(sat.any())
-        x = x + 0.5 * dt * (k1 + k2)
+        y = y + 0.5 * dt * (k1 + k2)
         acc += 0.5 * dt * (g1 + g2)
         t = step * dt
+        x = y[:n]
         E = float(x @ p.energy_matrix @ x)
         if not np.isfinite(E):
             raise ArithmeticError(f"rk2: the run diverged at t = {t:.4g} s (step = {dt:g} s unresolved)")
         tally.watch_energy(t, E)
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
-        u = loop.applied(x)
+        x, u, i = ints.outputs(y)
         tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
+        peaks(y)
         if step % every == 0:
-            tally.record(t, x, u, p.currents(x, u))
+            tally.record(t, x, u, i)
         if progress is not None and step % 256 == 0:
             progress(t, t_max)
         if t >= t_record and E <= energy_tol * E0:
@@ -121,9 +170,8 @@ def run_rk2(
             break
     t = step * dt
     if tally.times[-1] != t:
-        u = loop.applied(x)
-        tally.record(t, x, u, p.currents(x, u))
-    return _finish(tally, ints, acc, sat_time, sat_any, t, x, ended_by, "rk2", step=dt)
+        tally.record(t, *ints.outputs(y))
+    return _finish(tally, ints, acc, sat_time, sat_any, t, y, ended_by, "rk2", step=dt, **peaks.info())
 
 
 def run_radau(
@@ -136,24 +184,24 @@ def run_radau(
     from scipy.integrate import solve_ivp
 
     rtol = options.rtol
-    ints = _Integrands(loop)
+    ints = _model(loop)
     tally = Tally(loop, x0, ints.names, power_split=power_split)
     p = loop.plant
-    n = p.n_states
+    n, ny = ints.n, ints.n_y
     m = ints.m
     E0 = tally.E0
-    vmax = loop.V_max
+    peaks = _Peaks(ints)
 
     def fun(t, y):
-        xdot, g = ints(y[:n])
-        sat = (np.abs(-loop.K @ y[:n]) > vmax).astype(float)
-        return np.concatenate([xdot, g, sat, [float(sat.any())]])
+        ydot, g = ints(y[:ny])
+        sat = ints.saturated(y[:ny]).astype(float)
+        return np.concatenate([ydot, g, sat, [float(sat.any())]])
 
     def jac(t, y):
-        Jx, Jg = ints.jacobian(y[:n])
+        _, _, Jy, Jg = ints(y[:ny], jacobian=True)
         J = np.zeros((y.size, y.size))
-        J[:n, :n] = Jx
-        J[n : n + ints.n_int, :n] = Jg
+        J[:ny, :ny] = Jy
+        J[ny : ny + ints.n_int, :ny] = Jg
         return J
 
     def low_energy(t, y):
@@ -167,13 +215,23 @@ def run_radau(
 
     def report(t, y):  # evaluated at each accepted step; constant, so it never fires
         # the step before: the end event may be located inside the step just taken
-        progress(reached[0], t_max)
+        if progress is not None:
+            progress(reached[0], t_max)
         reached[0] = max(reached[0], float(t))
+        if hardware:
+            peaks(y[:ny])
         return 1.0
 
-    watch = [report] if progress is not None else []
-    y = np.concatenate([np.asarray(x0, float), np.zeros(ints.n_int + m + 1)])
-    scale = np.concatenate([np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0))), np.ones(ints.n_int + m + 1)])
+    hardware = isinstance(ints, HardwareModel)
+    watch = [report] if progress is not None or hardware else []
+    y0 = ints.initial(x0)
+    y = np.concatenate([y0, np.zeros(ints.n_int + m + 1)])
+    peaks(y0)
+    # the added states' scale: the stall current, the supply voltage
+    vscale = np.where(np.isfinite(loop.V_max), loop.V_max, 1.0)
+    added = [vscale / p.R_a] * (hardware and ints.i_at is not None) + [vscale] * (hardware and ints.v_at is not None)
+    added = np.concatenate(added) if added else np.zeros(0)
+    scale = np.concatenate([np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0))), added, np.ones(ints.n_int + m + 1)])
     atol = rtol * scale
     t0, ended_by = 0.0, "time_limit"
     times, states = [0.0], [y.copy()]
@@ -197,14 +255,14 @@ def run_radau(
             break
         t0, y = float(sol.t[-1]), sol.y[:, -1]
     for t, s in zip(times, states):
-        x = s[:n]
+        x, u, i = ints.outputs(s[:ny])
         if t > 0:
             tally.watch_energy(t, float(x @ p.energy_matrix @ x))
-        u = loop.applied(x)
-        tally.record(t, x, u, p.currents(x, u))
+        tally.record(t, x, u, i)
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
         tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
-    x = y[:n]
-    acc = y[n : n + ints.n_int]
-    sat_time = y[n + ints.n_int : n + ints.n_int + m]
-    return _finish(tally, ints, acc, sat_time, float(y[-1]), t0, x, ended_by, "radau", rtol=rtol)
+        peaks(s[:ny])
+    acc = y[ny : ny + ints.n_int]
+    sat_time = y[ny + ints.n_int : ny + ints.n_int + m]
+    return _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
+                   **peaks.info())

@@ -92,6 +92,11 @@ class RunStats:
         Matrices the exact engine rebuilt after evicting them from its store.
     rtol : float or None
         Relative tolerance of the Radau run.
+    peak_current_A : float or None
+        Largest armature current ``|i|`` over the motors (A), at the accepted steps of a run with
+        hardware limits (:class:`~flexdamp.simulate.Hardware`).
+    peak_stroke_m : float or None
+        Largest proof-mass stroke ``|x|`` (m) of a run with end stops, at its accepted steps.
     """
 
     step: float | None = None
@@ -100,6 +105,8 @@ class RunStats:
     store_MB: float | None = None
     rebuilt: int | None = None
     rtol: float | None = None
+    peak_current_A: float | None = None
+    peak_stroke_m: float | None = None
 
     def as_dict(self) -> dict[str, float | int]:
         """The statistics the method reported."""
@@ -210,6 +217,9 @@ class SimulationResult:
             tail_added=self.tail_added,
             integrator=self.integrator,
         )
+        for k in ("peak_current_A", "peak_stroke_m"):  # hardware runs only
+            if getattr(self.stats, k) is not None:
+                out[k] = getattr(self.stats, k)
         return out
 
     def _columns(self, plant=None) -> dict[str, tuple[NDArray, str, str]]:

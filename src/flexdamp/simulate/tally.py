@@ -188,20 +188,25 @@ class Tally:
                 self.t_1pct = float(t)
         self._last = (t, E)
 
-    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, **info) -> SimulationResult:
+    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, stored: float = 0.0,
+               **info) -> SimulationResult:
+        """The result; ``stored`` (J) is energy held at the end outside the mechanical energy (a
+        hardware run's magnetic energy), for the energy audit."""
         loop, p = self.loop, self.loop.plant
+        hardware = loop.hardware is not None and loop.hardware.active
         vals = dict(zip(self.names, self.acc))
         if "J_P" not in vals:  # integrated per motor only
             vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
         E_end = float(p.energy(x_end))
         if p.structural_C is not None and "J_S" not in vals:  # every method must tally what the plant dissipates
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
-        audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"))
+        audit = energy_audit(self.E0, E_end + stored, vals["J_P"], vals["J_R"], vals.get("J_S"), vals.get("J_stop"))
         tail_added = False
-        if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
+        unlimited = not np.all(np.isfinite(loop.V_max)) and not hardware
+        if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or unlimited):
             tail = loop.tail(x_end)
             for k in vals:
-                vals[k] += tail[k]
+                vals[k] += tail.get(k, 0.0)  # J_stop: none, the stops are provably never reached
             for k in range(p.n_motors):
                 part = tail[f"P{k}"]
                 if part >= 0:
@@ -209,6 +214,9 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+        elif hardware and not loop.hardware.linear_tail:
+            self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by}: no exact tail with the hardware's added "
+                              "states (inductance, slew rate): indices are truncated there")
         else:
             why = "could still saturate" if loop.asymptotically_stable else "is not asymptotically stable"
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by} while the loop {why}: indices are truncated there")
