@@ -11,6 +11,7 @@ here: its parameters default to the class's own defaults.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import tomllib
 import typing
@@ -129,6 +130,64 @@ class MotorSection(_Section):
     V_max: PositiveOrInf
 
 
+
+
+#: ``[hardware]`` fields and the value at which each is off (the study's ideal actuators).
+HARDWARE_OFF = {"current_limit": math.inf, "stroke_limit": math.inf, "slew_rate": math.inf, "inductance": 0.0}
+#: Settings that only mean something with their effect on (listed with it).
+_HARDWARE_SETTINGS = {"stop_stiffness": "stroke_limit", "stop_damping_ratio": "stroke_limit", "slew_tau": "slew_rate"}
+
+
+class HardwareSection(_Section):
+    """The actuators as built (:class:`flexdamp.simulate.Hardware`); every effect off by default,
+    as in the study. Only the general-purpose integrators (``radau``, ``rk2``) model them."""
+
+    current_limit: PositiveOrInf = Param(value=math.inf, unit="A", source="assumed",
+                                         note="amplifier current limit per motor; inf = none (the study's)")
+    stroke_limit: PositiveOrInf = Param(value=math.inf, unit="m", source="assumed",
+                                        note="proof-mass travel from centre to its end stops; inf = none")
+    stop_stiffness: Positive = Param(value=1e8, unit="N/m", source="assumed",
+                                     note="end-stop contact stiffness (penalty spring-damper): 0.2 mm under the "
+                                          "motor's 23 kN stall thrust")
+    stop_damping_ratio: Fraction = Param(value=0.5, unit="", source="assumed",
+                                         note="of the stop against the coordinate's mass; restitution 0.16")
+    slew_rate: PositiveOrInf = Param(value=math.inf, unit="V/s", source="assumed",
+                                     note="amplifier voltage slew-rate limit; inf = none")
+    slew_tau: Positive = Param(value=1e-6, unit="s", source="assumed",
+                               note="amplifier tracking time constant under the slew limit (1/75 of the motor pole)")
+    inductance: NonNegative = Param(value=0.0, unit="H", source="assumed",
+                                    note="armature inductance L_a (a current state per motor); 0 = none (the study's)")
+
+    @field_validator("stop_stiffness", "slew_tau")
+    @classmethod
+    def _bounded(cls, p: Param, info) -> Param:
+        top, unit = {"stop_stiffness": (1e12, "N/m"), "slew_tau": (1e-2, "s")}[info.field_name]
+        if p.value > top:
+            raise ValueError(f"must be at most {top:g} {unit} (got {p.value:g}; stiffer stops or slower "
+                             "amplifiers than this are outside what the integrators resolve)")
+        return p
+
+    @property
+    def active(self) -> bool:
+        return any(getattr(self, k).value != off for k, off in HARDWARE_OFF.items())
+
+    def listed(self, name: str) -> bool:
+        """Whether the parameter table shows ``name``: an effect that is on, or a setting of one."""
+        if name in HARDWARE_OFF:
+            return getattr(self, name).value != HARDWARE_OFF[name]
+        return self.listed(_HARDWARE_SETTINGS[name])
+
+    def hardware(self):
+        """The :class:`flexdamp.simulate.Hardware` of the section (``None`` with every effect off)."""
+        from ..simulate import Hardware
+
+        if not self.active:
+            return None
+        v = {k: getattr(self, k).value for k in type(self).model_fields}
+        for k, off in HARDWARE_OFF.items():
+            if v[k] == off:
+                v[k] = None
+        return Hardware(**v)
 
 
 class ControlSection(_Section):
@@ -264,7 +323,7 @@ def actuator_fields(kind: str) -> dict[str, dataclasses.Field]:
     }
 
 
-_SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study")
+_SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study", "hardware")
 
 
 class Scenario(BaseModel):
@@ -286,6 +345,7 @@ class Scenario(BaseModel):
     initial: InitialSection
     simulation: SimulationSection
     study: StudySection = Field(default_factory=StudySection)
+    hardware: HardwareSection = Field(default_factory=HardwareSection)
     actuator_params: dict[str, dict[str, Param]] = Field(default_factory=dict)
 
     # ---- validation ------------------------------------------------------
@@ -312,6 +372,10 @@ class Scenario(BaseModel):
         except ValueError as exc:
             raise ValueError(f"beam.{exc}") from None
         _check_energies(self)
+        if self.hardware.active and self.simulation.integrator.value == "exact":
+            raise ValueError("simulation.integrator: the exact engine does not model [hardware] limits "
+                             f"({self.hardware.hardware().describe()}); set integrator = \"radau\" (or \"rk2\" "
+                             "with a dt)")
         n_modes = 2 * beam.n_elements  # the beam modes of every plant on this mesh
         for i, spec in enumerate(self.study.initials):
             _check_initial(spec, n_modes, f"study.initials[{i}]")
@@ -364,8 +428,11 @@ class Scenario(BaseModel):
         (:func:`dt_options`)."""
         s = self.simulation
         method = s.integrator.value
-        return {"method": method, "options": dt_options(method, s.dt.value if s.dt is not None else None),
-                "t_max": s.t_max.value, "energy_tol": s.energy_tol.value, "out_dt": s.out_dt.value}
+        kw = {"method": method, "options": dt_options(method, s.dt.value if s.dt is not None else None),
+              "t_max": s.t_max.value, "energy_tol": s.energy_tol.value, "out_dt": s.out_dt.value}
+        if self.hardware.active:  # [hardware]: only when an effect is on, so the study's calls are unchanged
+            kw["hardware"] = self.hardware.hardware()
+        return kw
 
     # ---- provenance -----------------------------------------------------
     def provenance(self) -> pd.DataFrame:
@@ -384,6 +451,10 @@ class Scenario(BaseModel):
                 p = getattr(model, name)
                 if p is not None and not (section, name, p.value) in _OFF_BY_DEFAULT:  # effects off: unlisted
                     rows.append((f"{section}.{name}", p.value, p.unit, p.source, p.note))
+        for name in type(self.hardware).model_fields:
+            if self.hardware.listed(name):  # effects off: unlisted
+                p = getattr(self.hardware, name)
+                rows.append((f"hardware.{name}", p.value, p.unit, p.source, p.note))
         for kind, params in self.actuator_params.items():
             for name, p in params.items():
                 rows.append((f"{kind}.{name}", p.value, p.unit, p.source, p.note))
@@ -488,7 +559,8 @@ def _allowed_keys() -> dict[str, list[str]]:
     out = {"": list(_SECTIONS) + sorted(Actuator.registry)}
     for name, model in (("meta", MetaSection), ("beam", BeamSection), ("motor", MotorSection),
                         ("control", ControlSection), ("initial", InitialSection),
-                        ("simulation", SimulationSection), ("study", StudySection)):
+                        ("simulation", SimulationSection), ("study", StudySection),
+                        ("hardware", HardwareSection)):
         out[name] = list(model.model_fields)
     return out
 
