@@ -209,8 +209,11 @@ def test_bad_hardware_is_one_line_naming_the_field():
         Hardware(stop_damping_ratio=1.5)
     with pytest.raises(ValueError, match="hardware.volts: not a hardware field"):
         simulate(p, d, x0, "radau", hardware={"volts": 1})
+    # a plant without proof masses has no end stops: the limit leaves it as it is
     pw = assemble(Beam(20.16, 1.339e7, 34.3, 1), [ReactionWheel(1, MOTOR)])
-    with pytest.raises(ValueError, match="hardware.stroke_limit: the plant has no proof-mass coordinate"):
-        simulate(pw, lqr(pw.A, pw.B), modal_initial_state(pw, 1), "radau", hardware={"stroke_limit": 0.01})
+    dw, xw = lqr(pw.A, pw.B), modal_initial_state(pw, 1)
+    a = simulate(pw, dw, xw, "radau", t_max=0.01, hardware={"stroke_limit": 0.01})
+    b = simulate(pw, dw, xw, "radau", t_max=0.01)
+    assert a.indices.J == pytest.approx(b.indices.J, rel=1e-9) and a.indices.J_stop is None
     # off is off: the ideal loop, on the exact engine
     assert simulate(p, d, x0, t_max=0.01, hardware=Hardware()).integrator == "exact"

@@ -72,14 +72,39 @@ def simulate(
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
+    current_limit: Optional[float] = typer.Option(None, "--current-limit", help="Amplifier current limit per "
+                                                  "motor (A); over [hardware] current_limit."),
+    stroke_limit: Optional[float] = typer.Option(None, "--stroke-limit", help="Proof-mass travel to the end stops "
+                                                 "(m); over [hardware] stroke_limit."),
+    slew_rate: Optional[float] = typer.Option(None, "--slew-rate", help="Voltage slew-rate limit (V/s)."),
+    inductance: Optional[float] = typer.Option(None, "--inductance", help="Armature inductance (H), a current "
+                                               "state per motor."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
+    """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode.
+
+    With hardware limits (``--current-limit``, ``--stroke-limit``, ``--slew-rate``, ``--inductance``
+    or a scenario's ``[hardware]``) the run is Radau's (the exact engine does not model them)
+    unless ``--integrator rk2`` is given."""
     from ..metrics import modal_damping
     from ..study import run_case
     from ..study.tables import damping_table, run_table
 
     sc = _scenario(scenario)
+    if stroke_limit is not None and getattr(_actuator_class(actuator), "motion", None) != "lateral":
+        raise InputError(f"stroke-limit: {actuator} has no proof mass to stop (the end stops are the proof "
+                         "mass's: -a proof_mass)")
+    hardware = _hardware(sc, current_limit=current_limit, stroke_limit=stroke_limit, slew_rate=slew_rate,
+                         inductance=inductance)
+    if hardware is not None:
+        if integrator == "exact":
+            raise InputError(f"integrator: the exact engine does not model hardware limits ({hardware.describe()}); "
+                             "use --integrator radau or rk2")
+        if integrator is None and sc.simulation.integrator.value == "exact":
+            integrator = "radau"
+            if not quiet:
+                _console().print(f"hardware limits ({hardware.describe()}): running radau (the exact engine does "
+                                 "not model them)")
     method, options = _method_options(sc, integrator, dt)
     node_list = _nodes(nodes)
     _controller(controller)
@@ -90,7 +115,7 @@ def simulate(
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
         res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                        V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
-                       progress=seconds)
+                       progress=seconds, hardware=hardware)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
     damping = modal_damping(res.plant, res.design.K)
@@ -101,6 +126,32 @@ def simulate(
         _write_run(out, res)
 
 
+
+
+def _actuator_class(kind: str):
+    from ..actuators import actuator_class
+
+    try:
+        return actuator_class(kind)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+
+
+def _hardware(sc, **given: Optional[float]):
+    """The scenario's ``[hardware]`` with the options given on the command line over it (``None``:
+    every effect off). ``--inductance 0`` is none."""
+    from ..simulate import Hardware
+
+    for name, value in given.items():
+        if name == "inductance" and value is not None and value == 0:
+            continue
+        _positive(name.replace("_", "-"), value, {"current_limit": "A", "stroke_limit": "m", "slew_rate": "V/s",
+                                                  "inductance": "H"}[name])
+    base = sc.hardware.hardware() or Hardware()
+    fields = {k: getattr(base, k) for k in Hardware.field_names()}
+    fields.update({k: (None if k == "inductance" and v == 0 else v) for k, v in given.items() if v is not None})
+    hw = Hardware(**fields)
+    return hw if hw.active else None
 
 
 def _t_end(sc, t_end: Optional[float]) -> Optional[float]:

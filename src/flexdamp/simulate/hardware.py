@@ -19,7 +19,7 @@ The study's loop is ``x' = A x + B sat(-K x)``. :class:`Hardware` adds, each off
   ``i(0) = 0``; the motor torque is ``K_T i``, so the back-emf leaves ``C`` and ``F`` becomes torque per
   ampere. Magnetic energy ``1/2 L_a i^2`` joins the energy audit.
 * **end stops** at ``+-stroke_limit`` (m) on every proof-mass coordinate (the secondary mass
-  relative to its stator): a stiff spring-damper contact (Kelvin-Voigt), force
+  relative to its stator; a plant without proof masses has none, so the limit leaves it as it is): a stiff spring-damper contact (Kelvin-Voigt), force
   ``-k (|x| - s) sign(x) - c x'`` while ``|x| > s``, with ``c = 2 zeta sqrt(k M_xx)``. A penalty
   contact, not an inelastic impact: it keeps the ODE continuous for the integrators (an impact
   would need event location and a momentum reset through the coupled mass matrix), and what the
@@ -172,10 +172,8 @@ class HardwareModel:
             Cm = p.C - p.F @ np.diag(self.KB) @ p.shaft_speed
             self.A_mech = np.block([[np.zeros((nq, nq)), np.eye(nq)], [-Minv @ p.K, -Minv @ Cm]])
             self.B_amp = np.vstack([np.zeros((nq, m)), Minv @ p.F @ np.diag(self.Ra)])
+        # a plant without proof masses has no end stops: the limit is a no-op there (a study's other cases)
         self.stops = stroke_coordinates(p) if hw.stroke_limit is not None else np.zeros(0, np.intp)
-        if hw.stroke_limit is not None and not self.stops.size:
-            raise ValueError("hardware.stroke_limit: the plant has no proof-mass coordinate to stop "
-                             f"(actuators: {', '.join(p.labels) or 'none'})")
         if self.stops.size:
             k = hw.stop_stiffness
             mass = np.diag(p.M)[self.stops]

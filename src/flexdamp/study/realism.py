@@ -1,0 +1,147 @@
+"""How the actuators as built move the study's cells: 1 % structural damping, an amplifier current
+limit and proof-mass end stops, each alone, against the study's idealised case.
+
+Each effect is switched on alone from the scenario, for each actuator system and initial condition,
+and the run's ``J``, ``J_P_abs`` and ``J_D`` are compared with the idealised run (exact engine).
+Structural damping runs on the exact engine; the current limit and the stops only on Radau
+(:class:`~flexdamp.simulate.Hardware`), so the idealised case is also run on Radau at the same
+tolerance: its difference from the exact engine is the method's share of every change listed.
+
+The settings (:data:`EFFECTS`):
+
+* damping: ``beam.damping_ratio = 0.01`` on every mode (the low end of a truss-beam's 1-2 %);
+* current limit: ``I_max = V_max / (4 R_a)`` (10.9 A with the default motor), a quarter of the stall
+  current at the supply voltage: a 10 A-class servo amplifier, where the idealised runs draw up to
+  the full ``V_max / R_a`` (43.5 A) the moment the loop closes;
+* stroke limit: end stops at +-0.02 m on every proof mass (the idealised mode-1 run moves the tip
+  unit 0.037 m, the middle one 0.025 m): a proof-mass actuator's few centimetres of travel.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Iterable
+
+import pandas as pd
+
+from ..scenario import Param, Scenario
+from .cases import prepare, run_case
+
+__all__ = ["EFFECTS", "STROKE_LIMIT", "current_limit", "realism_table", "report_blocks", "REALISM_COLUMNS"]
+
+#: The proof masses' end stops (m from centre).
+STROKE_LIMIT = 0.02
+#: The damping ratio of every beam mode.
+DAMPING = 0.01
+#: Radau's relative tolerance for the hardware runs (its difference from the exact engine on the
+#: idealised case is listed beside them).
+RTOL = 1e-6
+#: The effects, in the table's order.
+EFFECTS = ("ideal", "ideal (radau)", "damping 1 %", "current limit", "stroke limit")
+REALISM_COLUMNS = ("actuator", "initial", "effect", "setting", "integrator", "J", "J_P_abs", "J_D", "J_change",
+                   "J_P_abs_change", "J_D_change", "peak_current_A", "peak_stroke_m", "J_stop", "energy_audit",
+                   "ended_by", "wall_time")
+
+
+def current_limit(scenario: Scenario) -> float:
+    """``V_max / (4 R_a)`` (A): the current limit the table uses."""
+    m = scenario.motor_params
+    return float(m.V_max.value) / (4.0 * float(m.R_a.value))
+
+
+def _has_stroke(kind: str) -> bool:
+    from ..actuators import actuator_class
+
+    return getattr(actuator_class(kind), "motion", None) == "lateral"
+
+
+def realism_table(scenario: Scenario, initials: Iterable[str] = ("mode1",), kinds: Iterable[str] | None = None,
+                  progress: Callable[[str, int, int], None] | None = None, rtol: float = RTOL) -> pd.DataFrame:
+    """Every effect of :data:`EFFECTS` on every case (and ``initials``), beside the idealised run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`REALISM_COLUMNS`: the indices, their relative change from the idealised (exact) run
+        (``J_change = J / J_ideal - 1``), the peak current (A) and stroke (m) of the hardware runs,
+        the stops' energy ``J_stop`` (J), the energy audit and the wall time (s).
+    """
+    damped = _damped(scenario, DAMPING)
+    I_max = current_limit(scenario)
+    cases = [c for c in scenario.cases() if kinds is None or c.actuator in set(kinds)]
+    initials = list(initials)
+    plan = []
+    for case in cases:
+        for ini in initials:
+            plan += [(case, ini, e) for e in EFFECTS if e != "stroke limit" or _has_stroke(case.actuator)]
+    rows: list[dict[str, Any]] = []
+    prepared: dict[tuple[str, bool], Any] = {}
+    ideal: dict[tuple[str, str], dict[str, Any]] = {}
+    for n, (case, ini, effect) in enumerate(plan, 1):
+        sc = damped if effect == "damping 1 %" else scenario
+        key = (case.actuator, sc is damped)
+        if key not in prepared:
+            prepared[key] = prepare(sc, case.actuator, case.nodes)
+        kw: dict[str, Any] = {"method": "exact", "options": {}}
+        setting = ""
+        if effect == "ideal (radau)":
+            kw = {"method": "radau", "options": {"rtol": rtol}}
+            setting = f"rtol {rtol:g}"
+        elif effect == "damping 1 %":
+            setting = f"beam.damping_ratio = {DAMPING:g}"
+        elif effect == "current limit":
+            kw = {"method": "radau", "options": {"rtol": rtol}, "hardware": {"current_limit": I_max}}
+            setting = f"I_max = V_max / (4 R_a) = {I_max:.3g} A"
+        elif effect == "stroke limit":
+            kw = {"method": "radau", "options": {"rtol": rtol}, "hardware": {"stroke_limit": STROKE_LIMIT}}
+            setting = f"stops at +-{STROKE_LIMIT:g} m"
+        start = time.perf_counter()
+        res = run_case(sc, case.actuator, case.nodes, ini, prepared=prepared[key], **kw)
+        r, stats = res.row, res.result.stats
+        row = {"actuator": case.actuator, "initial": ini, "effect": effect, "setting": setting,
+               "integrator": r["integrator"], **{k: r[k] for k in ("J", "J_P_abs", "J_D", "energy_audit", "ended_by")},
+               "peak_current_A": stats.peak_current_A, "peak_stroke_m": stats.peak_stroke_m,
+               "J_stop": res.result.indices.J_stop, "wall_time": time.perf_counter() - start}
+        if effect == "ideal":
+            ideal[(case.actuator, ini)] = row
+        base = ideal[(case.actuator, ini)]
+        for k in ("J", "J_P_abs", "J_D"):
+            row[f"{k}_change"] = row[k] / base[k] - 1.0 if base[k] else None
+        rows.append(row)
+        if progress is not None:
+            progress(f"{case.actuator} {ini} {effect}", n, len(plan))
+    return pd.DataFrame(rows, columns=list(REALISM_COLUMNS))
+
+
+def _damped(scenario: Scenario, ratio: float) -> Scenario:
+    """``scenario`` with every beam mode damped at ``ratio`` (a valid value: no new checks needed)."""
+    beam = scenario.beam_params.model_copy(update={"damping_ratio": Param(
+        value=ratio, unit="", source="assumed", note="the realism table's structural damping")})
+    return scenario.model_copy(update={"beam_params": beam})
+
+
+def _pct(v: Any) -> str:
+    return "-" if v is None or v != v else f"{100 * v:+.2f} %"
+
+
+def report_blocks(table: pd.DataFrame) -> list[tuple]:
+    """The report's section on the table: a heading, a sentence on the settings, the table."""
+    from .report import _f, _name
+
+    rows = table.to_dict(orient="records")
+    I_set = next((r["setting"] for r in rows if r["effect"] == "current limit"), "")
+    blocks: list[tuple] = [
+        ("h", 2, "The actuators as built: damping, current limit, end stops"),
+        ("p", "Each effect alone, against the study's idealised case (exact engine; change = ours / idealised - 1). "
+              f"Damping: {DAMPING:g} on every beam mode (exact engine). Current limit: {I_set}, a quarter of the "
+              "stall current at the supply voltage (a 10 A-class amplifier). End stops: +-"
+              f"{STROKE_LIMIT:g} m on every proof mass, a stiff spring-damper contact whose take is J_stop. The "
+              "hardware runs are Radau's; 'ideal (radau)' is the idealised case on Radau at the same tolerance, "
+              "the method's share of each change. Peak current and stroke are at Radau's accepted steps."),
+        ("table", ["actuator", "initial", "effect", "J", "J change", "J_P_abs (J)", "J_P_abs change", "J_D (J s)",
+                   "J_D change", "peak current (A)", "peak stroke (m)", "J_stop (J)"],
+         [[_name(r["actuator"]), r["initial"], r["effect"], _f(r["J"]), _pct(r["J_change"]), _f(r["J_P_abs"]),
+           _pct(r["J_P_abs_change"]), _f(r["J_D"]), _pct(r["J_D_change"]), _f(r["peak_current_A"]),
+           _f(r["peak_stroke_m"]), _f(r["J_stop"])] for r in rows]),
+    ]
+    return blocks
