@@ -118,6 +118,14 @@ def simulate(
                        progress=seconds, hardware=hardware)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
+    st = res.result.stats
+    if st.peak_current_A is not None:
+        extra = [f"peak current {st.peak_current_A:.4g} A"]
+        if st.peak_stroke_m is not None:
+            extra.append(f"peak stroke {st.peak_stroke_m:.4g} m")
+        if res.result.indices.J_stop is not None:
+            extra.append(f"end stops took J_stop = {res.result.indices.J_stop:.4g} J")
+        _console().print(f"hardware ({hardware.describe() if hardware else 'none'}): " + ", ".join(extra))
     damping = modal_damping(res.plant, res.design.K)
     _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:

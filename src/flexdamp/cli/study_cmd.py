@@ -60,6 +60,8 @@ def study(
                                                "shipped record, on the default scenario; 'none': no section)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
                                        "machine with 2 cores or more)."),
+    realism: bool = typer.Option(False, "--realism", help="Add the section on 1 % damping, a current limit and "
+                                 "proof-mass end stops (mode 1; Radau runs: about 10-20 min)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import remove_stale, write_outputs
@@ -74,6 +76,9 @@ def study(
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    if sc.hardware.active and not no_sensitivity:
+        raise InputError("hardware: the sensitivity runs use the exact engine, which does not model the scenario's "
+                         "[hardware]; add --no-sensitivity")
     from ..study.calibration_record import read_calibration, shipped_calibration
 
     cal = None
@@ -104,8 +109,13 @@ def study(
             except BaseException:  # Ctrl-C or a failure in the sensitivity runs: keep the cases
                 write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False, calibration=cal)
                 raise
+        table = None
+        if realism:
+            from ..study.realism import realism_table
+
+            table = realism_table(sc, progress=bars.task("realism"))
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
-                          calibration=cal)
+                          calibration=cal, realism=table)
     removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:

@@ -390,8 +390,12 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
 
 
 def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
-                  figures: bool = True, calibration: dict[str, Any] | None = None) -> dict[str, Path]:
+                  figures: bool = True, calibration: dict[str, Any] | None = None,
+                  realism: pd.DataFrame | None = None) -> dict[str, Path]:
     """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``.
+
+    ``realism`` (:func:`flexdamp.study.realism.realism_table`, ``flexdamp study --realism``) adds
+    ``realism.csv``, its rows under ``results.json``'s ``realism`` and its report section.
 
     Each file is written atomically (:func:`flexdamp.outputs.atomic_path`), the tables and
     ``results.json`` first, so a failure later (a figure, a full disk) keeps them; the names
@@ -412,6 +416,11 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         with atomic_path(out / "sensitivity.csv") as tmp:
             sens.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["sensitivity.csv"] = out / "sensitivity.csv"
+    if realism is not None:  # only when asked for: the default results.json is unchanged
+        res["realism"] = to_jsonable(realism.to_dict(orient="records"))
+        with atomic_path(out / "realism.csv") as tmp:
+            realism.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+        files["realism.csv"] = out / "realism.csv"
     files["results.json"] = write_text(out / "results.json", dumps(res))
     figs: list[tuple[str, str]] = []
     if figures:
@@ -426,6 +435,11 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
 
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
         blocks[at:at] = report_blocks(calibration)
+    if realism is not None:
+        from .realism import report_blocks as realism_blocks
+
+        at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
+        blocks[at:at] = realism_blocks(realism)
     files["report.md"] = write_text(out / "report.md", to_markdown(blocks))
     files["report.html"] = write_text(out / "report.html", to_html(blocks, out))
     return files
@@ -433,7 +447,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
 
 #: The list of files the last study run wrote into its folder (one name a line).
 MANIFEST = ".flexdamp-files"
-_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
+_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|realism\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
                           r"(damping|indices|sensitivity)\.png)$")
 
 

@@ -183,7 +183,8 @@ def run_study(
     initials = list(scenario.study.initials)
     settings = _sim_kwargs(scenario, sim_overrides)
     options = make_options(settings["method"], settings["options"])  # bad options fail before any run
-    other = settings["method"] != "exact"
+    # a [hardware] run has no exact counterpart: the exact engine does not model the hardware
+    other = settings["method"] != "exact" and settings.get("hardware") is None
     primary = "lqr" if "lqr" in controllers else controllers[0]
     # build every plant and design first: a bad case fails before any simulation runs
     prepared = {}
