@@ -304,6 +304,10 @@ class HardwareModel:
         return ydot, g, Jy, np.vstack(rows)
 
     # ---- what the runners read -----------------------------------------------------------------
+    def applied(self, y: NDArray) -> NDArray:
+        """Applied voltages (V)."""
+        return self.voltage(y)[0]
+
     def outputs(self, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """``x``, applied voltages and currents of ``y``."""
         V, dV = self.voltage(y)

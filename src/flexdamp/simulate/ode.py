@@ -64,6 +64,9 @@ class _Integrands:
         dpower = du * i[:, None] + u[:, None] * (self.G @ dw)
         return xdot, g, Jx, np.vstack([dforms, (power > 0)[:, None] * dpower, np.sign(power)[:, None] * dpower])
 
+    def applied(self, x: NDArray) -> NDArray:
+        return self.loop.applied(x)
+
     def outputs(self, x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """``x``, applied voltages and currents."""
         u = self.loop.applied(x)
@@ -133,6 +136,7 @@ def run_rk2(
     y = ints.initial(x0)
     peaks = _Peaks(ints)
     peaks(y)
+    hardware = isinstance(ints, HardwareModel)
     acc = np.zeros(ints.n_int)
     sat_time = np.zeros(ints.m)
     sat_any = 0.0
@@ -158,11 +162,12 @@ def run_rk2(
             raise ArithmeticError(f"rk2: the run diverged at t = {t:.4g} s (step = {dt:g} s unresolved)")
         tally.watch_energy(t, E)
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
-        x, u, i = ints.outputs(y)
+        u = ints.applied(y)
         tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
-        peaks(y)
+        if hardware:
+            peaks(y)
         if step % every == 0:
-            tally.record(t, x, u, i)
+            tally.record(t, *ints.outputs(y))
         if progress is not None and step % 256 == 0:
             progress(t, t_max)
         if t >= t_record and E <= energy_tol * E0:
