@@ -56,7 +56,7 @@ def by_hand(p, K, x0, t_end, I_max=np.inf, stroke=None, k_stop=1e8, zeta=0.5):
     sol = solve_ivp(rhs, (0, t_end), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-10,
                     atol=np.concatenate([1e-10 * np.abs(x0).max() * np.ones(2 * n), 1e-12 * np.ones(4)]))
     y = sol.y[:, -1]
-    return y[:2 * n], dict(J_R=y[-4], J_P_net=y[-3], J_stop=y[-2], J_D=y[-1])
+    return y[:2 * n], {"J_R": y[-4], "J_P_net": y[-3], "J_stop": y[-2], "J_D": y[-1]}
 
 
 def with_tail(r, p, d, x_end, ref):

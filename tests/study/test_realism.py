@@ -6,10 +6,16 @@ import numpy as np
 import pytest
 
 from flexdamp.scenario import load_scenario, scenario_from_dict
-from flexdamp.scenario.schema import read_toml
 from flexdamp.scenario.params import deep_merge
+from flexdamp.scenario.schema import read_toml
 from flexdamp.study.cases import run_case
-from flexdamp.study.realism import EFFECTS, STROKE_LIMIT, current_limit, realism_table, report_blocks
+from flexdamp.study.realism import (
+    EFFECTS,
+    STROKE_LIMIT,
+    current_limit,
+    realism_table,
+    report_blocks,
+)
 
 pytestmark = pytest.mark.slow  # Radau runs of the stiff loop: ~5 s idle
 

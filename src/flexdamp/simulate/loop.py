@@ -202,7 +202,7 @@ class ClosedLoop:
     def row_bound(self, C: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Upper bound on ``sup_{t>=0} |C_i x(t)|`` along the unsaturated loop from ``x``, as
         :meth:`command_bound` (modal sum; the ellipsoid bound when the eigenbasis is ill-conditioned)."""
-        lam, V, _, cond = self._modal
+        _, V, _, cond = self._modal
         if cond < 1e8:
             CV = C @ V
             c = self._modal_inverse @ x

@@ -13,11 +13,11 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from .hardware import HardwareModel
 from .loop import ClosedLoop
 from .options import RadauOptions, RK2Options
 from .result import SimulationResult
 from .tally import Tally
-from .hardware import HardwareModel
 
 __all__ = ["run_rk2", "run_radau"]
 

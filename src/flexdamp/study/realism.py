@@ -20,14 +20,15 @@ The settings (:data:`EFFECTS`):
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import pandas as pd
 
 from ..scenario import Param, Scenario
 from .cases import prepare, run_case
 
-__all__ = ["EFFECTS", "STROKE_LIMIT", "current_limit", "realism_table", "report_blocks", "REALISM_COLUMNS"]
+__all__ = ["EFFECTS", "REALISM_COLUMNS", "STROKE_LIMIT", "current_limit", "realism_table", "report_blocks"]
 
 #: The proof masses' end stops (m from centre).
 STROKE_LIMIT = 0.02
@@ -121,14 +122,15 @@ def _damped(scenario: Scenario, ratio: float) -> Scenario:
 
 
 def _pct(v: Any) -> str:
-    return "-" if v is None or v != v else f"{100 * v:+.2f} %"
+    return "-" if v is None else f"{100 * v:+.3g} %"
 
 
 def report_blocks(table: pd.DataFrame) -> list[tuple]:
     """The report's section on the table: a heading, a sentence on the settings, the table."""
     from .report import _f, _name
 
-    rows = table.to_dict(orient="records")
+    rows = [{k: (None if not isinstance(v, str) and pd.isna(v) else v) for k, v in r.items()}
+            for r in table.to_dict(orient="records")]  # no NaN in a report: a dash
     I_set = next((r["setting"] for r in rows if r["effect"] == "current limit"), "")
     blocks: list[tuple] = [
         ("h", 2, "The actuators as built: damping, current limit, end stops"),
