@@ -26,32 +26,31 @@ def case(kind=ProofMass, energy=20.0):
 
 def by_hand(p, K, x0, t_end, I_max=np.inf, stroke=None, k_stop=1e8, zeta=0.5):
     """The current-limited, end-stopped loop written out from the plant's M, C, K, F and motor
-    constants (no package right-hand side); returns the final state and int R_a i^2, int V i,
-    the stops' take, int E dt."""
+    constants (no package right-hand side), for any number of motors; returns the final state and
+    int R_a i^2, int V i, the stops' take, int E dt."""
     n = p.n_q
-    j = p.index("proof_mass[1].x")
-    speed = p.shaft_speed[0]
-    c_stop = 2 * zeta * np.sqrt(k_stop * p.M[j, j])
+    j = p.index("proof_mass[1].x") if stroke is not None else None
+    S = p.shaft_speed
+    c_stop = 2 * zeta * np.sqrt(k_stop * p.M[j, j]) if j is not None else 0.0
     Minv = np.linalg.inv(p.M)
 
     def parts(x):
         q, v = x[:n], x[n:]
-        w = speed @ v
-        u = float(-K[0] @ x)
-        V = min(max(u, K_B * w - R_A * I_max), K_B * w + R_A * I_max)
-        V = min(max(V, -100.0), 100.0)
+        w = S @ v
+        u = -K @ x
+        V = np.clip(np.clip(u, K_B * w - R_A * I_max, K_B * w + R_A * I_max), -100.0, 100.0)
         i = (V - K_B * w) / R_A
         f = np.zeros(n)
-        if stroke is not None and abs(q[j]) > stroke:
+        if j is not None and abs(q[j]) > stroke:
             f[j] = -k_stop * np.sign(q[j]) * (abs(q[j]) - stroke) - c_stop * v[j]
         return q, v, V, i, f
 
     def rhs(t, y):
         x = y[:2 * n]
         q, v, V, i, f = parts(x)
-        acc = Minv @ (-p.K @ q - p.C @ v + p.F[:, 0] * V + f)
+        acc = Minv @ (-p.K @ q - p.C @ v + p.F @ V + f)
         E = 0.5 * v @ p.M @ v + 0.5 * q @ p.K @ q
-        return np.concatenate([v, acc, [R_A * i * i, V * i, -f @ v, E]])
+        return np.concatenate([v, acc, [R_A * i @ i, V @ i, -f @ v, E]])
 
     sol = solve_ivp(rhs, (0, t_end), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-10,
                     atol=np.concatenate([1e-10 * np.abs(x0).max() * np.ones(2 * n), 1e-12 * np.ones(4)]))
@@ -85,6 +84,25 @@ def test_current_limit_matches_a_hand_written_ode():
     x_end, ref = by_hand(p, d.K, x0, T, I_max=8.0)
     ref = with_tail(r, p, d, x_end, ref)
     assert r.stats.peak_current_A == pytest.approx(8.0, rel=1e-9)
+    np.testing.assert_allclose(r.x[-1], x_end, atol=1e-6 * np.abs(x0).max())
+    for k in ("J_R", "J_P_net", "J_D"):
+        assert getattr(r.indices, k) == pytest.approx(ref[k], rel=1e-6), k
+
+
+@pytest.mark.slow
+def test_three_motor_current_limit_matches_a_hand_written_ode_even_back_driven():
+    """The planar truss's three links: back-driven past V_max + R_a I_max, the supply bounds the
+    voltage and the current passes the limit (regenerating), in both implementations."""
+    from flexdamp.actuators import PlanarTruss
+
+    p = assemble(Beam(20.16, 1.339e7, 34.3, 1), [PlanarTruss(motor=MOTOR)])
+    d = lqr(p.A, p.B, 1e4, 1.0)
+    x0 = modal_initial_state(p, 1, energy=20.0)
+    t_end = 0.01
+    r = simulate(p, d, x0, "radau", RadauOptions(rtol=1e-9), t_max=t_end, hardware={"current_limit": 8.0},
+                 energy_tol=1e-12)
+    x_end, ref = by_hand(p, d.K, x0, t_end, I_max=8.0)
+    ref = with_tail(r, p, d, x_end, ref)
     np.testing.assert_allclose(r.x[-1], x_end, atol=1e-6 * np.abs(x0).max())
     for k in ("J_R", "J_P_net", "J_D"):
         assert getattr(r.indices, k) == pytest.approx(ref[k], rel=1e-6), k
