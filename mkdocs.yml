@@ -28,6 +28,7 @@ nav:
   - The study: study.md
   - Architecture: architecture.md
   - Theory: theory.md
+  - Actuators as built (hardware limits): hardware.md
   - How-tos:
       - A new actuator: howto/new-actuator.md
       - A scenario file: howto/scenario.md
