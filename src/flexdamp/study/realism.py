@@ -127,7 +127,14 @@ def _pct(v: Any) -> str:
 
 def report_blocks(table: pd.DataFrame) -> list[tuple]:
     """The report's section on the table: a heading, a sentence on the settings, the table."""
-    from .report import _f, _name
+    from ..actuators import actuator_class
+    from .tables import fmt
+
+    def _f(v: Any, digits: int = 3) -> str:  # the report's number format (report imports this module)
+        return "-" if v is None else fmt(v, digits)
+
+    def _name(kind: str) -> str:
+        return actuator_class(kind).display_name
 
     rows = [{k: (None if not isinstance(v, str) and pd.isna(v) else v) for k, v in r.items()}
             for r in table.to_dict(orient="records")]  # no NaN in a report: a dash
