@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..control import LQRDesign
 from ..plant import Plant
 from .disturbance import Disturbance, Forcing
+from .hardware import Hardware
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
@@ -23,11 +24,12 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
-def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None) -> ClosedLoop:
+def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None,
+          hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, forcing=forcing)
+        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, forcing=forcing, hardware=hardware)
     if controller is None:
         K = np.zeros((m, n))
     else:
@@ -42,7 +44,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | No
         if not np.all(np.isfinite(K)):
             raise ValueError("controller: the gain matrix K must be finite")
     Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-    return ClosedLoop(plant, K, Q, R, V_max=V_max, forcing=forcing)
+    return ClosedLoop(plant, K, Q, R, V_max=V_max, forcing=forcing, hardware=hardware)
 
 
 #: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
@@ -76,6 +78,7 @@ def simulate(
     J_weights: tuple[NDArray, NDArray] | None = None,
     progress: Callable[[float, float], None] | None = None,
     disturbance: Disturbance | None = None,
+    hardware: Hardware | dict | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -129,6 +132,12 @@ def simulate(
         ``step`` or ``noise`` acts over the whole run, which then goes to ``t_max`` (no energy
         stop, no exact tail: the disturbance goes on), on a method with ``forcing`` support
         (``radau``, ``rk2``; the exact engine has no external input). ``x0`` may then be zero.
+    hardware : Hardware or dict, optional
+        The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
+        amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
+        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``). The run's
+        ``stats`` then carry ``peak_current_A`` (and ``peak_stroke_m`` with end stops), its indices
+        ``J_stop`` (energy the stops took).
 
     Returns
     -------
@@ -168,6 +177,10 @@ def simulate(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
+    hw = _hardware(hardware)
+    if hw is not None and chosen.name == "exact":
+        raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
+                         "use method='radau' (or 'rk2')")
     forcing = None
     if disturbance is not None:
         if not isinstance(disturbance, Disturbance):
@@ -178,7 +191,7 @@ def simulate(
             able = ", ".join(k for k, v in METHODS.items() if v.forcing)
             raise ValueError(f"method: a {disturbance.kind} disturbance needs a method that integrates an external "
                              f"input ({able}); {method!r} propagates x' = A x + B sat(-K x), which has none")
-    loop = _loop(plant, controller, V_max, J_weights, forcing)
+    loop = _loop(plant, controller, V_max, J_weights, forcing, hw)
     if progress is None:
         return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                           power_split=power_split)
@@ -187,6 +200,20 @@ def simulate(
                      power_split=power_split, progress=every)
     every.end(res.t_end)
     return res
+
+
+def _hardware(hardware: Hardware | dict | None) -> Hardware | None:
+    """``hardware`` as a :class:`Hardware` with some effect on, else ``None``."""
+    if hardware is None:
+        return None
+    if isinstance(hardware, dict):
+        unknown = sorted(set(hardware) - set(Hardware.field_names()))
+        if unknown:
+            raise ValueError(f"hardware.{unknown[0]}: not a hardware field; fields: {', '.join(Hardware.field_names())}")
+        hardware = Hardware(**hardware)
+    if not isinstance(hardware, Hardware):
+        raise ValueError(f"hardware: expected a Hardware or a dict of its fields, got {type(hardware).__name__}")
+    return hardware if hardware.active else None
 
 
 class _Every:
