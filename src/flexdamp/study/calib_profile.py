@@ -105,7 +105,10 @@ def profile_figure(path: Path, profile: pd.DataFrame, defaults: dict[str, float]
             if defaults and name in defaults:
                 ax.axvline(defaults[name], color="0.4", ls="--", lw=1, label="default")
             if p.log:
+                from matplotlib.ticker import NullFormatter
+
                 ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())  # the minor labels of a short decade collide
             ax.set_xlabel(f"{name} ({p.unit})")
             ax.grid(alpha=0.3)
         axes[0, 0].set_ylabel("RMS of log10(ours / Table 1)")
