@@ -4,7 +4,9 @@ Every module in this package is imported here, so an actuator type defined in a
 new file registers itself (``Actuator.registry[kind]``) and is exported under its
 class name: adding a fifth actuator touches one new file and nothing else. The kinematics
 contract (:mod:`.kinematics`: what an actuator may ask of the plant) and the motor's current
-law (:func:`.motor.armature_current`) live here.
+law (:func:`.motor.armature_current`) live here; the 3-D contract (:mod:`.spatial`: frames with
+three translations and rotations, bodies with spin) and its actuators (``*_3d``) too, in their
+own registry (:attr:`SpatialActuator.registry`).
 
 Layer 2 of the pipeline. May import: :mod:`flexdamp.structure`.
 """
@@ -19,11 +21,14 @@ for _mod in pkgutil.iter_modules(__path__):
     if not _mod.name.startswith("_"):
         importlib.import_module(f"{__name__}.{_mod.name}")
 
-for _cls in list(Actuator.registry.values()):
+from .spatial import Frame3D, Kinematics3D, RigidBody3D, SpatialActuator, spatial_actuator_class  # noqa: E402
+
+for _cls in list(Actuator.registry.values()) + list(SpatialActuator.registry.values()):
     globals()[_cls.__name__] = _cls
 
-__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "actuator_class"] + sorted(
-    c.__name__ for c in Actuator.registry.values()
+__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "actuator_class", "Frame3D", "Kinematics3D",
+           "RigidBody3D", "SpatialActuator", "spatial_actuator_class"] + sorted(
+    c.__name__ for c in list(Actuator.registry.values()) + list(SpatialActuator.registry.values())
 )
 
 

@@ -47,6 +47,10 @@ class Frame:
             self.rotation,
         )
 
+    def mapped(self, T: NDArray[np.float64]) -> "Frame":
+        """The same frame in coordinates ``r`` with ``q = T r``."""
+        return Frame(self.lateral @ T, self.axial @ T, self.rotation @ T)
+
     def moved(self, lateral=None, axial=None, rotation=None) -> "Frame":
         """This frame plus a relative motion (rows), linearised: ``absolute = frame + relative``."""
         z = 0.0

@@ -1,5 +1,5 @@
 """Plant assembly: named coordinates, ``M, C, K, F``, state space, energy and motor-speed
-matrices, named physical signals, modal initial conditions, rigid-body deflation, modal reduction and export.
+matrices, named physical signals, the 3-D assembly (with gyroscopic ``G``), modal initial conditions, rigid-body deflation, modal reduction and export.
 
 Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
 """
@@ -12,8 +12,10 @@ from .signals import available_signals, signal_rows
 from .initial import modal_initial_state, parse_modes
 from .reduction import ReducedPlant, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
+from .spatial import assemble_spatial, controllable_families, family_coordinates, planar_restriction
 
 __all__ = ["Plant", "assemble", "check_placement", "structural_damping_matrix", "deflate_rigid_body", "rigid_body_modes", "export_plant",
            "read_export", "to_statespace", "to_nonlinear_iosystem", "available_signals", "signal_rows",
            "ReducedPlant", "reduce_modes", "disturbance_input", "disturbance_matrix", "frequency_response",
-           "white_noise_rms", "modal_initial_state", "parse_modes"]
+           "white_noise_rms", "modal_initial_state", "parse_modes", "assemble_spatial", "controllable_families",
+           "family_coordinates", "planar_restriction"]

@@ -61,6 +61,9 @@ class Plant:
     outputs: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
     #: the structural part of ``C`` (N s/m...; ``None``: an undamped structure, the study's)
     structural_C: NDArray[np.float64] | None = field(default=None, repr=False)
+    #: skew-symmetric gyroscopic matrix (N m s...) of spinning rotors, in
+    #: ``M q'' + (C + G) q' + K q = F V``; ``None``: none (every planar plant)
+    G: NDArray[np.float64] | None = field(default=None, repr=False)
 
     # ---- summaries (notebooks) -------------------------------------------
     def _summary(self) -> list[tuple[str, object]]:
@@ -126,7 +129,7 @@ class Plant:
     def _state_space(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         n = self.n_q
         Minv_K = np.linalg.solve(self.M, self.K)
-        Minv_C = np.linalg.solve(self.M, self.C)
+        Minv_C = np.linalg.solve(self.M, self.C if self.G is None else self.C + self.G)
         Minv_F = np.linalg.solve(self.M, self.F)
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_C]])
         B = np.vstack([np.zeros((n, self.n_motors)), Minv_F])
@@ -204,12 +207,37 @@ class Plant:
 
     # ---- modes ------------------------------------------------------------
     def locked_modes(self) -> Modes:
-        """Modes with every actuator coordinate held fixed, expanded to all of ``q``."""
+        """Modes with every actuator coordinate held fixed, expanded to all of ``q``.
+
+        On a 3-D beam the motions that do not couple (axial, torsion, each bending plane) are
+        solved apart, so a degenerate bending pair comes out as one mode per plane, not as an
+        arbitrary mix of the two (:meth:`locked_families`).
+        """
+        return self._locked[0]
+
+    def locked_families(self) -> tuple[str, ...]:
+        """The motion of each locked mode (``"axial"``, ``"bending_y"``, ``"bending_z"``, ``"torsion"``;
+        ``"mixed"`` where the families couple); ``"bending"`` for every mode of a planar beam."""
+        return self._locked[1]
+
+    @cached_property
+    def _locked(self) -> tuple[Modes, tuple[str, ...]]:
         b = self.beam_coordinates
-        m = normal_modes(self.M[np.ix_(b, b)], self.K[np.ix_(b, b)])
+        Mb, Kb = self.M[np.ix_(b, b)], self.K[np.ix_(b, b)]
+        groups = _family_groups([self.coordinates[i] for i in b], Mb, Kb)
+        omegas, cols, fams = [], [], []
+        for fam, idx in groups:
+            m = normal_modes(Mb[np.ix_(idx, idx)], Kb[np.ix_(idx, idx)])
+            block = np.zeros((len(b), len(idx)))
+            block[idx] = m.shapes
+            omegas.append(m.omega)
+            cols.append(block)
+            fams += [fam] * len(idx)
+        omega = np.concatenate(omegas)
+        order = np.argsort(omega, kind="stable")
         shapes = np.zeros((self.n_q, len(b)))
-        shapes[b] = m.shapes
-        return Modes(m.omega, shapes)
+        shapes[b] = np.hstack(cols)[:, order]
+        return Modes(omega[order], shapes), tuple(np.array(fams, dtype=object)[order])
 
     def modes(self) -> Modes:
         """Modes of the whole undamped system, actuators free (rigid-body modes at 0 Hz)."""
@@ -225,7 +253,7 @@ class Plant:
     @cached_property
     def tip_row(self) -> NDArray[np.float64]:
         """Row mapping ``q`` to the absolute tip deflection (m)."""
-        return self.nodal_map[2 * self.beam.n_elements]
+        return self.nodal_map[self.beam.lateral_row(self.beam.n_elements)]
 
     def deflection(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Absolute lateral deflection (m) at beam stations ``x`` (m from the root, bays not
@@ -261,10 +289,30 @@ class Plant:
             nodal_map=self.nodal_map @ T,
             element_map=self.element_map @ T,
             mass_parts={k: sym(v) for k, v in self.mass_parts.items()},
-            frames={k: Frame(f.lateral @ T, f.axial @ T, f.rotation @ T) for k, f in self.frames.items()},
+            frames={k: f.mapped(T) for k, f in self.frames.items()},
             outputs={k: row @ T for k, row in self.outputs.items()},
             structural_C=None if self.structural_C is None else sym(self.structural_C),
+            G=None if self.G is None else 0.5 * (T.T @ self.G @ T - (T.T @ self.G @ T).T),
         )
+
+
+def _family_groups(names: list[str], M: NDArray, K: NDArray) -> list[tuple[str, NDArray[np.intp]]]:
+    """Beam coordinates split into uncoupled motions (3-D beams), else one group of all."""
+    every = [("bending", np.arange(len(names)))]
+    if not any(n.startswith("beam.phi") for n in names):
+        return every  # a planar beam
+    from ..structure.frame3d import family_of
+
+    fam = np.array([family_of(n.removeprefix("beam.").rstrip("0123456789")) for n in names])
+    groups = [(f, np.nonzero(fam == f)[0]) for f in ("axial", "bending_y", "bending_z", "torsion")]
+    groups = [(f, idx) for f, idx in groups if idx.size]
+    scale = max(np.abs(M).max(), 1e-300), max(np.abs(K).max(), 1e-300)
+    for f, idx in groups:
+        rest = np.setdiff1d(np.arange(len(names)), idx)
+        for X, s in ((M, scale[0]), (K, scale[1])):
+            if rest.size and np.abs(X[np.ix_(idx, rest)]).max() > 1e-13 * s:
+                return [("mixed", np.arange(len(names)))]
+    return groups
 
 
 def _labels(actuators: Sequence[Actuator]) -> list[str]:

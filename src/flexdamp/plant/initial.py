@@ -40,7 +40,8 @@ def parse_modes(spec: str | int | Sequence[int], n_modes: int) -> list[int]:
 
 
 def modal_initial_state(
-    plant: Plant, modes: str | int | Sequence[int] = 1, energy: float | Sequence[float] | None = None
+    plant: Plant, modes: str | int | Sequence[int] = 1, energy: float | Sequence[float] | None = None,
+    family: str | None = None,
 ) -> NDArray[np.float64]:
     """State ``x0 = [q0, 0]`` from locked-actuator modes, each holding ``energy`` J of strain energy.
 
@@ -54,6 +55,9 @@ def modal_initial_state(
         1-based mode numbers of the structure with actuator coordinates held fixed.
     energy : float or sequence, optional
         Strain energy per mode (J), > 0. Default 100 J for one mode, 20 J each for several.
+    family : str, optional
+        Number the modes within one motion of a 3-D beam (``"bending_y"``, ``"bending_z"``,
+        ``"torsion"``, ``"axial"``; :meth:`Plant.locked_families`); default all modes, by frequency.
 
     Notes
     -----
@@ -62,6 +66,11 @@ def modal_initial_state(
     """
     locked = plant.locked_modes()
     flexible = locked.omega > 1e-6 * max(locked.omega.max(), 1e-300)  # rigid-body modes hold no strain
+    if family is not None:
+        fams = np.array(plant.locked_families())
+        if family not in fams:
+            raise ValueError(f"initial.family: must be one of {', '.join(sorted(set(fams)))}, got {family!r}")
+        flexible &= fams == family
     locked = type(locked)(locked.omega[flexible], locked.shapes[:, flexible])
     nums = parse_modes(modes, locked.shapes.shape[1])
     if energy is None:

@@ -115,6 +115,10 @@ class Beam:
         """Axial position of each node (m), root first."""
         return np.linspace(0.0, self.length, self.n_nodes)
 
+    def lateral_row(self, k: int) -> int:
+        """Row of node ``k``'s deflection ``y`` in the nodal vector ``[y_0, beta_0, ...]``."""
+        return 2 * k
+
     @property
     def total_mass(self) -> float:
         """Beam mass (kg)."""
