@@ -60,6 +60,9 @@ def study(
                                                "shipped record, on the default scenario; 'none': no section)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
                                        "machine with 2 cores or more)."),
+    dimensions: Optional[int] = typer.Option(None, "--dimensions", help="2: the planar study; 3: the study in three "
+                                             "dimensions (spatial.md, spatial.json; default the scenario's "
+                                             "structure.dimensions)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import remove_stale, write_outputs
@@ -69,6 +72,11 @@ def study(
     start = time.perf_counter()
     # every input is checked before any case runs
     sc = _scenario(scenario)
+    if dimensions is not None and dimensions not in (2, 3):
+        raise InputError(f"dimensions: must be 2 (the planar study) or 3 (got {dimensions})")
+    if (dimensions or sc.structure.dimensions.value) == 3:
+        _spatial(sc, out, quiet)
+        return
     ctrls = _controllers(controllers)
     method, options = _method_options(sc, integrator, dt)
     if not rtol > 0:
@@ -119,6 +127,21 @@ def study(
                   "so not removed): " + ", ".join(listed))
     if old is not None:
         _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
+
+
+def _spatial(sc, out: Path, quiet: bool) -> None:
+    """The 3-D study (:mod:`flexdamp.study.spatial`) into ``out``."""
+    from ..study.spatial import run_spatial_study, write_spatial_outputs
+
+    check_out_dir(out)
+    with progress_bars(quiet) as bars:
+        study = run_spatial_study(sc, progress=bars.task("3-D runs"))
+    files = write_spatial_outputs(out, study)
+    con = _console()
+    if not quiet:
+        for f in study.findings:
+            con.print(f"{f['claim']}: {f['result']}")
+    con.print(f"wrote {len(files)} files into {out} (3-D study: {files['spatial.md']}; {study.wall_time:.0f} s)")
 
 
 def _summary(con, out: Path) -> None:

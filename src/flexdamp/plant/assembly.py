@@ -224,7 +224,7 @@ class Plant:
     def _locked(self) -> tuple[Modes, tuple[str, ...]]:
         b = self.beam_coordinates
         Mb, Kb = self.M[np.ix_(b, b)], self.K[np.ix_(b, b)]
-        groups = _family_groups([self.coordinates[i] for i in b], Mb, Kb)
+        groups = _family_groups([self.coordinates[i] for i in b], Mb, Kb, getattr(self.beam, "dofs_per_node", 2) == 6)
         omegas, cols, fams = [], [], []
         for fam, idx in groups:
             m = normal_modes(Mb[np.ix_(idx, idx)], Kb[np.ix_(idx, idx)])
@@ -296,11 +296,10 @@ class Plant:
         )
 
 
-def _family_groups(names: list[str], M: NDArray, K: NDArray) -> list[tuple[str, NDArray[np.intp]]]:
-    """Beam coordinates split into uncoupled motions (3-D beams), else one group of all."""
-    every = [("bending", np.arange(len(names)))]
-    if not any(n.startswith("beam.phi") for n in names):
-        return every  # a planar beam
+def _family_groups(names: list[str], M: NDArray, K: NDArray, spatial: bool) -> list[tuple[str, NDArray[np.intp]]]:
+    """Beam coordinates split into uncoupled motions (a 3-D beam), else one group of all."""
+    if not spatial:
+        return [("bending", np.arange(len(names)))]
     from ..structure.frame3d import family_of
 
     fam = np.array([family_of(n.removeprefix("beam.").rstrip("0123456789")) for n in names])

@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from ..actuators import Actuator, DCMotor, actuator_class
+from ..actuators import Actuator, DCMotor, SpatialActuator, actuator_class, spatial_actuator_class
 from ..control import ControlSettings
-from ..plant import Plant, assemble, check_placement
-from ..structure import Beam
+from ..plant import Plant, assemble, assemble_spatial, check_placement
+from ..structure import Beam, Beam3D
 from .params import ScenarioError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -104,6 +104,37 @@ class ScenarioBuilder:
         beam = self.beam()
         plant = assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
                          boundary=self.boundary, structural_damping=self.structural_damping())
+        _check_matrices(plant)
+        return plant
+
+    def beam3d(self) -> Beam3D:
+        """The :class:`~flexdamp.structure.Beam3D`: ``[beam]`` in both bending planes (``EI_z`` if set)
+        and ``[structure]``'s axial and torsional constants."""
+        b, s = self.scenario.beam_params, self.scenario.structure
+        as_arg = lambda v: tuple(v) if isinstance(v, list) else v  # noqa: E731
+        EI_z = s.EI_z.value or None
+        return Beam3D(b.length.value, as_arg(b.EI.value), as_arg(b.mass_per_length.value), s.EA.value, s.GJ.value,
+                      s.polar_inertia.value, EI_z, b.n_elements.value)
+
+    def spatial_actuators(self, kind: str, nodes: list[int], axes: str, *, spin_rate: float = 0.0,
+                          spin_axes: str = "x") -> list[SpatialActuator]:
+        """3-D units of ``kind`` (``"proof_mass_3d"``, ``"reaction_wheel_3d"``), one per node and axis, with
+        the planar type's scenario parameters (``[proof_mass]``, ``[reaction_wheel]``); wheels about
+        ``spin_axes`` spin at ``spin_rate`` (rad/s)."""
+        cls = spatial_actuator_class(kind)
+        values = self.scenario.actuator_values(kind.removesuffix("_3d"))
+        motor = self.motor()
+        out = []
+        for n in nodes:
+            for a in axes:
+                extra = {"spin_rate": spin_rate} if (spin_rate and a in spin_axes) else {}
+                out.append(cls(node=n, motor=motor, axis=a, **values, **extra))
+        return out
+
+    def spatial_plant(self, units: list[SpatialActuator]) -> Plant:
+        """The 3-D plant of :meth:`beam3d` carrying ``units`` (the scenario's boundary and damping)."""
+        plant = assemble_spatial(self.beam3d(), units, boundary=self.boundary,
+                                 structural_damping=self.structural_damping())
         _check_matrices(plant)
         return plant
 

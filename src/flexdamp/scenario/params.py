@@ -16,7 +16,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, mod
 __all__ = [
     "SOURCES", "Param", "ScenarioError", "one_line", "deep_merge", "is_param_table",
     "Positive", "PositiveOrList", "NonNegative", "PositiveOrInf", "IntAtLeast1", "Fraction", "Text",
-    "OptionalPositive", "ElementCount", "MAX_ELEMENTS",
+    "OptionalPositive", "ElementCount", "MAX_ELEMENTS", "SPATIAL_DEFAULTS", "Dimensions", "SpinRates", "Finite",
 ]
 
 #: Allowed provenance: parameters.md's three, "user" for values a scenario file sets bare, and
@@ -121,6 +121,35 @@ def _int_at_least_1(p: Param) -> Param:
     return p
 
 
+#: The 3-D model's constants (``[structure]``; off by default: ``dimensions = 2`` is the study's
+#: planar model, and then none of these is used or listed). The study is planar and states none
+#: of them; the Mini-Mast figures behind them are recalled in parameters.md ("For three
+#: dimensions": NASA TM-4307, Pappa, Schenk and Noll 1992, "figures recalled, not verified here"),
+#: so they are ``assumed``, and the torsion target is only as good as that recollection.
+_R_SECTION = 0.6997  # m: circumradius of the triangular section of side 2 d = 1.212 m (d = 0.606 m, assumed)
+SPATIAL_DEFAULTS: dict[str, Param] = {
+    "dimensions": Param(value=2, source="study", note="2: the study's planar model; 3: bending in two planes, "
+                        "torsion and axial motion (issue 18)"),
+    "EA": Param(value=5.47e7, unit="N", source="assumed",
+                note=f"2 EI / R^2, R = {_R_SECTION} m the circumradius of the Mini-Mast's triangular section "
+                     "(three equal longerons carry the bending: EI = 3/2 E A_l R^2, EA = 3 E A_l); first axial "
+                     "mode 15.7 Hz"),
+    "GJ": Param(value=2.02e6, unit="N m^2", source="assumed",
+                note="chosen so the bare cantilever's first torsion mode, pi/(2L) sqrt(GJ / rho I_p), is 4.30 Hz: "
+                     "the middle of the Mini-Mast's 4.2-4.4 Hz as recalled in parameters.md (NASA TM-4307, not "
+                     "verified; low confidence). The 4-element model gives 4.33 Hz"),
+    "polar_inertia": Param(value=16.8, unit="kg m", source="assumed",
+                           note=f"rho I_p = rho R^2: the beam's mass on the longerons at R = {_R_SECTION} m"),
+    "EI_z": Param(value=0.0, unit="N m^2", source="assumed",
+                  note="bending stiffness for deflection z; 0 = beam.EI (a symmetric section: the Mini-Mast's "
+                       "two first bending modes are nearly equal)"),
+    "spin_rate": Param(value=100.0, unit="rad/s", source="assumed",
+                       note="spin bias of the momentum-wheel case: the wheels about the beam axis spin at this "
+                            "rate, h = I2 x rate (the bias is held apart from the control voltage)"),
+    "spin_rates": Param(value=[0.0, 10.0, 30.0, 100.0, 300.0, 1000.0], unit="rad/s", source="assumed",
+                        note="the spin-bias sweep (wheels about the beam axis)"),
+}
+
 #: The most beam elements a scenario may have. A 400-element beam has 1600 states (more with
 #: actuators): its matrix exponentials and Riccati equations take minutes and ~100 MB each,
 #: growing as the cube of the size; the study uses 4 elements, models to 100 are routine.
@@ -154,7 +183,33 @@ def _text(p: Param) -> Param:
     return p
 
 
+def _dimensions(p: Param) -> Param:
+    if not (isinstance(p.value, int) and not isinstance(p.value, bool) and p.value in (2, 3)):
+        raise ValueError(f"must be 2 (the study's planar model) or 3 (got {_fmt(p.value)})")
+    return p
+
+
+_MAX_SPIN = 1e5  # rad/s: about 1 million rpm, past any wheel
+
+
+def _finite(p: Param) -> Param:
+    if not (_is_number(p.value) and abs(p.value) <= _MAX_SPIN):
+        raise ValueError(f"must be a number in [-{_MAX_SPIN:g}, {_MAX_SPIN:g}]{_unit(p)} (got {_fmt(p.value)})")
+    return p
+
+
+def _spin_rates(p: Param) -> Param:
+    v = p.value
+    if not (isinstance(v, list) and 1 <= len(v) <= 50 and all(_is_number(x) and abs(x) <= _MAX_SPIN for x in v)):
+        raise ValueError(f"must be a list of 1 to 50 numbers in [-{_MAX_SPIN:g}, {_MAX_SPIN:g}]{_unit(p)} "
+                         f"(got {_fmt(v)})")
+    return p
+
+
 Positive = Annotated[Param, AfterValidator(_positive)]
+Dimensions = Annotated[Param, AfterValidator(_dimensions)]
+Finite = Annotated[Param, AfterValidator(_finite)]
+SpinRates = Annotated[Param, AfterValidator(_spin_rates)]
 PositiveOrList = Annotated[Param, AfterValidator(_positive_or_list)]
 NonNegative = Annotated[Param, AfterValidator(_non_negative)]
 PositiveOrInf = Annotated[Param, AfterValidator(_positive_or_inf)]

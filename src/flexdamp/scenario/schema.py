@@ -31,8 +31,8 @@ from ..simulate.api import check_output_grid
 from ..structure import Beam
 from .build import ScenarioBuilder
 from .params import (
-    DampingRatio, ElementCount, Fraction, NonNegative, OptionalPositive, Param, Positive, PositiveOrInf,
-    PositiveOrList, ScenarioError, Text, deep_merge, in_range, one_line,
+    SPATIAL_DEFAULTS, DampingRatio, Dimensions, ElementCount, Finite, Fraction, NonNegative, OptionalPositive, Param,
+    Positive, PositiveOrInf, PositiveOrList, ScenarioError, SpinRates, Text, deep_merge, in_range, one_line,
 )
 
 __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
@@ -117,6 +117,19 @@ class BeamSection(_Section):
             if isinstance(v, list) and len(v) not in (1, n):
                 raise ValueError(f"beam.{name}: expected one value or n_elements = {n} values (got {len(v)})")
         return self
+
+
+class StructureSection(_Section):
+    """The structural model: the study's planar beam, or the 3-D frame beam and its extra constants
+    (defaults and provenance: :data:`~.params.SPATIAL_DEFAULTS`). Used only with ``dimensions = 3``."""
+
+    dimensions: Dimensions = SPATIAL_DEFAULTS["dimensions"]
+    EA: Positive = SPATIAL_DEFAULTS["EA"]
+    GJ: Positive = SPATIAL_DEFAULTS["GJ"]
+    polar_inertia: Positive = SPATIAL_DEFAULTS["polar_inertia"]
+    EI_z: NonNegative = SPATIAL_DEFAULTS["EI_z"]
+    spin_rate: Finite = SPATIAL_DEFAULTS["spin_rate"]
+    spin_rates: SpinRates = SPATIAL_DEFAULTS["spin_rates"]
 
 
 class MotorSection(_Section):
@@ -264,7 +277,7 @@ def actuator_fields(kind: str) -> dict[str, dataclasses.Field]:
     }
 
 
-_SECTIONS = ("meta", "beam", "motor", "control", "initial", "simulation", "study")
+_SECTIONS = ("meta", "beam", "structure", "motor", "control", "initial", "simulation", "study")
 
 
 class Scenario(BaseModel):
@@ -281,6 +294,7 @@ class Scenario(BaseModel):
     meta: MetaSection = Field(default_factory=MetaSection)
     # aliased so that ``beam()`` and ``motor()`` can be the builders' shortcuts
     beam_params: BeamSection = Field(alias="beam")
+    structure: StructureSection = Field(default_factory=StructureSection)
     motor_params: MotorSection = Field(alias="motor")
     control: ControlSection
     initial: InitialSection
@@ -387,6 +401,10 @@ class Scenario(BaseModel):
         for kind, params in self.actuator_params.items():
             for name, p in params.items():
                 rows.append((f"{kind}.{name}", p.value, p.unit, p.source, p.note))
+        if self.structure.dimensions.value == 3:  # the planar study's table stays what it was
+            for name in StructureSection.model_fields:
+                p = getattr(self.structure, name)
+                rows.append((f"structure.{name}", p.value, p.unit, p.source, p.note))
         for c in self.study.cases:
             rows.append((f"study.cases.{c.actuator}.nodes", c.nodes if c.nodes else "(class default)", "",
                          c.source, c.note))
@@ -486,7 +504,8 @@ def read_toml(path: str | Path | None) -> dict:
 
 def _allowed_keys() -> dict[str, list[str]]:
     out = {"": list(_SECTIONS) + sorted(Actuator.registry)}
-    for name, model in (("meta", MetaSection), ("beam", BeamSection), ("motor", MotorSection),
+    for name, model in (("meta", MetaSection), ("beam", BeamSection), ("structure", StructureSection),
+                        ("motor", MotorSection),
                         ("control", ControlSection), ("initial", InitialSection),
                         ("simulation", SimulationSection), ("study", StudySection)):
         out[name] = list(model.model_fields)

@@ -1,0 +1,285 @@
+"""The study in three dimensions (issue 18, Sec. 7.4): bending in two planes, torsion, gyroscopic wheels.
+
+The same runs as the planar study (:func:`flexdamp.simulate.simulate` on the scenario's
+``[simulation]``, the scenario's controller, the study's J weights), on the 3-D beam
+(:meth:`~flexdamp.scenario.ScenarioBuilder.beam3d`) with 3-D units at the study's nodes:
+
+* proof masses pushing along y and along z at each node,
+* reaction wheels about x, y and z at each node (no spin),
+* the same wheels with those about the beam axis spinning (a momentum wheel, ``structure.spin_rate``),
+
+from 100 J in the first mode of each bending plane and of torsion, and 20 J in every mode the
+units reach. A motion no unit reaches (PBH, :func:`flexdamp.plant.controllable_families`) is left
+out of the plant: no gain can damp it, and its rows say so. The spin sweep
+(``structure.spin_rates``) gives the gyroscopic splitting of the first bending pair and the
+damping and indices it leaves.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+import pandas as pd
+
+from ..actuators import actuator_class
+from ..plant import Plant, controllable_families, family_coordinates, modal_initial_state, planar_restriction
+from ..scenario import Scenario, ScenarioBuilder
+from ..simulate import simulate
+from .cases import design_controller, run_case
+
+__all__ = ["SPATIAL_CASES", "SPATIAL_INITIALS", "SpatialStudy", "run_spatial_study", "spatial_findings",
+           "write_spatial_outputs"]
+
+#: (case name, 3-D type, axes, spinning?)
+SPATIAL_CASES = (
+    ("proof_mass_3d", "proof_mass_3d", "yz", False),
+    ("reaction_wheel_3d", "reaction_wheel_3d", "xyz", False),
+    ("momentum_wheel_3d", "reaction_wheel_3d", "xyz", True),
+)
+#: (initial condition, family, modes)
+SPATIAL_INITIALS = (
+    ("bending_y_mode1", "bending_y", 1),
+    ("bending_z_mode1", "bending_z", 1),
+    ("torsion_mode1", "torsion", 1),
+    ("all", None, "all"),
+)
+_FAMILIES = ("bending_y", "bending_z", "torsion")
+#: the momentum-wheel case's runs (torsion is not coupled by a spin about the beam axis: the same as without)
+MOMENTUM_INITIALS = ("bending_y_mode1", "all")
+TABLE_COLUMNS = ("case", "axes", "spin_rate", "initial", "controllable", "J", "J_P_abs", "J_D", "E0",
+                 "peak_voltage", "saturated_time", "energy_audit", "zeta_bending_y1", "zeta_bending_z1",
+                 "zeta_torsion1", "wall_time")
+
+
+@dataclass(frozen=True)
+class SpatialStudy:
+    """The 3-D table, the spin sweep, the planar check, the findings and the run times (s)."""
+
+    table: pd.DataFrame
+    sweep: pd.DataFrame
+    planar_check: pd.DataFrame
+    findings: list[dict[str, Any]]
+    reached: dict[str, dict[str, bool]]
+    wall_time: float
+
+
+def _reduced(plant: Plant) -> tuple[Plant, dict[str, bool]]:
+    """The plant without the motions no unit reaches (they cannot be damped; they do not couple)."""
+    reach = controllable_families(plant)
+    keep = family_coordinates(plant, [f for f, ok in reach.items() if ok])
+    return planar_restriction(plant, keep), reach
+
+
+def _first_damping(plant: Plant, K: np.ndarray) -> dict[str, float | None]:
+    """Closed-loop damping ratio (unsaturated loop) of the eigenvalue most like each family's first
+    locked mode (mass-weighted participation over ``q``). Not :func:`flexdamp.metrics.modal_damping`'s
+    one-to-one matching: a degenerate or gyroscopically split bending pair has eigenvectors that mix
+    the two planes, and each plane's mode then takes the better of the pair."""
+    lam, vec = np.linalg.eig(plant.A - plant.B @ K)
+    osc = lam.imag > 1e-9 * np.abs(lam).max()
+    lam, V = lam[osc], vec[: plant.n_q, osc]
+    modes, fams = plant.locked_modes().shapes, np.array(plant.locked_families())
+    M = plant.M
+    vMv = np.einsum("ij,ik,kj->j", V.conj(), M, V).real
+    out: dict[str, float | None] = {}
+    for fam in _FAMILIES:
+        cols = np.nonzero(fams == fam)[0]
+        if not cols.size or not lam.size:
+            out[f"zeta_{fam}1"] = None
+            continue
+        phi = modes[:, cols[0]]
+        part = np.abs(phi @ M @ V) ** 2 / (phi @ M @ phi * vMv)
+        best = lam[int(np.argmax(part))]
+        out[f"zeta_{fam}1"] = float(-best.real / abs(best))
+    return out
+
+
+def _case_plant(build: ScenarioBuilder, kind: str, axes: str, spin: float) -> tuple[Plant, dict[str, bool]]:
+    nodes = list(actuator_class(kind.removesuffix("_3d")).study_nodes(build.scenario.beam_params.n_elements.value))
+    return _reduced(build.spatial_plant(build.spatial_actuators(kind, nodes, axes, spin_rate=spin)))
+
+
+def _run(scenario: Scenario, plant: Plant, design, family: str | None, modes) -> tuple[dict[str, Any], Any]:
+    energy = scenario.initial.single_mode_energy.value if modes != "all" else scenario.initial.per_mode_energy.value
+    x0 = modal_initial_state(plant, modes, energy=energy, family=family)
+    kw = scenario.simulation_kwargs()
+    c = scenario.control
+    kw["J_weights"] = (c.Q.value * np.eye(plant.n_states), c.R.value * np.eye(plant.n_motors))
+    start = time.perf_counter()
+    res = simulate(plant, design, x0, **kw)
+    i = res.indices
+    row = dict(J=i.J, J_P_abs=i.J_P_abs, J_D=i.J_D, E0=res.E0, peak_voltage=float(np.max(res.peak_voltage)),
+               saturated_time=float(res.saturated_time_any), energy_audit=float(res.energy_audit),
+               wall_time=time.perf_counter() - start)
+    return row, res
+
+
+def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int], None] | None = None) -> SpatialStudy:
+    """The 3-D table, the spin sweep and the planar check on ``scenario`` (its ``[structure]`` constants)."""
+    start = time.perf_counter()
+    build = ScenarioBuilder(scenario)
+    spin = scenario.structure.spin_rate.value
+    rates = list(scenario.structure.spin_rates.value)
+    total = 2 * len(SPATIAL_INITIALS) + len(MOMENTUM_INITIALS) + len(rates) + 4
+    done = 0
+
+    def tick(what: str) -> None:
+        nonlocal done
+        done += 1
+        if progress:
+            progress(what, done, total)
+
+    rows, reached = [], {}
+    for name, kind, axes, spinning in SPATIAL_CASES:
+        rate = spin if spinning else 0.0
+        plant, reach = _case_plant(build, kind, axes, rate)
+        reached[name] = reach
+        design = design_controller(scenario, plant)
+        damping = _first_damping(plant, design.K)
+        for initial, family, modes in SPATIAL_INITIALS:
+            if spinning and initial not in MOMENTUM_INITIALS:
+                continue
+            base = dict(case=name, axes=axes, spin_rate=rate, initial=initial,
+                        controllable=bool(family is None or reach.get(family, False)), **damping)
+            if base["controllable"]:
+                row, _ = _run(scenario, plant, design, family, modes)
+                base.update(row)
+            rows.append(base)
+            tick(f"{name} {initial}")
+    table = pd.DataFrame(rows).reindex(columns=list(TABLE_COLUMNS))
+    sweep = _spin_sweep(scenario, build, rates, tick, table)
+    check = _planar_check(scenario, build, tick)
+    study = SpatialStudy(table, sweep, check, [], reached, 0.0)
+    findings = spatial_findings(study)
+    return SpatialStudy(table, sweep, check, findings, reached, time.perf_counter() - start)
+
+
+def _gyro_pair(plant: Plant) -> tuple[float, float]:
+    """The first bending pair (Hz) of the structure with the units locked, spin included (``M, G, K``)."""
+    b = plant.beam_coordinates
+    M, K = plant.M[np.ix_(b, b)], plant.K[np.ix_(b, b)]
+    G = np.zeros_like(M) if plant.G is None else plant.G[np.ix_(b, b)]
+    n = len(b)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, G)]])
+    w = np.sort(np.abs(np.linalg.eigvals(A).imag))[::2] / (2 * np.pi)
+    return float(w[0]), float(w[1])
+
+
+def _spin_sweep(scenario: Scenario, build: ScenarioBuilder, rates: list[float], tick,
+                table: pd.DataFrame) -> pd.DataFrame:
+    """Per spin rate: the locked first bending pair (split by the spin), the closed-loop damping of
+    each plane's first mode, and the indices from the first y-bending mode (the run is made for the
+    smallest and largest rates; the table's runs are reused at 0 and ``structure.spin_rate``)."""
+    rows = []
+    ran = {float(r.spin_rate): r for r in table[table.initial == "bending_y_mode1"].itertuples()
+           if r.case != "proof_mass_3d"}
+    run_at = {min(rates), max(rates)}
+    I2 = scenario.actuator_values("reaction_wheel")["wheel_inertia"]
+    for rate in rates:
+        plant, _ = _case_plant(build, "reaction_wheel_3d", "xyz", rate)
+        design = design_controller(scenario, plant)
+        f1, f2 = _gyro_pair(plant)
+        row = dict(spin_rate=rate, momentum_per_wheel=I2 * rate, f_pair_low_hz=f1, f_pair_high_hz=f2,
+                   splitting_hz=f2 - f1, **_first_damping(plant, design.K))
+        if float(rate) in ran:
+            r = ran[float(rate)]
+            row.update(J=r.J, J_P_abs=r.J_P_abs, J_D=r.J_D, energy_audit=r.energy_audit)
+        elif rate in run_at:
+            run, _ = _run(scenario, plant, design, "bending_y", 1)
+            row.update({k: run[k] for k in ("J", "J_P_abs", "J_D", "energy_audit")})
+        rows.append(row)
+        tick(f"spin {rate:g} rad/s")
+    return pd.DataFrame(rows)
+
+
+def _planar_check(scenario: Scenario, build: ScenarioBuilder, tick) -> pd.DataFrame:
+    """The planar study's mode-1 runs beside 3-D runs of the same units in the x-y plane (proof masses
+    along y, wheels about z) from the first y-bending mode: the planar study as a special case."""
+    rows = []
+    for planar, kind, axis in (("proof_mass", "proof_mass_3d", "y"), ("reaction_wheel", "reaction_wheel_3d", "z")):
+        r = run_case(scenario, planar, None, "mode1").row
+        plant, _ = _case_plant(build, kind, axis, 0.0)
+        t, _ = _run(scenario, plant, design_controller(scenario, plant), "bending_y", 1)
+        rows.append(dict(planar=planar, units=f"{kind} along/about {axis}", J_planar=r["J"], J_3d=t["J"],
+                         **{f"{k}_rel_diff": abs(t[k] / r[k] - 1) for k in ("J", "J_P_abs", "J_D")}))
+        tick(f"planar check {planar} mode1")
+    return pd.DataFrame(rows)
+
+
+def spatial_findings(study: SpatialStudy) -> list[dict[str, Any]]:
+    """What the 3-D runs say: who controls torsion, whether the planar ranking survives, what spin does."""
+    t, out = study.table, []
+    torsion = {c: r["torsion"] for c, r in study.reached.items()}
+    out.append(dict(claim="which actuators control torsion at all",
+                    result=", ".join(f"{c}: {'yes' if ok else 'no'}" for c, ok in torsion.items()),
+                    holds=None))
+    ranking = {}
+    for initial in ("bending_y_mode1", "bending_z_mode1", "all"):
+        sub = t[(t.initial == initial) & (t.case != "momentum_wheel_3d") & t.controllable]
+        ranking[initial] = list(sub.sort_values("J").case)
+    planar_order = ["proof_mass_3d", "reaction_wheel_3d"]  # Table 1, mode 1 and all modes: proof mass lower J
+    bending_holds = ranking["bending_y_mode1"] == planar_order and ranking["bending_z_mode1"] == planar_order
+    out.append(dict(claim="the planar ranking by J (proof mass before reaction wheel) survives in 3-D",
+                    result="; ".join(f"{k}: {' < '.join(v)}" for k, v in ranking.items()),
+                    holds=bool(bending_holds)))
+    s = study.sweep.sort_values("spin_rate")
+    if len(s) > 1:
+        lo, hi = s.iloc[0], s.iloc[-1]
+        out.append(dict(claim="a spin bias splits the first bending pair and changes its damping",
+                        result=(f"at {hi.spin_rate:g} rad/s (h = {hi.momentum_per_wheel:g} N m s per wheel) the pair "
+                                f"splits by {hi.splitting_hz:.3g} Hz ({hi.f_pair_low_hz:.4g} / {hi.f_pair_high_hz:.4g} "
+                                f"Hz); first y-bending damping {lo.zeta_bending_y1:.3g} -> {hi.zeta_bending_y1:.3g}, "
+                                f"J {lo.J:.3g} -> {hi.J:.3g}"),
+                        holds=bool(hi.splitting_hz > 1e-3 * hi.f_pair_low_hz)))
+    if len(study.planar_check):
+        worst = float(study.planar_check[["J_rel_diff", "J_D_rel_diff", "J_P_abs_rel_diff"]].max().max())
+        out.append(dict(claim="the 3-D runs from a y-bending mode reproduce the planar study's mode-1 runs",
+                        result=f"largest relative difference in J, J_D, J_P_abs: {worst:.2e}", holds=bool(worst < 1e-9)))
+    return out
+
+
+def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = None) -> dict[str, Any]:
+    """``spatial_table.csv``, ``spin_sweep.csv``, ``planar_check.csv``, ``spatial.json`` and ``spatial.md`` in ``out``."""
+    import json
+    from pathlib import Path
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for name, df in (("spatial_table.csv", study.table), ("spin_sweep.csv", study.sweep),
+                     ("planar_check.csv", study.planar_check)):
+        df.to_csv(out / name, index=False)
+        files[name] = out / name
+    clean = lambda df: json.loads(df.drop(columns=["wall_time"], errors="ignore").to_json(orient="records"))  # noqa: E731
+    doc = {"table": clean(study.table), "spin_sweep": clean(study.sweep), "planar_check": clean(study.planar_check),
+           "findings": study.findings, "reached": study.reached, "wall_time_s": study.wall_time}
+    (out / "spatial.json").write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    files["spatial.json"] = out / "spatial.json"
+    fmt = lambda v: "" if v is None or (isinstance(v, float) and not np.isfinite(v)) else (  # noqa: E731
+        f"{v:.4g}" if isinstance(v, float) else str(v))
+    lines = ["# The study in three dimensions", "",
+             "Proof masses along y and z, reaction wheels about x, y and z, at the study's nodes; the momentum "
+             "wheel case spins the wheels about the beam axis. A motion no unit reaches is left out of the "
+             "plant (`controllable = False`: no gain damps it; its energy stays).", ""]
+    cols = [c for c in TABLE_COLUMNS if c != "wall_time"]
+    lines += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in study.table.to_dict("records")]
+    lines += ["", "## Spin-bias sweep (wheels about the beam axis)", ""]
+    sc = list(study.sweep.columns)
+    lines += ["| " + " | ".join(sc) + " |", "|" + "---|" * len(sc)]
+    lines += ["| " + " | ".join(fmt(r[c]) for c in sc) + " |" for r in study.sweep.to_dict("records")]
+    lines += ["", "## The planar study as a special case", ""]
+    pc = list(study.planar_check.columns)
+    lines += ["| " + " | ".join(pc) + " |", "|" + "---|" * len(pc)]
+    lines += ["| " + " | ".join(fmt(r[c]) for c in pc) + " |" for r in study.planar_check.to_dict("records")]
+    lines += ["", "## Findings", ""] + [f"- {f['claim']}: {f['result']}"
+                                         + ("" if f["holds"] is None else f" ({'holds' if f['holds'] else 'does not hold'})")
+                                         for f in study.findings]
+    lines += ["", f"Run time of the 3-D study: {study.wall_time:.0f} s"
+              + ("" if planar_time is None else f" (planar study on this machine: {planar_time:.0f} s)")]
+    (out / "spatial.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    files["spatial.md"] = out / "spatial.md"
+    return files
