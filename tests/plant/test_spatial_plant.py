@@ -4,15 +4,19 @@ pair as the two-degree-of-freedom gyroscope does."""
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
+from support import MOTOR
 
 from flexdamp.actuators import ProofMass, ProofMass3D, ReactionWheel, ReactionWheel3D
 from flexdamp.control import lqr
-from flexdamp.plant import (assemble, assemble_spatial, controllable_families, modal_initial_state,
-                            planar_restriction)
+from flexdamp.plant import (
+    assemble,
+    assemble_spatial,
+    controllable_families,
+    modal_initial_state,
+    planar_restriction,
+)
 from flexdamp.simulate import simulate
 from flexdamp.structure import Beam3D
-from support import MOTOR
 
 L, EI, RHO, EA, GJ, RHO_P = 20.16, 1.339e7, 34.3, 5.47e7, 2.02e6, 16.8
 

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from flexdamp.structure import Beam, Beam3D, cantilever_frequencies, frame_element_mass, frame_element_stiffness
+from flexdamp.structure import (
+    Beam,
+    Beam3D,
+    cantilever_frequencies,
+    frame_element_mass,
+    frame_element_stiffness,
+)
 from flexdamp.structure.frame3d import FAMILIES
 
 L, EI, RHO = 20.16, 1.339e7, 34.3

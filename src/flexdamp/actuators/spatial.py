@@ -28,8 +28,15 @@ from ..structure import Beam3D
 from .base import Drive
 from .motor import DCMotor
 
-__all__ = ["Frame3D", "RigidBody3D", "Kinematics3D", "SpatialActuator", "skew", "unit_axis",
-           "spatial_actuator_class"]
+__all__ = [
+    "Frame3D",
+    "Kinematics3D",
+    "RigidBody3D",
+    "SpatialActuator",
+    "skew",
+    "spatial_actuator_class",
+    "unit_axis",
+]
 
 #: Named axes of a 3-D actuator (beam axis x, the planar lateral y, the out-of-plane z).
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -64,19 +71,19 @@ class Frame3D:
     rotation: NDArray[np.float64]
 
     @classmethod
-    def fixed(cls, n_q: int) -> "Frame3D":
+    def fixed(cls, n_q: int) -> Frame3D:
         return cls(np.zeros((3, n_q)), np.zeros((3, n_q)))
 
-    def at(self, offset: ArrayLike) -> "Frame3D":
+    def at(self, offset: ArrayLike) -> Frame3D:
         """The frame of a point rigidly attached at nominal ``offset`` (m): ``t + r x d``."""
         return Frame3D(self.translation - skew(offset) @ self.rotation, self.rotation)
 
-    def moved(self, translation=None, rotation=None) -> "Frame3D":
+    def moved(self, translation=None, rotation=None) -> Frame3D:
         """This frame plus a relative motion (``(3, n_q)`` rows), linearised."""
         return Frame3D(self.translation + (0.0 if translation is None else translation),
                        self.rotation + (0.0 if rotation is None else rotation))
 
-    def mapped(self, T: NDArray[np.float64]) -> "Frame3D":
+    def mapped(self, T: NDArray[np.float64]) -> Frame3D:
         """The same frame in coordinates ``r`` with ``q = T r``."""
         return Frame3D(self.translation @ T, self.rotation @ T)
 
@@ -176,7 +183,7 @@ class SpatialActuator(ABC):
 
     kind: ClassVar[str]
     display_name: ClassVar[str]
-    registry: ClassVar[dict[str, type["SpatialActuator"]]] = {}
+    registry: ClassVar[dict[str, type[SpatialActuator]]] = {}
 
     node: int
     motor: DCMotor

@@ -10,7 +10,7 @@ with the planar one coordinate by coordinate.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..actuators.spatial import Kinematics3D, SpatialActuator
 from ..structure import Beam3D
 from .assembly import Plant, structural_damping_matrix
 
-__all__ = ["assemble_spatial", "planar_restriction", "controllable_families", "family_coordinates"]
+__all__ = ["assemble_spatial", "controllable_families", "family_coordinates", "planar_restriction"]
 
 _DOFS = ("u", "y", "z", "phi", "beta", "gamma")
 
@@ -157,9 +157,7 @@ def family_coordinates(plant: Plant, families: Sequence[str]) -> list[str]:
 
     keep = []
     for c in plant.coordinates:
-        if not c.startswith("beam."):
-            keep.append(c)
-        elif family_of(c.removeprefix("beam.").rstrip("0123456789")) in families:
+        if not c.startswith("beam.") or family_of(c.removeprefix("beam.").rstrip("0123456789")) in families:
             keep.append(c)
     return keep
 

@@ -27,8 +27,15 @@ from numpy.typing import NDArray
 
 from .beam import _per_element, element_mass, element_stiffness
 
-__all__ = ["Beam3D", "DOFS", "FAMILIES", "frame_element_mass", "frame_element_stiffness", "family_of",
-           "cantilever_frequencies"]
+__all__ = [
+    "DOFS",
+    "FAMILIES",
+    "Beam3D",
+    "cantilever_frequencies",
+    "family_of",
+    "frame_element_mass",
+    "frame_element_stiffness",
+]
 
 #: Nodal degrees of freedom, in order.
 DOFS = ("u", "y", "z", "phi", "beta", "gamma")
@@ -184,7 +191,7 @@ class Beam3D:
         """The planar :class:`~flexdamp.structure.Beam` of the x-y plane (``EI``, ``rho``)."""
         from .beam import Beam
 
-        as_arg = lambda v: tuple(v) if np.ndim(v) else v  # noqa: E731
+        as_arg = lambda v: tuple(v) if np.ndim(v) else v
         return Beam(self.length, as_arg(self.EI), as_arg(self.mass_per_length), self.n_elements)
 
 

@@ -18,14 +18,21 @@ damping and indices it leaves.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
-from ..plant import Plant, controllable_families, family_coordinates, modal_initial_state, planar_restriction
+from ..plant import (
+    Plant,
+    controllable_families,
+    family_coordinates,
+    modal_initial_state,
+    planar_restriction,
+)
 from ..scenario import Scenario, ScenarioBuilder
 from ..simulate import simulate
 from .cases import design_controller, run_case
@@ -98,7 +105,9 @@ def _first_damping(plant: Plant, K: np.ndarray) -> dict[str, float | None]:
 
 
 def _case_plant(build: ScenarioBuilder, kind: str, axes: str, spin: float) -> tuple[Plant, dict[str, bool]]:
-    nodes = list(actuator_class(kind.removesuffix("_3d")).study_nodes(build.scenario.beam_params.n_elements.value))
+    planar = kind.removesuffix("_3d")  # the planar study's case of the type places the units, else its class
+    nodes = next((c.nodes for c in build.scenario.study.cases if c.actuator == planar and c.nodes), None)
+    nodes = list(nodes or actuator_class(planar).study_nodes(build.scenario.beam_params.n_elements.value))
     return _reduced(build.spatial_plant(build.spatial_actuators(kind, nodes, axes, spin_rate=spin)))
 
 
@@ -253,12 +262,12 @@ def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = 
                      ("planar_check.csv", study.planar_check)):
         df.to_csv(out / name, index=False)
         files[name] = out / name
-    clean = lambda df: json.loads(df.drop(columns=["wall_time"], errors="ignore").to_json(orient="records"))  # noqa: E731
+    clean = lambda df: json.loads(df.drop(columns=["wall_time"], errors="ignore").to_json(orient="records"))
     doc = {"table": clean(study.table), "spin_sweep": clean(study.sweep), "planar_check": clean(study.planar_check),
            "findings": study.findings, "reached": study.reached, "wall_time_s": study.wall_time}
     (out / "spatial.json").write_text(json.dumps(doc, indent=1), encoding="utf-8")
     files["spatial.json"] = out / "spatial.json"
-    fmt = lambda v: "" if v is None or (isinstance(v, float) and not np.isfinite(v)) else (  # noqa: E731
+    fmt = lambda v: "" if v is None or (isinstance(v, float) and not np.isfinite(v)) else (
         f"{v:.4g}" if isinstance(v, float) else str(v))
     lines = ["# The study in three dimensions", "",
              "Proof masses along y and z, reaction wheels about x, y and z, at the study's nodes; the momentum "

@@ -1,0 +1,50 @@
+"""The 3-D study on a small scenario: the planar study's runs as a special case (to 1e-9), torsion
+reached by wheels only, the spin sweep splitting the bending pair, closed energy audits."""
+
+import numpy as np
+import pytest
+
+from flexdamp.scenario import load_scenario
+from flexdamp.study.spatial import run_spatial_study
+
+
+@pytest.fixture(scope="module")
+def small():
+    cases = [{"actuator": k, "nodes": [1, 2]} for k in ("proof_mass", "reaction_wheel")]
+    sc = load_scenario(overrides={"beam": {"n_elements": 2}, "simulation": {"t_max": 0.5, "out_dt": 0.05},
+                                  "structure": {"dimensions": 3, "spin_rates": [0.0, 1000.0]},
+                                  "study": {"cases": cases}})
+    return run_spatial_study(sc)
+
+
+@pytest.mark.slow
+def test_planar_study_is_the_special_case(small):
+    worst = small.planar_check[["J_rel_diff", "J_P_abs_rel_diff", "J_D_rel_diff"]].to_numpy().max()
+    assert worst < 1e-9
+
+
+@pytest.mark.slow
+def test_who_reaches_torsion_and_audits(small):
+    assert small.reached["proof_mass_3d"]["torsion"] is False
+    assert small.reached["reaction_wheel_3d"]["torsion"] is True
+    t = small.table
+    ran = t[t.controllable]
+    assert np.all(np.abs(ran.energy_audit) < 1e-8)
+    assert not t[(t.case == "proof_mass_3d") & (t.initial == "torsion_mode1")].controllable.any()
+
+
+@pytest.mark.slow
+def test_spin_splits_the_first_bending_pair(small):
+    s = small.sweep.set_index("spin_rate")
+    assert s.loc[0.0, "splitting_hz"] < 1e-9
+    assert s.loc[1000.0, "splitting_hz"] > 1e-3
+
+
+def test_structure_section_is_off_by_default_and_listed_when_on():
+    sc = load_scenario()
+    assert sc.structure.dimensions.value == 2
+    assert not any(p.startswith("structure.") for p in sc.provenance().parameter)
+    on = load_scenario(overrides={"structure": {"dimensions": 3}})
+    prov = on.provenance().set_index("parameter")
+    assert prov.loc["structure.GJ", "source"] == "assumed"
+    assert "4.2-4.4" in prov.loc["structure.GJ", "note"]
