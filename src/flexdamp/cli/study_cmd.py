@@ -75,7 +75,9 @@ def study(
     if dimensions is not None and dimensions not in (2, 3):
         raise InputError(f"dimensions: must be 2 (the planar study) or 3 (got {dimensions})")
     if (dimensions or sc.structure.dimensions.value) == 3:
-        _spatial(sc, out, quiet)
+        if jobs is not None and jobs < 1:
+            raise InputError(f"jobs: must be >= 1 (got {jobs})")
+        _spatial(sc, out, quiet, jobs)
         return
     ctrls = _controllers(controllers)
     method, options = _method_options(sc, integrator, dt)
@@ -129,13 +131,13 @@ def study(
         _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
 
 
-def _spatial(sc, out: Path, quiet: bool) -> None:
+def _spatial(sc, out: Path, quiet: bool, jobs: Optional[int]) -> None:
     """The 3-D study (:mod:`flexdamp.study.spatial`) into ``out``."""
     from ..study.spatial import run_spatial_study, write_spatial_outputs
 
     check_out_dir(out)
     with progress_bars(quiet) as bars:
-        study = run_spatial_study(sc, progress=bars.task("3-D runs"))
+        study = run_spatial_study(sc, progress=bars.task("3-D runs"), jobs=jobs)
     files = write_spatial_outputs(out, study)
     con = _console()
     if not quiet:

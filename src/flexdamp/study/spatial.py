@@ -36,6 +36,7 @@ from ..plant import (
 from ..scenario import Scenario, ScenarioBuilder
 from ..simulate import simulate
 from .cases import design_controller, run_case
+from .parallel import default_jobs, run_jobs
 
 __all__ = ["SPATIAL_CASES", "SPATIAL_INITIALS", "SpatialStudy", "run_spatial_study", "spatial_findings",
            "write_spatial_outputs"]
@@ -126,8 +127,11 @@ def _run(scenario: Scenario, plant: Plant, design, family: str | None, modes) ->
     return row, res
 
 
-def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int], None] | None = None) -> SpatialStudy:
-    """The 3-D table, the spin sweep and the planar check on ``scenario`` (its ``[structure]`` constants)."""
+def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int], None] | None = None,
+                      jobs: int | None = None) -> SpatialStudy:
+    """The 3-D table, the spin sweep and the planar check on ``scenario`` (its ``[structure]`` constants);
+    the table's runs on ``jobs`` local processes (default :func:`~.parallel.default_jobs`)."""
+    workers = jobs or default_jobs()
     start = time.perf_counter()
     build = ScenarioBuilder(scenario)
     spin = scenario.structure.spin_rate.value
@@ -141,7 +145,7 @@ def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int],
         if progress:
             progress(what, done, total)
 
-    rows, reached = [], {}
+    rows, reached, pending = [], {}, []
     for name, kind, axes, spinning in SPATIAL_CASES:
         rate = spin if spinning else 0.0
         plant, reach = _case_plant(build, kind, axes, rate)
@@ -153,11 +157,18 @@ def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int],
                 continue
             base = dict(case=name, axes=axes, spin_rate=rate, initial=initial,
                         controllable=bool(family is None or reach.get(family, False)), **damping)
-            if base["controllable"]:
-                row, _ = _run(scenario, plant, design, family, modes)
-                base.update(row)
             rows.append(base)
-            tick(f"{name} {initial}")
+            if base["controllable"]:
+                pending.append((len(rows) - 1, lambda p=plant, d=design, f=family, m=modes: _run(scenario, p, d, f, m)[0]))
+            else:
+                tick(f"{name} {initial} (not reached)")
+
+    def finished(i: int, row: dict[str, Any]) -> None:
+        r = rows[pending[i][0]]
+        r.update(row)
+        tick(f"{r['case']} {r['initial']}")
+
+    run_jobs([job for _, job in pending], workers=workers, done=finished)
     table = pd.DataFrame(rows).reindex(columns=list(TABLE_COLUMNS))
     sweep = _spin_sweep(scenario, build, rates, tick, table)
     check = _planar_check(scenario, build, tick)
