@@ -139,3 +139,28 @@ def test_spinning_wheel_run_agrees_with_radau():
     assert abs(radau.energy_audit) < 1e-6
     assert radau.indices.J_D == pytest.approx(res.indices.J_D, rel=1e-5)
     assert radau.indices.J_P_net == pytest.approx(res.indices.J_P_net, rel=1e-4)
+
+
+def test_bad_3d_inputs_name_the_field():
+    with pytest.raises(ValueError, match="proof_mass_3d.axis"):
+        ProofMass3D(2, MOTOR, axis="w")
+    with pytest.raises(ValueError, match="reaction_wheel_3d.axis"):
+        ReactionWheel3D(2, MOTOR, axis=(0, 0, 0))
+    with pytest.raises(ValueError, match="reaction_wheel_3d.spin_rate"):
+        ReactionWheel3D(2, MOTOR, spin_rate=float("inf"))
+    with pytest.raises(ValueError, match="proof_mass_3d.node"):
+        assemble_spatial(beam3d(), [ProofMass3D(0, MOTOR)])
+    with pytest.raises(ValueError, match="one per axis"):
+        assemble_spatial(beam3d(), [ProofMass3D(2, MOTOR, axis="y"), ProofMass3D(2, MOTOR, axis=(0, 2, 0))])
+
+
+def test_oblique_axis_is_the_sum_of_its_components():
+    """A proof mass along (0, 1, 1)/sqrt 2: its moving mass couples to the node's y and z by m2 / sqrt 2
+    each (kinetic energy 1/2 m2 |t_node + a xdot|^2), to nothing else."""
+    p = assemble_spatial(beam3d(), [ProofMass3D(4, MOTOR, axis=(0, 1, 1))])
+    b = p.beam_coordinates
+    mass_coupling = p.M[b, p.index("proof_mass_3d[1].x")]
+    y = p.M[p.index("beam.y4"), p.index("proof_mass_3d[1].x")]
+    z = p.M[p.index("beam.z4"), p.index("proof_mass_3d[1].x")]
+    assert y == pytest.approx(12.0 / np.sqrt(2)) and z == pytest.approx(12.0 / np.sqrt(2))
+    assert np.count_nonzero(mass_coupling) == 2
