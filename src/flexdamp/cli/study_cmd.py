@@ -138,7 +138,7 @@ def _spatial(sc, out: Path, quiet: bool, jobs: Optional[int]) -> None:
     check_out_dir(out)
     with progress_bars(quiet) as bars:
         study = run_spatial_study(sc, progress=bars.task("3-D runs"), jobs=jobs)
-    files = write_spatial_outputs(out, study)
+    files = write_spatial_outputs(out, study, scenario=sc)
     con = _console()
     if not quiet:
         for f in study.findings:

@@ -261,8 +261,10 @@ def spatial_findings(study: SpatialStudy) -> list[dict[str, Any]]:
     return out
 
 
-def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = None) -> dict[str, Any]:
-    """``spatial_table.csv``, ``spin_sweep.csv``, ``planar_check.csv``, ``spatial.json`` and ``spatial.md`` in ``out``."""
+def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = None,
+                          scenario: Scenario | None = None) -> dict[str, Any]:
+    """``spatial_table.csv``, ``spin_sweep.csv``, ``planar_check.csv``, ``spatial.json`` and ``spatial.md`` in
+    ``out``; with ``scenario``, also ``modes3d.png`` (the wheel case's locked modes, :func:`mode_shape_figure`)."""
     import json
     from pathlib import Path
 
@@ -300,6 +302,51 @@ def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = 
                                          for f in study.findings]
     lines += ["", f"Run time of the 3-D study: {study.wall_time:.0f} s"
               + ("" if planar_time is None else f" (planar study on this machine: {planar_time:.0f} s)")]
+    if scenario is not None:
+        build = ScenarioBuilder(scenario)
+        nodes = list(actuator_class("reaction_wheel").study_nodes(scenario.beam_params.n_elements.value))
+        mode_shape_figure(build.spatial_plant(build.spatial_actuators("reaction_wheel_3d", nodes, "xyz")),
+                          out / "modes3d.png")
+        files["modes3d.png"] = out / "modes3d.png"
+        lines += ["", "![The first locked modes with the wheels (3-D)](modes3d.png)"]
     (out / "spatial.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     files["spatial.md"] = out / "spatial.md"
     return files
+
+
+def mode_shape_figure(plant: Plant, path, n_modes: int = 6) -> None:
+    """The first ``n_modes`` locked modes of a 3-D plant in 3-D (axis, deflected axis, and a bar
+    across the section at each node showing the torsion), written as a PNG to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    modes, fams = plant.locked_modes(), plant.locked_families()
+    beam, G = plant.beam, plant.nodal_map
+    x = beam.node_positions
+    fig = plt.figure(figsize=(12, 7))
+    for j in range(min(n_modes, len(fams))):
+        nodal = (G @ modes.shapes[:, j]).reshape(beam.n_nodes, 6)  # u, y, z, phi, beta, gamma
+        lateral, twist = np.abs(nodal[:, 1:3]).max(), np.abs(nodal[:, 3]).max()
+        scale = 0.15 * beam.length / lateral if lateral > 1e-9 * twist else 0.0
+        turn = 0.6 / twist if twist > 1e-9 * lateral else 0.0  # the largest section rotation drawn at 0.6 rad
+        ax = fig.add_subplot(2, 3, j + 1, projection="3d")
+        ax.plot(x, 0 * x, 0 * x, "k--", lw=0.8)
+        ax.plot(x + scale * nodal[:, 0], scale * nodal[:, 1], scale * nodal[:, 2], "C0-o", ms=3)
+        for k in range(beam.n_nodes):  # a 2 m bar across the section, turned by the torsion
+            phi = turn * nodal[k, 3]
+            ax.plot([x[k]] * 2, [scale * nodal[k, 1] - np.cos(phi), scale * nodal[k, 1] + np.cos(phi)],
+                    [scale * nodal[k, 2] - np.sin(phi), scale * nodal[k, 2] + np.sin(phi)], "C1-", lw=1)
+        ax.set_title(f"mode {j + 1}: {fams[j].replace('_', ' ')}, {modes.frequencies_hz[j]:.3g} Hz", fontsize=9)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y")
+        ax.set_zlabel("z")
+        lim = 0.2 * beam.length
+        ax.set_ylim(-lim, lim)
+        ax.set_zlim(-lim, lim)
+    fig.suptitle("Locked modes of the 3-D beam (units held), deflection scaled to 0.15 L; orange bars: section "
+                 "rotation (largest drawn at 0.6 rad)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
