@@ -21,8 +21,8 @@ MOTOR = DCMotor(0.4237, 0.4237, 2.3)
 
 def euler(a1, a2, a3):
     """``Rx Ry Rz`` with cos and sin to second order: exact to the order the linearisation sees."""
-    c = lambda a: 1 - a**2 / 2  # noqa: E731
-    s = lambda a: a  # noqa: E731
+    c = lambda a: 1 - a**2 / 2
+    s = lambda a: a
     Rx = sp.Matrix([[1, 0, 0], [0, c(a1), -s(a1)], [0, s(a1), c(a1)]])
     Ry = sp.Matrix([[c(a2), 0, s(a2)], [0, 1, 0], [-s(a2), 0, c(a2)]])
     Rz = sp.Matrix([[c(a3), -s(a3), 0], [s(a3), c(a3), 0], [0, 0, 1]])

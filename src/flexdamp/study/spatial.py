@@ -283,9 +283,9 @@ def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = 
     fmt = lambda v: "" if v is None or (isinstance(v, float) and not np.isfinite(v)) else (
         f"{v:.4g}" if isinstance(v, float) else str(v))
     lines = ["# The study in three dimensions", "",
-             "Proof masses along y and z, reaction wheels about x, y and z, at the study's nodes; the momentum "
+             ("Proof masses along y and z, reaction wheels about x, y and z, at the study's nodes; the momentum "
              "wheel case spins the wheels about the beam axis. A motion no unit reaches is left out of the "
-             "plant (`controllable = False`: no gain damps it; its energy stays).", ""]
+             "plant (`controllable = False`: no gain damps it; its energy stays)."), ""]
     cols = [c for c in TABLE_COLUMNS if c != "wall_time"]
     lines += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in study.table.to_dict("records")]
