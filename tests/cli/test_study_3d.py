@@ -1,0 +1,39 @@
+"""``flexdamp study --dimensions 3`` end to end on a small scenario: its files and findings."""
+
+import json
+
+import pytest
+
+from flexdamp.cli import main
+
+SMALL_3D = """
+[beam]
+n_elements = 2
+[simulation]
+t_max = 0.3
+out_dt = 0.05
+[structure]
+spin_rates = [0.0, 1000.0]
+[[study.cases]]
+actuator = "proof_mass"
+nodes = [1, 2]
+[[study.cases]]
+actuator = "reaction_wheel"
+nodes = [1, 2]
+"""
+
+
+@pytest.mark.slow
+def test_study_in_three_dimensions_writes_its_files(tmp_path, capsys):
+    sc = tmp_path / "small.toml"
+    sc.write_text(SMALL_3D)
+    out = tmp_path / "out"
+    rc = main(["study", "--dimensions", "3", "-s", str(sc), "-o", str(out), "--quiet", "--jobs", "1"])
+    assert rc in (0, None)
+    for name in ("spatial.md", "spatial.json", "spatial_table.csv", "spin_sweep.csv", "planar_check.csv",
+                 "modes3d.png"):
+        assert (out / name).exists(), name
+    doc = json.loads((out / "spatial.json").read_text())
+    assert doc["reached"]["proof_mass_3d"]["torsion"] is False
+    assert max(r["J_rel_diff"] for r in doc["planar_check"]) < 1e-9
+    assert "3-D study" in capsys.readouterr().out
