@@ -9,8 +9,8 @@ from scipy.integrate import solve_ivp
 
 from flexdamp.actuators import DCMotor, ProofMass, ReactionWheel
 from flexdamp.control import lqr
-from flexdamp.plant import assemble, modal_initial_state
 from flexdamp.metrics import energy_audit
+from flexdamp.plant import assemble, modal_initial_state
 from flexdamp.simulate import Disturbance, Hardware, RadauOptions, simulate
 from flexdamp.structure import Beam
 

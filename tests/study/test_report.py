@@ -14,6 +14,8 @@ from flexdamp.study.sensitivity import Variation, run_sensitivity
 
 
 NUM = re.compile(r"(?<![\w.])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])", re.I)
+# the wall-clock run time, mid-paragraph in the simulation settings: deliberately not in the JSON
+RUN_TIME = re.compile(r"Run time: [\d.]+ s \([^)]*\)\.?")
 REF = re.compile(r"\b(?:Sec|Secs|Fig|Figs|Table|Eq|Eqs)\.? ?\d+(?:\.\d+)?(?:-\d+)?", re.I)
 
 
@@ -86,7 +88,7 @@ def test_every_reported_number_is_in_results_json(study_dir):
     for line in md.splitlines():
         if line.startswith("Run time:") or line.startswith("!["):
             continue  # the run time is deliberately not in the JSON; image links are file names
-        line = REF.sub("", line)
+        line = REF.sub("", RUN_TIME.sub("", line))
         for v, half in printed_numbers(line):
             if abs(v) <= 10 and v == int(v) and half == 0.5:
                 continue  # labels: mode numbers, node numbers, "1 %"
