@@ -28,7 +28,9 @@ nav:
   - The study: study.md
   - Architecture: architecture.md
   - Theory: theory.md
+  - Table 1 explained (calibration): calibration.md
   - Actuators as built (hardware limits): hardware.md
+  - The study in three dimensions: three-d.md
   - How-tos:
       - A new actuator: howto/new-actuator.md
       - A scenario file: howto/scenario.md
