@@ -120,11 +120,14 @@ def test_study_rerun_removes_the_earlier_runs_files(small_toml, tmp_path, capsys
     assert main(base) == 0
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs
+    first = {p.name for p in out.iterdir()}
     (out / "mine.txt").write_text("the user's own")
     capsys.readouterr()
     assert main(base + ["--no-figures"]) == 0
+    gone = first - {p.name for p in out.iterdir()}  # the figures and what only they feed (frequency.csv)
+    assert set(pngs) <= gone
     said = [line for line in capsys.readouterr().out.splitlines() if line.startswith("removed")]
-    assert len(said) == 1 and f"removed {len(pngs)} file(s)" in said[0]
+    assert len(said) == 1 and f"removed {len(gone)} file(s)" in said[0]
     assert not list(out.glob("*.png")) and (out / "mine.txt").exists()
     html = (out / "report.html").read_text()
     assert all(name not in html for name in pngs)
