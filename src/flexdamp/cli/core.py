@@ -71,7 +71,7 @@ def simulate(
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
-    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
@@ -93,7 +93,10 @@ def simulate(
                        progress=seconds)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
-    damping = modal_damping(res.plant, res.design.K)
+    if hasattr(res.design, "closed_loop_matrix"):  # a compensator: the loop over [x; x_c]
+        damping = modal_damping(res.plant, closed_loop=res.design.closed_loop_matrix(res.plant))
+    else:
+        damping = modal_damping(res.plant, res.design.K)
     _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
@@ -144,7 +147,7 @@ def compare(
     actuator: Optional[list[str]] = typer.Option(None, "--actuator", "-a", help="Only this type (repeatable)."),
     initial: Optional[list[str]] = typer.Option(None, "--initial", "-i", help="Only this initial condition (repeatable)."),
     controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
-                                                   help="lqr and/or energy_lqr (repeatable; default the scenario's)."),
+                                                   help="lqr, energy_lqr, lqg, dvf, iff, ppf (repeatable; default the scenario's)."),
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare

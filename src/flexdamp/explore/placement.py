@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import Actuator
-from ..control import ControlSettings, check_controller, design_fast, get_controller
+from ..control import ControlSettings, check_full_state, design_fast, get_controller
 from ..metrics import fast_indices, modal_damping
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
@@ -114,7 +114,7 @@ class PlacementProblem:
             raise ValueError(f"count: must be an integer >= 1, got {self.count!r}")
         if len(set(self.candidates)) < self.count:
             raise ValueError(f"candidates: need at least {self.count} distinct nodes, got {len(set(self.candidates))}")
-        check_controller(self.controller)
+        check_full_state(self.controller)
 
     def evaluate(self, nodes: Sequence[int]) -> dict:
         """Indices of one placement; errors are recorded, not raised.

@@ -19,7 +19,19 @@ from numpy.typing import NDArray
 
 from ..plant import Plant
 
-__all__ = ["modal_damping"]
+__all__ = ["modal_damping", "mode_eigenvalue"]
+
+
+def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
+    """``(locked modes, eigenvectors)``: the mass-weighted participation of each eigenvector's absolute
+    beam deflection (read on the plant's ``q``, the first rows) in each locked mode."""
+    G = plant.nodal_map
+    Mb, _ = plant.beam.free_free_matrices()
+    phi = G @ plant.locked_modes().shapes
+    V = G @ vec[: plant.n_q]
+    num = np.abs(phi.T @ Mb @ V) ** 2
+    den = np.einsum("ij,ik,kj->j", V.conj(), Mb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mb, phi)[:, None]
+    return num / np.where(den > 0, den, np.inf)
 
 
 def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -28,16 +40,10 @@ def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     Shapes are compared as absolute beam deflections (``nodal_map``), weighted by the
     bare beam's mass, so a mode riding on a moving truss plate is still recognised.
     """
-    G = plant.nodal_map
-    Mb, _ = plant.beam.free_free_matrices()
-    phi = G @ plant.locked_modes().shapes
     lam, vec = np.linalg.eig(A)
     keep = np.nonzero(lam.imag >= -1e-12 * np.abs(lam).max())[0]
     keep = keep[np.abs(lam[keep]) > 1e-9 * np.abs(lam).max()]  # drop rigid-body zeros
-    V = G @ vec[: plant.n_q][:, keep]
-    num = np.abs(phi.T @ Mb @ V) ** 2
-    den = np.einsum("ij,ik,kj->j", V.conj(), Mb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mb, phi)[:, None]
-    part = num / np.where(den > 0, den, np.inf)
+    part = _participation(plant, vec[:, keep])
     from scipy.optimize import linear_sum_assignment  # here: importing it costs 0.3 s (the CLI's --help, params)
 
     rows, cols = linear_sum_assignment(-part)
@@ -45,14 +51,34 @@ def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]
 
 
-def modal_damping(plant: Plant, K: NDArray, *, open_loop: bool = True) -> pd.DataFrame:
+def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
+    """The oscillatory eigenvalue of ``A`` (``Im > 0``; over the plant's states, then any compensator's)
+    whose eigenvector takes most part in locked beam mode ``mode`` (1 = first); ``None`` if none does.
+
+    A single mode's label without the one-to-one matching of :func:`modal_damping`, for gain searches:
+    an overdamped real pair is never taken for the mode.
+    """
+    lam, vec = np.linalg.eig(A)
+    osc = np.nonzero(lam.imag > 1e-9 * np.abs(lam).max())[0]
+    if not osc.size:
+        return None
+    part = _participation(plant, vec[:, osc])[mode - 1]
+    j = int(np.argmax(part))
+    return complex(lam[osc[j]]) if part[j] > 0 else None
+
+
+def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = True,
+                  closed_loop: NDArray | None = None) -> pd.DataFrame:
     """One row per beam mode: locked, open-loop and closed-loop frequency (Hz) and damping ratio.
 
     Parameters
     ----------
     plant : Plant
-    K : ndarray
+    K : ndarray, optional
         Feedback gain, ``V = -K x``.
+    closed_loop : ndarray, optional
+        Instead of ``K``: the closed loop's state matrix over ``[x; x_c]`` (plant states first), for
+        a plant under a dynamic compensator; eigenvectors are read on the plant's ``q``.
     open_loop : bool
         Also label the open-loop (``V = 0``) eigenvalues (``f_open_hz``, ``zeta_open``).
 
@@ -63,7 +89,9 @@ def modal_damping(plant: Plant, K: NDArray, *, open_loop: bool = True) -> pd.Dat
         participation, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``.
     """
     locked = plant.locked_modes().frequencies_hz
-    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K)
+    if (K is None) == (closed_loop is None):
+        raise ValueError("modal_damping: give a gain K or a closed_loop matrix (one of them)")
+    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K if closed_loop is None else closed_loop)
     open_by_mode = {}
     if open_loop:
         lam_o, _, modes_o = _label(plant, plant.A)

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 from ..plant import Plant
 from .forms import quadratic_forms
 
-__all__ = ["closed_loop_gramians", "lyapunov_many", "solve_lyapunov"]
+__all__ = ["closed_loop_gramians", "loop_gramians", "lyapunov_many", "solve_lyapunov"]
 
 
 def lyapunov_many(A: NDArray, Cs: list[NDArray]) -> tuple[list[NDArray], float]:
@@ -63,9 +63,15 @@ def closed_loop_gramians(plant: Plant, K: NDArray, Q: NDArray, R: NDArray, names
     Solves ``Acl' X + X Acl + L' W L = 0`` with ``Acl = A - B K`` and ``L = [I; -K]``,
     all forms with one Schur decomposition of ``Acl'``.
     """
-    Acl = plant.A - plant.B @ K
-    L = np.vstack([np.eye(plant.n_states), -K])
     forms = {k: W for k, W in quadratic_forms(plant, Q, R).items() if names is None or k in names}
+    return loop_gramians(plant.A - plant.B @ K, K, forms)
+
+
+def loop_gramians(Acl: NDArray, K: NDArray, forms: dict[str, NDArray]) -> dict[str, NDArray]:
+    """``X`` per form ``W`` over ``w = [z; V]`` with ``int_0^inf w'Ww dt = z0' X z0`` along
+    ``z' = Acl z``, ``V = -K z``: any linear loop (a plant under state feedback, or a plant and its
+    compensator, :func:`~.augmented.augmented_gramians`)."""
+    L = np.vstack([np.eye(Acl.shape[0]), -K])
     sols, max_real = lyapunov_many(Acl.T, [-(L.T @ W @ L) for W in forms.values()])
     if max_real >= 0:
         raise ValueError("closed loop is not asymptotically stable: the indices are infinite")

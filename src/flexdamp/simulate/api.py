@@ -9,8 +9,9 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..control import LQRDesign
+from ..control import Compensator, LQRDesign
 from ..plant import Plant
+from .compensated import CompensatedLoop, LoopPlant
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
@@ -24,6 +25,13 @@ INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
+    if isinstance(controller, Compensator):
+        if controller.n_motors != m or controller.C.shape[1] != n:
+            raise ValueError(f"controller: the compensator reads {controller.C.shape[1]} states and drives "
+                             f"{controller.n_motors} motors; the plant has {n} and {m}")
+        A_z, B_z, K_z = controller.loop(plant.A, plant.B)
+        Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
+        return CompensatedLoop(LoopPlant(plant, A_z, B_z), K_z, Q, R, V_max=V_max)
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
         return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
@@ -80,12 +88,14 @@ def simulate(
     Parameters
     ----------
     plant : Plant
-    controller : LQRDesign, array_like or None
+    controller : LQRDesign, Compensator, array_like or None
         An :class:`~flexdamp.control.LQRDesign`: its gain ``K``, and its Riccati solution
         ``S`` proves when saturation can no longer occur. A plain gain matrix ``K`` of
         shape ``(n_motors, n_states)`` (``V_cmd = -K x``, V): the loop then computes its
         own Lyapunov matrix. ``None``: open loop with every motor at ``V = 0`` (back-emf
-        damping only).
+        damping only). A :class:`~flexdamp.control.Compensator` (LQG, IFF, PPF, DVF): the loop
+        ``z = [x; x_c]`` with the compensator starting at rest (``x_c = 0``; LQG: the estimate
+        starts at zero), its states in the result's ``compensator_x``.
     x0 : array_like
         Initial state ``[q0, qdot0]``.
     method : str
@@ -161,6 +171,8 @@ def simulate(
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
     loop = _loop(plant, controller, V_max, J_weights)
+    if isinstance(loop, CompensatedLoop):  # the compensator starts at rest (LQG: the estimate at 0)
+        x0 = np.concatenate([x0, np.zeros(loop.plant.n_compensator)])
     if progress is None:
         return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                           power_split=power_split)

@@ -160,6 +160,8 @@ class SimulationResult:
     stats: RunStats = field(default_factory=RunStats)
     notes: tuple[str, ...] = field(default=())
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
+    #: the compensator's states ``x_c`` at the output times (LQG: the estimate), ``None`` without one
+    compensator_x: NDArray[np.float64] | None = field(default=None, repr=False, compare=False)
 
     @property
     def saturated_fraction(self) -> float:

@@ -217,6 +217,8 @@ class Tally:
                 raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
         idx = Indices.from_totals(vals, *((self.drawn, self.returned) if self.power_split else ()))
         states = self._stack(1)
+        phys = getattr(p, "physical", p)  # a plant under a compensator: the series of the plant's states
+        n_x = phys.n_states
         self.result = SimulationResult(
             integrator=integrator,
             indices=idx,
@@ -235,12 +237,13 @@ class Tally:
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
             t=self._stack(0),
-            x=states,
+            x=states[:, :n_x],
             V=self._stack(2),
             current=self._stack(3),
             energy=np.sum((states @ p.energy_matrix) * states, axis=1),
             stats=RunStats(**info),
             notes=tuple(self.notes),
-            labels=ResultLabels.from_plant(p),
+            labels=ResultLabels.from_plant(phys),
+            compensator_x=states[:, n_x:] if states.shape[1] > n_x else None,
         )
         return self.result

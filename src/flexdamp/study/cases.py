@@ -9,7 +9,8 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, PlantScaleError, RiccatiAccuracyError, get_controller
+from ..control import (Compensator, LQRDesign, NotDetectableError, NotStabilizableError, PlantScaleError,
+                       RiccatiAccuracyError, get_controller)
 from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
@@ -44,7 +45,7 @@ class CaseResult:
     nodes: list[int] | None
     initial: str
     plant: Plant
-    design: LQRDesign
+    design: LQRDesign | Compensator
     x0: np.ndarray
     result: SimulationResult
     row: dict[str, Any]
@@ -75,7 +76,7 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
         design = design_controller(scenario, plant, controller)
     except NotStabilizableError as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
-    except (RiccatiAccuracyError, PlantScaleError) as exc:
+    except (RiccatiAccuracyError, PlantScaleError, NotDetectableError) as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
     return plant, design
 
@@ -133,7 +134,7 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
         if key in s:
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
-    row["riccati_residual"] = float(design.residual)
+    row["riccati_residual"] = None if design.residual is None else float(design.residual)
     row["wall_time"] = wall
     row = {k: row.get(k) for k in ROW_COLUMNS}
     return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
