@@ -10,15 +10,15 @@ from support import study_proof_masses
 
 
 def test_names_and_check():
-    assert controller_names() == ("lqr", "energy_lqr") == tuple(CONTROLLERS)
+    assert controller_names() == ("lqr", "energy_lqr", "lqg", "dvf", "iff", "ppf") == tuple(CONTROLLERS)
     assert check_controller("energy_lqr") == "energy_lqr"
     assert get_controller("lqr").minimises_J and not get_controller("energy_lqr").minimises_J
 
 
 @pytest.mark.parametrize("field, expected", [
-    ("controller", "controller: must be one of lqr, energy_lqr (got 'pid')"),
-    ("controllers", "controllers: must be one of lqr, energy_lqr (got 'pid')"),
-    ("", "must be one of lqr, energy_lqr (got 'pid')"),
+    ("controller", "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    ("controllers", "controllers: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    ("", "must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
 ])
 def test_unknown_name_is_one_line(field, expected):
     with pytest.raises(ValueError) as info:
