@@ -188,7 +188,11 @@ class Tally:
                 self.t_1pct = float(t)
         self._last = (t, E)
 
-    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, **info) -> SimulationResult:
+    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str,
+               own_tail: dict[str, float] | None | bool = False, **info) -> SimulationResult:
+        """The result. ``own_tail``: ``False`` (default) adds the continuous loop's exact tail where it
+        cannot saturate again; an integrator that knows its own remainder to infinity passes it (a
+        dict of every form's value) or ``None`` when it could not bound it."""
         loop, p = self.loop, self.loop.plant
         vals = dict(zip(self.names, self.acc))
         if "J_P" not in vals:  # integrated per motor only
@@ -198,8 +202,13 @@ class Tally:
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
         audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"))
         tail_added = False
-        if loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
+        if own_tail is not False:
+            tail = own_tail
+        elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
             tail = loop.tail(x_end)
+        else:
+            tail = None
+        if tail is not None:
             for k in vals:
                 vals[k] += tail[k]
             for k in range(p.n_motors):

@@ -1,0 +1,280 @@
+"""A sampled (digital) state-feedback controller: zero-order hold at ``f_s``, optional one-sample delay.
+
+The command is computed from the state sampled at ``t_k = k / f_s`` and held: ``V(t) = V_k`` on
+``[t_k, t_k+1)``, with ``V_k = sat(-K x_k)`` or, with a one-sample computational delay,
+``V_k = sat(-K x_{k-1})`` (``V_0 = 0``: nothing computed yet). Saturation acts on the held value.
+Between samples the plant is linear with a constant input, so with ``w = [x; V]``, ``w' = F w``,
+``F = [[A, B], [0, 0]]``, every interval is exact: ``w(t_k + s) = e^{F s} w_k`` (the top blocks of
+``e^{F h}`` are the zero-order-hold discretisation ``Phi, Gamma``), and every index over it is
+``w_k' X(h) w_k`` with ``X(s) = int_0^s e^{F't} W e^{F t} dt`` (Van Loan's block exponential at a
+step short against the motor pole, doubled up: ``X(2s) = X(s) + e^{F's} X(s) e^{F s}``; a direct
+Van Loan exponential at ``h`` would multiply ``e^{+|lambda| h}`` by ``e^{-|lambda| h}``).
+
+The motor powers are split into drawn and returned on sub-intervals of each hold (exact end values
+and first two derivatives, :func:`.tally.positive_part`). Once the sampled loop provably cannot
+saturate again (its command stays inside the limits on a Lyapunov ellipsoid of the closed-loop
+sample map), the rest is added exactly: ``sum_k w_k' X w_k = w' Y w`` with
+``Y = M' Y M + X`` (a discrete Lyapunov equation).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from .loop import ClosedLoop
+from .result import SimulationResult
+from .tally import Tally, positive_part
+
+__all__ = ["hold_integrals", "zoh", "run_sampled", "check_rate"]
+
+
+def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
+    """Zero-order-hold discretisation ``(Phi, Gamma)`` of ``x' = A x + B V`` over ``h`` (s)."""
+    n, m = B.shape
+    E = sla.expm(_F(A, B) * h)
+    return E[:n, :n], E[:n, n:]
+
+
+def _F(A: NDArray, B: NDArray) -> NDArray:
+    n, m = B.shape
+    F = np.zeros((n + m, n + m))
+    F[:n, :n], F[:n, n:] = A, B
+    return F
+
+
+def hold_integrals(A: NDArray, B: NDArray, forms: list[NDArray], h: float) -> tuple[NDArray, list[NDArray]]:
+    """``e^{F h}`` and ``X(h) = int_0^h e^{F't} W e^{F t} dt`` for each form ``W`` over ``w = [x; V]``
+    with ``V`` held (see the module docstring)."""
+    F = _F(A, B)
+    N = F.shape[0]
+    rate = float(np.abs(np.linalg.eigvals(F)).max()) if N else 0.0
+    k = max(0, math.ceil(math.log2(max(rate * h, 1e-300)))) if rate * h > 0.5 else 0
+    s = h / 2**k
+    Ws = np.array(forms).reshape(len(forms), N, N)
+    # Van Loan at s: expm([[-F', W], [0, F]] s) = [[., E12], [0, e^{F s}]], X(s) = e^{F s}' E12
+    Xs = []
+    for W in Ws:
+        M = np.block([[-F.T, W], [np.zeros((N, N)), F]]) * s
+        E = sla.expm(M)
+        Es, E12 = E[N:, N:], E[:N, N:]
+        Xs.append(Es.T @ E12)
+    Es = sla.expm(F * s)
+    for _ in range(k):
+        Xs = [X + Es.T @ X @ Es for X in Xs]
+        Es = Es @ Es
+    return Es, [0.5 * (X + X.T) for X in Xs]
+
+
+def check_rate(rate: object, field: str = "sample_rate") -> float:
+    """``rate`` (Hz) as a float if finite and > 0, else a one-line ``ValueError`` naming ``field``."""
+    ok = isinstance(rate, (int, float)) and not isinstance(rate, bool) and math.isfinite(rate) and rate > 0
+    if not ok:
+        raise ValueError(f"{field}: must be a finite rate > 0 Hz, got {rate!r}")
+    return float(rate)
+
+
+def _substeps(loop: ClosedLoop, h: float) -> int:
+    """Sub-intervals per hold for the power split: 16 per period of the fastest lightly damped
+    oscillation (closed loop and open loop), at least 1, at most 64."""
+    w = loop.fastest_light_oscillation
+    return int(min(64, max(1, math.ceil(h * w / (2 * math.pi) * 16)))) if w > 0 else 1
+
+
+class _Hold:
+    """Exact integrals of one hold interval for many holds at once."""
+
+    def __init__(self, loop: ClosedLoop, h: float, power_split: bool):
+        p = loop.plant
+        self.n, self.m = p.n_states, p.n_motors
+        self.names = list(loop.forms)
+        self.subs = _substeps(loop, h) if power_split else 1
+        self.d = h / self.subs
+        Ed, Xd = hold_integrals(p.A, p.B, [loop.forms[k] for k in self.names], self.d)
+        self.Xd = np.array(Xd)  # (forms, n+m, n+m) over one sub-interval
+        powers = [np.eye(self.n + self.m)]
+        for _ in range(self.subs):
+            powers.append(Ed @ powers[-1])
+        self.Esub = np.array(powers)  # (subs+1, n+m, n+m): the sub-interval ends from the hold's start
+        F = _F(p.A, p.B)
+        G = loop.current_matrix
+        self.G, self.GF, self.GF2 = G, G @ F, G @ F @ F  # currents and their first two rates
+        self.split = power_split and self.m > 0
+        self.P_idx = [self.names.index(f"P{j}") for j in range(self.m)] if self.split else []
+        N = self.n + self.m
+        self.XP = np.hstack(list(self.Xd[self.P_idx])) if self.split else np.zeros((N, 0))  # (N, m N)
+
+    def __call__(self, w: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """For holds starting at ``w`` ``(B, n+m)``: the forms' integrals summed ``(k,)``, the motors'
+        drawn and returned energy summed ``(m,)``, and the end states ``(B, n)``."""
+        N = w.shape[1]
+        W = (w @ self.Esub.reshape(-1, N).T).reshape(w.shape[0], self.subs + 1, N)  # (B, subs+1, n+m)
+        starts = W[:, :-1].reshape(-1, N)
+        gram = starts.T @ starts  # sum of w w' over the sub-interval starts
+        acc = np.einsum("fij,ij->f", self.Xd, gram)
+        drawn = returned = np.zeros(self.m)
+        if self.split:
+            V = np.repeat(w[:, self.n:], self.subs, axis=0)  # (B subs, m)
+            ends = W[:, 1:].reshape(-1, N)
+            tot = ((starts @ self.XP) * np.tile(starts, (1, self.m))).reshape(-1, self.m, N).sum(axis=2)
+            p0, d0, dd0 = V * (starts @ self.G.T), V * (starts @ self.GF.T), V * (starts @ self.GF2.T)
+            p1, d1, dd1 = V * (ends @ self.G.T), V * (ends @ self.GF.T), V * (ends @ self.GF2.T)
+            # a sub-interval whose power keeps one sign with a wide margin against its curvature needs no
+            # root search (|p - chord| <= d^2/8 max|p''|; 4x margin on the end curvatures)
+            curv = 0.5 * self.d**2 * np.maximum(np.abs(dd0), np.abs(dd1))
+            plain = (p0 * p1 > 0) & (np.minimum(np.abs(p0), np.abs(p1)) > curv)
+            dr = np.where(plain & (p0 > 0), tot, 0.0)
+            rt = np.where(plain & (p0 < 0), tot, 0.0)
+            rows = np.nonzero(~plain.all(axis=1))[0]
+            if rows.size:
+                a, b = positive_part(tot[rows], p0[rows], d0[rows], dd0[rows], p1[rows], d1[rows], dd1[rows], self.d)
+                keep = ~plain[rows]
+                dr[rows] = np.where(keep, a, dr[rows])
+                rt[rows] = np.where(keep, b, rt[rows])
+            drawn, returned = dr.sum(axis=0), rt.sum(axis=0)
+        return acc, drawn, returned, W[:, -1, : self.n]
+
+
+def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False, *, t_max: float,
+                energy_tol: float, t_record: float = 0.0, out_dt: float = 0.01, power_split: bool = True,
+                progress: Callable[[float, float], None] | None = None, block: int = 512) -> SimulationResult:
+    """Run the sampled loop from ``x0`` at ``rate`` (Hz) until the energy is below ``energy_tol E0``
+    (after ``t_record``) or ``t_max``; the rest is added exactly once the loop cannot saturate again.
+
+    Holds are taken one at a time while a motor may saturate, then (the sample map linear) in
+    blocks of ``block``."""
+    p = loop.plant
+    if getattr(p, "physical", p) is not p:
+        raise ValueError("controller: a sampled controller needs a full-state gain (lqr, energy_lqr)")
+    h = 1.0 / check_rate(rate)
+    n, m = p.n_states, p.n_motors
+    hold = _Hold(loop, h, power_split)
+    names = hold.names
+    K, vmax, G = loop.K, loop.V_max, loop.current_matrix
+    tally = Tally(loop, x0, names, power_split=power_split)
+    E0, WE = tally.E0, p.energy_matrix
+    every = max(1, int(round(out_dt / h)))
+    acc = np.zeros(len(names))
+    drawn, returned = np.zeros(m), np.zeros(m)
+    sat_time, sat_any = np.zeros(m), 0.0
+    M, Xh, S = _sample_map(p.A, p.B, K, hold, delay)
+    stable = bool(np.max(np.abs(np.linalg.eigvals(M))) < 1)
+    x = np.asarray(x0, float).copy()
+    V = np.zeros(m) if delay else np.clip(-K @ x, -vmax, vmax)
+    k_max = int(math.ceil(t_max / h - 1e-9))
+    ended_by, k, linear = "time_limit", 0, False
+    while k < k_max:
+        if not linear and k % 64 == 0 and stable and np.all(np.abs(-K @ x) < vmax) and np.all(np.abs(V) < vmax):
+            z = np.concatenate([x, V]) if delay else x
+            linear = _cannot_saturate(M, K, S, z, vmax)
+        if linear:  # a block of holds of the linear sample map z_{k+1} = M z_k
+            b = min(block, k_max - k)
+            z = np.concatenate([x, V]) if delay else x
+            Z = [z]
+            for _ in range(b):
+                Z.append(M @ Z[-1])
+            Z = np.array(Z)
+            xs = Z[:, :n]
+            Vs = Z[:, n:] if delay else -xs @ K.T
+            E = np.einsum("bi,ij,bj->b", xs[1:], WE, xs[1:])
+            t = (k + 1 + np.arange(b)) * h
+            done = np.nonzero((t >= t_record) & (E <= energy_tol * E0))[0]
+            b_used = int(done[0]) + 1 if done.size else b
+            w = np.hstack([xs[:b_used], Vs[:b_used]])
+            a, dr, rt, _ = hold(w)
+            acc += a
+            drawn += dr
+            returned += rt
+            for j in range(b_used):
+                if (k + j) % every == 0:
+                    tally.record((k + j) * h, xs[j], Vs[j], G @ w[j])
+            tally.watch_block(t[:b_used], E[:b_used])
+            tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(Vs[: b_used + 1]).max(axis=0))
+            tally.peak_V = np.maximum(tally.peak_V, np.abs(Vs[:b_used]).max(axis=0))
+            k += b_used
+            x, V = xs[b_used], Vs[b_used]
+            if done.size:
+                ended_by = "energy_tolerance"
+                break
+        else:  # one hold at a time: V may be clipped
+            w = np.concatenate([x, V])
+            if k % every == 0:
+                tally.record(k * h, x, V, G @ w)
+            a, dr, rt, ends = hold(w[None])
+            acc += a
+            drawn += dr
+            returned += rt
+            sat = np.abs(V) >= vmax * (1 - 1e-12)
+            sat_time += h * sat
+            sat_any += h * bool(sat.any())
+            tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(K @ x))
+            tally.peak_V = np.maximum(tally.peak_V, np.abs(V))
+            x_next = ends[0]
+            V = np.clip(-K @ (x if delay else x_next), -vmax, vmax)
+            x = x_next
+            k += 1
+            t = k * h
+            E = float(x @ WE @ x)
+            if not math.isfinite(E) or E > 1e12 * E0:
+                raise ArithmeticError(f"sampled: the run diverged at t = {t:.4g} s (the loop is unstable at "
+                                      f"{rate:g} Hz)")
+            tally.watch_energy(t, E)
+            if t >= t_record and E <= energy_tol * E0:
+                ended_by = "energy_tolerance"
+                break
+        if progress is not None:
+            progress(k * h, t_max)
+    t_end = k * h
+    tally.record(t_end, x, V, G @ np.concatenate([x, V]))
+    tally.add_sums(acc, drawn=drawn, returned=returned, sat_time=sat_time, sat_any=sat_any)
+    z = np.concatenate([x, V]) if delay else x
+    tail = None
+    if stable and _cannot_saturate(M, K, S, z, vmax):
+        Y = [sla.solve_discrete_lyapunov(M.T, X) for X in Xh]
+        tail = {name: float(z @ Yf @ z) for name, Yf in zip(names, Y)}
+    return tally.finish(t_end, x, ended_by, integrator="sampled", own_tail=tail, step=h)
+
+
+def _sample_map(A, B, K, hold: _Hold, delay: bool):
+    """The unsaturated loop from sample to sample, ``z_{k+1} = M z_k``, one hold's forms over ``z``
+    and the map ``S`` with ``x = S z``: ``z = x`` (no delay, ``V = -K x``) or ``z = [x; V]`` (delay)."""
+    n, m = B.shape
+    Eh = hold.Esub[-1]
+    Phi, Gam = Eh[:n, :n], Eh[:n, n:]
+    Es = hold.Esub[:-1]
+    Xh = np.einsum("sia,fij,sjb->fab", Es, hold.Xd, Es)  # one hold's forms over w
+    if delay:
+        M = np.block([[Phi, Gam], [-K, np.zeros((m, m))]])
+        L = np.eye(n + m)
+        S = np.hstack([np.eye(n), np.zeros((n, m))])
+    else:
+        M = Phi - Gam @ K
+        L = np.vstack([np.eye(n), -K])
+        S = np.eye(n)
+    return M, [L.T @ X @ L for X in Xh], S
+
+
+def _cannot_saturate(M, K, S, z, vmax) -> bool:
+    """True if ``|K x_j| < V_max`` for every later sample of the unsaturated sample map from ``z``.
+
+    Writes ``z = sum_j v_j c_j`` in the eigenvectors of ``M`` (every ``|mu_j| < 1``), so
+    ``|K S z_k| <= sum_j |K S v_j| |c_j|``; falls back to the invariant ellipsoid of ``M' P M - P = -I``
+    when the eigenvectors are ill-conditioned (as :meth:`.loop.ClosedLoop.command_bound` does)."""
+    if not np.all(np.isfinite(vmax)):
+        return True
+    KS = K @ S
+    mu, Vec = np.linalg.eig(M)
+    cond = np.linalg.cond(Vec)
+    if cond < 1e8:
+        c = np.linalg.solve(Vec, z)
+        KV = np.abs(KS @ Vec)
+        reach = KV @ np.abs(c) + 1e-12 * cond * KV.sum(axis=1) * np.abs(c).max()
+    else:
+        P = sla.solve_discrete_lyapunov(M.T, np.eye(M.shape[0]))
+        P = 0.5 * (P + P.T)
+        reach = np.sqrt(float(z @ P @ z) * np.einsum("ij,jk,ik->i", KS, np.linalg.inv(P), KS))
+    return bool(np.all(reach <= (1 - 1e-9) * vmax))
