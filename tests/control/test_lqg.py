@@ -16,8 +16,21 @@ from flexdamp.structure import Beam
 from support import MOTOR, study_proof_masses
 
 
-def test_error_covariance_against_scipy_and_python_control():
+@pytest.mark.slow  # importing python-control takes seconds
+def test_error_covariance_against_python_control():
     control = pytest.importorskip("control")
+    plant, _, _ = study_proof_masses()
+    sensors = location_sensors(plant)
+    kf = kalman(plant, sensors, process_noise=1.0, voltage_noise=1e-2)
+    N = np.diag(kf.sensors.noise)
+    Gs = kf.G * np.sqrt(np.diag(kf.W))  # python-control checks G W G' for exact symmetry: W = I
+    L, P2, E = control.lqe(plant.A, Gs, kf.sensors.C, np.eye(Gs.shape[1]), N)
+    np.testing.assert_allclose(kf.P, P2, atol=1e-6 * np.abs(P2).max())
+    np.testing.assert_allclose(kf.L, L, rtol=1e-5, atol=1e-6 * np.abs(L).max())
+    np.testing.assert_allclose(np.sort_complex(kf.eigenvalues), np.sort_complex(E), rtol=1e-6)
+
+
+def test_error_covariance_against_scipy():
     plant, _, _ = study_proof_masses()
     sensors = location_sensors(plant)
     kf = kalman(plant, sensors, process_noise=1.0, voltage_noise=1e-2)
@@ -27,10 +40,6 @@ def test_error_covariance_against_scipy_and_python_control():
     scale = np.abs(P).max()
     np.testing.assert_allclose(kf.P, P, atol=1e-7 * scale)
     np.testing.assert_allclose(kf.L, P @ meas.C.T @ np.linalg.inv(N), rtol=1e-5, atol=1e-6 * np.abs(kf.L).max())
-    Gs = kf.G * np.sqrt(np.diag(kf.W))  # python-control checks G W G' for exact symmetry: W = I
-    L, P2, E = control.lqe(plant.A, Gs, meas.C, np.eye(Gs.shape[1]), N)
-    np.testing.assert_allclose(kf.P, P2, atol=1e-6 * scale)
-    np.testing.assert_allclose(np.sort_complex(kf.eigenvalues), np.sort_complex(E), rtol=1e-6)
     # the filter Riccati equation's residual, computed here
     C = meas.C
     res = plant.A @ kf.P + kf.P @ plant.A.T - kf.P @ C.T @ np.linalg.solve(N, C @ kf.P) + kf.G @ kf.W @ kf.G.T

@@ -72,6 +72,11 @@ def simulate(
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
+    sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
+                                                "rate (Hz, zero-order hold; lqr or energy_lqr)."),
+    delay: bool = typer.Option(False, "--delay", help="With --sample-rate: a one-sample computational delay."),
+    truth_elements: Optional[int] = typer.Option(None, "--truth-elements", help="Design on the scenario's beam, "
+                                                 "simulate on a finer truth model with this many elements (spillover)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode."""
@@ -83,14 +88,25 @@ def simulate(
     method, options = _method_options(sc, integrator, dt)
     node_list = _nodes(nodes)
     _controller(controller)
+    _sampling(sc, controller, sample_rate, delay, integrator, dt)
+    if truth_elements is not None:
+        _truth(sc, truth_elements, sample_rate)
     if out is not None:
         check_out_dir(out)
+    sampled = {} if sample_rate is None else {"sample_rate": sample_rate, "delay": delay}
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
-        res = run_case(sc, actuator, node_list, initial, method=method, options=options,
-                       V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
-                       progress=seconds)
+        if truth_elements is not None:
+            from ..study.spillover import run_truth_case
+
+            res = run_truth_case(sc, actuator, node_list, initial, truth_elements, method=method, options=options,
+                                 V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                                 progress=seconds)
+        else:
+            res = run_case(sc, actuator, node_list, initial, method=method, options=options,
+                           V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                           progress=seconds, **sampled)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}, {res.row['controller']}"))
     if hasattr(res.design, "closed_loop_matrix"):  # a compensator: the loop over [x; x_c]
@@ -104,6 +120,38 @@ def simulate(
         _write_run(out, res)
 
 
+
+
+def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay: bool, integrator, dt) -> None:
+    """``--sample-rate`` and ``--delay``: a finite rate > 0 Hz, a full-state controller, no integrator options."""
+    from ..control import check_full_state
+
+    if sample_rate is None:
+        if delay:
+            raise InputError("delay: needs --sample-rate (a computational delay of one sample)")
+        return
+    _positive("sample-rate", sample_rate, "Hz")
+    if sample_rate > 1e6:
+        raise InputError(f"sample-rate: must be at most 1e6 Hz, got {sample_rate:g}")
+    if sample_rate * sc.simulation.t_max.value > 1e8:
+        raise InputError(f"sample-rate: {sample_rate:g} Hz over simulation.t_max = {sc.simulation.t_max.value:g} s "
+                         "is more than 1e8 samples; lower the rate or --t-end")
+    try:
+        check_full_state(controller or sc.control.controller.value, "sample-rate")
+    except ValueError as exc:
+        raise InputError(str(exc).replace("must be a full-state controller", "needs a full-state controller")) from None
+    if integrator is not None or dt is not None:
+        raise InputError("sample-rate: a sampled run is exact between samples; drop --integrator and --dt")
+
+
+def _truth(sc, truth_elements: int, sample_rate: Optional[float]) -> None:
+    """``--truth-elements``: an integer from the scenario's elements + 1 to 400; not with ``--sample-rate``."""
+    n = sc.beam_params.n_elements.value
+    if not n < truth_elements <= 400 or truth_elements % n:
+        raise InputError(f"truth-elements: must be a multiple of the scenario's {n} beam elements (every design "
+                         f"node a truth node) from {2 * n} to 400, got {truth_elements}")
+    if sample_rate is not None:
+        raise InputError("truth-elements: not with --sample-rate (spillover runs the continuous controller)")
 
 
 def _t_end(sc, t_end: Optional[float]) -> Optional[float]:

@@ -16,6 +16,7 @@ from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
 from .result import SimulationResult
+from .sampled import check_rate, run_sampled
 
 __all__ = ["simulate", "INTEGRATORS"]
 
@@ -82,6 +83,8 @@ def simulate(
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
     progress: Callable[[float, float], None] | None = None,
+    sample_rate: float | None = None,
+    delay: bool = False,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -131,6 +134,13 @@ def simulate(
         every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's
         ``t_end`` (which may be before ``t_max``: a run stops at the energy tolerance). It
         only observes: the results are bit-identical without it.
+    sample_rate : float, optional
+        Run the controller sampled at this rate (Hz) with a zero-order hold instead of
+        continuously (:mod:`.sampled`; exact between samples, ``method`` and ``options`` unused);
+        a full-state gain only.
+    delay : bool
+        With ``sample_rate``: a one-sample computational delay (the command computed from sample
+        ``k`` is applied from sample ``k + 1``).
 
     Returns
     -------
@@ -171,6 +181,19 @@ def simulate(
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
     loop = _loop(plant, controller, V_max, J_weights)
+    if sample_rate is not None or delay:
+        if sample_rate is None:
+            raise ValueError("delay: a computational delay needs a sample_rate")
+        if isinstance(loop, CompensatedLoop):
+            raise ValueError("sample_rate: a sampled controller needs a full-state gain (lqr, energy_lqr), "
+                             "not a compensator")
+        rate = check_rate(sample_rate)
+        every = None if progress is None else _Every(progress, t_max)
+        res = run_sampled(loop, x0, rate, bool(delay), t_max=t_max, energy_tol=energy_tol, t_record=t_record,
+                          out_dt=out_dt, power_split=power_split, progress=every)
+        if every is not None:
+            every.end(res.t_end)
+        return res
     if isinstance(loop, CompensatedLoop):  # the compensator starts at rest (LQG: the estimate at 0)
         x0 = np.concatenate([x0, np.zeros(loop.plant.n_compensator)])
     if progress is None:

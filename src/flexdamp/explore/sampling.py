@@ -1,0 +1,74 @@
+"""How a sampled controller degrades with its rate: ``J``, ``J_P`` (absolute) and ``J_D`` per actuator
+against the continuous loop, and the lowest rate that keeps ``J_D`` within a tolerance of continuous."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Iterable
+
+import numpy as np
+import pandas as pd
+
+from ..scenario import Scenario
+from ..study.cases import prepare, run_case
+
+__all__ = ["RATES", "sample_rate_table", "lowest_safe_rate"]
+
+#: The rates (Hz) tried by default, highest first.
+RATES = (2000.0, 1000.0, 500.0, 300.0, 200.0, 100.0, 50.0, 20.0)
+
+
+def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, delay: bool = False,
+                      initial: str = "mode1", kinds: Iterable[str] | None = None, t_max: float = 60.0,
+                      progress: Callable[[str, int, int], None] | None = None) -> pd.DataFrame:
+    """One row per (actuator, rate), and one per actuator at ``rate = inf`` (continuous): ``J``,
+    ``J_P_abs``, ``J_D``, their ratios to continuous, whether the indices are complete (the run
+    reached the set where it cannot saturate again within ``t_max``, so the rest is exact) and the
+    wall time (s). A rate whose run diverges or does not settle gets ``J_D_ratio = inf``."""
+    rates = sorted((float(r) for r in rates), reverse=True)
+    cases = [c for c in scenario.cases() if kinds is None or c.actuator in set(kinds)]
+    rows: list[dict[str, Any]] = []
+    total, done = len(cases) * (len(rates) + 1), 0
+    for case in cases:
+        prepared = prepare(scenario, case.actuator, case.nodes)
+        ref = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max)
+        base = ref.result.indices
+        rows.append(_row(case.actuator, np.inf, ref, base))
+        done += 1
+        for f in rates:
+            try:
+                res = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max,
+                               sample_rate=f, delay=delay)
+                rows.append(_row(case.actuator, f, res, base))
+            except ArithmeticError:
+                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
+                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "note": "diverged"})
+            done += 1
+            if progress:
+                progress(f"{case.actuator} {f:g} Hz", done, total)
+    return pd.DataFrame(rows)
+
+
+def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
+    i = res.result.indices
+    ok = res.result.tail_added
+    inf = np.inf
+    return {"actuator": kind, "rate_hz": rate, "J": i.J, "J_P_abs": i.J_P_abs, "J_D": i.J_D,
+            "J_ratio": i.J / base.J if ok else inf, "J_P_abs_ratio": i.J_P_abs / base.J_P_abs if ok else inf,
+            "J_D_ratio": i.J_D / base.J_D if ok else inf, "complete": ok,
+            "peak_voltage": float(np.max(res.result.peak_voltage)), "wall_time": res.row["wall_time"],
+            "note": "" if ok else "did not settle (indices truncated)"}
+
+
+def lowest_safe_rate(table: pd.DataFrame, tolerance: float = 0.10) -> dict[str, float | None]:
+    """Per actuator, the lowest tried rate (Hz) at and above which every tried rate keeps ``J_D`` within
+    ``tolerance`` of continuous (``None``: not even the highest)."""
+    out: dict[str, float | None] = {}
+    for kind, g in table[np.isfinite(table["rate_hz"])].groupby("actuator", sort=False):
+        g = g.sort_values("rate_hz", ascending=False)
+        safe = None
+        for f, r in zip(g["rate_hz"], g["J_D_ratio"]):
+            if not abs(r - 1) <= tolerance:
+                break
+            safe = float(f)
+        out[kind] = safe
+    return out
