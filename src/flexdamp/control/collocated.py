@@ -150,7 +150,7 @@ def tune_gain(objective: Callable[[float], float], scale: float, signs: tuple[in
             continue
         lo, hi = u[max(j - 1, 0)], u[min(j + 1, points - 1)]
         phi = (np.sqrt(5) - 1) / 2
-        f = lambda v: objective(s * scale * 10**v)  # noqa: E731
+        f = lambda v, s=s: objective(s * scale * 10**v)  # noqa: E731
         a, b = lo + (1 - phi) * (hi - lo), lo + phi * (hi - lo)
         fa, fb = f(a), f(b)
         for _ in range(refine):

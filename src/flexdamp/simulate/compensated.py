@@ -92,16 +92,13 @@ class CompensatedLoop(ClosedLoop):
     plant's ``x`` and ``V`` (``J`` is the plant's); ``S`` is not used (a Lyapunov matrix is solved)."""
 
     def __post_init__(self) -> None:
-        p = self.plant
-        if not isinstance(p, LoopPlant):
+        if not isinstance(self.plant, LoopPlant):
             raise TypeError("CompensatedLoop: plant must be a LoopPlant")
-        self.K = np.asarray(self.K, dtype=float)
-        if self.K.shape != (p.n_motors, p.n_states):
-            raise ValueError(f"K: expected shape {(p.n_motors, p.n_states)}, got {self.K.shape}")
-        self.V_max = p.V_max if self.V_max is None else np.broadcast_to(np.asarray(self.V_max, float), (p.n_motors,))
-        if np.any(self.V_max <= 0):
-            raise ValueError("V_max: must be > 0 V (or inf for no limit)")
-        self._forms = pad_forms(quadratic_forms(p.physical, self.Q, self.R), p.physical.n_states, p.n_compensator)
+        super().__post_init__()
+
+    def _index_forms(self) -> dict[str, NDArray[np.float64]]:
+        p = self.plant
+        return pad_forms(quadratic_forms(p.physical, self.Q, self.R), p.physical.n_states, p.n_compensator)
 
     @cached_property
     def lyapunov(self) -> NDArray[np.float64]:

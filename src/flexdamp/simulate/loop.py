@@ -54,7 +54,11 @@ class ClosedLoop:
         self.V_max = p.V_max if self.V_max is None else np.broadcast_to(np.asarray(self.V_max, float), (p.n_motors,))
         if np.any(self.V_max <= 0):
             raise ValueError("V_max: must be > 0 V (or inf for no limit)")
-        self._forms = quadratic_forms(p, self.Q, self.R)
+        self._forms = self._index_forms()
+
+    def _index_forms(self) -> dict[str, NDArray[np.float64]]:
+        """The index forms over ``[x; V]`` (:func:`~flexdamp.metrics.quadratic_forms`)."""
+        return quadratic_forms(self.plant, self.Q, self.R)
 
     @property
     def forms(self) -> dict[str, NDArray[np.float64]]:

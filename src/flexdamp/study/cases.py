@@ -127,17 +127,24 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     kw.setdefault("J_weights", (c.Q.value * np.eye(n), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
+    row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)
+    return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
+
+
+def case_row(kind: str, nodes: list[int] | None, initial: str, controller: str, result: SimulationResult, design,
+             wall: float) -> dict[str, Any]:
+    """One run's flat row (:data:`ROW_COLUMNS`): its summary, the design's Riccati residual (``None``
+    for a design without one) and the wall time (s)."""
     s = result.summary()
     row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial,
-                           "controller": controller or scenario.control.controller.value}
+                           "controller": controller}
     for key in ROW_COLUMNS[4:]:
         if key in s:
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
     row["riccati_residual"] = None if design.residual is None else float(design.residual)
     row["wall_time"] = wall
-    row = {k: row.get(k) for k in ROW_COLUMNS}
-    return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
+    return {k: row.get(k) for k in ROW_COLUMNS}
 
 
 def _selected(scenario: Scenario, kinds: Iterable[str] | None) -> list[CaseSpec]:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..control import Compensator, dvf, iff, lqg, ppf
+from ..control import Compensator, dvf, iff, ppf
 from ..metrics import modal_damping
 from ..plant import Plant, assemble
 from ..plant.sensors import location_sensors, measurement
@@ -32,7 +32,7 @@ from ..scenario import Scenario, ScenarioBuilder
 from ..scenario.params import ScenarioError
 from ..simulate import modal_initial_state, simulate
 from ..structure import Beam
-from .cases import CaseResult, _sim_kwargs, prepare
+from .cases import CaseResult, _sim_kwargs, case_row, prepare
 
 __all__ = ["TRUTH_DAMPING", "truth_plant", "carry_over", "spillover_row", "spillover_table", "run_truth_case"]
 
@@ -153,18 +153,8 @@ def run_truth_case(scenario: Scenario, kind: str, nodes: list[int] | None, initi
     start = time.perf_counter()
     result = simulate(truth, ctrl, x0, **kw)
     wall = time.perf_counter() - start
-    from .cases import ROW_COLUMNS
-
-    s = result.summary()
-    row = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial,
-           "controller": (controller or c.controller.value) + f" on {truth_elements} elements"}
-    for key in ROW_COLUMNS[4:]:
-        if key in s:
-            v = s[key]
-            row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
-    row["riccati_residual"] = None if design.residual is None else float(design.residual)
-    row["wall_time"] = wall
-    row = {k: row.get(k) for k in ROW_COLUMNS}
+    row = case_row(kind, nodes, initial, (controller or c.controller.value) + f" on {truth_elements} elements",
+                   result, design, wall)
     comp = ctrl if isinstance(ctrl, Compensator) else None
     return CaseResult(kind, nodes, initial, truth, comp if comp is not None else _Gain(ctrl), x0, result, row)
 

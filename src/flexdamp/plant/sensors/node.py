@@ -13,6 +13,12 @@ def _position_row(plant, k: int, slope: bool):
     return plant.nodal_map[2 * k + int(slope)]  # over q
 
 
+def _on_state(plant, sensor: Sensor, slope: bool, rate: bool):
+    """``(c, d)`` of a node's displacement or slope (``rate``: its rate), over ``x = [q, qdot]``."""
+    r, z = _position_row(plant, sensor._node(plant), slope), np.zeros(plant.n_q)
+    return np.concatenate([z, r] if rate else [r, z]), np.zeros(plant.n_motors)
+
+
 class Displacement(Sensor):
     """Absolute lateral displacement of beam node ``target`` (m)."""
 
@@ -20,8 +26,7 @@ class Displacement(Sensor):
     default_noise = 1e-10
 
     def row(self, plant):
-        r = _position_row(plant, self._node(plant), False)
-        return np.concatenate([r, np.zeros(plant.n_q)]), np.zeros(plant.n_motors)
+        return _on_state(plant, self, False, False)
 
 
 class Velocity(Sensor):
@@ -31,8 +36,7 @@ class Velocity(Sensor):
     default_noise = 1e-10
 
     def row(self, plant):
-        r = _position_row(plant, self._node(plant), False)
-        return np.concatenate([np.zeros(plant.n_q), r]), np.zeros(plant.n_motors)
+        return _on_state(plant, self, False, True)
 
 
 class Slope(Sensor):
@@ -42,8 +46,7 @@ class Slope(Sensor):
     default_noise = 1e-10
 
     def row(self, plant):
-        r = _position_row(plant, self._node(plant), True)
-        return np.concatenate([r, np.zeros(plant.n_q)]), np.zeros(plant.n_motors)
+        return _on_state(plant, self, True, False)
 
 
 class SlopeRate(Sensor):
@@ -53,8 +56,7 @@ class SlopeRate(Sensor):
     default_noise = 1e-10
 
     def row(self, plant):
-        r = _position_row(plant, self._node(plant), True)
-        return np.concatenate([np.zeros(plant.n_q), r]), np.zeros(plant.n_motors)
+        return _on_state(plant, self, True, True)
 
 
 class Acceleration(Sensor):
