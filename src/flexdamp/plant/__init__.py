@@ -1,5 +1,6 @@
 """Plant assembly: named coordinates, ``M, C, K, F``, state space, energy and motor-speed
-matrices, named physical signals, modal initial conditions, rigid-body deflation, modal reduction and export.
+matrices, named physical signals, sensors (:mod:`flexdamp.plant.sensors`: measured signals with white
+noise), modal initial conditions, rigid-body deflation, modal reduction and export.
 
 Layer 3 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`.
 """

@@ -4,7 +4,10 @@ index accumulated along the run and the exact remainder to infinity added.
 
 ``simulate(plant, controller, x0, method="exact", options=None, ...)``: each method of
 :data:`METHODS` has its own options class (:class:`ExactOptions`, :class:`RK2Options`,
-:class:`RadauOptions`); ``options`` may also be a dict of that method's fields.
+:class:`RadauOptions`); ``options`` may also be a dict of that method's fields. A dynamic
+compensator (LQG, IFF, PPF, DVF) runs as the loop ``z = [x; x_c]`` (:mod:`.compensated`); a
+sampled controller (``sample_rate=``, zero-order hold, optional delay) is exact hold by hold
+(:mod:`.sampled`).
 
 Layer 6 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.actuators`,
 :mod:`flexdamp.plant`, :mod:`flexdamp.metrics`, :mod:`flexdamp.control`.
