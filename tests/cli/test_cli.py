@@ -45,11 +45,11 @@ def assert_one_line_error(rc, err, field):
     (["compare", "--actuator", "magnet"], "actuator:"),
     (["nosuchcommand"], "command:"),
     # every command checks controller names against the one registry, with its one message
-    (["simulate", "-a", "proof_mass", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
-    (["compare", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
-    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
-    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"], "controller: must be one of lqr, energy_lqr (got 'pid')"),
-    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr (got 'pid')"),
+    (["simulate", "-a", "proof_mass", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    (["compare", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
 ])
 def test_bad_cli_input(capsys, args, field):
     rc, out, err = run(capsys, *args)
@@ -70,7 +70,7 @@ def test_missing_and_malformed_scenario(capsys, tmp_path, write_toml):
 def test_scenario_controller_name_is_checked_by_the_registry(capsys, write_toml):
     bad = write_toml('[control]\ncontroller = "pid"\n', "ctrl.toml")
     rc, _, err = run(capsys, "simulate", "-a", "proof_mass", "--scenario", bad)
-    assert_one_line_error(rc, err, "control.controller: must be one of lqr, energy_lqr (got 'pid')")
+    assert_one_line_error(rc, err, "control.controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')")
 
 
 def test_not_stabilizable(capsys, small_toml, monkeypatch):

@@ -82,6 +82,14 @@ def _controller(name: Optional[str], field: str = "controller") -> Optional[str]
     return None if name is None else check_controller(name, field)
 
 
+def _full_state(name: Optional[str], field: str = "controller") -> Optional[str]:
+    """``name`` if it is a registered full-state controller (or ``None``), for the commands that read
+    the gain ``K`` itself (place, export, study)."""
+    from ..control import check_full_state
+
+    return None if name is None else check_full_state(name, field)
+
+
 def _scenario(path: Optional[Path]):
     from ..scenario import load_scenario
 

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _controller, _nodes, _scenario, app
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _full_state, _nodes, _scenario, app
 from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
 from .progress import on_terminal, progress_bars
 
@@ -76,7 +76,7 @@ def place(
         raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
     if verify < 0:
         raise InputError(f"verify: must be >= 0 (got {verify})")
-    _controller(controller)
+    _full_state(controller)
     if workers < 1:
         raise InputError(f"workers: must be >= 1 (got {workers})")
     w = _weights(weights)
@@ -344,7 +344,7 @@ def export(
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
     if out.suffix.lstrip(".").lower() != f:
         raise InputError(f"out: the file name must end in .{f} for --format {f} (got {out.name!r})")
-    _controller(controller)
+    _full_state(controller)
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
         raise InputError(f"t-final: must be a finite number of seconds > 0 (got {t_final!r})")
     sc = _scenario(scenario)

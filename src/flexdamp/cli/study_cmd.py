@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from ._app import InputError, ScenarioOpt, _console, _controller, _dt_named, _method_options, _scenario, app
+from ._app import InputError, ScenarioOpt, _console, _dt_named, _full_state, _method_options, _scenario, app
 from ..outputs import check_out_dir
 from .progress import progress_bars
 
@@ -23,7 +23,7 @@ def _controllers(text: str) -> list[str]:
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:
         raise InputError(f"controllers: give at least one of {', '.join(controller_names())}")
-    return list(dict.fromkeys(_controller(c, "controllers") for c in names))
+    return list(dict.fromkeys(_full_state(c, "controllers") for c in names))
 
 
 def _read_old(path: Optional[Path]) -> Optional[dict]:
