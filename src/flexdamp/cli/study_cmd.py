@@ -60,6 +60,11 @@ def study(
                                                "shipped record, on the default scenario; 'none': no section)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
                                        "machine with 2 cores or more)."),
+    realism: bool = typer.Option(False, "--realism", help="Add the section on 1 % damping, a current limit and "
+                                 "proof-mass end stops (mode 1; Radau runs: about 10-20 min)."),
+    dimensions: Optional[int] = typer.Option(None, "--dimensions", help="2: the planar study; 3: the study in three "
+                                             "dimensions (spatial.md, spatial.json; default the scenario's "
+                                             "structure.dimensions)."),
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import remove_stale, write_outputs
@@ -69,11 +74,23 @@ def study(
     start = time.perf_counter()
     # every input is checked before any case runs
     sc = _scenario(scenario)
+    if dimensions is not None and dimensions not in (2, 3):
+        raise InputError(f"dimensions: must be 2 (the planar study) or 3 (got {dimensions})")
+    if (dimensions or sc.structure.dimensions.value) == 3:
+        if realism:
+            raise InputError("realism: the realism section is of the planar study (drop --realism or --dimensions 3)")
+        if jobs is not None and jobs < 1:
+            raise InputError(f"jobs: must be >= 1 (got {jobs})")
+        _spatial(sc, out, quiet, jobs)
+        return
     ctrls = _controllers(controllers)
     method, options = _method_options(sc, integrator, dt)
     if not rtol > 0:
         raise InputError(f"rtol: must be > 0 (got {rtol})")
     old = _read_old(compare_to)
+    if sc.hardware.active and not no_sensitivity:
+        raise InputError("hardware: the sensitivity runs use the exact engine, which does not model the scenario's "
+                         "[hardware]; add --no-sensitivity")
     from ..study.calibration_record import read_calibration, shipped_calibration
 
     cal = None
@@ -104,8 +121,13 @@ def study(
             except BaseException:  # Ctrl-C or a failure in the sensitivity runs: keep the cases
                 write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False, calibration=cal)
                 raise
+        table = None
+        if realism:
+            from ..study.realism import realism_table
+
+            table = realism_table(sc, progress=bars.task("realism"))
     files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
-                          calibration=cal)
+                          calibration=cal, jobs=jobs, realism=table)
     removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:
@@ -119,6 +141,21 @@ def study(
                   "so not removed): " + ", ".join(listed))
     if old is not None:
         _print_changes(con, old, json.loads(files["results.json"].read_text(encoding="utf-8")), rtol, compare_to)
+
+
+def _spatial(sc, out: Path, quiet: bool, jobs: Optional[int]) -> None:
+    """The 3-D study (:mod:`flexdamp.study.spatial`) into ``out``."""
+    from ..study.spatial import run_spatial_study, write_spatial_outputs
+
+    check_out_dir(out)
+    with progress_bars(quiet) as bars:
+        study = run_spatial_study(sc, progress=bars.task("3-D runs"), jobs=jobs)
+    files = write_spatial_outputs(out, study, scenario=sc)
+    con = _console()
+    if not quiet:
+        for f in study.findings:
+            con.print(f"{f['claim']}: {f['result']}")
+    con.print(f"wrote {len(files)} files into {out} (3-D study: {files['spatial.md']}; {study.wall_time:.0f} s)")
 
 
 def _summary(con, out: Path) -> None:

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..control import Compensator, LQRDesign
 from ..plant import Plant
 from .compensated import CompensatedLoop, LoopPlant
+from .hardware import Hardware
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
@@ -24,7 +25,7 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
-def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
+def _loop(plant: Plant, controller: Any, V_max, J_weights, hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
     if isinstance(controller, Compensator):
         if controller.n_motors != m or controller.C.shape[1] != n:
@@ -35,7 +36,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
         return CompensatedLoop(LoopPlant(plant, A_z, B_z), K_z, Q, R, V_max=V_max)
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S)
+        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, hardware=hardware)
     if controller is None:
         K = np.zeros((m, n))
     else:
@@ -50,7 +51,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights) -> ClosedLoop:
         if not np.all(np.isfinite(K)):
             raise ValueError("controller: the gain matrix K must be finite")
     Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-    return ClosedLoop(plant, K, Q, R, V_max=V_max)
+    return ClosedLoop(plant, K, Q, R, V_max=V_max, hardware=hardware)
 
 
 #: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
@@ -85,6 +86,7 @@ def simulate(
     progress: Callable[[float, float], None] | None = None,
     sample_rate: float | None = None,
     delay: bool = False,
+    hardware: Hardware | dict | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
 
@@ -141,6 +143,13 @@ def simulate(
     delay : bool
         With ``sample_rate``: a one-sample computational delay (the command computed from sample
         ``k`` is applied from sample ``k + 1``).
+    hardware : Hardware or dict, optional
+        The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
+        amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
+        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``), and so do a
+        sampled controller and a compensator (the hardware's added states are written for the
+        plant's own state ``x``). The run's ``stats`` then carry ``peak_current_A`` (and
+        ``peak_stroke_m`` with end stops), its indices ``J_stop`` (energy the stops took).
 
     Returns
     -------
@@ -180,7 +189,16 @@ def simulate(
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
-    loop = _loop(plant, controller, V_max, J_weights)
+    hw = _hardware(hardware)
+    if hw is not None and isinstance(controller, Compensator):
+        raise ValueError(f"hardware: limits ({hw.describe()}) are modelled for a full-state gain (lqr, "
+                         f"energy_lqr) only, not with the compensator {controller.name!r}")
+    if hw is not None and (sample_rate is not None or delay):
+        raise ValueError(f"sample_rate: a sampled controller does not model hardware limits ({hw.describe()})")
+    if hw is not None and chosen.name == "exact":
+        raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
+                         "use method='radau' (or 'rk2')")
+    loop = _loop(plant, controller, V_max, J_weights, hw)
     if sample_rate is not None or delay:
         if sample_rate is None:
             raise ValueError("delay: a computational delay needs a sample_rate")
@@ -204,6 +222,20 @@ def simulate(
                      power_split=power_split, progress=every)
     every.end(res.t_end)
     return res
+
+
+def _hardware(hardware: Hardware | dict | None) -> Hardware | None:
+    """``hardware`` as a :class:`Hardware` with some effect on, else ``None``."""
+    if hardware is None:
+        return None
+    if isinstance(hardware, dict):
+        unknown = sorted(set(hardware) - set(Hardware.field_names()))
+        if unknown:
+            raise ValueError(f"hardware.{unknown[0]}: not a hardware field; fields: {', '.join(Hardware.field_names())}")
+        hardware = Hardware(**hardware)
+    if not isinstance(hardware, Hardware):
+        raise ValueError(f"hardware: expected a Hardware or a dict of its fields, got {type(hardware).__name__}")
+    return hardware if hardware.active else None
 
 
 class _Every:

@@ -43,34 +43,39 @@ def positive_part(total, p0, d0, dd0, p1, d1, dd1, tau):
     vals = _POW @ a  # (33, K)
     flat = total.reshape(-1)
     positive = vals > 0
-    if not (positive.any(axis=0) & ~positive.all(axis=0)).any():  # no sign change anywhere
-        drawn = np.where(positive.all(axis=0), flat, 0.0)
-        return drawn.reshape(shape), (flat - drawn).reshape(shape)
+    every = positive.all(axis=0)
+    drawn = np.where(every, flat, 0.0)  # the sign kept: the whole integral to one side
+    mixed = np.nonzero(positive.any(axis=0) & ~every)[0]
+    if mixed.size:  # only the steps whose power changes sign
+        drawn[mixed] = _mixed_part(flat[mixed], a[:, mixed], vals[:, mixed], positive[:, mixed], tau)
+    return drawn.reshape(shape), (flat - drawn).reshape(shape)
+
+
+def _mixed_part(flat, a, vals, positive, tau):
+    """:func:`positive_part`'s drawn energy of steps whose interpolant changes sign."""
     prim = _ANTI @ a  # antiderivative on the grid
     cell = prim[1:] - prim[:-1]
     lo, hi = positive[:-1], positive[1:]
     pos = np.where(lo & hi, cell, 0.0)
     idx = np.nonzero(lo != hi)
-    if idx[0].size:
-        s0 = _GRID[idx[0]]
-        flo, fhi = vals[:-1][idx], vals[1:][idx]
-        coef = a[:, idx[1]]  # (6, k)
-        r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
-        for _ in range(3):
-            pw = r ** _EXP[:, None]
-            fr = np.sum(coef * pw, axis=0)
-            dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
-            r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
-        F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
-        pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
+    s0 = _GRID[idx[0]]
+    flo, fhi = vals[:-1][idx], vals[1:][idx]
+    coef = a[:, idx[1]]  # (6, k)
+    r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
+    for _ in range(3):
+        pw = r ** _EXP[:, None]
+        fr = np.sum(coef * pw, axis=0)
+        dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
+        r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
+    F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
+    pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
     pos = pos.sum(axis=0) * tau
     neg = cell.sum(axis=0) * tau - pos
     span = pos - neg
     wpos = np.divide(pos, span, out=(flat >= 0).astype(float), where=span > 0)
     delta = flat - (pos + neg)
     # neg == 0 exactly when the interpolant is >= 0 on the whole step, pos == 0 when <= 0
-    drawn = np.where(neg == 0, flat, np.where(pos == 0, 0.0, pos + delta * wpos))
-    return drawn.reshape(shape), (flat - drawn).reshape(shape)
+    return np.where(neg == 0, flat, np.where(pos == 0, 0.0, pos + delta * wpos))
 
 
 def power_derivatives(probe: NDArray, layout) -> tuple[NDArray, NDArray, NDArray]:
@@ -99,6 +104,7 @@ class Tally:
         self.peak_V = np.zeros(m)
         self.peak_cmd = np.abs(loop.command(x0))
         self.n_switches = 0
+        self._switches: list[tuple[float, tuple[int, ...]]] = []  # (t, pattern entered), exact engine
         self.E0 = float(p.energy(np.asarray(x0, float)))
         if not self.E0 > 0:
             raise ValueError("initial: the initial state holds no energy")
@@ -109,6 +115,10 @@ class Tally:
         self.last_time: float | None = None
         self.notes: list[str] = []
         self.result: SimulationResult | None = None
+
+    def entered(self, t: float, pattern: tuple[int, ...]) -> None:
+        """The saturation pattern (per motor 0, +1 or -1) entered at ``t`` (s): the start's, then each switch's."""
+        self._switches.append((t, pattern))
 
     def record(self, t: float, x: NDArray, V: NDArray, i: NDArray) -> None:
         """Store one output sample."""
@@ -188,29 +198,33 @@ class Tally:
                 self.t_1pct = float(t)
         self._last = (t, E)
 
-    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str,
+    def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, stored: float = 0.0,
                own_tail: dict[str, float] | None | bool = False, **info) -> SimulationResult:
-        """The result. ``own_tail``: ``False`` (default) adds the continuous loop's exact tail where it
-        cannot saturate again; an integrator that knows its own remainder to infinity passes it (a
-        dict of every form's value) or ``None`` when it could not bound it."""
+        """The result. ``stored`` (J) is energy held at the end outside the mechanical energy (a
+        hardware run's magnetic energy), for the energy audit. ``own_tail``: ``False`` (default)
+        adds the continuous loop's exact tail where it cannot saturate again; an integrator that
+        knows its own remainder to infinity passes it (a dict of every form's value) or ``None``
+        when it could not bound it."""
         loop, p = self.loop, self.loop.plant
+        hardware = loop.hardware is not None and loop.hardware.active
         vals = dict(zip(self.names, self.acc))
         if "J_P" not in vals:  # integrated per motor only
             vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
         E_end = float(p.energy(x_end))
         if p.structural_C is not None and "J_S" not in vals:  # every method must tally what the plant dissipates
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
-        audit = energy_audit(self.E0, E_end, vals["J_P"], vals["J_R"], vals.get("J_S"))
+        audit = energy_audit(self.E0, E_end + stored, vals["J_P"], vals["J_R"], vals.get("J_S"), vals.get("J_stop"))
         tail_added = False
+        unlimited = not np.all(np.isfinite(loop.V_max)) and not hardware
         if own_tail is not False:
             tail = own_tail
-        elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or not np.all(np.isfinite(loop.V_max))):
+        elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or unlimited):
             tail = loop.tail(x_end)
         else:
             tail = None
         if tail is not None:
             for k in vals:
-                vals[k] += tail[k]
+                vals[k] += tail.get(k, 0.0)  # J_stop: none, the stops are provably never reached
             for k in range(p.n_motors):
                 part = tail[f"P{k}"]
                 if part >= 0:
@@ -218,6 +232,9 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+        elif hardware and not loop.hardware.linear_tail:
+            self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by}: no exact tail with the hardware's added "
+                              "states (inductance, slew rate): indices are truncated there")
         else:
             why = "could still saturate" if loop.asymptotically_stable else "is not asymptotically stable"
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by} while the loop {why}: indices are truncated there")
@@ -245,6 +262,9 @@ class Tally:
             peak_command=self.peak_cmd.copy(),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
+            switch_times=np.array([t for t, _ in self._switches], dtype=float),
+            switch_patterns=np.array([pat for _, pat in self._switches], dtype=np.int8).reshape(len(self._switches),
+                                                                                               p.n_motors),
             t=self._stack(0),
             x=states[:, :n_x],
             V=self._stack(2),
