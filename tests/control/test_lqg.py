@@ -1,6 +1,7 @@
 """The Kalman filter and LQG: the filter Riccati solution against SciPy and python-control, the
-separation principle, the padded index forms, and the saturated LQG loop in the exact
-engine against Radau."""
+separation principle, the padded index forms, the saturated LQG loop in the exact engine
+against Radau, and the cheap-sensor limits: the stroke poles pinned by the sensors' noise ratio
+(one-state filter of an integrator), LQG -> LQR once every estimator pole speeds up."""
 
 import numpy as np
 import pytest
@@ -94,3 +95,76 @@ def test_saturated_lqg_exact_against_radau():
         a, b = getattr(ex.indices, k), getattr(ra.indices, k)
         assert a == pytest.approx(b, rel=5e-6, abs=1e-8 * ex.E0), k
     assert abs(ex.energy_audit) < 1e-8
+
+
+def _every_state_sensors(plant, rate_scale: float, position_scale: float):
+    """Every state sensed: displacement, slope and their rates at every free beam node, each
+    actuator's stroke and its motor's shaft speed; the rate sensors' noise ``rate_scale`` times
+    their default, the position sensors' ``position_scale`` times theirs."""
+    specs = [f"{k}@{j}" for j in range(1, plant.beam.n_nodes) for k in ("displacement", "slope")]
+    specs += [f"stroke@{c}" for c in plant.coordinates if not c.startswith("beam.")]
+    rates = [f"{k}@{j}" for j in range(1, plant.beam.n_nodes) for k in ("velocity", "slope_rate")]
+    rates += [f"shaft_speed@{m}" for m in plant.drive_names]
+    out = [make_sensor(s, make_sensor(s).noise * position_scale) for s in specs]
+    out += [make_sensor(s, make_sensor(s).noise * rate_scale) for s in rates]
+    assert np.linalg.matrix_rank(measurement(plant, out).C) == plant.n_states
+    return out
+
+
+def _gap(plant, design, comp, x0) -> dict[str, float]:
+    """``index_LQG / index_LQR - 1`` from ``x0`` with the estimate starting at zero (unsaturated)."""
+    want = lyapunov_indices(plant, design.K, x0, design.Q, design.R)
+    z0 = np.concatenate([x0, np.zeros(comp.n_c)])
+    got = augmented_indices(plant, *comp.loop(plant.A, plant.B), z0, design.Q, design.R)
+    return {k: got[k] / want[k] - 1 for k in ("J", "J_D", "J_P", "J_R")}
+
+
+def test_stroke_estimator_poles_stay_at_the_rate_to_stroke_noise_ratio():
+    """Every state sensed, every sensor's noise scaled down together, voltage noise on: no process
+    noise enters a stroke's own row (``x' = v``), so its estimation error is driven by the
+    tachometer's measurement noise alone and the filter corrects it at ``sqrt(N_v / N_x)`` (``N_v``
+    the tachometer's noise in stroke-rate units, ``N_x`` the stroke sensor's: the one-state filter
+    of an integrator fed a measured rate), whatever the scale, while the other poles go to
+    infinity. The estimate starting at zero then decays slowly there and LQG stays a few per cent
+    from LQR (0.0808 1/s; J 4.6 %, 5.3 % at scales 1e6, 1e4)."""
+    plant, design, x0 = study_proof_masses()
+    nq, S = plant.n_q, plant.motor_speed_matrix
+    pinned = []
+    for k, drive in enumerate(plant.drive_names):
+        j = plant.index(f"proof_mass[{k + 1}].x")
+        N_v = make_sensor(f"shaft_speed@{drive}").noise / S[k, nq + j] ** 2
+        pinned.append(np.sqrt(N_v / make_sensor(f"stroke@proof_mass[{k + 1}].x").noise))
+    fastest = []
+    for scale in (1e6, 1e4):
+        comp = lqg(plant, design, _every_state_sensors(plant, scale, scale), 1.0, voltage_noise=1.0)
+        rates = np.sort(-comp.parts["kalman"].eigenvalues.real)
+        np.testing.assert_allclose(rates[:3], np.sort(pinned), rtol=0.02)
+        assert rates[3] > 10 * rates[2]
+        fastest.append(rates[-1])
+        assert _gap(plant, design, comp, x0)["J"] > 0.03
+    assert fastest[1] > 5 * fastest[0]
+
+
+def test_lqg_tends_to_lqr_as_every_estimator_pole_speeds_up():
+    """Doyle-Stein's limit on the indices: with process noise on the modal forces and the motor
+    voltages and every state sensed, LQG from a zero estimate tends to LQR once every estimator
+    pole goes to infinity. By the test above, that needs the position sensors to improve faster
+    than the rate sensors: rate noise ``eps`` times its default, position noise ``1e-6 eps^2`` (the
+    pinned stroke poles ``sqrt(N_v / N_x)`` then grow as ``eps^-1/2`` like the rest). Measured,
+    from eps = 1e4 to 10 (the smallest whose filter Riccati passes its residual check with margin):
+    slowest pole 0.81 -> 21 1/s, J_LQG/J_LQR - 1 = 1.7e-2, 1.3e-2, 9.8e-3, 4.7e-3; J_D 2.9e-2 ->
+    9.4e-3. J_R and J_P stay ~12 % and ~1.4 % off there: the motors' current transient at the
+    start needs estimator poles faster than a conditioned filter reaches."""
+    plant, design, x0 = study_proof_masses()
+    gaps, slowest = [], []
+    for eps in (1e4, 1e3, 1e2, 1e1):
+        comp = lqg(plant, design, _every_state_sensors(plant, eps, 1e-6 * eps**2), 1.0, voltage_noise=1e-2)
+        kf = comp.parts["kalman"]
+        assert kf.residual < 1e-8
+        slowest.append(np.min(-kf.eigenvalues.real))
+        g = _gap(plant, design, comp, x0)
+        gaps.append((g["J"], g["J_D"]))
+    J, J_D = np.array(gaps).T
+    assert np.all(np.diff(slowest) > 0) and slowest[-1] > 20 * slowest[0]
+    assert np.all(J > 0) and np.all(np.diff(J) < 0) and J[-1] < 5e-3
+    assert np.all(np.diff(J_D) < 0) and J_D[-1] < 1e-2
