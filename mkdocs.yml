@@ -28,10 +28,13 @@ nav:
   - The study: study.md
   - Architecture: architecture.md
   - Theory: theory.md
+  - Table 1 explained (calibration): calibration.md
   - Actuators as built (hardware limits): hardware.md
+  - The study in three dimensions: three-d.md
   - How-tos:
       - A new actuator: howto/new-actuator.md
       - A scenario file: howto/scenario.md
       - A sweep on Dask: howto/sweep-dask.md
       - Export to MATLAB / Octave and python-control: howto/export.md
+      - Disturbances and frequency response: howto/frequency.md
   - API reference: api.md

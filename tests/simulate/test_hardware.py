@@ -9,8 +9,9 @@ from scipy.integrate import solve_ivp
 
 from flexdamp.actuators import DCMotor, ProofMass, ReactionWheel
 from flexdamp.control import lqr
+from flexdamp.metrics import energy_audit
 from flexdamp.plant import assemble, modal_initial_state
-from flexdamp.simulate import Hardware, RadauOptions, simulate
+from flexdamp.simulate import Disturbance, Hardware, RadauOptions, simulate
 from flexdamp.structure import Beam
 
 K_T = K_B = 0.4237
@@ -24,10 +25,12 @@ def case(kind=ProofMass, energy=20.0):
     return p, lqr(p.A, p.B, 1e4, 1.0), modal_initial_state(p, 1, energy=energy)
 
 
-def by_hand(p, K, x0, t_end, I_max=np.inf, stroke=None, k_stop=1e8, zeta=0.5):
+def by_hand(p, K, x0, t_end, I_max=np.inf, stroke=None, k_stop=1e8, zeta=0.5, force=None):
     """The current-limited, end-stopped loop written out from the plant's M, C, K, F and motor
-    constants (no package right-hand side), for any number of motors; returns the final state and
-    int R_a i^2, int V i, the stops' take, int E dt."""
+    constants (no package right-hand side), for any number of motors, with an optional constant
+    nodal load ``force`` (N, N m per coordinate); returns the final state and int R_a i^2, int V i,
+    the stops' take, int E dt and the load's work int force' v dt."""
+    f_ext = np.zeros(p.n_q) if force is None else np.asarray(force, float)
     n = p.n_q
     j = p.index("proof_mass[1].x") if stroke is not None else None
     S = p.shaft_speed
@@ -48,14 +51,14 @@ def by_hand(p, K, x0, t_end, I_max=np.inf, stroke=None, k_stop=1e8, zeta=0.5):
     def rhs(t, y):
         x = y[:2 * n]
         q, v, V, i, f = parts(x)
-        acc = Minv @ (-p.K @ q - p.C @ v + p.F @ V + f)
+        acc = Minv @ (-p.K @ q - p.C @ v + p.F @ V + f + f_ext)
         E = 0.5 * v @ p.M @ v + 0.5 * q @ p.K @ q
-        return np.concatenate([v, acc, [R_A * i @ i, V @ i, -f @ v, E]])
+        return np.concatenate([v, acc, [R_A * i @ i, V @ i, -f @ v, E, f_ext @ v]])
 
-    sol = solve_ivp(rhs, (0, t_end), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-10,
-                    atol=np.concatenate([1e-10 * np.abs(x0).max() * np.ones(2 * n), 1e-12 * np.ones(4)]))
+    sol = solve_ivp(rhs, (0, t_end), np.concatenate([x0, np.zeros(5)]), method="DOP853", rtol=1e-10,
+                    atol=np.concatenate([1e-10 * np.abs(x0).max() * np.ones(2 * n), 1e-12 * np.ones(5)]))
     y = sol.y[:, -1]
-    return y[:2 * n], {"J_R": y[-4], "J_P_net": y[-3], "J_stop": y[-2], "J_D": y[-1]}
+    return y[:2 * n], {"J_R": y[-5], "J_P_net": y[-4], "J_stop": y[-3], "J_D": y[-2], "W": y[-1]}
 
 
 def with_tail(r, p, d, x_end, ref):
@@ -117,6 +120,35 @@ def test_current_limit_bounds_the_current_and_closes_the_audit():
     assert r.stats.peak_current_A == pytest.approx(8.0, rel=1e-9)
     assert abs(r.energy_audit) < 1e-7
     assert r.indices.J_R < ideal.indices.J_R
+
+
+def test_current_limit_with_a_step_disturbance_closes_the_audit_with_the_disturbances_work():
+    """Both a hardware state machine and an external input on radau: the balance
+    E0 - E + J_P_net + W - J_R closes only with the step's work W counted."""
+    p, d, x0 = case()
+    step = Disturbance("step", "tip", "force", amplitude=200.0)
+    r = simulate(p, d, x0, "radau", RadauOptions(rtol=1e-7), t_max=0.05, hardware={"current_limit": 8.0},
+                 disturbance=step)
+    assert r.stats.peak_current_A == pytest.approx(8.0, rel=1e-9)  # the limit binds
+    assert r.ended_by == "time_limit" and not r.tail_added  # the step goes on: no free-decay tail
+    assert abs(r.energy_audit) < 1e-6
+    i = r.indices
+    without = energy_audit(r.E0, r.E_end, i.J_P_net, i.J_R)  # the same run, the step's work left out
+    assert abs(without) > 1e3 * abs(r.energy_audit)
+
+
+@pytest.mark.slow
+def test_current_limit_with_a_step_disturbance_matches_a_hand_written_ode():
+    p, d, x0 = case()
+    step = Disturbance("step", "tip", "force", amplitude=200.0)
+    t_end = 0.05
+    r = simulate(p, d, x0, "radau", RadauOptions(rtol=1e-9), t_max=t_end, hardware={"current_limit": 8.0},
+                 disturbance=step)
+    x_end, ref = by_hand(p, d.K, x0, t_end, I_max=8.0, force=step.amplitude * step.load_vector(p))
+    np.testing.assert_allclose(r.x[-1], x_end, atol=1e-6 * np.abs(x0).max())
+    assert r.disturbance_work == pytest.approx(ref["W"], rel=1e-6)
+    for k in ("J_R", "J_P_net", "J_D"):
+        assert getattr(r.indices, k) == pytest.approx(ref[k], rel=1e-6), k
 
 
 @pytest.mark.slow

@@ -13,12 +13,17 @@ __all__ = ["Indices", "energy_audit"]
 
 
 def energy_audit(E0: float, E_end: float, J_P_net: float, J_R: float, J_S: float | None = None,
-                 J_stop: float | None = None) -> float:
+                 J_stop: float | None = None, J_W: float | None = None) -> float:
     """``(E0 - E_end + J_P_net - J_R - J_S - J_stop) / E0``: the energy balance over a span, relative to
     the initial mechanical energy ``E0`` (J); zero for an exact run (what the motors put in, net,
     minus the copper loss, the structural dissipation ``J_S`` and what end stops took ``J_stop``, is
     what the structure lost). ``J_S=None``: an undamped structure (the study's); ``J_stop=None``: no
-    end stops. ``E_end`` includes any energy stored outside the structure (an inductance's)."""
+    end stops. ``E_end`` includes any energy stored outside the structure (an inductance's).
+    ``J_W``: the work an external disturbance did (J); then
+    ``(E0 - E_end + J_P_net + J_W - J_R - J_S - J_stop) / (E0 + |J_W|)`` (a run from rest has
+    ``E0 = 0``)."""
+    if J_W is not None:
+        return (E0 - E_end + J_P_net + J_W - J_R - (J_S or 0.0) - (J_stop or 0.0)) / (E0 + abs(J_W))
     if J_S is None and J_stop is None:
         return (E0 - E_end + J_P_net - J_R) / E0
     if J_stop is None:

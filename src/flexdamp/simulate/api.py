@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
@@ -12,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..control import Compensator, LQRDesign
 from ..plant import Plant
 from .compensated import CompensatedLoop, LoopPlant
+from .disturbance import Disturbance, Forcing
 from .hardware import Hardware
 from .loop import ClosedLoop
 from . import methods
@@ -25,7 +27,8 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
-def _loop(plant: Plant, controller: Any, V_max, J_weights, hardware: Hardware | None = None) -> ClosedLoop:
+def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None,
+          hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
     if isinstance(controller, Compensator):
         if controller.n_motors != m or controller.C.shape[1] != n:
@@ -33,10 +36,12 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights, hardware: Hardware | 
                              f"{controller.n_motors} motors; the plant has {n} and {m}")
         A_z, B_z, K_z = controller.loop(plant.A, plant.B)
         Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-        return CompensatedLoop(LoopPlant(plant, A_z, B_z), K_z, Q, R, V_max=V_max)
+        if forcing is not None:  # the force acts on the plant's x only: e padded with zeros for x_c
+            forcing = replace(forcing, e=np.concatenate([forcing.e, np.zeros(controller.n_c)]))
+        return CompensatedLoop(LoopPlant(plant, A_z, B_z), K_z, Q, R, V_max=V_max, forcing=forcing)
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
-        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, hardware=hardware)
+        return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, forcing=forcing, hardware=hardware)
     if controller is None:
         K = np.zeros((m, n))
     else:
@@ -51,7 +56,7 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights, hardware: Hardware | 
         if not np.all(np.isfinite(K)):
             raise ValueError("controller: the gain matrix K must be finite")
     Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
-    return ClosedLoop(plant, K, Q, R, V_max=V_max, hardware=hardware)
+    return ClosedLoop(plant, K, Q, R, V_max=V_max, forcing=forcing, hardware=hardware)
 
 
 #: The most output samples a run may record (``t_max / out_dt``). Each sample keeps the whole
@@ -86,6 +91,7 @@ def simulate(
     progress: Callable[[float, float], None] | None = None,
     sample_rate: float | None = None,
     delay: bool = False,
+    disturbance: Disturbance | None = None,
     hardware: Hardware | dict | None = None,
 ) -> SimulationResult:
     """Simulate ``x' = A x + B sat(-K x)`` from ``x0`` with integration method ``method``.
@@ -143,6 +149,14 @@ def simulate(
     delay : bool
         With ``sample_rate``: a one-sample computational delay (the command computed from sample
         ``k`` is applied from sample ``k + 1``).
+    disturbance : Disturbance, optional
+        An external force or moment at a beam node (:mod:`flexdamp.simulate.disturbance`):
+        an ``impulse`` starts the run from ``x0`` plus its velocity jump (any method); a
+        ``step`` or ``noise`` acts over the whole run, which then goes to ``t_max`` (no energy
+        stop, no exact tail: the disturbance goes on), on a method with ``forcing`` support
+        (``radau``, ``rk2``; the exact engine has no external input). ``x0`` may then be zero.
+        Under a compensator the force acts on the plant only (the estimator sees it through
+        the sensors); a sampled controller takes an impulse only.
     hardware : Hardware or dict, optional
         The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
         amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
@@ -198,7 +212,20 @@ def simulate(
     if hw is not None and chosen.name == "exact":
         raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
                          "use method='radau' (or 'rk2')")
-    loop = _loop(plant, controller, V_max, J_weights, hw)
+    forcing = None
+    if disturbance is not None:
+        if not isinstance(disturbance, Disturbance):
+            raise ValueError(f"disturbance: expected a Disturbance, got {type(disturbance).__name__}")
+        x0 = x0 + disturbance.jump(plant)
+        forcing = disturbance.forcing(plant, t_max)
+        if forcing is not None and (sample_rate is not None or delay):
+            raise ValueError(f"disturbance: a sampled controller runs exact holds without an external input; a "
+                             f"{disturbance.kind} needs the continuous controller (an impulse is fine)")
+        if forcing is not None and not chosen.forcing:
+            able = ", ".join(k for k, v in METHODS.items() if v.forcing)
+            raise ValueError(f"method: a {disturbance.kind} disturbance needs a method that integrates an external "
+                             f"input ({able}); {method!r} propagates x' = A x + B sat(-K x), which has none")
+    loop = _loop(plant, controller, V_max, J_weights, forcing, hw)
     if sample_rate is not None or delay:
         if sample_rate is None:
             raise ValueError("delay: a computational delay needs a sample_rate")

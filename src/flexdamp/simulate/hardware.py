@@ -249,8 +249,9 @@ class HardwareModel:
         return self.Sx @ y[: self.n]
 
     # ---- the ODE ----------------------------------------------------------------------------
-    def __call__(self, y: NDArray, jacobian: bool = False):
-        """``(ydot, integrands)``, and with ``jacobian`` their derivatives ``(J_y, J_g)``."""
+    def __call__(self, y: NDArray, t: float = 0.0, jacobian: bool = False):
+        """``(ydot, integrands)``, and with ``jacobian`` their derivatives ``(J_y, J_g)``; time-invariant
+        (``t``, s, is the runners' interface: a forced run adds its input around this)."""
         n, m = self.n, self.m
         x = y[:n]
         V, dV = self.voltage(y)

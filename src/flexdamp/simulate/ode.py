@@ -13,6 +13,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from .disturbance import Forcing
 from .hardware import HardwareModel
 from .loop import ClosedLoop
 from .options import RadauOptions, RK2Options
@@ -42,9 +43,10 @@ class _Integrands:
     def initial(self, x0: NDArray) -> NDArray:
         return np.array(x0, dtype=float)
 
-    def __call__(self, x: NDArray, jacobian: bool = False):
+    def __call__(self, x: NDArray, t: float = 0.0, jacobian: bool = False):
         """``(xdot, integrands)``; with ``jacobian`` also ``d xdot/dx`` and ``d integrands/dx``
-        (piecewise, exact away from switches)."""
+        (piecewise, exact away from switches). The loop is time-invariant: ``t`` (s) is the
+        runners' interface (a forced run's :class:`_Forced` reads it)."""
         u = np.clip(-self.K @ x, -self.vmax, self.vmax)
         xdot = self.A @ x + self.B @ u
         w = np.concatenate([x, u])
@@ -82,10 +84,57 @@ class _Integrands:
         return 0.0
 
 
+def _forced_scale(loop: ClosedLoop, x0: NDArray) -> NDArray:
+    """Absolute-tolerance scale per state of a forced run: the larger of ``|x0|`` and the
+    unsaturated loop's static response ``|A_cl^-1 e| |w|`` (or, for a loop with no static
+    response, ``|e| |w|`` over the fastest rate)."""
+    f = loop.forcing
+    size = max(abs(f.value), float(np.max(np.abs(f.values))) if f.values is not None else 0.0)
+    try:
+        static = np.abs(np.linalg.solve(loop.Acl, f.e)) * size
+    except np.linalg.LinAlgError:
+        static = np.zeros_like(f.e)
+    if not np.all(np.isfinite(static)) or not static.max() > 0:
+        static = np.abs(f.e) * size / loop.fastest_rate
+    s = np.maximum(np.abs(np.asarray(x0, float)), static)
+    return np.maximum(s, 1e-3 * s.max())
+
+
+class _Forced:
+    """A model (:class:`_Integrands` or :class:`.hardware.HardwareModel`) with an external step
+    or noise ``e w(t)`` added to ``x'`` and its work ``w d'q'`` (J) as the last integrand. The
+    force acts on the structure whatever drives the motors, so the hardware states are untouched."""
+
+    def __init__(self, model, forcing: Forcing):
+        self.model, self.forcing = model, forcing
+        self.n_int = model.n_int + 1
+
+    def __getattr__(self, name):  # everything else is the model's
+        return getattr(self.model, name)
+
+    def __call__(self, y: NDArray, t: float = 0.0, jacobian: bool = False):
+        out = self.model(y, t, jacobian)
+        f, n = self.forcing, self.model.n
+        ydot = out[0].copy()
+        ydot[:n] += f(t)
+        g = np.append(out[1], f.power(t, y[:n]))
+        if not jacobian:
+            return ydot, g
+        nq = f.d.size
+        row = np.zeros((1, y.size))
+        row[0, nq : 2 * nq] = f.w(t) * f.d  # d(w d'qdot)/dy
+        return ydot, g, out[2], np.vstack([out[3], row])
+
+
+def _has_hardware(loop: ClosedLoop) -> bool:
+    return loop.hardware is not None and loop.hardware.active
+
+
 def _model(loop: ClosedLoop):
-    """The ODE the runners integrate: the study's loop, or with its :class:`.hardware.Hardware`."""
-    hw = loop.hardware
-    return HardwareModel(loop, hw) if hw is not None and hw.active else _Integrands(loop)
+    """The ODE the runners integrate: the study's loop, or with its :class:`.hardware.Hardware`;
+    either with the loop's external step or noise (:class:`_Forced`)."""
+    model = HardwareModel(loop, loop.hardware) if _has_hardware(loop) else _Integrands(loop)
+    return model if loop.forcing is None else _Forced(model, loop.forcing)
 
 
 class _Peaks:
@@ -99,7 +148,7 @@ class _Peaks:
         self.stroke = max(self.stroke, self.ints.stroke(y))
 
     def info(self) -> dict:
-        if not isinstance(self.ints, HardwareModel):
+        if not _has_hardware(self.ints.loop):
             return {}
         out = {"peak_current_A": self.current}
         if self.ints.stops.size:
@@ -111,7 +160,9 @@ def _finish(tally: Tally, ints, acc: NDArray, sat_time, sat_any, t, y, ended_by,
     k = len(ints.names)
     m = ints.m
     drawn = acc[k : k + m]
-    absolute = acc[k + m :]
+    absolute = acc[k + m : k + 2 * m]
+    if tally.loop.forcing is not None:
+        tally.work = float(acc[k + 2 * m])
     tally.add_sums(acc[:k], drawn=drawn, returned=drawn - absolute, sat_time=sat_time, sat_any=sat_any)
     return tally.finish(t, y[: ints.n], ended_by, integrator=integrator, stored=ints.stored(y), **info)
 
@@ -136,7 +187,7 @@ def run_rk2(
     y = ints.initial(x0)
     peaks = _Peaks(ints)
     peaks(y)
-    hardware = isinstance(ints, HardwareModel)
+    hardware = _has_hardware(loop)
     acc = np.zeros(ints.n_int)
     sat_time = np.zeros(ints.m)
     sat_any = 0.0
@@ -146,10 +197,11 @@ def run_rk2(
     tally.record(0.0, *ints.outputs(y))
     ended_by = "time_limit"
     step = 0
+    forced = loop.forcing is not None  # an external step or noise: run to t_max (no free decay)
     for step in range(1, n_max + 1):
-        k1, g1 = ints(y)
+        k1, g1 = ints(y, (step - 1) * dt)
         yp = y + dt * k1
-        k2, g2 = ints(yp)
+        k2, g2 = ints(yp, step * dt)
         sat = ints.saturated(y)
         sat_time += dt * sat
         sat_any += dt * bool(sat.any())
@@ -170,7 +222,7 @@ def run_rk2(
             tally.record(t, *ints.outputs(y))
         if progress is not None and step % 256 == 0:
             progress(t, t_max)
-        if t >= t_record and E <= energy_tol * E0:
+        if t >= t_record and E <= energy_tol * E0 and not forced:
             ended_by = "energy_tolerance"
             break
     t = step * dt
@@ -198,12 +250,12 @@ def run_radau(
     peaks = _Peaks(ints)
 
     def fun(t, y):
-        ydot, g = ints(y[:ny])
+        ydot, g = ints(y[:ny], t)
         sat = ints.saturated(y[:ny]).astype(float)
         return np.concatenate([ydot, g, sat, [float(sat.any())]])
 
     def jac(t, y):
-        _, _, Jy, Jg = ints(y[:ny], jacobian=True)
+        _, _, Jy, Jg = ints(y[:ny], t, jacobian=True)
         J = np.zeros((y.size, y.size))
         J[:ny, :ny] = Jy
         J[ny : ny + ints.n_int, :ny] = Jg
@@ -227,27 +279,35 @@ def run_radau(
             peaks(y[:ny])
         return 1.0
 
-    hardware = isinstance(ints, HardwareModel)
+    hardware = _has_hardware(loop)
     watch = [report] if progress is not None or hardware else []
     y0 = ints.initial(x0)
     y = np.concatenate([y0, np.zeros(ints.n_int + m + 1)])
     peaks(y0)
+    forcing = loop.forcing
+    if forcing is None:
+        x_scale = np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0)))
+        stop, extra = low_energy, {}
+    else:  # from rest, the scale is the static response to the step or to one held noise value
+        x_scale = _forced_scale(loop, x0)
+        # run to t_max (the disturbance goes on); never step over a held noise value
+        stop, extra = None, ({"max_step": forcing.hold} if forcing.values is not None else {})
     # the added states' scale: the stall current, the supply voltage
     vscale = np.where(np.isfinite(loop.V_max), loop.V_max, 1.0)
     added = [vscale / p.R_a] * (hardware and ints.i_at is not None) + [vscale] * (hardware and ints.v_at is not None)
     added = np.concatenate(added) if added else np.zeros(0)
-    scale = np.concatenate([np.maximum(np.abs(x0), 1e-3 * np.max(np.abs(x0))), added, np.ones(ints.n_int + m + 1)])
+    scale = np.concatenate([x_scale, added, np.ones(ints.n_int + m + 1)])
     atol = rtol * scale
     t0, ended_by = 0.0, "time_limit"
     times, states = [0.0], [y.copy()]
-    for t_end, events in ((min(t_record, t_max), None), (t_max, low_energy)):
+    for t_end, events in ((min(t_record, t_max), None), (t_max, stop)):
         if t_end <= t0:
             continue
         grid = np.arange(np.floor(t0 / out_dt + 1) * out_dt, t_end, out_dt)
         grid = np.append(grid[grid < t_end * (1 - 1e-12)], t_end)
         evs = ([events] if events is not None else []) + watch  # low_energy stays t_events[0]
         sol = solve_ivp(fun, (t0, t_end), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=grid,
-                        events=evs or None)
+                        events=evs or None, **extra)
         if sol.status < 0:
             raise ArithmeticError(f"radau: {sol.message}")
         times += list(sol.t)

@@ -141,6 +141,9 @@ class SimulationResult:
         How the run was stepped (typed).
     notes : tuple of str
         Warnings a reader should see (e.g. indices truncated where the loop could still saturate).
+    disturbance_work : float or None
+        Work the external step or noise disturbance did on the structure, ``int w d'q' dt``
+        (J), in the energy audit; ``None`` without one.
     labels : ResultLabels or None
         Names and units of the series (filled by the integrators from the plant).
     switch_times, switch_patterns : ndarray
@@ -170,6 +173,7 @@ class SimulationResult:
     current: NDArray[np.float64]
     energy: NDArray[np.float64]
     stats: RunStats = field(default_factory=RunStats)
+    disturbance_work: float | None = None
     notes: tuple[str, ...] = field(default=())
     switch_times: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False, compare=False)
     switch_patterns: NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), np.int8), repr=False,
@@ -239,6 +243,8 @@ class SimulationResult:
             tail_added=self.tail_added,
             integrator=self.integrator,
         )
+        if self.disturbance_work is not None:
+            out["disturbance_work"] = self.disturbance_work
         for k in ("peak_current_A", "peak_stroke_m"):  # hardware runs only
             if getattr(self.stats, k) is not None:
                 out[k] = getattr(self.stats, k)

@@ -106,8 +106,9 @@ class Tally:
         self.n_switches = 0
         self._switches: list[tuple[float, tuple[int, ...]]] = []  # (t, pattern entered), exact engine
         self.E0 = float(p.energy(np.asarray(x0, float)))
-        if not self.E0 > 0:
+        if not self.E0 > 0 and loop.forcing is None:  # a step or noise may start from rest
             raise ValueError("initial: the initial state holds no energy")
+        self.work: float | None = None  # the external disturbance's work (J), set by a forced run
         self.t_1pct: float | None = None
         self._last = (0.0, self.E0)
         # time series, in chunks of rows (one per record call or block)
@@ -213,10 +214,15 @@ class Tally:
         E_end = float(p.energy(x_end))
         if p.structural_C is not None and "J_S" not in vals:  # every method must tally what the plant dissipates
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
-        audit = energy_audit(self.E0, E_end + stored, vals["J_P"], vals["J_R"], vals.get("J_S"), vals.get("J_stop"))
+        audit = energy_audit(self.E0, E_end + stored, vals["J_P"], vals["J_R"], vals.get("J_S"), vals.get("J_stop"),
+                             self.work)
         tail_added = False
         unlimited = not np.all(np.isfinite(loop.V_max)) and not hardware
-        if own_tail is not False:
+        forced = loop.forcing is not None
+        if forced:  # the disturbance goes on: no free decay to add
+            self.notes.append(f"an external step or noise acts until t = {t_end:.4g} s: indices are over [0, t_end]")
+            tail = None
+        elif own_tail is not False:
             tail = own_tail
         elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or unlimited):
             tail = loop.tail(x_end)
@@ -232,6 +238,8 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+        elif forced:
+            pass
         elif hardware and not loop.hardware.linear_tail:
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by}: no exact tail with the hardware's added "
                               "states (inductance, slew rate): indices are truncated there")
@@ -274,5 +282,6 @@ class Tally:
             notes=tuple(self.notes),
             labels=ResultLabels.from_plant(phys),
             compensator_x=states[:, n_x:] if states.shape[1] > n_x else None,
+            disturbance_work=self.work,
         )
         return self.result

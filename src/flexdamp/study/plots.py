@@ -20,7 +20,7 @@ from ..structure import Modes  # noqa: E402
 
 __all__ = ["plot_mode_shapes", "plot_energy", "plot_tip", "plot_voltage", "plot_actuator_coordinates",
            "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
-           "styled"]
+           "styled", "plot_frequency_response"]
 
 #: Font sizes (pt) of every study figure: legible at the report's display width (figures are
 #: saved at most ~11.5 in wide at 100 dpi, so the browser shows them at 1:1 or larger).
@@ -119,7 +119,8 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
         ax.set_ylabel("energy (J)")
         ax.grid(alpha=0.3)
     ax2.set_yscale("log")
-    ax2.axhline(0.01 * result.E0, color="C3", ls=":", label="1 % of E(0)")
+    if result.E0 > 0:  # a run a disturbance starts from rest has none
+        ax2.axhline(0.01 * result.E0, color="C3", ls=":", label="1 % of E(0)")
     ax2.set_xlabel("time t (s)")
     ax1.legend()
     ax2.legend()
@@ -281,3 +282,64 @@ def _save(fig, path: str | Path) -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+#: Controllers in words and their line styles (frequency responses).
+_LOOP_STYLE = {"lqr": ("LQR", "-"), "energy_lqr": ("energy LQR", "--")}
+
+
+@styled
+def plot_frequency_response(path: str | Path, table, natural: dict, title: str = "", scale: str = "dB") -> Path:
+    """Bode plot of a frequency table (:data:`flexdamp.study.frequency.FREQUENCY_COLUMNS`): one row
+    of panels per actuator system, magnitude (dB re 1 unit, or the magnitude on a log axis when
+    ``scale="log"``) and phase (deg) against frequency (Hz, log); open loop grey, closed loop in
+    the system's colour (LQR solid, energy LQR dashed), the open loop's natural frequencies
+    (``natural``: Hz per ``(actuator, nodes)``) as dotted lines."""
+    from matplotlib.ticker import NullLocator
+
+    from ..actuators import actuator_class
+
+    systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
+    unit = table["unit"].iloc[0]
+    height = 2.5 * len(systems) + 1.4
+    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, height), sharex=True, squeeze=False)
+    handles: dict[str, object] = {}
+    for i, (kind, nodes) in enumerate(systems):
+        mag_ax, ph_ax = axes[i]
+        sub = table[(table["actuator"] == kind) & (table["nodes"] == nodes)]
+        for f0 in natural.get((kind, nodes), ()):
+            for ax in (mag_ax, ph_ax):
+                h = ax.axvline(f0, color="0.55", ls=":", lw=0.9)
+            handles.setdefault("natural frequencies of the open loop", h)
+        for (loop, ctrl), curve in sub.groupby(["loop", "controller"], sort=False):
+            if loop == "open":
+                style = {"color": "0.6", "ls": "-", "lw": 1.6}
+                key = "open loop (V = 0: motors shorted)"
+            else:
+                words, ls = _LOOP_STYLE.get(ctrl, (ctrl, "-."))
+                style = {"color": f"C{i}", "ls": ls, "lw": 1.3}
+                key = f"closed loop, {words}"
+            y = curve["magnitude_dB"] if scale == "dB" else curve["magnitude"]
+            mag_ax.plot(curve["frequency_Hz"], y, **style)
+            h = ph_ax.plot(curve["frequency_Hz"], curve["phase_deg"], **style)[0]
+            handles.setdefault(f"{key}, {actuator_class(kind).display_name}" if loop == "closed" else key, h)
+        where = f" at nodes {nodes}" if nodes else ""
+        mag_ax.set_title(f"{actuator_class(kind).display_name}{where}: magnitude", fontsize=11)
+        ph_ax.set_title(f"{actuator_class(kind).display_name}{where}: phase", fontsize=11)
+        mag_ax.set_ylabel(f"|G| (dB re 1 {unit})" if scale == "dB" else f"|G| ({unit})")
+        if scale != "dB":
+            mag_ax.set_yscale("log")
+        ph_ax.set_ylabel("phase (deg)")
+        for ax in (mag_ax, ph_ax):
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_locator(NullLocator())  # minor log ticks on eight axes cost seconds to draw
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("frequency (Hz)")
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=3, fontsize=9, frameon=False)
+    fig.suptitle(title or "Frequency response")
+    rows = -(-len(handles) // 3)
+    # fixed margins (inches), not tight_layout: its bounding-box pass redraws every tick
+    fig.subplots_adjust(left=0.8 / 11.5, right=1 - 0.15 / 11.5, top=1 - 0.75 / height,
+                        bottom=(0.25 * rows + 0.75) / height, hspace=0.38, wspace=0.22)
+    return _save(fig, path)

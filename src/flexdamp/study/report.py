@@ -271,6 +271,23 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     return B
 
 
+def frequency_blocks(result, figure: tuple[str, str], csv: str) -> list[tuple]:
+    """The report's section on the frequency response: a
+    :class:`~flexdamp.study.frequency.FrequencyResult`, its figure's caption and file, and the
+    CSV its numbers are in (they stay out of ``results.json``, the study's numbers)."""
+    spec = result.spec
+    unit = result.table["unit"].iloc[0]
+    return [("h", 2, "Frequency response, open and closed loop"),
+            ("p", (f"Tip displacement per unit {spec.describe()} ({unit}): the open loop (V = 0: each motor shorted, "
+                  "so only its back-emf damps; the proof masses and wheels then ring almost as if locked, and "
+                  "the root truss is a mechanism held by dampers, its compliance growing toward low frequency) "
+                  "beside the closed loop of each actuator system (V = -K x with the study's gain, unsaturated: "
+                  "the small-signal picture of the saturated loop). The dotted lines are the open loop's natural "
+                  f"frequencies. Every curve's numbers are in {csv}; `flexdamp frequency` draws the same for any "
+                  "load, node, response and controller.")),
+            ("img", *figure)]
+
+
 def _agree(a: Any, b: Any) -> str:
     if a is None or b is None:
         return "-"
@@ -431,6 +448,19 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             figs.append((cap, path.name))
             files[path.name] = path
     blocks = render_blocks(res, figs, run_time)
+    if figures:  # the frequency response: its own section, before the figure list
+        from .figures import frequency_figure
+        from .frequency import study_frequency
+
+        freq = study_frequency(run)
+        if len(freq.table):
+            with atomic_path(out / "frequency.csv") as tmp:
+                freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
+            files["frequency.csv"] = out / "frequency.csv"
+            cap, path = frequency_figure(out, freq)
+            files[path.name] = path
+            at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
+            blocks[at:at] = frequency_blocks(freq, (cap, path.name), "frequency.csv")
     if calibration is not None:
         from .calibration_record import report_blocks
 
@@ -448,8 +478,8 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
 
 #: The list of files the last study run wrote into its folder (one name a line).
 MANIFEST = ".flexdamp-files"
-_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|realism\.csv|results\.json|report\.(md|html)|fig\d+\w*\.png|"
-                          r"(damping|indices|sensitivity)\.png)$")
+_STUDY_FILES = re.compile(r"^(table1\.csv|sensitivity\.csv|frequency\.csv|realism\.csv|results\.json|report\.(md|html)|"
+                          r"fig\d+\w*\.png|(damping|indices|sensitivity|frequency)\.png)$")
 
 
 def remove_stale(out: Path, files: dict[str, Path]) -> tuple[list[str], list[str]]:

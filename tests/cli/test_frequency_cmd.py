@@ -1,0 +1,55 @@
+"""``flexdamp frequency`` end to end: the CSV's schema, its closed loop against python-control,
+its open-loop peaks at `flexdamp modes`' frequencies, and the PNG."""
+
+import control
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexdamp.cli import main
+from flexdamp.plant import disturbance_matrix
+from flexdamp.scenario import load_scenario
+from flexdamp.study.cases import prepare
+from flexdamp.study.frequency import FREQUENCY_COLUMNS
+
+
+def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, capsys):
+    rc = main(["frequency", "-a", "reaction_wheel", "-c", "lqr", "--points", "80", "-o", str(tmp_path), "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    df = pd.read_csv(tmp_path / "frequency.csv", keep_default_na=False)
+    assert tuple(df.columns) == FREQUENCY_COLUMNS
+    assert set(df["loop"]) == {"open", "closed"} and set(df["unit"]) == {"m/N"}
+    png = (tmp_path / "frequency.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    plant, design = prepare(load_scenario(None), "reaction_wheel", None, controller="lqr")
+    c = df[df["loop"] == "closed"]
+    w = 2 * np.pi * c["frequency_Hz"].to_numpy()
+    sys = control.ss(plant.A - plant.B @ design.K, disturbance_matrix(plant, plant.tip_row),
+                     np.concatenate([plant.tip_row, np.zeros(plant.n_q)])[None], 0)
+    fr = control.frequency_response(sys, w)
+    np.testing.assert_allclose(c["magnitude"], np.squeeze(fr.magnitude), rtol=1e-8)
+    o = df[df["loop"] == "open"]
+    k = o["magnitude"].to_numpy().argmax()
+    assert o["frequency_Hz"].iloc[k] == pytest.approx(plant.locked_modes().frequencies_hz[0], rel=1e-4)
+    assert "wrote" in out and "Peak of each curve" in out
+
+
+@pytest.mark.slow
+def test_simulate_with_an_impulse_starts_from_rest_and_matches_its_velocity_jump(tmp_path, capsys, small_toml):
+    # the impulse is the only motion: the run's first sample is E * I (no displacement, a velocity)
+    from flexdamp.plant import impulse_state
+
+    rc = main(["simulate", "-a", "proof_mass", "-s", str(small_toml), "-d", "impulse", "--disturbance-amplitude", "2",
+               "--disturbance-node", "1", "--quiet", "-o", str(tmp_path)])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    summary = pd.read_csv(tmp_path / "summary.csv").iloc[0]
+    assert summary["initial"] == "rest"
+    sc = load_scenario(small_toml)
+    plant, _ = prepare(sc, "proof_mass", None)
+    x_jump = impulse_state(plant, plant.disturbance_input(1), 2.0)
+    assert summary["E0"] == pytest.approx(float(plant.energy(x_jump)), rel=1e-12)
+    ts = pd.read_csv(tmp_path / "timeseries.csv")
+    assert "initial rest, impulse force at 1" in out
+    assert len(ts) > 1
