@@ -164,3 +164,23 @@ def test_exact_engine_refuses_an_external_input_and_bad_disturbances_name_their_
             Disturbance(**kw)
     with pytest.raises(ValueError, match=r"^disturbance.node: "):
         simulate(P, DESIGN, REST, disturbance=Disturbance("impulse", node=7))
+
+
+def test_step_under_a_compensator_equals_the_closed_form_of_its_loop():
+    """A step on the LQG loop ``z = [x; xhat]``: the force acts on the plant's rows only (the
+    estimator sees it through the sensors), ``z(t) = A_z^-1 (e^{A_z t} - I) [e; 0] w0`` from rest;
+    the energy balance closes with the disturbance's work."""
+    from flexdamp.control import lqg
+    from flexdamp.plant.sensors import location_sensors
+
+    comp = lqg(P, DESIGN, location_sensors(P), 1.0, voltage_noise=1e-2)
+    run = simulate(P, comp, REST, "radau", {"rtol": 1e-7}, disturbance=Disturbance("step", amplitude=50.0),
+                   V_max=np.inf, t_max=0.12, out_dt=0.01, J_weights=(DESIGN.Q, DESIGN.R))
+    Az = comp.closed_loop_matrix(P)
+    e = np.concatenate([disturbance_matrix(P, P.tip_row)[:, 0] * 50.0, np.zeros(comp.n_c)])
+    exact = np.array([np.linalg.solve(Az, sla.expm(Az * s) @ e - e) for s in run.t])
+    z = np.hstack([run.x, run.compensator_x])
+    scale = np.maximum(np.abs(exact).max(axis=0), 1e-12)
+    np.testing.assert_allclose(z / scale, exact / scale, rtol=0, atol=2e-5)
+    assert run.disturbance_work == pytest.approx(50.0 * _tip(run)[-1], rel=1e-4)
+    assert abs(run.energy_audit) < 1e-4

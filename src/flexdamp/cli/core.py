@@ -72,7 +72,12 @@ def simulate(
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
     t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
-    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's) or energy_lqr."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
+    sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
+                                                "rate (Hz, zero-order hold; lqr or energy_lqr)."),
+    delay: bool = typer.Option(False, "--delay", help="With --sample-rate: a one-sample computational delay."),
+    truth_elements: Optional[int] = typer.Option(None, "--truth-elements", help="Design on the scenario's beam, "
+                                                 "simulate on a finer truth model with this many elements (spillover)."),
     current_limit: Optional[float] = typer.Option(None, "--current-limit", help="Amplifier current limit per "
                                                   "motor (A); over [hardware] current_limit."),
     stroke_limit: Optional[float] = typer.Option(None, "--stroke-limit", help="Proof-mass travel to the end stops "
@@ -109,6 +114,12 @@ def simulate(
         initial = "rest" if dist is not None else "mode1"
     if initial == "rest" and dist is None:
         raise InputError("initial: 'rest' needs a --disturbance (nothing would move)")
+    if dist is not None and truth_elements is not None:
+        raise InputError("truth-elements: the spillover run takes no --disturbance (it starts from the truth "
+                         "model's modal state)")
+    if dist is not None and dist.kind != "impulse" and sample_rate is not None:
+        raise InputError(f"disturbance: a {dist.kind} needs the continuous controller; the sampled run (--sample-rate) "
+                         "has no external input (an impulse is fine)")
     if dist is not None and dist.kind != "impulse":
         integrator, dt = _forced_method(sc, integrator, dt)
         if t_end is None:  # the scenario's t_max (600 s) is for a free decay; a forced run never ends by itself
@@ -119,6 +130,9 @@ def simulate(
                          "mass's: -a proof_mass)")
     hardware = _hardware(sc, current_limit=current_limit, stroke_limit=stroke_limit, slew_rate=slew_rate,
                          inductance=inductance)
+    _controller(controller)
+    _hardware_with(hardware, controller or (sc.control.controller.value if hardware is not None else None),
+                   sample_rate, truth_elements)
     if hardware is not None:
         if integrator == "exact":
             raise InputError(f"integrator: the exact engine does not model hardware limits ({hardware.describe()}); "
@@ -132,15 +146,25 @@ def simulate(
     if dist is not None and dist.kind != "impulse" and options is None and method == "radau":
         options = {"rtol": FORCED_RTOL}
     node_list = _nodes(nodes)
-    _controller(controller)
+    _sampling(sc, controller, sample_rate, delay, integrator, dt)
+    if truth_elements is not None:
+        _truth(sc, truth_elements, sample_rate)
     if out is not None:
         check_out_dir(out)
+    sampled = {} if sample_rate is None else {"sample_rate": sample_rate, "delay": delay}
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
-        res = run_case(sc, actuator, node_list, initial, method=method, options=options,
-                       V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
-                       progress=seconds, disturbance=dist, hardware=hardware)
+        if truth_elements is not None:
+            from ..study.spillover import run_truth_case
+
+            res = run_truth_case(sc, actuator, node_list, initial, truth_elements, method=method, options=options,
+                                 V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                                 progress=seconds)
+        else:
+            res = run_case(sc, actuator, node_list, initial, method=method, options=options,
+                           V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                           progress=seconds, disturbance=dist, hardware=hardware, **sampled)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     what = f", {dist.kind} {dist.load} at {dist.node}" if dist is not None else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
@@ -154,7 +178,10 @@ def simulate(
         _console().print(f"hardware ({hardware.describe() if hardware else 'none'}): " + ", ".join(extra))
     if dist is not None:
         _disturbance_lines(res, dist)
-    damping = modal_damping(res.plant, res.design.K)
+    if hasattr(res.design, "closed_loop_matrix"):  # a compensator: the loop over [x; x_c]
+        damping = modal_damping(res.plant, closed_loop=res.design.closed_loop_matrix(res.plant))
+    else:
+        damping = modal_damping(res.plant, res.design.K)
     _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
@@ -162,6 +189,59 @@ def simulate(
         _write_run(out, res)
 
 
+
+
+def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay: bool, integrator, dt) -> None:
+    """``--sample-rate`` and ``--delay``: a finite rate > 0 Hz, a full-state controller, no integrator options."""
+    from ..control import check_full_state
+
+    if sample_rate is None:
+        if delay:
+            raise InputError("delay: needs --sample-rate (a computational delay of one sample)")
+        return
+    _positive("sample-rate", sample_rate, "Hz")
+    if sample_rate > 1e6:
+        raise InputError(f"sample-rate: must be at most 1e6 Hz, got {sample_rate:g}")
+    if sample_rate * sc.simulation.t_max.value > 1e8:
+        raise InputError(f"sample-rate: {sample_rate:g} Hz over simulation.t_max = {sc.simulation.t_max.value:g} s "
+                         "is more than 1e8 samples; lower the rate or --t-end")
+    try:
+        check_full_state(controller or sc.control.controller.value, "sample-rate")
+    except ValueError as exc:
+        raise InputError(str(exc).replace("must be a full-state controller", "needs a full-state controller")) from None
+    if integrator is not None or dt is not None:
+        raise InputError("sample-rate: a sampled run is exact between samples; drop --integrator and --dt")
+
+
+def _truth(sc, truth_elements: int, sample_rate: Optional[float]) -> None:
+    """``--truth-elements``: an integer from the scenario's elements + 1 to 400; not with ``--sample-rate``."""
+    n = sc.beam_params.n_elements.value
+    if not n < truth_elements <= 400 or truth_elements % n:
+        raise InputError(f"truth-elements: must be a multiple of the scenario's {n} beam elements (every design "
+                         f"node a truth node) from {2 * n} to 400, got {truth_elements}")
+    if sample_rate is not None:
+        raise InputError("truth-elements: not with --sample-rate (spillover runs the continuous controller)")
+
+
+def _hardware_with(hardware, controller: Optional[str], sample_rate: Optional[float],
+                   truth_elements: Optional[int]) -> None:
+    """Hardware limits are modelled on the continuous full-state loop of the scenario's own plant only."""
+    from ..control import check_full_state
+
+    if hardware is None:
+        return
+    if sample_rate is not None:
+        raise InputError(f"sample-rate: a sampled controller does not model hardware limits ({hardware.describe()}); "
+                         "drop --sample-rate or the limits")
+    if truth_elements is not None:
+        raise InputError(f"truth-elements: the spillover run does not model hardware limits ({hardware.describe()}); "
+                         "drop --truth-elements or the limits")
+    if controller is not None:
+        try:
+            check_full_state(controller, "controller")
+        except ValueError as exc:
+            raise InputError(f"{exc}: hardware limits ({hardware.describe()}) are modelled for a full-state "
+                             "gain only") from None
 
 
 #: Radau's relative tolerance for a step or noise run when none is given (the scenario's and
@@ -217,6 +297,10 @@ def _disturbance_lines(res, dist) -> None:
     if r.disturbance_work is not None:
         _console().print(f"work done by the disturbance W_d: {r.disturbance_work:.6g} J (the energy audit above is "
                          "(E0 - E + J_P_net + W_d - J_R) / (E0 + |W_d|))")
+    if dist.kind != "impulse" and not hasattr(res.design, "K"):  # a compensator: no full-state gain to predict with
+        _console().print(f"tip deflection at t = {r.t_end:.4g} s: {tip[-1]:.6g} m (the linear prediction is for a "
+                         "full-state gain; not shown under a compensator)")
+        return
     if dist.kind == "step":
         static = float(frequency_response(p, [0.0], d, K=res.design.K)[0].real) * dist.amplitude
         _console().print(f"tip deflection at t = {r.t_end:.4g} s: {tip[-1]:.6g} m; the unsaturated loop's static "
@@ -302,7 +386,7 @@ def compare(
     actuator: Optional[list[str]] = typer.Option(None, "--actuator", "-a", help="Only this type (repeatable)."),
     initial: Optional[list[str]] = typer.Option(None, "--initial", "-i", help="Only this initial condition (repeatable)."),
     controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
-                                                   help="lqr and/or energy_lqr (repeatable; default the scenario's)."),
+                                                   help="lqr, energy_lqr, lqg, dvf, iff, ppf (repeatable; default the scenario's)."),
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare

@@ -4,19 +4,22 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..control import LQRDesign
+from ..control import Compensator, LQRDesign
 from ..plant import Plant
+from .compensated import CompensatedLoop, LoopPlant
 from .disturbance import Disturbance, Forcing
 from .hardware import Hardware
 from .loop import ClosedLoop
 from . import methods
 from .methods import METHODS
 from .result import SimulationResult
+from .sampled import check_rate, run_sampled
 
 __all__ = ["simulate", "INTEGRATORS"]
 
@@ -27,6 +30,15 @@ INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None,
           hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
+    if isinstance(controller, Compensator):
+        if controller.n_motors != m or controller.C.shape[1] != n:
+            raise ValueError(f"controller: the compensator reads {controller.C.shape[1]} states and drives "
+                             f"{controller.n_motors} motors; the plant has {n} and {m}")
+        A_z, B_z, K_z = controller.loop(plant.A, plant.B)
+        Q, R = J_weights if J_weights is not None else (np.zeros((n, n)), np.eye(m))
+        if forcing is not None:  # the force acts on the plant's x only: e padded with zeros for x_c
+            forcing = replace(forcing, e=np.concatenate([forcing.e, np.zeros(controller.n_c)]))
+        return CompensatedLoop(LoopPlant(plant, A_z, B_z), K_z, Q, R, V_max=V_max, forcing=forcing)
     if isinstance(controller, LQRDesign):
         Q, R = J_weights if J_weights is not None else (controller.Q, controller.R)
         return ClosedLoop(plant, controller.K, Q, R, V_max=V_max, S=controller.S, forcing=forcing, hardware=hardware)
@@ -77,6 +89,8 @@ def simulate(
     power_split: bool = True,
     J_weights: tuple[NDArray, NDArray] | None = None,
     progress: Callable[[float, float], None] | None = None,
+    sample_rate: float | None = None,
+    delay: bool = False,
     disturbance: Disturbance | None = None,
     hardware: Hardware | dict | None = None,
 ) -> SimulationResult:
@@ -85,12 +99,14 @@ def simulate(
     Parameters
     ----------
     plant : Plant
-    controller : LQRDesign, array_like or None
+    controller : LQRDesign, Compensator, array_like or None
         An :class:`~flexdamp.control.LQRDesign`: its gain ``K``, and its Riccati solution
         ``S`` proves when saturation can no longer occur. A plain gain matrix ``K`` of
         shape ``(n_motors, n_states)`` (``V_cmd = -K x``, V): the loop then computes its
         own Lyapunov matrix. ``None``: open loop with every motor at ``V = 0`` (back-emf
-        damping only).
+        damping only). A :class:`~flexdamp.control.Compensator` (LQG, IFF, PPF, DVF): the loop
+        ``z = [x; x_c]`` with the compensator starting at rest (``x_c = 0``; LQG: the estimate
+        starts at zero), its states in the result's ``compensator_x``.
     x0 : array_like
         Initial state ``[q0, qdot0]``.
     method : str
@@ -126,18 +142,28 @@ def simulate(
         every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's
         ``t_end`` (which may be before ``t_max``: a run stops at the energy tolerance). It
         only observes: the results are bit-identical without it.
+    sample_rate : float, optional
+        Run the controller sampled at this rate (Hz) with a zero-order hold instead of
+        continuously (:mod:`.sampled`; exact between samples, ``method`` and ``options`` unused);
+        a full-state gain only.
+    delay : bool
+        With ``sample_rate``: a one-sample computational delay (the command computed from sample
+        ``k`` is applied from sample ``k + 1``).
     disturbance : Disturbance, optional
         An external force or moment at a beam node (:mod:`flexdamp.simulate.disturbance`):
         an ``impulse`` starts the run from ``x0`` plus its velocity jump (any method); a
         ``step`` or ``noise`` acts over the whole run, which then goes to ``t_max`` (no energy
         stop, no exact tail: the disturbance goes on), on a method with ``forcing`` support
         (``radau``, ``rk2``; the exact engine has no external input). ``x0`` may then be zero.
+        Under a compensator the force acts on the plant only (the estimator sees it through
+        the sensors); a sampled controller takes an impulse only.
     hardware : Hardware or dict, optional
         The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
         amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
-        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``). The run's
-        ``stats`` then carry ``peak_current_A`` (and ``peak_stroke_m`` with end stops), its indices
-        ``J_stop`` (energy the stops took).
+        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``), and so do a
+        sampled controller and a compensator (the hardware's added states are written for the
+        plant's own state ``x``). The run's ``stats`` then carry ``peak_current_A`` (and
+        ``peak_stroke_m`` with end stops), its indices ``J_stop`` (energy the stops took).
 
     Returns
     -------
@@ -178,6 +204,11 @@ def simulate(
     if x0.shape != (plant.n_states,):
         raise ValueError(f"x0: expected {plant.n_states} states, got shape {x0.shape}")
     hw = _hardware(hardware)
+    if hw is not None and isinstance(controller, Compensator):
+        raise ValueError(f"hardware: limits ({hw.describe()}) are modelled for a full-state gain (lqr, "
+                         f"energy_lqr) only, not with the compensator {controller.name!r}")
+    if hw is not None and (sample_rate is not None or delay):
+        raise ValueError(f"sample_rate: a sampled controller does not model hardware limits ({hw.describe()})")
     if hw is not None and chosen.name == "exact":
         raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
                          "use method='radau' (or 'rk2')")
@@ -187,11 +218,29 @@ def simulate(
             raise ValueError(f"disturbance: expected a Disturbance, got {type(disturbance).__name__}")
         x0 = x0 + disturbance.jump(plant)
         forcing = disturbance.forcing(plant, t_max)
+        if forcing is not None and (sample_rate is not None or delay):
+            raise ValueError(f"disturbance: a sampled controller runs exact holds without an external input; a "
+                             f"{disturbance.kind} needs the continuous controller (an impulse is fine)")
         if forcing is not None and not chosen.forcing:
             able = ", ".join(k for k, v in METHODS.items() if v.forcing)
             raise ValueError(f"method: a {disturbance.kind} disturbance needs a method that integrates an external "
                              f"input ({able}); {method!r} propagates x' = A x + B sat(-K x), which has none")
     loop = _loop(plant, controller, V_max, J_weights, forcing, hw)
+    if sample_rate is not None or delay:
+        if sample_rate is None:
+            raise ValueError("delay: a computational delay needs a sample_rate")
+        if isinstance(loop, CompensatedLoop):
+            raise ValueError("sample_rate: a sampled controller needs a full-state gain (lqr, energy_lqr), "
+                             "not a compensator")
+        rate = check_rate(sample_rate)
+        every = None if progress is None else _Every(progress, t_max)
+        res = run_sampled(loop, x0, rate, bool(delay), t_max=t_max, energy_tol=energy_tol, t_record=t_record,
+                          out_dt=out_dt, power_split=power_split, progress=every)
+        if every is not None:
+            every.end(res.t_end)
+        return res
+    if isinstance(loop, CompensatedLoop):  # the compensator starts at rest (LQG: the estimate at 0)
+        x0 = np.concatenate([x0, np.zeros(loop.plant.n_compensator)])
     if progress is None:
         return chosen.run(loop, x0, opts, t_max=t_max, energy_tol=energy_tol, t_record=t_record, out_dt=out_dt,
                           power_split=power_split)

@@ -179,6 +179,8 @@ class SimulationResult:
     switch_patterns: NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), np.int8), repr=False,
                                               compare=False)
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
+    #: the compensator's states ``x_c`` at the output times (LQG: the estimate), ``None`` without one
+    compensator_x: NDArray[np.float64] | None = field(default=None, repr=False, compare=False)
 
     def saturated_intervals(self, motor: int) -> NDArray[np.float64]:
         """``(k, 2)``: start and end (s) of each stretch with ``motor`` at its limit (the exact

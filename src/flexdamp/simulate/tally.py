@@ -200,9 +200,12 @@ class Tally:
         self._last = (t, E)
 
     def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, stored: float = 0.0,
-               **info) -> SimulationResult:
-        """The result; ``stored`` (J) is energy held at the end outside the mechanical energy (a
-        hardware run's magnetic energy), for the energy audit."""
+               own_tail: dict[str, float] | None | bool = False, **info) -> SimulationResult:
+        """The result. ``stored`` (J) is energy held at the end outside the mechanical energy (a
+        hardware run's magnetic energy), for the energy audit. ``own_tail``: ``False`` (default)
+        adds the continuous loop's exact tail where it cannot saturate again; an integrator that
+        knows its own remainder to infinity passes it (a dict of every form's value) or ``None``
+        when it could not bound it."""
         loop, p = self.loop, self.loop.plant
         hardware = loop.hardware is not None and loop.hardware.active
         vals = dict(zip(self.names, self.acc))
@@ -215,10 +218,17 @@ class Tally:
                              self.work)
         tail_added = False
         unlimited = not np.all(np.isfinite(loop.V_max)) and not hardware
-        if loop.forcing is not None:  # the disturbance goes on: no free decay to add
+        forced = loop.forcing is not None
+        if forced:  # the disturbance goes on: no free decay to add
             self.notes.append(f"an external step or noise acts until t = {t_end:.4g} s: indices are over [0, t_end]")
+            tail = None
+        elif own_tail is not False:
+            tail = own_tail
         elif loop.asymptotically_stable and (loop.in_invariant_set(x_end) or unlimited):
             tail = loop.tail(x_end)
+        else:
+            tail = None
+        if tail is not None:
             for k in vals:
                 vals[k] += tail.get(k, 0.0)  # J_stop: none, the stops are provably never reached
             for k in range(p.n_motors):
@@ -228,6 +238,8 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+        elif forced:
+            pass
         elif hardware and not loop.hardware.linear_tail:
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by}: no exact tail with the hardware's added "
                               "states (inductance, slew rate): indices are truncated there")
@@ -239,6 +251,8 @@ class Tally:
                 raise ArithmeticError(f"{integrator}: index {k} is not finite (the run diverged)")
         idx = Indices.from_totals(vals, *((self.drawn, self.returned) if self.power_split else ()))
         states = self._stack(1)
+        phys = getattr(p, "physical", p)  # a plant under a compensator: the series of the plant's states
+        n_x = phys.n_states
         self.result = SimulationResult(
             integrator=integrator,
             indices=idx,
@@ -260,13 +274,14 @@ class Tally:
             switch_patterns=np.array([pat for _, pat in self._switches], dtype=np.int8).reshape(len(self._switches),
                                                                                                p.n_motors),
             t=self._stack(0),
-            x=states,
+            x=states[:, :n_x],
             V=self._stack(2),
             current=self._stack(3),
             energy=np.sum((states @ p.energy_matrix) * states, axis=1),
             stats=RunStats(**info),
             notes=tuple(self.notes),
-            labels=ResultLabels.from_plant(p),
+            labels=ResultLabels.from_plant(phys),
+            compensator_x=states[:, n_x:] if states.shape[1] > n_x else None,
             disturbance_work=self.work,
         )
         return self.result

@@ -9,7 +9,8 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
-from ..control import LQRDesign, NotStabilizableError, PlantScaleError, RiccatiAccuracyError, get_controller
+from ..control import (Compensator, LQRDesign, NotDetectableError, NotStabilizableError, PlantScaleError,
+                       RiccatiAccuracyError, get_controller)
 from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
@@ -47,7 +48,7 @@ class CaseResult:
     nodes: list[int] | None
     initial: str
     plant: Plant
-    design: LQRDesign
+    design: LQRDesign | Compensator
     x0: np.ndarray
     result: SimulationResult
     row: dict[str, Any]
@@ -78,7 +79,7 @@ def prepare(scenario: Scenario, kind: str, nodes: list[int] | None = None, *,
         design = design_controller(scenario, plant, controller)
     except NotStabilizableError as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
-    except (RiccatiAccuracyError, PlantScaleError) as exc:
+    except (RiccatiAccuracyError, PlantScaleError, NotDetectableError) as exc:
         raise ScenarioError(f"control: {kind} plant: {exc}") from None
     return plant, design
 
@@ -133,17 +134,24 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     kw.setdefault("J_weights", (c.Q.value * np.eye(n), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
+    row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)
+    return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
+
+
+def case_row(kind: str, nodes: list[int] | None, initial: str, controller: str, result: SimulationResult, design,
+             wall: float) -> dict[str, Any]:
+    """One run's flat row (:data:`ROW_COLUMNS`): its summary, the design's Riccati residual (``None``
+    for a design without one) and the wall time (s)."""
     s = result.summary()
     row: dict[str, Any] = {"actuator": kind, "nodes": ",".join(map(str, nodes)) if nodes else "", "initial": initial,
-                           "controller": controller or scenario.control.controller.value}
+                           "controller": controller}
     for key in ROW_COLUMNS[4:]:
         if key in s:
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
-    row["riccati_residual"] = float(design.residual)
+    row["riccati_residual"] = None if design.residual is None else float(design.residual)
     row["wall_time"] = wall
-    row = {k: row.get(k) for k in ROW_COLUMNS}
-    return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
+    return {k: row.get(k) for k in ROW_COLUMNS}
 
 
 def _selected(scenario: Scenario, kinds: Iterable[str] | None) -> list[CaseSpec]:
