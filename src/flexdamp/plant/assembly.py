@@ -314,6 +314,19 @@ def _family_groups(names: list[str], M: NDArray, K: NDArray, spatial: bool) -> l
     return groups
 
 
+def _add_drives(new, lab: str, Ma: NDArray, C: NDArray, drives: list, drive_names: list[str]) -> None:
+    """Each motor drive of actuator ``lab`` into its mass block ``Ma`` and the damping ``C`` (in
+    place), and onto the lists of drives and their names: the rotor inertia (kinetic energy
+    1/2 J_r omega^2) and the back-emf damping along the shaft speed row, the same for every motor,
+    planar or spatial."""
+    for d in new:
+        w = np.outer(d.shaft_speed, d.shaft_speed)
+        Ma += d.motor.rotor_inertia * w
+        C += d.motor.damping * w
+        drives.append(d)
+        drive_names.append(f"{lab}.{d.name}")
+
+
 def _labels(actuators: Sequence[Actuator]) -> list[str]:
     seen: Counter[str] = Counter()
     out = []
@@ -457,12 +470,7 @@ def assemble(beam: Beam, actuators: Sequence[Actuator] = (), *, boundary: str = 
         extra = a.extra_mass(kin)
         if extra is not None:
             Ma += extra
-        for d in a.drives(kin):
-            # rotor inertia: kinetic energy 1/2 J_r omega^2, the same for every motor
-            Ma += d.motor.rotor_inertia * np.outer(d.shaft_speed, d.shaft_speed)
-            C += d.motor.damping * np.outer(d.shaft_speed, d.shaft_speed)
-            drives.append(d)
-            drive_names.append(f"{lab}.{d.name}")
+        _add_drives(a.drives(kin), lab, Ma, C, drives, drive_names)
         mass_parts[lab] = Ma
         outputs.update({f"{lab}.{name}": row for name, row in a.outputs(kin).items()})
 

@@ -17,20 +17,11 @@ import numpy as np
 from ..actuators.base import Drive
 from ..actuators.spatial import Kinematics3D, SpatialActuator
 from ..structure import Beam3D
-from .assembly import Plant, structural_damping_matrix
+from .assembly import Plant, _add_drives, _labels, structural_damping_matrix
 
 __all__ = ["assemble_spatial", "controllable_families", "family_coordinates", "planar_restriction"]
 
 _DOFS = ("u", "y", "z", "phi", "beta", "gamma")
-
-
-def _labels(actuators: Sequence[SpatialActuator]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for a in actuators:
-        seen[a.kind] = seen.get(a.kind, 0) + 1
-        out.append(f"{a.kind}[{seen[a.kind]}]")
-    return out
 
 
 def assemble_spatial(beam: Beam3D, actuators: Sequence[SpatialActuator] = (), *, boundary: str = "clamped",
@@ -88,11 +79,7 @@ def assemble_spatial(beam: Beam3D, actuators: Sequence[SpatialActuator] = (), *,
             if g is not None:
                 G += g
             frames[f"{lab}.{body.name}"] = body.frame
-        for d in a.drives(kin):
-            Ma += d.motor.rotor_inertia * np.outer(d.shaft_speed, d.shaft_speed)
-            C += d.motor.damping * np.outer(d.shaft_speed, d.shaft_speed)
-            drives.append(d)
-            drive_names.append(f"{lab}.{d.name}")
+        _add_drives(a.drives(kin), lab, Ma, C, drives, drive_names)
         mass_parts[lab] = Ma
         M += Ma
     M = 0.5 * (M + M.T)
