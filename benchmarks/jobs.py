@@ -19,7 +19,8 @@ from pathlib import Path
 JOBS = {
     "--help": ["--help"],
     "params": ["params"],
-    "modes": ["modes", "-o", "{tmp}/modes"],
+    "modes": ["modes"],
+    "modes -o (PNGs)": ["modes", "-o", "{tmp}/modes"],
     "compare": ["compare", "-q", "-o", "{tmp}/compare"],
     "place (README)": ["place", "-a", "proof_mass", "-k", "3", "-e", "20", "-j", "2", "-q", "-o", "{tmp}/place"],
     "study": ["study", "-q", "-o", "{tmp}/study"],

@@ -167,9 +167,27 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
     assert "bare beam" in stdout and "locked" in stdout and "free" in stdout
     assert (tmp_path / "modes_bare.png").stat().st_size > 0
     assert (tmp_path / "modes_proof_mass.png").stat().st_size > 0
+    freq = pd.read_csv(tmp_path / "frequencies.csv")
+    assert list(freq.columns) == ["configuration", "mode", "frequency_hz"]
+    # the bare beam's first mode against the analytic Euler-Bernoulli cantilever (beta_1 L = 1.8751)
+    from flexdamp.scenario import load_scenario
+
+    beam = load_scenario(small_toml).beam()
+    EI, rho, L = float(np.atleast_1d(beam.EI)[0]), float(np.atleast_1d(beam.mass_per_length)[0]), beam.length
+    f1 = 1.8751040687**2 / (2 * np.pi * L**2) * np.sqrt(EI / rho)
+    bare = freq[freq["configuration"] == "bare beam"].set_index("mode")["frequency_hz"]
+    assert bare[1] == pytest.approx(f1, rel=2e-3)
     rc, stdout, _ = run(capsys, "params", "--out", tmp_path)
     assert rc == 0 and "derived" in stdout
     assert set(pd.read_csv(tmp_path / "provenance.csv")["source"]) <= {"study", "derived", "assumed"}
+
+
+def test_modes_without_out_prints_the_table_and_writes_nothing(capsys, small_toml, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, stdout, err = run(capsys, "modes", "--scenario", small_toml)
+    assert rc == 0, err
+    assert "bare beam" in stdout and "wrote" not in stdout
+    assert list(tmp_path.iterdir()) == [small_toml]
 
 
 def test_place_a_new_actuator_type_needs_no_cli_change(capsys, tmp_path):

@@ -19,10 +19,12 @@ def modes(
     scenario: Optional[Path] = ScenarioOpt,
     actuator: Optional[str] = typer.Option(None, "--actuator", "-a", help="Actuator type; default every study case."),
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes, e.g. 2,3,4."),
-    out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for the mode-shape PNGs."),
-    n_plot: int = typer.Option(4, "--plot-modes", help="Modes per plot."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write frequencies.csv and the mode-shape PNGs "
+                                       "here (without it, only the table: the figures take seconds)."),
+    n_plot: int = typer.Option(4, "--plot-modes", help="Modes per plot (with --out)."),
 ) -> None:
-    """Natural frequencies (Hz) of the bare beam and with actuators (locked, free); mode-shape PNGs."""
+    """Natural frequencies (Hz) of the bare beam and with actuators (locked, free); with ``--out``, a CSV and
+    mode-shape PNGs."""
     from ..plant import assemble
     from ..study.tables import flexible, frequency_table
 
@@ -35,7 +37,8 @@ def modes(
         if nodes is not None:
             raise InputError("nodes: give --actuator with --nodes")
         cases = [(c.actuator, c.nodes) for c in sc.cases()]
-    check_out_dir(out)
+    if out is not None:
+        check_out_dir(out)
     plants = []
     for kind, nd in cases:
         plants.append((kind, nd, assemble(beam, sc.actuators(kind, nd))))
@@ -50,13 +53,28 @@ def modes(
             notes.append(f"{label}: {n_rigid} rigid-body (0 Hz) free mode(s) not shown")
     _console().print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
                                      "; ".join(notes)))
+    if out is None:
+        return
+    written = [_write_frequencies(out / "frequencies.csv", columns)]
     from ..study import plots
 
-    written = [plots.plot_mode_shapes(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
+    written += [plots.plot_mode_shapes(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
     for kind, nd, plant in plants:
         written.append(plots.plot_mode_shapes(out / f"modes_{kind}.png", bare, plant, n_plot,
                                               f"Mode shapes: {kind}"))
     _console().print("wrote " + ", ".join(str(p) for p in written))
+
+
+def _write_frequencies(path: Path, columns: dict[str, list[float]]) -> Path:
+    """The table's columns as a tidy CSV: configuration, mode number, frequency (Hz)."""
+    import csv
+
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["configuration", "mode", "frequency_hz"])
+        for name, values in columns.items():
+            w.writerows((name, i + 1, repr(float(f))) for i, f in enumerate(values))
+    return path
 
 
 @app.command()
