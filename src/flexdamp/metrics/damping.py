@@ -13,11 +13,15 @@ reader can see how clean each label is.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..plant import Plant
+
+if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
+    import pandas as pd
 
 __all__ = ["modal_damping", "mode_eigenvalue"]
 
@@ -88,6 +92,8 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
         ``mode, f_locked_hz, f_open_hz, zeta_open, f_closed_hz, zeta_closed,
         participation, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``.
     """
+    import pandas as pd
+
     locked = plant.locked_modes().frequencies_hz
     if (K is None) == (closed_loop is None):
         raise ValueError("modal_damping: give a gain K or a closed_loop matrix (one of them)")

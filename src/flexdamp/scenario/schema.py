@@ -17,9 +17,8 @@ import tomllib
 import typing
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import pandas as pd
 from pydantic import (
     AfterValidator, BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError, field_validator, model_validator,
 )
@@ -35,6 +34,9 @@ from .params import (
     SPATIAL_DEFAULTS, TRUSS_DEFAULTS, BayCount, DampingRatio, Dimensions, ElementCount, Finite, Fraction, NonNegative, OptionalPositive, Param,
     Positive, PositiveOrInf, PositiveOrList, ScenarioError, SpinRates, Text, deep_merge, in_range, one_line,
 )
+
+if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
+    import pandas as pd
 
 __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
            "scenario_from_dict", "DT_OPTION", "dt_options"]
@@ -582,6 +584,8 @@ class Scenario(BaseModel):
             Columns ``parameter, value, unit, source, note``; ``parameter`` is the
             dotted path in the scenario file.
         """
+        import pandas as pd
+
         rows = []
         for section, model in (("beam", self.beam_params), ("motor", self.motor_params), ("control", self.control),
                                ("initial", self.initial), ("simulation", self.simulation)):

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..metrics.indices import Indices
+
+if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
+    import pandas as pd
 
 __all__ = ["Indices", "RunStats", "ResultLabels", "SimulationResult"]  # Indices: defined in flexdamp.metrics
 
@@ -271,6 +274,8 @@ class SimulationResult:
 
         The names come with the result (``labels``); ``plant`` is only needed for a result
         made without them."""
+        import pandas as pd
+
         cols = self._columns(plant)
         df = pd.DataFrame({k: v[0] for k, v in cols.items()})
         df.attrs["units"] = {k: v[1] for k, v in cols.items()}
@@ -280,6 +285,8 @@ class SimulationResult:
         """The exact engine's saturation switches as a table: ``t`` (s) each pattern was entered
         and per motor ``<motor>.limit``: 0 (linear), +1 or -1 (at the positive or negative
         voltage limit). Empty (no rows) for the other integrators."""
+        import pandas as pd
+
         m = self.switch_patterns.shape[1] if self.switch_patterns.ndim == 2 else 0
         names = self.labels.motors if self.labels is not None else tuple(f"motor{k}" for k in range(m))
         df = pd.DataFrame({"t": self.switch_times, **{f"{name}.limit": self.switch_patterns[:, k]

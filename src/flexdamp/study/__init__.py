@@ -11,8 +11,17 @@ Layer 8 of the pipeline. May import every layer below it, up to :mod:`flexdamp.s
 """
 
 from ..scenario import CaseSpec, Param, Scenario, ScenarioError, load_scenario
-from .cases import CaseResult, compare, run_case
-from .reference import table1
+
+_LAZY = {"CaseResult": "cases", "compare": "cases", "run_case": "cases", "table1": "reference"}
+
+
+def __getattr__(name: str):
+    # the cases pull in pandas and the engine: `flexdamp modes` uses only the tables (0.3 s less at start-up)
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["Scenario", "CaseSpec", "Param", "ScenarioError", "load_scenario", "run_case", "compare",
            "CaseResult", "table1"]
