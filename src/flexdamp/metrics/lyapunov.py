@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .gramians import closed_loop_gramians, solve_lyapunov
+from .gramians import closed_loop_gramians, lyapunov_many
 from ..actuators.motor import armature_current
 from ..plant import Plant
 
@@ -24,9 +24,10 @@ def lyapunov_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArr
 
 def state_integral(Acl: NDArray, x0: NDArray) -> NDArray[np.float64]:
     """``Y = int_0^inf x x' dt`` for ``x' = Acl x``, ``x(0) = x0`` (``Acl`` Hurwitz)."""
-    if np.max(np.linalg.eigvals(Acl).real) >= 0:
+    # the Schur form the solve needs also gives the eigenvalues' real parts (its diagonal)
+    (Y,), max_real = lyapunov_many(Acl, [-np.outer(x0, x0)])
+    if max_real >= 0:
         raise ValueError("closed loop is not asymptotically stable: the indices are infinite")
-    Y = solve_lyapunov(Acl, -np.outer(x0, x0))
     return 0.5 * (Y + Y.T)
 
 
