@@ -60,3 +60,27 @@ def test_simulate_with_an_impulse_starts_from_rest_and_matches_its_velocity_jump
     ts = pd.read_csv(tmp_path / "timeseries.csv")
     assert "initial rest, impulse force at 1" in out
     assert len(ts) > 1
+
+
+def test_frequency_reads_the_scenarios_disturbance_section(tmp_path, capsys, small_toml):
+    """Without --disturbance-node/--disturbance-load, the load is where the scenario's [disturbance]
+    puts it (here a moment at node 1): the open loop against python-control with that load vector."""
+    toml = tmp_path / "moment.toml"
+    toml.write_text(small_toml.read_text() + '\n[disturbance]\nnode = 1\nload = "moment"\n')
+    rc = main(["frequency", "-s", str(toml), "-a", "proof_mass", "-c", "lqr", "--points", "40", "-o", str(tmp_path),
+               "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    df = pd.read_csv(tmp_path / "frequency.csv", keep_default_na=False)
+    assert set(df["unit"]) == {"m/(N m)"}
+    plant, _ = prepare(load_scenario(toml), "proof_mass", None, controller="lqr")
+    # virtual work: a unit moment at node 1 does work on its rotation beta_1 ([y_0, beta_0, y_1, beta_1, ...])
+    d = plant.nodal_map[plant.beam.lateral_row(1) + 1]
+    o = df[df["loop"] == "open"]
+    w = 2 * np.pi * o["frequency_Hz"].to_numpy()
+    sys = control.ss(plant.A, disturbance_matrix(plant, d), np.concatenate([plant.tip_row, np.zeros(plant.n_q)])[None], 0)
+    np.testing.assert_allclose(o["magnitude"], np.squeeze(control.frequency_response(sys, w).magnitude), rtol=1e-8)
+    # an option still overrides the section
+    assert main(["frequency", "-s", str(toml), "-a", "proof_mass", "-c", "lqr", "--points", "40", "-o", str(tmp_path),
+                 "--quiet", "--disturbance-load", "force"]) == 0
+    assert set(pd.read_csv(tmp_path / "frequency.csv")["unit"]) == {"m/N"}

@@ -48,9 +48,12 @@ def frequency(
     nodes: str | None = typer.Option(None, "--nodes", "-n", help="Beam nodes of the one --actuator, e.g. 2,3,4."),
     controller: list[str] | None = typer.Option(None, "--controller", "-c",
                                                    help="Closed loop by lqr and/or energy_lqr (repeatable; default both)."),
-    disturbance_node: str = typer.Option("tip", "--disturbance-node", help="Beam node of the disturbance, or 'tip'."),
-    disturbance_load: str = typer.Option("force", "--disturbance-load",
-                                         help="force (lateral, N) or moment (N m) at that node."),
+    disturbance_node: str | None = typer.Option(None, "--disturbance-node",
+                                                help="Beam node of the disturbance, or 'tip' (default the "
+                                                "scenario's [disturbance] node: tip)."),
+    disturbance_load: str | None = typer.Option(None, "--disturbance-load",
+                                                help="force (lateral, N) or moment (N m) at that node (default "
+                                                "the scenario's [disturbance] load: force)."),
     response: str = typer.Option("tip", "--response", "-r",
                                  help="Response signal: tip (displacement, m), beam.y3, beam.beta4, "
                                  "proof_mass[1].x, d(beam.y4)/dt, proof_mass[1].motor.i, ..."),
@@ -67,6 +70,10 @@ def frequency(
     from ..study.frequency import FrequencySpec, frequency_study
 
     sc = _scenario(scenario)
+    # where the load sits is the scenario's [disturbance] unless an option says otherwise (its amplitude and
+    # kind do not matter: the response is per unit load)
+    disturbance_node = str(sc.disturbance.node.value) if disturbance_node is None else disturbance_node
+    disturbance_load = sc.disturbance.load.value if disturbance_load is None else disturbance_load
     for c in controller or []:
         _controller(c)
     if disturbance_load not in ("force", "moment"):
