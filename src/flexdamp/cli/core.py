@@ -70,7 +70,7 @@ def _write_frequencies(path: Path, columns: dict[str, list[float]]) -> Path:
     import csv
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
+        w = csv.writer(fh, lineterminator="\n")
         w.writerow(["configuration", "mode", "frequency_hz"])
         for name, values in columns.items():
             w.writerows((name, i + 1, repr(float(f))) for i, f in enumerate(values))
@@ -461,17 +461,23 @@ def compare(
 def params(scenario: Optional[Path] = ScenarioOpt,
            out: Optional[Path] = typer.Option(None, "--out", "-o", help="Also write provenance.csv here.")) -> None:
     """Every parameter of the scenario with its unit and provenance (study, derived, assumed, user)."""
+    import csv
+
     from rich.table import Table
 
-    df = _scenario(scenario).provenance()
+    from ..scenario.schema import PROVENANCE_COLUMNS
+
+    rows = _scenario(scenario).provenance_rows()
     if out is not None:
         check_out_dir(out)
     t = Table(title="Scenario parameters and provenance")
-    for c in df.columns:
+    for c in PROVENANCE_COLUMNS:
         t.add_column(c)
-    for _, r in df.iterrows():
+    for r in rows:
         t.add_row(*[str(v) for v in r])
     _console().print(t)
     if out is not None:
-        with atomic_path(out / "provenance.csv") as tmp:
-            df.to_csv(tmp, index=False)
+        with atomic_path(out / "provenance.csv") as tmp, open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(PROVENANCE_COLUMNS)
+            w.writerows(rows)

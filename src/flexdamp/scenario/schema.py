@@ -586,6 +586,11 @@ class Scenario(BaseModel):
         """
         import pandas as pd
 
+        return pd.DataFrame(self.provenance_rows(), columns=list(PROVENANCE_COLUMNS))
+
+    def provenance_rows(self) -> list[tuple]:
+        """:meth:`provenance` as plain ``(parameter, value, unit, source, note)`` tuples (no pandas:
+        ``flexdamp params`` starts faster without it)."""
         rows = []
         for section, model in (("beam", self.beam_params), ("motor", self.motor_params), ("control", self.control),
                                ("initial", self.initial), ("simulation", self.simulation)):
@@ -614,7 +619,11 @@ class Scenario(BaseModel):
         for c in self.study.cases:
             rows.append((f"study.cases.{c.actuator}.nodes", c.nodes if c.nodes else "(class default)", "",
                          c.source, c.note))
-        return pd.DataFrame(rows, columns=["parameter", "value", "unit", "source", "note"])
+        return rows
+
+
+#: The columns of :meth:`Scenario.provenance` (and of ``provenance.csv``).
+PROVENANCE_COLUMNS = ("parameter", "value", "unit", "source", "note")
 
 
 def _complete(kind: str, given: dict[str, Param]) -> dict[str, Param]:
