@@ -19,7 +19,7 @@ def modes(
     scenario: Optional[Path] = ScenarioOpt,
     actuator: Optional[str] = typer.Option(None, "--actuator", "-a", help="Actuator type; default every study case."),
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes, e.g. 2,3,4."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write frequencies.csv and the mode-shape PNGs "
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write natural_frequencies.csv and the mode-shape PNGs "
                                        "here (without it, only the table: the figures take seconds)."),
     n_plot: int = typer.Option(4, "--plot-modes", help="Modes per plot (with --out)."),
 ) -> None:
@@ -55,7 +55,7 @@ def modes(
                                      "; ".join(notes)))
     if out is None:
         return
-    written = [_write_frequencies(out / "frequencies.csv", columns)]
+    written = [_write_frequencies(out / "natural_frequencies.csv", columns)]
     from ..study import plots
 
     written += [plots.plot_mode_shapes(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
@@ -71,7 +71,7 @@ def _write_frequencies(path: Path, columns: dict[str, list[float]]) -> Path:
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["configuration", "mode", "frequency_hz"])
+        w.writerow(["configuration", "mode", "natural_frequency_Hz"])
         for name, values in columns.items():
             w.writerows((name, i + 1, repr(float(f))) for i, f in enumerate(values))
     return path
