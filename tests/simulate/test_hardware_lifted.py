@@ -99,9 +99,9 @@ def test_sampled_with_a_binding_current_limit_rk2_matches_radau(case):
     _close(b, a, 1e-4)
 
 
-def test_sampled_refuses_the_exact_method_and_the_slew_rate(case):
+def test_sampled_refuses_the_exact_method_with_end_stops_and_the_slew_rate(case):
     p, d, x0 = case
     with pytest.raises(ValueError, match="^method: the exact engine does not model hardware limits"):
-        simulate(p, d, x0, sample_rate=50.0, hardware={"current_limit": 4.0})
+        simulate(p, d, x0, sample_rate=50.0, hardware={"current_limit": 4.0, "stroke_limit": 0.01})
     with pytest.raises(ValueError, match="^sample_rate: a sampled controller models the current limit"):
         simulate(p, d, x0, "radau", sample_rate=50.0, hardware={"slew_rate": 1e4})

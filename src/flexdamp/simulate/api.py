@@ -20,6 +20,7 @@ from . import methods
 from .methods import METHODS
 from .result import SimulationResult
 from .sampled import check_rate, run_sampled
+from .sampled_limit import run_sampled_limited
 from .sampled_ode import run_sampled_ode
 
 __all__ = ["simulate", "INTEGRATORS"]
@@ -146,8 +147,10 @@ def simulate(
     sample_rate : float, optional
         Run the controller sampled at this rate (Hz) with a zero-order hold instead of
         continuously (:mod:`.sampled`; exact between samples, ``method`` and ``options`` unused);
-        a full-state gain only. With ``hardware`` (current limit, end stops) the holds are integrated
-        by ``method`` (``"rk2"`` or ``"radau"``, :mod:`.sampled_ode`), without an exact remainder.
+        a full-state gain only. With ``hardware``: the current limit alone runs exact on the default
+        ``method`` (:mod:`.sampled_limit`: the limit's switches located within each hold, the exact
+        remainder added once no limit can act again); with ``"rk2"`` or ``"radau"``, or with end
+        stops, the holds are integrated by that method (:mod:`.sampled_ode`), without a remainder.
     delay : bool
         With ``sample_rate``: a one-sample computational delay (the command computed from sample
         ``k`` is applied from sample ``k + 1``).
@@ -162,7 +165,8 @@ def simulate(
     hardware : Hardware or dict, optional
         The actuators as built (:class:`~flexdamp.simulate.Hardware`, or a dict of its fields):
         amplifier current limit, voltage slew rate, motor inductance, proof-mass end stops. Only
-        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``). Under a
+        ``"rk2"`` and ``"radau"`` model them; the exact engine refuses (``ValueError``), except
+        for a sampled controller with the current limit alone (see ``sample_rate``). Under a
         compensator the current limit, slew rate and stops act on the loop ``z = [x; x_c]`` (the
         compensator fed the applied voltage), not the inductance; a sampled controller takes the
         current limit and the stops (:mod:`.sampled_ode`). The run's ``stats`` then carry ``peak_current_A`` (and
@@ -213,7 +217,10 @@ def simulate(
     if hw is not None and (sample_rate is not None or delay) and (hw.inductance is not None or hw.slew_rate is not None):
         raise ValueError(f"sample_rate: a sampled controller models the current limit and end stops, not "
                          f"({hw.describe()})")
-    if hw is not None and chosen.name == "exact":
+    sampled = sample_rate is not None or delay
+    # the sampled loop with the current limit alone is exact (:mod:`.sampled_limit`): no refusal
+    exact_limited = sampled and hw is not None and hw.current_limit is not None and hw.stroke_limit is None
+    if hw is not None and chosen.name == "exact" and not exact_limited:
         raise ValueError(f"method: the exact engine does not model hardware limits ({hw.describe()}); "
                          "use method='radau' (or 'rk2')")
     forcing = None
@@ -238,7 +245,10 @@ def simulate(
                              "not a compensator")
         rate = check_rate(sample_rate)
         every = None if progress is None else _Every(progress, t_max)
-        if hw is not None:  # the limits act within a hold: integrated hold by hold (:mod:`.sampled_ode`)
+        if hw is not None and chosen.name == "exact":  # the current limit alone: exact (:mod:`.sampled_limit`)
+            res = run_sampled_limited(loop, x0, rate, bool(delay), t_max=t_max, energy_tol=energy_tol,
+                                      t_record=t_record, out_dt=out_dt, power_split=power_split, progress=every)
+        elif hw is not None:  # the limits act within a hold: integrated hold by hold (:mod:`.sampled_ode`)
             res = run_sampled_ode(loop, x0, rate, bool(delay), chosen.name, opts, t_max=t_max, energy_tol=energy_tol,
                                   t_record=t_record, out_dt=out_dt, power_split=power_split, progress=every)
         else:

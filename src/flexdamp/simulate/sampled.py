@@ -11,7 +11,8 @@ step short against the motor pole, doubled up: ``X(2s) = X(s) + e^{F's} X(s) e^{
 Van Loan exponential at ``h`` would multiply ``e^{+|lambda| h}`` by ``e^{-|lambda| h}``).
 
 The motor powers are split into drawn and returned on sub-intervals of each hold (exact end values
-and first two derivatives, :func:`.tally.positive_part`), graded from the motor pole's time
+and first two derivatives, :func:`.tally.positive_part`; where the power changes sign, halved with
+exact propagators until the split converges, :class:`PowerSplit`), graded from the motor pole's time
 constant at the hold's start, where each held-voltage step starts its transient. Once the sampled loop provably cannot
 saturate again (its command stays inside the limits on a Lyapunov ellipsoid of the closed-loop
 sample map), the rest is added exactly: ``sum_k w_k' X w_k = w' Y w`` with
@@ -29,9 +30,10 @@ from numpy.typing import NDArray
 
 from .loop import ClosedLoop
 from .result import SimulationResult
+from .exact.power_split import _SPLIT_DEPTH, _SPLIT_RTOL
 from .tally import Tally, positive_part
 
-__all__ = ["hold_integrals", "zoh", "run_sampled", "check_rate"]
+__all__ = ["hold_integrals", "zoh", "run_sampled", "check_rate", "PowerSplit"]
 
 
 def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -103,6 +105,67 @@ def _widths(loop: ClosedLoop, h: float) -> list[float]:
     return graded + [rest / count] * count
 
 
+class PowerSplit:
+    """Drawn energy of each motor over cells of one linear law ``z' = F z`` (``F = [[A, B], [0, 0]]``,
+    ``V = V_rows z``, ``i = i_rows z``), from the cells' exact start and end states and the exact
+    integrals of their powers.
+
+    Each cell is split by its power's quintic Hermite interpolant (:func:`.tally.positive_part`);
+    where that changes sign, the cell is halved with exact propagators and integrals until two
+    successive splits agree to ``_SPLIT_RTOL`` of its absolute energy (at most ``_SPLIT_DEPTH``
+    halvings), as the exact engine's :mod:`.exact.power_split` does: the interpolant cannot follow
+    a transient of the motor pole over a long cell (measured: 3e-5 of a 4 ms cell's energy)."""
+
+    def __init__(self, A: NDArray, B: NDArray, P_forms: list[NDArray], V_rows: NDArray, i_rows: NDArray):
+        self.A, self.B, self.P_forms = A, B, P_forms
+        F = _F(A, B)
+        self.rows = [V_rows, V_rows @ F, V_rows @ F @ F, i_rows, i_rows @ F, i_rows @ F @ F]
+        self._halves: dict[float, tuple[NDArray, NDArray]] = {}
+
+    def _power(self, Z: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        V, dV, ddV, i, di, ddi = (Z @ r.T for r in self.rows)
+        return V * i, dV * i + V * di, ddV * i + 2 * dV * di + V * ddi
+
+    def _half(self, width: float) -> tuple[NDArray, NDArray]:
+        if width not in self._halves:
+            if len(self._halves) > 256:  # the widths after switches are many: keep the store bounded
+                self._halves.clear()
+            E, X = hold_integrals(self.A, self.B, self.P_forms, width)
+            self._halves[width] = (E, np.array(X))
+        return self._halves[width]
+
+    def drawn(self, starts: NDArray, ends: NDArray, total: NDArray, width: float, depth: int = _SPLIT_DEPTH,
+              whole=None) -> NDArray:
+        """Drawn energy ``(cells, m)`` (J) of cells of ``width`` (s) from ``starts`` to ``ends``
+        ``(cells, N)`` with power integrals ``total`` ``(cells, m)``; returned is ``total - drawn``."""
+        drawn, returned = whole if whole is not None else \
+            positive_part(total, *self._power(starts), *self._power(ends), width)
+        mixed = (drawn != 0) & (returned != 0)
+        rows = np.nonzero(mixed.any(axis=1))[0]
+        if depth == 0 or not rows.size:
+            return drawn
+        E, XP = self._half(width / 2)
+        z, e1, tot, mix = starts[rows], ends[rows], total[rows], mixed[rows]
+        zm = z @ E.T
+        first = np.einsum("kij,ci,cj->ck", XP, z, z)
+        mid = self._power(zm)
+        h1 = positive_part(first, *self._power(z), *mid, width / 2)
+        h2 = positive_part(tot - first, *mid, *self._power(e1), width / 2)
+        halves = h1[0] + h2[0]
+        d, r = drawn[rows], returned[rows]
+        done = ~mix | (np.abs(halves - d) <= _SPLIT_RTOL * (np.abs(d) + np.abs(r)))
+        need = np.nonzero(~done.all(axis=1))[0]
+        if need.size:  # both halves of every unfinished cell, in one pass
+            k = need.size
+            sub = self.drawn(np.vstack([z[need], zm[need]]), np.vstack([zm[need], e1[need]]),
+                             np.vstack([first[need], (tot - first)[need]]), width / 2, depth - 1,
+                             (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
+            halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
+        out = drawn.copy()
+        out[rows] = np.where(mix, halves, d)
+        return out
+
+
 class _Hold:
     """Exact integrals of one hold interval for many holds at once."""
 
@@ -121,14 +184,14 @@ class _Hold:
             powers.append(per[g][0] @ powers[-1])
         self.Esub = np.array(powers)  # (subs+1, n+m, n+m): the sub-interval ends from the hold's start
         self.groups = [np.array([i for i, g in enumerate(width_of) if g == j]) for j in range(len(self.widths))]
-        F = _F(p.A, p.B)
-        G = loop.current_matrix
-        self.G, self.GF, self.GF2 = G, G @ F, G @ F @ F  # currents and their first two rates
         self.split = power_split and self.m > 0
         self.P_idx = [self.names.index(f"P{j}") for j in range(self.m)] if self.split else []
         N = self.n + self.m
         self.XP = [np.hstack(list(per[j][1][i] for i in self.P_idx)) if self.split else np.zeros((N, 0))
                    for j in range(len(self.widths))]  # per width (N, m N)
+        V_rows = np.hstack([np.zeros((self.m, self.n)), np.eye(self.m)])  # V held: w's last entries
+        self.splitter = PowerSplit(p.A, p.B, [loop.forms[f"P{j}"] for j in range(self.m)], V_rows,
+                                   loop.current_matrix)
 
     def __call__(self, w: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """For holds starting at ``w`` ``(B, n+m)``: the forms' integrals summed ``(k,)``, the motors'
@@ -144,13 +207,10 @@ class _Hold:
             if not self.split:
                 continue
             ends = W[:, idx + 1].reshape(-1, N)
-            V = np.repeat(w[:, self.n:], idx.size, axis=0)  # (B subs, m): held over the whole hold
             tot = ((starts @ self.XP[j]) * np.tile(starts, (1, self.m))).reshape(-1, self.m, N).sum(axis=2)
-            p0, d0, dd0 = V * (starts @ self.G.T), V * (starts @ self.GF.T), V * (starts @ self.GF2.T)
-            p1, d1, dd1 = V * (ends @ self.G.T), V * (ends @ self.GF.T), V * (ends @ self.GF2.T)
-            a, b = positive_part(tot, p0, d0, dd0, p1, d1, dd1, self.widths[j])
+            a = self.splitter.drawn(starts, ends, tot, self.widths[j])
             drawn += a.sum(axis=0)
-            returned += b.sum(axis=0)
+            returned += (tot - a).sum(axis=0)
         return acc, drawn, returned, W[:, -1, : self.n]
 
 

@@ -26,8 +26,9 @@ solution. They are bracketed on the sub-grid of the power split (:func:`.sampled
 from the motor pole at the hold's start, then 16 per period of the fastest light oscillation), a
 graze inside a cell (a peak of ``e`` between two cell ends, both inside) is checked at the
 extremum, and each crossing is located by Brent's method on ``e(s) = row e^{F_D s} z`` to a few
-ulps of the hold. The motor powers are split into drawn and returned per (sub-)cell with
-:func:`.tally.positive_part`, as in :mod:`.sampled`.
+ulps of the hold. The motor powers are split into drawn and returned per (sub-)cell by :class:`.sampled.PowerSplit`,
+as in :mod:`.sampled` (the sub-grid graded again from each switch: the law's second derivative
+jumps there, which starts the motor pole's transient as a held-voltage step does).
 
 The run stops at the energy tolerance (checked at the samples) or ``t_max``. Once the sampled loop
 provably cannot saturate again in voltage (:func:`.sampled._cannot_saturate`) and its currents stay
@@ -48,8 +49,8 @@ from scipy.optimize import brentq
 
 from .loop import ClosedLoop
 from .result import SimulationResult
-from .sampled import _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate, hold_integrals
-from .tally import Tally, positive_part
+from .sampled import PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate, hold_integrals
+from .tally import Tally
 
 __all__ = ["LimitedHold", "run_sampled_limited"]
 
@@ -67,7 +68,7 @@ class _Mode:
     forms over ``z = [x; c]``, the rows of ``V``, ``i`` and the back-emf over ``z``, and each
     sub-grid width's ``e^{F d}`` and integrals (built once)."""
 
-    def __init__(self, A, B, KS, G, forms: NDArray, d: NDArray):
+    def __init__(self, A, B, KS, G, forms: NDArray, P_idx: list[int], d: NDArray):
         n, m = B.shape
         D = np.diag(d.astype(float)) @ KS
         self.A_d, self.B = A + B @ D, B
@@ -78,8 +79,7 @@ class _Mode:
         self.i = G @ L
         self.emf = np.hstack([KS, np.zeros((m, m))])
         self.emf_rate = self.emf @ self.F
-        self.dV, self.ddV = self.V @ self.F, self.V @ self.F @ self.F
-        self.di, self.ddi = self.i @ self.F, self.i @ self.F @ self.F
+        self.splitter = PowerSplit(self.A_d, B, [self.Wz[j] for j in P_idx], self.V, self.i)
         self._cells: dict[float, tuple[NDArray, NDArray]] = {}
 
     def cell(self, width: float, cached: bool = True) -> tuple[NDArray, NDArray]:
@@ -133,7 +133,7 @@ class LimitedHold:
         d = (region == 1) | (region == 3)
         key = tuple(bool(v) for v in d)
         if key not in self._modes:
-            self._modes[key] = _Mode(self.A, self.B, self.KS, self.G, self.forms, d)
+            self._modes[key] = _Mode(self.A, self.B, self.KS, self.G, self.forms, self.P_idx, d)
         return self._modes[key]
 
     def breakpoints(self, u: NDArray) -> NDArray:
@@ -303,19 +303,12 @@ class LimitedHold:
         if not self.split:
             return
         tot = np.einsum("ckij,ci,cj->ck", X[:, self.P_idx], starts, starts)  # (cells, m)
-
-        def power(W):
-            V, dV, ddV = W @ mode.V.T, W @ mode.dV.T, W @ mode.ddV.T
-            i, di, ddi = W @ mode.i.T, W @ mode.di.T, W @ mode.ddi.T
-            return V * i, dV * i + V * di, ddV * i + 2 * dV * di + V * ddi
-
-        p0, p1 = power(starts), power(ends)
         widths = np.array([w for w, _ in cells])
-        for w in np.unique(widths):  # positive_part takes one width at a time
+        for w in np.unique(widths):  # one width at a time
             sel = widths == w
-            a, b = positive_part(tot[sel], *(q[sel] for q in p0), *(q[sel] for q in p1), float(w))
+            a = mode.splitter.drawn(starts[sel], ends[sel], tot[sel], float(w))
             out["drawn"] += a.sum(axis=0)
-            out["returned"] += b.sum(axis=0)
+            out["returned"] += (tot[sel] - a).sum(axis=0)
 
 
 def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False, *, t_max: float,
