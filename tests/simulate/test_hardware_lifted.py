@@ -76,10 +76,11 @@ def test_sampled_ode_without_limits_is_the_exact_holds(case):
     assert not ref.tail_added and not r.tail_added and ref.t_end == pytest.approx(r.t_end)
     _close(r, ref, 1e-6, keys=("J", "J_D", "J_R"))
     # the ODE path integrates |V i| directly: the holds' split (sub-intervals graded from the motor
-    # pole at each hold's start) agrees; on uniform sub-intervals it gave J_P_abs 0.405 J, below its
-    # own |J_P_net| = 0.4065 J, which cannot be
-    assert ref.indices.J_P_abs == pytest.approx(r.indices.J_P_abs, rel=1e-5)
-    assert ref.indices.J_P_drawn == pytest.approx(r.indices.J_P_drawn, rel=1e-4)
+    # pole at each hold's start, a cell whose power changes sign halved until the split converges)
+    # agrees; on uniform sub-intervals it gave J_P_abs 0.405 J, below its own |J_P_net| = 0.4065 J,
+    # which cannot be; without the halving it agreed to 7e-7
+    assert ref.indices.J_P_abs == pytest.approx(r.indices.J_P_abs, rel=1e-9)
+    assert ref.indices.J_P_drawn == pytest.approx(r.indices.J_P_drawn, rel=1e-8)
     assert ref.indices.J_P_drawn > 0.03 * ref.indices.J_P_abs  # the split is not trivial here
     assert ref.indices.J_P_abs >= abs(ref.indices.J_P_net) and r.indices.J_P_abs >= abs(r.indices.J_P_net)
     np.testing.assert_allclose(r.x[-1], ref.x[-1], atol=1e-7 * np.abs(x0).max())

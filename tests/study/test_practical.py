@@ -68,8 +68,8 @@ def test_small_table_end_to_end():
     run = t[~t["unstable"].astype(bool)]
     # the proof mass's limited rows hold the limit (a truss link back-driven past V_max + R_a I_max passes it:
     # the supply clip wins, docs/hardware.md)
-    limited = run[run["controller"].isin(["lqr", "lqg", "collocated"]) & (run["actuator"] == "proof_mass")]
-    assert len(limited) == 3 and np.all(limited["peak_current_A"] <= 100.0 / (4 * 2.3) * (1 + 1e-9))
+    limited = run[run["controller"].isin(CONTROLLERS) & (run["actuator"] == "proof_mass")]
+    assert len(limited) == 4 and np.all(limited["peak_current_A"] <= 100.0 / (4 * 2.3) * (1 + 1e-9))
     assert np.all(np.abs(run["energy_audit"].astype(float)) < 1e-6)
     tree = practical_results(t, sc, 2)
     blocks = report_blocks(tree)

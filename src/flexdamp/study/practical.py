@@ -12,11 +12,10 @@ from the study's mode-1 initial condition of the truth model, under (:data:`CONT
 * ``collocated``: DVF (each motor fed its shaft speed) for the inertial actuators, IFF (leaky
   integral of each motor's current) for the truss links, root-locus gains;
 * ``digital``: the LQR sampled at :data:`SAMPLE_RATE` with a zero-order hold and a one-sample
-  computational delay (:data:`DELAY`), on the exact holds of :mod:`flexdamp.simulate.sampled`
-  *without the current limit*: the limit acts within a hold, which only the hold-by-hold ODE path
-  (:mod:`flexdamp.simulate.sampled_ode`) models, and there every voltage step re-excites the motor
-  pole (measured: 0.8 s of Radau per 10 ms hold on the 8-element truth model, hours per row). The
-  row's peak current shows how far past the limit the digital loop would go.
+  computational delay (:data:`DELAY`), with the same current limit, exact hold by hold
+  (:mod:`flexdamp.simulate.sampled_limit`: the limit acts within a hold; its switches are located
+  on the matrix-exponential solution). The hold-by-hold Radau path (:mod:`flexdamp.simulate.sampled_ode`)
+  models the same loop at about 0.8 s of Radau per 10 ms hold on the 8-element truth model, hours per row.
 
 Beside them, ``ideal``: the study's own case (4-element model, no damping, no current limit, exact
 engine), the ranking the findings test against. A loop whose linear part is unstable on the truth
@@ -129,8 +128,8 @@ def _job(scenario: Scenario, kind: str, nodes, controller: str, truth_elements: 
                 row.update(unstable=True, wall_time=time.perf_counter() - start,
                            ended_by="not run: the truth loop's linear part is unstable")
                 return row
-            if controller == "digital":  # exact holds; the current limit is not modelled (see the module docstring)
-                kw = {"sample_rate": SAMPLE_RATE, "delay": DELAY}
+            if controller == "digital":  # exact holds with the current limit (:mod:`~flexdamp.simulate.sampled_limit`)
+                kw = {"sample_rate": SAMPLE_RATE, "delay": DELAY, "hardware": {"current_limit": I_max}}
             else:
                 kw = {"method": "radau", "options": {"rtol": RTOL}, "hardware": {"current_limit": I_max}}
             res = run_truth_case(scenario, kind, nodes, "mode1", truth_elements, controller=law, out_dt=SERIES_DT, **kw)
@@ -265,9 +264,8 @@ def report_blocks(practical: dict[str, Any]) -> list[tuple]:
               f"gains); digital: the LQR sampled at {s['sample_rate_hz']:g} Hz, zero-order hold"
               + (", one-sample delay" if s["delay"] else "") + ". ideal: the study's own case (Table 1's mode-1 "
               "run). Stability margin: -max Re lambda of the truth loop's linear part (digital: -ln(rho) f_s of "
-              "its sample map), 1/s; an unstable loop is not run. The digital rows run on the exact holds without "
-              "the current limit (the limit acts within a hold; the hold-by-hold ODE path that models it costs "
-              "hours per row): their peak current is what the digital loop would ask for. "
+              "its sample map), 1/s; an unstable loop is not run. The digital rows run exact hold by hold with the "
+              "current limit (its switches located within each hold on the matrix-exponential solution). "
               f"Cost: {s['wall_time']:.0f} s of run time summed over the rows."),
         ("table", ["actuator", "controller", "law", "J", "J_P_abs (J)", "J_D (J s)", "peak current (A)",
                    "peak stroke (m)", "margin (1/s)", "ended by"],
