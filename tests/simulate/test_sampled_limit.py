@@ -42,15 +42,18 @@ def test_an_unreached_current_limit_is_the_exact_holds(delay):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind, I_max, delay", [("proof_mass", 4.0, False), ("proof_mass", 4.0, True),
-                                                ("planar_truss", 8.0, True)])
-def test_a_binding_current_limit_matches_the_hold_by_hold_radau_run(kind, I_max, delay):
+@pytest.mark.parametrize("kind, I_max, delay, V_max", [("proof_mass", 4.0, False, None), ("proof_mass", 4.0, True, None),
+                                                       ("planar_truss", 8.0, True, None),
+                                                       ("planar_truss", 1.0, True, 5.0)])
+def test_a_binding_current_limit_matches_the_hold_by_hold_radau_run(kind, I_max, delay, V_max):
     """The limit binds (the free run's current passes it), on one motor and on the planar truss's
-    three links (back-driven past the supply there: the current passes the limit, regenerating)."""
+    three links; at V_max = 5 V the held command is clipped to the supply (an edge of the window
+    empty) and the links are back-driven past V_max + R_a I_max (the supply wins: the current
+    passes the limit, regenerating): every one of the five laws is visited."""
     p, d, x0 = _case(kind)
     T = 0.2
-    free = simulate(p, d, x0, t_max=T, sample_rate=50.0, delay=delay, out_dt=1e-3)
-    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S, hardware=Hardware(current_limit=I_max))
+    free = simulate(p, d, x0, t_max=T, sample_rate=50.0, delay=delay, out_dt=1e-3, V_max=V_max)
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S, V_max=V_max, hardware=Hardware(current_limit=I_max))
     ref = run_sampled_ode(loop, x0, 50.0, delay, "radau", RadauOptions(rtol=1e-10), t_max=T, energy_tol=1e-9)
     r = run_sampled_limited(loop, x0, 50.0, delay, t_max=T, energy_tol=1e-9)
     assert free.stats.peak_current_A is None and np.abs(free.current).max() > 1.1 * I_max
@@ -60,9 +63,12 @@ def test_a_binding_current_limit_matches_the_hold_by_hold_radau_run(kind, I_max,
     # |V i| split on the sub-grid against Radau's direct integral of |V i|
     assert r.indices.J_P_abs == pytest.approx(ref.indices.J_P_abs, rel=1e-7)
     np.testing.assert_allclose(r.x[-1], ref.x[-1], rtol=0, atol=1e-8 * np.abs(x0).max())
-    assert r.stats.peak_current_A == pytest.approx(ref.stats.peak_current_A, rel=1e-7)
-    if kind == "proof_mass":  # never past the limit beyond rounding
+    # Radau reads the peak at its steps (a lower bound); here the extrema inside a cell are located
+    assert ref.stats.peak_current_A * (1 - 1e-9) <= r.stats.peak_current_A <= ref.stats.peak_current_A * (1 + 1e-5)
+    if V_max is None:  # never past the limit beyond rounding
         assert r.stats.peak_current_A <= I_max * (1 + 1e-12) and r.stats.peak_current_A == pytest.approx(I_max)
+    else:  # the supply wins: past the limit
+        assert r.stats.peak_current_A > 1.5 * I_max
 
 
 @pytest.mark.parametrize("kind, I_max", [("proof_mass", 4.0), ("planar_truss", 8.0)])

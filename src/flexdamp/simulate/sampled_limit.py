@@ -163,8 +163,9 @@ class LimitedHold:
 
         Returns a dict: ``x`` (the state at the next sample), ``acc`` (every form's integral, in
         :attr:`names`' order), ``drawn``/``returned`` (J per motor), ``sat_time`` (s per motor held
-        off its command by the supply or the current limit), ``sat_any`` (s), ``peak_i`` (A) and
-        ``peak_V`` (V) over the sub-grid and the switches."""
+        off its command by the supply or the current limit), ``sat_any`` (s), ``peak_i`` (A: on the
+        sub-grid, at the switches and at the extrema inside a cell on the supply) and ``peak_V`` (V,
+        on the sub-grid and at the switches)."""
         m = self.m
         bp = self.breakpoints(u)
         r = self.region(self.KS @ x, bp)
@@ -287,6 +288,23 @@ class LimitedHold:
                     return brentq(g, a, top, **tol)
         return None
 
+    def _peak_inside(self, mode: _Mode, Z: NDArray, cells: list, r: NDArray) -> float:
+        """Largest ``|i|`` (A) at an extremum inside a cell of a motor on the supply (law 0 or 4; in
+        the window ``|i| <= I_max`` and on an edge ``|i| = I_max``): where ``di/dt`` changes sign
+        between the cell's ends, located by Brent's method on the exact solution."""
+        supply = np.nonzero((r == 0) | (r == 4))[0]
+        if not supply.size:
+            return 0.0
+        di_rows = mode.i[supply] @ mode.F
+        rate = Z @ di_rows.T  # (cells+1, motors on the supply)
+        peak = 0.0
+        tol = dict(xtol=1e-15 * self.h, rtol=4 * np.finfo(float).eps, maxiter=200)
+        for c, j in zip(*np.nonzero(rate[:-1] * rate[1:] < 0)):
+            z0, row = Z[c], di_rows[j]
+            s = brentq(lambda s: row @ (sla.expm(mode.F * s) @ z0), 0.0, cells[c][0], **tol)
+            peak = max(peak, abs(float(mode.i[supply[j]] @ (sla.expm(mode.F * s) @ z0))))
+        return peak
+
     def _add(self, out: dict, mode: _Mode, Z: NDArray, cells: list, r: NDArray, clipped: NDArray) -> None:
         """Accumulate the cells between ``Z``'s rows (one law ``mode``)."""
         if not cells:
@@ -298,7 +316,7 @@ class LimitedHold:
         sat = (r != 2) | clipped
         out["sat_time"] += span * sat
         out["sat_any"] += span * bool(sat.any())
-        out["peak_i"] = max(out["peak_i"], float(np.abs(Z @ mode.i.T).max(initial=0.0)))
+        out["peak_i"] = max(out["peak_i"], float(np.abs(Z @ mode.i.T).max(initial=0.0)), self._peak_inside(mode, Z, cells, r))
         out["peak_V"] = np.maximum(out["peak_V"], np.abs(Z @ mode.V.T).max(axis=0))
         if not self.split:
             return
