@@ -33,12 +33,16 @@ def test_an_unreached_current_limit_is_the_exact_holds(delay):
     p, d, x0 = _case("proof_mass")
     kw = dict(t_max=4.0, sample_rate=50.0, delay=delay)
     ref = simulate(p, d, x0, **kw)
-    r = simulate(p, d, x0, hardware={"current_limit": 1e6}, **kw)
-    assert r.integrator == "sampled exact (current limit)" and r.n_switches == 0
-    assert ref.tail_added and r.tail_added and r.t_end == ref.t_end
-    for k in KEYS:
-        assert getattr(r.indices, k) == pytest.approx(getattr(ref.indices, k), rel=1e-10), k
-    np.testing.assert_allclose(r.x[-1], ref.x[-1], rtol=0, atol=1e-10 * np.abs(ref.x[-1]).max())
+    r = simulate(p, d, x0, hardware={"current_limit": 1e6}, **kw)  # hands over to the plain blocks at once
+    loop = ClosedLoop(p, d.K, d.Q, d.R, S=d.S, hardware=Hardware(current_limit=1e6))
+    by_hold = run_sampled_limited(loop, x0, 50.0, delay, t_max=4.0, energy_tol=kw.get("energy_tol", 1e-6),
+                                  blocks=False)  # the limited holds all the way
+    for run in (r, by_hold):
+        assert run.integrator == "sampled exact (current limit)" and run.n_switches == 0
+        assert ref.tail_added and run.tail_added and run.t_end == ref.t_end
+        for k in KEYS:
+            assert getattr(run.indices, k) == pytest.approx(getattr(ref.indices, k), rel=1e-10), k
+        np.testing.assert_allclose(run.x[-1], ref.x[-1], rtol=0, atol=1e-10 * np.abs(ref.x[-1]).max())
 
 
 @pytest.mark.slow

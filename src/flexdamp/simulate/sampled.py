@@ -226,7 +226,7 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
     if getattr(p, "physical", p) is not p:
         raise ValueError("controller: a sampled controller needs a full-state gain (lqr, energy_lqr)")
     h = 1.0 / check_rate(rate)
-    n, m = p.n_states, p.n_motors
+    m = p.n_motors
     hold = _Hold(loop, h, power_split)
     names = hold.names
     K, vmax, G = loop.K, loop.V_max, loop.current_matrix
@@ -247,32 +247,14 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
             z = np.concatenate([x, V]) if delay else x
             linear = _cannot_saturate(M, K, S, z, vmax)
         if linear:  # a block of holds of the linear sample map z_{k+1} = M z_k
-            b = min(block, k_max - k)
-            z = np.concatenate([x, V]) if delay else x
-            Z = [z]
-            for _ in range(b):
-                Z.append(M @ Z[-1])
-            Z = np.array(Z)
-            xs = Z[:, :n]
-            Vs = Z[:, n:] if delay else -xs @ K.T
-            E = np.einsum("bi,ij,bj->b", xs[1:], WE, xs[1:])
-            t = (k + 1 + np.arange(b)) * h
-            done = np.nonzero((t >= t_record) & (E <= energy_tol * E0))[0]
-            b_used = int(done[0]) + 1 if done.size else b
-            w = np.hstack([xs[:b_used], Vs[:b_used]])
-            a, dr, rt, _ = hold(w)
+            a, dr, rt, b_used, x, V, done, _ = linear_block(hold, M, tally, x, V, k, min(block, k_max - k), h,
+                                                          delay=delay, every=every, t_record=t_record,
+                                                          energy_tol=energy_tol)
             acc += a
             drawn += dr
             returned += rt
-            for j in range(b_used):
-                if (k + j) % every == 0:
-                    tally.record((k + j) * h, xs[j], Vs[j], G @ w[j])
-            tally.watch_block(t[:b_used], E[:b_used])
-            tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(Vs[: b_used + 1]).max(axis=0))
-            tally.peak_V = np.maximum(tally.peak_V, np.abs(Vs[:b_used]).max(axis=0))
             k += b_used
-            x, V = xs[b_used], Vs[b_used]
-            if done.size:
+            if done:
                 ended_by = "energy_tolerance"
                 break
         else:  # one hold at a time: V may be clipped
@@ -312,6 +294,39 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
         Y = [sla.solve_discrete_lyapunov(M.T, X) for X in Xh]
         tail = {name: float(z @ Yf @ z) for name, Yf in zip(names, Y)}
     return tally.finish(t_end, x, ended_by, integrator="sampled", own_tail=tail, step=h)
+
+
+def linear_block(hold: _Hold, M: NDArray, tally: Tally, x: NDArray, V: NDArray, k: int, b: int, h: float, *,
+                 delay: bool, every: int, t_record: float, energy_tol: float):
+    """Up to ``b`` holds of the unsaturated sample map ``M`` from sample ``k`` at ``(x, V)``, stopping
+    after the first whose end is below the energy tolerance (after ``t_record``); records every
+    ``every``-th sample on ``tally`` and its peaks.
+
+    Returns the forms' integrals, drawn and returned energy (per motor), the holds taken, the state
+    and held command at the next sample, whether the tolerance was reached, and the holds' starts
+    ``w = [x; V]`` ``(holds, n+m)``."""
+    loop = tally.loop
+    n, K, G, WE = hold.n, loop.K, loop.current_matrix, loop.plant.energy_matrix
+    z = np.concatenate([x, V]) if delay else x
+    Z = [z]
+    for _ in range(b):
+        Z.append(M @ Z[-1])
+    Z = np.array(Z)
+    xs = Z[:, :n]
+    Vs = Z[:, n:] if delay else -xs @ K.T
+    E = np.einsum("bi,ij,bj->b", xs[1:], WE, xs[1:])
+    t = (k + 1 + np.arange(b)) * h
+    done = np.nonzero((t >= t_record) & (E <= energy_tol * tally.E0))[0]
+    b_used = int(done[0]) + 1 if done.size else b
+    w = np.hstack([xs[:b_used], Vs[:b_used]])
+    a, dr, rt, _ = hold(w)
+    for j in range(b_used):
+        if (k + j) % every == 0:
+            tally.record((k + j) * h, xs[j], Vs[j], G @ w[j])
+    tally.watch_block(t[:b_used], E[:b_used])
+    tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(Vs[: b_used + 1]).max(axis=0))
+    tally.peak_V = np.maximum(tally.peak_V, np.abs(Vs[:b_used]).max(axis=0))
+    return a, dr, rt, b_used, xs[b_used], Vs[b_used], bool(done.size), w
 
 
 def _sample_map(A, B, K, hold: _Hold, delay: bool):

@@ -33,8 +33,9 @@ jumps there, which starts the motor pole's transient as a held-voltage step does
 The run stops at the energy tolerance (checked at the samples) or ``t_max``. Once the sampled loop
 provably cannot saturate again in voltage (:func:`.sampled._cannot_saturate`) and its currents stay
 within the limit on every later sample and sub-grid point with a factor 2 to spare (the modal bound
-of the sample map, like the voltage's, evaluated on the hold's sub-grid), the exact remainder of the
-unlimited sampled loop is added (a discrete Lyapunov equation, as :mod:`.sampled`).
+of the sample map, like the voltage's, evaluated on the hold's sub-grid; checked every 64 holds),
+the rest runs as the unlimited sampled loop in blocks (:func:`.sampled.linear_block`) and its exact
+remainder is added at the end (a discrete Lyapunov equation, as :mod:`.sampled`).
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ from scipy.optimize import brentq
 
 from .loop import ClosedLoop
 from .result import SimulationResult
-from .sampled import PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate, hold_integrals
+from .sampled import (PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate,
+                      hold_integrals, linear_block)
 from .tally import Tally
 
 __all__ = ["LimitedHold", "run_sampled_limited"]
@@ -331,10 +333,12 @@ class LimitedHold:
 
 def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False, *, t_max: float,
                         energy_tol: float, t_record: float = 0.0, out_dt: float = 0.01, power_split: bool = True,
-                        progress: Callable[[float, float], None] | None = None) -> SimulationResult:
+                        progress: Callable[[float, float], None] | None = None,
+                        blocks: bool = True) -> SimulationResult:
     """Run the sampled loop with ``loop.hardware.current_limit`` from ``x0`` at ``rate`` (Hz) until
     the energy is below ``energy_tol E0`` (after ``t_record``) or ``t_max``, exact hold by hold
-    (see the module docstring); the exact remainder is added once no limit can act again."""
+    (see the module docstring); once no limit can act again, in blocks of the plain sampled loop
+    (``blocks=False``: hold by hold to the end, for the tests), and its exact remainder added."""
     p = loop.plant
     if getattr(p, "physical", p) is not p:
         raise ValueError("controller: a sampled controller needs a full-state gain (lqr, energy_lqr)")
@@ -359,7 +363,26 @@ def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool 
     peak_i = float(np.abs(hold.applied(x, V)[1]).max(initial=0.0))
     k_max = int(math.ceil(t_max / h - 1e-9))
     ended_by, k = "time_limit", 0
+    free = _Free(loop, h, delay, I_max)
+    linear = False
     while k < k_max:
+        if blocks and not linear and k % 64 == 0:
+            linear = free.no_limit_ahead(x, V)
+        if linear:  # no limit can act again: blocks of the plain sampled loop (:func:`.sampled.linear_block`)
+            a, dr, rt, b_used, x, V, done, w = linear_block(free.hold, free.M, tally, x, V, k, min(512, k_max - k), h,
+                                                            delay=delay, every=every, t_record=t_record,
+                                                            energy_tol=energy_tol)
+            acc += a
+            drawn += dr
+            returned += rt
+            peak_i = max(peak_i, free.peak_current(w))
+            k += b_used
+            if progress is not None:
+                progress(k * h, t_max)
+            if done:
+                ended_by = "energy_tolerance"
+                break
+            continue
         if k % every == 0:
             tally.record(k * h, x, *hold.applied(x, V))
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(K @ x))
@@ -390,35 +413,57 @@ def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool 
     tally.record(t_end, x, *hold.applied(x, V))
     tally.add_sums(acc, drawn=drawn, returned=returned, sat_time=sat_time, sat_any=sat_any)
     tally.n_switches = hold.n_switches
-    tail = _tail(loop, h, delay, x, V, I_max)
+    tail = free.tail(x, V) if linear or free.no_limit_ahead(x, V) else None
     return tally.finish(t_end, x, ended_by, integrator="sampled exact (current limit)", own_tail=tail, step=h,
                         peak_current_A=peak_i)
 
 
-def _tail(loop: ClosedLoop, h: float, delay: bool, x: NDArray, V: NDArray, I_max: float) -> dict[str, float] | None:
-    """The exact remainder of every form from the sample ``(x, V)`` on, if the sampled loop provably
-    never saturates again and its currents stay within ``TAIL_MARGIN I_max`` on the sub-grid; else ``None``."""
-    p = loop.plant
-    n, m = p.n_states, p.n_motors
-    K, vmax = loop.K, loop.V_max
-    plain = _Hold(loop, h, True)  # the sub-grid the currents are bounded on
-    M, Xh, S = _sample_map(p.A, p.B, K, plain, delay)
-    if not np.max(np.abs(np.linalg.eigvals(M))) < 1:
-        return None
-    z = np.concatenate([x, V]) if delay else x
-    if not (np.all(np.abs(V) < vmax) and _cannot_saturate(M, K, S, z, vmax)):
-        return None
-    # the currents at every sub-grid point of every later hold: i(t_k + s) = G e^{F s} L z_k
-    L = np.eye(n + m) if delay else np.vstack([np.eye(n), -K])
-    C = np.vstack([loop.current_matrix @ E @ L for E in plain.Esub])  # (points m, dim z)
-    mu, Vec = np.linalg.eig(M)
-    cond = np.linalg.cond(Vec)
-    if cond >= 1e8:
-        return None
-    c = np.linalg.solve(Vec, z)
-    CV = np.abs(C @ Vec)
-    reach = CV @ np.abs(c) + 1e-12 * cond * CV.sum(axis=1) * np.abs(c).max()
-    if not np.all(reach <= TAIL_MARGIN * I_max):
-        return None
-    Y = [sla.solve_discrete_lyapunov(M.T, X) for X in Xh]
-    return {name: float(z @ Yf @ z) for name, Yf in zip(plain.names, Y)}
+class _Free:
+    """The sampled loop with no limit acting (:mod:`.sampled`'s holds and sample map): whether no
+    limit can act again from a sample, its blocks, and its exact remainder."""
+
+    def __init__(self, loop: ClosedLoop, h: float, delay: bool, I_max: float):
+        p = loop.plant
+        n, m = p.n_states, p.n_motors
+        self.loop, self.delay, self.I_max = loop, delay, I_max
+        self.hold = _Hold(loop, h, True)  # its sub-grid: where the currents are bounded
+        self.M, self.Xh, self.S = _sample_map(p.A, p.B, loop.K, self.hold, delay)
+        self.stable = bool(np.max(np.abs(np.linalg.eigvals(self.M))) < 1)
+        # the currents at every sub-grid point of a hold from its start z: i(t_k + s) = G e^{F s} L z_k
+        L = np.eye(n + m) if delay else np.vstack([np.eye(n), -loop.K])
+        self.C = np.vstack([loop.current_matrix @ E @ L for E in self.hold.Esub])  # (points m, dim z)
+        self.G = loop.current_matrix
+
+    def _z(self, x: NDArray, V: NDArray) -> NDArray:
+        return np.concatenate([x, V]) if self.delay else x
+
+    def no_limit_ahead(self, x: NDArray, V: NDArray) -> bool:
+        """True if, from the sample ``(x, V)``, the sampled loop provably never saturates in voltage
+        (:func:`.sampled._cannot_saturate`) and the modal bound of its currents on the sub-grid of
+        every later hold is within ``TAIL_MARGIN I_max``."""
+        vmax = self.loop.V_max
+        if not self.stable or not np.all(np.abs(V) < vmax):
+            return False
+        z = self._z(x, V)
+        if not _cannot_saturate(self.M, self.loop.K, self.S, z, vmax):
+            return False
+        mu, Vec = np.linalg.eig(self.M)
+        cond = np.linalg.cond(Vec)
+        if cond >= 1e8:
+            return False
+        c = np.linalg.solve(Vec, z)
+        CV = np.abs(self.C @ Vec)
+        reach = CV @ np.abs(c) + 1e-12 * cond * CV.sum(axis=1) * np.abs(c).max()
+        return bool(np.all(reach <= TAIL_MARGIN * self.I_max))
+
+    def peak_current(self, w: NDArray) -> float:
+        """Largest ``|i|`` (A) on the sub-grid of the holds starting at ``w`` ``(holds, n+m)``."""
+        N = w.shape[1]
+        W = w @ self.hold.Esub.reshape(-1, N).T  # (holds, points N)
+        return float(np.abs(W.reshape(-1, N) @ self.G.T).max(initial=0.0))
+
+    def tail(self, x: NDArray, V: NDArray) -> dict[str, float]:
+        """Every form's exact remainder from the sample ``(x, V)`` on (a discrete Lyapunov equation)."""
+        z = self._z(x, V)
+        Y = [sla.solve_discrete_lyapunov(self.M.T, X) for X in self.Xh]
+        return {name: float(z @ Yf @ z) for name, Yf in zip(self.hold.names, Y)}
