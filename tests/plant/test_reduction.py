@@ -88,3 +88,53 @@ def test_state_maps_round_trip():
 def test_bad_mode_count(bad):
     with pytest.raises((ValueError, TypeError), match="n_modes"):
         reduce_modes(_proof_masses(), bad)
+
+
+# ---- reduce_below: the truss's modes below a cut-off (structure.truss_modal_cutoff) ------------------
+def _truss_plant(kind="proof_mass", bays=6):
+    from flexdamp.scenario import ScenarioBuilder, load_scenario
+
+    sc = load_scenario(overrides={"structure": {"model": "truss", "truss_bays": bays}})
+    return sc, ScenarioBuilder(sc).plant(kind)
+
+
+def test_reduce_below_keeps_the_modes_below_the_cutoff_and_the_full_models_initial_state():
+    from flexdamp.plant import modes_below, reduce_below
+
+    _, plant = _truss_plant()
+    f = plant.locked_modes().omega / (2 * np.pi)
+    cut = 0.5 * (f[4] + f[5])
+    assert modes_below(plant, cut) == 5
+    reduced = reduce_below(plant, cut)
+    assert reduced.n_modes == 5 and reduced.n_q == 5 + len(plant.actuator_coordinates)
+    np.testing.assert_array_equal(reduced.locked_families(), plant.locked_families()[:5])
+    # the reduced model's mode-1 state is the full model's, expanded (same energy, same shape)
+    for spec in ("1", "1,3,5"):
+        x_red = reduced.expand_state(modal_initial_state(reduced, spec, energy=20.0))
+        np.testing.assert_allclose(x_red, modal_initial_state(plant, spec, energy=20.0), atol=1e-12)
+    # the state weight is the full model's Q I seen through the basis: J weighs the same state the same
+    x = np.random.default_rng(1).normal(size=reduced.n_states)
+    full_x = reduced.expand_state(x)
+    assert np.isclose(x @ reduced.state_weight(1e4) @ x, 1e4 * full_x @ full_x, rtol=1e-12)
+    with pytest.raises(ValueError, match="cutoff_hz"):
+        modes_below(plant, 0.0)
+
+
+@pytest.mark.parametrize("kind", ["proof_mass", "reaction_wheel", "planar_truss"])
+def test_indices_of_the_reduced_truss_converge_to_the_full_models(kind):
+    """Against the unreduced model (a second model, its own LQR design with the same physical weights):
+    the unsaturated indices from 20 J in each of the first four modes move less as the cut-off rises,
+    and are the full model's to round-off with every mode kept."""
+    from flexdamp.plant import reduce_below
+
+    _, plant = _truss_plant(kind)
+    x0 = modal_initial_state(plant, "1,2,3,4", energy=20.0)
+    f = plant.locked_modes().omega / (2 * np.pi)
+    errors = []
+    for cut in (1.01 * f[3], 1.01 * f[7], 1.01 * f[-1]):
+        reduced = reduce_below(plant, cut)
+        Q = plant.state_weight(1e4)
+        ch = index_changes(plant, reduced, x0, Q=Q, R=1.0, saturated=False)
+        errors.append(max(abs(ch[k]["relative_change"]) for k in ("J", "J_D", "J_R")))
+    assert errors[2] < 1e-6, errors  # every mode kept: a change of coordinates
+    assert errors[1] < errors[0] and errors[1] < 0.05, errors

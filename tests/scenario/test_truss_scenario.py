@@ -106,3 +106,21 @@ def test_a_3d_truss_run_closes_its_energy_audit():
     plant = b.spatial_plant(b.spatial_actuators("reaction_wheel_3d", [4], "xyz", spin_rate=100.0))
     cell = _run_cell(sc, plant, "bending_y")
     assert abs(cell["energy_audit"]) < 1e-8
+
+
+def test_the_modal_cutoff_reduces_the_truss_plants_and_is_checked():
+    from flexdamp.plant import ReducedPlant
+
+    b = ScenarioBuilder(load_scenario(overrides={"structure": {"model": "truss", "truss_modal_cutoff": 150.0}}))
+    p = b.plant("proof_mass")
+    full = ScenarioBuilder(load_scenario(overrides=TRUSS)).plant("proof_mass")
+    assert isinstance(p, ReducedPlant) and not isinstance(full, ReducedPlant)
+    f = full.locked_modes().omega / (2 * np.pi)
+    assert p.n_modes == np.count_nonzero(f < 150.0) < len(full.beam_coordinates)
+    # off on the beam model whatever the field says
+    beam = ScenarioBuilder(load_scenario(overrides={"structure": {"truss_modal_cutoff": 150.0}})).plant("proof_mass")
+    assert not isinstance(beam, ReducedPlant)
+    # a cut-off below the modes "all" starts (8 on the study's 4-element mesh) is a field error
+    low = ScenarioBuilder(load_scenario(overrides={"structure": {"model": "truss", "truss_modal_cutoff": 20.0}}))
+    with pytest.raises(ScenarioError, match=r"^structure.truss_modal_cutoff: 20 Hz keeps 3 modes"):
+        low.plant("proof_mass")

@@ -103,7 +103,7 @@ class Controller:
 
 
 def _study_weights(plant: Plant, s: ControlSettings) -> Weights:
-    return s.Q * np.eye(plant.n_states), s.R * np.eye(plant.n_motors), None
+    return plant.state_weight(s.Q), s.R * np.eye(plant.n_motors), None
 
 
 def _energy_weights(plant: Plant, s: ControlSettings) -> Weights:

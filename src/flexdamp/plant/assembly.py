@@ -104,6 +104,11 @@ class Plant:
     def n_motors(self) -> int:
         return len(self.drive_names)
 
+    def state_weight(self, Q: float) -> NDArray[np.float64]:
+        """The study's state weight ``Q I`` over this plant's state (a reduced plant maps it from the
+        full model's state, so that ``J`` stays the full model's index)."""
+        return float(Q) * np.eye(self.n_states)
+
     @cached_property
     def state_names(self) -> tuple[str, ...]:
         return self.coordinates + tuple(f"d({c})/dt" for c in self.coordinates)

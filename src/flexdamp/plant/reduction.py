@@ -11,18 +11,26 @@ and :func:`flexdamp.simulate.simulate` take as it is. Its locked system is
 ``N`` locked frequencies exactly. The indices are quadratic forms of the state,
 so they do not depend on the coordinates; only the truncation changes them, and
 :func:`flexdamp.explore.reduction.index_changes` reports by how much.
+
+:func:`reduce_below` keeps the locked modes below a frequency cut-off (the truss model's
+``structure.truss_modal_cutoff``). The reduced plant's locked modes are the full model's first
+``N`` (shapes the unit vectors, families the full model's), so modal initial states are the full
+model's exactly, and :meth:`ReducedPlant.state_weight` maps the study's ``Q I`` of the full state, so
+the designs and ``J`` weigh what they weigh on the full model.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..structure import Modes
 from .assembly import Plant
 
-__all__ = ["ReducedPlant", "reduce_modes"]
+__all__ = ["ReducedPlant", "reduce_modes", "reduce_below", "modes_below"]
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -69,6 +77,21 @@ class ReducedPlant(Plant):
         W = P.T @ Qf @ P
         return 0.5 * (W + W.T)
 
+    def state_weight(self, Q: float) -> NDArray[np.float64]:
+        """The full model's ``Q I`` in reduced coordinates (:meth:`weight`)."""
+        return self.weight(float(Q))
+
+    @cached_property
+    def _locked(self) -> tuple[Modes, tuple[str, ...]]:
+        # the kept coordinates are the full model's first n_modes locked modes (mass-normalised): its
+        # locked system is diag(1), diag(omega^2) exactly, and each mode keeps the full model's family
+        # (a degenerate pair stays resolved by plane, as on the full model)
+        full, fams = self.full._locked
+        n = self.n_modes
+        shapes = np.zeros((self.n_q, n))
+        shapes[np.arange(n), np.arange(n)] = 1.0
+        return Modes(full.omega[:n].copy(), shapes), tuple(fams[:n])
+
 
 def reduce_modes(plant: Plant, n_modes: int) -> ReducedPlant:
     """Keep the first ``n_modes`` locked-actuator modes of ``plant`` plus all actuator coordinates.
@@ -103,3 +126,17 @@ def reduce_modes(plant: Plant, n_modes: int) -> ReducedPlant:
     return ReducedPlant(
         **{f.name: getattr(projected, f.name) for f in fields(Plant)}, full=plant, basis=T, n_modes=int(n_modes)
     )
+
+
+def modes_below(plant: Plant, cutoff_hz: float) -> int:
+    """How many locked-actuator modes of ``plant`` lie below ``cutoff_hz`` (Hz), at least 1."""
+    if not (np.isfinite(cutoff_hz) and cutoff_hz > 0):
+        raise ValueError(f"cutoff_hz: must be finite and > 0, got {cutoff_hz!r}")
+    f = plant.locked_modes().omega / (2 * np.pi)
+    return max(1, int(np.count_nonzero(f < cutoff_hz)))
+
+
+def reduce_below(plant: Plant, cutoff_hz: float) -> ReducedPlant:
+    """:func:`reduce_modes` keeping every locked mode below ``cutoff_hz`` (Hz) and every actuator
+    coordinate exactly (at least the first mode)."""
+    return reduce_modes(plant, modes_below(plant, cutoff_hz))

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..actuators import Actuator, DCMotor, SpatialActuator, actuator_class, spatial_actuator_class
 from ..control import ControlSettings
-from ..plant import Plant, assemble, assemble_spatial, check_placement
+from ..plant import Plant, assemble, assemble_spatial, check_placement, reduce_below
 from ..structure import Beam, Beam3D, SpaceTruss, TrussBeam, TrussBeam3D
 from .params import ScenarioError
 
@@ -156,7 +156,27 @@ class ScenarioBuilder:
         plant = assemble(beam, self.actuators(kind, nodes, where=where, V_max=V_max, beam=beam),
                          boundary=self.boundary, structural_damping=self.structural_damping())
         _check_matrices(plant)
-        return plant
+        return self.modal_reduction(plant)
+
+    def modal_reduction(self, plant: Plant, needed: int | None = None) -> Plant:
+        """``plant`` itself, or on the truss with ``structure.truss_modal_cutoff > 0`` its reduction to the
+        locked modes below the cut-off, every actuator coordinate kept (:func:`~flexdamp.plant.reduce_below`).
+        A 3-D plant is reduced after its unreached motions are dropped (the study's ``_case_plant``).
+        ``needed``: the modes the initial conditions start (default the planar ``all``'s, ``2 n_elements``);
+        a cut-off keeping fewer is a field error."""
+        cutoff = self.scenario.structure.truss_modal_cutoff.value
+        if not (self.truss_model and cutoff > 0):
+            return plant
+        if plant.boundary != "clamped":
+            raise ScenarioError("structure.truss_modal_cutoff: the modal reduction needs a clamped truss "
+                                "(beam.boundary = \"clamped\"); set it to 0 on a free one")
+        reduced = reduce_below(plant, cutoff)
+        needed = 2 * self.scenario.beam_params.n_elements.value if needed is None else needed
+        if reduced.n_modes < min(needed, len(plant.beam_coordinates)):
+            f = plant.locked_modes().omega[needed - 1] / (2 * np.pi)
+            raise ScenarioError(f"structure.truss_modal_cutoff: {cutoff:g} Hz keeps {reduced.n_modes} modes, the "
+                                f"initial conditions start {needed} (up to {f:.4g} Hz); raise it above that or set 0")
+        return reduced
 
     def beam3d(self) -> Beam3D | TrussBeam3D:
         """The :class:`~flexdamp.structure.Beam3D`: ``[beam]`` in both bending planes (``EI_z`` if set)

@@ -177,6 +177,10 @@ TRUSS_DEFAULTS: dict[str, Param] = {
     "joint_mass": Param(value=0.0, unit="kg", source="derived",
                         note="0 = the rest of beam.mass_per_length x bay height after the members, over the three "
                              "joints of a level (11.84 kg by default: the truss weighs what the beam weighs)"),
+    "truss_modal_cutoff": Param(value=0.0, unit="Hz", source="assumed",
+                                note="0 = the full truss model; > 0 = each truss plant reduced to its locked modes "
+                                     "below this frequency, every actuator coordinate exact "
+                                     "(plant.reduce_below; 150 Hz checked against the full model in docs/truss.md)"),
     "diagonal_pattern": Param(value="alternating", unit="", source="assumed",
                               note="diagonal handedness flips from bay to bay ('helical': the same in every bay); "
                                    "the Mini-Mast's pattern is not in the project's references"),

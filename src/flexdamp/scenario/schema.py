@@ -144,6 +144,7 @@ class StructureSection(_Section):
     member_specific_modulus: Positive = TRUSS_DEFAULTS["member_specific_modulus"]
     joint_mass: NonNegative = TRUSS_DEFAULTS["joint_mass"]
     diagonal_pattern: OneOf(("alternating", "helical")) = TRUSS_DEFAULTS["diagonal_pattern"]
+    truss_modal_cutoff: NonNegative = TRUSS_DEFAULTS["truss_modal_cutoff"]
 
     @property
     def truss(self) -> bool:

@@ -129,9 +129,9 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
         x0 = modal_initial_state(plant, scenario.initial_spec(initial), energy=scenario.initial_energy(initial))
     start = time.perf_counter()
     c = scenario.control
-    n, m = plant.n_states, plant.n_motors
+    m = plant.n_motors
     # J is always the study's index, whatever the controller minimised
-    kw.setdefault("J_weights", (c.Q.value * np.eye(n), c.R.value * np.eye(m)))
+    kw.setdefault("J_weights", (plant.state_weight(c.Q.value), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
     row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)

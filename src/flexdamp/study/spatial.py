@@ -116,19 +116,25 @@ def _case_plant(build: ScenarioBuilder, kind: str, axes: str, spin: float) -> tu
     planar = spatial_actuator_class(kind).planar_kind  # the planar study's case places the units, else its class
     nodes = next((c.nodes for c in build.scenario.study.cases if c.actuator == planar and c.nodes), None)
     nodes = list(nodes or actuator_class(planar).study_nodes(build.scenario.beam_params.n_elements.value))
-    return _reduced(build.spatial_plant(build.spatial_actuators(kind, nodes, axes, spin_rate=spin)))
+    plant, reach = _reduced(build.spatial_plant(build.spatial_actuators(kind, nodes, axes, spin_rate=spin)))
+    # the truss's modes below structure.truss_modal_cutoff, at least those "all" starts
+    return build.modal_reduction(plant, _all_count(build.scenario, plant)), reach
+
+
+def _all_count(scenario: Scenario, plant: Plant) -> int:
+    """How many modes ``all`` starts on the truss: as many as the beam mesh has of the motions reached."""
+    n = scenario.beam_params.n_elements.value
+    return sum(2 * n if f.startswith("bending") else n for f in set(plant.locked_families()))
 
 
 def _run(scenario: Scenario, plant: Plant, design, family: str | None, modes) -> tuple[dict[str, Any], Any]:
     energy = scenario.initial.single_mode_energy.value if modes != "all" else scenario.initial.per_mode_energy.value
     if modes == "all" and scenario.structure.truss:  # as many modes as the beam mesh has of these motions
-        n = scenario.beam_params.n_elements.value
-        count = sum(2 * n if f.startswith("bending") else n for f in set(plant.locked_families()))
-        modes = list(range(1, count + 1))
+        modes = list(range(1, _all_count(scenario, plant) + 1))
     x0 = modal_initial_state(plant, modes, energy=energy, family=family)
     kw = scenario.simulation_kwargs()
     c = scenario.control
-    kw["J_weights"] = (c.Q.value * np.eye(plant.n_states), c.R.value * np.eye(plant.n_motors))
+    kw["J_weights"] = (plant.state_weight(c.Q.value), c.R.value * np.eye(plant.n_motors))
     start = time.perf_counter()
     res = simulate(plant, design, x0, **kw)
     i = res.indices
