@@ -151,3 +151,49 @@ def test_saturated_run_agrees_with_radau(cls):
 def test_bad_input_names_the_field(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+@pytest.mark.parametrize("bay", [SpatialTruss(MOTOR), SpatialTruss(MOTOR, node=2), SpatialTrussProofMass(MOTOR)],
+                         ids=["root", "inserted", "tip"])
+def test_link_length_outputs_are_the_exact_geometry_linearised(bay):
+    """The six ``link{i}.length_change`` rows against the bay's exact link lengths
+    (:meth:`SpatialBayGeometry.lengths` at the moved plate): first-order agreement, the error falling
+    as the square of the motion; the beam's own motion (plate held on its base) stretches no link."""
+    p = assemble_spatial(beam3d(), [bay])
+    lab = p.labels[0]
+    names = [f"{lab}.link{i}.length_change" for i in range(1, 7)]
+    assert set(names) <= set(p.outputs)
+    rows = np.array([p.outputs[n] for n in names])
+    plate = [p.index(f"{lab}.{c}") for c in bay.coordinate_names()]
+    g = bay.geometry
+    rng = np.random.default_rng(7)
+    direction = rng.normal(size=6) * np.array([1, 1, 1, 0.5, 0.5, 0.5])
+    errors = []
+    for scale in (1e-3, 1e-4):
+        q = np.zeros(p.n_q)
+        q[plate] = scale * direction
+        exact = g.lengths(g.nominal + q[plate]) - g.lengths()
+        linear = rows @ q
+        assert np.abs(linear - exact).max() < 1e-2 * np.abs(exact).max()
+        errors.append(np.abs(linear - exact).max())
+    assert 50 < errors[0] / errors[1] < 200  # second order: 100 for a tenth of the motion
+    beam_only = np.setdiff1d(np.arange(p.n_q), plate)
+    assert np.abs(rows[:, beam_only]).max() == 0.0
+
+
+def test_face_link_outputs_are_the_planar_bays_in_the_plane():
+    p3 = assemble_spatial(beam3d(), [SpatialTruss(MOTOR, **MASSLESS)])
+    pp = assemble(beam3d().planar(), [PlanarTruss(MOTOR, **MASSLESS)])
+    r = to_plane(p3, pp)
+    for i in (1, 2, 3):
+        np.testing.assert_allclose(r.outputs[f"spatial_truss[1].link{i}.length_change"],
+                                   pp.outputs[f"planar_truss[1].link{i}.length_change"], atol=1e-14)
+
+
+def test_a_runs_peak_link_strokes():
+    res = saturated_run(SpatialTrussProofMass(MOTOR_100V))
+    peaks = res.peak_outputs()
+    assert len(peaks) == 6 and all(v > 0 for v in peaks.values())
+    df = res.to_dataframe()
+    for name, v in peaks.items():
+        assert v == pytest.approx(np.abs(df[name]).max(), rel=1e-12)

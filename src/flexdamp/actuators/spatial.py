@@ -258,6 +258,10 @@ class SpatialActuator(ABC):
     def drives(self, kin: Kinematics3D) -> list[Drive]:
         """Motor drives, each with its shaft-speed row."""
 
+    def outputs(self, kin: Kinematics3D) -> dict[str, NDArray[np.float64]]:
+        """Named linear outputs ``row @ q`` worth recording (e.g. a truss bay's link length changes, m)."""
+        return {}
+
     def check_fits(self, beam: Beam3D, boundary: str = "clamped") -> None:
         """``ValueError`` naming ``kind.node`` if the node is not on the beam (or is a clamped root)."""
         low = 1 if boundary == "clamped" else 0

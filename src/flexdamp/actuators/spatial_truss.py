@@ -135,6 +135,11 @@ class SpatialTrussBay(SpatialActuator):
                                       Frame3D(np.outer(e[i], ldot[i]), zero)))
         return bodies
 
+    def outputs(self, kin: Kinematics3D) -> dict[str, NDArray[np.float64]]:
+        """``link{i}.length_change`` (m): each link's length minus its nominal one, linearised
+        (``T_l Z``, the plate's motion relative to the base), as the planar bay's."""
+        return {f"link{i + 1}.length_change": row for i, row in enumerate(self.link_rate_rows(kin))}
+
     def drives(self, kin: Kinematics3D) -> list[Drive]:
         return [Drive(f"link{i + 1}", self.motor, row / self.lead) for i, row in enumerate(self.link_rate_rows(kin))]
 

@@ -65,6 +65,7 @@ def assemble_spatial(beam: Beam3D, actuators: Sequence[SpatialActuator] = (), *,
     G = np.zeros((n_q, n_q))
     drives: list[Drive] = []
     drive_names: list[str] = []
+    outputs: dict[str, NDArray[np.float64]] = {}
     for a, lab in zip(actuators, labels):
         Ma = np.zeros((n_q, n_q))
         for body in a.bodies(kin):
@@ -75,6 +76,7 @@ def assemble_spatial(beam: Beam3D, actuators: Sequence[SpatialActuator] = (), *,
             frames[f"{lab}.{body.name}"] = body.frame
         _add_drives(a.drives(kin), lab, Ma, C, drives, drive_names)
         mass_parts[lab] = Ma
+        outputs.update({f"{lab}.{name}": row for name, row in a.outputs(kin).items()})
         M += Ma
     M = 0.5 * (M + M.T)
     K = 0.5 * (K + K.T)
@@ -90,7 +92,7 @@ def assemble_spatial(beam: Beam3D, actuators: Sequence[SpatialActuator] = (), *,
         beam=beam, actuators=actuators, labels=tuple(labels), coordinates=kin.coordinates,
         M=M, C=0.5 * (C + C.T), K=K, F=F, shaft_speed=S, drive_names=tuple(drive_names),
         motors=tuple(d.motor for d in drives), nodal_map=kin.nodal_map(), element_map=E,
-        mass_parts=mass_parts, frames=frames, boundary=boundary, outputs={}, structural_C=C_s,
+        mass_parts=mass_parts, frames=frames, boundary=boundary, outputs=outputs, structural_C=C_s,
         G=None if not np.any(G) else 0.5 * (G - G.T),
     )
 

@@ -250,6 +250,16 @@ class SimulationResult:
                 out[k] = getattr(self.stats, k)
         return out
 
+    def peak_outputs(self, suffix: str = "length_change") -> dict[str, float]:
+        """Largest ``|row @ q|`` of each actuator output whose name ends in ``suffix`` (default the truss
+        links' length changes, m: the peak stroke per link), over the recorded samples (the output rate:
+        a peak between two samples is missed). Empty without labels or such outputs."""
+        if self.labels is None or not len(self.t):
+            return {}
+        n_q = len(self.labels.states) // 2
+        return {name: float(np.max(np.abs(self.x[:, :n_q] @ row))) for name, row in self.labels.outputs.items()
+                if name != "tip" and name.endswith(suffix)}
+
     def _columns(self, plant=None) -> dict[str, tuple[NDArray, str, str]]:
         labels = ResultLabels.from_plant(plant) if plant is not None else self.labels
         cols: dict[str, tuple[NDArray, str, str]] = {"t": (self.t, "s", "time"),

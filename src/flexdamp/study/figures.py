@@ -268,7 +268,9 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
     from ..plant import assemble
 
     figs: list[tuple[str, Callable[[], Path]]] = []  # (caption, the figure's drawing)
-    bare = assemble(run.scenario.beam(), [])
+    from ..scenario import ScenarioBuilder
+
+    bare = assemble(ScenarioBuilder(run.scenario).structure(), [])  # the truss's levels on the truss model
     seen = set()
     for (kind, ctrl, ini), res in run.runs.items():
         if kind in seen:

@@ -63,7 +63,7 @@ _FAMILIES = ("bending_y", "bending_z", "torsion")
 #: the momentum-wheel case's runs (torsion is not coupled by a spin about the beam axis: the same as without)
 MOMENTUM_INITIALS = ("bending_y_mode1", "all")
 TABLE_COLUMNS = ("case", "axes", "spin_rate", "initial", "controllable", "J", "J_P_abs", "J_D", "E0",
-                 "peak_voltage", "saturated_time", "energy_audit", "zeta_bending_y1", "zeta_bending_z1",
+                 "peak_voltage", "saturated_time", "energy_audit", "peak_link_stroke", "zeta_bending_y1", "zeta_bending_z1",
                  "zeta_torsion1", "wall_time")
 
 
@@ -140,8 +140,14 @@ def _run(scenario: Scenario, plant: Plant, design, family: str | None, modes) ->
     i = res.indices
     row = dict(J=i.J, J_P_abs=i.J_P_abs, J_D=i.J_D, E0=res.E0, peak_voltage=float(np.max(res.peak_voltage)),
                saturated_time=float(res.saturated_time_any), energy_audit=float(res.energy_audit),
-               wall_time=time.perf_counter() - start)
+               peak_link_stroke=_peak_link(res), wall_time=time.perf_counter() - start)
     return row, res
+
+
+def _peak_link(res) -> float | None:
+    """The largest length change (m) of any truss link over the run's samples; ``None`` without links."""
+    peaks = res.peak_outputs("length_change")
+    return max(peaks.values()) if peaks else None
 
 
 def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int], None] | None = None,
@@ -259,11 +265,13 @@ def _bay_check(scenario: Scenario, table: pd.DataFrame, tick) -> pd.DataFrame:
     rows = []
     for name, kind in _BAY_CASES.items():
         planar = spatial_actuator_class(kind).planar_kind
-        r = run_case(scenario, planar, None, "mode1").row
+        run = run_case(scenario, planar, None, "mode1")
+        r = run.row
         t = table[(table.case == name) & (table.initial == "bending_y_mode1")].iloc[0]
         rows.append(dict(planar=planar, spatial=name, J_planar=r["J"], J_3d=t.J, J_P_abs_planar=r["J_P_abs"],
                          J_P_abs_3d=t.J_P_abs, J_D_planar=r["J_D"], J_D_3d=t.J_D,
-                         **{f"{k}_ratio": t[k] / r[k] for k in ("J", "J_P_abs", "J_D")}))
+                         **{f"{k}_ratio": t[k] / r[k] for k in ("J", "J_P_abs", "J_D")},
+                         peak_link_stroke_planar=_peak_link(run.result), peak_link_stroke_3d=t.peak_link_stroke))
         tick(f"bay check {planar} mode1")
     return pd.DataFrame(rows)
 
