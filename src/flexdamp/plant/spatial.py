@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..actuators.base import Drive
 from ..actuators.spatial import Kinematics3D, SpatialActuator
