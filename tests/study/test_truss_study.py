@@ -49,3 +49,34 @@ def test_a_response_gif_has_its_frames(tmp_path):
     path = response_gif(plant, res, tmp_path / "a.gif", seconds=1.0, frames=4)
     with Image.open(path) as im:
         assert im.format == "GIF" and im.n_frames == 4
+
+
+def test_animation_frames_draw_the_truss_sections_and_the_axial_motion_to_scale():
+    """The frames against hand-set nodal motions: the tip's axial motion drawn as it is (not times the
+    lateral scale), the largest lateral one at 15 % of the length, the truss's triangle of joints at its
+    circumradius from the drawn axis, turned by the torsion times the printed factor."""
+    from types import SimpleNamespace
+
+    from flexdamp.plant import assemble_spatial
+    from flexdamp.structure import SpaceTruss, TrussBeam3D
+    from flexdamp.study.animation import animation_frames
+
+    truss = SpaceTruss(4, 5.04, 0.7, 1.8e7, 1.8e7, 1.8e7, 0.24, 0.24, 0.24, 10.0)
+    plant = assemble_spatial(TrussBeam3D(truss), [])
+    n = plant.beam.n_nodes
+    target = np.zeros((2, n, 6))  # two samples: at rest, then the tip moved
+    target[1, -1, :4] = [0.002, 0.05, -0.02, 0.01]  # u (m), y, z (m), phi (rad)
+    q = np.linalg.lstsq(plant.nodal_map, target.reshape(2, -1).T, rcond=None)[0].T
+    res = SimpleNamespace(t=np.array([0.0, 1.0]), x=np.hstack([q, np.zeros_like(q)]))
+    f = animation_frames(plant, res, seconds=2.0, frames=2)
+    L = truss.length
+    assert f["scale"] == pytest.approx(0.15 * L / 0.05) and f["turn"] == pytest.approx(60.0)
+    tip = f["axis"][1, -1]
+    np.testing.assert_allclose(tip, [L + 0.002, 0.15 * L, -0.15 * L * 0.4], rtol=1e-10)
+    sec = f["section"][1, -1]  # the closed triangle: 4 points
+    assert sec.shape == (4, 3)
+    np.testing.assert_allclose(np.hypot(sec[:, 1] - tip[1], sec[:, 2] - tip[2]), truss.radius, rtol=1e-12)
+    start = truss.section[0, 1:]
+    turned = np.arctan2(sec[0, 2] - tip[2], sec[0, 1] - tip[1]) - np.arctan2(start[1], start[0])
+    assert turned == pytest.approx(0.6)
+    np.testing.assert_allclose(f["section"][0, 2, :3, 1:], truss.section[:, 1:], atol=1e-12)  # at rest
