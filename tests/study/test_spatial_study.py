@@ -61,6 +61,9 @@ def test_the_truss_bays_reach_every_motion_and_sit_beside_their_planar_siblings(
     b = small.bay_check.set_index("spatial")
     assert list(b.planar) == ["planar_truss", "planar_truss_proof_mass"]
     assert np.all(np.isfinite(b[["J_ratio", "J_P_abs_ratio", "J_D_ratio"]].to_numpy()))
+    # the bays' runs report their links' peak stroke (m), the other cases have no links
+    assert np.all(bays.peak_link_stroke > 0) and t[~t.case.isin(bays.case) & t.controllable].peak_link_stroke.isna().all()
+    assert np.all(b.peak_link_stroke_planar > 0) and np.all(b.peak_link_stroke_3d > 0)
     torsion = next(f for f in small.findings if f["claim"] == "which actuators control torsion at all")
     assert "spatial_truss: yes" in torsion["result"] and "proof_mass_3d: no" in torsion["result"]
 
