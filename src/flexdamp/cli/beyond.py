@@ -356,7 +356,7 @@ def export(
         initials.append(initial)
     states = {i: modal_initial_state(plant, i, energy=sc.initial_energy(i)) for i in initials}
     c = sc.control  # J is the study's index whatever the controller minimised
-    Q, R = c.Q.value * np.eye(plant.n_states), c.R.value * np.eye(plant.n_motors)
+    Q, R = plant.state_weight(c.Q.value), c.R.value * np.eye(plant.n_motors)
     extra: dict = {}
     if f == "m":
         ini = initial or initials[0]

@@ -147,7 +147,7 @@ class PlacementProblem:
         design = controller.design(plant, settings, solver=design_fast)
         x0 = modal_initial_state(plant, self.initial, energy=self.energy)
         # J is always the study's index (Q I, R I), whatever the controller minimised
-        weights = (self.Q * np.eye(plant.n_states), self.R * np.eye(plant.n_motors))
+        weights = (plant.state_weight(self.Q), self.R * np.eye(plant.n_motors))
         return plant, controller, design, x0, weights
 
     def saturated(self, nodes: Sequence[int], **simulate_kwargs) -> dict:

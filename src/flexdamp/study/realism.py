@@ -130,7 +130,7 @@ def linear_growth_rate(scenario: Scenario, plant, design, hardware: dict[str, An
     from ..simulate.loop import ClosedLoop
 
     c = scenario.control
-    loop = ClosedLoop(plant, design.K, c.Q.value * np.eye(plant.n_states), c.R.value * np.eye(plant.n_motors),
+    loop = ClosedLoop(plant, design.K, plant.state_weight(c.Q.value), c.R.value * np.eye(plant.n_motors),
                       V_max=np.full(plant.n_motors, float(scenario.motor_params.V_max.value)))
     A = HardwareModel(loop, Hardware(**(hardware or {}))).linear_matrix()
     return float(np.linalg.eigvals(A).real.max())
