@@ -74,10 +74,12 @@ def simulate(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
     sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
-                                                "rate (Hz, zero-order hold; lqr or energy_lqr)."),
+                                                "rate (Hz, zero-order hold; lqr or energy_lqr). With a current "
+                                                "limit or end stops the holds are integrated by radau (or rk2)."),
     delay: bool = typer.Option(False, "--delay", help="With --sample-rate: a one-sample computational delay."),
     truth_elements: Optional[int] = typer.Option(None, "--truth-elements", help="Design on the scenario's beam, "
-                                                 "simulate on a finer truth model with this many elements (spillover)."),
+                                                 "simulate on a finer truth model with this many elements (spillover; "
+                                                 "with --sample-rate and hardware limits too)."),
     current_limit: Optional[float] = typer.Option(None, "--current-limit", help="Amplifier current limit per "
                                                   "motor (A); over [hardware] current_limit."),
     stroke_limit: Optional[float] = typer.Option(None, "--stroke-limit", help="Proof-mass travel to the end stops "
@@ -108,7 +110,8 @@ def simulate(
 
     With hardware limits (``--current-limit``, ``--stroke-limit``, ``--slew-rate``, ``--inductance``
     or a scenario's ``[hardware]``) the run is Radau's (the exact engine does not model them)
-    unless ``--integrator rk2`` is given."""
+    unless ``--integrator rk2`` is given; under a compensator too (not the inductance), on the truth
+    model (``--truth-elements``), and sampled (``--sample-rate``: the current limit and end stops)."""
     from ..metrics import modal_damping
     from ..study import run_case
     from ..study.tables import damping_table, run_table
@@ -137,8 +140,8 @@ def simulate(
     hardware = _hardware(sc, current_limit=current_limit, stroke_limit=stroke_limit, slew_rate=slew_rate,
                          inductance=inductance)
     _controller(controller)
-    _hardware_with(hardware, controller or (sc.control.controller.value if hardware is not None else None),
-                   sample_rate, truth_elements)
+    _hardware_with(hardware, controller or sc.control.controller.value)
+    _sampling(sc, controller, sample_rate, delay, integrator, dt, hardware)
     if hardware is not None:
         if integrator == "exact":
             raise InputError(f"integrator: the exact engine does not model hardware limits ({hardware.describe()}); "
@@ -152,9 +155,8 @@ def simulate(
     if dist is not None and dist.kind != "impulse" and options is None and method == "radau":
         options = {"rtol": FORCED_RTOL}
     node_list = _nodes(nodes)
-    _sampling(sc, controller, sample_rate, delay, integrator, dt)
     if truth_elements is not None:
-        _truth(sc, truth_elements, sample_rate)
+        _truth(sc, truth_elements)
     if out is not None:
         check_out_dir(out)
     sampled = {} if sample_rate is None else {"sample_rate": sample_rate, "delay": delay}
@@ -166,7 +168,7 @@ def simulate(
 
             res = run_truth_case(sc, actuator, node_list, initial, truth_elements, method=method, options=options,
                                  V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
-                                 progress=seconds)
+                                 progress=seconds, hardware=hardware, **sampled)
         else:
             res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                            V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
@@ -197,8 +199,10 @@ def simulate(
 
 
 
-def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay: bool, integrator, dt) -> None:
-    """``--sample-rate`` and ``--delay``: a finite rate > 0 Hz, a full-state controller, no integrator options."""
+def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay: bool, integrator, dt,
+              hardware=None) -> None:
+    """``--sample-rate`` and ``--delay``: a finite rate > 0 Hz, a full-state controller; no integrator
+    options unless hardware limits are on (the holds are then integrated by radau or rk2)."""
     from ..control import check_full_state
 
     if sample_rate is None:
@@ -215,39 +219,31 @@ def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay
         check_full_state(controller or sc.control.controller.value, "sample-rate")
     except ValueError as exc:
         raise InputError(str(exc).replace("must be a full-state controller", "needs a full-state controller")) from None
-    if integrator is not None or dt is not None:
+    if hardware is None and (integrator is not None or dt is not None):
         raise InputError("sample-rate: a sampled run is exact between samples; drop --integrator and --dt")
+    if hardware is not None and (hardware.slew_rate is not None or hardware.inductance is not None):
+        raise InputError(f"sample-rate: a sampled controller models the current limit and end stops, not "
+                         f"({hardware.describe()}); drop --sample-rate or the slew rate and inductance")
 
 
-def _truth(sc, truth_elements: int, sample_rate: Optional[float]) -> None:
-    """``--truth-elements``: an integer from the scenario's elements + 1 to 400; not with ``--sample-rate``."""
+def _truth(sc, truth_elements: int) -> None:
+    """``--truth-elements``: a multiple of the scenario's elements, from twice them to 400."""
     n = sc.beam_params.n_elements.value
     if not n < truth_elements <= 400 or truth_elements % n:
         raise InputError(f"truth-elements: must be a multiple of the scenario's {n} beam elements (every design "
                          f"node a truth node) from {2 * n} to 400, got {truth_elements}")
-    if sample_rate is not None:
-        raise InputError("truth-elements: not with --sample-rate (spillover runs the continuous controller)")
 
 
-def _hardware_with(hardware, controller: Optional[str], sample_rate: Optional[float],
-                   truth_elements: Optional[int]) -> None:
-    """Hardware limits are modelled on the continuous full-state loop of the scenario's own plant only."""
-    from ..control import check_full_state
+def _hardware_with(hardware, controller: str) -> None:
+    """Hardware limits under a compensator: the current limit, slew rate and end stops, not the inductance
+    (a current state would change what the compensator's sensors read)."""
+    from ..control import CONTROLLERS
 
-    if hardware is None:
+    if hardware is None or hardware.inductance is None:
         return
-    if sample_rate is not None:
-        raise InputError(f"sample-rate: a sampled controller does not model hardware limits ({hardware.describe()}); "
-                         "drop --sample-rate or the limits")
-    if truth_elements is not None:
-        raise InputError(f"truth-elements: the spillover run does not model hardware limits ({hardware.describe()}); "
-                         "drop --truth-elements or the limits")
-    if controller is not None:
-        try:
-            check_full_state(controller, "controller")
-        except ValueError as exc:
-            raise InputError(f"{exc}: hardware limits ({hardware.describe()}) are modelled for a full-state "
-                             "gain only") from None
+    if controller in CONTROLLERS and not CONTROLLERS[controller].full_state:
+        raise InputError(f"inductance: not modelled under the compensator {controller!r} (a current state would "
+                         "change what its sensors read); the current limit, slew rate and end stops are")
 
 
 #: Radau's relative tolerance for a step or noise run when none is given (the scenario's and
