@@ -183,6 +183,9 @@ def simulate(
             extra.append(f"peak stroke {st.peak_stroke_m:.4g} m")
         if res.result.indices.J_stop is not None:
             extra.append(f"end stops took J_stop = {res.result.indices.J_stop:.4g} J")
+        if res.result.handover_time is not None:
+            extra.append(f"radau handed over to the exact engine at t = {res.result.handover_time:.4g} s (no limit "
+                         "can act again)")
         _console().print(f"hardware ({hardware.describe() if hardware else 'none'}): " + ", ".join(extra))
     if dist is not None:
         _disturbance_lines(res, dist)

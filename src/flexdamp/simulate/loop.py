@@ -197,16 +197,49 @@ class ClosedLoop:
             return True
         if not hw.linear_tail:
             return False
-        p = self.plant
-        rows, limits = [], []
-        if hw.current_limit is not None:  # R_a i = -(K + K_B S_x) x on the linear loop
+        C, b = self.hardware_rows()
+        return bool(np.all(self.row_bound(C, x) <= (1 - 1e-9) * b))
+
+    def hardware_rows(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The hardware's limits as linear rows of the unsaturated loop, ``|C x| <= b``: the current
+        limit ``|R_a i| = |(K + K_B S_x) x| <= R_a I_max`` per motor and the end stops ``|x_s| <=
+        stroke_limit`` per proof mass (empty without either). Only for :attr:`Hardware.linear_tail`
+        (the slew amplifier's and inductance's states are not states of this loop)."""
+        p, hw = self.plant, self.hardware
+        rows, limits = [np.zeros((0, p.n_states))], [np.zeros(0)]
+        if hw is not None and hw.current_limit is not None:  # R_a i = -(K + K_B S_x) x on the linear loop
             rows.append(self.K + p.K_B[:, None] * p.motor_speed_matrix)
             limits.append(p.R_a * hw.current_limit)
-        if hw.stroke_limit is not None:
+        if hw is not None and hw.stroke_limit is not None:
             idx = stroke_coordinates(getattr(p, "physical", p))  # under a compensator: the plant's q leads z
             rows.append(np.eye(p.n_states)[idx])
             limits.append(np.full(idx.size, hw.stroke_limit))
-        return bool(np.all(self.row_bound(np.vstack(rows), x) <= (1 - 1e-9) * np.concatenate(limits)))
+        return np.vstack(rows), np.concatenate(limits)
+
+    @cached_property
+    def invariant_ellipsoid(self) -> tuple[NDArray[np.float64], float] | None:
+        """``(P, c)``: the ellipsoid ``{x: x'Px <= c}`` of the unsaturated loop (``P`` :attr:`lyapunov`,
+        so ``x'Px`` decreases along it and the set is invariant) inside which every constraint row
+        stays within its limit: the voltage rows ``|K_i x| <= V_max`` and :meth:`hardware_rows`.
+        ``c = min_i b_i^2 / (C_i P^-1 C_i')`` (the largest ``|C_i x|`` on the level set ``c`` is
+        ``sqrt(c C_i P^-1 C_i')``). ``None`` if the loop is not asymptotically stable, ``P`` is not
+        positive definite, or no row limits anything."""
+        if not self.asymptotically_stable:
+            return None
+        P = self.lyapunov
+        try:
+            L = np.linalg.cholesky(P)
+        except np.linalg.LinAlgError:
+            return None
+        finite = np.isfinite(self.V_max)
+        C, b = self.K[finite], self.V_max[finite]
+        if self.hardware is not None and self.hardware.active:
+            Ch, bh = self.hardware_rows()
+            C, b = np.vstack([C, Ch]), np.concatenate([b, bh])
+        if not b.size:
+            return None
+        W = np.linalg.solve(L, C.T)  # C P^-1 C' = W'W
+        return P, float(np.min(b**2 / np.einsum("ij,ij->j", W, W)))
 
     def row_bound(self, C: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Upper bound on ``sup_{t>=0} |C_i x(t)|`` along the unsaturated loop from ``x``, as

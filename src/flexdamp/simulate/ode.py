@@ -251,6 +251,84 @@ def radau_system(model, ny: int):
     return fun, jac
 
 
+class _Handover:
+    """Radau -> exact hand-over of a hardware run: once no limit can act again along the
+    unsaturated loop, the rest of the run is that linear loop, which the exact engine integrates
+    exactly (with the power split) from there.
+
+    The constraint rows are linear, ``|C x| <= b``: the voltage rows ``K x`` and the hardware's
+    current and stroke rows (:meth:`.loop.ClosedLoop.hardware_rows`). Two invariant sets prove
+    them, either one enough, checked at each of Radau's accepted steps (an event: ``O(n^2)``):
+
+    * the invariant ellipsoid ``x'Px <= c`` (:attr:`.loop.ClosedLoop.invariant_ellipsoid`, ``P``
+      from the loop's Lyapunov equation);
+    * the modal bound ``sum_j |C_i v_j| |c_j| <= b_i`` (:meth:`.loop.ClosedLoop.row_bound`,
+      ``x = sum_j v_j c_j`` in closed-loop modes, each decaying; the set it bounds is invariant).
+
+    On a lightly damped structure with a stiff motor pole the ellipsoid is far too round: on the
+    2-element proof-mass loop (current limit 2 A) ``x'Px / c`` is still 5e9 at t = 3 s, where the
+    modal bound is 0.93 of the limits (measured); it is kept for loops whose eigenbasis is
+    ill-conditioned (where ``row_bound`` falls back to it anyway).
+
+    ``why`` says why a run is not handed over (``None``: it may be): added states (slew rate,
+    inductance) the exact engine does not have, an external step or noise, or an unstable loop.
+    """
+
+    #: Margin on the limits: the hand-over state is Radau's (dense output, to its tolerance),
+    #: so it is taken a little inside the proven set.
+    MARGIN = 1e-6
+
+    def __init__(self, loop: ClosedLoop, n: int):
+        self.loop, self.n = loop, n
+        hw = loop.hardware
+        self.why: str | None = None
+        if loop.forcing is not None:
+            self.why = "an external step or noise acts"
+        elif not hw.linear_tail:
+            self.why = ("the slew amplifier's and the inductance's states are not states of the exact engine's "
+                        "loop (their rows are linear, their dynamics not x' = A x + B sat(-K x))")
+        elif not loop.asymptotically_stable:
+            self.why = "the unsaturated loop is not asymptotically stable (no invariant set)"
+        else:
+            finite = np.isfinite(loop.V_max)
+            Ch, bh = loop.hardware_rows()
+            self.C = np.vstack([loop.K[finite], Ch])
+            self.b = np.concatenate([loop.V_max[finite], bh]) * (1 - self.MARGIN)
+            ell = loop.invariant_ellipsoid
+            self.P, self.level = (None, None) if ell is None else (ell[0], ell[1] * (1 - self.MARGIN))
+
+    def event(self, t, z) -> float:
+        """Below zero inside a proven set: the smaller of ``x'Px / level`` and the largest modal
+        bound over its limit, minus 1."""
+        x = z[: self.n]
+        modal = float(np.max(self.loop.row_bound(self.C, x) / self.b))
+        if self.P is None:
+            return modal - 1.0
+        return min(float(x @ self.P @ x) / self.level, modal) - 1.0
+
+    def inside(self, x) -> bool:
+        return self.event(0.0, x) <= 0.0
+
+    def finish(self, x, t_h: float, *, t_max: float, energy_tol: float, E_target: float, t_record: float,
+               out_dt: float, power_split: bool):
+        """The exact engine on the loop without hardware from ``x`` at ``t_h`` (s) to the same energy
+        target (J) or ``t_max``: its solver (its tally holds each motor's drawn and returned energy)."""
+        from dataclasses import replace
+
+        from .exact import ExactSolver
+        from .options import ExactOptions
+
+        free = replace(self.loop, hardware=None)
+        E_h = float(free.plant.energy(x))
+        tol = min(max(E_target / E_h, 1e-300), 1 - 1e-12) if E_h > 0 else 0.5
+        o = ExactOptions()
+        solver = ExactSolver(free, x, t_max=t_max - t_h, energy_tol=tol, t_record=max(t_record - t_h, 0.0),
+                             out_dt=out_dt, h=o.switch_step, levels=o.levels, power_split=power_split,
+                             store_bytes=o.cache_mb * 2**20)
+        solver.run()
+        return solver
+
+
 def run_radau(
     loop: ClosedLoop, x0: NDArray, options: RadauOptions, *, t_max: float, energy_tol: float, t_record: float,
     out_dt: float, power_split: bool = True, progress: Callable[[float, float], None] | None = None,
@@ -291,6 +369,15 @@ def run_radau(
 
     hardware = _has_hardware(loop)
     watch = [report] if progress is not None or hardware else []
+    hand = _Handover(loop, n) if hardware and options.handover else None
+    if hand is not None and hand.why is None:
+        def handover(t, z):
+            return hand.event(t, z)
+
+        handover.terminal = True
+        handover.direction = -1
+    else:
+        handover = None
     y0 = ints.initial(x0)
     y = np.concatenate([y0, np.zeros(ints.n_int + m + 1)])
     peaks(y0)
@@ -310,23 +397,29 @@ def run_radau(
     atol = rtol * scale
     t0, ended_by = 0.0, "time_limit"
     times, states = [0.0], [y.copy()]
+    handed = hand is not None and hand.why is None and hand.inside(y0[:n])  # never limited from the start
     for t_end, events in ((min(t_record, t_max), None), (t_max, stop)):
-        if t_end <= t0:
+        if t_end <= t0 or handed:
             continue
         grid = np.arange(np.floor(t0 / out_dt + 1) * out_dt, t_end, out_dt)
         grid = np.append(grid[grid < t_end * (1 - 1e-12)], t_end)
-        evs = ([events] if events is not None else []) + watch  # low_energy stays t_events[0]
+        # low_energy stays t_events[0], the hand-over the next
+        evs = ([events] if events is not None else []) + ([handover] if handover is not None else []) + watch
         sol = solve_ivp(fun, (t0, t_end), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=grid,
                         events=evs or None, **extra)
         if sol.status < 0:
             raise ArithmeticError(f"radau: {sol.message}")
         times += list(sol.t)
         states += list(sol.y.T)
-        if events is not None and sol.status == 1:
-            t0, y = float(sol.t_events[0][-1]), sol.y_events[0][-1]
+        if sol.status == 1:
+            k = 0 if events is not None and sol.t_events[0].size else 1 if events is not None else 0
+            t0, y = float(sol.t_events[k][-1]), sol.y_events[k][-1]
             times.append(t0)
             states.append(y)
-            ended_by = "energy_tolerance"
+            if events is not None and k == 0:
+                ended_by = "energy_tolerance"
+            else:
+                handed = True
             break
         t0, y = float(sol.t[-1]), sol.y[:, -1]
     for t, s in zip(times, states):
@@ -339,5 +432,47 @@ def run_radau(
         peaks(s[:ny])
     acc = y[ny : ny + ints.n_int]
     sat_time = y[ny + ints.n_int : ny + ints.n_int + m]
-    return _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
-                   **peaks.info())
+    if hand is not None and hand.why is not None and options.handover:
+        tally.notes.append(f"radau ran to the end: no hand-over to the exact engine ({hand.why})")
+    if not handed or t0 >= t_max:
+        return _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
+                       **peaks.info())
+    # no limit can act again: the exact engine from here, its indices added to Radau's
+    solver = hand.finish(y[:n], t0, t_max=t_max, energy_tol=energy_tol, E_target=energy_tol * E0, t_record=t_record,
+                         out_dt=out_dt, power_split=power_split)
+    sub, st = solver.finish(), solver.tally
+    # the exact run's sums over its span: its totals less the tail it added (the tail is added again
+    # below, after the energy audit of the whole span, as every run's)
+    tail = solver.loop.tail(solver.x) if sub.tail_added else {}
+    drawn, returned = st.drawn.copy(), st.returned.copy()
+    for j in range(m):
+        part = tail.get(f"P{j}", 0.0)
+        if part >= 0:
+            drawn[j] -= part
+        else:
+            returned[j] -= part
+    per_motor = (drawn + returned) if power_split else np.eye(m)[0] * (sub.indices.J_P_net - sum(tail.get(f"P{j}", 0.0) for j in range(m)))
+    vals = {"J": sub.indices.J, "J_D": sub.indices.J_D, "J_R": sub.indices.J_R, "J_S": sub.indices.J_S or 0.0}
+    sums = np.zeros(len(ints.names))
+    for j, name in enumerate(ints.names):
+        if name[0] == "P" and name[1:].isdigit():
+            sums[j] = per_motor[int(name[1:])]
+        else:
+            sums[j] = vals.get(name, 0.0) - tail.get(name, 0.0)
+    tally.add_sums(sums, drawn=drawn, returned=returned)
+    n_x = sub.x.shape[1]
+    z = sub.x if sub.compensator_x is None else np.hstack([sub.x, sub.compensator_x])
+    if z.shape[0] > 1:
+        tally.record_many(sub.t[1:] + t0, z[1:], sub.V[1:], sub.current[1:])
+        tally.watch_block(sub.t[1:] + t0, sub.energy[1:])
+    tally.peak_V = np.maximum(tally.peak_V, sub.peak_voltage)
+    tally.peak_cmd = np.maximum(tally.peak_cmd, sub.peak_command)
+    peaks.current = max(peaks.current, float(np.abs(sub.current).max(initial=0.0)))
+    if ints.stops.size:
+        peaks.stroke = max(peaks.stroke, float(np.abs(sub.x[:, ints.stops[ints.stops < n_x]]).max(initial=0.0)))
+    tally.notes.append(f"handed over to the exact engine at t = {t0:.6g} s (inside an invariant set of the "
+                       "unsaturated loop: no voltage, current or stroke limit can act again)")
+    tally.notes.extend(sub.notes)
+    own = tail if sub.tail_added else None
+    return _finish(tally, ints, acc, sat_time, float(y[-1]), t0 + sub.t_end, solver.x, sub.ended_by, "radau",
+                   rtol=rtol, handover_time=t0, own_tail=own, **peaks.info())

@@ -94,11 +94,18 @@ class RadauOptions:
     rtol : float
         Relative tolerance, in (0, 1); the absolute tolerance is ``rtol`` times the scale
         of each initial state (at least 1e-3 of the largest).
+    handover : bool
+        A run with hardware limits (current limit, end stops) hands over to the exact engine once
+        its state is inside the unsaturated loop's invariant ellipsoid (no limit can act again;
+        :class:`~flexdamp.simulate.ode._Handover`); ``False``: Radau to the end.
     """
 
     rtol: float = 1e-10
+    handover: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.handover, bool):
+            raise ValueError(f"options.handover: must be true or false, got {self.handover!r}")
         r = self.rtol
         if not (isinstance(r, numbers.Real) and not isinstance(r, bool) and 0 < r < 1):
             raise ValueError(f"options.rtol: must be a number in (0, 1), got {r!r}")

@@ -97,6 +97,9 @@ class RunStats:
         hardware limits (:class:`~flexdamp.simulate.Hardware`).
     peak_stroke_m : float or None
         Largest proof-mass stroke ``|x|`` (m) of a run with end stops, at its accepted steps.
+    handover_time : float or None
+        When a Radau run with hardware limits handed over to the exact engine (s): from then on no
+        limit can act (:class:`~flexdamp.simulate.options.RadauOptions` ``handover``).
     """
 
     step: float | None = None
@@ -107,6 +110,7 @@ class RunStats:
     rtol: float | None = None
     peak_current_A: float | None = None
     peak_stroke_m: float | None = None
+    handover_time: float | None = None
 
     def as_dict(self) -> dict[str, float | int]:
         """The statistics the method reported."""
@@ -181,6 +185,11 @@ class SimulationResult:
     labels: ResultLabels | None = field(default=None, repr=False, compare=False)
     #: the compensator's states ``x_c`` at the output times (LQG: the estimate), ``None`` without one
     compensator_x: NDArray[np.float64] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def handover_time(self) -> float | None:
+        """When a hardware Radau run handed over to the exact engine (s); ``None``: it did not."""
+        return self.stats.handover_time
 
     def saturated_intervals(self, motor: int) -> NDArray[np.float64]:
         """``(k, 2)``: start and end (s) of each stretch with ``motor`` at its limit (the exact
