@@ -100,3 +100,16 @@ def test_truth_model_sampled(capsys, small_toml, runs):
     cont = simulate(plant, ctrl, x0, **dict(kw, sample_rate=None, delay=False, progress=None))
     assert res.indices.J == pytest.approx(cont.indices.J, rel=2e-3)
     assert res.indices.J != pytest.approx(cont.indices.J, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_handover_reported(capsys, tmp_path, runs):
+    toml = tmp_path / "s.toml"
+    toml.write_text('[beam]\nn_elements = 2\n[simulation]\nt_max = 3.0\nout_dt = 0.01\n'
+                    '[[study.cases]]\nactuator = "planar_truss"\n')
+    rc = main(["simulate", "-s", str(toml), "-a", "planar_truss", "--quiet", "--current-limit", "20"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    (_, _, _, _, res), = runs
+    assert res.handover_time is not None and 0 < res.handover_time < res.t_end
+    assert f"handed over to the exact engine at t = {res.handover_time:.4g} s" in out

@@ -409,8 +409,9 @@ def run_radau(
                         events=evs or None, **extra)
         if sol.status < 0:
             raise ArithmeticError(f"radau: {sol.message}")
-        times += list(sol.t)
-        states += list(sol.y.T)
+        if np.size(sol.t):  # none when an event ends the run before the first output time
+            times += list(sol.t)
+            states += list(np.asarray(sol.y).T)
         if sol.status == 1:
             k = 0 if events is not None and sol.t_events[0].size else 1 if events is not None else 0
             t0, y = float(sol.t_events[k][-1]), sol.y_events[k][-1]
@@ -432,11 +433,15 @@ def run_radau(
         peaks(s[:ny])
     acc = y[ny : ny + ints.n_int]
     sat_time = y[ny + ints.n_int : ny + ints.n_int + m]
-    if hand is not None and hand.why is not None and options.handover:
-        tally.notes.append(f"radau ran to the end: no hand-over to the exact engine ({hand.why})")
     if not handed or t0 >= t_max:
-        return _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
-                       **peaks.info())
+        res = _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
+                      **peaks.info())
+        if hand is not None and hand.why is not None:  # after the tally's own notes
+            from dataclasses import replace
+
+            res = replace(res, notes=res.notes + (f"radau ran to the end: no hand-over to the exact engine "
+                                                  f"({hand.why})",))
+        return res
     # no limit can act again: the exact engine from here, its indices added to Radau's
     solver = hand.finish(y[:n], t0, t_max=t_max, energy_tol=energy_tol, E_target=energy_tol * E0, t_record=t_record,
                          out_dt=out_dt, power_split=power_split)

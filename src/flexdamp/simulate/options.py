@@ -97,7 +97,7 @@ class RadauOptions:
     handover : bool
         A run with hardware limits (current limit, end stops) hands over to the exact engine once
         its state is inside the unsaturated loop's invariant ellipsoid (no limit can act again;
-        :class:`~flexdamp.simulate.ode._Handover`); ``False``: Radau to the end.
+        ``flexdamp.simulate.ode._Handover``); ``False``: Radau to the end.
     """
 
     rtol: float = 1e-10

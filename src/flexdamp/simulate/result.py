@@ -99,7 +99,7 @@ class RunStats:
         Largest proof-mass stroke ``|x|`` (m) of a run with end stops, at its accepted steps.
     handover_time : float or None
         When a Radau run with hardware limits handed over to the exact engine (s): from then on no
-        limit can act (:class:`~flexdamp.simulate.options.RadauOptions` ``handover``).
+        limit can act (:class:`~flexdamp.simulate.RadauOptions` ``handover``).
     """
 
     step: float | None = None
