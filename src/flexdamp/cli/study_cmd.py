@@ -66,7 +66,7 @@ def study(
     practical: bool = typer.Option(False, "--practical", help="Add the second table: the four actuators under LQR, "
                                    "LQG, DVF/IFF and digital LQR on an 8-element truth model with 1 % damping and "
                                    "the current limit, and the robustness to unmodelled modes (mode 1; Radau runs: "
-                                   "about 25 min on a loaded 2-core machine)."),
+                                   "about 3 min on a loaded 2-core machine)."),
     dimensions: Optional[int] = typer.Option(None, "--dimensions", help="2: the planar study; 3: the study in three "
                                              "dimensions (spatial.md, spatial.json; default the scenario's "
                                              "structure.dimensions)."),
