@@ -60,19 +60,16 @@ def test_handover_equals_radau_to_the_end(sc, kind, controller):
 
 @pytest.mark.slow
 def test_handover_before_the_first_output_time(sc):
-    """A hand-over before the first output sample (out_dt 0.25 s; the truss hands over at ~0.18 s):
-    Radau then has no sample of its own, the exact engine records the series."""
+    """The truss enters the invariant set (at ~0.18 s) before the first output time (out_dt 0.25 s):
+    the event ends Radau's first solve before any sample of its own; Radau goes on to 0.25 s, the
+    exact engine from there (its run ends on its output grid, so it must start on it to end at t_max)."""
     limit = _half_peak(sc, "planar_truss")
     runs = {ho: run_case(sc, "planar_truss", None, "mode1", method="radau", options={"handover": ho}, t_max=0.5,
                          out_dt=0.25, hardware={"current_limit": limit}).result for ho in (True, False)}
     handed, full = runs[True], runs[False]
-    assert handed.handover_time is not None and handed.handover_time < 0.25
+    assert handed.handover_time == pytest.approx(0.25, abs=1e-12)
     assert handed.stats.peak_current_A == pytest.approx(limit, rel=1e-6)
-    for k in ("J", "J_P_net", "J_D", "J_R"):  # exact whatever t_end: the tail is added to infinity
+    assert handed.t_end == full.t_end == 0.5
+    for k in INDICES:
         assert getattr(handed.indices, k) == pytest.approx(getattr(full.indices, k), rel=1e-8, abs=1e-9 * full.E0), k
-    # the tail's power goes to one side whole (drawn or returned, by its sign), so the split depends on
-    # t_end, which the exact engine takes on its own grid (0.5 s rounded up to its step); at 0.5 s the
-    # tail is still 1e-6 of the indices (in the 3 s runs above, below 1e-10)
-    for k in ("J_P_drawn", "J_P_abs"):
-        assert getattr(handed.indices, k) == pytest.approx(getattr(full.indices, k), rel=1e-5), k
-    assert handed.t[0] == 0 and np.all(np.diff(handed.t) > 0) and abs(handed.t[-1] - 0.5) < 2e-3
+    assert np.all(np.diff(handed.t) > 0)

@@ -8,6 +8,7 @@ reproduces the study's ACSL method. Their options: :class:`.options.RK2Options`,
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -423,6 +424,21 @@ def run_radau(
                 handed = True
             break
         t0, y = float(sol.t[-1]), sol.y[:, -1]
+    if handed and t0 < t_max:
+        # on to the next output time: the exact engine's run ends on its output grid (the last output time
+        # before its t_max), so it starts on the same grid to end at t_max (no limit acts in between)
+        t_g = min(math.ceil(t0 / out_dt - 1e-9) * out_dt, t_max)
+        if t_g > t0:
+            sol = solve_ivp(fun, (t0, t_g), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=[t_g],
+                            events=([stop] if stop is not None and t0 >= t_record else []) + watch or None)
+            if sol.status < 0:
+                raise ArithmeticError(f"radau: {sol.message}")
+            if sol.status == 1:  # the energy tolerance on the way: the run ends there
+                t0, y, handed, ended_by = float(sol.t_events[0][-1]), sol.y_events[0][-1], False, "energy_tolerance"
+            else:
+                t0, y = t_g, sol.y[:, -1]
+            times.append(t0)
+            states.append(y)
     for t, s in zip(times, states):
         x, u, i = ints.outputs(s[:ny])
         if t > 0:

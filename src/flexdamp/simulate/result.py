@@ -98,7 +98,8 @@ class RunStats:
     peak_stroke_m : float or None
         Largest proof-mass stroke ``|x|`` (m) of a run with end stops, at its accepted steps.
     handover_time : float or None
-        When a Radau run with hardware limits handed over to the exact engine (s): from then on no
+        When a Radau run with hardware limits handed over to the exact engine (s; the first output
+        time after its state entered an invariant set of the unsaturated loop): from then on no
         limit can act (:class:`~flexdamp.simulate.RadauOptions` ``handover``).
     """
 
