@@ -73,3 +73,16 @@ def test_handover_before_the_first_output_time(sc):
     for k in INDICES:
         assert getattr(handed.indices, k) == pytest.approx(getattr(full.indices, k), rel=1e-8, abs=1e-9 * full.E0), k
     assert np.all(np.diff(handed.t) > 0)
+
+
+@pytest.mark.slow
+def test_handover_without_the_power_split(sc):
+    """``power_split=False``: the exact part ends at once on the invariant set (indices only) and its
+    net power goes to the sum; the same J, J_P_net, J_D, J_R as with the split."""
+    limit = _half_peak(sc, "planar_truss")
+    runs = {split: run_case(sc, "planar_truss", None, "mode1", method="radau", t_max=0.5, out_dt=0.25,
+                            power_split=split, hardware={"current_limit": limit}).result for split in (True, False)}
+    assert runs[False].handover_time == runs[True].handover_time == pytest.approx(0.25)
+    assert runs[False].indices.J_P_drawn is None
+    for k in ("J", "J_P_net", "J_D", "J_R"):
+        assert getattr(runs[False].indices, k) == pytest.approx(getattr(runs[True].indices, k), rel=1e-9), k

@@ -310,8 +310,8 @@ class _Handover:
     def inside(self, x) -> bool:
         return self.event(0.0, x) <= 0.0
 
-    def finish(self, x, t_h: float, *, t_max: float, energy_tol: float, E_target: float, t_record: float,
-               out_dt: float, power_split: bool):
+    def finish(self, x, t_h: float, *, t_max: float, E_target: float, t_record: float, out_dt: float,
+               power_split: bool):
         """The exact engine on the loop without hardware from ``x`` at ``t_h`` (s) to the same energy
         target (J) or ``t_max``: its solver (its tally holds each motor's drawn and returned energy)."""
         from dataclasses import replace
@@ -459,8 +459,8 @@ def run_radau(
                                                   f"({hand.why})",))
         return res
     # no limit can act again: the exact engine from here, its indices added to Radau's
-    solver = hand.finish(y[:n], t0, t_max=t_max, energy_tol=energy_tol, E_target=energy_tol * E0, t_record=t_record,
-                         out_dt=out_dt, power_split=power_split)
+    solver = hand.finish(y[:n], t0, t_max=t_max, E_target=energy_tol * E0, t_record=t_record, out_dt=out_dt,
+                         power_split=power_split)
     sub, st = solver.finish(), solver.tally
     # the exact run's sums over its span: its totals less the tail it added (the tail is added again
     # below, after the energy audit of the whole span, as every run's)
@@ -472,7 +472,10 @@ def run_radau(
             drawn[j] -= part
         else:
             returned[j] -= part
-    per_motor = (drawn + returned) if power_split else np.eye(m)[0] * (sub.indices.J_P_net - sum(tail.get(f"P{j}", 0.0) for j in range(m)))
+    if power_split:
+        per_motor = drawn + returned
+    else:  # only the sum of the P_k is reported (J_P_net): all of it on the first motor
+        per_motor = np.eye(m)[0] * (sub.indices.J_P_net - sum(tail.get(f"P{j}", 0.0) for j in range(m)))
     vals = {"J": sub.indices.J, "J_D": sub.indices.J_D, "J_R": sub.indices.J_R, "J_S": sub.indices.J_S or 0.0}
     sums = np.zeros(len(ints.names))
     for j, name in enumerate(ints.names):
