@@ -51,7 +51,7 @@ def test_integrators_are_the_registered_methods():
     assert [METHODS[m].options for m in INTEGRATORS] == [ExactOptions, RK2Options, RadauOptions]
     assert METHODS["exact"].fields == ("switch_step", "levels", "cache_mb")
     assert METHODS["rk2"].fields == ("step",)
-    assert METHODS["radau"].fields == ("rtol",)
+    assert METHODS["radau"].fields == ("rtol", "handover")
 
 
 def _step(p, d, T):
