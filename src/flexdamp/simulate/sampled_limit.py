@@ -46,7 +46,6 @@ from typing import Callable
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from .loop import ClosedLoop
 from .result import SimulationResult
@@ -63,6 +62,13 @@ TAIL_MARGIN = 0.5
 _FINE = 32
 #: Switches per hold past which the hold is unresolved (a chattering law would never end).
 _MAX_SWITCHES = 10_000
+
+
+def _brentq(f, a, b, **kw):
+    """:func:`scipy.optimize.brentq`, imported on first use (it costs 0.3 s at every CLI start-up)."""
+    from scipy.optimize import brentq
+
+    return brentq(f, a, b, **kw)
 
 
 class _Mode:
@@ -283,11 +289,11 @@ class LimitedHold:
         for i in range(1, _FINE + 1):
             a, b = (i - 1) * d, i * d
             if gs[i] > 0:
-                return a if gs[i - 1] >= 0 else brentq(g, a, b, **tol)
+                return a if gs[i - 1] >= 0 else _brentq(g, a, b, **tol)
             if dgs[i - 1] > 0 and dgs[i] < 0 and max(gs[i - 1], gs[i]) + d * max(dgs[i - 1], -dgs[i]) > 0:
-                top = brentq(dg, a, b, **tol)  # a graze: the extremum of e_k between two points
+                top = _brentq(dg, a, b, **tol)  # a graze: the extremum of e_k between two points
                 if g(top) > 0:
-                    return brentq(g, a, top, **tol)
+                    return _brentq(g, a, top, **tol)
         return None
 
     def _peak_inside(self, mode: _Mode, Z: NDArray, cells: list, r: NDArray) -> float:
@@ -303,7 +309,7 @@ class LimitedHold:
         tol = dict(xtol=1e-15 * self.h, rtol=4 * np.finfo(float).eps, maxiter=200)
         for c, j in zip(*np.nonzero(rate[:-1] * rate[1:] < 0)):
             z0, row = Z[c], di_rows[j]
-            s = brentq(lambda s: row @ (sla.expm(mode.F * s) @ z0), 0.0, cells[c][0], **tol)
+            s = _brentq(lambda s: row @ (sla.expm(mode.F * s) @ z0), 0.0, cells[c][0], **tol)
             peak = max(peak, abs(float(mode.i[supply[j]] @ (sla.expm(mode.F * s) @ z0))))
         return peak
 

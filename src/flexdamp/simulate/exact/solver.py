@@ -11,7 +11,6 @@ from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
 
 from ...metrics import output_forms
 from ..loop import ClosedLoop
@@ -153,6 +152,8 @@ class ExactSolver(SaturatedPhase, LinearPhase):
 def _energy_matrix(WE: NDArray):
     """``W_E`` as a sparse matrix where it is (a finite element model's mass and stiffness are
     banded: 2 % of a 206-state model's entries), else as it is."""
+    from scipy import sparse  # here: importing it costs 0.2 s at every CLI start-up
+
     return sparse.csr_array(WE) if np.count_nonzero(WE) <= 0.1 * WE.size else WE
 
 
