@@ -47,7 +47,7 @@ def no_work(monkeypatch):
 @pytest.mark.parametrize("kind", ["file", "under-file", "unreachable"])
 @pytest.mark.parametrize("command", [
     ["study", "--no-sensitivity"], ["place", "-a", "planar_truss", "-q"], ["compare", "-q"],
-    ["simulate", "-a", "proof_mass"], ["modes"], ["params"], ["sweep", "SPEC", "-q"],
+    ["simulate", "-a", "proof_mass"], ["modes"], ["params"], ["sweep", "SPEC", "-q"], ["rates", "-q"],
 ])
 def test_bad_output_folder_fails_before_any_work(tmp_path, capsys, no_work, command, kind):
     afile = tmp_path / "afile"

@@ -8,7 +8,8 @@ from scipy.signal import cont2discrete
 
 from flexdamp.scenario import load_scenario
 from flexdamp.study.cases import prepare
-from flexdamp.study.practical import (CONTROLLERS, _digital_margin, collocated_law, practical_findings,
+from flexdamp.simulate.sampled import sampled_margin
+from flexdamp.study.practical import (CONTROLLERS, collocated_law, practical_findings,
                                       practical_results, practical_table, report_blocks)
 from flexdamp.study.spillover import carry_over, truth_plant
 
@@ -54,7 +55,7 @@ def test_digital_margin_is_the_sample_maps_decay_rate():
                                  1 / f, method="zoh")
     M = np.block([[Phi, Gam], [-K, np.zeros((1, 1))]])
     want = -np.log(np.abs(np.linalg.eigvals(M)).max()) * f
-    assert _digital_margin(truth, K, f, True) == pytest.approx(want, rel=1e-8)
+    assert sampled_margin(truth.A, truth.B, K, f, True) == pytest.approx(want, rel=1e-8)
 
 
 @pytest.mark.slow

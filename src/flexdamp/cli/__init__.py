@@ -26,6 +26,7 @@ from . import study_cmd  # noqa: F401,E402  (study)
 from . import calibrate_cmd  # noqa: F401,E402  (calibrate)
 from . import frequency_cmd  # noqa: F401,E402  (frequency)
 from . import truss_cmd  # noqa: F401,E402  (truss)
+from . import rates_cmd  # noqa: F401,E402  (rates)
 
 __all__ = ["app", "main", "InputError"]
 

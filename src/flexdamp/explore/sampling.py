@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..scenario import Scenario
+from ..simulate.sampled import sampled_margin
 from ..study.cases import prepare, run_case
 
 __all__ = ["RATES", "sample_rate_table", "lowest_safe_rate"]
@@ -22,8 +23,11 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                       progress: Callable[[str, int, int], None] | None = None) -> pd.DataFrame:
     """One row per (actuator, rate), and one per actuator at ``rate = inf`` (continuous): ``J``,
     ``J_P_abs``, ``J_D``, their ratios to continuous, whether the indices are complete (the run
-    reached the set where it cannot saturate again within ``t_max``, so the rest is exact) and the
-    wall time (s). A rate whose run diverges or does not settle gets ``J_D_ratio = inf``."""
+    reached the set where it cannot saturate again within ``t_max``, so the rest is exact), the
+    stability margin of the unsaturated sampled loop (1/s, :func:`~flexdamp.simulate.sampled.sampled_margin`;
+    the continuous loop's ``-max Re lambda`` on the ``inf`` row) and the wall time (s). A rate whose
+    linear loop is unstable is not run (its saturated run could only chatter at the limits) and, like
+    a run that diverges or does not settle, gets ``J_D_ratio = inf`` and a note saying which."""
     rates = sorted((float(r) for r in rates), reverse=True)
     cases = [c for c in scenario.cases() if kinds is None or c.actuator in set(kinds)]
     rows: list[dict[str, Any]] = []
@@ -32,16 +36,26 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
         prepared = prepare(scenario, case.actuator, case.nodes)
         ref = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max)
         base = ref.result.indices
-        rows.append(_row(case.actuator, np.inf, ref, base))
+        plant, design = prepared
+        rows.append(_row(case.actuator, np.inf, ref, base) | {"margin": design.stability_margin})
         done += 1
         for f in rates:
+            margin = sampled_margin(plant.A, plant.B, design.K, f, delay)
+            if margin <= 0:
+                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
+                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "margin": margin,
+                             "note": "unstable sampled loop (not run)"})
+                done += 1
+                if progress:
+                    progress(f"{case.actuator} {f:g} Hz", done, total)
+                continue
             try:
                 res = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max,
                                sample_rate=f, delay=delay)
-                rows.append(_row(case.actuator, f, res, base))
+                rows.append(_row(case.actuator, f, res, base) | {"margin": margin})
             except ArithmeticError:
                 rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
-                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "note": "diverged"})
+                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "margin": margin, "note": "diverged"})
             done += 1
             if progress:
                 progress(f"{case.actuator} {f:g} Hz", done, total)

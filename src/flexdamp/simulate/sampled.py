@@ -33,7 +33,7 @@ from .result import SimulationResult
 from .exact.power_split import _SPLIT_DEPTH, _SPLIT_RTOL
 from .tally import Tally, positive_part
 
-__all__ = ["hold_integrals", "zoh", "run_sampled", "check_rate", "PowerSplit"]
+__all__ = ["hold_integrals", "zoh", "sampled_margin", "run_sampled", "check_rate", "PowerSplit"]
 
 
 def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -41,6 +41,17 @@ def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
     n, m = B.shape
     E = sla.expm(_F(A, B) * h)
     return E[:n, :n], E[:n, n:]
+
+
+def sampled_margin(A: NDArray, B: NDArray, K: NDArray, rate: float, delay: bool = False) -> float:
+    """Stability margin (1/s) of the unsaturated loop ``V = -K x`` sampled at ``rate`` (Hz) with a zero-order
+    hold: ``-ln(rho) f_s``, ``rho`` the spectral radius of the map from sample to sample (over ``[x; V]`` with
+    a one-sample ``delay``); the continuous loop's ``-max Re lambda`` as ``rate -> inf``, < 0 when unstable."""
+    Phi, Gam = zoh(A, B, 1.0 / rate)
+    m = B.shape[1]
+    M = np.block([[Phi, Gam], [-K, np.zeros((m, m))]]) if delay else Phi - Gam @ K
+    rho = float(np.abs(np.linalg.eigvals(M)).max())
+    return float(-np.log(rho) * rate)
 
 
 def _F(A: NDArray, B: NDArray) -> NDArray:

@@ -343,3 +343,35 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
     fig.subplots_adjust(left=0.8 / 11.5, right=1 - 0.15 / 11.5, top=1 - 0.75 / height,
                         bottom=(0.25 * rows + 0.75) / height, hspace=0.38, wspace=0.22)
     return _save(fig, path)
+
+
+@styled
+def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: str = "") -> Path:
+    """``J``, ``J_P_abs`` and ``J_D`` of a sampled loop over the continuous loop's, against the sample
+    rate (Hz, log axis), one line per actuator; the band ``1 +- tolerance`` on ``J_D`` shaded. A rate
+    whose run diverged or did not settle is left out of its line (the CSV says which)."""
+    sampled = table[np.isfinite(table["rate_hz"].astype(float))]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True)
+    for ax, col, label in zip(axes, ("J_ratio", "J_P_abs_ratio", "J_D_ratio"),
+                              ("J / J (continuous)", "J_P_abs / J_P_abs (continuous)", "J_D / J_D (continuous)")):
+        for k, (kind, g) in enumerate(sampled.groupby("actuator", sort=False)):
+            bad = g.loc[g["margin"] <= 0, "rate_hz"] if "margin" in g else g.iloc[:0]["rate_hz"]
+            name = kind.replace("_", " ") + ("" if not len(bad) else " (unstable at every rate)" if len(bad) == len(g)
+                                              else f" (unstable at {bad.max():g} Hz and below)")
+            g = g[np.isfinite(g[col].astype(float))].sort_values("rate_hz")
+            # markers shrink line by line, so a line lying on another still shows
+            ax.plot(g["rate_hz"], g[col], marker="os^D"[k % 4], ms=9 - 1.5 * (k % 4), ls="-", color=f"C{k}",
+                    label=name)
+        ax.axhline(1.0, color="0.5", lw=0.8)
+        if col == "J_D_ratio":
+            ax.axhspan(1 - tolerance, 1 + tolerance, color="C2", alpha=0.12,
+                       label=f"within {100 * tolerance:g} % of continuous")
+        ax.set_xscale("log")
+        ax.set_xlabel("sample rate f_s (Hz)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3, which="both")
+    handles, labels = axes[-1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=9, frameon=False)  # below: no panel hidden
+    fig.suptitle(title or "Sampled LQR against continuous")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return _save(fig, path)

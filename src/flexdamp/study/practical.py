@@ -39,7 +39,7 @@ from ..actuators import actuator_class
 from ..plant import Plant
 from ..plant.sensors import location_sensors
 from ..scenario import Scenario
-from ..simulate.sampled import zoh
+from ..simulate.sampled import sampled_margin
 from .cases import prepare, run_case
 from .findings import INERTIAL
 from .parallel import run_jobs
@@ -93,21 +93,12 @@ def stroke_rows(plant: Plant) -> np.ndarray:
     return np.array(rows).reshape(len(rows), plant.n_states)
 
 
-def _digital_margin(truth: Plant, K: np.ndarray, rate: float, delay: bool) -> float:
-    h = 1.0 / rate
-    Phi, Gam = zoh(truth.A, truth.B, h)
-    m = truth.n_motors
-    M = np.block([[Phi, Gam], [-K, np.zeros((m, m))]]) if delay else Phi - Gam @ K
-    rho = float(np.abs(np.linalg.eigvals(M)).max())
-    return float(-np.log(rho) * rate)
-
-
 def _margin(scenario: Scenario, kind: str, nodes, controller: str, truth_elements: int) -> float:
     design_plant, design = prepare(scenario, kind, nodes, controller=_law(kind, controller))
     truth = truth_plant(scenario, kind, nodes, truth_elements)
     ctrl = carry_over(design_plant, design, truth, truth_elements // scenario.beam_params.n_elements.value)
     if controller == "digital":
-        return _digital_margin(truth, ctrl, SAMPLE_RATE, DELAY)
+        return sampled_margin(truth.A, truth.B, ctrl, SAMPLE_RATE, DELAY)
     return float(-np.linalg.eigvals(_loop_matrix(truth, ctrl)).real.max())
 
 

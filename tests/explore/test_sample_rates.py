@@ -1,0 +1,70 @@
+"""The sample-rate table (``flexdamp rates``): the sampled loop's margin against the analytic scalar loop and
+the continuous limit, the lowest-safe-rate rule, and the command end to end."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexdamp.cli import main
+from flexdamp.explore.sampling import lowest_safe_rate
+from flexdamp.simulate.sampled import sampled_margin
+
+
+@pytest.mark.parametrize("delay", [False, True])
+def test_sampled_margin_of_a_scalar_loop_is_the_analytic_one(delay):
+    a, b, k, f = 0.7, 2.0, 3.0, 40.0  # x' = a x + b V, V = -k x: stable continuous (a - b k = -5.3)
+    h = 1 / f
+    phi, gam = math.exp(a * h), (math.exp(a * h) - 1) * b / a
+    if delay:  # z = [x; V]: x+ = phi x + gam V, V+ = -k x
+        rho = max(abs(np.roots([1.0, -phi, gam * k])))
+    else:
+        rho = abs(phi - gam * k)
+    got = sampled_margin(np.array([[a]]), np.array([[b]]), np.array([[k]]), f, delay)
+    assert got == pytest.approx(-math.log(rho) * f, rel=1e-12)
+
+
+def test_sampled_margin_tends_to_the_continuous_one():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((4, 4)) - 3 * np.eye(4)
+    B = rng.standard_normal((4, 1))
+    K = rng.standard_normal((1, 4))
+    cont = -np.max(np.linalg.eigvals(A - B @ K).real)
+    assert sampled_margin(A, B, K, 1e5) == pytest.approx(cont, rel=1e-4)
+    assert abs(sampled_margin(A, B, K, 1e5) - cont) < abs(sampled_margin(A, B, K, 1e3) - cont)
+
+
+def test_lowest_safe_rate_is_the_lowest_of_an_unbroken_run_from_the_top():
+    t = pd.DataFrame({"actuator": ["a"] * 5 + ["b"] * 3,
+                      "rate_hz": [np.inf, 1000.0, 100.0, 50.0, 20.0, np.inf, 1000.0, 100.0],
+                      "J_D_ratio": [1.0, 1.01, 1.2, 1.05, 1.5, 1.0, 1.3, 1.0]})
+    # a: 100 Hz breaks the run, so 50 Hz (back within 10 %) does not count; b: not even the highest rate
+    assert lowest_safe_rate(t, 0.10) == {"a": 1000.0, "b": None}
+    assert lowest_safe_rate(t, 0.25) == {"a": 50.0, "b": None}
+
+
+@pytest.mark.slow
+def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
+    rc = main(["rates", "-s", str(small_toml), "-a", "proof_mass", "--rates", "2000,20", "-o", str(tmp_path), "-q"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    df = pd.read_csv(tmp_path / "rates.csv")
+    assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_ratio", "J_P_abs_ratio", "J_D_ratio", "margin",
+            "complete", "note"} <= set(df.columns)
+    fast = df[df["rate_hz"] == 2000].iloc[0]
+    assert bool(fast["complete"]) and abs(fast["J_D_ratio"] - 1) < 1e-3  # fast sampling -> the continuous loop
+    cont = df[np.isinf(df["rate_hz"])].iloc[0]
+    assert fast["margin"] == pytest.approx(cont["margin"], rel=1e-2)
+    slow = df[df["rate_hz"] == 20].iloc[0]
+    assert slow["margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
+    assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args, field", [(["--rates", "0"], "rates:"), (["--rates", "x"], "rates:"),
+                                         (["--tolerance", "1.5"], "tolerance:"), (["-a", "magnet"], "actuator:"),
+                                         (["--initial", "mode9"], "initial:")])
+def test_rates_bad_input_is_one_line(tmp_path, capsys, args, field):
+    rc = main(["rates", "-o", str(tmp_path), "-q", *args])
+    _, err = capsys.readouterr()
+    assert rc == 2 and err.strip().count("\n") == 0 and field in err
