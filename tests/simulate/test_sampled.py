@@ -93,3 +93,21 @@ def test_sampled_needs_a_full_state_gain():
         simulate(p, dvf(p, 0.1), modal_initial_state(p, "mode1"), sample_rate=100.0)
     with pytest.raises(ValueError, match="^delay: "):
         simulate(p, np.zeros((2, p.n_states)), modal_initial_state(p, "mode1"), delay=True)
+
+
+def test_discrete_lyapunov_is_the_series_sum_on_a_badly_scaled_map():
+    """``sum_k (M')^k X M^k`` summed term by term (an independent truth), for a stable map whose states
+    differ in scale by 1e4 (volts beside metres, as the delayed sample map)."""
+    from flexdamp.simulate.sampled import discrete_lyapunov
+
+    rng = np.random.default_rng(7)
+    M0 = rng.standard_normal((5, 5))
+    M0 *= 0.9 / np.abs(np.linalg.eigvals(M0)).max()
+    D = np.diag([1e-2, 1.0, 1e2, 1.0, 1e2])
+    M = D @ M0 @ np.linalg.inv(D)
+    X = np.diag([1.0, 2.0, 0.0, 1.0, 3.0])
+    Y, T = np.zeros_like(X), X.copy()
+    for _ in range(2000):
+        Y += T
+        T = M.T @ T @ M
+    np.testing.assert_allclose(discrete_lyapunov(M, X), Y, rtol=1e-9, atol=1e-12 * np.abs(Y).max())

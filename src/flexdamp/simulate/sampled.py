@@ -33,7 +33,7 @@ from .result import SimulationResult
 from .exact.power_split import _SPLIT_DEPTH, _SPLIT_RTOL
 from .tally import Tally, positive_part
 
-__all__ = ["hold_integrals", "zoh", "sampled_margin", "run_sampled", "check_rate", "PowerSplit"]
+__all__ = ["hold_integrals", "zoh", "sampled_margin", "discrete_lyapunov", "run_sampled", "check_rate", "PowerSplit"]
 
 
 def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -52,6 +52,16 @@ def sampled_margin(A: NDArray, B: NDArray, K: NDArray, rate: float, delay: bool 
     M = np.block([[Phi, Gam], [-K, np.zeros((m, m))]]) if delay else Phi - Gam @ K
     rho = float(np.abs(np.linalg.eigvals(M)).max())
     return float(-np.log(rho) * rate)
+
+
+def discrete_lyapunov(M: NDArray, X: NDArray) -> NDArray[np.float64]:
+    """``Y = sum_k (M')^k X M^k``, the solution of ``M' Y M - Y + X = 0`` (``M`` Schur stable), solved on
+    the balanced ``D^-1 M D`` (a diagonal of powers of two, exact): the map over ``[x; V]`` mixes volts
+    with metres and its condition number falls from about 1e7 to 30, so SciPy's solve no longer warns
+    of a singular system (rcond 1e-19 unbalanced; both agree to 1e-12 on the study's plants)."""
+    _, (d, _) = sla.matrix_balance(M, permute=False, separate=True)
+    Yb = sla.solve_discrete_lyapunov((M / d[:, None] * d[None, :]).T, X * d[:, None] * d[None, :])
+    return Yb / d[:, None] / d[None, :]
 
 
 def _F(A: NDArray, B: NDArray) -> NDArray:
@@ -302,7 +312,7 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
     z = np.concatenate([x, V]) if delay else x
     tail = None
     if stable and _cannot_saturate(M, K, S, z, vmax):
-        Y = [sla.solve_discrete_lyapunov(M.T, X) for X in Xh]
+        Y = [discrete_lyapunov(M, X) for X in Xh]
         tail = {name: float(z @ Yf @ z) for name, Yf in zip(names, Y)}
     return tally.finish(t_end, x, ended_by, integrator="sampled", own_tail=tail, step=h)
 
@@ -375,7 +385,7 @@ def _cannot_saturate(M, K, S, z, vmax) -> bool:
         KV = np.abs(KS @ Vec)
         reach = KV @ np.abs(c) + 1e-12 * cond * KV.sum(axis=1) * np.abs(c).max()
     else:
-        P = sla.solve_discrete_lyapunov(M.T, np.eye(M.shape[0]))
+        P = discrete_lyapunov(M, np.eye(M.shape[0]))
         P = 0.5 * (P + P.T)
         reach = np.sqrt(float(z @ P @ z) * np.einsum("ij,jk,ik->i", KS, np.linalg.inv(P), KS))
     return bool(np.all(reach <= (1 - 1e-9) * vmax))

@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 from .loop import ClosedLoop
 from .result import SimulationResult
 from .sampled import (PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate,
-                      hold_integrals, linear_block)
+                      discrete_lyapunov, hold_integrals, linear_block)
 from .tally import Tally
 
 __all__ = ["LimitedHold", "run_sampled_limited"]
@@ -471,5 +471,5 @@ class _Free:
     def tail(self, x: NDArray, V: NDArray) -> dict[str, float]:
         """Every form's exact remainder from the sample ``(x, V)`` on (a discrete Lyapunov equation)."""
         z = self._z(x, V)
-        Y = [sla.solve_discrete_lyapunov(self.M.T, X) for X in self.Xh]
+        Y = [discrete_lyapunov(self.M, X) for X in self.Xh]
         return {name: float(z @ Yf @ z) for name, Yf in zip(self.hold.names, Y)}
