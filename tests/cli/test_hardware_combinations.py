@@ -60,20 +60,28 @@ def test_current_limit_under_a_compensator(capsys, small_toml, runs, controller,
 
 @pytest.mark.slow
 def test_current_limit_sampled(capsys, small_toml, runs):
+    """Sampled with the current limit alone: exact hold by hold by default, checked against the same run
+    integrated hold by hold by Radau (a second method)."""
     _cli(capsys, small_toml, "--sample-rate", 200, "--current-limit", 1.0)
     (plant, ctrl, x0, kw, res), = runs
-    assert kw["sample_rate"] == 200 and res.integrator == "sampled radau"
+    assert kw["sample_rate"] == 200 and res.integrator == "sampled exact (current limit)"
     assert 1.0 * (1 - 1e-3) <= res.stats.peak_current_A <= 1.0 * (1 + 1e-6) < _unlimited_peak(plant, ctrl, x0, kw)
     assert abs(res.energy_audit) < 1e-7
-    # the rate honoured: with a limit it never reaches, the Radau-integrated holds are the exact holds
+    runs.clear()
+    _cli(capsys, small_toml, "--sample-rate", 200, "--current-limit", 1.0, "--integrator", "radau")
+    *_, rad = runs[0]
+    assert rad.integrator == "sampled radau"
+    for name in ("J", "J_P_net", "J_D"):
+        assert getattr(res.indices, name) == pytest.approx(getattr(rad.indices, name), rel=1e-5)
+    # the rate honoured: with a limit it never reaches, the run is the exact holds without hardware
     runs.clear()
     _cli(capsys, small_toml, "--sample-rate", 200, "--current-limit", 1e3)
     _, _, _, kw, res = runs[0]
     exact = simulate(plant, ctrl, x0, **dict(kw, hardware=None, method="exact", options=None, progress=None))
     assert exact.integrator == "sampled"
-    assert res.indices.J == pytest.approx(exact.indices.J, rel=1e-6)
-    assert res.indices.J_P_net == pytest.approx(exact.indices.J_P_net, rel=1e-6)
-    assert res.indices.J_P_abs == pytest.approx(exact.indices.J_P_abs, rel=1e-3)  # (the two differ by 9e-5)
+    assert res.indices.J == pytest.approx(exact.indices.J, rel=1e-9)
+    assert res.indices.J_P_net == pytest.approx(exact.indices.J_P_net, rel=1e-9)
+    assert res.indices.J_P_abs == pytest.approx(exact.indices.J_P_abs, rel=1e-8)
     other = simulate(plant, ctrl, x0, **dict(kw, hardware=None, method="exact", options=None, progress=None,
                                              sample_rate=400))
     assert abs(other.indices.J / res.indices.J - 1) > 1e-4  # and another rate is another run

@@ -160,7 +160,10 @@ def simulate(
     _controller(controller)
     _hardware_with(hardware, controller or sc.control.controller.value)
     _sampling(sc, controller, sample_rate, delay, integrator, dt, hardware)
-    if hardware is not None:
+    # a sampled controller with the current limit alone is exact hold by hold (simulate.sampled_limit)
+    exact_limited = (hardware is not None and sample_rate is not None and hardware.current_limit is not None
+                     and hardware.stroke_limit is None)
+    if hardware is not None and not exact_limited:
         if integrator == "exact":
             raise InputError(f"integrator: the exact engine does not model hardware limits ({hardware.describe()}); "
                              "use --integrator radau or rk2")

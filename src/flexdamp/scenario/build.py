@@ -173,7 +173,8 @@ class ScenarioBuilder:
         reduced = reduce_below(plant, cutoff)
         needed = 2 * self.scenario.beam_params.n_elements.value if needed is None else needed
         if reduced.n_modes < min(needed, len(plant.beam_coordinates)):
-            f = plant.locked_modes().omega[needed - 1] / (2 * np.pi)
+            omega = plant.locked_modes().omega
+            f = omega[min(needed, len(omega)) - 1] / (2 * np.pi)
             raise ScenarioError(f"structure.truss_modal_cutoff: {cutoff:g} Hz keeps {reduced.n_modes} modes, the "
                                 f"initial conditions start {needed} (up to {f:.4g} Hz); raise it above that or set 0")
         return reduced

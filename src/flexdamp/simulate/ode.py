@@ -427,7 +427,10 @@ def run_radau(
     if handed and t0 < t_max:
         # on to the next output time: the exact engine's run ends on its output grid (the last output time
         # before its t_max), so it starts on the same grid to end at t_max (no limit acts in between)
-        t_g = min(math.ceil(t0 / out_dt - 1e-9) * out_dt, t_max)
+        t_g = math.ceil(t0 / out_dt - 1e-9) * out_dt
+        if t_g < t0:  # t0 just past a grid time (within the rounding slack): the next one, not that one
+            t_g += out_dt
+        t_g = min(t_g, t_max)
         if t_g > t0:
             sol = solve_ivp(fun, (t0, t_g), y, method="Radau", jac=jac, rtol=rtol, atol=atol, t_eval=[t_g],
                             events=([stop] if stop is not None and t0 >= t_record else []) + watch or None)

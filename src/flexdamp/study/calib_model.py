@@ -89,9 +89,9 @@ class Model:
                 if sc is None:
                     sc = self.scenario_for({n: v for n, v in values.items() if PARAMS[n].lyapunov})
                 plant, design = prepare(sc, kind, self._nodes[kind])
-                n, m = plant.n_states, plant.n_motors
+                m = plant.n_motors
                 c = sc.control
-                self._cache[key] = modal_grams(plant, design.K, c.Q.value * np.eye(n), c.R.value * np.eye(m),
+                self._cache[key] = modal_grams(plant, design.K, plant.state_weight(c.Q.value), c.R.value * np.eye(m),
                                                energy=sc.initial_energy("all"))
                 if len(self._cache) > 256:
                     self._cache.pop(next(iter(self._cache)))
