@@ -23,7 +23,7 @@ integral of :func:`.sampled.hold_integrals` for the forms ``L_D' W L_D`` (the st
 
 The switches are the back-emf reaching a breakpoint: a linear output of ``z`` on the analytic
 solution. They are bracketed on the sub-grid of the power split (:func:`.sampled._widths`: graded
-from the motor pole at the hold's start, then 16 per period of the fastest light oscillation), a
+from the motor pole at the hold's start, then up to 16 per period of the fastest light oscillation, at most 64 per hold; a cell longer than half that period is always searched on 32 points), a
 graze inside a cell (a peak of ``e`` between two cell ends, both inside) is checked at the
 extremum, and each crossing is located by Brent's method on ``e(s) = row e^{F_D s} z`` to a few
 ulps of the hold. The motor powers are split into drawn and returned per (sub-)cell by :class:`.sampled.PowerSplit`,
@@ -125,6 +125,10 @@ class LimitedHold:
         # graded again from it (a switch starts the motor pole's transient too: the law's second
         # derivative jumps), then the hold's uniform cells and what is left to its end
         self.widths = list(_widths(loop, h)) if power_split else [h]
+        # a cell longer than half the fastest light period can hold a whole swing of the back-emf with the
+        # same slope sign at both ends: such cells are always searched on the fine points (_root)
+        w_fast = loop.fastest_light_oscillation
+        self.wide = math.pi / w_fast if w_fast > 0 else math.inf
         F = _F(p.A, p.B)
         rate = float(np.abs(np.linalg.eigvals(F)).max()) if F.size else 0.0
         self.uniform = h / _substeps(loop, h) if power_split else h
@@ -253,8 +257,9 @@ class LimitedHold:
             g, dg = sign * (e - level), sign * de  # > 0: past the breakpoint
             w = np.array(widths)[:, None]
             out_end = g[1:] > 0
-            graze = ((g[1:] <= 0) & (g[:-1] <= 0) & (dg[:-1] > 0) & (dg[1:] < 0)
-                     & (np.maximum(g[:-1], g[1:]) + w * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) > 0))
+            peak = ((dg[:-1] > 0) & (dg[1:] < 0)
+                    & (np.maximum(g[:-1], g[1:]) + w * np.maximum(np.abs(dg[:-1]), np.abs(dg[1:])) > 0))
+            graze = (g[1:] <= 0) & (g[:-1] <= 0) & (peak | (w > self.wide))
             for c, k in zip(*np.nonzero(out_end | graze)):
                 if found is not None and c > found[0]:
                     break
