@@ -30,10 +30,11 @@ from numpy.typing import NDArray
 
 from .loop import ClosedLoop
 from .result import SimulationResult
-from .exact.power_split import _SPLIT_DEPTH, _SPLIT_RTOL
+from .exact.power_split import _SPLIT_DEPTH, refine_halves
 from .tally import Tally, positive_part
 
-__all__ = ["hold_integrals", "zoh", "sampled_margin", "discrete_lyapunov", "run_sampled", "check_rate", "PowerSplit"]
+__all__ = ["hold_integrals", "zoh", "sampled_margin", "discrete_lyapunov", "sample_ended", "run_sampled", "check_rate",
+           "PowerSplit"]
 
 
 def zoh(A: NDArray, B: NDArray, h: float) -> tuple[NDArray, NDArray]:
@@ -92,6 +93,17 @@ def hold_integrals(A: NDArray, B: NDArray, forms: list[NDArray], h: float) -> tu
         Xs = [X + Es.T @ X @ Es for X in Xs]
         Es = Es @ Es
     return Es, [0.5 * (X + X.T) for X in Xs]
+
+
+def sample_ended(tally: Tally, E: float, t: float, E0: float, rate: float, t_record: float,
+                 energy_tol: float) -> bool:
+    """The checks at each sample time ``t`` (s) of a sampled run, with the energy ``E`` (J) there: a
+    divergence (``E`` not finite or above ``1e12 E0``) raises ``ArithmeticError``, the energy is
+    watched by the tally, and ``True`` says the run has decayed to ``energy_tol E0`` (after ``t_record``)."""
+    if not math.isfinite(E) or E > 1e12 * E0:
+        raise ArithmeticError(f"sampled: the run diverged at t = {t:.4g} s (the loop is unstable at {rate:g} Hz)")
+    tally.watch_energy(t, E)
+    return t >= t_record and E <= energy_tol * E0
 
 
 def check_rate(rate: object, field: str = "sample_rate") -> float:
@@ -172,18 +184,10 @@ class PowerSplit:
         mid = self._power(zm)
         h1 = positive_part(first, *self._power(z), *mid, width / 2)
         h2 = positive_part(tot - first, *mid, *self._power(e1), width / 2)
-        halves = h1[0] + h2[0]
-        d, r = drawn[rows], returned[rows]
-        done = ~mix | (np.abs(halves - d) <= _SPLIT_RTOL * (np.abs(d) + np.abs(r)))
-        need = np.nonzero(~done.all(axis=1))[0]
-        if need.size:  # both halves of every unfinished cell, in one pass
-            k = need.size
-            sub = self.drawn(np.vstack([z[need], zm[need]]), np.vstack([zm[need], e1[need]]),
-                             np.vstack([first[need], (tot - first)[need]]), width / 2, depth - 1,
-                             (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
-            halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
         out = drawn.copy()
-        out[rows] = np.where(mix, halves, d)
+        out[rows] = refine_halves(drawn[rows], returned[rows], mix, h1, h2, lambda need, whole: self.drawn(
+            np.vstack([z[need], zm[need]]), np.vstack([zm[need], e1[need]]),
+            np.vstack([first[need], (tot - first)[need]]), width / 2, depth - 1, whole))
         return out
 
 
@@ -296,12 +300,7 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
             x = x_next
             k += 1
             t = k * h
-            E = float(x @ WE @ x)
-            if not math.isfinite(E) or E > 1e12 * E0:
-                raise ArithmeticError(f"sampled: the run diverged at t = {t:.4g} s (the loop is unstable at "
-                                      f"{rate:g} Hz)")
-            tally.watch_energy(t, E)
-            if t >= t_record and E <= energy_tol * E0:
+            if sample_ended(tally, float(x @ WE @ x), t, E0, rate, t_record, energy_tol):
                 ended_by = "energy_tolerance"
                 break
         if progress is not None:

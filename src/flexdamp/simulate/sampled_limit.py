@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 from .loop import ClosedLoop
 from .result import SimulationResult
 from .sampled import (PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate,
-                      discrete_lyapunov, hold_integrals, linear_block)
+                      discrete_lyapunov, hold_integrals, linear_block, sample_ended)
 from .tally import Tally
 
 __all__ = ["LimitedHold", "run_sampled_limited"]
@@ -410,14 +410,9 @@ def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool 
         x = x_next
         k += 1
         t = k * h
-        E = float(x @ WE @ x)
-        if not math.isfinite(E) or E > 1e12 * E0:
-            raise ArithmeticError(f"sampled: the run diverged at t = {t:.4g} s (the loop is unstable at "
-                                  f"{rate:g} Hz)")
-        tally.watch_energy(t, E)
         if progress is not None:
             progress(t, t_max)
-        if t >= t_record and E <= energy_tol * E0:
+        if sample_ended(tally, float(x @ WE @ x), t, E0, rate, t_record, energy_tol):
             ended_by = "energy_tolerance"
             break
     t_end = k * h

@@ -28,6 +28,7 @@ from .loop import ClosedLoop
 from .ode import radau_system
 from .options import RadauOptions, RK2Options
 from .result import SimulationResult
+from .sampled import sample_ended
 from .tally import Tally
 
 __all__ = ["run_sampled_ode"]
@@ -75,13 +76,9 @@ def run_sampled_ode(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool, met
         tally.peak_V = np.maximum(tally.peak_V, np.abs(model.applied(y)))
         k += 1
         t = k * h
-        E = float(y[:n] @ WE @ y[:n])
-        if not math.isfinite(E) or E > 1e12 * E0:
-            raise ArithmeticError(f"sampled: the run diverged at t = {t:.4g} s (the loop is unstable at {rate:g} Hz)")
-        tally.watch_energy(t, E)
         if progress is not None:
             progress(t, t_max)
-        if t >= t_record and E <= energy_tol * E0:
+        if sample_ended(tally, float(y[:n] @ WE @ y[:n]), t, E0, rate, t_record, energy_tol):
             ended_by = "energy_tolerance"
             break
     t_end = k * h

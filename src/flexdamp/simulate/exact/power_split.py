@@ -56,18 +56,30 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
     mid = power_derivatives(prm, layout)
     h1 = positive_part(first, *power_derivatives(pr0, layout), *mid, tau / 2)
     h2 = positive_part(tot - first, *mid, *power_derivatives(pr1, layout), tau / 2)
-    halves = h1[0] + h2[0]
-    d, r = drawn[rows], returned[rows]
-    done = ~mix | (np.abs(halves - d) <= _SPLIT_RTOL * (np.abs(d) + np.abs(r)))
-    need = np.nonzero(~done.all(axis=1))[0]
-    if need.size:  # both halves of every unfinished step, in one pass
-        k = need.size
-        sub = _split_rows(region, level + 1, np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]),
-                          np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]),
-                          p_forms, depth - 1, (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
-        halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
-    out[rows] = np.where(mix, halves, d)
+    out[rows] = refine_halves(drawn[rows], returned[rows], mix, h1, h2, lambda need, whole: _split_rows(
+        region, level + 1, np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]),
+        np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]), p_forms, depth - 1, whole))
     return out
+
+
+def refine_halves(drawn, returned, mixed, h1, h2, split_again):
+    """The halving rule of a power split, for the exact engine's steps and the sampled holds' cells alike.
+
+    ``drawn``, ``returned``: the whole cells' split ``(cells, m)``; ``mixed``: where both are nonzero;
+    ``h1``, ``h2``: ``(drawn, returned)`` of each half. A cell is settled when the halves' drawn
+    energy agrees with the whole's to ``_SPLIT_RTOL`` of its absolute energy; the cells not settled
+    are split again together, ``split_again(need, whole)`` returning the drawn energy of both halves
+    of the rows ``need`` stacked ``(2 k, m)`` (``whole``: their halves' own split). Returns the drawn
+    energy of every cell.
+    """
+    halves = h1[0] + h2[0]
+    done = ~mixed | (np.abs(halves - drawn) <= _SPLIT_RTOL * (np.abs(drawn) + np.abs(returned)))
+    need = np.nonzero(~done.all(axis=1))[0]
+    if need.size:  # both halves of every unsettled cell, in one pass
+        k = need.size
+        sub = split_again(need, (np.vstack([h1[0][need], h2[0][need]]), np.vstack([h1[1][need], h2[1][need]])))
+        halves[need] = np.where(done[need], halves[need], sub[:k] + sub[k:])
+    return np.where(mixed, halves, drawn)
 
 
 class PowerSplit:
