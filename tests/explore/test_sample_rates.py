@@ -50,14 +50,14 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     out, err = capsys.readouterr()
     assert rc == 0, err
     df = pd.read_csv(tmp_path / "rates.csv")
-    assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_ratio", "J_P_abs_ratio", "J_D_ratio", "margin",
+    assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_ratio", "J_P_abs_ratio", "J_D_ratio", "stability_margin",
             "complete", "note"} <= set(df.columns)
     fast = df[df["rate_hz"] == 2000].iloc[0]
     assert bool(fast["complete"]) and abs(fast["J_D_ratio"] - 1) < 1e-3  # fast sampling -> the continuous loop
     cont = df[np.isinf(df["rate_hz"])].iloc[0]
-    assert fast["margin"] == pytest.approx(cont["margin"], rel=1e-2)
+    assert fast["stability_margin"] == pytest.approx(cont["stability_margin"], rel=1e-2)
     slow = df[df["rate_hz"] == 20].iloc[0]
-    assert slow["margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
+    assert slow["stability_margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
     assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
 
 

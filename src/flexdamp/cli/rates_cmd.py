@@ -86,7 +86,7 @@ def _print(table, safe: dict, tolerance: float) -> None:
     t.add_column("lowest safe", justify="right")
     for kind, g in table.groupby("actuator", sort=False):
         by = dict(zip(g["rate_hz"], g["J_D_ratio"]))
-        unstable = set(g.loc[g["margin"] <= 0, "rate_hz"])
+        unstable = set(g.loc[g["stability_margin"] <= 0, "rate_hz"])
         cells = [f"{by[r]:.3f}" if r in by and math.isfinite(by[r]) else "unstable" if r in unstable else "-"
                  for r in rates]
         t.add_row(kind, *cells, "none tried" if safe.get(kind) is None else f"{safe[kind]:g} Hz")

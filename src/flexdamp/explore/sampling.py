@@ -37,13 +37,13 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
         ref = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max)
         base = ref.result.indices
         plant, design = prepared
-        rows.append(_row(case.actuator, np.inf, ref, base) | {"margin": design.stability_margin})
+        rows.append(_row(case.actuator, np.inf, ref, base) | {"stability_margin": design.stability_margin})
         done += 1
         for f in rates:
             margin = sampled_margin(plant.A, plant.B, design.K, f, delay)
             if margin <= 0:
                 rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
-                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "margin": margin,
+                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "stability_margin": margin,
                              "note": "unstable sampled loop (not run)"})
                 done += 1
                 if progress:
@@ -52,10 +52,10 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
             try:
                 res = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max,
                                sample_rate=f, delay=delay)
-                rows.append(_row(case.actuator, f, res, base) | {"margin": margin})
+                rows.append(_row(case.actuator, f, res, base) | {"stability_margin": margin})
             except ArithmeticError:
                 rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
-                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "margin": margin, "note": "diverged"})
+                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "stability_margin": margin, "note": "diverged"})
             done += 1
             if progress:
                 progress(f"{case.actuator} {f:g} Hz", done, total)

@@ -355,7 +355,7 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
     for ax, col, label in zip(axes, ("J_ratio", "J_P_abs_ratio", "J_D_ratio"),
                               ("J / J (continuous)", "J_P_abs / J_P_abs (continuous)", "J_D / J_D (continuous)")):
         for k, (kind, g) in enumerate(sampled.groupby("actuator", sort=False)):
-            bad = g.loc[g["margin"] <= 0, "rate_hz"] if "margin" in g else g.iloc[:0]["rate_hz"]
+            bad = g.loc[g["stability_margin"] <= 0, "rate_hz"] if "stability_margin" in g else g.iloc[:0]["rate_hz"]
             name = kind.replace("_", " ") + ("" if not len(bad) else " (unstable at every rate)" if len(bad) == len(g)
                                               else f" (unstable at {bad.max():g} Hz and below)")
             g = g[np.isfinite(g[col].astype(float))].sort_values("rate_hz")
