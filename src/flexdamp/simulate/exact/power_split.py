@@ -21,7 +21,7 @@ __all__ = ["PowerSplit"]
 _SPLIT_DEPTH = 8  # halvings of a step whose power changes sign ...
 _SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy| ...
 _SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
-_PENDING = 4096  # most deferred steps (all regions and levels) before they are split
+_PENDING = 2**21  # most numbers kept (16 MiB: the steps of all regions and levels) before they are split
 
 
 def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, depth: int = _SPLIT_DEPTH,
@@ -85,11 +85,11 @@ def refine_halves(drawn, returned, mixed, h1, h2, split_again):
 class PowerSplit:
     """A run's drawn and returned energy of each motor, over its exact steps.
 
-    Steps whose power keeps its sign (by the quintic interpolant's screen) go to one side at
-    once; the others, a few per block but thousands per run where the power changes sign at
-    the fastest mode's frequency, are kept and split together per region and level, up to
-    ``_PENDING`` at a time (:func:`_split_rows`, row by row the same arithmetic as one at a
-    time: batching changes only the order of the sums).
+    Steps are kept per region and level, up to ``_PENDING`` numbers at a time, and screened together:
+    those whose power keeps its sign (by the quintic interpolant's screen) go to one side at
+    once; the others, thousands per run where the power changes sign at the fastest mode's
+    frequency, are split together (:func:`_split_rows`, row by row the same arithmetic as
+    one at a time: batching changes only the order of the sums).
     """
 
     def __init__(self, m: int, p_forms: slice):
@@ -101,29 +101,20 @@ class PowerSplit:
 
     def add(self, region: Region, level: int, Z, PR, total) -> None:
         """Consecutive steps of ``level`` from the rows of ``Z`` (probes ``PR`` at their ends, one
-        row more than ``Z``; exact integrals ``total`` ``(rows, m)`` of the motor powers)."""
-        tau = region.h * 2.0**-level
-        p, dp, ddp = power_derivatives(PR, region.layout)  # once for both ends of every step
-        kept, positive = sign_kept(p[:-1], dp[:-1], ddp[:-1], p[1:], dp[1:], ddp[1:], tau)
-        PR0, PR1 = PR[:-1], PR[1:]
-        mixed = ~kept.all(axis=1)
-        sure = np.where(kept & positive, total, 0.0)[~mixed]
-        self.drawn += sure.sum(axis=0)
-        self.returned += (total[~mixed] - sure).sum(axis=0)
-        rows = np.nonzero(mixed)[0]
-        if rows.size:
-            key = (region.pattern, level)
-            _, parts = self._pending.setdefault(key, (region, []))
-            parts.append((Z[rows], PR0[rows], PR1[rows], total[rows]))
-            self._count += rows.size
-            if self._count >= _PENDING:
-                self.flush()
+        row more than ``Z``; exact integrals ``total`` ``(rows, m)`` of the motor powers). Kept
+        with the region's other steps of the level and screened together (:meth:`flush`): a
+        block or single step screened alone cost more in calls than in arithmetic."""
+        _, parts = self._pending.setdefault((region.pattern, level), (region, []))
+        parts.append((Z, PR[:-1], PR[1:], total))
+        self._count += Z.size + 2 * PR.size + total.size
+        if self._count >= _PENDING:
+            self.flush()
 
     def add_powers(self, powers, span: float, total) -> None:
         """A Taylor piece of ``span`` s: ``powers`` ``(m, D)``, each motor's power as a polynomial
         over ``[0, 1]`` (:meth:`.taylor.TaylorPiece.powers`), and its exact integrals ``total``."""
         self._polys.setdefault(powers.shape[1], []).append((powers, span, total))
-        self._count += 1
+        self._count += powers.size + total.size
         if self._count >= _PENDING:
             self.flush()
 
@@ -139,8 +130,22 @@ class PowerSplit:
         self._polys.clear()
         for (_, level), (region, parts) in self._pending.items():
             Z, PR0, PR1, total = (np.concatenate(a) for a in zip(*parts))
-            drawn = _split_rows(region, level, Z, PR0, PR1, total, self.p_forms)
-            self.drawn += drawn.sum(axis=0)
-            self.returned += (total - drawn).sum(axis=0)
+            self._screened(region, level, Z, PR0, PR1, total)
         self._pending.clear()
         self._count = 0
+
+    def _screened(self, region: Region, level: int, Z, PR0, PR1, total) -> None:
+        """Steps whose power keeps its sign (by the quintic interpolant's screen) to one side at
+        once, the others split (:func:`_split_rows`)."""
+        tau = region.h * 2.0**-level
+        d0, d1 = power_derivatives(PR0, region.layout), power_derivatives(PR1, region.layout)
+        kept, positive = sign_kept(*d0, *d1, tau)
+        mixed = ~kept.all(axis=1)
+        sure = np.where(kept & positive, total, 0.0)[~mixed]
+        self.drawn += sure.sum(axis=0)
+        self.returned += (total[~mixed] - sure).sum(axis=0)
+        rows = np.nonzero(mixed)[0]
+        if rows.size:
+            drawn = _split_rows(region, level, Z[rows], PR0[rows], PR1[rows], total[rows], self.p_forms)
+            self.drawn += drawn.sum(axis=0)
+            self.returned += (total[rows] - drawn).sum(axis=0)
