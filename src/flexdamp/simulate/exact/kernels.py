@@ -60,20 +60,28 @@ def _hermite_values(pr0, pr1, m, tau) -> NDArray:
     return np.concatenate([pr0[u], tau * pr0[du], pr1[u], tau * pr1[du]]).reshape(4, m)
 
 
+_DENSE = 256  # sub-steps the NumPy search evaluates all at once rather than by samples
+
+
 def _poly_first_exit(cmd, lo, hi, units, samples):
     """First of ``units`` sub-steps at whose end the polynomial commands ``sum_k cmd[k] sigma^k``
     leave ``[lo, hi]`` (1-based), or ``units``: ``samples`` samples, then as many inside the first
-    interval that ends outside, and so on down to single sub-steps."""
+    interval that ends outside, and so on, until an interval of at most ``_DENSE`` sub-steps is
+    searched at every one (one evaluation of many points costs less than a round of few)."""
     start, stop = 0, units  # the first exit lies in (start, stop]
     while True:
-        gap = -(-(stop - start) // samples)
-        ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
-        vals = np.vander(np.asarray(ends / units, dtype=float), cmd.shape[0], increasing=True) @ cmd
+        dense = stop - start <= _DENSE
+        if dense:
+            ends = np.arange(start + 1, stop + 1)
+        else:
+            gap = -(-(stop - start) // samples)
+            ends = np.minimum(start + gap * np.arange(1, -(-(stop - start) // gap) + 1), stop)
+        vals = np.vander(ends / units, cmd.shape[0], increasing=True) @ cmd
         bad = np.any((vals < lo) | (vals > hi), axis=1)
         if not bad.any():  # first round only: a later round's last sample is the outside one
             return units
         c = int(np.argmax(bad))
-        if gap == 1:
+        if dense:
             return int(ends[c])
         start, stop = (int(ends[c - 1]) if c else start), int(ends[c])
 
@@ -104,14 +112,23 @@ def _hermite_stays(pr0, pr1, m, tau, lo, hi):
     return bool(((vals >= lo) & (vals <= hi)).all())
 
 
+@lru_cache(maxsize=8)
+def _series_denominators(K1: int) -> NDArray:
+    """``1 / (k + l + 1)`` for ``k, l < K1``: the integral of ``s^(k+l)`` over ``[0, 1]``."""
+    k = np.arange(K1)
+    return 1.0 / (k[:, None] + k[None, :] + 1)
+
+
 def _series_forms(a, CT, W, sigma, tau):
-    """``tau int_0^sigma c(s)' W_f c(s) ds`` for each form ``W[f]`` of ``c(s) = sum_k s^k a_k CT``."""
-    k = np.arange(a.shape[0])
-    p = np.vander(np.asarray(np.array([sigma]), dtype=float), k.size, increasing=True)[0]
-    weights = (sigma * np.outer(p, p) / (k[:, None] + k[None, :] + 1)).ravel()
+    """``tau int_0^sigma c(s)' W_f c(s) ds`` for each form ``W[f]`` of ``c(s) = sum_k s^k a_k CT``.
+
+    ``sum_kl w_kl c_k' W_f c_l = <W_f, c' w c>``: the weighted Gram matrix of the coefficients
+    once, then one dot product per form (not two products with every ``W_f``)."""
+    p = sigma ** np.arange(a.shape[0])
+    w = (sigma * p[:, None] * p[None, :]) * _series_denominators(a.shape[0])
     c = a @ CT
-    G = np.matmul(np.matmul(c, W), c.T)  # (forms, K+1, K+1)
-    return tau * (G.reshape(G.shape[0], -1) @ weights)
+    M = c.T @ (w @ c)
+    return tau * (W.reshape(W.shape[0], -1) @ M.ravel())
 
 
 def _packed_outer(z):

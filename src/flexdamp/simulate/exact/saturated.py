@@ -45,7 +45,7 @@ class SaturatedPhase:
         self._vtol = SWITCH_TOL * float(vmax[finite].min()) if finite.any() else 0.0
         self._probing = self.adaptive and finite.any() and self._floor() < self.base  # (no limit: no switch)
         self._longest = 0  # the coarsest base level the run took
-        self._block = _PROBE if self._probing else 8
+        self._block = self._first_block()
         self._plan: list[int | None] = []  # levels of the next steps, when closing in on a switch
         self._taylor_units = 0  # length of the Taylor piece ``None`` in the plan
         self.level: int | None = levels  # start finely: the motors react in microseconds
@@ -67,9 +67,19 @@ class SaturatedPhase:
             self.level += 1  # land on t_max
         return self._base_block() if self.level == self.base else self._single()
 
+    def _first_block(self) -> int:
+        """Steps of the first block in a region: those the content is measured on while probing;
+        else 8 (a region that just changed may soon change again: the steps past an exit are
+        wasted), but the longest block on a small model in an indices-only run (there a block
+        costs its Python overhead, not its states: half the blocks for the same run). Not with
+        the power split: its screen of a step's power sign is step-size sensitive, and the
+        base step's re-evaluation, moved by longer blocks, took a default run to 2.5 ms steps
+        where J_P_drawn moved by 2.6e-4 from a fine fixed-step reference."""
+        return _PROBE if self._probing else _BLOCK if self.region.small and not self.power_split else 8
+
     def _base_block(self) -> str | None:
         """Step a block at once and stop at the first step that leaves the region; blocks grow
-        from 8 steps after a switch, as a region that just changed may soon change again."""
+        (:meth:`_first_block`) up to ``_BLOCK`` steps."""
         g, lay, region, base = self.grid, self.layout, self.region, self.base
         size, tau = g.span(base), g.h * 2.0**-base
         steps = min(self._block, (g.max_units - self.t_units) // size)
@@ -168,7 +178,7 @@ class SaturatedPhase:
                 self.base = max(self.base, self.target)
                 self._probing = self._floor() < self.base
             self.level = min(self.base + _AFTER_SWITCH, self.base + g.levels)  # the check refines it if need be
-            self._block = _PROBE if self._probing else 8
+            self._block = self._first_block()
             self._plan = []
         elif self._plan:  # closing in on a switch
             self.level = self._plan.pop(0)
