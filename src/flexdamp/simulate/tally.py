@@ -65,6 +65,11 @@ def sign_kept(p0, d0, dd0, p1, d1, dd1, tau):
     return every | ~positive.any(axis=0), every
 
 
+def _powers(r, count):
+    """``r ** k`` for ``k < count``, rows ``(count, len(r))``, by products (not ``pow``, 20x slower)."""
+    return np.vander(r, count, increasing=True).T
+
+
 def _mixed_part(flat, a, vals, positive, tau):
     """:func:`positive_part`'s drawn energy of steps whose interpolant changes sign."""
     prim = _ANTI @ a  # antiderivative on the grid
@@ -77,11 +82,11 @@ def _mixed_part(flat, a, vals, positive, tau):
     coef = a[:, idx[1]]  # (6, k)
     r = s0 - flo / (fhi - flo) / (len(_GRID) - 1)  # secant, then Newton on the quintic
     for _ in range(3):
-        pw = r ** _EXP[:, None]
+        pw = _powers(r, 6)
         fr = np.sum(coef * pw, axis=0)
         dfr = np.sum(coef[1:] * _EXP[1:, None] * pw[:-1], axis=0)
         r = np.clip(r - fr / np.where(dfr != 0, dfr, 1.0), s0, s0 + 1.0 / (len(_GRID) - 1))
-    F = np.sum(coef * r ** (_EXP[:, None] + 1) / (_EXP[:, None] + 1), axis=0)
+    F = np.sum(coef * (_powers(r, 6) * r) / (_EXP[:, None] + 1), axis=0)
     pos[idx] = np.where(flo > 0, F - prim[:-1][idx], prim[1:][idx] - F)
     pos = pos.sum(axis=0) * tau
     neg = cell.sum(axis=0) * tau - pos

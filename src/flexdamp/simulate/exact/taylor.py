@@ -141,10 +141,10 @@ def positive_integrals(C: NDArray[np.float64], sigma: float) -> NDArray[np.float
         lo, hi = x[cell], x[cell + 1]
         r = lo - v0 * (hi - lo) / (v1 - v0)  # secant
         for _ in range(4):  # Newton, kept inside the cell
-            pw = r[:, None] ** d
+            pw = np.vander(r, D, increasing=True)  # r^d by products (pow is 20x slower)
             f, df = (pw * c).sum(axis=1), (pw[:, :-1] * dc).sum(axis=1)
             step = np.divide(f, df, out=np.zeros_like(f), where=df != 0)
             r = np.clip(r - step, lo, hi)
-        Pr = (prim[col] * r[:, None] ** (d + 1)).sum(axis=1)
+        Pr = (prim[col] * (np.vander(r, D, increasing=True) * r[:, None])).sum(axis=1)
         np.add.at(out, col, np.where(pos[cell, col], Pr, -Pr))  # + -> - ends a positive stretch
     return out
