@@ -9,7 +9,7 @@ from .loop import ClosedLoop
 from ..metrics.indices import Indices, energy_audit
 from .result import ResultLabels, RunStats, SimulationResult
 
-__all__ = ["Tally", "positive_part", "power_derivatives", "sign_kept"]
+__all__ = ["Tally", "positive_part", "power_derivatives"]
 
 _GRID = np.linspace(0.0, 1.0, 33)
 # quintic Hermite basis as polynomial coefficients (rows: s^0..s^5) for
@@ -54,15 +54,6 @@ def _interpolant(p0, d0, dd0, p1, d1, dd1, tau):
     f = np.array([p0, tau * d0, tau**2 * dd0, p1, tau * d1, tau**2 * dd1], dtype=float).reshape(6, -1)
     a = _QUINTIC @ f
     return a, _POW @ a
-
-
-def sign_kept(p0, d0, dd0, p1, d1, dd1, tau):
-    """``(kept, positive)``: where :func:`positive_part`'s interpolant keeps its sign over the
-    step, and where it is positive all along, without splitting the others."""
-    shape = np.shape(p0)
-    positive = (_interpolant(p0, d0, dd0, p1, d1, dd1, tau)[1] > 0).reshape((len(_GRID),) + shape)
-    every = positive.all(axis=0)
-    return every | ~positive.any(axis=0), every
 
 
 def _powers(r, count):

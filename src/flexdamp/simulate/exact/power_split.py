@@ -14,7 +14,7 @@ import numpy as np
 
 from .regions import Region
 from .taylor import positive_integrals, row_powers
-from ..tally import positive_part, power_derivatives, sign_kept
+from ..tally import positive_part, power_derivatives
 
 __all__ = ["PowerSplit"]
 
@@ -135,17 +135,14 @@ class PowerSplit:
         self._count = 0
 
     def _screened(self, region: Region, level: int, Z, PR0, PR1, total) -> None:
-        """Steps whose power keeps its sign (by the quintic interpolant's screen) to one side at
-        once, the others split (:func:`_split_rows`)."""
+        """Every step split by its power's quintic interpolant at once (one where it keeps its sign
+        goes to one side), those it splits refined (:func:`_split_rows`, given the split)."""
         tau = region.h * 2.0**-level
-        d0, d1 = power_derivatives(PR0, region.layout), power_derivatives(PR1, region.layout)
-        kept, positive = sign_kept(*d0, *d1, tau)
-        mixed = ~kept.all(axis=1)
-        sure = np.where(kept & positive, total, 0.0)[~mixed]
-        self.drawn += sure.sum(axis=0)
-        self.returned += (total[~mixed] - sure).sum(axis=0)
-        rows = np.nonzero(mixed)[0]
+        drawn, returned = positive_part(total, *power_derivatives(PR0, region.layout),
+                                        *power_derivatives(PR1, region.layout), tau)
+        rows = np.nonzero(((drawn != 0) & (returned != 0)).any(axis=1))[0]
         if rows.size:
-            drawn = _split_rows(region, level, Z[rows], PR0[rows], PR1[rows], total[rows], self.p_forms)
-            self.drawn += drawn.sum(axis=0)
-            self.returned += (total[rows] - drawn).sum(axis=0)
+            drawn[rows] = _split_rows(region, level, Z[rows], PR0[rows], PR1[rows], total[rows], self.p_forms,
+                                      whole=(drawn[rows], returned[rows]))
+        self.drawn += drawn.sum(axis=0)
+        self.returned += (total - drawn).sum(axis=0)
