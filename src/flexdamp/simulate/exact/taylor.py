@@ -94,7 +94,9 @@ def row_powers(region: Region, Z: NDArray[np.float64], tau: float) -> NDArray[np
     ``Z``, all rows at once (the same series; the split's short steps come by the hundred)."""
     K = terms_for(region.balanced_norm * tau)
     if region.small and K <= _K_MAX:  # the kept A^k / k!, as TaylorPiece takes them
-        a = np.einsum("kij,rj->rki", region.flow.series(_K_MAX)[: K + 1], Z) * (tau ** np.arange(K + 1))[:, None]
+        S = region.flow.series(_K_MAX)[: K + 1]  # (K+1, n, n): a[r, k] = S[k] @ Z[r], one matrix product
+        a = (Z @ S.transpose(2, 0, 1).reshape(S.shape[2], -1)).reshape(len(Z), K + 1, S.shape[1])
+        a *= (tau ** np.arange(K + 1))[:, None]
     else:
         At = (region.Ahat * tau).T
         a = np.empty((len(Z), K + 1, Z.shape[1]))
