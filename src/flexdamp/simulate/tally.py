@@ -9,7 +9,7 @@ from .loop import ClosedLoop
 from ..metrics.indices import Indices, energy_audit
 from .result import ResultLabels, RunStats, SimulationResult
 
-__all__ = ["Tally", "positive_part", "power_derivatives"]
+__all__ = ["Tally", "positive_part", "power_derivatives", "quintic_midpoint"]
 
 _GRID = np.linspace(0.0, 1.0, 33)
 # quintic Hermite basis as polynomial coefficients (rows: s^0..s^5) for
@@ -54,6 +54,11 @@ def _interpolant(p0, d0, dd0, p1, d1, dd1, tau):
     f = np.array([p0, tau * d0, tau**2 * dd0, p1, tau * d1, tau**2 * dd1], dtype=float).reshape(6, -1)
     a = _QUINTIC @ f
     return a, _POW @ a
+
+
+def quintic_midpoint(p0, d0, dd0, p1, d1, dd1, tau):
+    """The power's quintic Hermite interpolant (:func:`positive_part`'s) at the step's midpoint."""
+    return ((p0 + p1) / 2 + 5 * tau * (d0 - d1) / 32 + tau**2 * (dd0 + dd1) / 64)
 
 
 def _powers(r, count):

@@ -14,18 +14,19 @@ import numpy as np
 
 from .regions import Region
 from .taylor import positive_integrals, row_powers
-from ..tally import positive_part, power_derivatives
+from ..tally import positive_part, power_derivatives, quintic_midpoint
 
 __all__ = ["PowerSplit"]
 
 _SPLIT_DEPTH = 8  # halvings of a step whose power changes sign ...
 _SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of its |energy| ...
 _SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
+_DOUBT = 1e-3  # a longer step's interpolant is trusted where it errs by less than this at the midpoint
 _PENDING = 2**21  # most numbers kept (16 MiB: the steps of all regions and levels) before they are split
 
 
 def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, depth: int = _SPLIT_DEPTH,
-                whole=None):
+                whole=None, doubt=None):
     """Drawn energy ``(rows, m)`` of level-``level`` steps from the rows of ``Z``.
 
     Where the power keeps its sign the split is exact (the step's exact integral goes to
@@ -34,13 +35,16 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
     halved with exact propagators and integrals, and halved again (down to ``depth``
     levels) until the halves' split agrees with the whole's to ``_SPLIT_RTOL`` of the
     step's absolute energy (the interpolation error falls 64x per halving). All steps of
-    one level are halved together: one pass per level, not per step.
+    one level are halved together: one pass per level, not per step. ``doubt`` ``(rows, m)``
+    marks where the interpolant's sign is not trusted (:func:`_doubtful`): split as if it changed.
     """
     tau = region.h * 2.0**-level
     layout = region.layout
     drawn, returned = whole if whole is not None else \
         positive_part(total, *power_derivatives(PR0, layout), *power_derivatives(PR1, layout), tau)
     mixed = (drawn != 0) & (returned != 0)
+    if doubt is not None:
+        mixed |= doubt
     rows = np.nonzero(mixed.any(axis=1))[0]
     if depth == 0 or not rows.size:
         return drawn
@@ -56,24 +60,36 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
     mid = power_derivatives(prm, layout)
     h1 = positive_part(first, *power_derivatives(pr0, layout), *mid, tau / 2)
     h2 = positive_part(tot - first, *mid, *power_derivatives(pr1, layout), tau / 2)
-    out[rows] = refine_halves(drawn[rows], returned[rows], mix, h1, h2, lambda need, whole: _split_rows(
-        region, level + 1, np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]),
-        np.vstack([prm[need], pr1[need]]), np.vstack([first[need], (tot - first)[need]]), p_forms, depth - 1, whole))
+    doubted = None if doubt is None else doubt[rows]
+
+    def again(need, whole):
+        Zh, P0, P1 = np.vstack([z[need], zm[need]]), np.vstack([pr0[need], prm[need]]), np.vstack([prm[need], pr1[need]])
+        sub = None
+        if doubted is not None:  # a doubted step's halves: doubted again where their own interpolant is not trusted
+            sub = np.vstack([doubted[need], doubted[need]])
+            if region.balanced_norm * tau / 2 > _SERIES_THETA:
+                sub &= _doubtful(region, level + 1, Zh, power_derivatives(P0, layout), power_derivatives(P1, layout))
+        return _split_rows(region, level + 1, Zh, P0, P1, np.vstack([first[need], (tot - first)[need]]), p_forms,
+                           depth - 1, whole, sub)
+    out[rows] = refine_halves(drawn[rows], returned[rows], mix, h1, h2, again, force=doubted)
     return out
 
 
-def refine_halves(drawn, returned, mixed, h1, h2, split_again):
+def refine_halves(drawn, returned, mixed, h1, h2, split_again, force=None):
     """The halving rule of a power split, for the exact engine's steps and the sampled holds' cells alike.
 
     ``drawn``, ``returned``: the whole cells' split ``(cells, m)``; ``mixed``: where both are nonzero;
     ``h1``, ``h2``: ``(drawn, returned)`` of each half. A cell is settled when the halves' drawn
     energy agrees with the whole's to ``_SPLIT_RTOL`` of its absolute energy; the cells not settled
     are split again together, ``split_again(need, whole)`` returning the drawn energy of both halves
-    of the rows ``need`` stacked ``(2 k, m)`` (``whole``: their halves' own split). Returns the drawn
-    energy of every cell.
+    of the rows ``need`` stacked ``(2 k, m)`` (``whole``: their halves' own split). ``force`` marks cells
+    split again whatever the agreement (an interpolant not trusted: the halves' may agree with it and
+    both miss the same sign changes). Returns the drawn energy of every cell.
     """
     halves = h1[0] + h2[0]
     done = ~mixed | (np.abs(halves - drawn) <= _SPLIT_RTOL * (np.abs(drawn) + np.abs(returned)))
+    if force is not None:
+        done &= ~force
     need = np.nonzero(~done.all(axis=1))[0]
     if need.size:  # both halves of every unsettled cell, in one pass
         k = need.size
@@ -136,13 +152,30 @@ class PowerSplit:
 
     def _screened(self, region: Region, level: int, Z, PR0, PR1, total) -> None:
         """Every step split by its power's quintic interpolant at once (one where it keeps its sign
-        goes to one side), those it splits refined (:func:`_split_rows`, given the split)."""
+        goes to one side), those it splits or cannot be trusted on (:func:`_doubtful`) refined
+        (:func:`_split_rows`, given the split)."""
         tau = region.h * 2.0**-level
-        drawn, returned = positive_part(total, *power_derivatives(PR0, region.layout),
-                                        *power_derivatives(PR1, region.layout), tau)
-        rows = np.nonzero(((drawn != 0) & (returned != 0)).any(axis=1))[0]
+        d0, d1 = power_derivatives(PR0, region.layout), power_derivatives(PR1, region.layout)
+        drawn, returned = positive_part(total, *d0, *d1, tau)
+        mixed = (drawn != 0) & (returned != 0)
+        doubt = _doubtful(region, level, Z, d0, d1) if region.balanced_norm * tau > _SERIES_THETA else None
+        rows = np.nonzero((mixed if doubt is None else mixed | doubt).any(axis=1))[0]
         if rows.size:
             drawn[rows] = _split_rows(region, level, Z[rows], PR0[rows], PR1[rows], total[rows], self.p_forms,
-                                      whole=(drawn[rows], returned[rows]))
+                                      whole=(drawn[rows], returned[rows]),
+                                      doubt=None if doubt is None else doubt[rows])
         self.drawn += drawn.sum(axis=0)
         self.returned += (total - drawn).sum(axis=0)
+
+
+def _doubtful(region: Region, level: int, Z, d0, d1):
+    """``(rows, m)``: where a long step's quintic interpolant of the power (from its ends) misses
+    the exact power at the step's midpoint by more than ``_DOUBT`` of the power's size there
+    (the interpolant then does not resolve the power, and its sign over the step is not trusted:
+    steps of the linear phase that it said kept their sign changed it, and J_P_drawn moved
+    by up to 5e-3 with the step size)."""
+    tau = region.h * 2.0**-level
+    pm = power_derivatives(Z @ region.flow.phi(level + 1).T @ region.probe.T, region.layout)[0]
+    mid = quintic_midpoint(*d0, *d1, tau)
+    scale = np.abs(d0[0]) + np.abs(d1[0]) + np.abs(pm)
+    return np.abs(mid - pm) > _DOUBT * scale

@@ -1,0 +1,33 @@
+"""The motors' drawn and returned energy (J_P_drawn, J_P_abs) do not depend on the exact engine's steps.
+
+J, J_P_net and J_D are exact integrals whatever the steps; the split of each step's electrical
+energy into drawn and returned is exact only where the power's sign changes are found. A long
+step whose quintic interpolant (from its ends) kept its sign while the power changed it lost
+drawn energy: on the default scenario's planar truss under the energy LQR, one 5 ms step of the
+unsaturated loop lost 4.5e-3 J of 6.017 J (J_P_drawn 1.1e-3 low at the adaptive step, 2.6e-4
+at a fixed 0.16 ms step, exact at 78 us and at 25 us; Radau at rtol 1e-9 gives 6.016633 J).
+Runs of the same case at several base steps must now agree.
+"""
+
+import numpy as np
+import pytest
+
+from flexdamp.scenario import load_scenario
+from flexdamp.simulate.options import ExactOptions
+from flexdamp.study.cases import prepare, run_case
+
+
+@pytest.mark.parametrize("kind, controller, initial", [("planar_truss", "energy_lqr", "all"),
+                                                       ("planar_truss_proof_mass", "lqr", "mode3")])
+def test_drawn_energy_is_the_same_at_every_base_step(kind, controller, initial):
+    sc = load_scenario(None)
+    case = next(c for c in sc.cases() if c.actuator == kind)
+    prep = prepare(sc, kind, case.nodes, controller=controller)
+    rows = [run_case(sc, kind, case.nodes, initial, prepared=prep, controller=controller,
+                     **({} if h is None else {"options": ExactOptions(switch_step=h)})).row
+            for h in (None, 7.8125e-5, 1.5625e-4)]
+    for k in ("J_P_drawn", "J_P_abs"):
+        got = np.array([r[k] for r in rows])
+        np.testing.assert_allclose(got, got[1], rtol=1e-8, err_msg=k)  # was 1.1e-3 and 5.2e-3 apart
+    for k in ("J", "J_P_net", "J_D"):  # exact whatever the steps, before and after
+        np.testing.assert_allclose([r[k] for r in rows], rows[1][k], rtol=1e-9)
