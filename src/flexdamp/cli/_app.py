@@ -21,7 +21,7 @@ from rich.console import Console
 try:  # newer typer vendors click and raises its own copies of click's exceptions
     from typer._click import exceptions as clickexc
 except ImportError:  # pragma: no cover - older typer depends on click
-    from click import exceptions as clickexc
+    from click import exceptions as clickexc  # noqa: F401 (re-exported: cli/__init__ imports it from here)
 __all__ = ["app", "InputError", "ScenarioOpt", "DEFAULT_OUT"]
 
 app = typer.Typer(
