@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..metrics.gramians import solve_lyapunov
+from ..metrics.gramians import BalancedSchur, solve_lyapunov
 from .lqr import LQRDesign, RiccatiAccuracyError, _checked, care_hamiltonian, lqr
 
 __all__ = ["design_fast"]
@@ -25,6 +25,11 @@ def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps:
     and fixes it for the cost of one Lyapunov solve. The same checks as
     :func:`flexdamp.control.lqr` apply (residual, asymptotic stability); if they still
     fail, the reference :func:`flexdamp.control.lqr` decides (and raises).
+
+    The closed-loop eigenvalues come from one real Schur form of the balanced ``A - B K``
+    (:class:`flexdamp.metrics.BalancedSchur`, kept as ``closed_loop_schur``), which a search
+    reuses for the indices (:func:`flexdamp.metrics.fast_indices`) and the damping labels
+    (:func:`flexdamp.metrics.modal_damping`) instead of decomposing the same matrix twice more.
 
     Parameters
     ----------
@@ -51,17 +56,21 @@ def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps:
     A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
     Q0 = 0.5 * (Q0 + Q0.T)
     try:
-        S, K, rel, eig = _checked(A, B, Q, R, N, care_hamiltonian(A, B, Q, R, N))
+        S, K, rel, _ = _checked(A, B, Q, R, N, care_hamiltonian(A, B, Q, R, N), eigenvalues=False)
         for _ in range(newton_steps):
             if np.isfinite(rel) and rel <= residual_tol:
                 break
             # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
             K0 = K - Rinv_Nt
             Acl = A0 - B @ K0
-            S, K, rel, eig = _checked(A, B, Q, R, N, solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0)))
-        ok = np.isfinite(rel) and rel <= residual_tol and np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max())
+            S, K, rel, _ = _checked(A, B, Q, R, N, solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0)), eigenvalues=False)
+        ok = bool(np.isfinite(rel) and rel <= residual_tol)
+        if ok:
+            schur = BalancedSchur(A - B @ K)
+            eig = schur.eigenvalues
+            ok = bool(np.max(eig.real) < -1e-12 * max(1.0, np.abs(eig).max()))
     except (RiccatiAccuracyError, np.linalg.LinAlgError, ValueError):
         ok = False
     if not ok:
         return lqr(A, B, Q, R, N, residual_tol=residual_tol)
-    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig)
+    return LQRDesign(K=K, S=S, Q=Q, R=R, N=N, residual=rel, closed_loop_eigenvalues=eig, closed_loop_schur=schur)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -61,6 +61,10 @@ class LQRDesign:
         ``||A'S + SA - (SB+N) R^-1 (B'S+N') + Q||_F`` relative to the largest term.
     closed_loop_eigenvalues : ndarray
         Eigenvalues of ``A - B K``.
+    closed_loop_schur : BalancedSchur, optional
+        The real Schur form of the balanced ``A - B K`` the eigenvalues were read from
+        (:func:`flexdamp.control.design_fast`), for the indices and damping labels of a search
+        to reuse; ``None`` from :func:`lqr`.
     """
 
     K: NDArray[np.float64]
@@ -70,6 +74,7 @@ class LQRDesign:
     N: NDArray[np.float64]
     residual: float
     closed_loop_eigenvalues: NDArray[np.complex128]
+    closed_loop_schur: object = field(default=None, repr=False, compare=False)
 
     @property
     def stability_margin(self) -> float:
@@ -187,15 +192,15 @@ def care_hamiltonian(A, B, Q, R, N) -> NDArray[np.float64]:
 HAMILTONIAN_ABOVE = 100  # states; below, SciPy's solver costs milliseconds
 
 
-def _checked(A, B, Q, R, N, S):
-    """Symmetrised ``S``, gain, relative residual and closed-loop eigenvalues."""
+def _checked(A, B, Q, R, N, S, eigenvalues: bool = True):
+    """Symmetrised ``S``, gain, relative residual and closed-loop eigenvalues (``None`` unless ``eigenvalues``)."""
     S = 0.5 * (S + S.T)
     SBN = S @ B + N
     K = np.linalg.solve(R, SBN.T)
     terms = [A.T @ S, S @ A, SBN @ K, Q]
     res = terms[0] + terms[1] - terms[2] + terms[3]
     rel = float(np.linalg.norm(res) / max(max(np.linalg.norm(t) for t in terms), np.finfo(float).tiny))
-    eig = np.linalg.eigvals(A - B @ K)
+    eig = np.linalg.eigvals(A - B @ K) if eigenvalues else None
     return S, K, rel, eig
 
 

@@ -163,14 +163,16 @@ class PlacementProblem:
 
     def _evaluate_into(self, row: dict, nodes: Sequence[int]) -> None:
         plant, controller, design, x0, (Qs, Rs) = self._setup(nodes)
-        vals = fast_indices(plant, design.K, x0, Qs, Rs)
+        # the design's Schur form of the closed loop serves the indices and the labels too
+        schur = getattr(design, "closed_loop_schur", None)
+        vals = fast_indices(plant, design.K, x0, Qs, Rs, schur=schur)
         # J from the Lyapunov solve, not x0' S x0: it is stationary in the gain, so a Riccati
         # residual of 1e-5 (a stiff plant) moves it by 1e-11, x0' S x0 by 1e-7
         row.update({"J": vals["J"], "J_P_net": vals["J_P"], "J_D": vals["J_D"], "J_R": vals["J_R"]})
         if self.abs_power:
             run = simulate(plant, design, x0, V_max=np.inf, J_weights=(Qs, Rs), out_dt=0.1)
             row["J_P_abs"] = float(run.indices.J_P_abs)
-        damping = modal_damping(plant, design.K, open_loop=False)
+        damping = modal_damping(plant, design.K, open_loop=False, schur=schur)
         row["zeta_min"] = float(damping["zeta_closed"].min())
         row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
         row["riccati_residual"] = design.residual

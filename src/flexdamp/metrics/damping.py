@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..plant import Plant
+from .gramians import BalancedSchur
 
 if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
     import pandas as pd
@@ -38,21 +39,31 @@ def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
     return num / np.where(den > 0, den, np.inf)
 
 
-def _label(plant: Plant, A: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+def _label(plant: Plant, A: NDArray, schur: BalancedSchur | None = None) -> tuple[NDArray, NDArray, NDArray]:
     """Eigenvalue (upper half-plane or real) and participation assigned to each locked mode.
 
     Shapes are compared as absolute beam deflections (``nodal_map``), weighted by the
     bare beam's mass, so a mode riding on a moving truss plate is still recognised.
+    With ``schur`` (a :class:`~.gramians.BalancedSchur` of this very ``A``) the eigenpairs come
+    from that Schur form instead of a new eigendecomposition.
     """
-    lam, vec = np.linalg.eig(A)
+    if schur is not None and schur.matrix.shape == np.shape(A) and np.array_equal(schur.matrix, A):
+        lam = schur.eigenvalues
+    else:
+        schur = None
+        lam, vec = np.linalg.eig(A)
     keep = np.nonzero(lam.imag >= -1e-12 * np.abs(lam).max())[0]
     keep = keep[np.abs(lam[keep]) > 1e-9 * np.abs(lam).max()]  # drop rigid-body zeros
-    part = _participation(plant, vec[:, keep])
+    if schur is not None:
+        lam_keep, vec_keep = schur.eigenvectors(keep)
+    else:
+        lam_keep, vec_keep = lam[keep], vec[:, keep]
+    part = _participation(plant, vec_keep)
     from scipy.optimize import linear_sum_assignment  # here: importing it costs 0.3 s (the CLI's --help, params)
 
     rows, cols = linear_sum_assignment(-part)
     order = np.argsort(rows)
-    return lam[keep][cols[order]], part[rows[order], cols[order]], rows[order]
+    return lam_keep[cols[order]], part[rows[order], cols[order]], rows[order]
 
 
 def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
@@ -72,7 +83,7 @@ def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
 
 
 def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = True,
-                  closed_loop: NDArray | None = None) -> pd.DataFrame:
+                  closed_loop: NDArray | None = None, schur: BalancedSchur | None = None) -> pd.DataFrame:
     """One row per beam mode: locked, open-loop and closed-loop frequency (Hz) and damping ratio.
 
     Parameters
@@ -85,6 +96,10 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
         a plant under a dynamic compensator; eigenvectors are read on the plant's ``q``.
     open_loop : bool
         Also label the open-loop (``V = 0``) eigenvalues (``f_open_hz``, ``zeta_open``).
+    schur : BalancedSchur, optional
+        The closed loop's Schur form when the caller has it (``LQRDesign.closed_loop_schur``):
+        its eigenpairs are used instead of a new eigendecomposition (ignored unless it is of
+        this closed-loop matrix exactly).
 
     Returns
     -------
@@ -97,7 +112,7 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
     locked = plant.locked_modes().frequencies_hz
     if (K is None) == (closed_loop is None):
         raise ValueError("modal_damping: give a gain K or a closed_loop matrix (one of them)")
-    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K if closed_loop is None else closed_loop)
+    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K if closed_loop is None else closed_loop, schur)
     open_by_mode = {}
     if open_loop:
         lam_o, _, modes_o = _label(plant, plant.A)

@@ -9,10 +9,130 @@ from numpy.typing import NDArray
 from ..plant import Plant
 from .forms import quadratic_forms
 
-__all__ = ["closed_loop_gramians", "loop_gramians", "lyapunov_many", "solve_lyapunov"]
+__all__ = ["BalancedSchur", "closed_loop_gramians", "loop_gramians", "lyapunov_many", "solve_lyapunov"]
 
 
-def lyapunov_many(A: NDArray, Cs: list[NDArray]) -> tuple[list[NDArray], float]:
+class BalancedSchur:
+    """One real Schur form of a balanced matrix, for every step that needs one.
+
+    ``A_b = D^-1 A D`` with ``D`` a diagonal of powers of two (:func:`scipy.linalg.matrix_balance`,
+    no permutation) and ``A_b = U T U'`` (SciPy's ``schur``, LAPACK's standardised real Schur
+    form: 1x1 blocks and 2x2 blocks ``[[a, b], [c, a]]``, ``b c < 0``). A search decomposes each
+    closed loop once and reads from it the eigenvalues (the design's stability check), the
+    Lyapunov solutions (the indices, :meth:`lyapunov`) and the eigenvectors (the damping labels,
+    :meth:`eigenvectors`), instead of an ``eigvals``, a ``schur`` and an ``eig`` of the same matrix.
+
+    Parameters
+    ----------
+    A : ndarray
+        Square matrix (kept as :attr:`matrix`, so a caller can check it is the one it means).
+    """
+
+    def __init__(self, A: NDArray) -> None:
+        A = np.asarray(A, dtype=float)
+        if A.size:
+            _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
+        else:
+            d = np.ones(0)
+        self.matrix = A
+        self.d = d
+        self.T, self.U = sla.schur(A / d[:, None] * d[None, :], output="real")
+        self._eigenvalues: NDArray[np.complex128] | None = None
+
+    @property
+    def max_real(self) -> float:
+        """Largest real part of the eigenvalues (the diagonal of the standardised form)."""
+        return float(np.max(np.diag(self.T))) if self.T.size else -np.inf
+
+    def _blocks(self) -> NDArray[np.int64]:
+        """First row of each diagonal block (2x2 where the subdiagonal is nonzero)."""
+        sub = np.diag(self.T, -1) != 0
+        starts, i, n = [], 0, self.T.shape[0]
+        while i < n:
+            starts.append(i)
+            i += 2 if i < n - 1 and sub[i] else 1
+        return np.asarray(starts, dtype=np.int64)
+
+    @property
+    def eigenvalues(self) -> NDArray[np.complex128]:
+        """Eigenvalues in the Schur form's order (``a +- i sqrt(|b| |c|)`` per 2x2 block, as LAPACK's ``dlanv2``)."""
+        if self._eigenvalues is None:
+            self._eigenvalues = self._read_eigenvalues()
+        return self._eigenvalues.copy()
+
+    def _read_eigenvalues(self) -> NDArray[np.complex128]:
+        T = self.T
+        lam = np.diag(T).astype(complex)
+        for k in self._blocks():
+            if k + 1 < T.shape[0] and T[k + 1, k] != 0:
+                w = np.sqrt(abs(T[k, k + 1])) * np.sqrt(abs(T[k + 1, k]))
+                lam[k], lam[k + 1] = complex(T[k, k], w), complex(T[k, k], -w)
+        return lam
+
+    def lyapunov(self, Cs: list[NDArray]) -> list[NDArray]:
+        """Solve ``A X + X A' = C`` for every ``C`` in ``Cs`` (see :func:`lyapunov_many`)."""
+        d, r, u = self.d, self.T, self.U
+        trsyl = sla.get_lapack_funcs("trsyl", (r,))
+        out = []
+        for C in Cs:
+            Cb = np.asarray(C, dtype=float) / d[:, None] / d[None, :]
+            f = u.T.dot(Cb.dot(u))
+            y, scale, info = trsyl(r, r, f, tranb="T")
+            if info < 0:
+                raise ValueError(f"?TRSYL: illegal value in argument {-info}")
+            y *= scale
+            out.append(u.dot(y).dot(u.T) * d[:, None] * d[None, :])
+        return out
+
+    def eigenvectors(self, keep: NDArray | None = None) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """Eigenvalues and right eigenvectors of ``A`` (columns, unit 2-norm), like :func:`numpy.linalg.eig`.
+
+        Back substitution in the quasi-triangular form (what LAPACK's ``dtrevc`` does), all the
+        eigenvalues at once, block row by block row from the bottom; then ``x = D U y``.
+        ``keep``: indices (into :attr:`eigenvalues`) of the eigenvectors wanted (default all).
+        Near-equal eigenvalues get ``dtrevc``'s perturbation (``eps |lambda|``) in the divisor.
+        """
+        T = self.T
+        n = T.shape[0]
+        cols = np.arange(n) if keep is None else np.sort(np.asarray(keep, dtype=np.int64))
+        lam = self.eigenvalues[cols]
+        blocks = self._blocks()
+        size = np.diff(np.append(blocks, n))
+        bc = np.repeat(np.arange(len(blocks)), size)[cols]  # block of each wanted eigenvalue, ascending
+        X = np.zeros((n, len(cols)), dtype=complex)
+        eps = np.finfo(float).eps
+        smin = np.maximum(eps * np.abs(lam), np.finfo(float).tiny / eps)
+        for j in range(len(cols)):  # the eigenvector of the eigenvalue's own block
+            s = blocks[bc[j]]
+            if size[bc[j]] == 1:
+                X[s, j] = 1.0
+            else:  # [[a, b], [c, a]]: (b, lambda - a) is an eigenvector of the block
+                X[s, j] = T[s, s + 1]
+                X[s + 1, j] = lam[j] - T[s, s]
+        first = np.searchsorted(bc, np.arange(len(blocks)), side="right")  # columns of blocks below b: first[b]:
+        for b in range(len(blocks) - 1, -1, -1):
+            j0 = first[b]
+            if j0 == len(cols):
+                continue
+            s = blocks[b]
+            lo = s + size[b]
+            rhs = -(T[s:lo, lo:] @ X[lo:, j0:])
+            mu, sm = lam[j0:], smin[j0:]
+            if size[b] == 1:
+                den = T[s, s] - mu
+                X[s, j0:] = rhs[0] / np.where(np.abs(den) < sm, sm, den)
+            else:
+                a11, a12, a21, a22 = T[s, s] - mu, T[s, s + 1], T[s + 1, s], T[s + 1, s + 1] - mu
+                det = a11 * a22 - a12 * a21
+                det = np.where(np.abs(det) < sm * sm, sm * sm, det)
+                X[s, j0:] = (a22 * rhs[0] - a12 * rhs[1]) / det
+                X[s + 1, j0:] = (a11 * rhs[1] - a21 * rhs[0]) / det
+        V = self.d[:, None] * (self.U @ X)
+        V /= np.linalg.norm(V, axis=0)
+        return lam, V
+
+
+def lyapunov_many(A: NDArray, Cs: list[NDArray], schur: BalancedSchur | None = None) -> tuple[list[NDArray], float]:
     """Solve ``A X + X A' = C`` for every ``C`` in ``Cs`` with one Schur form of ``A``.
 
     ``A`` is first balanced, ``A_b = D^-1 A D`` with ``D`` a diagonal of powers of two
@@ -24,7 +144,8 @@ def lyapunov_many(A: NDArray, Cs: list[NDArray]) -> tuple[list[NDArray], float]:
     falls from 1e-8 to 1e-13 and ``J``, ``J_D`` come 100x closer to a 25-digit solution
     (4e-9); ``J_P``, ``J_R`` stay about 1e-5 of the initial energy off either way (the
     current is a small difference of large terms). The ``O(n^3)`` Schur decomposition is
-    done once for all forms.
+    done once for all forms, or not at all when ``schur`` (a :class:`BalancedSchur` of
+    this very ``A``, checked entry by entry) is given.
 
     Returns
     -------
@@ -34,22 +155,9 @@ def lyapunov_many(A: NDArray, Cs: list[NDArray]) -> tuple[list[NDArray], float]:
         standardised real Schur form).
     """
     A = np.asarray(A, dtype=float)
-    if A.size:
-        _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
-    else:
-        d = np.ones(0)
-    r, u = sla.schur(A / d[:, None] * d[None, :], output="real")
-    trsyl = sla.get_lapack_funcs("trsyl", (r,))
-    out = []
-    for C in Cs:
-        Cb = np.asarray(C, dtype=float) / d[:, None] / d[None, :]
-        f = u.T.dot(Cb.dot(u))
-        y, scale, info = trsyl(r, r, f, tranb="T")
-        if info < 0:
-            raise ValueError(f"?TRSYL: illegal value in argument {-info}")
-        y *= scale
-        out.append(u.dot(y).dot(u.T) * d[:, None] * d[None, :])
-    return out, float(np.max(np.diag(r))) if r.size else -np.inf
+    if schur is None or schur.matrix.shape != A.shape or not np.array_equal(schur.matrix, A):
+        schur = BalancedSchur(A)
+    return schur.lyapunov(Cs), schur.max_real
 
 
 def solve_lyapunov(A: NDArray, C: NDArray) -> NDArray[np.float64]:

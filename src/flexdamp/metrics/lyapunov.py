@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .gramians import closed_loop_gramians, lyapunov_many
+from .gramians import BalancedSchur, closed_loop_gramians, lyapunov_many
 from ..actuators.motor import armature_current
 from ..plant import Plant
 
@@ -22,16 +22,18 @@ def lyapunov_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArr
     return vals
 
 
-def state_integral(Acl: NDArray, x0: NDArray) -> NDArray[np.float64]:
-    """``Y = int_0^inf x x' dt`` for ``x' = Acl x``, ``x(0) = x0`` (``Acl`` Hurwitz)."""
+def state_integral(Acl: NDArray, x0: NDArray, schur: BalancedSchur | None = None) -> NDArray[np.float64]:
+    """``Y = int_0^inf x x' dt`` for ``x' = Acl x``, ``x(0) = x0`` (``Acl`` Hurwitz); ``schur``: a
+    :class:`~.gramians.BalancedSchur` of ``Acl`` already at hand (used only if it is of this ``Acl``)."""
     # the Schur form the solve needs also gives the eigenvalues' real parts (its diagonal)
-    (Y,), max_real = lyapunov_many(Acl, [-np.outer(x0, x0)])
+    (Y,), max_real = lyapunov_many(Acl, [-np.outer(x0, x0)], schur)
     if max_real >= 0:
         raise ValueError("closed loop is not asymptotically stable: the indices are infinite")
     return 0.5 * (Y + Y.T)
 
 
-def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) -> dict[str, float]:
+def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray, *,
+                 schur: BalancedSchur | None = None) -> dict[str, float]:
     """Like :func:`lyapunov_indices` with ONE Lyapunov solve, for searches and sweeps.
 
     Uses ``Y = int x x' dt``; power-type indices (``J_P``, ``J_R``) carry a relative
@@ -50,9 +52,12 @@ def fast_indices(plant: Plant, K: NDArray, x0: NDArray, Q: NDArray, R: NDArray) 
         Initial state.
     Q, R : ndarray
         Weights of the reported ``J``.
+    schur : BalancedSchur, optional
+        The closed loop's Schur form when the caller has it (``LQRDesign.closed_loop_schur`` of
+        :func:`flexdamp.control.design_fast`); ignored unless its matrix is ``A - B K`` exactly.
     """
     x0 = np.asarray(x0, dtype=float)
-    Y = state_integral(plant.A - plant.B @ K, x0)
+    Y = state_integral(plant.A - plant.B @ K, x0, schur)
     # rows of voltage and current as functions of x, formed before the quadratic form
     # (V and the back-emf nearly cancel in i: expanding i'i first would lose digits)
     Vrow = -np.asarray(K)
