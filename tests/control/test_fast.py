@@ -1,6 +1,7 @@
 """The search design (design_fast): the same gain as the reference LQR, with and without a cross term."""
 
 import numpy as np
+import scipy.linalg as sla
 
 from flexdamp.actuators import ProofMass
 from flexdamp.control import design_fast, energy_lqr, energy_weights, lqr
@@ -27,3 +28,39 @@ def test_design_fast_with_cross_term_matches_energy_lqr():
     c = design_fast(plant.A, plant.B, Q, R, N)
     d = energy_lqr(plant)
     np.testing.assert_allclose(c.K, d.K, rtol=1e-6, atol=1e-8 * np.abs(d.K).max())
+
+
+def _readme_plant():
+    # the README example's plant: 20 elements, proof masses at 10, 15, 20 (86 states, ||A|| ~ 4e8)
+    return assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (10, 15, 20)])
+
+
+def test_design_fast_on_a_search_plant_against_scipys_care():
+    plant = _readme_plant()
+    Q, R = plant.state_weight(1e4), np.eye(3)
+    d = design_fast(plant.A, plant.B, Q, R)
+    S = sla.solve_continuous_are(plant.A, plant.B, Q, R, balanced=True)  # QZ of the extended pencil
+    np.testing.assert_allclose(d.S, S, rtol=0, atol=1e-7 * np.abs(S).max())
+    np.testing.assert_allclose(d.K, np.linalg.solve(R, plant.B.T @ S), rtol=0, atol=1e-7 * np.abs(d.K).max())
+    # the reported residual is the Riccati equation's, recomputed here term by term
+    terms = [plant.A.T @ d.S, d.S @ plant.A, d.S @ plant.B @ d.K, Q]
+    rel = np.linalg.norm(terms[0] + terms[1] - terms[2] + terms[3]) / max(np.linalg.norm(t) for t in terms)
+    assert d.residual == rel and rel <= 1e-8
+    # the closed-loop eigenvalues (from the shared Schur form) are dgeev's, all stable
+    Acl = plant.A - plant.B @ d.K
+    assert np.array_equal(d.closed_loop_schur.matrix, Acl)
+    ref = np.sort_complex(np.linalg.eigvals(Acl))
+    np.testing.assert_allclose(np.sort_complex(d.closed_loop_eigenvalues), ref, rtol=1e-12)
+    assert d.stability_margin > 0
+
+
+def test_newton_refined_design_keeps_the_schur_of_its_final_gain():
+    plant = _readme_plant()
+    Q, R = plant.state_weight(1e4), np.eye(3)
+    first = design_fast(plant.A, plant.B, Q, R)
+    tol = 0.5 * first.residual  # forces at least one Newton (Kleinman) step
+    d = design_fast(plant.A, plant.B, Q, R, residual_tol=tol)
+    assert d.residual <= tol < first.residual
+    assert d.closed_loop_schur is not None
+    assert np.array_equal(d.closed_loop_schur.matrix, plant.A - plant.B @ d.K)
+    np.testing.assert_allclose(d.K, first.K, rtol=0, atol=1e-8 * np.abs(first.K).max())

@@ -131,3 +131,24 @@ def test_saturated_rerun_of_a_placement(setup):
     assert set(sat) >= {"J", "J_P_net", "J_P_abs", "J_D", "J_R", "saturated_time"}
     assert sat["saturated_time"] > 0  # the study's 100 J start saturates the 100 V motors
     assert sat["J"] > lin["J"]  # the saturated loop cannot beat the LQR optimum
+
+
+def test_a_row_on_the_shared_schur_form_equals_one_from_fresh_decompositions(setup):
+    # evaluate reads the indices and the damping labels off the design's Schur form of the closed
+    # loop; recomputed here with their own Schur form (indices) and NumPy's eig (labels)
+    from flexdamp.control import design_fast
+    from flexdamp.metrics import fast_indices, modal_damping
+
+    sc, fac = setup
+    prob = PlacementProblem(sc.beam(), fac, 2, (1, 2, 3, 4), initial="all")
+    for nodes in ((1, 4), (2, 3)):
+        row = prob.evaluate(nodes)
+        plant = assemble(sc.beam(), [fac(k) for k in nodes])
+        Q, R = plant.state_weight(1e4), np.eye(plant.n_motors)
+        d = design_fast(plant.A, plant.B, Q, R)
+        assert d.closed_loop_schur is not None
+        vals = fast_indices(plant, d.K, modal_initial_state(plant, "all"), Q, R)
+        assert (row["J"], row["J_P_net"], row["J_D"], row["J_R"]) == (vals["J"], vals["J_P"], vals["J_D"], vals["J_R"])
+        zeta = modal_damping(plant, d.K, open_loop=False)["zeta_closed"]
+        assert row["zeta_min"] == pytest.approx(zeta.min(), rel=1e-12)
+        assert row["zeta_mode1"] == pytest.approx(zeta.iloc[0], rel=1e-12)

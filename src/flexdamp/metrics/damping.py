@@ -117,19 +117,15 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
     if open_loop:
         lam_o, _, modes_o = _label(plant, plant.A)
         open_by_mode = dict(zip(modes_o, lam_o))
-    records = []
+    cols: dict[str, list] = {k: [] for k in ("mode", "f_locked_hz", "f_open_hz", "zeta_open", "f_closed_hz",
+                                              "zeta_closed", "participation", "eigenvalue")}
     for mode, l1, part in zip(modes_c, lam_c, part_c):
         l0 = open_by_mode.get(mode, np.nan)
-        records.append(
-            dict(
-                mode=int(mode) + 1,
-                f_locked_hz=float(locked[mode]),
-                f_open_hz=float(abs(l0) / (2 * np.pi)),
-                zeta_open=float(-np.real(l0) / abs(l0)),
-                f_closed_hz=float(abs(l1) / (2 * np.pi)),
-                zeta_closed=float(-l1.real / abs(l1)),
-                participation=float(part),
-                eigenvalue=complex(l1),
-            )
-        )
-    return pd.DataFrame.from_records(records)
+        for k, v in (("mode", int(mode) + 1), ("f_locked_hz", float(locked[mode])),
+                     ("f_open_hz", float(abs(l0) / (2 * np.pi))), ("zeta_open", float(-np.real(l0) / abs(l0))),
+                     ("f_closed_hz", float(abs(l1) / (2 * np.pi))), ("zeta_closed", float(-l1.real / abs(l1))),
+                     ("participation", float(part)), ("eigenvalue", complex(l1))):
+            cols[k].append(v)
+    # built by columns (the same scalars as row by row): a table of dicts costs a search 1 ms per placement
+    return pd.DataFrame({k: np.array(v, dtype=complex if k == "eigenvalue" else int if k == "mode" else float)
+                         for k, v in cols.items()})
