@@ -124,7 +124,9 @@ class PlacementProblem:
         the indices are exact for the unsaturated loop (one Lyapunov solve,
         :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_mode1`` are
         closed-loop damping ratios of the labelled beam modes (the open-loop labelling
-        is skipped: a search does not need it).
+        is skipped: a search does not need it). The closed loop is decomposed once: the
+        design's real Schur form of it (``closed_loop_schur``) serves the stability check,
+        the Lyapunov solve and the eigenvectors of the labels.
         """
         row: dict = {"nodes": tuple(int(k) for k in nodes)}
         t0 = time.perf_counter()

@@ -25,11 +25,11 @@ class BalancedSchur:
     Parameters
     ----------
     A : ndarray
-        Square matrix (kept as :attr:`matrix`, so a caller can check it is the one it means).
+        Square matrix (a copy is kept as :attr:`matrix`, so a caller can check it is the one it means).
     """
 
     def __init__(self, A: NDArray) -> None:
-        A = np.asarray(A, dtype=float)
+        A = np.array(A, dtype=float)  # a copy: the caller's later edits cannot make it another matrix
         if A.size:
             _, (d, _) = sla.matrix_balance(A, permute=False, separate=True)
         else:
