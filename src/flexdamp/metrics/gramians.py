@@ -45,13 +45,12 @@ class BalancedSchur:
         return float(np.max(np.diag(self.T))) if self.T.size else -np.inf
 
     def _blocks(self) -> NDArray[np.int64]:
-        """First row of each diagonal block (2x2 where the subdiagonal is nonzero)."""
-        sub = np.diag(self.T, -1) != 0
-        starts, i, n = [], 0, self.T.shape[0]
-        while i < n:
-            starts.append(i)
-            i += 2 if i < n - 1 and sub[i] else 1
-        return np.asarray(starts, dtype=np.int64)
+        """First row of each diagonal block (2x2 where the subdiagonal is nonzero; in the standardised
+        form two such rows never touch)."""
+        n = self.T.shape[0]
+        second = np.zeros(n, dtype=bool)
+        second[1:] = np.diag(self.T, -1) != 0  # the second row of a 2x2 block
+        return np.nonzero(~second)[0]
 
     @property
     def eigenvalues(self) -> NDArray[np.complex128]:
@@ -63,10 +62,10 @@ class BalancedSchur:
     def _read_eigenvalues(self) -> NDArray[np.complex128]:
         T = self.T
         lam = np.diag(T).astype(complex)
-        for k in self._blocks():
-            if k + 1 < T.shape[0] and T[k + 1, k] != 0:
-                w = np.sqrt(abs(T[k, k + 1])) * np.sqrt(abs(T[k + 1, k]))
-                lam[k], lam[k + 1] = complex(T[k, k], w), complex(T[k, k], -w)
+        k = np.nonzero(np.diag(T, -1) != 0)[0]  # first rows of the 2x2 blocks
+        w = np.sqrt(np.abs(T[k, k + 1])) * np.sqrt(np.abs(T[k + 1, k]))
+        lam[k] = T[k, k] + 1j * w
+        lam[k + 1] = T[k, k] - 1j * w
         return lam
 
     def lyapunov(self, Cs: list[NDArray]) -> list[NDArray]:
