@@ -107,3 +107,39 @@ def test_indices_and_labels_on_the_shared_form_equal_fresh_ones(loop):
     for col in ("mode", "f_closed_hz", "zeta_closed", "f_open_hz", "zeta_open"):
         np.testing.assert_allclose(a[col], b[col], rtol=1e-12)
     np.testing.assert_allclose(a["participation"], b["participation"], rtol=1e-9)
+
+
+def _refined_lyapunov(A, C, steps=4):
+    # A X + X A' = C in longdouble (eps 1e-19): residuals in longdouble, corrections by the double
+    # solver; the fixed point is the longdouble equation's solution, whatever the solver's own error
+    X = lyapunov_many(A.astype(float), [C.astype(float)])[0][0].astype(np.longdouble)
+    for _ in range(steps):
+        X = X + lyapunov_many(A.astype(float), [(C - (A @ X + X @ A.T)).astype(float)])[0][0].astype(np.longdouble)
+    return X
+
+
+def test_indices_against_an_extended_precision_reference(loop):
+    # the reference: the Riccati solution refined by Newton steps with longdouble residuals, its gain's
+    # state integral refined likewise; two routes to its J (Y and 1/2 x0' S x0) agree to 1e-12
+    p, d, _ = loop
+    ld = np.longdouble
+    A, B, Q = p.A.astype(ld), p.B.astype(ld), p.state_weight(1e4).astype(ld)
+    S = d.S.astype(ld)
+    for _ in range(3):
+        K = B.T @ S
+        res = A.T @ S + S @ A - S @ B @ K + Q
+        dS = lyapunov_many((A - B @ K).astype(float).T, [-res.astype(float)])[0][0].astype(ld)
+        S = S + 0.5 * (dS + dS.T)
+    K = B.T @ S
+    x0 = modal_initial_state(p, "all")
+    Y = _refined_lyapunov(A - B @ K, -np.outer(x0, x0).astype(ld))
+    J_ref = float(0.5 * (1e4 * np.trace(Y) + np.sum((K @ Y) * K)))
+    x = x0.astype(ld)
+    assert abs(J_ref - float(0.5 * x @ S @ x)) <= 1e-11 * J_ref
+    J_D_ref = float(np.sum(p.energy_matrix.astype(ld) * Y))
+    vals = fast_indices(p, d.K, x0, p.state_weight(1e4), np.eye(3), schur=d.closed_loop_schur)
+    # measured 1.1e-8 and 1.5e-8 here (the Lyapunov solve's conditioning, not the gain: K is within
+    # 1e-12 of the reference's); over the README's placements up to 2e-6 (benchmarks/place_accuracy.py)
+    assert abs(vals["J"] - J_ref) <= 1e-6 * J_ref
+    assert abs(vals["J_D"] - J_D_ref) <= 1e-6 * J_D_ref
+    assert np.abs(d.K - K.astype(float)).max() <= 1e-9 * np.abs(d.K).max()
