@@ -15,7 +15,6 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
-from ..outputs import atomic_path
 from . import plots
 from .parallel import run_jobs
 from .plots import plt  # Agg backend set by plots
@@ -24,7 +23,6 @@ __all__ = ["study_figures", "FIGURE_NUMBERS", "crop", "frequency_figure"]
 
 #: The study's figure number of each actuator's response (Figs. 11-14).
 FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "planar_truss_proof_mass": 14}
-_META = {"Software": "flexdamp"}  # no dates in PNG metadata (reproducible files)
 
 
 #: Controllers in words (legends).
@@ -43,13 +41,7 @@ def crop(result, span: float):
 
 
 def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=100, metadata=_META)
-    finally:
-        plt.close(fig)
-    return path
+    return plots.save_png(fig, path, 100)
 
 
 @plots.styled

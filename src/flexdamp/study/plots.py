@@ -28,16 +28,103 @@ FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "xtick.labe
         "ytick.labelsize": 10, "legend.fontsize": 10, "figure.titlesize": 13}
 
 
+#: The other settings of every study figure. A title sits at the top of its axes: matplotlib's
+#: automatic placement measures every y tick label once per title, to dodge a y offset text
+#: that would have to reach under a centred title (a third of a simple figure's drawing time).
+_RC = {"axes.titley": 1.0}
+
+
 def styled(func):
     """Run a figure function with :data:`FONT` (a context: other users of matplotlib keep theirs)."""
     import functools
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        with plt.rc_context(FONT):
+        with plt.rc_context({**FONT, **_RC}):
             return func(*args, **kwargs)
 
     return wrapper
+
+
+#: PNG text chunks of every figure: no dates (reproducible files), no library version.
+PNG_META = {"Software": "flexdamp"}
+#: zlib level of the PNGs: 3 writes in half the time of the default 6, files within 1 %.
+PNG_COMPRESS = 3
+
+
+def save_png(fig, path: str | Path, dpi: float) -> Path:
+    """Draw ``fig`` at ``dpi`` and write it as an RGB PNG (atomically); closes ``fig``.
+
+    ``fig.savefig`` writes RGBA; every figure here is opaque, and without the alpha channel
+    a file takes a quarter less to compress. Its layout is set before (:func:`place_axes`):
+    no layout engine (savefig would draw a figure with one twice).
+    """
+    from PIL import Image, PngImagePlugin
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fig.set_layout_engine(None)
+        fig.set_dpi(dpi)
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]) if rgba[..., 3].min() == 255 else rgba)
+        info = PngImagePlugin.PngInfo()
+        for key, value in PNG_META.items():
+            info.add_text(key, value)
+        with atomic_path(path) as tmp:
+            img.save(tmp, format="png", compress_level=PNG_COMPRESS, dpi=(dpi, dpi), pnginfo=info)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _renderer(fig):
+    return fig.canvas.get_renderer()
+
+
+def text_inches(fig, texts) -> tuple[float, float]:
+    """Largest width and height (in) of the non-empty ``texts`` (matplotlib ``Text`` objects) as drawn."""
+    r = _renderer(fig)
+    boxes = [t.get_window_extent(r) for t in texts if t.get_visible() and t.get_text()]
+    return (max((b.width for b in boxes), default=0.0) / fig.dpi, max((b.height for b in boxes), default=0.0) / fig.dpi)
+
+
+def ytick_inches(axes) -> float:
+    """Width (in) of the widest y tick label shown on any of ``axes`` (major and minor)."""
+    texts = []
+    for ax in axes:
+        lo, hi = sorted(ax.get_ylim())
+        span = (hi - lo) * 1e-9
+        for lab in ax.yaxis.get_majorticklabels() + ax.yaxis.get_minorticklabels():
+            y = lab.get_position()[1]
+            if lo - span <= y <= hi + span:
+                texts.append(lab)
+    return text_inches(axes[0].figure, texts)[0]
+
+
+def artist_inches(fig, artist) -> tuple[float, float]:
+    """Width and height (in) of one artist as drawn (a legend, a text)."""
+    box = artist.get_window_extent(_renderer(fig))
+    return box.width / fig.dpi, box.height / fig.dpi
+
+
+def place_axes(fig, left: float, right: float, top: float, bottom: float, hgap: float = 0.0,
+               wgap: float = 0.0) -> None:
+    """Fixed margins and gaps between the panels (in) instead of ``tight_layout``.
+
+    ``tight_layout`` takes the bounding box of every artist of every axes (a third of a
+    figure's time); the figures know what sits in their margins (tick labels measured with
+    :func:`ytick_inches`, legends with :func:`artist_inches`).
+    """
+    w, h = fig.get_size_inches()
+    nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    tall, wide = h - top - bottom, w - left - right
+    # matplotlib's hspace/wspace: the gap over the mean panel height/width
+    hspace = hgap * nrows / (tall - hgap * (nrows - 1)) if nrows > 1 else 0.0
+    wspace = wgap * ncols / (wide - wgap * (ncols - 1)) if ncols > 1 else 0.0
+    fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h,
+                        hspace=hspace, wspace=wspace)
 
 #: Words for an actuator's local coordinate names, per actuator kind (``None``: any kind).
 #: The one place figures get coordinate names in words; units come from :func:`coordinate_unit`.
@@ -274,14 +361,7 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
 
 
 def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110)
-    finally:
-        plt.close(fig)
-    return path
+    return save_png(fig, path, 110)
 
 
 #: Controllers in words and their line styles (frequency responses).
