@@ -2,6 +2,7 @@
 
 import re
 
+import matplotlib.text as mtext
 import pytest
 
 from support import TINY
@@ -35,6 +36,18 @@ def drawn(tmp_path_factory):
     sens = run_sensitivity(p, sc, run.table, var, initials=["all"])
     seen = {}
     mp = pytest.MonkeyPatch()
+    texts, frame = [], {}  # every text drawn into the current figure (text, box); its canvas and panels as drawn
+    text_draw = mtext.Text.draw
+
+    def draw(self, renderer):
+        if self.get_visible() and self.get_text().strip():
+            texts.append((self.get_text(), self.get_window_extent(renderer)))
+        fig = self.get_figure(root=True)
+        frame.setdefault("canvas", fig.bbox.frozen())  # at the saving dpi (closing the figure resets it)
+        frame.setdefault("panels", [ax.bbox.frozen() for ax in fig.axes])
+        return text_draw(self, renderer)
+
+    mp.setattr(mtext.Text, "draw", draw)
     for mod in (figures, plots):
         orig = mod._save
 
@@ -46,7 +59,11 @@ def drawn(tmp_path_factory):
                           if t.get_text().strip() and t.get_visible()],
                 "ylabels": [ax.get_ylabel() for ax in fig.axes],
                 "xlabels": [ax.get_xlabel() for ax in fig.axes]}
-            return _orig(fig, path)
+            texts.clear()
+            frame.clear()
+            got = _orig(fig, path)  # draws the figure
+            seen[path.name if hasattr(path, "name") else str(path)].update(texts=list(texts), **frame)
+            return got
 
         mp.setattr(mod, "_save", save)
     try:
@@ -89,3 +106,27 @@ def test_fig2_caption_names_the_layout(drawn):
     figs, _ = drawn
     caps = [c for c, p in figs if p.name.startswith("fig02_")]
     assert caps and all(" at node" in c for c in caps)
+
+
+def _overlap(a, b) -> float:
+    """Overlap (px) of two boxes in their narrower direction (0: apart, or touching within 1 px)."""
+    return max(0.0, min(min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)) - 1.0)
+
+
+def test_no_text_cut_or_overlapping(drawn):
+    """The figures' fixed margins (no tight_layout) hold what they must: every drawn text
+    inside the canvas, no two texts on each other, no text across a panel's frame (tick
+    labels outside their panel, values and legends inside)."""
+    _, seen = drawn
+    for name, got in seen.items():
+        canvas, boxes = got["canvas"], got["texts"]
+        for text, box in boxes:
+            assert (box.x0 >= canvas.x0 - 1 and box.y0 >= canvas.y0 - 1 and box.x1 <= canvas.x1 + 1
+                    and box.y1 <= canvas.y1 + 1), f"{name}: {text!r} cut at the edge"
+            for panel in got["panels"]:
+                inside = (box.x0 >= panel.x0 - 1 and box.x1 <= panel.x1 + 1 and box.y0 >= panel.y0 - 1
+                          and box.y1 <= panel.y1 + 1)
+                assert inside or not _overlap(box, panel), f"{name}: {text!r} across a panel's frame"
+        for i, (s, a) in enumerate(boxes):
+            for t, b in boxes[i + 1:]:
+                assert not _overlap(a, b), f"{name}: {s!r} on {t!r}"

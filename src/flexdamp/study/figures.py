@@ -62,7 +62,7 @@ def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
         ax.legend()
         ax.set_xlim(0, span)
     fig.suptitle(title)
-    fig.tight_layout()
+    plots.place_axes(fig, left=plots.left_inches((a, b)), right=0.32, top=0.72, bottom=0.61, hgap=0.43)
     return _save(fig, path)
 
 
@@ -100,7 +100,7 @@ def initial_shape_figure(path: Path, run) -> Path:
         ax.grid(alpha=0.3)
     a.legend(fontsize=9, loc="upper left")
     fig.suptitle("Fig. 10: initial shape, all modes at equal strain energy")
-    fig.tight_layout()
+    plots.place_axes(fig, left=plots.left_inches((a, b)), right=0.2, top=0.73, bottom=0.61, hgap=0.43)
     return _save(fig, path)
 
 
@@ -128,7 +128,9 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=10, frameon=False)
     fig.suptitle(f"Indices across actuators and initial conditions ({controller}; bars ours, markers the study's)")
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    # the legend below the panels; between panels, the next one's tick labels and y label
+    plots.place_axes(fig, left=plots.left_inches(axes[:1]), right=0.16, top=0.73, bottom=0.96,
+                     wgap=plots.left_inches(axes[1:]))
     return _save(fig, path)
 
 
@@ -146,8 +148,9 @@ def damping_figure(path: Path, run) -> Path:
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
     ax.set_title("Closed-loop damping of each beam mode (unsaturated loop)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=10, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
+    leg = ax.legend(fontsize=10, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    plots.place_axes(fig, left=plots.left_inches([ax]), right=plots.artist_inches(fig, leg)[0] + 0.3, top=0.38,
+                     bottom=0.61)
     return _save(fig, path)
 
 
@@ -240,7 +243,9 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
                loc="lower center", ncol=3, frameon=False)
     fig.suptitle(f"Sensitivity of J, J_P_net and J_D to the assumed constants\n"
                  f"(one at a time, LQR, initial condition '{initial}'; change from the default run)")
-    fig.tight_layout(rect=(0, 0.025, 1, 0.985))
+    # the variations' names left of each panel (no tick marks: 0.1 in less than with them)
+    plots.place_axes(fig, left=plots.left_inches(axes[:, 0], pad=0.215), right=0.23, top=1.26, bottom=1.07,
+                     hgap=0.83, wgap=max(plots.left_inches(axes[:, c], pad=0.215) for c in range(1, axes.shape[1])) + 0.07)
     return _save(fig, path)
 
 

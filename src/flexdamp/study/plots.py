@@ -109,6 +109,14 @@ def artist_inches(fig, artist) -> tuple[float, float]:
     return box.width / fig.dpi, box.height / fig.dpi
 
 
+def left_inches(axes, pad: float = 0.32) -> float:
+    """Room (in) left of ``axes`` (one column) for their y tick labels and y labels: the widest of
+    each axes' two plus ``pad`` (the ticks, their gaps and the edge's 0.165 in, as ``tight_layout``)."""
+    fig = axes[0].figure
+    return max(ytick_inches([ax]) + artist_inches(fig, ax.yaxis.label)[0] * bool(ax.get_ylabel())
+               for ax in axes) + pad
+
+
 def place_axes(fig, left: float, right: float, top: float, bottom: float, hgap: float = 0.0,
                wgap: float = 0.0) -> None:
     """Fixed margins and gaps between the panels (in) instead of ``tight_layout``.
@@ -193,7 +201,9 @@ def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, 
     if plant is not None:
         head += "\n" + describe_layout(plant)
     fig.suptitle(head)
-    fig.tight_layout()
+    legend = max(artist_inches(fig, ax.get_legend())[0] for ax in axes[:, 0])  # beside the panels
+    place_axes(fig, left=left_inches(axes[:, 0]), right=legend + 0.3, top=0.45 + 0.3 * head.count("\n"),
+               bottom=0.61, hgap=0.21)
     return _save(fig, path)
 
 
@@ -356,7 +366,7 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
         ax.legend(loc="best")
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(title or "Actuator coordinates")
-    fig.tight_layout()
+    place_axes(fig, left=left_inches(axes[:, 0]), right=0.2, top=0.51, bottom=0.61, hgap=0.23)
     return _save(fig, path)
 
 
