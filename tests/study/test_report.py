@@ -72,8 +72,11 @@ def study_dir(tmp_path_factory):
 def test_report_files(study_dir):
     for name in ("report.md", "report.html", "results.json", "table1.csv", "fig10_initial_shape.png",
                  "fig11_proof_mass.png", "fig13_planar_truss_5s.png", "fig15_truss_coordinates.png",
-                 "indices.png", "damping.png"):
+                 "indices.png", "damping.png", "frequency.png", "frequency.csv"):
         assert (study_dir / name).is_file(), name
+    md = (study_dir / "report.md").read_text()
+    # the frequency figure (drawn with the others) in its own section, not in the figure list
+    assert md.count("(frequency.png)") == 1 and md.index("(frequency.png)") < md.index("## Figures")
     html = (study_dir / "report.html").read_text()
     assert "data:image/png;base64," in html and "src='fig" not in html  # self-contained
     res = json.loads((study_dir / "results.json").read_text())

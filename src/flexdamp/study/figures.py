@@ -258,10 +258,12 @@ def _series(run, key):
     return None if res is None else res.result
 
 
-def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 1) -> list[tuple[str, Path]]:
+def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 1,
+                  frequency=None) -> list[tuple[str, Path]]:
     """Write every figure into ``out`` (on up to ``jobs`` local processes: the figures are
     independent, and drawing them is a third of a default study's time); returns
-    ``(caption, path)`` in report order."""
+    ``(caption, path)`` in report order, the frequency-response figure of ``frequency``
+    (a :class:`~flexdamp.study.frequency.FrequencyResult`, :func:`frequency_figure`) last."""
     from ..plant import assemble
 
     figs: list[tuple[str, Callable[[], Path]]] = []  # (caption, the figure's drawing)
@@ -308,7 +310,10 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         cap = ("Sensitivity to the assumed constants: change of J, J_P_net and J_D per varied constant "
                "(all-mode initial condition; every condition in the appendix table)")
         figs.append((cap, partial(sensitivity_figure, out / "sensitivity.png", sens)))
-    # the tornado chart and the mode shapes take longest: they start first
-    costs = [3.0 if "Sensitivity" in cap else 2.0 if cap.startswith("Fig. 2:") else 1.0 for cap, _ in figs]
-    paths = run_jobs([draw for _, draw in figs], jobs, costs=costs)
-    return [(cap, path) for (cap, _), path in zip(figs, paths)]
+    if frequency is not None and len(frequency.table):
+        figs.append(("Frequency response", partial(frequency_figure, out, frequency)))
+    # the tornado chart, the frequency response and the mode shapes take longest: they start first
+    costs = [3.0 if "Sensitivity" in cap else 2.5 if cap == "Frequency response" else 2.0 if cap.startswith("Fig. 2:")
+             else 1.0 for cap, _ in figs]
+    drawn = run_jobs([draw for _, draw in figs], jobs, costs=costs)
+    return [got if cap == "Frequency response" else (cap, got) for (cap, _), got in zip(figs, drawn)]

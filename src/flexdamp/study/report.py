@@ -538,23 +538,22 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         res["frequency_response"] = frequency_record(freq, run.primary)
     files["results.json"] = write_text(out / "results.json", dumps(res))
     figs: list[tuple[str, str]] = []
-    if figures:
-        from .figures import study_figures
-
-        for cap, path in study_figures(out, run, sens, jobs=jobs):
-            figs.append((cap, path.name))
-            files[path.name] = path
-    blocks = render_blocks(res, figs, run_time)
     freq_fig = None
-    if figures and len(freq.table):  # the curves: their CSV and figure
-        from .figures import frequency_figure
+    if figures:
+        from .figures import FREQUENCY_FIGURE, study_figures
 
+        # the frequency figure drawn with the others (on the same processes), shown in its own section
+        for cap, path in study_figures(out, run, sens, jobs=jobs, frequency=freq):
+            files[path.name] = path
+            if path.name == FREQUENCY_FIGURE:
+                freq_fig = (cap, path.name)
+            else:
+                figs.append((cap, path.name))
+    blocks = render_blocks(res, figs, run_time)
+    if figures and len(freq.table):  # the curves: their CSV (the figure drawn above)
         with atomic_path(out / "frequency.csv") as tmp:
             freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["frequency.csv"] = out / "frequency.csv"
-        cap, path = frequency_figure(out, freq)
-        files[path.name] = path
-        freq_fig = (cap, path.name)
     if len(freq.table):  # its own section, before the figure list
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
         blocks[at:at] = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None)
