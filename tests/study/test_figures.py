@@ -51,7 +51,7 @@ def drawn(tmp_path_factory):
     for mod in (figures, plots):
         orig = mod._save
 
-        def save(fig, path, _orig=orig):
+        def save(fig, path, _orig=orig, **kw):
             seen[path.name if hasattr(path, "name") else str(path)] = {
                 "legends": plots.legend_texts(fig),
                 "sizes": [t.get_fontsize() for t in fig.findobj(match=lambda a: hasattr(a, "get_text")
@@ -61,7 +61,7 @@ def drawn(tmp_path_factory):
                 "xlabels": [ax.get_xlabel() for ax in fig.axes]}
             texts.clear()
             frame.clear()
-            got = _orig(fig, path)  # draws the figure
+            got = _orig(fig, path, **kw)  # draws the figure
             seen[path.name if hasattr(path, "name") else str(path)].update(texts=list(texts), **frame)
             return got
 
@@ -130,3 +130,21 @@ def test_no_text_cut_or_overlapping(drawn):
         for i, (s, a) in enumerate(boxes):
             for t, b in boxes[i + 1:]:
                 assert not _overlap(a, b), f"{name}: {s!r} on {t!r}"
+
+
+def test_a_reused_figure_draws_the_same_file_as_a_fresh_one(tmp_path):
+    """Figures of one make are drawn in turn on one figure (plots.clear_data between them): the
+    second file must be byte for byte the file that figure drawn alone makes."""
+    from flexdamp.plant import assemble
+
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY)
+    sc = load_scenario(p)
+    beam = sc.beam()
+    bare = assemble(beam, [])
+    wheel, truss = (assemble(beam, sc.actuators(kind)) for kind in ("reaction_wheel", "planar_truss"))
+    alone = plots.plot_mode_shapes(tmp_path / "alone.png", bare, truss, 3, "truss")
+    first, second = plots.plot_mode_shape_figures([(tmp_path / "first.png", bare, wheel, 3, "wheel"),
+                                                   (tmp_path / "second.png", bare, truss, 3, "truss")])
+    assert second.read_bytes() == alone.read_bytes()
+    assert first.read_bytes() != second.read_bytes()

@@ -40,30 +40,46 @@ def crop(result, span: float):
                                current=result.current[keep], energy=result.energy[keep])
 
 
-def _save(fig, path: Path) -> Path:
-    return plots.save_png(fig, path, 100)
+def _save(fig, path: Path, keep: bool = False) -> Path:
+    return plots.save_png(fig, path, 100, keep=keep)
+
+
+def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
+    """Figs. 11-14: (a) system energy (J) and (b) beam tip deflection (m) versus time (s)."""
+    return response_figures([(path, plant, result, span, title)])[0]
 
 
 @plots.styled
-def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
-    """Figs. 11-14: (a) system energy (J) and (b) beam tip deflection (m) versus time (s)."""
-    r = crop(result, span)
-    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    a.plot(r.t, r.energy, "C0-", label="system energy E")
-    a.axhline(0.01 * result.E0, color="C3", ls=":", lw=0.8, label="1 % of E(0)")
-    a.set_ylabel("energy (J)")
-    a.set_title("a. system energy")
-    b.plot(r.t, r.x[:, : plant.n_q] @ plant.tip_row, "C2-", label="tip deflection")
-    b.set_ylabel("tip deflection (m)")
-    b.set_xlabel("time t (s)")
-    b.set_title("b. beam tip deflection")
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-        ax.legend()
-        ax.set_xlim(0, span)
-    fig.suptitle(title)
-    plots.place_axes(fig, left=plots.left_inches((a, b)), right=0.32, top=0.72, bottom=0.61, hgap=0.43)
-    return _save(fig, path)
+def response_figures(items) -> list[Path]:
+    """:func:`response_figure` of each ``(path, plant, result, span, title)``, one after the other
+    on one figure (its panels and ticks kept from one to the next)."""
+    fig, paths = None, []
+    try:
+        for path, plant, result, span, title in items:
+            r = crop(result, span)
+            if fig is None:
+                fig, (a, b) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+            else:
+                plots.clear_data(fig)
+            a.plot(r.t, r.energy, "C0-", label="system energy E")
+            a.axhline(0.01 * result.E0, color="C3", ls=":", lw=0.8, label="1 % of E(0)")
+            a.set_ylabel("energy (J)")
+            a.set_title("a. system energy")
+            b.plot(r.t, r.x[:, : plant.n_q] @ plant.tip_row, "C2-", label="tip deflection")
+            b.set_ylabel("tip deflection (m)")
+            b.set_xlabel("time t (s)")
+            b.set_title("b. beam tip deflection")
+            for ax in (a, b):
+                ax.grid(alpha=0.3)
+                ax.legend()
+                ax.set_xlim(0, span)
+            fig.suptitle(title)
+            plots.place_axes(fig, left=plots.left_inches((a, b)), right=0.32, top=0.72, bottom=0.61, hgap=0.43)
+            paths.append(_save(fig, path, keep=True))
+    finally:
+        if fig is not None:
+            plt.close(fig)
+    return paths
 
 
 @plots.styled
@@ -215,17 +231,18 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
                 groups.append((vals, max((abs(x) for _, x in vals), default=0.0), prm.endswith(".nodes")))
             groups.sort(key=lambda t: t[1])  # largest on top (barh draws from the bottom)
             span = max((t[1] for t in groups), default=0.0) or 1.0
-            y, ticks, names = 0.0, [], []
+            y, ticks, names, widths, roles = 0.0, [], [], [], []
             for vals, _, nodes in groups:
                 for j, (var, x) in enumerate(reversed(vals)):  # the low value on top of its pair
-                    role = "other" if nodes else "high" if j == 0 else "low" if j == len(vals) - 1 else "other"
-                    ax.barh(y, x, 0.8, color=colours[role])
+                    roles.append("other" if nodes else "high" if j == 0 else "low" if j == len(vals) - 1 else "other")
                     ax.text(x + (0.03 * span if x >= 0 else -0.03 * span), y, f"{x:+.2g} %",
                             va="center", ha="left" if x >= 0 else "right", fontsize=10)
                     ticks.append(y)
                     names.append(var)
+                    widths.append(x)
                     y += 1
                 y += 0.6  # a gap between constants
+            ax.barh(ticks, widths, 0.8, color=[colours[r] for r in roles])  # one call: one container a panel
             ax.axvline(0, color="k", lw=0.8)
             xs_all = [x for vals, _, _ in groups for _, x in vals] or [0.0]
             ax.set_xlim(min(0.0, min(xs_all)) - 0.75 * span, max(0.0, max(xs_all)) + 0.75 * span)
@@ -244,8 +261,9 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
     fig.suptitle(f"Sensitivity of J, J_P_net and J_D to the assumed constants\n"
                  f"(one at a time, LQR, initial condition '{initial}'; change from the default run)")
     # the variations' names left of each panel (no tick marks: 0.1 in less than with them)
+    inner = max(plots.left_inches(axes[:, c], pad=0.215) for c in range(1, axes.shape[1])) if axes.shape[1] > 1 else 0
     plots.place_axes(fig, left=plots.left_inches(axes[:, 0], pad=0.215), right=0.23, top=1.26, bottom=1.07,
-                     hgap=0.83, wgap=max(plots.left_inches(axes[:, c], pad=0.215) for c in range(1, axes.shape[1])) + 0.07)
+                     hgap=0.83, wgap=inner + 0.07)
     return _save(fig, path)
 
 
@@ -266,24 +284,27 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
     (a :class:`~flexdamp.study.frequency.FrequencyResult`, :func:`frequency_figure`) last."""
     from ..plant import assemble
 
-    figs: list[tuple[str, Callable[[], Path]]] = []  # (caption, the figure's drawing)
+    # (captions, the drawing of those figures: their paths, cost): figures of one make drawn in turn on one figure
+    figs: list[tuple[list[str], Callable[[], list], float]] = []
     from ..scenario import ScenarioBuilder
 
     bare = assemble(ScenarioBuilder(run.scenario).structure(), [])  # the truss's levels on the truss model
-    seen = set()
+    caps, items, seen = [], [], set()
     for (kind, ctrl, ini), res in run.runs.items():
         if kind in seen:
             continue
         seen.add(kind)
-        figs.append(((f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
-                      f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free)"),
-                     partial(plots.plot_mode_shapes, out / f"fig02_modes_{kind}.png", bare, res.plant, 4,
-                             f"Fig. 2: mode shapes, {_name(kind)}")))
+        caps.append(f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
+                    f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free)")
+        items.append((out / f"fig02_modes_{kind}.png", bare, res.plant, 4, f"Fig. 2: mode shapes, {_name(kind)}"))
+    if items:
+        figs.append((caps, partial(plots.plot_mode_shape_figures, items), 0.3 * len(items)))
     pc = run.primary
     if any(c == pc and i == "all" for _, c, i in run.runs):
-        figs.append((("Fig. 10: initial shape of the all-mode initial condition per actuator system, "
-                      "and each shape's difference from their mean"),
-                     partial(initial_shape_figure, out / "fig10_initial_shape.png", run)))
+        figs.append(_one(("Fig. 10: initial shape of the all-mode initial condition per actuator system, "
+                          "and each shape's difference from their mean"),
+                         partial(initial_shape_figure, out / "fig10_initial_shape.png", run)))
+    caps, items = [], []
     for kind, num in FIGURE_NUMBERS.items():
         res = run.runs.get((kind, pc, "all"))
         series = _series(run, (kind, pc, "all"))
@@ -292,28 +313,39 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
-            cap = f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition ({span:g} s)"
-            figs.append((cap, partial(response_figure, out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
-                                      f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
+            caps.append(f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition "
+                        f"({span:g} s)")
+            items.append((out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
+                          f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}"))
+    if items:
+        figs.append((caps, partial(response_figures, items), 0.15 * len(items)))
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
-        figs.append((("Fig. 15: planar truss coordinates during control (5 s): plate lateral Z_x, axial Z_y "
-                      "and rotation theta"),
-                     partial(plots.plot_actuator_coordinates, out / "fig15_truss_coordinates.png", res.plant,
-                             crop(series, 5.0),
-                             f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
-    figs.append(("Indices across actuators and initial conditions", partial(indices_figure, out / "indices.png",
-                                                                             run.table, pc)))
-    figs.append(("Closed-loop damping ratio of each beam mode", partial(damping_figure, out / "damping.png", run)))
+        figs.append(_one(("Fig. 15: planar truss coordinates during control (5 s): plate lateral Z_x, axial Z_y "
+                          "and rotation theta"),
+                         partial(plots.plot_actuator_coordinates, out / "fig15_truss_coordinates.png", res.plant,
+                                 crop(series, 5.0),
+                                 f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
+    figs.append(_one("Indices across actuators and initial conditions",
+                     partial(indices_figure, out / "indices.png", run.table, pc), 0.4))
+    figs.append(_one("Closed-loop damping ratio of each beam mode", partial(damping_figure, out / "damping.png", run)))
     if sens is not None and len(sens):
         cap = ("Sensitivity to the assumed constants: change of J, J_P_net and J_D per varied constant "
                "(all-mode initial condition; every condition in the appendix table)")
-        figs.append((cap, partial(sensitivity_figure, out / "sensitivity.png", sens)))
+        figs.append(_one(cap, partial(sensitivity_figure, out / "sensitivity.png", sens), 1.2))
     if frequency is not None and len(frequency.table):
-        figs.append(("Frequency response", partial(frequency_figure, out, frequency)))
-    # the tornado chart, the frequency response and the mode shapes take longest: they start first
-    costs = [3.0 if "Sensitivity" in cap else 2.5 if cap == "Frequency response" else 2.0 if cap.startswith("Fig. 2:")
-             else 1.0 for cap, _ in figs]
-    drawn = run_jobs([draw for _, draw in figs], jobs, costs=costs)
-    return [got if cap == "Frequency response" else (cap, got) for (cap, _), got in zip(figs, drawn)]
+        figs.append(_one("Frequency response", partial(frequency_figure, out, frequency), 0.5))
+    # the costliest start first (costs: CPU seconds of the default study's, measured)
+    drawn = run_jobs([draw for _, draw, _ in figs], jobs, costs=[cost for _, _, cost in figs])
+    got = [(cap, path) for (caps, _, _), paths in zip(figs, drawn) for cap, path in zip(caps, paths)]
+    return [path if cap == "Frequency response" else (cap, path) for cap, path in got]  # that one: (caption, path)
+
+
+def _one(cap: str, draw: Callable[[], object], cost: float = 0.2):
+    """A job of one figure, as :func:`study_figures` lists them: ``([caption], [its result]), cost``."""
+    return [cap], partial(_listed, draw), cost
+
+
+def _listed(draw):
+    return [draw()]

@@ -18,8 +18,8 @@ from ..plant import Plant  # noqa: E402
 from ..simulate import SimulationResult  # noqa: E402
 from ..structure import Modes  # noqa: E402
 
-__all__ = ["plot_mode_shapes", "plot_energy", "plot_tip", "plot_voltage", "plot_actuator_coordinates",
-           "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
+__all__ = ["plot_mode_shapes", "plot_mode_shape_figures", "plot_energy", "plot_tip", "plot_voltage",
+           "plot_actuator_coordinates", "save_png", "clear_data", "place_axes", "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
            "styled", "plot_frequency_response"]
 
 #: Font sizes (pt) of every study figure: legible at the report's display width (figures are
@@ -31,7 +31,7 @@ FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "xtick.labe
 #: The other settings of every study figure. A title sits at the top of its axes: matplotlib's
 #: automatic placement measures every y tick label once per title, to dodge a y offset text
 #: that would have to reach under a centred title (a third of a simple figure's drawing time).
-_RC = {"axes.titley": 1.0}
+_RC = {"axes.titley": 1.0, "figure.dpi": 100}
 
 
 def styled(func):
@@ -48,12 +48,15 @@ def styled(func):
 
 #: PNG text chunks of every figure: no dates (reproducible files), no library version.
 PNG_META = {"Software": "flexdamp"}
+#: This module's figures' resolution (dots per inch); set at their creation, so that their layout
+#: is measured with the renderer that draws them (matplotlib keeps text sizes per renderer).
+_DPI = 110
 #: zlib level of the PNGs: 3 writes in half the time of the default 6, files within 1 %.
 PNG_COMPRESS = 3
 
 
-def save_png(fig, path: str | Path, dpi: float) -> Path:
-    """Draw ``fig`` at ``dpi`` and write it as an RGB PNG (atomically); closes ``fig``.
+def save_png(fig, path: str | Path, dpi: float, keep: bool = False) -> Path:
+    """Draw ``fig`` at ``dpi`` and write it as an RGB PNG (atomically); closes ``fig`` (unless ``keep``).
 
     ``fig.savefig`` writes RGBA; every figure here is opaque, and without the alpha channel
     a file takes a quarter less to compress. Its layout is set before (:func:`place_axes`):
@@ -74,9 +77,26 @@ def save_png(fig, path: str | Path, dpi: float) -> Path:
             info.add_text(key, value)
         with atomic_path(path) as tmp:
             img.save(tmp, format="png", compress_level=PNG_COMPRESS, dpi=(dpi, dpi), pnginfo=info)
-    finally:
+    except BaseException:
+        plt.close(fig)
+        raise
+    if not keep:
         plt.close(fig)
     return path
+
+
+def clear_data(fig) -> None:
+    """Empty ``fig``'s panels of what was drawn on them (lines, collections, patches, texts,
+    legends) for the next figure of the same make: the panels, their labels and ticks stay
+    (creating them is a third of a small figure's time); the limits follow the new data."""
+    for ax in fig.axes:
+        for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts]:
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.relim()
+        ax.set_prop_cycle(None)
+        ax.autoscale(True)
 
 
 def _renderer(fig):
@@ -166,7 +186,6 @@ def _shapes_along(plant: Plant, modes: Modes, n: int, x: np.ndarray) -> list[tup
     return out
 
 
-@styled
 def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, n_modes: int = 4,
                      title: str = "") -> Path:
     """Mode shapes of the bare beam, and (if ``plant``) with actuators locked and free.
@@ -174,43 +193,62 @@ def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, 
     One panel per mode; deflection normalised to a peak of 1, against the axial
     position (m). Rigid-body (0 Hz) modes of free actuator coordinates are skipped.
     """
-    x = np.linspace(0.0, bare.beam.length, 201)
-    sets = [("bare beam", bare, bare.locked_modes(), "k--")]
-    if plant is not None:
-        sets += [("actuators locked", plant, plant.locked_modes(), "C0-"),
-                 ("actuators free", plant, plant.modes(), "C3:")]
-    shapes = [(label, style, _shapes_along(p, m, n_modes, x)) for label, p, m, style in sets]
-    n = max(len(s) for _, _, s in shapes)
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
-    nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
-    for i, ax in enumerate(axes[:, 0]):
-        for label, style, s in shapes:
-            if i < len(s):
-                f, y = s[i]
-                # the bare beam dashed on top: where the actuators do not change a mode, both stay visible
-                ax.plot(x, y, style, lw=2.2 if label == "bare beam" else 1.6,
-                        zorder=3 if label == "bare beam" else 2, label=f"{label}: {f:.3f} Hz")
-        for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
-            ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
-                       label="actuator node" if k == 0 and i == 0 else None)
-        ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
-        ax.axhline(0, color="0.8", lw=0.5)
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
-    axes[-1, 0].set_xlabel("position along the beam x (m)")
-    head = title or "Mode shapes (lateral deflection)"
-    if plant is not None:
-        head += "\n" + describe_layout(plant)
-    fig.suptitle(head)
-    legend = max(artist_inches(fig, ax.get_legend())[0] for ax in axes[:, 0])  # beside the panels
-    place_axes(fig, left=left_inches(axes[:, 0]), right=legend + 0.3, top=0.45 + 0.3 * head.count("\n"),
-               bottom=0.61, hgap=0.21)
-    return _save(fig, path)
+    return plot_mode_shape_figures([(path, bare, plant, n_modes, title)])[0]
+
+
+@styled
+def plot_mode_shape_figures(items) -> list[Path]:
+    """:func:`plot_mode_shapes` of each ``(path, bare, plant, n_modes, title)``, one after the
+    other on one figure (its panels and ticks kept from one to the next: half a figure's time)."""
+    fig, paths = None, []
+    try:
+        for path, bare, plant, n_modes, title in items:
+            x = np.linspace(0.0, bare.beam.length, 201)
+            sets = [("bare beam", bare, bare.locked_modes(), "k--")]
+            if plant is not None:
+                sets += [("actuators locked", plant, plant.locked_modes(), "C0-"),
+                         ("actuators free", plant, plant.modes(), "C3:")]
+            shapes = [(label, style, _shapes_along(p, m, n_modes, x)) for label, p, m, style in sets]
+            n = max(len(s) for _, _, s in shapes)
+            if fig is not None and len(fig.axes) == n:
+                clear_data(fig)
+            else:
+                if fig is not None:
+                    plt.close(fig)
+                fig, axes = plt.subplots(n, 1, dpi=_DPI, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
+            nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
+            for i, ax in enumerate(axes[:, 0]):
+                for label, style, s in shapes:
+                    if i < len(s):
+                        f, y = s[i]
+                        # the bare beam dashed on top: where the actuators do not change a mode, both stay visible
+                        ax.plot(x, y, style, lw=2.2 if label == "bare beam" else 1.6,
+                                zorder=3 if label == "bare beam" else 2, label=f"{label}: {f:.3f} Hz")
+                for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
+                    ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
+                               label="actuator node" if k == 0 and i == 0 else None)
+                ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
+                ax.axhline(0, color="0.8", lw=0.5)
+                ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
+            axes[-1, 0].set_xlabel("position along the beam x (m)")
+            head = title or "Mode shapes (lateral deflection)"
+            if plant is not None:
+                head += "\n" + describe_layout(plant)
+            fig.suptitle(head)
+            legend = max(artist_inches(fig, ax.get_legend())[0] for ax in axes[:, 0])  # beside the panels
+            place_axes(fig, left=left_inches(axes[:, 0]), right=legend + 0.3, top=0.45 + 0.3 * head.count("\n"),
+                       bottom=0.61, hgap=0.21)
+            paths.append(_save(fig, path, keep=True))
+    finally:
+        if fig is not None:
+            plt.close(fig)
+    return paths
 
 
 @styled
 def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> Path:
     """Total mechanical energy (J) versus time (s), linear and logarithmic."""
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, dpi=_DPI, figsize=(7, 5.5), sharex=True)
     for ax in (ax1, ax2):
         ax.plot(result.t, result.energy, "C0-", label="system energy E")
         ax.set_ylabel("energy (J)")
@@ -229,7 +267,7 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
 @styled
 def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
     """Absolute tip deflection (m) versus time (s)."""
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(dpi=_DPI, figsize=(7, 3.5))
     ax.plot(result.t, result.x[:, : plant.n_q] @ plant.tip_row, "C0-", label="tip deflection")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("tip deflection (m)")
@@ -251,10 +289,10 @@ def plot_voltage(path: str | Path, plant: Plant, result: SimulationResult, title
     names = plant.drive_names
     marks = result.switch_times.size > 0
     if marks:
-        fig, (ax, strip) = plt.subplots(2, 1, figsize=(7, 3.5 + 0.3 * len(names)), sharex=True,
+        fig, (ax, strip) = plt.subplots(2, 1, dpi=_DPI, figsize=(7, 3.5 + 0.3 * len(names)), sharex=True,
                                         gridspec_kw={"height_ratios": [3.5, 0.5 + 0.3 * len(names)]})
     else:
-        fig, ax = plt.subplots(figsize=(7, 3.5))
+        fig, ax = plt.subplots(dpi=_DPI, figsize=(7, 3.5))
     for k, name in enumerate(names):
         ax.plot(result.t, result.V[:, k], lw=0.8, color=f"C{k}", label=describe_coordinate(name, unit=True))
     ax.set_ylabel("voltage (V)")
@@ -356,7 +394,8 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
     """Each actuator coordinate versus time (s): one panel per local name (e.g. ``Z_x, Z_y, theta``)."""
     names = [c for c in plant.coordinates if not c.startswith("beam.")]
     locals_ = list(dict.fromkeys(c.split(".", 1)[1] for c in names))
-    fig, axes = plt.subplots(len(locals_), 1, figsize=(8, 2.4 * len(locals_) + 0.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(locals_), 1, dpi=_DPI, figsize=(8, 2.4 * len(locals_) + 0.8), sharex=True,
+                             squeeze=False)
     for ax, local in zip(axes[:, 0], locals_):
         for c in names:
             if c.split(".", 1)[1] == local:
@@ -370,8 +409,8 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
     return _save(fig, path)
 
 
-def _save(fig, path: str | Path) -> Path:
-    return save_png(fig, path, 110)
+def _save(fig, path: str | Path, keep: bool = False) -> Path:
+    return save_png(fig, path, _DPI, keep=keep)
 
 
 #: Controllers in words and their line styles (frequency responses).
@@ -392,7 +431,7 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
     systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
     unit = table["unit"].iloc[0]
     height = 2.5 * len(systems) + 1.4
-    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, height), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(systems), 2, dpi=_DPI, figsize=(11.5, height), sharex=True, squeeze=False)
     handles: dict[str, object] = {}
     for i, (kind, nodes) in enumerate(systems):
         mag_ax, ph_ax = axes[i]
@@ -441,7 +480,7 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
     rate (Hz, log axis), one line per actuator; the band ``1 +- tolerance`` on ``J_D`` shaded. A rate
     whose run diverged or did not settle is left out of its line (the CSV says which)."""
     sampled = table[np.isfinite(table["rate_hz"].astype(float))]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True)
+    fig, axes = plt.subplots(1, 3, dpi=_DPI, figsize=(13, 4.8), sharex=True)
     for ax, col, label in zip(axes, ("J_ratio", "J_P_abs_ratio", "J_D_ratio"),
                               ("J / J (continuous)", "J_P_abs / J_P_abs (continuous)", "J_D / J_D (continuous)")):
         for k, (kind, g) in enumerate(sampled.groupby("actuator", sort=False)):
