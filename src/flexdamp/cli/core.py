@@ -58,10 +58,10 @@ def modes(
     written = [_write_frequencies(out / "natural_frequencies.csv", columns)]
     from ..study import plots
 
-    written += [plots.plot_mode_shapes(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
-    for kind, nd, plant in plants:
-        written.append(plots.plot_mode_shapes(out / f"modes_{kind}.png", bare, plant, n_plot,
-                                              f"Mode shapes: {kind}"))
+    # one after the other on one figure (its panels and ticks kept)
+    written += plots.plot_mode_shape_figures([(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
+                                             + [(out / f"modes_{kind}.png", bare, plant, n_plot, f"Mode shapes: {kind}")
+                                                for kind, nd, plant in plants])
     _console().print("wrote " + ", ".join(str(p) for p in written))
 
 
