@@ -71,7 +71,9 @@ def save_png(fig, path: str | Path, dpi: float, keep: bool = False) -> Path:
         fig.set_dpi(dpi)
         fig.canvas.draw()
         rgba = np.asarray(fig.canvas.buffer_rgba())
-        img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]) if rgba[..., 3].min() == 255 else rgba)
+        img = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1)
+        if rgba[..., 3].min() == 255:
+            img = img.convert("RGB")
         info = PngImagePlugin.PngInfo()
         for key, value in PNG_META.items():
             info.add_text(key, value)
