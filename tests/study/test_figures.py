@@ -7,6 +7,7 @@ import pytest
 
 from support import TINY
 from flexdamp.study import figures, load_scenario, plots
+from flexdamp.study.frequency import study_frequency
 from flexdamp.study.results import run_study
 from flexdamp.study.sensitivity import Variation, run_sensitivity
 
@@ -67,7 +68,7 @@ def drawn(tmp_path_factory):
 
         mp.setattr(mod, "_save", save)
     try:
-        figs = figures.study_figures(d / "out", run, sens)
+        figs = figures.study_figures(d / "out", run, sens, frequency=study_frequency(run))
     finally:
         mp.undo()
     return figs, seen
@@ -76,7 +77,7 @@ def drawn(tmp_path_factory):
 def test_every_figure_written_and_non_empty(drawn):
     figs, seen = drawn
     names = {p.name for _, p in figs}
-    assert {"fig10_initial_shape.png", "indices.png", "damping.png", "sensitivity.png"} <= names
+    assert {"fig10_initial_shape.png", "indices.png", "damping.png", "sensitivity.png", "frequency.png"} <= names
     assert any(n.startswith("fig02_modes_") for n in names)
     for cap, p in figs:
         assert p.is_file() and p.stat().st_size > 1000, p
