@@ -30,7 +30,7 @@ FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "xtick.labe
 
 #: The other settings of every study figure. A title sits at the top of its axes: matplotlib's
 #: automatic placement measures every y tick label once per title, to dodge a y offset text
-#: that would have to reach under a centred title (a third of a simple figure's drawing time).
+#: that would have to reach under a centred title (an eighth of the study's figures' time, profiled).
 _RC = {"axes.titley": 1.0, "figure.dpi": 100}
 
 
@@ -51,7 +51,7 @@ PNG_META = {"Software": "flexdamp"}
 #: This module's figures' resolution (dots per inch); set at their creation, so that their layout
 #: is measured with the renderer that draws them (matplotlib keeps text sizes per renderer).
 _DPI = 110
-#: zlib level of the PNGs: 3 writes in half the time of the default 6, files within 1 %.
+#: zlib level of the PNGs: 3 takes 40 % less time than the default 6, the files 1 % larger (measured).
 PNG_COMPRESS = 3
 
 
@@ -90,7 +90,7 @@ def save_png(fig, path: str | Path, dpi: float, keep: bool = False) -> Path:
 def clear_data(fig) -> None:
     """Empty ``fig``'s panels of what was drawn on them (lines, collections, patches, texts,
     legends) for the next figure of the same make: the panels, their labels and ticks stay
-    (creating them is a third of a small figure's time); the limits follow the new data."""
+    (creating them is a quarter of a small figure's time); the limits follow the new data."""
     for ax in fig.axes:
         for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts]:
             artist.remove()
@@ -143,9 +143,10 @@ def place_axes(fig, left: float, right: float, top: float, bottom: float, hgap: 
                wgap: float = 0.0) -> None:
     """Fixed margins and gaps between the panels (in) instead of ``tight_layout``.
 
-    ``tight_layout`` takes the bounding box of every artist of every axes (a third of a
-    figure's time); the figures know what sits in their margins (tick labels measured with
-    :func:`ytick_inches`, legends with :func:`artist_inches`).
+    ``tight_layout`` takes the bounding box of every artist of every axes, and leaves a
+    layout engine on the figure that makes ``savefig`` draw it twice (together a third of the
+    study's figures' time); the figures know what sits in their margins (tick labels measured
+    with :func:`ytick_inches`, legends with :func:`artist_inches`).
     """
     w, h = fig.get_size_inches()
     nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
