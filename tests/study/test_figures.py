@@ -2,10 +2,12 @@
 
 import re
 
+import matplotlib.text as mtext
 import pytest
 
 from support import TINY
 from flexdamp.study import figures, load_scenario, plots
+from flexdamp.study.frequency import study_frequency
 from flexdamp.study.results import run_study
 from flexdamp.study.sensitivity import Variation, run_sensitivity
 
@@ -35,10 +37,22 @@ def drawn(tmp_path_factory):
     sens = run_sensitivity(p, sc, run.table, var, initials=["all"])
     seen = {}
     mp = pytest.MonkeyPatch()
+    texts, frame = [], {}  # every text drawn into the current figure (text, box); its canvas and panels as drawn
+    text_draw = mtext.Text.draw
+
+    def draw(self, renderer):
+        if self.get_visible() and self.get_text().strip():
+            texts.append((self.get_text(), self.get_window_extent(renderer)))
+        fig = self.get_figure(root=True)
+        frame.setdefault("canvas", fig.bbox.frozen())  # at the saving dpi (closing the figure resets it)
+        frame.setdefault("panels", [ax.bbox.frozen() for ax in fig.axes])
+        return text_draw(self, renderer)
+
+    mp.setattr(mtext.Text, "draw", draw)
     for mod in (figures, plots):
         orig = mod._save
 
-        def save(fig, path, _orig=orig):
+        def save(fig, path, _orig=orig, **kw):
             seen[path.name if hasattr(path, "name") else str(path)] = {
                 "legends": plots.legend_texts(fig),
                 "sizes": [t.get_fontsize() for t in fig.findobj(match=lambda a: hasattr(a, "get_text")
@@ -46,11 +60,15 @@ def drawn(tmp_path_factory):
                           if t.get_text().strip() and t.get_visible()],
                 "ylabels": [ax.get_ylabel() for ax in fig.axes],
                 "xlabels": [ax.get_xlabel() for ax in fig.axes]}
-            return _orig(fig, path)
+            texts.clear()
+            frame.clear()
+            got = _orig(fig, path, **kw)  # draws the figure
+            seen[path.name if hasattr(path, "name") else str(path)].update(texts=list(texts), **frame)
+            return got
 
         mp.setattr(mod, "_save", save)
     try:
-        figs = figures.study_figures(d / "out", run, sens)
+        figs = figures.study_figures(d / "out", run, sens, frequency=study_frequency(run))
     finally:
         mp.undo()
     return figs, seen
@@ -59,7 +77,7 @@ def drawn(tmp_path_factory):
 def test_every_figure_written_and_non_empty(drawn):
     figs, seen = drawn
     names = {p.name for _, p in figs}
-    assert {"fig10_initial_shape.png", "indices.png", "damping.png", "sensitivity.png"} <= names
+    assert {"fig10_initial_shape.png", "indices.png", "damping.png", "sensitivity.png", "frequency.png"} <= names
     assert any(n.startswith("fig02_modes_") for n in names)
     for cap, p in figs:
         assert p.is_file() and p.stat().st_size > 1000, p
@@ -89,3 +107,45 @@ def test_fig2_caption_names_the_layout(drawn):
     figs, _ = drawn
     caps = [c for c, p in figs if p.name.startswith("fig02_")]
     assert caps and all(" at node" in c for c in caps)
+
+
+def _overlap(a, b) -> float:
+    """Overlap (px) of two boxes in their narrower direction (0: apart, or touching within 1 px)."""
+    return max(0.0, min(min(a.x1, b.x1) - max(a.x0, b.x0), min(a.y1, b.y1) - max(a.y0, b.y0)) - 1.0)
+
+
+def test_no_text_cut_or_overlapping(drawn):
+    """The figures' fixed margins (no tight_layout) hold what they must: every drawn text
+    inside the canvas, no two texts on each other, no text across a panel's frame (tick
+    labels outside their panel, values and legends inside)."""
+    _, seen = drawn
+    for name, got in seen.items():
+        canvas, boxes = got["canvas"], got["texts"]
+        for text, box in boxes:
+            assert (box.x0 >= canvas.x0 - 1 and box.y0 >= canvas.y0 - 1 and box.x1 <= canvas.x1 + 1
+                    and box.y1 <= canvas.y1 + 1), f"{name}: {text!r} cut at the edge"
+            for panel in got["panels"]:
+                inside = (box.x0 >= panel.x0 - 1 and box.x1 <= panel.x1 + 1 and box.y0 >= panel.y0 - 1
+                          and box.y1 <= panel.y1 + 1)
+                assert inside or not _overlap(box, panel), f"{name}: {text!r} across a panel's frame"
+        for i, (s, a) in enumerate(boxes):
+            for t, b in boxes[i + 1:]:
+                assert not _overlap(a, b), f"{name}: {s!r} on {t!r}"
+
+
+def test_a_reused_figure_draws_the_same_file_as_a_fresh_one(tmp_path):
+    """Figures of one make are drawn in turn on one figure (plots.clear_data between them): the
+    second file must be byte for byte the file that figure drawn alone makes."""
+    from flexdamp.plant import assemble
+
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY)
+    sc = load_scenario(p)
+    beam = sc.beam()
+    bare = assemble(beam, [])
+    wheel, truss = (assemble(beam, sc.actuators(kind)) for kind in ("reaction_wheel", "planar_truss"))
+    alone = plots.plot_mode_shapes(tmp_path / "alone.png", bare, truss, 3, "truss")
+    first, second = plots.plot_mode_shape_figures([(tmp_path / "first.png", bare, wheel, 3, "wheel"),
+                                                   (tmp_path / "second.png", bare, truss, 3, "truss")])
+    assert second.read_bytes() == alone.read_bytes()
+    assert first.read_bytes() != second.read_bytes()

@@ -18,8 +18,8 @@ from ..plant import Plant  # noqa: E402
 from ..simulate import SimulationResult  # noqa: E402
 from ..structure import Modes  # noqa: E402
 
-__all__ = ["plot_mode_shapes", "plot_energy", "plot_tip", "plot_voltage", "plot_actuator_coordinates",
-           "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
+__all__ = ["plot_mode_shapes", "plot_mode_shape_figures", "plot_energy", "plot_tip", "plot_voltage",
+           "plot_actuator_coordinates", "save_png", "clear_data", "place_axes", "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
            "styled", "plot_frequency_response"]
 
 #: Font sizes (pt) of every study figure: legible at the report's display width (figures are
@@ -28,16 +28,134 @@ FONT = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "xtick.labe
         "ytick.labelsize": 10, "legend.fontsize": 10, "figure.titlesize": 13}
 
 
+#: The other settings of every study figure. A title sits at the top of its axes: matplotlib's
+#: automatic placement measures every y tick label once per title, to dodge a y offset text
+#: that would have to reach under a centred title (an eighth of the study's figures' time, profiled).
+_RC = {"axes.titley": 1.0, "figure.dpi": 100}
+
+
 def styled(func):
     """Run a figure function with :data:`FONT` (a context: other users of matplotlib keep theirs)."""
     import functools
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        with plt.rc_context(FONT):
+        with plt.rc_context({**FONT, **_RC}):
             return func(*args, **kwargs)
 
     return wrapper
+
+
+#: PNG text chunks of every figure: no dates (reproducible files), no library version.
+PNG_META = {"Software": "flexdamp"}
+#: This module's figures' resolution (dots per inch); set at their creation, so that their layout
+#: is measured with the renderer that draws them (matplotlib keeps text sizes per renderer).
+_DPI = 110
+#: zlib level of the PNGs: 3 takes 40 % less time than the default 6, the files 1 % larger (measured).
+PNG_COMPRESS = 3
+
+
+def save_png(fig, path: str | Path, dpi: float, keep: bool = False) -> Path:
+    """Draw ``fig`` at ``dpi`` and write it as an RGB PNG (atomically); closes ``fig`` (unless ``keep``).
+
+    ``fig.savefig`` writes RGBA; every figure here is opaque, and without the alpha channel
+    a file takes a quarter less to compress. Its layout is set before (:func:`place_axes`):
+    no layout engine (savefig would draw a figure with one twice).
+    """
+    from PIL import Image, PngImagePlugin
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fig.set_layout_engine(None)
+        fig.set_dpi(dpi)
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        img = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1)
+        if rgba[..., 3].min() == 255:
+            img = img.convert("RGB")
+        info = PngImagePlugin.PngInfo()
+        for key, value in PNG_META.items():
+            info.add_text(key, value)
+        with atomic_path(path) as tmp:
+            img.save(tmp, format="png", compress_level=PNG_COMPRESS, dpi=(dpi, dpi), pnginfo=info)
+    except BaseException:
+        plt.close(fig)
+        raise
+    if not keep:
+        plt.close(fig)
+    return path
+
+
+def clear_data(fig) -> None:
+    """Empty ``fig``'s panels of what was drawn on them (lines, collections, patches, texts,
+    legends) for the next figure of the same make: the panels, their labels and ticks stay
+    (creating them is a quarter of a small figure's time); the limits follow the new data."""
+    for ax in fig.axes:
+        for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts]:
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.relim()
+        ax.set_prop_cycle(None)
+        ax.autoscale(True)
+
+
+def _renderer(fig):
+    return fig.canvas.get_renderer()
+
+
+def text_inches(fig, texts) -> tuple[float, float]:
+    """Largest width and height (in) of the non-empty ``texts`` (matplotlib ``Text`` objects) as drawn."""
+    r = _renderer(fig)
+    boxes = [t.get_window_extent(r) for t in texts if t.get_visible() and t.get_text()]
+    return (max((b.width for b in boxes), default=0.0) / fig.dpi, max((b.height for b in boxes), default=0.0) / fig.dpi)
+
+
+def ytick_inches(axes) -> float:
+    """Width (in) of the widest y tick label shown on any of ``axes`` (major and minor)."""
+    texts = []
+    for ax in axes:
+        lo, hi = sorted(ax.get_ylim())
+        span = (hi - lo) * 1e-9
+        for lab in ax.yaxis.get_majorticklabels() + ax.yaxis.get_minorticklabels():
+            y = lab.get_position()[1]
+            if lo - span <= y <= hi + span:
+                texts.append(lab)
+    return text_inches(axes[0].figure, texts)[0]
+
+
+def artist_inches(fig, artist) -> tuple[float, float]:
+    """Width and height (in) of one artist as drawn (a legend, a text)."""
+    box = artist.get_window_extent(_renderer(fig))
+    return box.width / fig.dpi, box.height / fig.dpi
+
+
+def left_inches(axes, pad: float = 0.32) -> float:
+    """Room (in) left of ``axes`` (one column) for their y tick labels and y labels: the widest of
+    each axes' two plus ``pad`` (the ticks, their gaps and the edge's 0.165 in, as ``tight_layout``)."""
+    fig = axes[0].figure
+    return max(ytick_inches([ax]) + artist_inches(fig, ax.yaxis.label)[0] * bool(ax.get_ylabel())
+               for ax in axes) + pad
+
+
+def place_axes(fig, left: float, right: float, top: float, bottom: float, hgap: float = 0.0,
+               wgap: float = 0.0) -> None:
+    """Fixed margins and gaps between the panels (in) instead of ``tight_layout``.
+
+    ``tight_layout`` takes the bounding box of every artist of every axes, and leaves a
+    layout engine on the figure that makes ``savefig`` draw it twice (together a third of the
+    study's figures' time); the figures know what sits in their margins (tick labels measured
+    with :func:`ytick_inches`, legends with :func:`artist_inches`).
+    """
+    w, h = fig.get_size_inches()
+    nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    tall, wide = h - top - bottom, w - left - right
+    # matplotlib's hspace/wspace: the gap over the mean panel height/width
+    hspace = hgap * nrows / (tall - hgap * (nrows - 1)) if nrows > 1 else 0.0
+    wspace = wgap * ncols / (wide - wgap * (ncols - 1)) if ncols > 1 else 0.0
+    fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h,
+                        hspace=hspace, wspace=wspace)
 
 #: Words for an actuator's local coordinate names, per actuator kind (``None``: any kind).
 #: The one place figures get coordinate names in words; units come from :func:`coordinate_unit`.
@@ -71,7 +189,6 @@ def _shapes_along(plant: Plant, modes: Modes, n: int, x: np.ndarray) -> list[tup
     return out
 
 
-@styled
 def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, n_modes: int = 4,
                      title: str = "") -> Path:
     """Mode shapes of the bare beam, and (if ``plant``) with actuators locked and free.
@@ -79,41 +196,62 @@ def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, 
     One panel per mode; deflection normalised to a peak of 1, against the axial
     position (m). Rigid-body (0 Hz) modes of free actuator coordinates are skipped.
     """
-    x = np.linspace(0.0, bare.beam.length, 201)
-    sets = [("bare beam", bare, bare.locked_modes(), "k--")]
-    if plant is not None:
-        sets += [("actuators locked", plant, plant.locked_modes(), "C0-"),
-                 ("actuators free", plant, plant.modes(), "C3:")]
-    shapes = [(label, style, _shapes_along(p, m, n_modes, x)) for label, p, m, style in sets]
-    n = max(len(s) for _, _, s in shapes)
-    fig, axes = plt.subplots(n, 1, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
-    nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
-    for i, ax in enumerate(axes[:, 0]):
-        for label, style, s in shapes:
-            if i < len(s):
-                f, y = s[i]
-                # the bare beam dashed on top: where the actuators do not change a mode, both stay visible
-                ax.plot(x, y, style, lw=2.2 if label == "bare beam" else 1.6,
-                        zorder=3 if label == "bare beam" else 2, label=f"{label}: {f:.3f} Hz")
-        for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
-            ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
-                       label="actuator node" if k == 0 and i == 0 else None)
-        ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
-        ax.axhline(0, color="0.8", lw=0.5)
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
-    axes[-1, 0].set_xlabel("position along the beam x (m)")
-    head = title or "Mode shapes (lateral deflection)"
-    if plant is not None:
-        head += "\n" + describe_layout(plant)
-    fig.suptitle(head)
-    fig.tight_layout()
-    return _save(fig, path)
+    return plot_mode_shape_figures([(path, bare, plant, n_modes, title)])[0]
+
+
+@styled
+def plot_mode_shape_figures(items) -> list[Path]:
+    """:func:`plot_mode_shapes` of each ``(path, bare, plant, n_modes, title)``, one after the
+    other on one figure (its panels and ticks kept from one to the next: half a figure's time)."""
+    fig, paths = None, []
+    try:
+        for path, bare, plant, n_modes, title in items:
+            x = np.linspace(0.0, bare.beam.length, 201)
+            sets = [("bare beam", bare, bare.locked_modes(), "k--")]
+            if plant is not None:
+                sets += [("actuators locked", plant, plant.locked_modes(), "C0-"),
+                         ("actuators free", plant, plant.modes(), "C3:")]
+            shapes = [(label, style, _shapes_along(p, m, n_modes, x)) for label, p, m, style in sets]
+            n = max(len(s) for _, _, s in shapes)
+            if fig is not None and len(fig.axes) == n:
+                clear_data(fig)
+            else:
+                if fig is not None:
+                    plt.close(fig)
+                fig, axes = plt.subplots(n, 1, dpi=_DPI, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
+            nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
+            for i, ax in enumerate(axes[:, 0]):
+                for label, style, s in shapes:
+                    if i < len(s):
+                        f, y = s[i]
+                        # the bare beam dashed on top: where the actuators do not change a mode, both stay visible
+                        ax.plot(x, y, style, lw=2.2 if label == "bare beam" else 1.6,
+                                zorder=3 if label == "bare beam" else 2, label=f"{label}: {f:.3f} Hz")
+                for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
+                    ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
+                               label="actuator node" if k == 0 and i == 0 else None)
+                ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
+                ax.axhline(0, color="0.8", lw=0.5)
+                ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
+            axes[-1, 0].set_xlabel("position along the beam x (m)")
+            head = title or "Mode shapes (lateral deflection)"
+            if plant is not None:
+                head += "\n" + describe_layout(plant)
+            fig.suptitle(head)
+            legend = max(artist_inches(fig, ax.get_legend())[0] for ax in axes[:, 0])  # beside the panels
+            place_axes(fig, left=left_inches(axes[:, 0]), right=legend + 0.3, top=0.45 + 0.3 * head.count("\n"),
+                       bottom=0.61, hgap=0.21)
+            paths.append(_save(fig, path, keep=True))
+    finally:
+        if fig is not None:
+            plt.close(fig)
+    return paths
 
 
 @styled
 def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> Path:
     """Total mechanical energy (J) versus time (s), linear and logarithmic."""
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, dpi=_DPI, figsize=(7, 5.5), sharex=True)
     for ax in (ax1, ax2):
         ax.plot(result.t, result.energy, "C0-", label="system energy E")
         ax.set_ylabel("energy (J)")
@@ -132,7 +270,7 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
 @styled
 def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
     """Absolute tip deflection (m) versus time (s)."""
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(dpi=_DPI, figsize=(7, 3.5))
     ax.plot(result.t, result.x[:, : plant.n_q] @ plant.tip_row, "C0-", label="tip deflection")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("tip deflection (m)")
@@ -154,10 +292,10 @@ def plot_voltage(path: str | Path, plant: Plant, result: SimulationResult, title
     names = plant.drive_names
     marks = result.switch_times.size > 0
     if marks:
-        fig, (ax, strip) = plt.subplots(2, 1, figsize=(7, 3.5 + 0.3 * len(names)), sharex=True,
+        fig, (ax, strip) = plt.subplots(2, 1, dpi=_DPI, figsize=(7, 3.5 + 0.3 * len(names)), sharex=True,
                                         gridspec_kw={"height_ratios": [3.5, 0.5 + 0.3 * len(names)]})
     else:
-        fig, ax = plt.subplots(figsize=(7, 3.5))
+        fig, ax = plt.subplots(dpi=_DPI, figsize=(7, 3.5))
     for k, name in enumerate(names):
         ax.plot(result.t, result.V[:, k], lw=0.8, color=f"C{k}", label=describe_coordinate(name, unit=True))
     ax.set_ylabel("voltage (V)")
@@ -259,7 +397,8 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
     """Each actuator coordinate versus time (s): one panel per local name (e.g. ``Z_x, Z_y, theta``)."""
     names = [c for c in plant.coordinates if not c.startswith("beam.")]
     locals_ = list(dict.fromkeys(c.split(".", 1)[1] for c in names))
-    fig, axes = plt.subplots(len(locals_), 1, figsize=(8, 2.4 * len(locals_) + 0.8), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(locals_), 1, dpi=_DPI, figsize=(8, 2.4 * len(locals_) + 0.8), sharex=True,
+                             squeeze=False)
     for ax, local in zip(axes[:, 0], locals_):
         for c in names:
             if c.split(".", 1)[1] == local:
@@ -269,19 +408,12 @@ def plot_actuator_coordinates(path: str | Path, plant: Plant, result: Simulation
         ax.legend(loc="best")
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(title or "Actuator coordinates")
-    fig.tight_layout()
+    place_axes(fig, left=left_inches(axes[:, 0]), right=0.2, top=0.51, bottom=0.61, hgap=0.23)
     return _save(fig, path)
 
 
-def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110)
-    finally:
-        plt.close(fig)
-    return path
+def _save(fig, path: str | Path, keep: bool = False) -> Path:
+    return save_png(fig, path, _DPI, keep=keep)
 
 
 #: Controllers in words and their line styles (frequency responses).
@@ -302,7 +434,7 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
     systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
     unit = table["unit"].iloc[0]
     height = 2.5 * len(systems) + 1.4
-    fig, axes = plt.subplots(len(systems), 2, figsize=(11.5, height), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(systems), 2, dpi=_DPI, figsize=(11.5, height), sharex=True, squeeze=False)
     handles: dict[str, object] = {}
     for i, (kind, nodes) in enumerate(systems):
         mag_ax, ph_ax = axes[i]
@@ -351,7 +483,7 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
     rate (Hz, log axis), one line per actuator; the band ``1 +- tolerance`` on ``J_D`` shaded. A rate
     whose run diverged or did not settle is left out of its line (the CSV says which)."""
     sampled = table[np.isfinite(table["rate_hz"].astype(float))]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), sharex=True)
+    fig, axes = plt.subplots(1, 3, dpi=_DPI, figsize=(13, 4.8), sharex=True)
     for ax, col, label in zip(axes, ("J_ratio", "J_P_abs_ratio", "J_D_ratio"),
                               ("J / J (continuous)", "J_P_abs / J_P_abs (continuous)", "J_D / J_D (continuous)")):
         for k, (kind, g) in enumerate(sampled.groupby("actuator", sort=False)):
