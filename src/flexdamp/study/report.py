@@ -195,7 +195,8 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     sim = res["simulation"]
     B.append(("p", f"Integrator: {sim.get('integrator')}" + (f", dt = {sim['dt']} s" if sim.get("dt") else "")
                    + f"; runs stop below {sim.get('energy_tol')} of E(0) or at t_max = {sim.get('t_max')} s "
-                   "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn end there); "
+                   "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn take "
+                   "the remainder's net value on one side, by its sign); "
                    f"the figures' time series cover {min(sim.get('t_record'), sim.get('t_max'))} s, sampled every "
                    "1 ms. Saturated time: the time any motor is at its voltage limit."
                    + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
