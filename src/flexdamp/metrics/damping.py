@@ -47,7 +47,7 @@ def _label(plant: Plant, A: NDArray, schur: BalancedSchur | None = None) -> tupl
     With ``schur`` (a :class:`~.gramians.BalancedSchur` of this very ``A``) the eigenpairs come
     from that Schur form instead of a new eigendecomposition.
     """
-    if schur is not None and schur.matrix.shape == np.shape(A) and np.array_equal(schur.matrix, A):
+    if schur is not None and schur.is_of(A):
         lam = schur.eigenvalues
     else:
         schur = None

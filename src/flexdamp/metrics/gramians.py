@@ -39,6 +39,10 @@ class BalancedSchur:
         self.T, self.U = sla.schur(A / d[:, None] * d[None, :], output="real")
         self._eigenvalues: NDArray[np.complex128] | None = None
 
+    def is_of(self, A: NDArray) -> bool:
+        """Is this the form of ``A``, entry by entry (a caller's form is used only for its own matrix)?"""
+        return self.matrix.shape == np.shape(A) and np.array_equal(self.matrix, A)
+
     @property
     def max_real(self) -> float:
         """Largest real part of the eigenvalues (the diagonal of the standardised form)."""
@@ -154,7 +158,7 @@ def lyapunov_many(A: NDArray, Cs: list[NDArray], schur: BalancedSchur | None = N
         standardised real Schur form).
     """
     A = np.asarray(A, dtype=float)
-    if schur is None or schur.matrix.shape != A.shape or not np.array_equal(schur.matrix, A):
+    if schur is None or not schur.is_of(A):
         schur = BalancedSchur(A)
     return schur.lyapunov(Cs), schur.max_real
 

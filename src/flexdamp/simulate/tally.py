@@ -56,9 +56,13 @@ def _interpolant(p0, d0, dd0, p1, d1, dd1, tau):
     return a, _POW @ a
 
 
+_MID = 0.5 ** np.arange(6) @ _QUINTIC  # the basis at s = 1/2, on [f0, tau f0', tau^2 f0'', f1, ...]
+
+
 def quintic_midpoint(p0, d0, dd0, p1, d1, dd1, tau):
     """The power's quintic Hermite interpolant (:func:`positive_part`'s) at the step's midpoint."""
-    return ((p0 + p1) / 2 + 5 * tau * (d0 - d1) / 32 + tau**2 * (dd0 + dd1) / 64)
+    w = _MID
+    return w[0] * p0 + w[1] * tau * d0 + w[2] * tau**2 * dd0 + w[3] * p1 + w[4] * tau * d1 + w[5] * tau**2 * dd1
 
 
 def _powers(r, count):

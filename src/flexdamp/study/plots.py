@@ -19,8 +19,9 @@ from ..simulate import SimulationResult  # noqa: E402
 from ..structure import Modes  # noqa: E402
 
 __all__ = ["plot_mode_shapes", "plot_mode_shape_figures", "plot_energy", "plot_tip", "plot_voltage",
-           "plot_actuator_coordinates", "save_png", "clear_data", "place_axes", "coordinate_unit", "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT",
-           "styled", "plot_frequency_response"]
+           "plot_actuator_coordinates", "save_png", "clear_data", "place_axes", "coordinate_unit",
+           "describe_coordinate", "describe_unit", "describe_layout", "legend_texts", "FONT", "styled",
+           "plot_frequency_response"]
 
 #: Font sizes (pt) of every study figure: legible at the report's display width (figures are
 #: saved at most ~11.5 in wide at 100 dpi, so the browser shows them at 1:1 or larger).

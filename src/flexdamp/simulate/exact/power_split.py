@@ -25,6 +25,11 @@ _DOUBT = 1e-3  # a longer step's interpolant is trusted where it errs by less th
 _PENDING = 2**21  # most numbers kept (16 MiB: the steps of all regions and levels) before they are split
 
 
+def _series_fits(region: Region, tau: float) -> bool:
+    """Is a step of ``tau`` s of ``region`` short enough to split exactly by its Taylor series?"""
+    return region.balanced_norm * tau <= _SERIES_THETA
+
+
 def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, depth: int = _SPLIT_DEPTH,
                 whole=None, doubt=None):
     """Drawn energy ``(rows, m)`` of level-``level`` steps from the rows of ``Z``.
@@ -49,7 +54,7 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
     if depth == 0 or not rows.size:
         return drawn
     out = drawn.copy()
-    if region.balanced_norm * tau <= _SERIES_THETA:  # exact: the power as a polynomial
+    if _series_fits(region, tau):  # exact: the power as a polynomial
         series = tau * positive_integrals(row_powers(region, Z[rows], tau).reshape(rows.size * layout.m, -1), 1.0)
         out[rows] = np.where(mixed[rows], series.reshape(rows.size, layout.m), drawn[rows])
         return out
@@ -67,7 +72,7 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
         sub = None
         if doubted is not None:  # a doubted step's halves: doubted again where their own interpolant is not trusted
             sub = np.vstack([doubted[need], doubted[need]])
-            if region.balanced_norm * tau / 2 > _SERIES_THETA:
+            if not _series_fits(region, tau / 2):
                 sub &= _doubtful(region, level + 1, Zh, power_derivatives(P0, layout), power_derivatives(P1, layout))
         return _split_rows(region, level + 1, Zh, P0, P1, np.vstack([first[need], (tot - first)[need]]), p_forms,
                            depth - 1, whole, sub)
@@ -158,7 +163,7 @@ class PowerSplit:
         d0, d1 = power_derivatives(PR0, region.layout), power_derivatives(PR1, region.layout)
         drawn, returned = positive_part(total, *d0, *d1, tau)
         mixed = (drawn != 0) & (returned != 0)
-        doubt = _doubtful(region, level, Z, d0, d1) if region.balanced_norm * tau > _SERIES_THETA else None
+        doubt = None if _series_fits(region, tau) else _doubtful(region, level, Z, d0, d1)
         rows = np.nonzero((mixed if doubt is None else mixed | doubt).any(axis=1))[0]
         if rows.size:
             drawn[rows] = _split_rows(region, level, Z[rows], PR0[rows], PR1[rows], total[rows], self.p_forms,
