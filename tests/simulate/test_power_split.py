@@ -31,3 +31,17 @@ def test_drawn_energy_is_the_same_at_every_base_step(kind, controller, initial):
         np.testing.assert_allclose(got, got[1], rtol=1e-8, err_msg=k)  # was 1.1e-3 and 5.2e-3 apart
     for k in ("J", "J_P_net", "J_D"):  # exact whatever the steps, before and after
         np.testing.assert_allclose([r[k] for r in rows], rows[1][k], rtol=1e-9)
+
+
+@pytest.mark.slow
+def test_drawn_energy_against_radau():
+    """The second method: SciPy's Radau at rtol 1e-6 (20 s), the split of its dense output. It
+    gives J_P_drawn 6.01680 J (1.1e-3 above the old engine's 6.00992, 3e-5 from the exact 6.01663)."""
+    sc = load_scenario(None)
+    case = next(c for c in sc.cases() if c.actuator == "planar_truss")
+    prep = prepare(sc, "planar_truss", case.nodes, controller="energy_lqr")
+    exact = run_case(sc, "planar_truss", case.nodes, "all", prepared=prep, controller="energy_lqr").row
+    radau = run_case(sc, "planar_truss", case.nodes, "all", prepared=prep, controller="energy_lqr", method="radau",
+                     options={"rtol": 1e-6}).row
+    assert exact["J_P_drawn"] == pytest.approx(radau["J_P_drawn"], rel=1e-4)
+    assert exact["J_P_abs"] == pytest.approx(radau["J_P_abs"], rel=1e-5)
