@@ -45,3 +45,22 @@ def test_drawn_energy_against_radau():
                      options={"rtol": 1e-6}).row
     assert exact["J_P_drawn"] == pytest.approx(radau["J_P_drawn"], rel=1e-4)
     assert exact["J_P_abs"] == pytest.approx(radau["J_P_abs"], rel=1e-5)
+
+
+def test_drawn_energy_does_not_depend_on_the_first_block(monkeypatch):
+    """A run stops at the first step below the energy tolerance, not at the end of the block it
+    falls in: when only a block's last energy was measured, the proof mass's energy-LQR run from
+    mode 2 ended 0.33 s later with first blocks of 256 steps than of 8, and the remainder's
+    drawn energy (given to one side whole) moved J_P_drawn by 2.6e-4."""
+    from flexdamp.simulate.exact.saturated import SaturatedPhase
+
+    sc = load_scenario(None)
+    case = next(c for c in sc.cases() if c.actuator == "proof_mass")
+    prep = prepare(sc, "proof_mass", case.nodes, controller="energy_lqr")
+    rows = []
+    for first in (8, 256):
+        monkeypatch.setattr(SaturatedPhase, "_first_block", lambda self, first=first: first)
+        rows.append(run_case(sc, "proof_mass", case.nodes, "mode2", prepared=prep, controller="energy_lqr").row)
+    assert rows[0]["t_end"] == pytest.approx(rows[1]["t_end"], abs=1e-3)
+    for k in ("J_P_drawn", "J_P_abs", "J", "J_P_net", "J_D"):
+        assert rows[0][k] == pytest.approx(rows[1][k], rel=1e-8), k

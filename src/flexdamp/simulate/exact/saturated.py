@@ -70,12 +70,12 @@ class SaturatedPhase:
     def _first_block(self) -> int:
         """Steps of the first block in a region: those the content is measured on while probing;
         else 8 (a region that just changed may soon change again: the steps past an exit are
-        wasted), but the longest block on a small model in an indices-only run (there a block
-        costs its Python overhead, not its states: half the blocks for the same run). Not with
-        the power split: its screen of a step's power sign is step-size sensitive, and the
-        base step's re-evaluation, moved by longer blocks, took a default run to 2.5 ms steps
-        where J_P_drawn moved by 2.6e-4 from a fine fixed-step reference."""
-        return _PROBE if self._probing else _BLOCK if self.region.small and not self.power_split else 8
+        wasted), but the longest block on a small model (there a block costs its Python
+        overhead, not its states: half the blocks for the same run). The indices do not depend
+        on it: the run stops at the first step below the energy tolerance (every step's energy
+        is measured), and the power split does not trust a long step's interpolant unchecked
+        (:func:`.power_split._doubtful`)."""
+        return _PROBE if self._probing else _BLOCK if self.region.small else 8
 
     def _base_block(self) -> str | None:
         """Step a block at once and stop at the first step that leaves the region; blocks grow
@@ -86,8 +86,9 @@ class SaturatedPhase:
         Z = block_states(region, self.z, steps, base)
         PR = Z @ region.probe.T
         exit_at = first_exit(self.bounds, PR, lay, tau)
-        # every step's energy while the 1 % time is still to be found, else the block end's
-        E = kernels.row_energies(Z[1:], self.WEb, self.n) if self.tally.t_1pct is None else self._last_energy(Z, steps)
+        # every step's energy: the run stops at the first step below the tolerance, whatever the
+        # block's length (a stop at a block's end moved J_P_drawn by 2.6e-4 with the block length)
+        E = kernels.row_energies(Z[1:], self.WEb, self.n)
         tu = self.t_units + size * np.arange(1, steps + 1)
         stop = np.nonzero((tu >= g.rec_units) & (E <= self.energy_tol * self.tally.E0))[0]
         count = steps if exit_at < 0 else exit_at
@@ -212,10 +213,3 @@ class SaturatedPhase:
         motor powers' Gauss nodes reach (the current is kept exact there)."""
         coarsest, region = self.grid.coarsest, self.region
         return max(coarsest, region.integrals.coarsest_node_level) if region.forms.out_idx.size else coarsest
-
-    def _last_energy(self, Z: NDArray, steps: int) -> NDArray:
-        """Energies of a block's steps when only the last matters (the stop test): ``inf`` but
-        at the end, so the block stops at its end at the latest."""
-        E = np.full(steps, np.inf)
-        E[-1] = kernels.row_energies(Z[-1:], self.WEb, self.n)[0]
-        return E
