@@ -19,7 +19,7 @@ def run(capsys, *args):
 
 @pytest.fixture
 def spy(monkeypatch):
-    """The keywords ``run_case`` (simulate command) and ``run_study`` (study command) get; stops there."""
+    """The keywords ``run_case`` (simulate command) and ``plan_study`` (study command) get; stops there."""
     seen = {}
 
     def stop(*args, **kwargs):
@@ -27,7 +27,7 @@ def spy(monkeypatch):
         raise ValueError("spy: stopped")
 
     monkeypatch.setattr(flexdamp.study, "run_case", stop)
-    monkeypatch.setattr(results_mod, "run_study", stop)
+    monkeypatch.setattr(results_mod, "plan_study", stop)
     return seen
 
 

@@ -39,7 +39,7 @@ def no_work(monkeypatch):
     def work(*a, **k):
         raise AssertionError("computed before the output was checked")
 
-    for mod, name in ((results, "run_study"), (study, "run_case"), (cases, "compare"), (placement, "place"),
+    for mod, name in ((results, "run_study"), (results, "plan_study"), (study, "run_case"), (cases, "compare"), (placement, "place"),
                       (sweep, "run_all"), (cases, "prepare")):
         monkeypatch.setattr(mod, name, work)
 
@@ -259,3 +259,19 @@ def test_a_dying_dask_worker_is_one_clear_error_and_keeps_the_finished():
             for name, res in pool.run_all(_die_on_dask, None, [("job-0", 0), ("job-1", 1)], client=client):
                 got.append(name)
     assert got in ([], ["job-0"])
+
+
+def test_a_failed_sensitivity_run_keeps_the_cases(small_toml, tmp_path, capsys, monkeypatch):
+    """The sensitivity's runs share the cases' pool: one failing loses neither the cases' results nor a traceback-free error."""
+    import flexdamp.study.sensitivity as sensitivity
+
+    def broken(*a, **k):
+        raise ValueError("sensitivity run broke")
+
+    monkeypatch.setattr(sensitivity, "run_case", broken)  # inherited by the forked workers
+    out = tmp_path / "st"
+    rc = main(["study", "-s", str(small_toml), "-o", str(out), "-q", "--no-figures", "--controllers", "lqr", "-j", "2"])
+    assert rc != 0
+    assert "sensitivity run broke" in capsys.readouterr().err
+    assert len(pd.read_csv(out / "table1.csv")) > 0  # the cases were written
+    assert not (out / "sensitivity.csv").exists()

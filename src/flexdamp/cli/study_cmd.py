@@ -75,8 +75,9 @@ def study(
 ) -> None:
     """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import remove_stale, write_outputs
-    from ..study.results import run_study
-    from ..study.sensitivity import run_sensitivity
+    from ..study.parallel import run_groups
+    from ..study.results import plan_study
+    from ..study.sensitivity import plan_sensitivity
 
     start = time.perf_counter()
     # every input is checked before any case runs
@@ -125,16 +126,22 @@ def study(
     check_out_dir(out)
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
-            run = run_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options, jobs=jobs)
+            plan = plan_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
+        groups = [plan.group]
+        if not no_sensitivity:  # its runs share the cases' pool: they fill the processes the last cases leave idle
+            splan = plan_sensitivity(scenario, sc, controller=plan.primary, on_run=bars.task("sensitivity"))
+            groups.append(splan.group)
+        with _dt_named(sc, integrator):
+            got = run_groups(groups, jobs)
+            if isinstance(got[0], BaseException):
+                raise got[0]
+        run = plan.finish(got[0])
         sens = None
         if not no_sensitivity:
-            baseline = run.reference if run.reference is not None else run.table
-            try:
-                sens = run_sensitivity(scenario, sc, baseline, controller=run.primary,
-                                       on_run=bars.task("sensitivity"), jobs=jobs)
-            except BaseException:  # Ctrl-C or a failure in the sensitivity runs: keep the cases
+            if isinstance(got[1], BaseException):  # Ctrl-C or a failure in the sensitivity runs: keep the cases
                 write_outputs(out, run, None, run_time=time.perf_counter() - start, figures=False, calibration=cal)
-                raise
+                raise got[1]
+            sens = splan.finish(got[1], run.reference if run.reference is not None else run.table)
         table = None
         if realism:
             from ..study.realism import realism_table

@@ -5,6 +5,10 @@ multi-core machine, not worth shipping plants and designs through pickles. On a 
 with ``fork`` the jobs are closures inherited by the workers, and only an index goes in and
 the job's (picklable) return value comes back; elsewhere, or with ``jobs = 1``, they run
 here one after the other.
+
+Jobs of several kinds (the study's cases, the sensitivity's runs) can share one pool
+(:func:`run_groups`): the next group's jobs fill the processes the last long jobs of a
+group leave idle, and a failure in one group does not lose another's results.
 """
 
 from __future__ import annotations
@@ -12,9 +16,10 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
-__all__ = ["run_jobs", "default_jobs"]
+__all__ = ["JobGroup", "run_jobs", "run_groups", "default_jobs"]
 
 _JOBS: Sequence[Callable[[], Any]] = ()
 
@@ -28,36 +33,105 @@ def _call(i: int) -> Any:
     return _JOBS[i]()
 
 
+@dataclass
+class JobGroup:
+    """Independent jobs of one kind for :func:`run_groups`.
+
+    Attributes
+    ----------
+    jobs : sequence of callables
+        Each returns a picklable value.
+    done : callable, optional
+        ``done(i, result)`` as job ``i`` finishes (progress display).
+    costs : sequence of float, optional
+        The jobs' expected run times (any scale): the costliest start first, so that no long
+        job starts last while the other processes sit idle (longest-processing-time order).
+    """
+
+    jobs: Sequence[Callable[[], Any]]
+    done: Callable[[int, Any], None] | None = None
+    costs: Sequence[float] | None = None
+
+    def order(self) -> list[int]:
+        n = len(self.jobs)
+        return list(range(n)) if self.costs is None else sorted(range(n), key=lambda i: -self.costs[i])
+
+
 def run_jobs(jobs: Sequence[Callable[[], Any]], workers: int = 1,
              done: Callable[[int, Any], None] | None = None,
              costs: Sequence[float] | None = None) -> list[Any]:
     """``[job() for job in jobs]``, on up to ``workers`` processes; ``done(i, result)`` as each finishes.
 
-    ``costs`` (any scale) are the jobs' expected run times: the costliest start first, so that
-    no long job starts last while the other processes sit idle (longest-processing-time
-    order); the results stay in the order of ``jobs``. An exception in a job is raised here
-    (the first one, after the pool is shut down).
+    ``costs``: see :class:`JobGroup`; the results stay in the order of ``jobs``. An exception
+    in a job is raised here (the first one, after the pool is shut down).
+    """
+    out = run_groups([JobGroup(jobs, done, costs)], workers)[0]
+    if isinstance(out, BaseException):
+        raise out
+    return out
+
+
+def run_groups(groups: Sequence[JobGroup], workers: int = 1) -> list[list[Any] | BaseException]:
+    """Every group's jobs on one pool of up to ``workers`` processes: per group, its results in
+    the order of its jobs, or the first exception one of its jobs raised.
+
+    A group's jobs start before the next group's (each group longest first): the first
+    group finishes first, and the next one's jobs fill the processes its last jobs leave
+    idle. An interrupt (Ctrl-C) stops the pool: the groups whose every job had finished keep
+    their results, the others get the ``KeyboardInterrupt``.
     """
     global _JOBS
-    workers = max(1, min(workers, len(jobs)))
-    if workers == 1 or "fork" not in mp.get_all_start_methods():
-        out = []
-        for i, job in enumerate(jobs):
-            out.append(job())
-            if done:
-                done(i, out[-1])
-        return out
-    order = range(len(jobs)) if costs is None else sorted(range(len(jobs)), key=lambda i: -costs[i])
-    _JOBS = jobs
-    results: list[Any] = [None] * len(jobs)
+    offsets, flat = [], []
+    for g in groups:
+        offsets.append(len(flat))
+        flat += list(g.jobs)
+    results: list[list[Any]] = [[None] * len(g.jobs) for g in groups]
+    failed: list[BaseException | None] = [None] * len(groups)
+    left = [len(g.jobs) for g in groups]
+
+    def finished(k: int, i: int, got: Any = None, exc: BaseException | None = None) -> None:
+        left[k] -= 1
+        if exc is not None:
+            failed[k] = failed[k] or exc
+            return
+        results[k][i] = got
+        if groups[k].done:
+            groups[k].done(i, got)
+
+    workers = max(1, min(workers, len(flat)))
     try:
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-            futures = {pool.submit(_call, i): i for i in order}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                results[i] = fut.result()
-                if done:
-                    done(i, results[i])
+        if workers == 1 or "fork" not in mp.get_all_start_methods():
+            for k, i in ((k, i) for k, g in enumerate(groups) for i in range(len(g.jobs))):
+                if failed[k] is None:
+                    try:
+                        got = groups[k].jobs[i]()
+                    except Exception as exc:
+                        finished(k, i, exc=exc)
+                        continue
+                    finished(k, i, got)
+        else:
+            _JOBS = flat
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+                futures = {pool.submit(_call, offsets[k] + i): (k, i)
+                           for k, g in enumerate(groups) for i in g.order()}
+                try:
+                    for fut in as_completed(futures):
+                        k, i = futures[fut]
+                        if fut.cancelled():
+                            continue
+                        exc = fut.exception()
+                        finished(k, i, None if exc else fut.result(), exc)
+                        if exc is not None:  # the group's other jobs need not run
+                            for f, (kk, _) in futures.items():
+                                if kk == k:
+                                    f.cancel()
+                except BaseException:
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    raise
+    except KeyboardInterrupt as stop:
+        for k in range(len(groups)):
+            if left[k] > 0 and failed[k] is None:
+                failed[k] = stop
     finally:
         _JOBS = ()
-    return results
+    return [f if f is not None else r for f, r in zip(failed, results)]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from functools import partial
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
@@ -23,13 +24,13 @@ import pandas as pd
 
 from ..metrics import modal_damping
 from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, prepare, run_case
-from .parallel import run_jobs
+from .parallel import JobGroup, run_jobs
 from .realism import AS_BUILT_INITIALS, DAMPING, as_built_table, damped_scenario
 from .reference import TABLE1_JP_COLUMN, table1
 from ..scenario import DT_OPTION, Scenario
 from ..simulate import make_options
 
-__all__ = ["StudyRun", "run_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
+__all__ = ["StudyRun", "StudyPlan", "run_study", "plan_study", "case_rows", "to_jsonable", "dumps", "diff_results", "SIG",
            "FIGURE_SPAN", "TABLE_COLUMNS", "SERIES_DT", "FIGURE_PLOTS"]
 
 #: Significant digits kept in the CSV and JSON.
@@ -154,6 +155,16 @@ def case_rows(runs: dict[tuple[str, str, str], CaseResult],
     return df[[c for c in TABLE_COLUMNS if c in df.columns] + zcols]
 
 
+@dataclass
+class StudyPlan:
+    """A study's runs before they run (:func:`plan_study`): its jobs, to run alone or beside
+    others' (:func:`.parallel.run_groups`), and ``finish(results)``, the :class:`StudyRun`."""
+
+    group: JobGroup
+    primary: str
+    finish: Callable[[list[Any]], StudyRun]
+
+
 def run_study(
     scenario: Scenario,
     controllers: Iterable[str] = ("lqr", "energy_lqr"),
@@ -191,6 +202,22 @@ def run_study(
         report's as-built section (:attr:`StudyRun.as_built`); skipped when the scenario's beam
         is already damped or the run models ``[hardware]``.
     """
+    plan = plan_study(scenario, controllers, t_record=t_record, on_case=on_case, as_built=as_built, **sim_overrides)
+    g = plan.group
+    return plan.finish(run_jobs(g.jobs, jobs, g.done, g.costs))
+
+
+def plan_study(
+    scenario: Scenario,
+    controllers: Iterable[str] = ("lqr", "energy_lqr"),
+    *,
+    t_record: float = FIGURE_SPAN,
+    on_case: Callable[[str, int, int], None] | None = None,
+    as_built: bool = True,
+    **sim_overrides: Any,
+) -> StudyPlan:
+    """The runs of :func:`run_study` (its parameters but ``jobs``), every plant and design built
+    and checked: a bad case fails here, before any simulation runs."""
     controllers = list(dict.fromkeys(controllers))
     cases = scenario.cases()
     initials = list(scenario.study.initials)
@@ -242,10 +269,14 @@ def run_study(
         for initial in (i for i in initials if i in AS_BUILT_INITIALS):
             tasks.append(("damped", (kind, primary, initial), f"{kind} {primary} {initial} ({DAMPING:.0%} damping)",
                           damped_kw))
+    for kind, ctrl in prepared:  # the damping labels: in the workers too (a second each, serial, was idle time)
+        tasks.append(("damping", (kind, ctrl, ""), f"{kind} {ctrl} (closed-loop damping)", {}))
 
-    def job(what: str, kind: str, ctrl: str, initial: str, kw: dict[str, Any]) -> Callable[[], tuple]:
+    def job(what: str, kind: str, ctrl: str, initial: str, kw: dict[str, Any]) -> Callable[[], Any]:
         case, prep = prepared[(kind, ctrl)]
         sc = scenario
+        if what == "damping":
+            return partial(modal_damping, prep[0], prep[1].K)
         if what == "damped":
             sc, prep = damped, damped_prep[kind]
 
@@ -262,36 +293,45 @@ def run_study(
         if on_case:
             on_case(tasks[i][2], finished, len(tasks))
 
-    out = run_jobs([job(what, *key, kw) for what, key, _, kw in tasks], jobs, done,
-                   costs=[_expected_cost(what, *key) for what, key, _, _ in tasks])
-    runs: dict[tuple[str, str, str], CaseResult] = {}
-    ref_runs: dict[tuple[str, str, str], CaseResult] = {}
-    series: dict[tuple[str, str, str], Any] = {}
-    damped_rows = []
-    for (what, key, _, _), (row, result, x0) in zip(tasks, out):
-        if what == "series":
-            series[key] = result
-            continue
-        if what == "damped":
-            damped_rows.append(row)
-            continue
-        case, (plant, design) = prepared[key[:2]]
-        (runs if what == "run" else ref_runs)[key] = CaseResult(key[0], case.nodes, key[2], plant, design, x0,
-                                                               result, row)
-    damping = {key: modal_damping(prep[0], prep[1].K) for key, (_, prep) in prepared.items()}
-    built = None
-    if as_built:
-        ideal = ref_runs if other else runs
-        built = as_built_table([r.row for r in ideal.values()], damped_rows)
-    return StudyRun(scenario, runs, damping, case_rows(runs, damping), _settings_record(settings, t_record),
-                    case_rows(ref_runs, damping) if other else None, series=series, as_built=built,
-                    as_built_skipped=skipped)
+    def finish(out: list[Any]) -> StudyRun:
+        runs: dict[tuple[str, str, str], CaseResult] = {}
+        ref_runs: dict[tuple[str, str, str], CaseResult] = {}
+        series: dict[tuple[str, str, str], Any] = {}
+        damping: dict[tuple[str, str], pd.DataFrame] = {}
+        damped_rows = []
+        for (what, key, _, _), got in zip(tasks, out):
+            if what == "damping":
+                damping[key[:2]] = got
+                continue
+            row, result, x0 = got
+            if what == "series":
+                series[key] = result
+            elif what == "damped":
+                damped_rows.append(row)
+            else:
+                case, (plant, design) = prepared[key[:2]]
+                (runs if what == "run" else ref_runs)[key] = CaseResult(key[0], case.nodes, key[2], plant, design,
+                                                                       x0, result, row)
+        built = None
+        if as_built:
+            ideal = ref_runs if other else runs
+            built = as_built_table([r.row for r in ideal.values()], damped_rows)
+        return StudyRun(scenario, runs, damping, case_rows(runs, damping), _settings_record(settings, t_record),
+                        case_rows(ref_runs, damping) if other else None, series=series, as_built=built,
+                        as_built_skipped=skipped)
+
+    group = JobGroup([job(what, *key, kw) for what, key, _, kw in tasks], done,
+                     [_expected_cost(what, *key) for what, key, _, _ in tasks])
+    return StudyPlan(group, primary, finish)
 
 
 def _expected_cost(what: str, kind: str, ctrl: str, initial: str) -> float:
     """A run's expected time, for the order the runs start in (:func:`.parallel.run_jobs`): the
     energy-LQR runs saturate most and the all-mode runs switch most (measured on the default
-    study: its ten longest runs are energy-LQR or all-mode ones); series-only runs are short."""
+    study: its ten longest runs are energy-LQR or all-mode ones); series-only runs and the
+    damping labels are short."""
+    if what == "damping":
+        return 0.2
     return (3.0 if ctrl == "energy_lqr" else 1.0) * (2.0 if initial == "all" else 1.0) * (0.2 if what == "series" else 1.0)
 
 

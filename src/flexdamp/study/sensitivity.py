@@ -21,10 +21,10 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from .cases import prepare, run_case
-from .parallel import run_jobs
+from .parallel import JobGroup, run_jobs
 from ..scenario import Scenario, load_scenario
 
-__all__ = ["Variation", "default_variations", "run_sensitivity", "SENS_INDICES"]
+__all__ = ["Variation", "default_variations", "run_sensitivity", "plan_sensitivity", "SensitivityPlan", "SENS_INDICES"]
 
 SENS_INDICES = ("J", "J_P_net", "J_D")
 #: The truss links' inertias (assumed in parameters.md), varied on every type that has them.
@@ -103,10 +103,45 @@ def run_sensitivity(
     jobs : int
         Local processes (:func:`~flexdamp.study.parallel.run_jobs`).
     """
+    initials = _initials(scenario, initials)
+    plan = plan_sensitivity(path, scenario, variations, initials, controller, on_run,
+                            default_from_study=_baseline_rows(baseline, controller, initials, scenario) is not None)
+    g = plan.group
+    return plan.finish(run_jobs(g.jobs, jobs, g.done, g.costs), baseline)
+
+
+@dataclass
+class SensitivityPlan:
+    """The sensitivity's runs before they run (:func:`plan_sensitivity`): its jobs, to run alone
+    or beside the study's (:func:`.parallel.run_groups`), and ``finish(results, baseline)``, the table."""
+
+    group: JobGroup
+    finish: Callable[[list[Any], pd.DataFrame | None], pd.DataFrame]
+
+
+def _initials(scenario: Scenario, initials: Iterable[str] | None) -> list[str]:
+    return list(initials) if initials is not None else list(scenario.study.initials)
+
+
+def plan_sensitivity(
+    path: str | Path | None,
+    scenario: Scenario,
+    variations: Iterable[Variation] | None = None,
+    initials: Iterable[str] | None = None,
+    controller: str = "lqr",
+    on_run: Callable[[str, int, int], None] | None = None,
+    default_from_study: bool = True,
+) -> SensitivityPlan:
+    """The runs of :func:`run_sensitivity` (its parameters but ``baseline`` and ``jobs``).
+
+    ``default_from_study``: the default rows come from the study's table, given to
+    ``finish`` (a study that ran every case of ``scenario`` with ``controller`` and these
+    initials has them); else the default is run here too. Every variation's scenario is
+    loaded here: a bad one fails before any run.
+    """
     variations = list(variations) if variations is not None else default_variations(scenario)
-    initials = list(initials) if initials is not None else list(scenario.study.initials)
-    base_rows = _baseline_rows(baseline, controller, initials, scenario)
-    variations = ([] if base_rows is not None else [Variation("(default)", DEFAULT, {})]) + \
+    initials = _initials(scenario, initials)
+    variations = ([] if default_from_study else [Variation("(default)", DEFAULT, {})]) + \
         [v for v in variations if v.label != DEFAULT]
     plan = []
     for var in variations:
@@ -136,16 +171,31 @@ def run_sensitivity(
             var, _, case = plan[i]
             on_run(f"{var.label}: {case.actuator}", finished, len(plan) * len(initials))
 
-    computed = [r for rows in run_jobs([job(*p) for p in plan], jobs, done) for r in rows]
-    rows = (base_rows or []) + computed
-    base = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == DEFAULT}
-    for row in rows:
-        for k in SENS_INDICES:
-            b = base.get((row["actuator"], row["initial"]), {}).get(k)
-            row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
-    cols = ["parameter", "variation", "actuator", "initial", "ended_by"]
-    cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")]
-    return pd.DataFrame(rows)[cols] if rows else pd.DataFrame(columns=cols)
+    def finish(out: list[list[dict[str, Any]]], baseline: pd.DataFrame | None) -> pd.DataFrame:
+        base_rows = _baseline_rows(baseline, controller, initials, scenario) if default_from_study else []
+        if base_rows is None:
+            raise ValueError("baseline: the study's table lacks a default case of the sensitivity "
+                             f"({controller}, initials {', '.join(initials)})")
+        rows = base_rows + [r for rows in out for r in rows]
+        base = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == DEFAULT}
+        for row in rows:
+            for k in SENS_INDICES:
+                b = base.get((row["actuator"], row["initial"]), {}).get(k)
+                row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
+        cols = ["parameter", "variation", "actuator", "initial", "ended_by"]
+        cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")]
+        return pd.DataFrame(rows)[cols] if rows else pd.DataFrame(columns=cols)
+
+    vmax = scenario.motor_params.V_max.value
+    costs = [_expected_cost(vmax, sc) for _, sc, _ in plan]
+    return SensitivityPlan(JobGroup([job(*p) for p in plan], done, costs), finish)
+
+
+def _expected_cost(vmax: float, sc: Scenario) -> float:
+    """A job's expected time, for the order the jobs start in: a lower voltage limit saturates
+    more (on the default study the V_max = 50 V jobs are the longest, 5-10x the others)."""
+    v = sc.motor_params.V_max.value
+    return (vmax / v) ** 2 if 0 < v < vmax else 1.0
 
 
 def _baseline_rows(baseline: pd.DataFrame | None, controller: str, initials: list[str],
