@@ -144,6 +144,21 @@ def test_compare_writes_every_row(capsys, small_toml, tmp_path):
 
 
 def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch):
+    real = cases_mod.run_case
+
+    def wheel_fails(sc, kind, *a, **k):
+        if kind == "reaction_wheel":
+            raise ValueError("the wheel's run failed")
+        return real(sc, kind, *a, **k)
+
+    monkeypatch.setattr(cases_mod, "run_case", wheel_fails)
+    rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q", "-j", "1")
+    assert_one_line_error(rc, err, "input: the wheel's run failed")
+    df = pd.read_csv(tmp_path / "compare.csv")
+    assert list(df["actuator"]) == ["proof_mass", "proof_mass"]
+
+
+def test_compare_fails_on_a_bad_design_before_any_run(capsys, small_toml, tmp_path, monkeypatch):
     real = cases_mod.design_controller
     calls = []
 
@@ -154,10 +169,10 @@ def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch
         return real(*a, **k)
 
     monkeypatch.setattr(cases_mod, "design_controller", second_fails)
+    monkeypatch.setattr(cases_mod, "run_case", lambda *a, **k: pytest.fail("ran before every design was built"))
     rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q")
     assert_one_line_error(rc, err, "control: reaction_wheel plant")
-    df = pd.read_csv(tmp_path / "compare.csv")
-    assert list(df["actuator"]) == ["proof_mass", "proof_mass"]
+    assert not (tmp_path / "compare.csv").exists()
 
 
 def test_modes_and_params(capsys, small_toml, tmp_path):

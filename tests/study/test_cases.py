@@ -48,6 +48,13 @@ def test_compare_every_case_and_initial(small_toml):
     assert (df["energy_audit"].abs() < 1e-8).all()
 
 
+def test_compare_on_two_processes_gives_the_same_rows_in_the_same_order(small_toml):
+    s = load_scenario(small_toml)
+    serial, pooled = compare(s), compare(s, jobs=2)
+    cols = [c for c in serial.columns if c != "wall_time"]
+    assert serial[cols].equals(pooled[cols])
+
+
 def test_table1_is_the_studys():
     t = table1().set_index(["actuator", "initial"])
     assert len(t) == 16

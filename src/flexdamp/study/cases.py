@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
@@ -14,6 +15,7 @@ from ..control import (Compensator, LQRDesign, NotDetectableError, NotStabilizab
 from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
+from .parallel import run_jobs
 from .reference import with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
@@ -166,24 +168,46 @@ def _selected(scenario: Scenario, kinds: Iterable[str] | None) -> list[CaseSpec]
     return [c for c in cases if c.actuator in kinds]
 
 
-def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
-                 controllers: Iterable[str] | None = None, **sim_overrides: Any) -> Iterator[dict[str, Any]]:
-    """Yield one result row per (case, controller, initial condition); plant and design built once per pair."""
-    initials = list(initials) if initials is not None else list(scenario.study.initials)
+def expected_cost(controller: str, initial: str) -> float:
+    """A run's expected time (any scale), for the order runs start in (:func:`.parallel.run_jobs`): the
+    energy-LQR runs saturate most and the all-mode runs switch most (on the default study its
+    ten longest runs are energy-LQR or all-mode ones)."""
+    return (3.0 if controller == "energy_lqr" else 1.0) * (2.0 if initial == "all" else 1.0)
+
+
+def _compare_jobs(scenario: Scenario, kinds: Iterable[str] | None, initials: list[str],
+                  controllers: Iterable[str] | None, sim_overrides: dict[str, Any]):
+    """``(description, cost, job)`` per (case, controller, initial condition), ``job()`` its row; every
+    plant and design built here, once per pair (a bad case fails before any run)."""
     controllers = list(controllers) if controllers is not None else [scenario.control.controller.value]
+    out = []
     for i, case in enumerate(_selected(scenario, kinds)):
         for controller in controllers:
             prepared = prepare(scenario, case.actuator, case.nodes, where=f"study.cases[{i}].nodes",
                                controller=controller)
             for initial in initials:
-                yield run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared,
-                               controller=controller, **sim_overrides).row
+                out.append((f"{case.actuator} {controller} {initial}", expected_cost(controller, initial),
+                            partial(_row_of, scenario, case, initial, prepared, controller, sim_overrides)))
+    return out
+
+
+def _row_of(scenario, case, initial, prepared, controller, sim_overrides) -> dict[str, Any]:
+    return run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, controller=controller,
+                    **sim_overrides).row
+
+
+def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
+                 controllers: Iterable[str] | None = None, **sim_overrides: Any) -> Iterator[dict[str, Any]]:
+    """Yield one result row per (case, controller, initial condition); plant and design built once per pair."""
+    initials = list(initials) if initials is not None else list(scenario.study.initials)
+    for _, _, job in _compare_jobs(scenario, kinds, initials, controllers, sim_overrides):
+        yield job()
 
 
 def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,
             progress: Callable[[str, int, int], None] | None = None,
             on_row: Callable[[dict[str, Any]], None] | None = None,
-            controllers: Iterable[str] | None = None, **sim_overrides: Any) -> pd.DataFrame:
+            controllers: Iterable[str] | None = None, jobs: int = 1, **sim_overrides: Any) -> pd.DataFrame:
     """Every actuator system of the scenario against every initial condition, with Table 1 beside.
 
     Parameters
@@ -196,28 +220,33 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     progress : callable, optional
         ``progress(description, done, total)`` after each run (e.g. ``"proof_mass lqr mode1"``).
     on_row : callable, optional
-        Called with each row as soon as it is computed (e.g. to save partial results).
+        Called with each row as soon as it is computed (e.g. to save partial results), in the
+        order the runs finish.
     controllers : iterable of str, optional
         Controllers to run (``"lqr"``, ``"energy_lqr"``); default the scenario's.
+    jobs : int
+        Local processes for the runs (:func:`~flexdamp.study.parallel.run_jobs`).
 
     Returns
     -------
     pandas.DataFrame
         :data:`RESULT_COLUMNS`, :data:`TABLE1_COLUMNS` (Table 1's ``J, J_P, J_D`` and the
-        ratios ours / Table 1), ``wall_time``.
+        ratios ours / Table 1), ``wall_time``; one row per run in the order of the cases,
+        controllers and initial conditions, however they ran.
     """
     initials = list(initials) if initials is not None else list(scenario.study.initials)
-    cases = _selected(scenario, kinds)
-    n_ctrl = len(list(controllers)) if controllers is not None else 1
-    total = len(cases) * len(initials) * n_ctrl
-    rows: list[dict[str, Any]] = []
-    for row in iter_compare(scenario, [c.actuator for c in cases] if kinds is not None else None, initials,
-                            controllers, **sim_overrides):
-        rows.append(row)
+    planned = _compare_jobs(scenario, kinds, initials, controllers, sim_overrides)
+    finished = 0
+
+    def done(i: int, row: dict[str, Any]) -> None:
+        nonlocal finished
+        finished += 1
         if on_row is not None:
             on_row(row)
         if progress:
-            progress(f"{row['actuator']} {row['controller']} {row['initial']}", len(rows), total)
+            progress(planned[i][0], finished, len(planned))
+
+    rows = run_jobs([job for _, _, job in planned], jobs, done, costs=[cost for _, cost, _ in planned])
     return results_frame(rows)
 
 

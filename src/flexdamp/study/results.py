@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import modal_damping
-from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, prepare, run_case
+from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, expected_cost, prepare, run_case
 from .parallel import JobGroup, run_jobs
 from .realism import AS_BUILT_INITIALS, DAMPING, as_built_table, damped_scenario
 from .reference import TABLE1_JP_COLUMN, table1
@@ -326,13 +326,10 @@ def plan_study(
 
 
 def _expected_cost(what: str, kind: str, ctrl: str, initial: str) -> float:
-    """A run's expected time, for the order the runs start in (:func:`.parallel.run_jobs`): the
-    energy-LQR runs saturate most and the all-mode runs switch most (measured on the default
-    study: its ten longest runs are energy-LQR or all-mode ones); series-only runs and the
-    damping labels are short."""
+    """A job's expected time (:func:`.cases.expected_cost`): series-only runs and the damping labels are short."""
     if what == "damping":
         return 0.2
-    return (3.0 if ctrl == "energy_lqr" else 1.0) * (2.0 if initial == "all" else 1.0) * (0.2 if what == "series" else 1.0)
+    return expected_cost(ctrl, initial) * (0.2 if what == "series" else 1.0)
 
 
 def _settings_record(settings: dict[str, Any], t_record: float) -> dict[str, Any]:
