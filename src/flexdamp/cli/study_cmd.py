@@ -127,11 +127,10 @@ def study(
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
             plan = plan_study(sc, ctrls, on_case=bars.task("cases"), method=method, options=options)
-        groups = [plan.group]
-        if not no_sensitivity:  # its runs share the cases' pool: they fill the processes the last cases leave idle
-            splan = plan_sensitivity(scenario, sc, controller=plan.primary, on_run=bars.task("sensitivity"))
-            groups.append(splan.group)
-        with _dt_named(sc, integrator):
+            groups = [plan.group]
+            if not no_sensitivity:  # its runs share the cases' pool: they fill the processes the last cases leave idle
+                splan = plan_sensitivity(scenario, sc, controller=plan.primary, on_run=bars.task("sensitivity"))
+                groups.append(splan.group)
             got = run_groups(groups, jobs)
             if isinstance(got[0], BaseException):
                 raise got[0]

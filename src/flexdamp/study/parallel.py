@@ -56,6 +56,14 @@ class JobGroup:
         n = len(self.jobs)
         return list(range(n)) if self.costs is None else sorted(range(n), key=lambda i: -self.costs[i])
 
+    def run(self, workers: int = 1) -> list[Any]:
+        """The jobs' results in their order, on up to ``workers`` processes; the first exception
+        one of them raised is raised here."""
+        out = run_groups([self], workers)[0]
+        if isinstance(out, BaseException):
+            raise out
+        return out
+
 
 def run_jobs(jobs: Sequence[Callable[[], Any]], workers: int = 1,
              done: Callable[[int, Any], None] | None = None,
@@ -65,10 +73,7 @@ def run_jobs(jobs: Sequence[Callable[[], Any]], workers: int = 1,
     ``costs``: see :class:`JobGroup`; the results stay in the order of ``jobs``. An exception
     in a job is raised here (the first one, after the pool is shut down).
     """
-    out = run_groups([JobGroup(jobs, done, costs)], workers)[0]
-    if isinstance(out, BaseException):
-        raise out
-    return out
+    return JobGroup(jobs, done, costs).run(workers)
 
 
 def run_groups(groups: Sequence[JobGroup], workers: int = 1) -> list[list[Any] | BaseException]:
@@ -101,13 +106,13 @@ def run_groups(groups: Sequence[JobGroup], workers: int = 1) -> list[list[Any] |
     workers = max(1, min(workers, len(flat)))
     try:
         if workers == 1 or "fork" not in mp.get_all_start_methods():
-            for k, i in ((k, i) for k, g in enumerate(groups) for i in range(len(g.jobs))):
-                if failed[k] is None:
+            for k, g in enumerate(groups):
+                for i, job in enumerate(g.jobs):
                     try:
-                        got = groups[k].jobs[i]()
-                    except Exception as exc:
+                        got = job()
+                    except Exception as exc:  # the group's other jobs need not run
                         finished(k, i, exc=exc)
-                        continue
+                        break
                     finished(k, i, got)
         else:
             _JOBS = flat

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..metrics import modal_damping
 from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, expected_cost, prepare, run_case
-from .parallel import JobGroup, run_jobs
+from .parallel import JobGroup
 from .realism import AS_BUILT_INITIALS, DAMPING, as_built_table, damped_scenario
 from .reference import TABLE1_JP_COLUMN, table1
 from ..scenario import DT_OPTION, Scenario
@@ -203,8 +203,7 @@ def run_study(
         is already damped or the run models ``[hardware]``.
     """
     plan = plan_study(scenario, controllers, t_record=t_record, on_case=on_case, as_built=as_built, **sim_overrides)
-    g = plan.group
-    return plan.finish(run_jobs(g.jobs, jobs, g.done, g.costs))
+    return plan.finish(plan.group.run(jobs))
 
 
 def plan_study(

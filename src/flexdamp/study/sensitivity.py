@@ -21,7 +21,7 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from .cases import prepare, run_case
-from .parallel import JobGroup, run_jobs
+from .parallel import JobGroup
 from ..scenario import Scenario, load_scenario
 
 __all__ = ["Variation", "default_variations", "run_sensitivity", "plan_sensitivity", "SensitivityPlan", "SENS_INDICES"]
@@ -106,8 +106,7 @@ def run_sensitivity(
     initials = _initials(scenario, initials)
     plan = plan_sensitivity(path, scenario, variations, initials, controller, on_run,
                             default_from_study=_baseline_rows(baseline, controller, initials, scenario) is not None)
-    g = plan.group
-    return plan.finish(run_jobs(g.jobs, jobs, g.done, g.costs), baseline)
+    return plan.finish(plan.group.run(jobs), baseline)
 
 
 @dataclass
