@@ -8,7 +8,7 @@ import scipy.linalg as sla
 
 from flexdamp.actuators import ProofMass
 from flexdamp.control import design_fast
-from flexdamp.metrics import BalancedSchur, fast_indices, lyapunov_many, modal_damping
+from flexdamp.metrics import BalancedSchur, closed_loop_zeta, fast_indices, lyapunov_many, modal_damping
 from flexdamp.plant import assemble, modal_initial_state
 from flexdamp.structure import Beam
 
@@ -107,6 +107,19 @@ def test_indices_and_labels_on_the_shared_form_equal_fresh_ones(loop):
     for col in ("mode", "f_closed_hz", "zeta_closed", "f_open_hz", "zeta_open"):
         np.testing.assert_allclose(a[col], b[col], rtol=1e-12)
     np.testing.assert_allclose(a["participation"], b["participation"], rtol=1e-9)
+
+
+def test_search_damping_ratios_are_the_tables_and_numpys(loop):
+    # the search's zeta per beam mode (no table) is the table's zeta_closed, and each is the damping
+    # ratio of an eigenvalue NumPy's dgeev finds for the closed loop (a second decomposition)
+    p, d, Acl = loop
+    zeta = closed_loop_zeta(p, d.K, schur=d.closed_loop_schur)
+    table = modal_damping(p, d.K, open_loop=False)
+    np.testing.assert_allclose(zeta, table["zeta_closed"], rtol=1e-12)
+    lam = np.linalg.eigvals(Acl)
+    ref = _matched(table["eigenvalue"].to_numpy(), lam)
+    np.testing.assert_allclose(zeta, -ref.real / np.abs(ref), rtol=1e-9)
+    assert zeta.shape == (p.locked_modes().frequencies_hz.size,)
 
 
 def _refined_lyapunov(A, C, steps=4):

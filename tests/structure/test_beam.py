@@ -181,6 +181,18 @@ def test_free_free_rigid_motions():
     np.testing.assert_allclose(K @ rotation, 0, atol=1e-9 * np.abs(K).max() * L)
 
 
+def test_free_free_matrices_are_assembled_once_and_handed_out_as_copies():
+    beam = Beam(L, EI, RHO, 5)
+    M, K = beam.free_free_matrices()
+    M[0, 0], K[:] = -1.0, 0.0  # a caller's edits stay its own
+    M2, K2 = beam.free_free_matrices()
+    assert M2[0, 0] > 0 and np.abs(K2).max() > 0
+    M3, K3 = Beam(L, EI, RHO, 5).free_free_matrices()  # a new, equal beam assembles its own
+    np.testing.assert_array_equal(M2, M3)
+    np.testing.assert_array_equal(K2, K3)
+    assert Beam(L, EI, RHO, 5) == beam and hash(Beam(L, EI, RHO, 5)) == hash(beam)
+
+
 def test_per_element_properties_assemble_like_separate_elements():
     EIs, rhos = (1e7, 2e7, 3e7), (30.0, 35.0, 40.0)
     beam = Beam(6.0, EIs, rhos, 3)

@@ -23,7 +23,7 @@ import pandas as pd
 
 from ..actuators import Actuator
 from ..control import ControlSettings, check_full_state, design_fast, get_controller
-from ..metrics import fast_indices, modal_damping
+from ..metrics import closed_loop_zeta, fast_indices
 from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
 from ..simulate import simulate
@@ -174,9 +174,9 @@ class PlacementProblem:
         if self.abs_power:
             run = simulate(plant, design, x0, V_max=np.inf, J_weights=(Qs, Rs), out_dt=0.1)
             row["J_P_abs"] = float(run.indices.J_P_abs)
-        damping = modal_damping(plant, design.K, open_loop=False, schur=schur)
-        row["zeta_min"] = float(damping["zeta_closed"].min())
-        row["zeta_mode1"] = float(damping["zeta_closed"].iloc[0])
+        zeta = closed_loop_zeta(plant, design.K, schur=schur)  # by beam mode, lowest first
+        row["zeta_min"] = float(zeta.min())
+        row["zeta_mode1"] = float(zeta[0])
         row["riccati_residual"] = design.residual
         row["error"] = ""
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..plant import Plant
 from .gramians import BalancedSchur
@@ -24,7 +24,7 @@ from .gramians import BalancedSchur
 if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
     import pandas as pd
 
-__all__ = ["modal_damping", "mode_eigenvalue"]
+__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio"]
 
 
 def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
@@ -34,8 +34,10 @@ def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
     Mb, _ = plant.beam.free_free_matrices()
     phi = G @ plant.locked_modes().shapes
     V = G @ vec[: plant.n_q]
-    num = np.abs(phi.T @ Mb @ V) ** 2
-    den = np.einsum("ij,ik,kj->j", V.conj(), Mb, V).real[None, :] * np.einsum("ij,ik,kj->j", phi, Mb, phi)[:, None]
+    MV, Mphi = Mb @ V, Mb @ phi
+    num = np.abs(phi.T @ MV) ** 2
+    # the diagonals of V^H M V and phi' M phi, column by column
+    den = np.sum(V.conj() * MV, axis=0).real[None, :] * np.sum(phi * Mphi, axis=0)[:, None]
     return num / np.where(den > 0, den, np.inf)
 
 
@@ -82,6 +84,19 @@ def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
     return complex(lam[osc[j]]) if part[j] > 0 else None
 
 
+def damping_ratio(lam: ArrayLike) -> NDArray[np.float64]:
+    """``zeta = -Re(lambda) / |lambda|`` of each eigenvalue (the one definition of every table's zeta)."""
+    lam = np.asarray(lam)
+    return -np.real(lam) / np.abs(lam)
+
+
+def closed_loop_zeta(plant: Plant, K: NDArray, schur: BalancedSchur | None = None) -> NDArray[np.float64]:
+    """Closed-loop damping ratio of each labelled beam mode, lowest mode first: the ``zeta_closed``
+    column of :func:`modal_damping` without its table (a search needs two numbers per placement)."""
+    lam, _, _ = _label(plant, plant.A - plant.B @ K, schur)
+    return damping_ratio(lam)
+
+
 def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = True,
                   closed_loop: NDArray | None = None, schur: BalancedSchur | None = None) -> pd.DataFrame:
     """One row per beam mode: locked, open-loop and closed-loop frequency (Hz) and damping ratio.
@@ -122,8 +137,8 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
     for mode, l1, part in zip(modes_c, lam_c, part_c):
         l0 = open_by_mode.get(mode, np.nan)
         for k, v in (("mode", int(mode) + 1), ("f_locked_hz", float(locked[mode])),
-                     ("f_open_hz", float(abs(l0) / (2 * np.pi))), ("zeta_open", float(-np.real(l0) / abs(l0))),
-                     ("f_closed_hz", float(abs(l1) / (2 * np.pi))), ("zeta_closed", float(-l1.real / abs(l1))),
+                     ("f_open_hz", float(abs(l0) / (2 * np.pi))), ("zeta_open", float(damping_ratio(l0))),
+                     ("f_closed_hz", float(abs(l1) / (2 * np.pi))), ("zeta_closed", float(damping_ratio(l1))),
                      ("participation", float(part)), ("eigenvalue", complex(l1))):
             cols[k].append(v)
     # built by columns (the same scalars as row by row): a table of dicts costs a search 1 ms per placement
