@@ -5,7 +5,7 @@ assemble the plant, design the LQR (the sorted real Schur form of the 2n-square 
 one real Schur form of the balanced closed loop for its eigenvalues, ``control.design_fast``), the
 modal initial state, the exact unsaturated indices (a triangular Lyapunov solve on that same Schur
 form, ``metrics.fast_indices``) and the closed-loop damping labels (eigenvectors by back
-substitution in that Schur form and an assignment, ``metrics.modal_damping``). Each step is timed
+substitution in that Schur form and an assignment, ``metrics.closed_loop_zeta``). Each step is timed
 alone (CPU seconds, BLAS on one thread, the same placements, steps in alternation, minimum over
 ``--rounds``), beside the bare LAPACK calls that bound it, so the floor of a whole search is
 visible: ``placements x (CARE + ...) / workers``.
@@ -37,7 +37,7 @@ import numpy as np  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 
 from flexdamp.control import ControlSettings, design_fast, get_controller  # noqa: E402
-from flexdamp.metrics import fast_indices, modal_damping  # noqa: E402
+from flexdamp.metrics import closed_loop_zeta, fast_indices  # noqa: E402
 from flexdamp.plant import assemble  # noqa: E402
 from flexdamp.plant.initial import modal_initial_state  # noqa: E402
 from flexdamp.scenario import load_scenario  # noqa: E402
@@ -110,14 +110,14 @@ def main() -> None:
         "modal initial state": lambda i: modal_initial_state(plants[i], "all"),
         "indices (fast_indices)": lambda i: fast_indices(plants[i], designs[i].K, x0s[i], 1e4 * np.eye(n), np.eye(m),
                                                          schur=designs[i].closed_loop_schur),
-        "damping labels (modal_damping)": lambda i: modal_damping(plants[i], designs[i].K, open_loop=False,
-                                                                  schur=designs[i].closed_loop_schur),
+        "damping labels (closed_loop_zeta)": lambda i: closed_loop_zeta(plants[i], designs[i].K,
+                                                                        schur=designs[i].closed_loop_schur),
         "  LAPACK: sorted Schur, 2n": lambda i: sla.schur(hams[i], output="real", sort="lhp"),
         "  LAPACK: Schur, n": lambda i: sla.schur(acls[i], output="real"),
         "  LAPACK: eig, n": lambda i: np.linalg.eig(acls[i]),
         "  without the shared Schur: indices": lambda i: fast_indices(plants[i], designs[i].K, x0s[i],
                                                                        1e4 * np.eye(n), np.eye(m)),
-        "  without the shared Schur: labels": lambda i: modal_damping(plants[i], designs[i].K, open_loop=False),
+        "  without the shared Schur: labels": lambda i: closed_loop_zeta(plants[i], designs[i].K),
     }
     best = _timed(steps, len(picks), a.rounds)
     total = sum(v for k, v in best.items() if not k.startswith(" "))
