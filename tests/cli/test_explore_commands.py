@@ -28,6 +28,21 @@ def test_place_cli(tmp_path):
     assert main(["place", "-a", "planar_truss", "--nodes", "0,9", "-q", "--out", str(out)]) == 2
 
 
+def test_place_runs_on_the_default_processes_and_says_so(tmp_path, capsys):
+    # -j as compare and study have it: by default 2 local processes on 2 cores or more (28 placements);
+    # the rows are those of one process
+    from flexdamp.study.parallel import default_jobs
+
+    out = tmp_path / "pl"
+    assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "8", "-q", "--out", str(out)]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "28 evaluated in" in text and f"with {default_jobs()} worker(s)" in text
+    assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "8", "-q", "--jobs", "1", "--out", str(tmp_path / "one")]) == 0
+    assert "with 1 worker(s)" in " ".join(capsys.readouterr().out.split())
+    cols = ["nodes", "J", "J_P_net", "J_D", "J_R", "zeta_min", "zeta_mode1"]
+    pd.testing.assert_frame_equal(pd.read_csv(out / "placement.csv")[cols], pd.read_csv(tmp_path / "one" / "placement.csv")[cols])
+
+
 def test_sweep_cli(tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(SWEEP)

@@ -22,7 +22,7 @@ try:  # newer typer vendors click and raises its own copies of click's exception
     from typer._click import exceptions as clickexc
 except ImportError:  # pragma: no cover - older typer depends on click
     from click import exceptions as clickexc  # noqa: F401 (re-exported: cli/__init__ imports it from here)
-__all__ = ["app", "InputError", "ScenarioOpt", "DEFAULT_OUT"]
+__all__ = ["app", "InputError", "ScenarioOpt", "JobsOpt", "DEFAULT_OUT"]
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -143,3 +143,16 @@ def _dt_named(sc, integrator: Optional[str]) -> Iterator[None]:
 
 
 ScenarioOpt = typer.Option(None, "--scenario", "-s", help="Scenario TOML overriding the default (any subset).")
+
+#: ``-j`` of every command that runs on local processes (``--workers``: place's and sweep's former name).
+JobsOpt = typer.Option(None, "--jobs", "-j", "--workers",
+                       help="Local processes (default 2 on a machine with 2 cores or more).")
+
+
+def _jobs(jobs: Optional[int]) -> int:
+    """The local processes ``--jobs`` asks for (default :func:`flexdamp.study.parallel.default_jobs`), checked."""
+    from ..study.parallel import default_jobs
+
+    if jobs is not None and jobs < 1:
+        raise InputError(f"jobs: must be >= 1 (got {jobs})")
+    return jobs or default_jobs()

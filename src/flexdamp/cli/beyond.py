@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _full_state, _nodes, _scenario, app
+from ._app import DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _console, _full_state, _jobs, _nodes, _scenario, app
 from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
 from .progress import on_terminal, progress_bars
 
@@ -55,7 +55,7 @@ def place(
                                "(time-stepped, the scenario's [simulation]) and print both rankings."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
     initial: str = typer.Option("all", "--initial", "-i", help="Initial condition: all, mode1, 1,3, ..."),
-    workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
+    jobs: Optional[int] = JobsOpt,
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Candidate nodes (default every valid one)."),
     scenario: Optional[Path] = ScenarioOpt,
     out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for placement.csv/.parquet and pareto.png."),
@@ -77,8 +77,7 @@ def place(
     if verify < 0:
         raise InputError(f"verify: must be >= 0 (got {verify})")
     _full_state(controller)
-    if workers < 1:
-        raise InputError(f"workers: must be >= 1 (got {workers})")
+    workers = _jobs(jobs)
     w = _weights(weights)
     overrides: dict = {"study": {"cases": []}}
     if elements is not None:
@@ -280,7 +279,7 @@ def plot_pareto(path: Path, table, front, study, title: str) -> Path:
 def sweep(
     spec: Path = typer.Argument(..., help="Sweep spec TOML (base scenario, [grid] and/or [[cases]])."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Directory (default flexdamp-out/sweep-<spec name>)."),
-    workers: int = typer.Option(1, "--workers", "-j", help="Local worker processes."),
+    jobs: Optional[int] = JobsOpt,
     scheduler: Optional[str] = typer.Option(
         None, "--scheduler", help="Dask distributed scheduler address, e.g. tcp://host:8786. Use only a scheduler "
         "you trust: Dask's protocol deserialises pickles, so the scheduler can run code in this process."),
@@ -292,8 +291,7 @@ def sweep(
     from ..explore.pool import check_scheduler
     from ..explore.sweep import load_spec, run_sweep
 
-    if workers < 1:
-        raise InputError(f"workers: must be >= 1 (got {workers})")
+    workers = _jobs(jobs)
     check_scheduler(scheduler)
     s = load_spec(spec)  # validates every case before anything runs
     out = out if out is not None else DEFAULT_OUT / f"sweep-{spec.stem}"

@@ -8,8 +8,8 @@ from typing import Any, Optional
 import typer
 
 from ._app import (
-    DEFAULT_OUT, InputError, ScenarioOpt, _beam_node, _console, _controller, _dt_named, _method_options, _nodes,
-    _positive, _scenario, _vmax, app,
+    DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _beam_node, _console, _controller, _dt_named, _jobs,
+    _method_options, _nodes, _positive, _scenario, _vmax, app,
 )
 from ..outputs import atomic_path, check_out_dir
 from .progress import progress_bars
@@ -428,8 +428,7 @@ def compare(
     initial: Optional[list[str]] = typer.Option(None, "--initial", "-i", help="Only this initial condition (repeatable)."),
     controller: Optional[list[str]] = typer.Option(None, "--controller", "-c",
                                                    help="lqr, energy_lqr, lqg, dvf, iff, ppf (repeatable; default the scenario's)."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
-                                       "machine with 2 cores or more)."),
+    jobs: Optional[int] = JobsOpt,
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare
@@ -451,14 +450,12 @@ def compare(
     if initial:
         for spec in initial:
             sc.initial_energy(spec)  # validates the spec before any run
-    if jobs is not None and jobs < 1:
-        raise InputError(f"jobs: must be >= 1 (got {jobs})")
-    from ..study.parallel import default_jobs
+    jobs = _jobs(jobs)
 
     check_out_dir(out)
     with progress_bars(quiet) as bars:
         df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=bars.task("compare"),
-                         on_row=save, controllers=controller or None, jobs=jobs or default_jobs())
+                         on_row=save, controllers=controller or None, jobs=jobs)
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
     _console().print(compare_table(df))

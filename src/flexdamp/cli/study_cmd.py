@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from ._app import InputError, ScenarioOpt, _console, _dt_named, _full_state, _method_options, _scenario, app
+from ._app import InputError, JobsOpt, ScenarioOpt, _console, _dt_named, _full_state, _jobs, _method_options, _scenario, app
 from ..outputs import check_out_dir
 from .progress import progress_bars
 
@@ -58,8 +58,7 @@ def study(
     calibration: Optional[Path] = typer.Option(None, "--calibration", help="A calibration.json (flexdamp calibrate) for "
                                                "the section 'Why our numbers differ from Table 1' (default: the "
                                                "shipped record, on the default scenario; 'none': no section)."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="Local processes for the runs (default 2 on a "
-                                       "machine with 2 cores or more)."),
+    jobs: Optional[int] = JobsOpt,
     realism: bool = typer.Option(False, "--realism", help="Add the section on 1 % damping, a current limit, "
                                  "proof-mass end stops, a slew rate and the motor inductance (mode 1; Radau runs: "
                                  "tens of minutes)."),
@@ -92,9 +91,7 @@ def study(
             raise InputError("realism: the realism section is of the planar study (drop --realism or --dimensions 3)")
         if practical:
             raise InputError("practical: the second table is of the planar study (drop --practical or --dimensions 3)")
-        if jobs is not None and jobs < 1:
-            raise InputError(f"jobs: must be >= 1 (got {jobs})")
-        _spatial(sc, out, quiet, jobs, animate)
+        _spatial(sc, out, quiet, _jobs(jobs), animate)
         return
     if animate:
         raise InputError("animate: the animations are of the 3-D study (add --dimensions 3)")
@@ -118,11 +115,7 @@ def study(
             raise InputError(f"calibration: {calibration}: no such file") from None
         except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
             raise InputError(f"calibration: {calibration}: not a calibration.json ({exc.__class__.__name__})") from None
-    from ..study.parallel import default_jobs
-
-    if jobs is not None and jobs < 1:
-        raise InputError(f"jobs: must be >= 1 (got {jobs})")
-    jobs = jobs or default_jobs()
+    jobs = _jobs(jobs)
     check_out_dir(out)
     with progress_bars(quiet) as bars:
         with _dt_named(sc, integrator):
