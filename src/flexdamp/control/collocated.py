@@ -33,7 +33,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..metrics import mode_eigenvalue
+from ..metrics import damping_ratio, mode_eigenvalue
 from ..plant import Plant
 from .compensator import Compensator
 
@@ -130,7 +130,7 @@ def mode_damping(plant: Plant, comp: Compensator, target_mode: int = 1) -> float
     if np.max(np.linalg.eigvals(Acl).real) >= 0:
         return -np.inf
     lam = mode_eigenvalue(plant, Acl, target_mode)
-    return -np.inf if lam is None else float(-lam.real / abs(lam))
+    return -np.inf if lam is None else float(damping_ratio(lam))
 
 
 def tune_gain(objective: Callable[[float], float], scale: float, signs: tuple[int, ...] = (1,),

@@ -85,7 +85,10 @@ def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
 
 
 def damping_ratio(lam: ArrayLike) -> NDArray[np.float64]:
-    """``zeta = -Re(lambda) / |lambda|`` of each eigenvalue (the one definition of every table's zeta)."""
+    """``zeta = -Re(lambda) / |lambda|`` of each eigenvalue: the zeta of every per-mode damping table
+    (:func:`modal_damping`, :func:`closed_loop_zeta`, the collocated laws', the 3-D study's); the plant
+    layer's natural frequencies (below this layer) and LQRDesign's summary (guarded at lambda = 0)
+    write the same ratio themselves."""
     lam = np.asarray(lam)
     return -np.real(lam) / np.abs(lam)
 

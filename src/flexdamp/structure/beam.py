@@ -8,6 +8,7 @@ lateral displacement ``y`` (m) and slope ``beta = dy/dx`` (rad) at each of the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -92,7 +93,6 @@ class Beam:
     n_elements: int = 4
     _EI: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     _rho: NDArray[np.float64] = field(init=False, repr=False, compare=False)
-    _free_free: list = field(init=False, repr=False, compare=False, default_factory=list)
 
     def __post_init__(self) -> None:
         if not isinstance(self.n_elements, (int, np.integer)) or self.n_elements < 1:
@@ -137,11 +137,12 @@ class Beam:
     def free_free_matrices(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Assembled mass and stiffness matrices of the unsupported beam, ``2(n+1)`` square (new arrays
         on every call: a placement search asks for them once per placement)."""
-        if not self._free_free:  # the beam is frozen: assemble once
-            self._free_free.append(self._assemble_free_free())
-        return self._free_free[0][0].copy(), self._free_free[0][1].copy()
+        M, K = self._free_free
+        return M.copy(), K.copy()
 
-    def _assemble_free_free(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    @cached_property
+    def _free_free(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The assembly, once per (frozen) beam."""
         n, h = self.n_elements, self.element_length
         size = 2 * (n + 1)
         M = np.zeros((size, size))

@@ -36,6 +36,7 @@ from ..plant import (
     planar_restriction,
 )
 from ..scenario import Scenario, ScenarioBuilder
+from ..metrics import damping_ratio
 from ..simulate import simulate
 from .cases import design_controller, run_case
 from .parallel import default_jobs, run_jobs
@@ -108,7 +109,7 @@ def _first_damping(plant: Plant, K: np.ndarray) -> dict[str, float | None]:
         phi = modes[:, cols[0]]
         part = np.abs(phi @ M @ V) ** 2 / (phi @ M @ phi * vMv)
         best = lam[int(np.argmax(part))]
-        out[f"zeta_{fam}1"] = float(-best.real / abs(best))
+        out[f"zeta_{fam}1"] = float(damping_ratio(best))
     return out
 
 
