@@ -50,7 +50,7 @@ from flexdamp.simulate.tally import Tally
 __all__ = ["ModalRegion", "ModalSolver", "NotModal", "run_modal"]
 
 _ZERO = 1e-12  # |lambda| <= _ZERO ||Ahat||_1: the eigenvalue 0 (rounding of an exact zero is ~1e-17)
-_COND = 1e8  # a worse-conditioned modal basis: the dyadic engine
+_COND = 1e8  # a worse-conditioned modal basis: NotModal
 _EXTRA = 2  # polynomial terms beyond the Jordan chain: the rounding of T_s's diagonal
 _PER_PERIOD = 12  # grid points per period of the fastest oscillation carried
 _POINTS = 256  # most grid points of one step
@@ -58,11 +58,11 @@ _FIRST = 16  # grid points of the first step in a region
 _FRESH = 12  # finer points (d 2^-j, j = 12..1) at the start of a segment: the motors' fast transients
 _FINE = 32  # a suspect grid interval is sampled this much finer
 _SERIES = 30  # terms of the series of int_0^T s^p e^{lambda s} ds where |lambda T| < 1
-_STUCK = 64  # switches in a row at the same instant: chattering, left to the dyadic engine
+_STUCK = 64  # switches in a row at the same instant: chattering, NotModal
 
 
 class NotModal(ArithmeticError):
-    """A region of the run has no well-conditioned modal basis (the dyadic engine takes the run)."""
+    """A region of the run has no well-conditioned modal basis, or the switches chatter."""
 
 
 def _psi(lam: NDArray, T: NDArray, P: int) -> NDArray[np.complex128]:
@@ -141,7 +141,6 @@ class ModalRegion:
         self.N = N
         self._outS = np.ascontiguousarray(np.vstack([Vs, self.PS]).T)  # states and probes at once
         self._outF = np.ascontiguousarray(np.vstack([Vf, self.PF]).T)
-        self._inv_mu = np.zeros(0)
         forms = region.forms
         L = region.L
         Fz = np.einsum("ai,fab,bj->fij", L, forms.W, L)
@@ -166,11 +165,6 @@ class ModalRegion:
     def _parts(self, a: NDArray, b: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
         Sp = s[:, None] ** np.arange(self.P)
         return Sp @ (self.Tpow @ a), np.exp(np.outer(s, self.lam)) * b
-
-    def probes(self, a: NDArray, b: NDArray, s: NDArray) -> NDArray[np.float64]:
-        """The probe ``(len(s), 8m)`` at times ``s`` (s) on."""
-        As, Bs = self._parts(a, b, s)
-        return (As @ self.PS.T + Bs @ self.PF.T).real
 
     def at(self, a: NDArray, b: NDArray, s: NDArray) -> tuple[NDArray, NDArray]:
         """The augmented states ``(len(s), n+1)`` and the probes ``(len(s), 8m)`` at times ``s`` on."""
@@ -296,10 +290,6 @@ class ModalSolver:
         if pattern not in self._modal:
             self._modal[pattern] = ModalRegion(self.cache[pattern])
         return self._modal[pattern]
-
-    @property
-    def x(self) -> NDArray[np.float64]:
-        return self.z[: self.n]
 
     @property
     def z(self) -> NDArray[np.float64]:
