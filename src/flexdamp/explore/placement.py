@@ -28,6 +28,7 @@ from ..plant import assemble, deflate_rigid_body
 from ..plant.initial import modal_initial_state
 from ..simulate import simulate
 from ..structure import Beam
+from ..study.parallel import Ticker
 from ..study.reference import TABLE1_JP_COLUMN
 from .pool import map_local
 
@@ -250,13 +251,10 @@ def place(
     nodes = tuple(sorted(set(problem.candidates)))
     total = math.comb(len(nodes), problem.count)
     exhaustive = total <= exhaustive_limit
-    evaluated = 0
+    ticker = Ticker(progress, total if exhaustive else None)
 
     def tick(row: dict) -> None:
-        nonlocal evaluated
-        evaluated += 1
-        if progress is not None:
-            progress(f"nodes {','.join(map(str, row['nodes']))}", evaluated, total if exhaustive else None)
+        ticker(f"nodes {','.join(map(str, row['nodes']))}")
 
     greedy = None
     if exhaustive:

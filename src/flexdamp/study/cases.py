@@ -15,7 +15,7 @@ from ..control import (Compensator, LQRDesign, NotDetectableError, NotStabilizab
 from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
-from .parallel import run_jobs
+from .parallel import Ticker, run_jobs
 from .reference import with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
@@ -236,15 +236,12 @@ def compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: It
     """
     initials = list(initials) if initials is not None else list(scenario.study.initials)
     planned = _compare_jobs(scenario, kinds, initials, controllers, sim_overrides)
-    finished = 0
+    tick = Ticker(progress, len(planned))
 
     def done(i: int, row: dict[str, Any]) -> None:
-        nonlocal finished
-        finished += 1
         if on_row is not None:
             on_row(row)
-        if progress:
-            progress(planned[i][0], finished, len(planned))
+        tick(planned[i][0])
 
     rows = run_jobs([job for _, _, job in planned], jobs, done, costs=[cost for _, cost, _ in planned])
     return results_frame(rows)

@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
-__all__ = ["JobGroup", "run_jobs", "run_groups", "default_jobs"]
+__all__ = ["JobGroup", "Ticker", "run_jobs", "run_groups", "default_jobs"]
 
 _JOBS: Sequence[Callable[[], Any]] = ()
 
@@ -31,6 +31,24 @@ def default_jobs() -> int:
 
 def _call(i: int) -> Any:
     return _JOBS[i]()
+
+
+@dataclass
+class Ticker:
+    """The work finished so far, told to a ``progress(description, done, total)`` callback.
+
+    One counter for every job group's ``done`` and every search's progress: ``tick(what, n)``
+    adds ``n`` (runs, placements) and calls ``progress`` (when there is one) with the sum.
+    """
+
+    progress: Callable[[str, int, int | None], None] | None
+    total: int | None
+    done: int = 0
+
+    def __call__(self, description: str, n: int = 1) -> None:
+        self.done += n
+        if self.progress is not None:
+            self.progress(description, self.done, self.total)
 
 
 @dataclass

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..metrics import modal_damping
 from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, expected_cost, prepare, run_case
-from .parallel import JobGroup
+from .parallel import JobGroup, Ticker
 from .realism import AS_BUILT_INITIALS, DAMPING, as_built_table, damped_scenario
 from .reference import TABLE1_JP_COLUMN, table1
 from ..scenario import DT_OPTION, Scenario
@@ -284,13 +284,10 @@ def plan_study(
             return res.row, res.result, res.x0
         return go
 
-    finished = 0
+    tick = Ticker(on_case, len(tasks))
 
     def done(i: int, _: Any) -> None:
-        nonlocal finished
-        finished += 1
-        if on_case:
-            on_case(tasks[i][2], finished, len(tasks))
+        tick(tasks[i][2])
 
     def finish(out: list[Any]) -> StudyRun:
         runs: dict[tuple[str, str, str], CaseResult] = {}

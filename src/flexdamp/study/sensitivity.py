@@ -21,7 +21,7 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from .cases import prepare, run_case
-from .parallel import JobGroup
+from .parallel import JobGroup, Ticker
 from ..scenario import Scenario, load_scenario
 
 __all__ = ["Variation", "default_variations", "run_sensitivity", "plan_sensitivity", "SensitivityPlan", "SENS_INDICES"]
@@ -161,14 +161,11 @@ def plan_sensitivity(
             return out
         return go
 
-    finished = 0
+    tick = Ticker(on_run, len(plan) * len(initials))
 
     def done(i: int, got: list[dict[str, Any]]) -> None:
-        nonlocal finished
-        finished += len(got)
-        if on_run:
-            var, _, case = plan[i]
-            on_run(f"{var.label}: {case.actuator}", finished, len(plan) * len(initials))
+        var, _, case = plan[i]
+        tick(f"{var.label}: {case.actuator}", len(got))
 
     def finish(out: list[list[dict[str, Any]]], baseline: pd.DataFrame | None) -> pd.DataFrame:
         base_rows = _baseline_rows(baseline, controller, initials, scenario) if default_from_study else []

@@ -39,7 +39,7 @@ from ..scenario import Scenario, ScenarioBuilder
 from ..metrics import damping_ratio
 from ..simulate import simulate
 from .cases import design_controller, run_case
-from .parallel import default_jobs, run_jobs
+from .parallel import Ticker, default_jobs, run_jobs
 from .reference import table1
 
 __all__ = ["SPATIAL_CASES", "SPATIAL_INITIALS", "SpatialStudy", "run_spatial_study", "spatial_findings",
@@ -162,13 +162,7 @@ def run_spatial_study(scenario: Scenario, *, progress: Callable[[str, int, int],
     rates = list(scenario.structure.spin_rates.value)
     total = sum(len(MOMENTUM_INITIALS if spinning else SPATIAL_INITIALS) for *_, spinning in SPATIAL_CASES)
     total += len(rates) + 2 + len(_BAY_CASES)  # the sweep, the planar check's two runs, the bay check
-    done = 0
-
-    def tick(what: str) -> None:
-        nonlocal done
-        done += 1
-        if progress:
-            progress(what, done, total)
+    tick = Ticker(progress, total)
 
     rows, reached, pending = [], {}, []
     for name, kind, axes, spinning in SPATIAL_CASES:
