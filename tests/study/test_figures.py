@@ -149,3 +149,25 @@ def test_a_reused_figure_draws_the_same_file_as_a_fresh_one(tmp_path):
                                                    (tmp_path / "second.png", bare, truss, 3, "truss")])
     assert second.read_bytes() == alone.read_bytes()
     assert first.read_bytes() != second.read_bytes()
+
+
+@pytest.mark.parametrize("kind", ["proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"])
+def test_the_figures_series_draw_their_curves_within_1pct(kind):
+    # Figs. 11-15 draw E, the tip deflection and the truss coordinates as lines between samples every
+    # SERIES_DT: over the first second of the all-mode run (where the fast modes are strongest), those
+    # lines stay within 1 % of each curve's peak of the same run sampled ten times finer
+    import numpy as np
+
+    from flexdamp.study.cases import prepare, run_case
+    from flexdamp.study.results import SERIES_DT
+
+    sc = load_scenario(None)
+    case = next(c for c in sc.cases() if c.actuator == kind)
+    prep = prepare(sc, kind, case.nodes, controller="lqr")
+    frames = [run_case(sc, kind, case.nodes, "all", prepared=prep, controller="lqr", t_max=1.0, t_record=1.0,
+                       power_split=False, out_dt=dt).result.to_dataframe() for dt in (SERIES_DT, SERIES_DT / 10)]
+    drawn, fine = frames
+    cols = ["E", "tip"] + [c for c in fine.columns if c.endswith((".Z_x", ".Z_y", ".theta")) and not c.startswith("d(")]
+    for c in cols:
+        line = np.interp(fine["t"], drawn["t"], drawn[c])
+        assert np.max(np.abs(line - fine[c])) <= 0.01 * np.abs(fine[c]).max(), c

@@ -175,3 +175,37 @@ def test_html_paragraphs_render_the_markdown_code_and_emphasis():
     page = to_html([("p", "**Opt-in:** `flexdamp study --realism` & <more>")], Path("."))
     assert "<p><strong>Opt-in:</strong> <code>flexdamp study --realism</code> &amp; &lt;more&gt;</p>" in page
     assert "`" not in page
+
+
+def _ours_from_table1():
+    # a table of ours that is Table 1 itself: |J_P_net| = J_P_abs = Table 1's J_P (the motors regenerating)
+    t = table1().assign(controller="lqr")
+    return t.assign(J_P_net=-t["J_P"], J_P_abs=t["J_P"]).drop(columns="J_P")
+
+
+def test_energy_findings_are_judged_on_both_variants_and_say_when_the_verdict_depends_on_it():
+    from flexdamp.study.findings import JP_FINDINGS
+    from flexdamp.study.report import variant_sentence
+
+    ours = _ours_from_table1()
+    same = {f["id"]: f for f in findings(ours, table1())}
+    assert {k for k, f in same.items() if f["ours_also"]} == set(JP_FINDINGS)
+    assert all(f["ours_also"]["holds"] == f["ours"]["holds"] for f in same.values() if f["ours_also"])
+    assert variant_sentence({"findings": list(same.values())}) == ""
+    # the wheel's absolute energy from mode 1 twice the proof mass's: fails on J_P_abs, holds on |J_P_net|
+    t = ours.copy()
+    t.loc[(t["actuator"] == "reaction_wheel") & (t["initial"] == "mode1"), "J_P_abs"] = 2 * 76.3
+    got = {f["id"]: f for f in findings(t, table1())}["inertial_similar_energy"]
+    assert got["ours"]["holds"] is True and got["ours_also"]["holds"] is False
+    assert got["ours_also"]["numbers"]["ratio.mode1"] == pytest.approx(2.0)
+    assert "the verdict depends on the J_P variant" in got["paragraph"]
+    assert "'inertial similar energy' would fail" in variant_sentence({"findings": [got]})
+
+
+def test_similar_energy_states_the_test_with_the_planar_truss_proof_mass():
+    # Sec. 7.1 calls the truss proof mass inertia-type too: with it, Table 1's mode 2 (778 J against 94.2 and
+    # 96.7 J) is the largest spread; the verdict (proof mass and wheel, as the test says) is unchanged
+    f = next(f for f in findings(table1(), table1(), "J_P") if f["id"] == "inertial_similar_energy")
+    assert f["study"]["holds"] is True
+    assert f["study"]["numbers"]["ratio_with_planar_truss_proof_mass"] == pytest.approx(778 / 94.2)
+    assert "largest ratio is 8.26 (mode2): the claim would fail" in f["study"]["text"]

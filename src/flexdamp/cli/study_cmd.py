@@ -193,12 +193,17 @@ def _summary(con, out: Path) -> None:
     from rich.table import Table
 
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    t = Table(title="Findings of Sec. 7.1")
-    for c in ("finding", "ours", "study's Table 1"):
+    from ..study.findings import jp_label
+
+    t = Table(title="Findings of Sec. 7.1", caption=f"energy judged on {jp_label(res['findings_jp'])}; "
+              f"beside it on {res['jp_column_beside_table1']}, the variant beside Table 1")
+    for c in ("finding", "ours", f"ours on {res['jp_column_beside_table1']}", "study's Table 1"):
         t.add_column(c)
     verdict = {True: "holds", False: "fails", None: "-"}
     for f in res["findings"]:
-        t.add_row(f["claim"], verdict[f["ours"]["holds"]], verdict[(f["study"] or {}).get("holds")])
+        also = f.get("ours_also")
+        t.add_row(f["claim"], verdict[f["ours"]["holds"]], verdict[also["holds"]] if also else "(J_D only)",
+                  verdict[(f["study"] or {}).get("holds")])
     con.print(t)
 
 

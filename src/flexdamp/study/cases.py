@@ -16,7 +16,7 @@ from ..plant import Plant, deflate_rigid_body
 from ..simulate import SimulationResult, modal_initial_state, simulate
 from ..scenario.params import ScenarioError
 from .parallel import Ticker, run_jobs
-from .reference import with_table1
+from .reference import TABLE1_JP_COLUMN, with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
 __all__ = ["CaseResult", "REST", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
@@ -37,7 +37,7 @@ RESULT_COLUMNS = (
     "integrator",
 )
 #: Table 1's values and the ratios ours / Table 1 (after :data:`RESULT_COLUMNS` where a table has them).
-TABLE1_COLUMNS = ("J_table1", "J_P_table1", "J_D_table1", "J_ratio", "J_P_ratio", "J_D_ratio")
+TABLE1_COLUMNS = ("J_table1", "J_P_table1", "J_D_table1", "J_ratio", f"{TABLE1_JP_COLUMN}_ratio", "J_D_ratio")
 #: One run's row: :data:`RESULT_COLUMNS` and its wall time (s; not deterministic, so not in table1.csv).
 ROW_COLUMNS = RESULT_COLUMNS + ("wall_time",)
 

@@ -313,8 +313,9 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
-            caps.append(f"Fig. {num}: response of the {_name(kind)} system to the all-mode initial condition "
-                        f"({span:g} s)")
+            caps.append(f"Fig. {num}: response of the {_name(kind)} system "
+                        f"({plots.describe_layout(res.plant, positions=False)}) under "
+                        f"{_CONTROLLER_WORDS.get(pc, pc)} to the all-mode initial condition ({span:g} s)")
             items.append((out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
                           f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}"))
     if items:
@@ -322,12 +323,13 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
-        figs.append(_one(("Fig. 15: planar truss coordinates during control (5 s): plate lateral Z_x, axial Z_y "
-                          "and rotation theta"),
+        figs.append(_one((f"Fig. 15: planar truss coordinates under {_CONTROLLER_WORDS.get(pc, pc)} from the "
+                          "all-mode initial condition (5 s): plate lateral Z_x, axial Z_y and rotation theta"),
                          partial(plots.plot_actuator_coordinates, out / "fig15_truss_coordinates.png", res.plant,
                                  crop(series, 5.0),
                                  f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
-    figs.append(_one("Indices across actuators and initial conditions",
+    figs.append(_one(f"Indices across actuators and initial conditions under {_CONTROLLER_WORDS.get(pc, pc)}: "
+                     "J (no unit), J_P_abs (J) and J_D (J s), bars ours, markers the study's Table 1",
                      partial(indices_figure, out / "indices.png", run.table, pc), 0.4))
     figs.append(_one("Closed-loop damping ratio of each beam mode", partial(damping_figure, out / "damping.png", run)))
     if sens is not None and len(sens):

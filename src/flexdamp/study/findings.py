@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
+from .reference import TABLE1_JP_COLUMN
 
-__all__ = ["Finding", "FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "jp_label"]
+__all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "jp_label"]
 
 #: The J_P variant our findings on energy are judged on, in the study table and in every
 #: sensitivity variation alike: the magnitude of the net electrical energy ``|J_P_net|``.
@@ -115,23 +116,37 @@ def inertial_similar_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     r = THRESHOLDS["similar_ratio"]
     claim = "The inertia-type actuators consume very similar energy for every initial condition."
     test = (f"for each initial condition, the larger {jp_label(jp)} of proof mass and reaction wheel is at most "
-            f"{r:g} times the smaller")
+            f"{r:g} times the smaller (the planar truss proof mass, which Sec. 7.1 also calls inertia-type: "
+            "the same test with it is stated beside, not judged)")
     initials = [i for i in dict.fromkeys(t["initial"])]
-    nums, parts, holds = {}, [], True
+    nums, parts, holds, wide = {}, [], True, []
     for ini in initials:
         a, b = (_val(t, k, ini, jp) for k in INERTIAL)
         if a is None or b is None:
             continue
-        lo, hi = sorted((abs(a), abs(b)))
-        ratio = hi / lo if lo > 0 else float("inf")
+        ratio = _spread(a, b)
         nums[f"ratio.{ini}"] = ratio
-        nums[f"J_P.proof_mass.{ini}"], nums[f"J_P.reaction_wheel.{ini}"] = a, b
+        nums[f"{jp}.proof_mass.{ini}"], nums[f"{jp}.reaction_wheel.{ini}"] = a, b
         parts.append(f"{ini} {_g(a)} / {_g(b)} J (ratio {_g(ratio)})")
         holds = holds and ratio <= r
+        c = _val(t, "planar_truss_proof_mass", ini, jp)
+        if c is not None:
+            wide.append((_spread(a, b, c), ini))
     if not parts:
         return _missing("inertial_similar_energy", claim, test)
-    return Finding("inertial_similar_energy", claim, test, holds, nums,
-                   f"{jp_label(jp)} proof mass / reaction wheel: " + "; ".join(parts))
+    text = f"{jp_label(jp)} proof mass / reaction wheel: " + "; ".join(parts)
+    if wide:
+        worst, at = max(wide)
+        nums["ratio_with_planar_truss_proof_mass"] = worst
+        text += (f"; with the planar truss proof mass the largest ratio is {_g(worst)} ({at}): the claim would "
+                 + ("hold" if worst <= r else "fail"))
+    return Finding("inertial_similar_energy", claim, test, holds, nums, text)
+
+
+def _spread(*values: float) -> float:
+    """Largest over smallest magnitude (``inf`` when the smallest is 0)."""
+    m = sorted(abs(v) for v in values)
+    return m[-1] / m[0] if m[0] > 0 else float("inf")
 
 
 def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
@@ -144,7 +159,7 @@ def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         if any(x is None for x in v.values()):
             continue
         for k, x in v.items():
-            nums[f"J_P.{k}.{ini}"] = x
+            nums[f"{jp}.{k}.{ini}"] = x
         top = max(v, key=lambda k: v[k])
         parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {_name(top)} {_g(v[top])} J"
                      if top != "planar_truss" else f"{ini}: planar truss {_g(v['planar_truss'])} J (largest)")
@@ -180,23 +195,33 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
 FINDINGS: tuple[Callable[..., Finding], ...] = (
     truss_most_damping, planar_truss_mode1, inertial_similar_energy, planar_truss_most_energy, higher_modes_better,
 )
+#: The findings judged on a J_P variant (the others on J_D only).
+JP_FINDINGS = ("inertial_similar_energy", "planar_truss_most_energy")
 
 
-def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = FINDINGS_JP) -> list[dict[str, Any]]:
+def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = FINDINGS_JP,
+             also_jp: str | None = TABLE1_JP_COLUMN) -> list[dict[str, Any]]:
     """Each finding judged on our table (``ours_jp`` as J_P) and on the study's Table 1.
 
-    ``J_P_net_mag`` (:data:`FINDINGS_JP`) is made from ``J_P_net`` when the table lacks it.
+    ``J_P_net_mag`` (:data:`FINDINGS_JP`) is made from ``J_P_net`` when the table lacks it. The
+    findings on energy (:data:`JP_FINDINGS`) are judged on ours a second time on ``also_jp`` (the
+    variant beside Table 1) when the table has it: ``ours_also`` (``None`` for the others), so a
+    verdict that depends on the variant says so.
     """
     if ours_jp == "J_P_net_mag" and ours_jp not in ours.columns and "J_P_net" in ours.columns:
         ours = ours.assign(J_P_net_mag=ours["J_P_net"].abs())
+    second = also_jp is not None and also_jp != ours_jp and also_jp in ours.columns and ours[also_jp].notna().any()
     out = []
     for fn in FINDINGS:
         a = fn(ours, ours_jp)
         b = fn(study, "J_P") if study is not None else None
+        c = fn(ours, also_jp) if second and a.key in JP_FINDINGS else None
         out.append({"id": a.key, "claim": a.claim, "test": a.test,
                     "ours": {"holds": a.holds, "numbers": a.numbers, "text": a.text},
+                    "ours_also": None if c is None else {"jp": also_jp, "holds": c.holds, "numbers": c.numbers,
+                                                         "text": c.text},
                     "study": None if b is None else {"holds": b.holds, "numbers": b.numbers, "text": b.text},
-                    "paragraph": paragraph(a, b)})
+                    "paragraph": paragraph(a, b, c, also_jp or "")})
     return out
 
 
@@ -206,9 +231,14 @@ def _verdict(h: bool | None, plural: bool = False) -> str:
     return {True: "supports", False: "does not support", None: "cannot judge"}[h]
 
 
-def paragraph(ours: Finding, study: Finding | None) -> str:
-    """The generated paragraph of one finding (numbers formatted as in the tables)."""
+def paragraph(ours: Finding, study: Finding | None, also: Finding | None = None, also_jp: str = "") -> str:
+    """The generated paragraph of one finding (numbers formatted as in the tables); ``also``: ours
+    judged on the J_P variant ``also_jp`` instead."""
     s = f"**{ours.claim}** Test: {ours.test}. Our numbers {_verdict(ours.holds, plural=True)} it: {ours.text}."
+    if also is not None:
+        s += (f" Judged on {jp_label(also_jp)} instead, our numbers {_verdict(also.holds, plural=True)} it"
+              + (" too" if also.holds == ours.holds else " (the verdict depends on the J_P variant)")
+              + f": {also.text}.")
     if study is not None:
         s += f" The study's Table 1 {_verdict(study.holds)} it: {study.text}."
         if ours.holds is not None and study.holds is not None:

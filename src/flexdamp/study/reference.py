@@ -39,6 +39,6 @@ def with_table1(results: pd.DataFrame) -> pd.DataFrame:
         other = out["controller"].notna() & (out["controller"] != "lqr")
         out.loc[other, ["J_table1", "J_P_table1", "J_D_table1"]] = np.nan
     out["J_ratio"] = out["J"] / out["J_table1"]
-    out["J_P_ratio"] = out[TABLE1_JP_COLUMN] / out["J_P_table1"]
+    out[f"{TABLE1_JP_COLUMN}_ratio"] = out[TABLE1_JP_COLUMN] / out["J_P_table1"]
     out["J_D_ratio"] = out["J_D"] / out["J_D_table1"]
     return out.replace([np.inf, -np.inf], np.nan)

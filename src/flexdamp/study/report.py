@@ -169,16 +169,19 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B: list[tuple] = []
     sc = res["scenario"]
     B.append(("h", 1, f"flexdamp study: {sc['name']}"))
-    B.append(("p", f"**What was compared.** {sc['description']}. Four actuator systems (proof mass, reaction wheel, "
-                   "planar truss, planar truss proof mass), each driven by the same DC motor under full-state LQR "
-                   "with voltage saturation, damping the cantilevered truss-beam from four initial conditions; "
-                   "our numbers beside Clark's Table 1 and his findings of Sec. 7.1 tested on both."))
+    B.append(("p", f"**What was compared.** {sc['description']}. Each actuator system (proof mass, reaction wheel, "
+                   "planar truss, planar truss proof mass) is driven by the same DC motor under full-state LQR "
+                   "with voltage saturation and damps the cantilevered truss-beam from four initial conditions; "
+                   "our numbers are set beside Clark's Table 1, and his findings of Sec. 7.1 tested on both."))
     B.append(("h", 2, "Verdicts"))
-    B.append(("table", ["finding (Sec. 7.1)", "our numbers", "the study's Table 1", "agree?"],
-              [[f["claim"], _yes(f["ours"]["holds"]), _yes((f["study"] or {}).get("holds")),
+    also = res["jp_column_beside_table1"]
+    B.append(("table", ["finding (Sec. 7.1)", "our numbers", f"ours on {also}", "the study's Table 1", "agree?"],
+              [[f["claim"], _yes(f["ours"]["holds"]),
+                _yes(f["ours_also"]["holds"]) if f.get("ours_also") else "(J_D only)",
+                _yes((f["study"] or {}).get("holds")),
                 _agree(f["ours"]["holds"], (f["study"] or {}).get("holds"))] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
-                   f"(ours) and J_P (Table 1); J_P beside Table 1 below is {res['jp_column_beside_table1']}. "
+                   f"(ours) and J_P (Table 1); J_P beside Table 1 below is {also}. " + variant_sentence(res)
                    + sensitivity_sentence(res)))
     fitted = fitted_sentence(res)
     if fitted:
@@ -186,8 +189,14 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     key = _key_numbers(res)
     if key:
         B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
-        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1", "|J_P_net| (J)", "J_P_abs (J)",
-                            "J_P Table 1", "saturated time (s)"], key))
+        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "|J_P_net| (J)", "J_P_abs (J)",
+                            "J_P Table 1 (J)", "saturated time (s)"], key))
+    B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no unit: Q and R weigh states "
+                   "and volts alike); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
+                   "J_P (J) three ways: J_P_net = int sum_k V_k i_k dt (negative where the motors regenerate, "
+                   "returning energy to the supply), J_P_drawn its positive part only, J_P_abs = "
+                   "int sum_k |V_k i_k| dt. Table 1's J_P is set beside J_P_abs: its entries are all positive and "
+                   "sized like it."))
     assumed = [p for p in sc["parameters"] if p.get("source") == "assumed" and not p["parameter"].startswith("simulation.")]
     B.append(("box", "What was assumed (the study's values were lost)",
               [f"{p['parameter']} = {p['value']} {p['unit'] or ''}".rstrip() for p in assumed]
@@ -198,7 +207,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn take "
                    "the remainder's net value on one side, by its sign); "
                    f"the figures' time series cover {min(sim.get('t_record'), sim.get('t_max'))} s, sampled every "
-                   "1 ms. Saturated time: the time any motor is at its voltage limit."
+                   f"{1e3 * sim.get('series_dt', 1e-3):g} ms by runs of their own (the lines drawn between samples "
+                   "stay within 1 % of each curve's peak of a ten times finer sampling; the index runs record every "
+                   f"{sim.get('out_dt')} s, and no index depends on either). Saturated time: the time any motor is "
+                   "at its voltage limit."
                    + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
                       if run_time is not None else "")))
     if "practical" not in res:
@@ -218,9 +230,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f["paragraph"]))
 
     B.append(("h", 2, "Table 1 regenerated, beside the study's"))
-    hdr = ["actuator", "initial", "J", "J T1", "ratio", "J_P_abs (J)", "J_P T1", "ratio", "J_D (J s)", "J_D T1", "ratio"]
+    hdr = ["actuator", "initial", "J", "J T1", "J ratio", "J_P_abs (J)", "J_P T1 (J)", "J_P_abs ratio", "J_D (J s)",
+           "J_D T1 (J s)", "J_D ratio"]
     rows = [[_name(r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
-             _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
+             _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_abs_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
              _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == res["primary_controller"]]
     B.append(("table", hdr, rows))
     B.append(("p", "T1 = the study's Table 1; ratio = ours / T1. Every run (both controllers) with the other indices "
@@ -267,9 +280,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("h", 2, "Sensitivity to the assumed constants"))
         B.append(("p", "Each assumed constant moved alone over its plausible range, the findings judged again on "
                        f"the same definitions. {sensitivity_sentence(res)} Note: {sens['note']}. The change of "
-                       "every index in every run is in the appendix and in sensitivity.csv."))
+                       "every index in every run (value / default - 1: for J_P_net, negative where the motors "
+                       "regenerate, the change of its magnitude) is in the appendix and in sensitivity.csv."))
         keys = [f["id"] for f in res["findings"]]
-        B.append(("table", ["variation"] + keys,
+        B.append(("table", ["variation"] + [short_name(k) for k in keys],
                   [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))
         sens_rows = ("table", ["variation", "actuator", "initial", "J", "J change", "J_P_net (J)", "J_P_net change",
                                "J_D (J s)", "J_D change"],
@@ -291,7 +305,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Solver diagnostics"))
     d = res["diagnostics"]
     B.append(("p", f"Largest relative Riccati residual: {_f(d['riccati_residual_max'])}; largest |energy audit| "
-                   f"(E0 - E + J_P net - J_R) / E0: {_f(d['energy_audit_max_abs'])}."))
+                   f"(E0 - E + J_P_net - J_R) / E0: {_f(d['energy_audit_max_abs'])}."))
     B.append(("table", ["plant, controller", "Riccati residual"],
               [[k.replace("|", ", "), _f(v)] for k, v in d["riccati_residual"].items()]))
 
@@ -340,9 +354,11 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None, csv
                          f"that with the one above, within {record['f_min_Hz']:g}-{record['f_max_Hz']:g} Hz; dB re "
                          f"1 {record['unit']}; reduction = 20 log10(open / closed), positive where the loop lowers "
                          "the peak. An asterisk: the largest value is at a band edge (no peak inside the band: the "
-                         "mode damped flat or moved out of it, as the root truss moves its modes)."))
+                         "mode damped flat or moved out of it, as the root truss moves its modes). Modes here are numbered by the "
+                         "open loop's natural frequencies in range; the damping table numbers the locked-actuator "
+                         "modes, which differ for the root truss (its open loop is a mechanism held by dampers)."))
         star = lambda r, k: "*" if r[f"{k}_peak_at_edge"] else ""  # noqa: E731
-        out.append(("table", ["actuator", "mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
+        out.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
                               "at (Hz)", "reduction (dB)"],
                     [[_name(r["actuator"]), r["mode"], _f(r["natural_frequency_Hz"], 4),
                       _f(r["open_peak_dB"], 4) + star(r, "open"), _f(r["open_peak_Hz"], 4),
@@ -357,6 +373,22 @@ def _agree(a: Any, b: Any) -> str:
     if a is None or b is None:
         return "-"
     return "yes" if a == b else "no"
+
+
+def short_name(finding_id: str) -> str:
+    """A finding's name in a sentence: its id in words (``inertial_similar_energy`` -> inertial similar energy)."""
+    return finding_id.replace("_", " ")
+
+
+def variant_sentence(res: dict[str, Any]) -> str:
+    """One generated sentence: the findings on energy whose verdict on our numbers changes with the J_P
+    variant (``""`` when none does)."""
+    flips = [f for f in res["findings"] if f.get("ours_also") and f["ours_also"]["holds"] != f["ours"]["holds"]]
+    if not flips:
+        return ""
+    names = ", ".join(f"'{short_name(f['id'])}' would {'hold' if f['ours_also']['holds'] else 'fail'}"
+                      for f in flips)
+    return f"On {flips[0]['ours_also']['jp']} instead, {names}: that verdict depends on the J_P variant. "
 
 
 def sensitivity_sentence(res: dict[str, Any]) -> str:
@@ -377,7 +409,7 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
             continue
         changed = [k for k in keys if v.get(k) != base.get(k)]
         if changed:
-            flips.append(f"{v['variation']} flips {len(changed)} ({', '.join(changed)})")
+            flips.append(f"{v['variation']} flips {len(changed)} ({', '.join(short_name(k) for k in changed)})")
     n = sum(v["variation"] != "default" for v in verdicts)
     if not flips:
         return f"None of the {n} variations of the assumed constants flips a finding."
@@ -407,7 +439,9 @@ def verdict_sentence(res: dict[str, Any]) -> str:
     parts = []
     for f in res["findings"]:
         ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
-        parts.append(f"{f['id']}: ours {_yes(ours)}, Table 1 {_yes(study)}")
+        also = f.get("ours_also")
+        alt = f" (on {also['jp']}: {_yes(also['holds'])})" if also and also["holds"] != ours else ""
+        parts.append(f"{short_name(f['id'])}: ours {_yes(ours)}{alt}, Table 1 {_yes(study)}")
     return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."
 
 

@@ -37,9 +37,11 @@ __all__ = ["StudyRun", "StudyPlan", "run_study", "plan_study", "case_rows", "to_
 SIG = 10
 #: Longest time span of a figure (s): Figs. 11-14 cover 20 s.
 FIGURE_SPAN = 20.0
-#: Output interval (s) of the time series drawn in figures: 1 ms samples the fastest mode
-#: that carries energy in the study's plants (134 Hz) about 7 times a period; the default
-#: 10 ms of the index runs would alias it (their indices do not depend on it).
+#: Output interval (s) of the time series drawn in figures. The all-mode start excites modes up to
+#: 234 Hz (the planar truss's eighth), 4.3 samples a period at 1 ms; the curves drawn (E, the tip
+#: deflection, the truss coordinates) are low-pass: their lines between 1 ms samples stay within 1 %
+#: of the peak of a 0.1 ms sampling (tests/study/test_figures.py). The velocities would not; the
+#: default 10 ms of the index runs would alias even those curves (no index depends on either).
 SERIES_DT = 1e-3
 #: Initial conditions whose time series a figure draws (Figs. 11-15: the all-mode runs).
 FIGURE_PLOTS = ("all",)
@@ -145,7 +147,7 @@ def case_rows(runs: dict[tuple[str, str, str], CaseResult],
         for ours, col in (("J", "J"), (TABLE1_JP_COLUMN, "J_P"), ("J_D", "J_D")):
             t1 = float(ref.loc[(kind, initial), col]) if have else None
             out[f"{col}_table1"] = t1
-            out[f"{col}_ratio"] = (r[ours] / t1) if (have and r[ours] is not None and t1) else None
+            out[f"{ours}_ratio"] = (r[ours] / t1) if (have and r[ours] is not None and t1) else None
         d = damping[(kind, ctrl)]
         for m, z in zip(d["mode"], d["zeta_closed"]):
             out[f"zeta_{int(m)}"] = float(z)
@@ -340,6 +342,8 @@ def _settings_record(settings: dict[str, Any], t_record: float) -> dict[str, Any
         sim["dt"] = opts.pop(DT_OPTION[method])
     sim.update(opts)
     sim["t_record"] = t_record
+    if t_record > 0:
+        sim["series_dt"] = min(SERIES_DT, sim["out_dt"])  # the figures' series runs (plan_study)
     return sim
 
 

@@ -156,8 +156,10 @@ def plan_sensitivity(
             for ini in initials:
                 res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
                                power_split=False, method="exact")
-                out.append({"parameter": var.parameter, "variation": var.label, "actuator": case.actuator,
-                            "initial": ini, "ended_by": res.row["ended_by"], **{k: res.row[k] for k in SENS_INDICES}})
+                out.append({"parameter": var.parameter, "variation": var.label,
+                            **{k: res.row[k] for k in ("actuator", "controller", "initial")},
+                            "nodes": res.row["nodes"] or "-",  # as in table1.csv
+                            **{k: res.row[k] for k in SENS_INDICES}, "ended_by": res.row["ended_by"]})
             return out
         return go
 
@@ -178,8 +180,9 @@ def plan_sensitivity(
             for k in SENS_INDICES:
                 b = base.get((row["actuator"], row["initial"]), {}).get(k)
                 row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
-        cols = ["parameter", "variation", "actuator", "initial", "ended_by"]
-        cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")]
+        # the leading columns of every results table (RESULT_COLUMNS), each index beside its change
+        cols = ["parameter", "variation", "actuator", "nodes", "controller", "initial"]
+        cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")] + ["ended_by"]
         return pd.DataFrame(rows)[cols] if rows else pd.DataFrame(columns=cols)
 
     vmax = scenario.motor_params.V_max.value
@@ -206,8 +209,9 @@ def _baseline_rows(baseline: pd.DataFrame | None, controller: str, initials: lis
             if (case.actuator, ini) not in t.index:
                 return None
             r = t.loc[(case.actuator, ini)]
-            rows.append({"parameter": "(default)", "variation": DEFAULT, "actuator": case.actuator, "initial": ini,
-                         "ended_by": r["ended_by"], **{k: float(r[k]) for k in SENS_INDICES}})
+            rows.append({"parameter": "(default)", "variation": DEFAULT, "actuator": case.actuator, "nodes": r["nodes"],
+                         "controller": controller, "initial": ini, **{k: float(r[k]) for k in SENS_INDICES},
+                         "ended_by": r["ended_by"]})
     return rows
 
 

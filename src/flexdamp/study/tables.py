@@ -58,7 +58,7 @@ def run_table(row: dict[str, Any], title: str) -> Table:
         ("peak voltage", row["peak_voltage"], "V"),
         ("saturated time (any motor at its limit)", sat, "s"),
         ("time to 1 % of E(0)", row["time_to_1pct"], "s"),
-        ("energy audit (E0-E+J_P-J_R)/E0", row["energy_audit"], ""),
+        ("energy audit (E0-E+J_P_net-J_R)/E0", row["energy_audit"], ""),
         ("Riccati residual (relative)", row["riccati_residual"], ""),
         ("run ended by", row["ended_by"], ""),
         ("simulated span", row["t_end"], "s"),
@@ -108,7 +108,7 @@ def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's T
         if len(ctrls) > 1:
             cells.append({"lqr": "LQR", "energy_lqr": "E-LQR"}.get(r["controller"], r["controller"]))
         t.add_row(*cells, r["initial"], fmt(r["J"]), fmt(r["J_table1"]), fmt(r["J_ratio"], 2),
-                  fmt(r["J_P_abs"]), fmt(r["J_P_table1"]), fmt(r["J_P_ratio"], 2),
+                  fmt(r["J_P_abs"]), fmt(r["J_P_table1"]), fmt(r["J_P_abs_ratio"], 2),
                   fmt(r["J_D"]), fmt(r["J_D_table1"]), fmt(r["J_D_ratio"], 2),
                   "-" if pd.isna(r["saturated_time"]) else f"{r['saturated_time']:.2f}")
     return t
