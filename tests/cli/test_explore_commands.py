@@ -129,7 +129,8 @@ def test_simulate_progress_shows_simulated_seconds(capsys, terminal, monkeypatch
     assert main(["simulate", "-a", "proof_mass", "--t-end", "0.5"]) == 0
     out, err = capsys.readouterr()
     line = next(line for line in err.splitlines() if line.startswith("simulate:"))
-    assert "of 0.5 s simulated" in line and "simulate:" not in out
+    # the bar ends where the run ended, saying why (the runs before: "t of 0.5 s simulated")
+    assert "0.5 s simulated, ended by time_limit" in line and "simulate:" not in out
 
 
 def test_simulate_off_a_terminal_prints_only_results(capsys):

@@ -154,3 +154,30 @@ def test_sigint_of_a_process_says_interrupted(tmp_path):
     _, err = p.communicate(timeout=30)
     assert (p.returncode, err.decode().strip()) == (130, "error: interrupted")
     assert _wait(lambda: not processes_mentioning(str(out)), 10)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_stopped_compare_leaves_no_worker_and_says_one_line(tmp_path, sig):
+    # compare and study run on study.parallel's pool: its workers die with the command, quietly
+    sc = tmp_path / "slow.toml"
+    sc.write_text('[motor]\nV_max = { value = 5.0, unit = "V", source = "assumed" }\n')  # saturates for long
+    out = tmp_path / "stopped"
+    p = subprocess.Popen([sys.executable, "-m", "flexdamp", "compare", "-s", str(sc), "-j", "2", "-q", "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
+    try:
+        assert _wait(lambda: len(children(p.pid)) >= 2, 60), "no workers started"
+        workers = children(p.pid)
+        time.sleep(1.0)  # inside the runs
+        assert p.poll() is None, "compare ended before it could be stopped"
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=30)  # returns: no orphan holds the pipes open
+    finally:
+        if p.poll() is None:
+            p.kill()
+    gone = lambda w: (not Path(f"/proc/{w}").exists()  # noqa: E731
+                      or Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z")
+    assert _wait(lambda: all(gone(w) for w in workers), 10), [w for w in workers if not gone(w)]
+    if sig == signal.SIGTERM:
+        assert p.returncode == 143 and err.decode().strip() == "error: terminated", err.decode()[-500:]

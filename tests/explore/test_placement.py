@@ -49,8 +49,8 @@ def test_progress_once_per_placement(setup):
     sc, fac = setup
     calls = []
     table, _ = place(PlacementProblem(sc.beam(), fac, 2, (1, 2, 3, 4)), progress=lambda *a: calls.append(a))
-    assert [(done, total) for _, done, total in calls] == [(i, 6) for i in range(1, 7)]
-    assert sorted(what for what, _, _ in calls) == sorted(f"nodes {a},{b}" for a, b in table["nodes"])
+    assert [(done, total) for _, done, total in calls] == [(i, 6) for i in range(0, 7)]  # 0: the start
+    assert sorted(what for what, _, _ in calls[1:]) == sorted(f"nodes {a},{b}" for a, b in table["nodes"])
 
 
 def test_weighted_ranking(setup):
@@ -68,7 +68,7 @@ def test_heuristic_at_least_greedy_and_local(setup):
     calls = []
     table, method = place(prob, rank_by="J_D", exhaustive_limit=10, progress=lambda *a: calls.append(a))
     assert "local optimum" in method and "greedy start" in method
-    assert [c[1:] for c in calls] == [(i, None) for i in range(1, len(table) + 1)]  # the count is not known ahead
+    assert [c[1:] for c in calls] == [(i, None) for i in range(0, len(table) + 1)]  # the count is not known ahead
     greedy = table.attrs["greedy_start"]
     best = table.iloc[0]
     by_nodes = table.set_index("nodes")

@@ -1,6 +1,7 @@
 """Running cases and the comparison on a small scenario."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from flexdamp.control import NotStabilizableError
@@ -36,9 +37,9 @@ def test_compare_every_case_and_initial(small_toml):
     calls = []
     df = compare(s, progress=lambda *a: calls.append(a))
     assert len(df) == 4 * 2
-    # the progress callback: once per run, counting up to the total, naming the run
-    assert [(done, total) for _, done, total in calls] == [(i, 8) for i in range(1, 9)]
-    assert [what for what, _, _ in calls] == [f"{r.actuator} {r.controller} {r.initial}" for r in df.itertuples()]
+    # the progress callback: at the start, then once per run, counting up to the total, naming the run
+    assert [(done, total) for _, done, total in calls] == [(i, 8) for i in range(0, 9)]
+    assert [what for what, _, _ in calls[1:]] == [f"{r.actuator} {r.controller} {r.initial}" for r in df.itertuples()]
     assert set(df["actuator"]) == {"proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"}
     # Table 1 beside ours, joined on (actuator, initial)
     ref = table1().set_index(["actuator", "initial"])
@@ -52,7 +53,9 @@ def test_compare_on_two_processes_gives_the_same_rows_in_the_same_order(small_to
     s = load_scenario(small_toml)
     serial, pooled = compare(s), compare(s, jobs=2)
     cols = [c for c in serial.columns if c != "wall_time"]
-    assert serial[cols].equals(pooled[cols])
+    # the same rows in the same order, to rounding: the pool's workers run BLAS single-threaded, this
+    # process as the test runner set it (the round-off diagnostics, ~1e-11, by atol)
+    pd.testing.assert_frame_equal(serial[cols], pooled[cols], check_exact=False, rtol=1e-9, atol=1e-9)
 
 
 def test_table1_is_the_studys():

@@ -49,6 +49,7 @@ def test_the_sensitivity_progress_counts_its_runs_up_to_its_total(workers):
     plan.group.run(workers)
     # the default and the variation, two systems each (the default: all four), two initials per system
     total = (4 + 2) * 2
+    assert calls[0] == ("starting", 0, total)  # told when planned: a display shows the work from its start
     assert [c[2] for c in calls] == [total] * len(calls)
-    assert [c[1] for c in calls] == list(range(2, total + 1, 2))
+    assert [c[1] for c in calls] == list(range(0, total + 1, 2))
     assert {c[0] for c in calls} >= {"R_a = 5 Ohm: proof_mass", "R_a = 5 Ohm: reaction_wheel", "default: planar_truss"}

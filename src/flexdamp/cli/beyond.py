@@ -141,9 +141,12 @@ def _verify(problem, table, k, sim_kwargs, rank_by, w, jp, progress):
     from ..explore.placement import rank_column
 
     key = {rank_column(a, jp): b for a, b in w.items()} if w else {rank_column(rank_by, jp): 1.0}
+    from ..study.parallel import Ticker
+
     rows = []
     top = table[table["error"] == ""].head(k)
-    for i, (_, r) in enumerate(top.iterrows()):
+    tick = Ticker(progress, len(top))
+    for _, r in top.iterrows():
         try:
             row = problem.saturated(r["nodes"], **sim_kwargs)
         except (ValueError, ArithmeticError) as exc:
@@ -151,8 +154,7 @@ def _verify(problem, table, k, sim_kwargs, rank_by, w, jp, progress):
         row["rank_unsaturated"] = int(r["rank"])
         row["score_unsaturated"] = float(r["score"])
         rows.append(row)
-        if progress is not None:
-            progress(f"nodes {','.join(map(str, r['nodes']))}", i + 1, len(top))
+        tick(f"nodes {','.join(map(str, r['nodes']))}")
     df = pd.DataFrame(rows)
     df["score_saturated"] = [sum(b * row.get(a, math.nan) for a, b in key.items()) if not row.get("error") else math.inf
                              for row in rows]

@@ -194,6 +194,9 @@ def simulate(
             res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                            V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
                            progress=seconds, disturbance=dist, hardware=hardware, **sampled)
+        if bar is not None:  # a run that stops early (the energy tolerance) ends its bar there
+            t_end = float(res.result.t_end)
+            bar(f"{t_end:.3g} s simulated, ended by {res.row['ended_by']}", t_end, t_end)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     what = f", {dist.kind} {dist.load} at {dist.node}" if dist is not None else ""
     _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
@@ -218,7 +221,9 @@ def simulate(
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
-        _write_run(out, res)
+        with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
+            files = _write_run(out, res, bars.task("write"))
+        _console().print("wrote " + ", ".join(str(p) for p in files))
 
 
 
@@ -394,8 +399,11 @@ def _t_end(sc, t_end: Optional[float]) -> Optional[float]:
     return t_end
 
 
-def _write_run(out: Path, res) -> None:
+def _write_run(out: Path, res, progress=None) -> list[Path]:
     from ..study import plots
+    from ..study.parallel import Ticker
+
+    tick = Ticker(progress, 7)
 
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "timeseries.csv"
@@ -403,20 +411,25 @@ def _write_run(out: Path, res) -> None:
 
     with atomic_path(out / "summary.csv") as tmp:  # the numbers first: a plot failing later keeps them
         pd.DataFrame([res.row]).to_csv(tmp, index=False)
+    tick("summary.csv")
     with atomic_path(csv) as tmp:
         res.result.to_dataframe(res.plant).to_csv(tmp, index=False)
+    tick("timeseries.csv")
     files = [csv, out / "summary.csv"]
     if res.result.switch_times.size:  # the exact switch times, which the output grid may not resolve
         with atomic_path(out / "switches.csv") as tmp:
             res.result.switches_dataframe().to_csv(tmp, index=False)
         files.append(out / "switches.csv")
+    tick("switches.csv")
     name = f"{res.kind}, {res.initial}"
-    files += [plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
-              plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
-              plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
-              plots.plot_actuator_coordinates(out / "actuator_coordinates.png", res.plant, res.result,
-                                              f"Actuator coordinates: {name}")]
-    _console().print("wrote " + ", ".join(str(p) for p in files))
+    for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
+                 lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
+                 lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
+                 lambda: plots.plot_actuator_coordinates(out / "actuator_coordinates.png", res.plant, res.result,
+                                                         f"Actuator coordinates: {name}")):
+        files.append(draw())
+        tick(files[-1].name)
+    return files
 
 
 @app.command()

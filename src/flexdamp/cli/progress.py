@@ -28,10 +28,12 @@ class Progress:
         if self._bar is None:
             return None
 
-        def update(what: str, done: int, total: Optional[int]) -> None:
+        def update(what: str, done: float, total: Optional[float]) -> None:
+            # counts of items as n/N; a continuous quantity (simulated seconds) says itself in ``what``
+            count = f"{done}/{'?' if total is None else total}" if isinstance(done, int) else ""
             if name not in self._tasks:
-                self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="")
-            self._bar.update(self._tasks[name], completed=done, total=total, what=what)
+                self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="", count=count)
+            self._bar.update(self._tasks[name], completed=done, total=total, what=what, count=count)
 
         return update
 
@@ -49,11 +51,10 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
         yield Progress()
         return
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress as Bars, TextColumn, TimeElapsedColumn, \
-        TimeRemainingColumn
+    from rich.progress import BarColumn, Progress as Bars, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     # the last item done goes last: a narrow terminal cuts it, not the counts
     console = Console(stderr=True)
-    with Bars(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+    with Bars(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[count]}"), TimeElapsedColumn(),
               TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False), console=console) as bar:
         yield Progress(bar)

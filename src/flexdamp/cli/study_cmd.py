@@ -142,8 +142,9 @@ def study(
         prac = prac_table = None
         if practical:
             prac, prac_table = _practical(sc, jobs, bars.task("second table"))
-    files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
-                          calibration=cal, jobs=jobs, realism=table, practical=prac, practical_table=prac_table)
+        files = write_outputs(out, run, sens, run_time=time.perf_counter() - start, figures=not no_figures,
+                              calibration=cal, jobs=jobs, realism=table, practical=prac, practical_table=prac_table,
+                              progress=bars.task("report"))
     removed, listed = remove_stale(out, files)
     con = _console()
     if not quiet:

@@ -277,11 +277,12 @@ def _series(run, key):
 
 
 def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 1,
-                  frequency=None) -> list[tuple[str, Path]]:
+                  frequency=None, progress: Callable[[str], None] | None = None) -> list[tuple[str, Path]]:
     """Write every figure into ``out`` (on up to ``jobs`` local processes: the figures are
     independent, and drawing them is a third of a default study's time); returns
     ``(caption, path)`` in report order, the frequency-response figure of ``frequency``
-    (a :class:`~flexdamp.study.frequency.FrequencyResult`, :func:`frequency_figure`) last."""
+    (a :class:`~flexdamp.study.frequency.FrequencyResult`, :func:`frequency_figure`) last;
+    ``progress(description)`` as each figure (or set of one make) is drawn."""
     from ..plant import assemble
 
     # (captions, the drawing of those figures: their paths, cost): figures of one make drawn in turn on one figure
@@ -339,7 +340,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
     if frequency is not None and len(frequency.table):
         figs.append(_one("Frequency response", partial(frequency_figure, out, frequency), 0.5))
     # the costliest start first (costs: CPU seconds of the default study's, measured)
-    drawn = run_jobs([draw for _, draw, _ in figs], jobs, costs=[cost for _, _, cost in figs])
+    done = None if progress is None else (lambda i, _: progress(f"figure: {figs[i][0][0].split(':')[0]}"))
+    drawn = run_jobs([draw for _, draw, _ in figs], jobs, done, costs=[cost for _, _, cost in figs])
     got = [(cap, path) for (caps, _, _), paths in zip(figs, drawn) for cap, path in zip(caps, paths)]
     return [path if cap == "Frequency response" else (cap, path) for cap, path in got]  # that one: (caption, path)
 

@@ -14,7 +14,7 @@ import platform
 import re
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -22,6 +22,7 @@ import pandas as pd
 from ..actuators import actuator_class
 from ..outputs import atomic_path, write_text
 from .findings import FINDINGS_JP, THRESHOLDS, findings, jp_label
+from .parallel import Ticker
 from .reference import TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
 from .tables import fmt
@@ -335,10 +336,11 @@ def frequency_record(result, primary: str) -> dict[str, Any]:
             "peaks": rows}
 
 
-def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None, csv: str | None) -> list[tuple]:
-    """The report's section on the frequency response: ``results.json``'s ``frequency_response``
-    (``record``: the peak table), its figure's caption and file and the CSV of the curves (both
-    ``None`` without figures)."""
+def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
+                     csv: str | None) -> tuple[list[tuple], list[tuple]]:
+    """The report's section on the frequency response and its appendix (the peak table):
+    ``results.json``'s ``frequency_response`` (``record``), its figure's caption and file and the CSV
+    of the curves (both ``None`` without figures)."""
     where = (f"Every curve's numbers are in {csv}; " if csv else "") + ("`flexdamp frequency` draws the same for "
                                                                        "any load, node, response and controller.")
     out = [("h", 2, "Frequency response, open and closed loop"),
@@ -348,17 +350,29 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None, csv
                   "frequency) beside the closed loop of each actuator system (V = -K x with the study's gain, "
                   "unsaturated: the small-signal picture of the saturated loop). "
                   + ("The dotted lines are the open loop's natural frequencies. " if figure else "") + where))]
+    appendix: list[tuple] = []
     if record["peaks"]:
-        out.append(("p", f"Each mode's peak, open and closed loop ({record['controller']}): the largest magnitude in "
+        best: dict[str, dict[str, Any]] = {}
+        for r in record["peaks"]:
+            if r["peak_reduction_dB"] is not None and r["peak_reduction_dB"] > best.get(
+                    r["actuator"], {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
+                best[r["actuator"]] = r
+        out.append(("p", "The loop lowers each system's largest peak most at: " + "; ".join(
+            f"{_name(k)} open-loop mode {r['mode']} ({_f(r['natural_frequency_Hz'], 4)} Hz), "
+            f"{_f(r['peak_reduction_dB'], 3)} dB" for k, r in best.items())
+            + ". Every mode's peaks: Appendix C."))
+        appendix.append(("h", 2, "Appendix C: frequency-response peaks"))
+        appendix.append(("p", f"Each mode's peak, open and closed loop ({record['controller']}): the largest magnitude in "
                          "the mode's band, from the geometric mean with the open-loop natural frequency below to "
                          f"that with the one above, within {record['f_min_Hz']:g}-{record['f_max_Hz']:g} Hz; dB re "
                          f"1 {record['unit']}; reduction = 20 log10(open / closed), positive where the loop lowers "
                          "the peak. An asterisk: the largest value is at a band edge (no peak inside the band: the "
-                         "mode damped flat or moved out of it, as the root truss moves its modes). Modes here are numbered by the "
-                         "open loop's natural frequencies in range; the damping table numbers the locked-actuator "
-                         "modes, which differ for the root truss (its open loop is a mechanism held by dampers)."))
+                         "mode damped flat or moved out of it, as the root truss moves its modes). Modes here are "
+                         "numbered by the open loop's natural frequencies in range; the damping table numbers the "
+                         "locked-actuator modes, which differ for the root truss (its open loop is a mechanism held by "
+                         "dampers)."))
         star = lambda r, k: "*" if r[f"{k}_peak_at_edge"] else ""  # noqa: E731
-        out.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
+        appendix.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
                               "at (Hz)", "reduction (dB)"],
                     [[_name(r["actuator"]), r["mode"], _f(r["natural_frequency_Hz"], 4),
                       _f(r["open_peak_dB"], 4) + star(r, "open"), _f(r["open_peak_Hz"], 4),
@@ -366,7 +380,7 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None, csv
                       _f(r["peak_reduction_dB"], 3)] for r in record["peaks"]]))
     if figure:
         out.append(("img", *figure))
-    return out
+    return out, appendix
 
 
 def _agree(a: Any, b: Any) -> str:
@@ -527,8 +541,10 @@ def to_html(blocks: list[tuple], folder: Path) -> str:
 def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time: float | None,
                   figures: bool = True, calibration: dict[str, Any] | None = None, jobs: int = 1,
                   realism: pd.DataFrame | None = None, practical: dict[str, Any] | None = None,
-                  practical_table: pd.DataFrame | None = None) -> dict[str, Path]:
-    """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``.
+                  practical_table: pd.DataFrame | None = None,
+                  progress: Callable[[str, int, int | None], None] | None = None) -> dict[str, Path]:
+    """Write ``table1.csv``, ``results.json``, the figures, ``report.md`` and ``report.html`` into ``out``;
+    ``progress(description, done, total)`` after each (the figures one by one).
 
     ``realism`` (:func:`flexdamp.study.realism.realism_table`, ``flexdamp study --realism``) adds
     ``realism.csv``, its rows under ``results.json``'s ``realism`` and its report section; ``practical``
@@ -542,6 +558,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     """
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
+    tick = Ticker(progress, None)  # the figures' count is known only when they are planned
     res = build_results(run, sens)
     if calibration is not None:  # the shipped record by default (flexdamp study), none with --calibration none
         res["calibration"] = to_jsonable({k: calibration[k] for k in ("provenance", "main", "reading_switches",
@@ -572,13 +589,14 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     if len(freq.table):
         res["frequency_response"] = frequency_record(freq, run.primary)
     files["results.json"] = write_text(out / "results.json", dumps(res))
+    tick("results.json")
     figs: list[tuple[str, str]] = []
     freq_fig = None
     if figures:
         from .figures import FREQUENCY_FIGURE, study_figures
 
         # the frequency figure drawn with the others (on the same processes), shown in its own section
-        for cap, path in study_figures(out, run, sens, jobs=jobs, frequency=freq):
+        for cap, path in study_figures(out, run, sens, jobs=jobs, frequency=freq, progress=tick):
             files[path.name] = path
             if path.name == FREQUENCY_FIGURE:
                 freq_fig = (cap, path.name)
@@ -590,8 +608,11 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["frequency.csv"] = out / "frequency.csv"
     if len(freq.table):  # its own section, before the figure list
+        body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None)
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
-        blocks[at:at] = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None)
+        blocks[at:at] = body
+        at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
+        blocks[at:at] = appendix
     if calibration is not None:
         from .calibration_record import report_blocks
 
@@ -609,6 +630,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         blocks[at:at] = practical_blocks(res["practical"])
     files["report.md"] = write_text(out / "report.md", to_markdown(blocks))
     files["report.html"] = write_text(out / "report.html", to_html(blocks, out))
+    tick("report")
     return files
 
 
