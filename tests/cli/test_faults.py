@@ -69,6 +69,24 @@ def _wait(cond, timeout: float, step: float = 0.05) -> bool:
     return cond()
 
 
+def _stop_midway(args: list[str], sig: int, midway) -> tuple[subprocess.Popen, list[int], bytes]:
+    """Run ``flexdamp args`` on 2 processes, send ``sig`` once its workers run and ``midway()`` holds;
+    the process, its workers and its stderr (``communicate`` returns: no orphan holds the pipes open)."""
+    p = subprocess.Popen([sys.executable, "-m", "flexdamp", *args, "-j", "2", "-q"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
+    try:
+        assert _wait(lambda: len(children(p.pid)) >= 2, 60), "no workers started"
+        workers = children(p.pid)
+        assert _wait(lambda: midway() or p.poll() is not None, 120)
+        assert p.poll() is None, "the command ended before it could be stopped"
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    return p, workers, err
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The spec and an uninterrupted run of it."""
@@ -85,19 +103,9 @@ def reference(tmp_path_factory):
 def test_killed_sweep_leaves_no_worker_and_resumes_exactly(tmp_path, reference, sig):
     spec, ref = reference
     out = tmp_path / f"killed-{sig.name}"
-    p = subprocess.Popen([sys.executable, "-m", "flexdamp", "sweep", str(spec), "-j", "2", "-q", "-o", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
-    try:
-        assert _wait(lambda: len(children(p.pid)) >= 2, 60), "no workers started"
-        workers = children(p.pid)
-        # kill in the middle: after the first case, before the last
-        assert _wait(lambda: any((out / "parts").glob("*.json")) or p.poll() is not None, 120)
-        assert p.poll() is None, "the sweep ended before it could be killed"
-        p.send_signal(sig)
-        _, err = p.communicate(timeout=30)  # returns: no orphan holds the pipes open
-    finally:
-        if p.poll() is None:
-            p.kill()
+    # kill in the middle: after the first case, before the last
+    p, workers, err = _stop_midway(["sweep", str(spec), "-o", str(out)], sig,
+                                   lambda: any((out / "parts").glob("*.json")))
     assert _wait(lambda: not processes_mentioning(str(out)), 10), processes_mentioning(str(out))
     assert not [w for w in workers if Path(f"/proc/{w}").exists() and processes_mentioning(str(out))]
     if sig == signal.SIGTERM:
@@ -164,18 +172,9 @@ def test_stopped_compare_leaves_no_worker_and_says_one_line(tmp_path, sig):
     sc = tmp_path / "slow.toml"
     sc.write_text('[motor]\nV_max = { value = 5.0, unit = "V", source = "assumed" }\n')  # saturates for long
     out = tmp_path / "stopped"
-    p = subprocess.Popen([sys.executable, "-m", "flexdamp", "compare", "-s", str(sc), "-j", "2", "-q", "-o", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
-    try:
-        assert _wait(lambda: len(children(p.pid)) >= 2, 60), "no workers started"
-        workers = children(p.pid)
-        time.sleep(1.0)  # inside the runs
-        assert p.poll() is None, "compare ended before it could be stopped"
-        p.send_signal(sig)
-        _, err = p.communicate(timeout=30)  # returns: no orphan holds the pipes open
-    finally:
-        if p.poll() is None:
-            p.kill()
+    start = time.monotonic()
+    p, workers, err = _stop_midway(["compare", "-s", str(sc), "-o", str(out)], sig,
+                                   lambda: time.monotonic() - start > 1.0)  # inside the runs
     gone = lambda w: (not Path(f"/proc/{w}").exists()  # noqa: E731
                       or Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z")
     assert _wait(lambda: all(gone(w) for w in workers), 10), [w for w in workers if not gone(w)]
