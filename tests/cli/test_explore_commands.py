@@ -139,6 +139,14 @@ def test_simulate_off_a_terminal_prints_only_results(capsys):
     assert err == "" and "simulate:" not in out
 
 
+def test_notes_on_how_a_run_runs_go_to_stderr(capsys):
+    # a pipe of stdout carries the results only: the note that a step runs on radau is not one
+    assert main(["simulate", "-a", "proof_mass", "--disturbance", "step", "--t-end", "0.2"]) == 0
+    out, err = capsys.readouterr()
+    assert "note: a step or noise disturbance runs on radau" in err and "note:" not in out
+    assert "J_P_net" in out
+
+
 def test_sweep_progress_shows_parameter_values(tmp_path, capsys, terminal):
     spec = tmp_path / "s.toml"
     spec.write_text(SWEEP)

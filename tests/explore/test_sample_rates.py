@@ -61,6 +61,15 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_rates_when_every_rate_is_unstable(tmp_path, capsys, small_toml):
+    # no line to draw: the table says so, the figure still has its axes (was: "Data cannot be log-scaled")
+    rc = main(["rates", "-s", str(small_toml), "-a", "proof_mass", "--rates", "20", "-o", str(tmp_path), "-q",
+               "--t-max", "0.5"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "unstable" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
+
+
 @pytest.mark.parametrize("args, field", [(["--rates", "0"], "rates:"), (["--rates", "x"], "rates:"),
                                          (["--tolerance", "1.5"], "tolerance:"), (["-a", "magnet"], "actuator:"),
                                          (["--initial", "mode9"], "initial:")])

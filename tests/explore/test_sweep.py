@@ -131,3 +131,21 @@ def test_local_processes_equal_serial(tmp_path):
     b = run_sweep(spec, tmp_path / "b", workers=2).table.set_index("case_id")
     for k in INDICES:
         np.testing.assert_allclose(b.loc[a.index, k].astype(float), a[k].astype(float), rtol=1e-12)
+
+
+def test_the_command_lists_a_failed_case_by_its_parameters(tmp_path, monkeypatch, capsys):
+    from flexdamp.cli import main
+
+    (tmp_path / "s.toml").write_text(SPEC)
+    real = sweep_mod.run_one
+
+    def flaky(raw, params):
+        if params["motor.R_a"] == 1.0 and params["initial"] == "all":
+            params = {**params, "initial": "mode99"}
+        return real(raw, params)
+
+    monkeypatch.setattr(sweep_mod, "run_one", flaky)
+    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q", "-j", "1"]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if "mode 99" in x)
+    assert "R_a=1" in line and "initial=all" in line, line  # what the case is, then its id

@@ -81,6 +81,16 @@ def test_compare_to_summary_ignores_round_off_and_timing():
     text = con.export_text()
     assert text.splitlines()[0].startswith("2 number(s) differ beyond rtol 1e-6; largest 0.333 (relative) at v")
     assert "wall_time" not in text and "numpy" not in text
+    # round-off diagnostics move by their own size on another BLAS or thread count: changed beyond 1e-8 only
+    diag = {"table": [{"id": "a", "J": 1.0, "energy_audit": -2.8e-10}], "diagnostics": {"riccati_residual_max": 1e-12}}
+    noise = {"table": [{"id": "a", "J": 1.0, "energy_audit": 2.9e-10}], "diagnostics": {"riccati_residual_max": 3e-12}}
+    con = Console(record=True, width=200)
+    _print_changes(con, diag, noise, 1e-6, "old.json")
+    assert con.export_text().startswith("no change beyond rtol 1e-6")
+    bad = {"table": [{"id": "a", "J": 1.0, "energy_audit": 1e-6}], "diagnostics": {"riccati_residual_max": 1e-12}}
+    con = Console(record=True, width=200)
+    _print_changes(con, diag, bad, 1e-6, "old.json")
+    assert con.export_text().startswith("1 number(s) differ beyond rtol 1e-6; largest 1 (relative) at table.a.energy_audit")
 
 
 def test_diff_results():

@@ -31,7 +31,7 @@ app = typer.Typer(
 )
 
 DEFAULT_OUT = Path("flexdamp-out")
-_FIELD = re.compile(r"^[\w.\[\]\-]+( [\w.\-/]+)?: ")
+_FIELD = re.compile(r"^[\w.\[\]\-]+( [\w.\[\]\-/]+){0,2}: ")  # a field, or where in a file: "cases[0] x grid[0]: "
 
 
 class InputError(ValueError):
@@ -43,6 +43,11 @@ def _console() -> Console:
     # no markup: messages and table cells show their [brackets] (extras, TOML tables, ids)
     # (COLUMNS, when set, is the width either way)
     return Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 200, markup=False)
+
+
+def _note(text: str) -> None:
+    """A note on how a command runs (not a result): on stderr, so a pipe of stdout carries results only."""
+    Console(stderr=True, markup=False, width=None if sys.stderr.isatty() else 200).print(text)
 
 
 def _nodes(text: Optional[str]) -> Optional[list[int]]:
@@ -76,8 +81,11 @@ def _vmax(text: Optional[str]) -> Optional[float]:
         v = float(text)
     except ValueError:
         v = float("nan")
-    if not v > 0:
-        raise InputError(f"vmax: must be a number > 0 V or 'none' (got {text!r})")
+    from ..scenario.params import MAGNITUDE
+
+    if not MAGNITUDE[0] <= v <= MAGNITUDE[1]:  # the scenario's range of every physical value
+        raise InputError(f"vmax: must be a number in [{MAGNITUDE[0]:.0e}, {MAGNITUDE[1]:.0e}] V or 'none' "
+                         f"(got {text!r})")
     return v
 
 

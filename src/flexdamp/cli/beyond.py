@@ -76,6 +76,10 @@ def place(
         raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
     if verify < 0:
         raise InputError(f"verify: must be >= 0 (got {verify})")
+    if top < 1:
+        raise InputError(f"top: must be an integer >= 1 (got {top})")
+    if exhaustive_limit < 1:
+        raise InputError(f"exhaustive-limit: must be an integer >= 1 (got {exhaustive_limit})")
     _full_state(controller)
     workers = _jobs(jobs)
     w = _weights(weights)
@@ -308,8 +312,9 @@ def sweep(
                      f"{len(res.failed)} failed; {len(res.table)} of {len(s.cases)} in the table")
     if res.failed:
         errs = res.table.set_index("case_id").loc[res.failed, "error"]
-        for cid, e in list(errs.items())[:5]:
-            _console().print(f"  {cid}: {e}")
+        by_id = {c.case_id: c for c in s.cases}
+        for cid, e in list(errs.items())[:5]:  # by its parameters, as the progress names it (the id: results.csv)
+            _console().print(f"  {s.describe(by_id[cid]) if cid in by_id else cid} ({cid}): {e}")
     for note in res.notes:
         _console().print(note)
     if res.parquet_note:

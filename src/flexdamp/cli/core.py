@@ -9,7 +9,7 @@ import typer
 
 from ._app import (
     DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _beam_node, _console, _controller, _dt_named, _jobs,
-    _method_options, _nodes, _positive, _scenario, _vmax, app,
+    _method_options, _nodes, _note, _positive, _scenario, _vmax, app,
 )
 from ..outputs import atomic_path, check_out_dir
 from .progress import progress_bars
@@ -28,6 +28,8 @@ def modes(
     from ..plant import assemble
     from ..study.tables import flexible, frequency_table
 
+    if n_plot < 1:
+        raise InputError(f"plot-modes: must be an integer >= 1 (got {n_plot})")
     sc = _scenario(scenario)
     beam = sc.beam()
     bare = assemble(beam, [])
@@ -50,7 +52,9 @@ def modes(
         free, n_rigid = flexible(plant.modes().frequencies_hz)
         columns[f"{label} free"] = free
         if n_rigid:
-            notes.append(f"{label}: {n_rigid} rigid-body (0 Hz) free mode(s) not shown")
+            notes.append(f"{label.replace('_', ' ').replace('@', ' at ')}: {n_rigid} rigid-body (0 Hz) free mode(s) not shown")
+    notes.append("4 significant digits" + ("; every digit in natural_frequencies.csv" if out is not None else
+                                           " (-o: every digit in a CSV)"))
     _console().print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
                                      "; ".join(notes)))
     if out is None:
@@ -88,7 +92,7 @@ def simulate(
     dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
                                        "(default adaptive) or RK2's fixed step (required)."),
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
-    t_end: Optional[float] = typer.Option(None, "--t-end", help="Time limit of the run (s)."),
+    t_end: Optional[float] = typer.Option(None, "--t-end", "--t-max", help="Time limit of the run (s; --t-max as in rates and the scenario's simulation.t_max)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
     sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
@@ -126,10 +130,10 @@ def simulate(
 ) -> None:
     """One closed-loop run: J, J_P (net, drawn, absolute), J_D, saturation, energy audit, damping per mode.
 
-    With hardware limits (``--current-limit``, ``--stroke-limit``, ``--slew-rate``, ``--inductance``
-    or a scenario's ``[hardware]``) the run is Radau's (the exact engine does not model them)
-    unless ``--integrator rk2`` is given; under a compensator too (not the inductance), on the truth
-    model (``--truth-elements``), and sampled (``--sample-rate``: the current limit and end stops)."""
+    With hardware limits (--current-limit, --stroke-limit, --slew-rate, --inductance
+    or a scenario's [hardware]) the run is Radau's (the exact engine does not model them)
+    unless --integrator rk2 is given; under a compensator too (not the inductance), on the truth
+    model (--truth-elements), and sampled (--sample-rate: the current limit and end stops)."""
     from ..metrics import modal_damping
     from ..study import run_case
     from ..study.tables import damping_table, run_table
@@ -151,7 +155,7 @@ def simulate(
         integrator, dt = _forced_method(sc, integrator, dt)
         if t_end is None:  # the scenario's t_max (600 s) is for a free decay; a forced run never ends by itself
             t_end = min(FORCED_T_END, sc.simulation.t_max.value)
-            _console().print(f"note: a step or noise runs {t_end:g} s unless --t-end says otherwise")
+            _note(f"note: a step or noise runs {t_end:g} s unless --t-end says otherwise")
     if stroke_limit is not None and getattr(_actuator_class(actuator), "motion", None) != "lateral":
         raise InputError(f"stroke-limit: {actuator} has no proof mass to stop (the end stops are the proof "
                          "mass's: -a proof_mass)")
@@ -170,7 +174,7 @@ def simulate(
         if integrator is None and sc.simulation.integrator.value == "exact":
             integrator = "radau"
             if not quiet:
-                _console().print(f"hardware limits ({hardware.describe()}): running radau (the exact engine does "
+                _note(f"hardware limits ({hardware.describe()}): running radau (the exact engine does "
                                  "not model them)")
     method, options = _method_options(sc, integrator, dt)
     if dist is not None and dist.kind != "impulse" and options is None and method == "radau":
@@ -310,7 +314,8 @@ def _disturbance(sc, kind, node, load, amplitude, bandwidth, seed):
                            seed if seed is not None else section.seed.value)
     except ValueError as exc:
         field, _, msg = str(exc).partition(": ")
-        raise InputError(f"{field.replace('.', '-')}: {msg}") from None
+        # each field under its option's name (--disturbance-node ... --seed)
+        raise InputError(f"{'seed' if field == 'disturbance.seed' else field.replace('.', '-')}: {msg}") from None
 
 
 def _forced_method(sc, integrator, dt):
@@ -326,7 +331,7 @@ def _forced_method(sc, integrator, dt):
         return integrator, dt
     if dt is not None:
         raise InputError("dt: a step or noise disturbance runs on radau (adaptive); give --integrator rk2 with --dt")
-    _console().print(f"note: a step or noise disturbance runs on radau (rtol {FORCED_RTOL:g}): the exact engine "
+    _note(f"note: a step or noise disturbance runs on radau (rtol {FORCED_RTOL:g}): the exact engine "
                      "has no external input")
     return "radau", None
 
@@ -489,8 +494,8 @@ def params(scenario: Optional[Path] = ScenarioOpt,
     if out is not None:
         check_out_dir(out)
     t = Table(title="Scenario parameters and provenance")
-    for c in PROVENANCE_COLUMNS:
-        t.add_column(c)
+    for c in PROVENANCE_COLUMNS:  # names and values fold where a narrow terminal would cut them
+        t.add_column(c, overflow="fold")
     for r in rows:
         t.add_row(*[str(v) for v in r])
     _console().print(t)

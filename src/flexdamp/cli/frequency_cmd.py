@@ -112,7 +112,7 @@ def _summary(res) -> None:
 
     t = Table(title=f"Peak of each curve ({res.table['unit'].iloc[0]})")
     for h in ("actuator", "nodes", "loop", "peak |G|", "at (Hz)", f"|G| at {res.spec.f_min:g} Hz"):
-        t.add_column(h, justify="left" if h in ("actuator", "nodes", "loop") else "right")
+        t.add_column(h, justify="left" if h in ("actuator", "nodes", "loop") else "right", overflow="fold")
     for (kind, nodes, loop, ctrl), c in res.table.groupby(["actuator", "nodes", "loop", "controller"], sort=False):
         k = int(c["magnitude"].to_numpy().argmax())
         t.add_row(kind, nodes, loop if loop == "open" else f"closed, {ctrl}", f"{c['magnitude'].iloc[k]:.4g}",
@@ -130,7 +130,7 @@ def _mode_summary(res) -> None:
     t = Table(title="Peak reduction of each open-loop mode, 20 log10(open / closed) in its band (dB; * = at a "
                     "band edge, no peak inside)")
     for h in ["actuator", "nodes", "controller"] + [f"mode {k}" for k in modes]:
-        t.add_column(h, justify="left" if not h.startswith("mode") else "right")
+        t.add_column(h, justify="left" if not h.startswith("mode") else "right", overflow="fold")
     for (kind, nodes, ctrl), c in res.peaks.groupby(["actuator", "nodes", "controller"], sort=False):
         by = {int(r.mode): f"{r.peak_reduction_dB:.3g}" + ("*" if r.closed_peak_at_edge or r.open_peak_at_edge else "")
               for r in c.itertuples()}

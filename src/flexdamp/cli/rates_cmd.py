@@ -80,7 +80,7 @@ def _print(table, safe: dict, tolerance: float) -> None:
     t = Table(title="J_D / J_D(continuous) per sample rate (Hz); unstable = the linear sampled loop (not run), "
                     "- = diverged or not settled")
     rates = sorted({r for r in table["rate_hz"] if math.isfinite(r)}, reverse=True)
-    t.add_column("actuator")
+    t.add_column("actuator", overflow="fold")  # folded, not cut: two truss kinds share a prefix
     for r in rates:
         t.add_column(f"{r:g}", justify="right")
     t.add_column("lowest safe", justify="right")

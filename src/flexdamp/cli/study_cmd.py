@@ -72,7 +72,7 @@ def study(
     animate: bool = typer.Option(False, "--animate", help="With --dimensions 3: also a GIF of each case's "
                                  "controlled response (one more run and 1-5 min of drawing per case on this machine)."),
 ) -> None:
-    """Reproduce the study: Table 1 beside the study's, Figs. 2 and 10-15, findings, sensitivity, report."""
+    """Reproduce the study: Table 1 beside the study's, Figures 2 and 10-15, findings, sensitivity, report."""
     from ..study.report import remove_stale, write_outputs
     from ..study.parallel import run_groups
     from ..study.results import plan_study
@@ -211,6 +211,15 @@ def _summary(con, out: Path) -> None:
 #: results.json fields that are not results: timing and the host's software, never compared
 _NOT_RESULTS = re.compile(r"(^software(\.|$)|(^|\.)(wall_time|run_time|seconds|host|hostname|created)(\.|\[|$))")
 _SHOWN_CHANGES = 20
+#: Round-off diagnostics (zero in exact arithmetic, ~1e-11 in practice): changed only beyond an absolute
+#: DIAGNOSTIC_ATOL, as another BLAS, thread count or numba moves them by their own size
+_DIAGNOSTICS = re.compile(r"(^|\.)(energy_audit|riccati_residual)[a-z_]*(\.|\[|$)")
+DIAGNOSTIC_ATOL = 1e-8
+
+
+def _real_change(where: str, a, b) -> bool:
+    num = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b))
+    return not (num and _DIAGNOSTICS.search(where) and abs(b - a) <= DIAGNOSTIC_ATOL)
 
 
 def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
@@ -218,7 +227,7 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
 
     from ..study.results import diff_results
 
-    changes = [c for c in diff_results(old, new, rtol=rtol) if not _NOT_RESULTS.search(c[0])]
+    changes = [c for c in diff_results(old, new, rtol=rtol) if not _NOT_RESULTS.search(c[0]) and _real_change(*c)]
     tol = f"{rtol:g}".replace("e-0", "e-").replace("e+0", "e+")
 
     def rel(a, b) -> float | None:
@@ -229,7 +238,8 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
                      key=lambda c: -c[3])
     others = [(w, a, b, None) for w, a, b in changes if rel(a, b) is None]
     if not changes:
-        con.print(f"no change beyond rtol {tol} against {path} (timing and software fields ignored)")
+        con.print(f"no change beyond rtol {tol} against {path} (timing and software fields ignored; the "
+                  f"round-off diagnostics energy_audit and riccati_residual to {DIAGNOSTIC_ATOL:g} absolute)")
         return
     line = f"{len(numbers)} number(s) differ beyond rtol {tol}"
     if numbers:
@@ -237,7 +247,8 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
         line += f"; largest {r:.3g} (relative) at {w}: {a!r} -> {b!r}"
     if others:
         line += f"; {len(others)} other value(s) changed"
-    con.print(f"{line} (against {path}; timing and software fields ignored)")
+    con.print(f"{line} (against {path}; timing and software fields ignored; energy_audit and riccati_residual "
+              f"to {DIAGNOSTIC_ATOL:g} absolute)")
     shown = (others + numbers)[:_SHOWN_CHANGES]
     t = Table(title=f"Changed against {path} (rtol {tol})" + (
         f": the first {len(shown)} of {len(changes)}" if len(shown) < len(changes) else ""))

@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..outputs import atomic_path  # noqa: E402
@@ -500,6 +501,16 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
             ax.axhspan(1 - tolerance, 1 + tolerance, color="C2", alpha=0.12,
                        label=f"within {100 * tolerance:g} % of continuous")
         ax.set_xscale("log")
+        rates = sampled["rate_hz"].astype(float)
+        if (rates > 0).any():  # the rates tried, drawn or not: a panel with no stable rate keeps its axis
+            ax.set_xlim(rates[rates > 0].min() / 1.3, rates.max() * 1.3)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())  # (3x10^1 and 4x10^1 collided on a short span)
+        ax.ticklabel_format(axis="y", useOffset=False)  # ratios near 1 read as they are, not "1e-5+1"
+        if not np.isfinite(sampled[col].astype(float)).any():
+            ax.set_ylim(0.0, 2.0)
+            ax.text(0.5, 0.5, "no rate tried gives a stable,\nsettled sampled loop", transform=ax.transAxes,
+                    ha="center", va="center")
         ax.set_xlabel("sample rate f_s (Hz)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3, which="both")

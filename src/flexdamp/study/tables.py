@@ -29,14 +29,19 @@ def fmt(v: Any, digits: int = 3) -> str:
 
 
 def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: str = "") -> Table:
-    """One column of natural frequencies (Hz) per configuration, one row per mode."""
+    """One column of natural frequencies (Hz) per configuration, one row per mode.
+
+    Four significant digits and headers in words (they wrap at spaces): the study's nine
+    configurations fit 100 columns; the CSV keeps every digit.
+    """
     t = Table(title=title, caption=caption or None)
     t.add_column("mode", justify="right")
     for name in columns:
-        t.add_column(name, justify="right")
+        # headers fold rather than cut: a narrow terminal splits a long word, never hides it
+        t.add_column(name.replace("_", " ").replace("@", " at "), justify="right", overflow="fold")
     n = max((len(v) for v in columns.values()), default=0)
     for i in range(n):
-        t.add_row(str(i + 1), *[f"{v[i]:.4f}" if i < len(v) else "" for v in columns.values()])
+        t.add_row(str(i + 1), *[f"{v[i]:#.4g}" if i < len(v) else "" for v in columns.values()])
     return t
 
 
