@@ -494,8 +494,8 @@ def params(scenario: Optional[Path] = ScenarioOpt,
     if out is not None:
         check_out_dir(out)
     t = Table(title="Scenario parameters and provenance")
-    for c in PROVENANCE_COLUMNS:  # names and values fold where a narrow terminal would cut them
-        t.add_column(c, overflow="fold")
+    for c in PROVENANCE_COLUMNS:  # names whole (to copy or grep), the rest folds where a terminal is narrow
+        t.add_column(c, no_wrap=c == "parameter", overflow="fold")
     for r in rows:
         t.add_row(*[str(v) for v in r])
     _console().print(t)

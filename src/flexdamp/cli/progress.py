@@ -31,6 +31,7 @@ class Progress:
         def update(what: str, done: float, total: Optional[float]) -> None:
             # counts of items as n/N; a continuous quantity (simulated seconds) says itself in ``what``
             count = f"{done}/{'?' if total is None else total}" if isinstance(done, int) else ""
+            what = what if len(what) <= 48 else what[:47] + "…"  # a long name must not squeeze the times
             if name not in self._tasks:
                 self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="", count=count)
             self._bar.update(self._tasks[name], completed=done, total=total, what=what, count=count)

@@ -277,12 +277,13 @@ def _series(run, key):
 
 
 def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 1,
-                  frequency=None, progress: Callable[[str], None] | None = None) -> list[tuple[str, Path]]:
+                  frequency=None, progress=None, after: int = 0) -> list[tuple[str, Path]]:
     """Write every figure into ``out`` (on up to ``jobs`` local processes: the figures are
     independent, and drawing them is a third of a default study's time); returns
     ``(caption, path)`` in report order, the frequency-response figure of ``frequency``
     (a :class:`~flexdamp.study.frequency.FrequencyResult`, :func:`frequency_figure`) last;
-    ``progress(description)`` as each figure (or set of one make) is drawn."""
+    ``progress`` (a :class:`~.parallel.Ticker`) is told the figure jobs' count (and ``after`` more
+    items of the caller's) once they are planned, and ticks as each figure (or set of one make) is drawn."""
     from ..plant import assemble
 
     # (captions, the drawing of those figures: their paths, cost): figures of one make drawn in turn on one figure
@@ -314,7 +315,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         spans = [20.0, 5.0] if kind == "planar_truss" else [20.0]
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
-            caps.append(f"Fig. {num}: response of the {_name(kind)} system "
+            first = "" if span == 20.0 else f" (the first {span:g} s)"
+            caps.append(f"Fig. {num}{first}: response of the {_name(kind)} system "
                         f"({plots.describe_layout(res.plant, positions=False)}) under "
                         f"{_CONTROLLER_WORDS.get(pc, pc)} to the all-mode initial condition ({span:g} s)")
             items.append((out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
@@ -325,22 +327,30 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
         figs.append(_one((f"Fig. 15: planar truss coordinates under {_CONTROLLER_WORDS.get(pc, pc)} from the "
-                          "all-mode initial condition (5 s): plate lateral Z_x, axial Z_y and rotation theta"),
+                          "all-mode initial condition (5 s): plate lateral Z_x and axial Z_y (m), rotation theta "
+                          "(rad)"),
                          partial(plots.plot_actuator_coordinates, out / "fig15_truss_coordinates.png", res.plant,
                                  crop(series, 5.0),
                                  f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
     figs.append(_one(f"Indices across actuators and initial conditions under {_CONTROLLER_WORDS.get(pc, pc)}: "
                      "J (no unit), J_P_abs (J) and J_D (J s), bars ours, markers the study's Table 1",
                      partial(indices_figure, out / "indices.png", run.table, pc), 0.4))
-    figs.append(_one("Closed-loop damping ratio of each beam mode", partial(damping_figure, out / "damping.png", run)))
+    ctrls = " and ".join(_CONTROLLER_WORDS.get(c, c) for c in dict.fromkeys(c for _, c, _ in run.runs))
+    figs.append(_one(f"Closed-loop damping ratio of each beam mode under {ctrls} (unsaturated loop)",
+                     partial(damping_figure, out / "damping.png", run)))
     if sens is not None and len(sens):
-        cap = ("Sensitivity to the assumed constants: change of J, J_P_net and J_D per varied constant "
-               "(all-mode initial condition; every condition in the appendix table)")
+        cap = (f"Sensitivity to the assumed constants under {_CONTROLLER_WORDS.get(pc, pc)}: change of J, J_P_net "
+               "and J_D per varied constant (all-mode initial condition; every condition in the appendix table)")
         figs.append(_one(cap, partial(sensitivity_figure, out / "sensitivity.png", sens), 1.2))
     if frequency is not None and len(frequency.table):
         figs.append(_one("Frequency response", partial(frequency_figure, out, frequency), 0.5))
     # the costliest start first (costs: CPU seconds of the default study's, measured)
-    done = None if progress is None else (lambda i, _: progress(f"figure: {figs[i][0][0].split(':')[0]}"))
+    done = None
+    if progress is not None:
+        progress.expect(len(figs) + after, "figures")
+        def done(i: int, paths: list) -> None:  # named by its file (the frequency figure's is (caption, path))
+            last = paths[-1][1] if isinstance(paths[-1], tuple) else paths[-1]
+            progress(f"figure: {Path(last).name}" + (f" (+{len(paths) - 1})" if len(paths) > 1 else ""))
     drawn = run_jobs([draw for _, draw, _ in figs], jobs, done, costs=[cost for _, _, cost in figs])
     got = [(cap, path) for (caps, _, _), paths in zip(figs, drawn) for cap, path in zip(caps, paths)]
     return [path if cap == "Frequency response" else (cap, path) for cap, path in got]  # that one: (caption, path)

@@ -242,5 +242,8 @@ def paragraph(ours: Finding, study: Finding | None, also: Finding | None = None,
     if study is not None:
         s += f" The study's Table 1 {_verdict(study.holds)} it: {study.text}."
         if ours.holds is not None and study.holds is not None:
-            s += " Ours and the study's agree." if ours.holds == study.holds else " Ours and the study's disagree."
+            s += " Ours and the study's agree" if ours.holds == study.holds else " Ours and the study's disagree"
+            if also is not None and also.holds is not None and (also.holds == study.holds) != (ours.holds == study.holds):
+                s += f" ({'they agree' if also.holds == study.holds else 'they disagree'} on {jp_label(also_jp)})"
+            s += "."
     return s

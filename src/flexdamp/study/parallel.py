@@ -169,6 +169,12 @@ class Ticker:
         if self.progress is not None:
             self.progress(description, self.done, self.total)
 
+    def expect(self, more: int, description: str = "") -> None:
+        """The total once it is known: ``more`` items after those done so far."""
+        self.total = self.done + more
+        if self.progress is not None:
+            self.progress(description, self.done, self.total)
+
 
 @dataclass
 class JobGroup:

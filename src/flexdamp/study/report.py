@@ -179,8 +179,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("table", ["finding (Sec. 7.1)", "our numbers", f"ours on {also}", "the study's Table 1", "agree?"],
               [[f["claim"], _yes(f["ours"]["holds"]),
                 _yes(f["ours_also"]["holds"]) if f.get("ours_also") else "(J_D only)",
-                _yes((f["study"] or {}).get("holds")),
-                _agree(f["ours"]["holds"], (f["study"] or {}).get("holds"))] for f in res["findings"]]))
+                _yes((f["study"] or {}).get("holds")), _agreement(f)] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
                    f"(ours) and J_P (Table 1); J_P beside Table 1 below is {also}. " + variant_sentence(res)
                    + sensitivity_sentence(res)))
@@ -208,10 +207,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn take "
                    "the remainder's net value on one side, by its sign); "
                    f"the figures' time series cover {min(sim.get('t_record'), sim.get('t_max'))} s, sampled every "
-                   f"{1e3 * sim.get('series_dt', 1e-3):g} ms by runs of their own (the lines drawn between samples "
-                   "stay within 1 % of each curve's peak of a ten times finer sampling; the index runs record every "
-                   f"{sim.get('out_dt')} s, and no index depends on either). Saturated time: the time any motor is "
-                   "at its voltage limit."
+                   f"{1e3 * sim.get('series_dt', 1e-3):g} ms by runs of their own: the lines drawn between the "
+                   "samples differ from a ten times finer sampling by less than 1 % of each curve's peak. The "
+                   f"indices come from separate runs, recorded every {sim.get('out_dt')} s, and depend on neither "
+                   "sampling. Saturated time: the time any motor is at its voltage limit."
                    + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
                       if run_time is not None else "")))
     if "practical" not in res:
@@ -353,14 +352,21 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     appendix: list[tuple] = []
     if record["peaks"]:
         best: dict[str, dict[str, Any]] = {}
+        raised: dict[str, list[int]] = {}
         for r in record["peaks"]:
-            if r["peak_reduction_dB"] is not None and r["peak_reduction_dB"] > best.get(
-                    r["actuator"], {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
+            red = r["peak_reduction_dB"]
+            if red is not None and red > best.get(r["actuator"], {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
                 best[r["actuator"]] = r
-        out.append(("p", "The loop lowers each system's largest peak most at: " + "; ".join(
-            f"{_name(k)} open-loop mode {r['mode']} ({_f(r['natural_frequency_Hz'], 4)} Hz), "
-            f"{_f(r['peak_reduction_dB'], 3)} dB" for k, r in best.items())
-            + ". Every mode's peaks: Appendix C."))
+            if red is not None and red < 0:
+                raised.setdefault(r["actuator"], []).append(r["mode"])
+        edge = lambda r: "*" if r["open_peak_at_edge"] or r["closed_peak_at_edge"] else ""  # noqa: E731
+        text = "Largest peak reduction of each system, 20 log10(open / closed): " + "; ".join(
+            f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{edge(r)} at open-loop mode {r['mode']} "
+            f"({_f(r['natural_frequency_Hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak inside)."
+        if raised:
+            text += " The loop raises the peak of " + "; ".join(
+                f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(map(str, m))}" for k, m in raised.items()) + "."
+        out.append(("p", text + " Every mode's peaks: Appendix C."))
         appendix.append(("h", 2, "Appendix C: frequency-response peaks"))
         appendix.append(("p", f"Each mode's peak, open and closed loop ({record['controller']}): the largest magnitude in "
                          "the mode's band, from the geometric mean with the open-loop natural frequency below to "
@@ -387,6 +393,16 @@ def _agree(a: Any, b: Any) -> str:
     if a is None or b is None:
         return "-"
     return "yes" if a == b else "no"
+
+
+def _agreement(f: dict[str, Any]) -> str:
+    """Whether ours and Table 1 agree on a finding; on both J_P variants where they give different answers."""
+    study = (f["study"] or {}).get("holds")
+    main = _agree(f["ours"]["holds"], study)
+    also = f.get("ours_also")
+    if not also or _agree(also["holds"], study) == main:
+        return main
+    return f"{main} on |J_P_net|, {_agree(also['holds'], study)} on {also['jp']}"
 
 
 def short_name(finding_id: str) -> str:
@@ -558,7 +574,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     """
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
-    tick = Ticker(progress, None)  # the figures' count is known only when they are planned
+    tick = Ticker(progress, 2)  # results.json and the report; the figures add theirs once planned
     res = build_results(run, sens)
     if calibration is not None:  # the shipped record by default (flexdamp study), none with --calibration none
         res["calibration"] = to_jsonable({k: calibration[k] for k in ("provenance", "main", "reading_switches",
@@ -596,7 +612,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         from .figures import FREQUENCY_FIGURE, study_figures
 
         # the frequency figure drawn with the others (on the same processes), shown in its own section
-        for cap, path in study_figures(out, run, sens, jobs=jobs, frequency=freq, progress=tick):
+        for cap, path in study_figures(out, run, sens, jobs=jobs, frequency=freq, progress=tick, after=1):
             files[path.name] = path
             if path.name == FREQUENCY_FIGURE:
                 freq_fig = (cap, path.name)
