@@ -18,6 +18,7 @@ from ..actuators import actuator_class
 from . import plots
 from .parallel import run_jobs
 from .plots import plt  # Agg backend set by plots
+from .reference import CONTROLLER_WORDS
 
 __all__ = ["study_figures", "FIGURE_NUMBERS", "crop", "frequency_figure"]
 
@@ -26,7 +27,7 @@ FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "p
 
 
 #: Controllers in words (legends).
-_CONTROLLER_WORDS = {"lqr": "LQR", "energy_lqr": "energy LQR"}
+_CONTROLLER_WORDS = CONTROLLER_WORDS
 
 
 def _name(kind: str) -> str:
@@ -143,7 +144,8 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
         ax.grid(alpha=0.3, axis="y")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=10, frameon=False)
-    fig.suptitle(f"Indices across actuators and initial conditions ({controller}; bars ours, markers the study's)")
+    fig.suptitle(f"Indices across actuators and initial conditions ({_CONTROLLER_WORDS.get(controller, controller)}; "
+                 "bars ours, markers the study's)")
     # the legend below the panels; between panels, the next one's tick labels and y label
     plots.place_axes(fig, left=plots.left_inches(axes[:1]), right=0.16, top=0.73, bottom=0.96,
                      wgap=plots.left_inches(axes[1:]))

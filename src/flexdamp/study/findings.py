@@ -1,8 +1,9 @@
 """The study's qualitative findings (Sec. 7.1), each a test computed from a results table.
 
-Every finding is a function of a table with columns ``actuator, initial, J_D`` and
-``J_P`` (ours: :data:`~flexdamp.study.reference.TABLE1_JP_COLUMN`; the study's Table 1:
-``J_P``). It returns a :class:`Finding`: whether the claim holds, the numbers it
+Every finding is a function of a table with columns ``actuator, initial, J_D`` and a J_P
+column named by its caller (ours: :data:`FINDINGS_JP`, and the energy findings once more on
+:data:`~flexdamp.study.reference.TABLE1_JP_COLUMN`, the variant beside Table 1; the study's
+Table 1: ``J_P``). It returns a :class:`Finding`: whether the claim holds, the numbers it
 was judged on, and one generated sentence. :func:`findings` runs all of them on our
 table and on the study's Table 1, so the report can say, for each claim, whether our
 numbers support it and whether the study's own table does.

@@ -9,12 +9,14 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
-__all__ = ["table1", "with_table1", "TABLE1_JP_COLUMN"]
+__all__ = ["table1", "with_table1", "TABLE1_JP_COLUMN", "CONTROLLER_WORDS"]
 
 #: Our J_P variant set beside Table 1's J_P. The study's values are positive and of
 #: the order of the initial energy for the inertial actuators, whose net electrical
 #: energy is negative (the motors regenerate): the absolute energy is the nearest reading.
 TABLE1_JP_COLUMN = "J_P_abs"
+#: The study's controllers in words (figures, captions, the report).
+CONTROLLER_WORDS = {"lqr": "LQR", "energy_lqr": "energy LQR"}
 
 
 @lru_cache(maxsize=1)

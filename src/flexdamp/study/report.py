@@ -23,7 +23,7 @@ from ..actuators import actuator_class
 from ..outputs import atomic_path, write_text
 from .findings import FINDINGS_JP, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
-from .reference import TABLE1_JP_COLUMN, table1
+from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
 from .tables import fmt
 
@@ -368,7 +368,8 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
                 f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(map(str, m))}" for k, m in raised.items()) + "."
         out.append(("p", text + " Every mode's peaks: Appendix C."))
         appendix.append(("h", 2, "Appendix C: frequency-response peaks"))
-        appendix.append(("p", f"Each mode's peak, open and closed loop ({record['controller']}): the largest magnitude in "
+        words = CONTROLLER_WORDS.get(record["controller"], record["controller"])
+        appendix.append(("p", f"Each mode's peak, open and closed loop ({words}): the largest magnitude in "
                          "the mode's band, from the geometric mean with the open-loop natural frequency below to "
                          f"that with the one above, within {record['f_min_Hz']:g}-{record['f_max_Hz']:g} Hz; dB re "
                          f"1 {record['unit']}; reduction = 20 log10(open / closed), positive where the loop lowers "
