@@ -9,7 +9,8 @@ is then compared with flexdamp run on the same span, and the exact Lyapunov tail
 from its final state is added when that state provably cannot saturate again
 (otherwise both are truncated at ``T``). Nothing is extrapolated.
 
-Writes ``benchmarks/results.json`` and ``benchmarks/RESULTS.md``.
+Writes ``benchmarks/results.json`` and ``benchmarks/RESULTS.md``; then (``--jobs N``, default 3,
+0 to skip) the main jobs as whole processes, N runs each (``benchmarks/jobs.py``: ``JOBS.md``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import sys
 _ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 _ap.add_argument("--quick", action="store_true", help="short spans, fewer repetitions")
 _ap.add_argument("--reps", type=int, default=None, help="repetitions per timing (default 3, quick 2)")
+_ap.add_argument("--jobs", type=int, default=3, help="runs of each main job as a whole process (benchmarks/jobs.py; 0: none)")
 _ap.add_argument("--blas-threads", default="1", help="BLAS threads for both sides (default 1; 'default' to leave alone)")
 ARGS = _ap.parse_args()
 if ARGS.blas_threads != "default":  # before numpy is imported
@@ -538,6 +540,11 @@ def main():
         "",
     ]
     (HERE / "RESULTS.md").write_text("\n".join(md))
+    if ARGS.jobs > 0:  # whole processes: the BLAS threads the CLI sets itself, as a user runs them
+        sys.path.insert(0, str(HERE))
+        import jobs
+
+        jobs.main(["-n", str(ARGS.jobs)])
 
 
 if __name__ == "__main__":

@@ -275,3 +275,12 @@ def test_a_failed_sensitivity_run_keeps_the_cases(small_toml, tmp_path, capsys, 
     assert "sensitivity run broke" in capsys.readouterr().err
     assert len(pd.read_csv(out / "table1.csv")) > 0  # the cases were written
     assert not (out / "sensitivity.csv").exists()
+
+
+@pytest.mark.parametrize("flag", ["--t-final", "--t-max"])
+def test_export_script_span_under_either_time_limit_name(tmp_path, capsys, flag):
+    # the time limit has one name across commands (--t-max) and export keeps its own (--t-final)
+    out = tmp_path / "run.m"
+    assert main(["export", "-a", "proof_mass", "-i", "mode1", flag, "0.25", "--out", str(out)]) == 0
+    assert "simulates mode1 to 0.25 s" in capsys.readouterr().out
+    assert "0.25" in out.read_text()

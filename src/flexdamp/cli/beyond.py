@@ -331,8 +331,9 @@ def export(
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain)."),
     initial: Optional[str] = typer.Option(None, "--initial", "-i",
                                           help="m: the initial condition the script simulates (default the study's first)."),
-    t_final: Optional[float] = typer.Option(None, "--t-final",
-                                            help="m: seconds to integrate (default: as long as flexdamp's run, to simulation.energy_tol of E0)."),
+    t_final: Optional[float] = typer.Option(None, "--t-final", "--t-max",
+                                            help="m: seconds to integrate (default: as long as flexdamp's run, to "
+                                            "simulation.energy_tol of E0; --t-max as in simulate and rates)."),
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
     """Write M, C, K, F, A, B, the gain, Q, R, V_max, motor constants, output rows and the study's
