@@ -6,7 +6,9 @@ renamed over the target (``os.replace``), so a target is either the previous com
 file or the new complete file, never a torn one (a full disk, a kill, Ctrl-C).
 :func:`check_out_dir` and :func:`check_out_file` run before any computation, so a file
 where a folder is wanted, an unwritable or unreachable path fails at once, not after the
-work. Errors are :class:`OutputError` lines ``<option>: <message>`` (``out: ...``).
+work. Errors are :class:`OutputError` lines ``<option>: <message>`` (``out: ...``). Inside
+:func:`tidy_on_failure` (the CLI's commands), a folder that the check created and that is still
+empty when the command fails is removed again: bad input found later leaves no empty folder.
 
 Used by every layer that writes (study, explore, cli); imports nothing of flexdamp.
 """
@@ -14,12 +16,19 @@ Used by every layer that writes (study, explore, cli); imports nothing of flexda
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import os
 import tempfile
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["OutputError", "atomic_path", "write_text", "write_bytes", "check_out_dir", "check_out_file"]
+__all__ = ["OutputError", "atomic_path", "write_text", "write_bytes", "check_out_dir", "check_out_file",
+           "tidy_on_failure"]
+
+#: The folders :func:`check_out_dir` created inside the innermost :func:`tidy_on_failure` (``None``
+#: outside one): a context variable, so each command (and each thread) keeps its own list.
+_CREATED: contextvars.ContextVar[list[Path] | None] = contextvars.ContextVar("flexdamp_created_folders",
+                                                                               default=None)
 
 
 class OutputError(ValueError):
@@ -81,10 +90,14 @@ def check_out_dir(path: str | Path, field: str = "out") -> Path:
         anc = anc.parent
     if anc.exists() and not anc.is_dir():
         raise OutputError(f"{field}: cannot create folder {p}: {anc} is a file")
+    new = [q for q in (p, *p.parents) if not q.exists()]  # the folders this call creates, deepest first
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"{field}: cannot create folder {p} ({_reason(exc)})") from None
+    created = _CREATED.get()
+    if created is not None:
+        created.extend(new)
     try:
         fd, probe = tempfile.mkstemp(dir=p, prefix=".flexdamp-probe-")
         os.close(fd)
@@ -92,6 +105,23 @@ def check_out_dir(path: str | Path, field: str = "out") -> Path:
     except OSError as exc:
         raise OutputError(f"{field}: cannot write into folder {p} ({_reason(exc)})") from None
     return p
+
+
+@contextlib.contextmanager
+def tidy_on_failure() -> Iterator[None]:
+    """Remove the folders :func:`check_out_dir` created in this block if the block fails and they
+    are still empty (deepest first; a folder holding anything, a result or a user's file, stays)."""
+    created: list[Path] = []
+    token = _CREATED.set(created)
+    try:
+        yield
+    except BaseException:
+        for q in sorted(created, key=lambda q: len(q.absolute().parts), reverse=True):
+            with contextlib.suppress(OSError):
+                q.rmdir()  # only an empty folder goes
+        raise
+    finally:
+        _CREATED.reset(token)
 
 
 def check_out_file(path: str | Path, field: str = "out") -> Path:

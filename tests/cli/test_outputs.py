@@ -30,6 +30,16 @@ def one_error(capsys, rc, field):
 @pytest.fixture
 def no_work(monkeypatch):
     """Any computation fails the test: the output check must come first."""
+    import importlib
+    import pkgutil
+
+    import flexdamp
+    # every module imported first: one imported while the patches stand (``from .cases import
+    # prepare``) would keep the patched function after the test (a later study then 'computed
+    # before the output was checked' when this file ran alone)
+    for info in pkgutil.walk_packages(flexdamp.__path__, "flexdamp."):
+        if not info.name.endswith("__main__"):  # python -m flexdamp: it runs the command line
+            importlib.import_module(info.name)
     import flexdamp.explore.placement as placement
     import flexdamp.explore.sweep as sweep
     import flexdamp.study as study
@@ -284,3 +294,31 @@ def test_export_script_span_under_either_time_limit_name(tmp_path, capsys, flag)
     assert main(["export", "-a", "proof_mass", "-i", "mode1", flag, "0.25", "--out", str(out)]) == 0
     assert "simulates mode1 to 0.25 s" in capsys.readouterr().out
     assert "0.25" in out.read_text()
+
+
+def test_late_bad_input_leaves_no_empty_folder(tmp_path, capsys):
+    # the initial condition is checked after the output folder (it needs the model): the folders
+    # the check created go again, a folder that was there stays
+    out = tmp_path / "new" / "deeper"
+    one_error(capsys, main(["simulate", "-a", "proof_mass", "-i", "mode9", "-o", str(out)]), "initial")
+    assert not (tmp_path / "new").exists()
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    one_error(capsys, main(["simulate", "-a", "proof_mass", "-i", "mode9", "-o", str(kept)]), "initial")
+    assert kept.is_dir()
+
+
+def test_tidy_on_failure_keeps_what_holds_anything_and_every_folder_on_success(tmp_path):
+    with pytest.raises(RuntimeError), outputs.tidy_on_failure():
+        outputs.check_out_dir(tmp_path / "a")
+        outputs.check_out_dir(tmp_path / "a" / "b" / "c")  # inside one this block created
+        outputs.check_out_dir(tmp_path / "d")
+        outputs.write_text(tmp_path / "d" / "result.csv", "x\n")  # a result: kept, with its folder
+        raise RuntimeError("stopped")
+    assert not (tmp_path / "a").exists()
+    assert (tmp_path / "d" / "result.csv").read_text() == "x\n"
+    with outputs.tidy_on_failure():
+        outputs.check_out_dir(tmp_path / "e" / "f")
+    assert (tmp_path / "e" / "f").is_dir()
+    outputs.check_out_dir(tmp_path / "g")  # outside a block: nothing is tracked, nothing removed
+    assert (tmp_path / "g").is_dir()

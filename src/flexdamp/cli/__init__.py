@@ -20,6 +20,7 @@ import threading
 import typer
 
 from ._app import _FIELD, InputError, app, clickexc
+from ..outputs import tidy_on_failure
 from . import core  # noqa: F401,E402  (importing registers the commands)
 from . import beyond  # noqa: F401,E402  (place, sweep, export)
 from . import study_cmd  # noqa: F401,E402  (study)
@@ -157,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     command = typer.main.get_command(app)
     try:
         with _signals(), _held_warnings() as held:
-            with _blas_threads():
+            with _blas_threads(), tidy_on_failure():
                 rc = command.main(args=argv, prog_name="flexdamp", standalone_mode=False)
             held.ok = True
         if rc == 130:  # typer turns a KeyboardInterrupt into Exit(130), silently
