@@ -64,6 +64,9 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     assert "re-run with the voltage limit" in text and "rank sat." in text
     meta = json.loads((out / "placement.json").read_text())
     assert meta["ranked_by"].startswith("J_P_abs") and len(meta["verify"]) == 2
+    # the start it ranks from: 'all' on 4 elements is 8 locked modes of 20 J strain energy each
+    assert meta["initial"] == "all" and meta["elements"] == 4 and meta["E0"] == pytest.approx(8 * 20.0, rel=1e-9)
+    assert "from all, E0 = 160 J" in text
     assert {"rank_unsaturated", "rank_saturated", "score_saturated", "saturated_time"} <= set(meta["verify"][0])
     df = pd.read_csv(out / "placement.csv")
     assert list(df["J_P_abs"]) == sorted(df["J_P_abs"]) and "J_P" not in df

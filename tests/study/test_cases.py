@@ -24,6 +24,14 @@ def test_run_case_row(small_toml):
     assert res.x0.shape == (res.plant.n_states,)
 
 
+def test_rows_name_the_nodes_the_units_sit_on(small_toml):
+    # the class's own place resolved: the root truss at node 0, the tip truss on the tip node
+    s = load_scenario(small_toml)
+    n = s.beam_params.n_elements.value
+    for kind, where in (("planar_truss", "0"), ("planar_truss_proof_mass", str(n))):
+        assert run_case(s, kind, None, "mode1", t_max=0.05).row["nodes"] == where
+
+
 def test_run_case_overrides(small_toml):
     s = load_scenario(small_toml)
     row = run_case(s, "reaction_wheel", None, "all", V_max=np.inf, t_max=0.2).row

@@ -131,8 +131,13 @@ def place(
         study_row = hit.iloc[0].to_dict() if len(hit) else problem.evaluate(study)
     jp_col = "J_P_abs" if "J_P_abs" in table else "J_P_net"
     files = _write_place(table, out, study, pareto_front(table, jp_col, "J_D"), actuator, n)  # before printing
-    files.append(_write_place_meta(out, table, method, checked if verify else None))
-    _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers)
+    try:  # the same E0 on every placement: each mode holds its prescribed strain energy
+        e0 = problem.start_energy(table.iloc[0]["nodes"])
+    except (ValueError, ArithmeticError):  # (LinAlgError is a ValueError)
+        e0 = None
+    start = {"initial": initial, "E0": None if e0 is None else float(f"{e0:.10g}"), "elements": n}
+    files.append(_write_place_meta(out, table, method, checked if verify else None, start))
+    _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers, start)
     if verify:
         _print_verify(checked, table.attrs["ranked_by"])
     _console().print("wrote " + ", ".join(str(f) for f in files))
@@ -181,10 +186,12 @@ def _print_verify(df, ranked_by) -> None:
     _console().print(t)
 
 
-def _write_place_meta(out: Path, table, method, checked) -> Path:
+def _write_place_meta(out: Path, table, method, checked, start: dict) -> Path:
     import json
 
-    meta = {"ranked_by": table.attrs["ranked_by"], "method": method,
+    meta = {"ranked_by": table.attrs["ranked_by"], "method": method, **start,
+            "mesh": f"Q I weighs this {start['elements']}-element model's nodal states: J and the gain depend on "
+                    "the mesh, so the indices compare with the study's only on its 4 elements",
             "indices": "J, J_P_net, J_D, J_R exact to t = inf for the unsaturated loop (Lyapunov); J_P_abs, "
                        "when present, from one time-stepped unsaturated run per placement"}
     if checked is not None:
@@ -199,10 +206,12 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers) -> None:
+def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers,
+                 start: dict) -> None:
     from rich.table import Table
 
-    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller})",
+    e0 = "" if start["E0"] is None else f", E0 = {start['E0']:.4g} J"
+    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
               caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
                       f"with {workers} worker(s)")
     cols = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \

@@ -476,7 +476,8 @@ def compare(
                          on_row=save, controllers=controller or None, jobs=jobs)
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
-    _console().print(compare_table(df))
+    con = _console()
+    con.print(compare_table(df, width=con.width))
     _console().print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")
 
 

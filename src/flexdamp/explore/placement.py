@@ -153,6 +153,11 @@ class PlacementProblem:
         weights = (plant.state_weight(self.Q), self.R * np.eye(plant.n_motors))
         return plant, controller, design, x0, weights
 
+    def start_energy(self, nodes: Sequence[int]) -> float:
+        """``E0`` (J): the mechanical energy of the initial condition on placement ``nodes``."""
+        plant, _, _, x0, _ = self._setup(nodes)
+        return float(plant.energy(x0))
+
     def saturated(self, nodes: Sequence[int], **simulate_kwargs) -> dict:
         """Indices of one placement from a time-stepped run WITH the motors' voltage limit
         (:func:`flexdamp.simulate.simulate`; ``simulate_kwargs`` e.g. the scenario's

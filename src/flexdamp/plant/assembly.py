@@ -104,6 +104,11 @@ class Plant:
     def n_motors(self) -> int:
         return len(self.drive_names)
 
+    @property
+    def actuator_nodes(self) -> tuple[int, ...]:
+        """The beam nodes the actuators occupy, sorted, their defaults resolved (the tip, the root)."""
+        return tuple(sorted({k for a in self.actuators for k in a.nodes_on(self.beam)}))
+
     def state_weight(self, Q: float) -> NDArray[np.float64]:
         """The study's state weight ``Q I`` over this plant's state (a reduced plant maps it from the
         full model's state, so that ``J`` stays the full model's index)."""

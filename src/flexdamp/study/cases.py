@@ -136,7 +136,9 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     kw.setdefault("J_weights", (plant.state_weight(c.Q.value), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
-    row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)
+    # the nodes the units sit on, defaults resolved: the root truss's 0, the tip truss's n, not '-'
+    row = case_row(kind, nodes or list(plant.actuator_nodes), initial, controller or scenario.control.controller.value,
+                   result, design, wall)
     return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
 
 

@@ -221,7 +221,7 @@ def plot_mode_shape_figures(items) -> list[Path]:
                 if fig is not None:
                     plt.close(fig)
                 fig, axes = plt.subplots(n, 1, dpi=_DPI, figsize=(10, 2.0 * n + 1.2), sharex=True, squeeze=False)
-            nodes = sorted({k for a in plant.actuators for k in a.nodes_on(plant.beam)}) if plant is not None else []
+            nodes = list(plant.actuator_nodes) if plant is not None else []
             for i, ax in enumerate(axes[:, 0]):
                 for label, style, s in shapes:
                     if i < len(s):

@@ -88,11 +88,26 @@ def _display(kind: str) -> str:
         return kind
 
 
-def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's Table 1 (T1, LQR)") -> Table:
+def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's Table 1 (T1, LQR)",
+                  width: int | None = None) -> Table:
     """Each actuator system x initial condition: J, J_P_abs, J_D beside Table 1's with ratios (fits 100 columns).
 
-    The other columns of :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
+    Narrower than the table (``width``, a terminal's columns), the three ratio columns are left
+    out, and the caption says so: a number is never cut short. The other columns of
+    :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
     """
+    t = _compare_table(df, title, ratios=True)
+    if width is not None:
+        from rich.console import Console
+        from rich.measure import Measurement
+
+        c = Console(width=1000)
+        if Measurement.get(c, c.options, t).maximum > width:
+            t = _compare_table(df, title, ratios=False)
+    return t
+
+
+def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
     import pandas as pd  # loaded already: df is a DataFrame
 
     from rich import box
@@ -100,22 +115,28 @@ def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's T
     ctrls = list(dict.fromkeys(df["controller"])) if "controller" in df else []
     kinds = list(dict.fromkeys(df["actuator"]))
     legend = "; ".join(f"{SHORT.get(k, k)} {_display(k)}" for k in kinds)
+    first = "ratio = ours / T1 (J_P: J_P_abs)" if ratios else \
+        "J_P: J_P_abs; the ratios to T1 left out at this width"
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
               collapse_padding=True,
-              caption=f"{legend}.\nratio = ours / T1 (J_P: J_P_abs); sat = saturated time (s); every column "
-                      "(J_P_net,\nJ_P_drawn, peak voltage, energy audit, ...) is in the CSV", caption_justify="left")
-    names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", "T1", "ratio", "J_P_abs", "T1",
-                                                                   "ratio", "J_D (J s)", "T1", "ratio", "sat (s)"]
+              caption=f"{legend}.\n{first}; sat = saturated time (s); every column "
+                      "(J_P_net, J_P_drawn, peak voltage, energy audit, ...) is in the CSV", caption_justify="left")
+    ratio = ["ratio"] if ratios else []
+    names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", "T1", *ratio, "J_P_abs", "T1",
+                                                                   *ratio, "J_D (J s)", "T1", *ratio, "sat (s)"]
     for name in names:
         t.add_column(name, justify="left" if name in ("actuator", "ctrl", "initial") else "right")
     for _, r in df.iterrows():
         cells = [SHORT.get(r["actuator"], r["actuator"])]
         if len(ctrls) > 1:
             cells.append({"lqr": "LQR", "energy_lqr": "E-LQR"}.get(r["controller"], r["controller"]))
-        t.add_row(*cells, r["initial"], fmt(r["J"]), fmt(r["J_table1"]), fmt(r["J_ratio"], 2),
-                  fmt(r["J_P_abs"]), fmt(r["J_P_table1"]), fmt(r["J_P_abs_ratio"], 2),
-                  fmt(r["J_D"]), fmt(r["J_D_table1"]), fmt(r["J_D_ratio"], 2),
-                  "-" if pd.isna(r["saturated_time"]) else f"{r['saturated_time']:.2f}")
+        cells.append(r["initial"])
+        for ours, t1, rat in (("J", "J_table1", "J_ratio"), ("J_P_abs", "J_P_table1", "J_P_abs_ratio"),
+                              ("J_D", "J_D_table1", "J_D_ratio")):
+            cells += [fmt(r[ours]), fmt(r[t1])] + ([fmt(r[rat], 2)] if ratios else [])
+        # significant digits: 1.1e-4 s at the limit is not 'never saturated'
+        cells.append("-" if pd.isna(r["saturated_time"]) else fmt(r["saturated_time"], 2))
+        t.add_row(*cells)
     return t
 
 
@@ -127,11 +148,18 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
 
 
 def damping_table(df, title: str) -> Table:
-    """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`)."""
-    t = Table(title=title)
-    for col in ("mode", "locked (Hz)", "open loop (Hz)", "zeta open", "closed loop (Hz)", "zeta closed", "label fit"):
+    """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`).
+
+    The columns are damping.csv's, in words; the caption defines the participation and says how
+    a real (overdamped) eigenvalue shows.
+    """
+    t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
+              "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). A real eigenvalue "
+              "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz.", caption_justify="left")
+    for col in ("mode", "locked (Hz)", "open loop (Hz)", "zeta open", "closed loop (Hz)", "zeta closed",
+                "participation"):
         t.add_column(col, justify="right")
     for r in df.itertuples():
-        t.add_row(str(r.mode), f"{r.f_locked_hz:.4g}", f"{r.f_open_hz:.4g}", f"{r.zeta_open:.4f}",
-                  f"{r.f_closed_hz:.4g}", f"{r.zeta_closed:.4f}", f"{r.participation:.2f}")
+        t.add_row(str(r.mode), f"{r.f_locked_hz:.4g}", f"{r.f_open_hz:.4g}", fmt(r.zeta_open),
+                  f"{r.f_closed_hz:.4g}", fmt(r.zeta_closed), f"{r.participation:.2f}")
     return t

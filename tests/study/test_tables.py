@@ -1,0 +1,33 @@
+"""Terminal tables: a number is never cut short, whatever the terminal's width."""
+
+import io
+
+import pandas as pd
+import pytest
+from rich.console import Console
+
+from flexdamp.study.tables import compare_table, fmt
+
+
+def _rows() -> pd.DataFrame:
+    # the widest numbers of the default study (the wheel's J from mode 1), a saturated time of 0.11 ms
+    rows = []
+    for kind in ("proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"):
+        rows.append({"actuator": kind, "controller": "lqr", "initial": "mode1", "J": 1020022.4, "J_table1": 530000.0,
+                     "J_ratio": 1.9245, "J_P_abs": 168.2, "J_P_table1": 95.0, "J_P_abs_ratio": 1.77,
+                     "J_D": 12738.1, "J_D_table1": 2630.0, "J_D_ratio": 4.84, "saturated_time": 1.1e-4})
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("width", [72, 80, 100])
+def test_compare_table_fits_without_cutting_a_number(width):
+    buf = io.StringIO()
+    Console(file=buf, width=width).print(compare_table(_rows(), width=width))
+    text = buf.getvalue()
+    assert "…" not in text and max(len(line) for line in text.splitlines()) <= width
+    for v in (1020022.4, 530000.0, 168.2, 95.0, 12738.1, 2630.0, 1.1e-4):
+        assert (fmt(v) if v > 1e-3 else fmt(v, 2)) in text
+    assert fmt(1020022.4) in text and "1.10e-04" in text  # not '0.00': it did saturate
+    ratios = "1.9" in text
+    assert ratios == (width >= 100)  # the ratios go first when the table does not fit, and the caption says so
+    assert ("ratios to T1 left out" in " ".join(text.split())) == (not ratios)
