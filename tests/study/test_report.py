@@ -209,3 +209,37 @@ def test_similar_energy_states_the_test_with_the_planar_truss_proof_mass():
     assert f["study"]["holds"] is True
     assert f["study"]["numbers"]["ratio_with_planar_truss_proof_mass"] == pytest.approx(778 / 94.2)
     assert "largest ratio is 8.26 (mode2): the claim would fail" in f["study"]["text"]
+
+
+def test_higher_modes_is_judged_on_J_D_and_states_the_damping_ratios_beside():
+    # J_D falls 1 -> 2 -> 3 for every actuator (the study's reading: holds); the damping ratios rise for the
+    # wheel only: stated beside, not judged
+    from flexdamp.study.findings import higher_modes_better
+
+    t = table1().copy()
+    for k in ("proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass"):
+        for i, jd in zip((1, 2, 3), (300.0, 100.0, 30.0)):
+            t.loc[(t["actuator"] == k) & (t["initial"] == f"mode{i}"), "J_D"] = jd
+    for i, (pm, rw) in enumerate(((0.01, 0.001), (0.009, 0.002), (0.011, 0.004)), 1):
+        t[f"zeta_{i}"] = [pm if a == "proof_mass" else rw if a == "reaction_wheel" else 0.05 for a in t["actuator"]]
+    f = higher_modes_better(t)
+    assert f.holds is True
+    assert "proof mass 0.01, 0.009, 0.011;" in f.text and "reaction wheel 0.001, 0.002, 0.004 (rising)" in f.text
+    assert f.numbers["zeta.reaction_wheel.mode3"] == 0.004
+    assert "zeta" not in higher_modes_better(table1()).text  # Table 1 has no damping ratios
+
+
+def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left():
+    from flexdamp.study.report import varied_sentence
+
+    params = [{"parameter": p, "source": "assumed"} for p in
+              ("beam.length", "motor.R_a", "planar_truss.link_pivot_inertia", "planar_truss.d",
+               "control.energy_weight", "study.cases.proof_mass.nodes")] + [{"parameter": "motor.K_T", "source": "study"}]
+    rows = [{"parameter": p, "controller": "lqr"} for p in
+            ("(default)", "motor.R_a", "truss link inertias", "study.cases.proof_mass.nodes",
+             "study.cases.reaction_wheel.nodes")]
+    text = varied_sentence({"scenario": {"parameters": params}, "sensitivity": {"rows": rows}})
+    assert "moved one at a time over their plausible ranges: motor.R_a, the truss links' inertias, the proof " \
+           "mass and reaction wheel units' nodes" in text
+    # what was assumed and not moved is named; the energy LQR's weight does not enter LQR runs; K_T is the study's
+    assert text.endswith("Left at their values: beam.length, planar_truss.d.")

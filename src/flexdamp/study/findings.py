@@ -173,9 +173,13 @@ def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
 
 
 def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
+    """Judged as the study judged it, on J_D (Sec. 7.1 reads it off Table 1). J_D ~ E0 / (2 zeta omega)
+    falls with a mode's frequency even at an equal damping ratio, so where the table has the
+    closed-loop damping ratios (``zeta_1..3``, ours) the text gives them beside: whether the
+    ratio itself rises is another question, stated, not judged."""
     claim = "Every actuator damps higher modes better than lower modes."
-    test = "for every actuator, J_D decreases from mode 1 to mode 2 to mode 3 (equal initial energy)"
-    nums, parts, fails = {}, [], []
+    test = "for every actuator, J_D decreases from mode 1 to mode 2 to mode 3 (equal initial energy; the study's reading)"
+    nums, parts, fails, zetas = {}, [], [], []
     for k in INERTIAL + TRUSS:
         v = [_val(t, k, f"mode{i}", "J_D") for i in (1, 2, 3)]
         if any(x is None for x in v):
@@ -187,10 +191,19 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
                      + ("" if ok else " (not decreasing)"))
         if not ok:
             fails.append(_name(k))
+        z = [_val(t, k, "mode1", f"zeta_{i}") if f"zeta_{i}" in t else None for i in (1, 2, 3)]
+        if all(x is not None for x in z):
+            for i, x in enumerate(z, 1):
+                nums[f"zeta.{k}.mode{i}"] = x
+            rising = z[0] < z[1] < z[2]
+            zetas.append(f"{_name(k)} {', '.join(f'{x:.3g}' for x in z)}{' (rising)' if rising else ''}")
     if not parts:
         return _missing("higher_modes_better", claim, test)
-    return Finding("higher_modes_better", claim, test, not fails, nums,
-                   "J_D for modes 1, 2, 3: " + "; ".join(parts))
+    text = "J_D for modes 1, 2, 3: " + "; ".join(parts)
+    if zetas:
+        text += (". J_D ~ E0/(2 zeta omega) falls with frequency even at an equal damping ratio; the closed-loop "
+                 "damping ratios of modes 1, 2, 3 (unsaturated loop): " + "; ".join(zetas))
+    return Finding("higher_modes_better", claim, test, not fails, nums, text)
 
 
 FINDINGS: tuple[Callable[..., Finding], ...] = (

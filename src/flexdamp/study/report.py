@@ -278,7 +278,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     sens = res.get("sensitivity")
     if sens:
         B.append(("h", 2, "Sensitivity to the assumed constants"))
-        B.append(("p", "Each assumed constant moved alone over its plausible range, the findings judged again on "
+        B.append(("p", f"{varied_sentence(res)} The findings are judged again on "
                        f"the same definitions. {sensitivity_sentence(res)} Note: {sens['note']}. The change of "
                        "every index in every run (value / default - 1: for J_P_net, negative where the motors "
                        "regenerate, the change of its magnitude) is in the appendix and in sensitivity.csv."))
@@ -420,6 +420,34 @@ def variant_sentence(res: dict[str, Any]) -> str:
     names = ", ".join(f"'{short_name(f['id'])}' would {'hold' if f['ours_also']['holds'] else 'fail'}"
                       for f in flips)
     return f"On {flips[0]['ours_also']['jp']} instead, {names}: that verdict depends on the J_P variant. "
+
+
+def varied_sentence(res: dict[str, Any]) -> str:
+    """Which assumed constants the sensitivity moved (one at a time) and which it left at their values."""
+    from .sensitivity import LINK_INERTIAS
+
+    rows = (res.get("sensitivity") or {}).get("rows") or []
+    moved = {r["parameter"] for r in rows} - {"(default)"}
+    assumed = [p["parameter"] for p in res["scenario"]["parameters"]
+               if p.get("source") == "assumed" and not p["parameter"].startswith("simulation.")]
+
+    def is_moved(name: str) -> bool:
+        return name in moved or (name.rsplit(".", 1)[-1] in LINK_INERTIAS and "truss link inertias" in moved)
+
+    nodes = sorted(m for m in moved if m.startswith("study.cases.") and m.endswith(".nodes"))
+    named = [m for m in sorted(moved) if m not in nodes and m != "truss link inertias"]
+    named += ["the truss links' inertias"] if "truss link inertias" in moved else []
+    if nodes:  # one variation moves every such type's units to the same other nodes (one assumed placement)
+        kinds = [m.split(".")[2].replace("_", " ") for m in nodes]
+        named.append(f"the {' and '.join(kinds)} units' nodes (together: the same other nodes for each)")
+    left = [a for a in assumed if not is_moved(a)]
+    weights = [a for a in left if a in ("control.energy_weight", "control.stroke_weight")]
+    if weights and {r["controller"] for r in rows} == {"lqr"}:  # the energy LQR's weights: not in these runs
+        left = [a for a in left if a not in weights]
+    text = "The assumed constants moved one at a time over their plausible ranges: " + ", ".join(named) + "."
+    if left:
+        text += " Left at their values: " + ", ".join(left) + "."
+    return text
 
 
 def sensitivity_sentence(res: dict[str, Any]) -> str:
