@@ -243,3 +243,18 @@ def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left
            "mass and reaction wheel units' nodes" in text
     # what was assumed and not moved is named; the energy LQR's weight does not enter LQR runs; K_T is the study's
     assert text.endswith("Left at their values: beam.length, planar_truss.d.")
+
+
+def test_a_peak_is_called_raised_only_inside_its_band_and_beyond_rounding():
+    from flexdamp.study.report import RAISED_DB, frequency_blocks
+
+    def peak(mode, red, edge):
+        return {"actuator": "planar_truss", "mode": mode, "peak_reduction_dB": red, "open_peak_at_edge": edge,
+                "closed_peak_at_edge": edge, "natural_frequency_Hz": float(mode), "open_peak_dB": -80.0,
+                "open_peak_Hz": float(mode), "closed_peak_dB": -80.0 - red, "closed_peak_Hz": float(mode)}
+
+    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_Hz": 0.01, "f_max_Hz": 300.0,
+              "peaks": [peak(1, 20.0, False), peak(2, -4.9, True), peak(3, -3.0, False), peak(4, -RAISED_DB / 2, False)]}
+    body, _ = frequency_blocks(record, None, None)
+    text = " ".join(b[1] for b in body if b[0] == "p")
+    assert f"raises a peak inside its band by more than {RAISED_DB:g} dB: planar truss mode 3." in text

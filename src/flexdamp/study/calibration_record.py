@@ -105,6 +105,14 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                   [[f"{u['actuator']} {u['initial']} {u['index']}", f"{u['best_factor']:.2g}", u["reason"]]
                    for u in rec["unreproducible"]]))
     sup = rec["consistency"]["superposition"]
+    B.append(("p", "Table 1's own superposition. Unsaturated, J, J_D and the copper loss J_R are quadratic forms of "
+                   "the initial state, so the 'all' entry (eight modes at 20 J) follows from the single-mode entries "
+                   "(100 J) and the correlations between modes. 'Implied by its modes 1-3': Table 1's modes 1-3 put "
+                   "on the diagonal of our model's Gram matrix (its modes 4-8 and its correlations kept) and summed. "
+                   "J_R is not in Table 1: it is implied by the energy balance, J_R = E0 - J_P for motors that "
+                   "regenerate on our model, E0 + J_P for motors that draw (or where E0 - J_P would be negative). Ratio = Table 1 'all' / implied. 'Possible "
+                   "at all': whether the 'all' entry lies in the range any correlations of modes with that diagonal "
+                   "allow (triangle inequality); 'yes' leaves the cell unexplained, not confirmed."))
     B.append(("table", ["actuator", "index", "Table 1 'all'", "implied by its modes 1-3", "ratio", "possible at all"],
               [[s["actuator"], s["index"], f"{s['table_all']:.4g}", f"{s['implied_all']:.4g}", f"{s['ratio']:.3g}",
                 "yes" if s["possible"] else "no"] for s in sup]))

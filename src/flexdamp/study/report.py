@@ -357,14 +357,15 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
             red = r["peak_reduction_dB"]
             if red is not None and red > best.get(r["actuator"], {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
                 best[r["actuator"]] = r
-            if red is not None and red < 0:
+            # a peak raised: inside its band on both loops, and by more than a rounding of the grid
+            if red is not None and red < -RAISED_DB and not (r["open_peak_at_edge"] or r["closed_peak_at_edge"]):
                 raised.setdefault(r["actuator"], []).append(r["mode"])
         edge = lambda r: "*" if r["open_peak_at_edge"] or r["closed_peak_at_edge"] else ""  # noqa: E731
         text = "Largest peak reduction of each system, 20 log10(open / closed): " + "; ".join(
             f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{edge(r)} at open-loop mode {r['mode']} "
             f"({_f(r['natural_frequency_Hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak inside)."
         if raised:
-            text += " The loop raises the peak of " + "; ".join(
+            text += f" The loop raises a peak inside its band by more than {RAISED_DB:g} dB: " + "; ".join(
                 f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(map(str, m))}" for k, m in raised.items()) + "."
         out.append(("p", text + " Every mode's peaks: Appendix C."))
         appendix.append(("h", 2, "Appendix C: frequency-response peaks"))
@@ -448,6 +449,11 @@ def varied_sentence(res: dict[str, Any]) -> str:
     if left:
         text += " Left at their values: " + ", ".join(left) + "."
     return text
+
+
+#: Smallest rise (dB) of a mode's peak that the report calls raised by the loop (a peak at a band
+#: edge is a neighbour's flank, not the mode's peak, and is never called raised).
+RAISED_DB = 0.5
 
 
 def sensitivity_sentence(res: dict[str, Any]) -> str:
