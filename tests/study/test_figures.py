@@ -171,3 +171,30 @@ def test_the_figures_series_draw_their_curves_within_1pct(kind):
     for c in cols:
         line = np.interp(fine["t"], drawn["t"], drawn[c])
         assert np.max(np.abs(line - fine[c])) <= 0.01 * np.abs(fine[c]).max(), c
+
+
+def test_voltage_strip_names_each_drive_and_marks_a_short_stretch(tmp_path, monkeypatch):
+    # the planar truss's three links of one unit, and a proof mass saturated for a fraction of a millisecond
+    from flexdamp.study import run_case
+
+    sc = load_scenario(None)
+    got = {}
+
+    def save(fig, path, **kw):
+        strip = fig.axes[-1]
+        got[path.name] = ([t.get_text() for t in strip.get_yticklabels()], strip.lines)
+        return path
+
+    monkeypatch.setattr(plots, "_save", save)
+    truss = run_case(sc, "planar_truss", None, "all")
+    plots.plot_voltage(tmp_path / "truss.png", truss.plant, truss.result)
+    assert got["truss.png"][0] == [f"planar truss 1: link {k}" for k in (1, 2, 3)]
+    pm = run_case(sc, "proof_mass", None, "mode1")
+    short = pm.result.saturated_intervals(2)
+    assert short.size and (short[:, 1] - short[:, 0]).max() < 1e-3  # narrower than a pixel of a 100 s axis
+    plots.plot_voltage(tmp_path / "pm.png", pm.plant, pm.result)
+    labels, lines = got["pm.png"]
+    assert labels == ["proof mass 1", "proof mass 2", "proof mass 3"]
+    ticks = [ln for ln in lines if ln.get_marker() == "|"]
+    assert sorted(float(x) for ln in ticks for x in ln.get_xdata()) == sorted(
+        float(x) for k in range(3) for x in pm.result.saturated_intervals(k)[:, 0])

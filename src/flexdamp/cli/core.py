@@ -426,7 +426,7 @@ def _write_run(out: Path, res, progress=None) -> list[Path]:
             res.result.switches_dataframe().to_csv(tmp, index=False)
         files.append(out / "switches.csv")
     tick("switches.csv")
-    name = f"{res.kind}, {res.initial}"
+    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}"
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
                  lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
                  lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),

@@ -309,7 +309,11 @@ def plot_voltage(path: str | Path, plant: Plant, result: SimulationResult, title
         for k in range(len(names)):
             iv = result.saturated_intervals(k)
             strip.broken_barh(list(zip(iv[:, 0], iv[:, 1] - iv[:, 0])), (k - 0.35, 0.7), color=f"C{k}", lw=0)
-        strip.set_yticks(range(len(names)), [describe_coordinate(name).split(":")[0] for name in names])
+            # a tick at each stretch's start: one of 0.1 ms is narrower than a pixel
+            strip.plot(iv[:, 0], np.full(len(iv), k), "|", color=f"C{k}", ms=9, mew=1.2)
+        # each drive by its unit ("proof mass 2"; "planar truss 1: link 3" where a unit has several)
+        strip.set_yticks(range(len(names)), [describe_coordinate(name, unit=True).removesuffix(": motor")
+                                             for name in names])
         strip.set_ylim(len(names) - 0.5, -0.5)
         strip.set_title("at the voltage limit (exact switch times)", fontsize=10)
         strip.grid(alpha=0.3, axis="x")
