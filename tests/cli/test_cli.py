@@ -109,6 +109,13 @@ def test_simulate_writes_csv_and_pngs(capsys, small_toml, tmp_path):
     df = pd.read_csv(out / "timeseries.csv")
     assert df["t"].iloc[0] == 0.0
     assert df["E"].iloc[0] == pytest.approx(100.0, rel=1e-9)  # the prescribed strain energy
+    # every column's unit beside it, in the same order
+    units = pd.read_csv(out / "timeseries_columns.csv", keep_default_na=False)
+    assert list(units["column"]) == list(df.columns)
+    unit = dict(zip(units["column"], units["unit"]))
+    assert (unit["t"], unit["E"], unit["tip"], unit["beam.beta1"], unit["d(beam.y1)/dt"]) == ("s", "J", "m", "rad", "m/s")
+    motor = [c for c in df.columns if c.endswith(".motor.V")]
+    assert motor and all((unit[c], unit[c[:-1] + "i"], unit[c[:-1] + "omega"]) == ("V", "A", "rad/s") for c in motor)
     # and independently: strain energy of the beam's nodal values at t = 0 (2 elements, clamped root)
     L, EI, n = 20.16, 1.339e7, 2
     h = L / n

@@ -419,8 +419,10 @@ def _write_run(out: Path, res, progress=None) -> list[Path]:
     tick("summary.csv")
     with atomic_path(csv) as tmp:
         res.result.to_dataframe(res.plant).to_csv(tmp, index=False)
+    with atomic_path(out / "timeseries_columns.csv") as tmp:  # the units a CSV header cannot carry
+        res.result.columns_dataframe(res.plant).to_csv(tmp, index=False)
     tick("timeseries.csv")
-    files = [csv, out / "summary.csv"]
+    files = [csv, out / "timeseries_columns.csv", out / "summary.csv"]
     if res.result.switch_times.size:  # the exact switch times, which the output grid may not resolve
         with atomic_path(out / "switches.csv") as tmp:
             res.result.switches_dataframe().to_csv(tmp, index=False)

@@ -301,6 +301,14 @@ class SimulationResult:
         df.attrs["units"] = {k: v[1] for k, v in cols.items()}
         return df
 
+    def columns_dataframe(self, plant=None) -> pd.DataFrame:
+        """What each column of :meth:`to_dataframe` is: ``column, unit, description`` (a CSV keeps
+        no units, so ``simulate -o`` writes this beside ``timeseries.csv``)."""
+        import pandas as pd
+
+        return pd.DataFrame([{"column": k, "unit": u, "description": d} for k, (_, u, d) in self._columns(plant).items()],
+                            columns=["column", "unit", "description"])
+
     def switches_dataframe(self) -> pd.DataFrame:
         """The exact engine's saturation switches as a table: ``t`` (s) each pattern was entered
         and per motor ``<motor>.limit``: 0 (linear), +1 or -1 (at the positive or negative
