@@ -1,5 +1,6 @@
 """``flexdamp place``, ``sweep``, ``export``, and the one progress display every command uses."""
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -67,6 +68,18 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     # the start it ranks from: 'all' on 4 elements is 8 locked modes of 20 J strain energy each
     assert meta["initial"] == "all" and meta["elements"] == 4 and meta["E0"] == pytest.approx(8 * 20.0, rel=1e-9)
     assert "from all, E0 = 160 J" in text
+    # the commanded voltage at t = 0: the first voltage of an unlimited run of that placement (the study's own
+    # path: the scenario's plant and SciPy's LQR, not the search's solver)
+    from flexdamp.scenario import load_scenario
+    from flexdamp.study import run_case
+
+    sc = load_scenario(None, {"study": {"cases": []}, "beam": {"n_elements": 4}})
+    df = pd.read_csv(out / "placement.csv")
+    for _, r in df.iterrows():
+        res = run_case(sc, "proof_mass", [int(r["nodes"])], "all", V_max=float("inf"), t_max=0.01).result
+        assert r["V_command_0"] == pytest.approx(np.abs(res.V[0]).max(), rel=1e-6)
+    over = int((df["V_command_0"] > 100.0).sum())
+    assert (f"{over} of {len(df)} command more than V_max = 100 V at t = 0" in " ".join(text.split())) == (over > 0)
     assert {"rank_unsaturated", "rank_saturated", "score_saturated", "saturated_time"} <= set(meta["verify"][0])
     df = pd.read_csv(out / "placement.csv")
     assert list(df["J_P_abs"]) == sorted(df["J_P_abs"]) and "J_P" not in df

@@ -135,7 +135,8 @@ def place(
         e0 = problem.start_energy(table.iloc[0]["nodes"])
     except (ValueError, ArithmeticError):  # (LinAlgError is a ValueError)
         e0 = None
-    start = {"initial": initial, "E0": None if e0 is None else float(f"{e0:.10g}"), "elements": n}
+    start = {"initial": initial, "E0": None if e0 is None else float(f"{e0:.10g}"), "elements": n,
+             "V_max": float(build.motor().V_max)}
     files.append(_write_place_meta(out, table, method, checked if verify else None, start))
     _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers, start)
     if verify:
@@ -206,6 +207,16 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _over_limit(table, v_max: float) -> str:
+    """How many placements command more than ``v_max`` at t = 0: their indices need more than the motors give."""
+    if "V_command_0" not in table or not math.isfinite(v_max):
+        return ""
+    over = int((table["V_command_0"] > v_max).sum())
+    return (f"; {over} of {len(table)} command more than V_max = {v_max:g} V at t = 0 (V_command_0 in the CSV): "
+            "they saturate, and their indices with the limit differ from these (--verify K re-runs the top K "
+            "with it)") if over else ""
+
+
 def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers,
                  start: dict) -> None:
     from rich.table import Table
@@ -213,7 +224,7 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
     e0 = "" if start["E0"] is None else f", E0 = {start['E0']:.4g} J"
     t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
               caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
-                      f"with {workers} worker(s)")
+                      f"with {workers} worker(s)" + _over_limit(table, start["V_max"]))
     cols = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
         ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if (table["error"] != "").any() else [])
     for col in cols:  # the error text folds: the table stays within the terminal

@@ -180,6 +180,9 @@ class PlacementProblem:
         if self.abs_power:
             run = simulate(plant, design, x0, V_max=np.inf, J_weights=(Qs, Rs), out_dt=0.1)
             row["J_P_abs"] = float(run.indices.J_P_abs)
+        # the commanded voltage at t = 0, max_k |(K x0)_k| (V): exact, and a lower bound on the unsaturated
+        # loop's peak, so a placement whose indices need more than the motors' V_max shows itself
+        row["V_command_0"] = float(np.max(np.abs(design.K @ x0)))
         zeta = closed_loop_zeta(plant, design.K, schur=schur)  # by beam mode, lowest first
         row["zeta_min"] = float(zeta.min())
         row["zeta_mode1"] = float(zeta[0])
