@@ -86,15 +86,20 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     assert main(["place", "--verify", "-1"]) == 2 and main(["place", "--jp", "J_P_drawn"]) == 2
 
 
+@pytest.mark.parametrize("width", [80, 100])
 @pytest.mark.parametrize("args", [
     ["simulate", "-a", "proof_mass", "--t-end", "0.5"],
     ["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2", "-q"],
+    ["place", "-a", "proof_mass", "-k", "3", "-e", "8", "-q"],
+    ["compare", "-a", "reaction_wheel", "-i", "mode1", "-q"],
 ])
-def test_terminal_tables_fit_100_columns(args, tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("COLUMNS", "100")
+def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsys, monkeypatch):
+    # 100 columns: everything; 80 (a terminal's default): fewer columns, said in the caption, never a cut cell
+    monkeypatch.setenv("COLUMNS", str(width))
     assert main(args + ["--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
-    assert "┃" in out and max(len(line) for line in out.splitlines()) <= 100
+    assert ("┃" in out or "──" in out) and max(len(line) for line in out.splitlines()) <= width
+    assert "…" not in out
 
 
 def test_help_and_hints_show_their_brackets(capsys):

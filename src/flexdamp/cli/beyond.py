@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from ._app import DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _console, _full_state, _jobs, _nodes, _scenario, app
+from ._app import (DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _console, _full_state, _jobs, _nodes, _note,
+                   _scenario, app)
 from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
 from .progress import on_terminal, progress_bars
 
@@ -221,23 +222,33 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
                  start: dict) -> None:
     from rich.table import Table
 
+    from ..study.tables import narrowest_fit
+
     e0 = "" if start["E0"] is None else f", E0 = {start['E0']:.4g} J"
-    t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
-              caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
-                      f"with {workers} worker(s)" + _over_limit(table, start["V_max"]))
-    cols = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
+    every = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
         ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if (table["error"] != "").any() else [])
-    for col in cols:  # the error text folds: the table stays within the terminal
-        t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",
-                     overflow="fold", max_width=40 if col == "error" else None)
-    for _, r in table.head(top).iterrows():
-        t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
-    if study_row is not None:
-        rank = table.index[table["nodes"] == tuple(study)]
-        t.add_row(*[("study " if c == "rank" else "") +
-                    (",".join(map(str, study)) if c == "nodes" else
-                     (str(int(table.loc[rank[0], 'rank'])) if len(rank) else "-") if c == "rank" else
-                     _fmt(study_row.get(c, ""))) for c in cols], style="bold cyan")
+
+    def build(left: tuple[str, ...]) -> Table:
+        cols = [c for c in every if c not in left]
+        gone = f"; left out at this width: {', '.join(left)} (every column is in placement.csv)" if left else ""
+        t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
+                  caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
+                          f"with {workers} worker(s)" + _over_limit(table, start["V_max"]) + gone)
+        for col in cols:  # the error text folds: the table stays within the terminal
+            t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",
+                         overflow="fold" if col == "error" else "ellipsis", no_wrap=col != "error",
+                         max_width=40 if col == "error" else None)
+        for _, r in table.head(top).iterrows():
+            t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
+        if study_row is not None:
+            rank = table.index[table["nodes"] == tuple(study)]
+            t.add_row(*[("study " if c == "rank" else "") +
+                        (",".join(map(str, study)) if c == "nodes" else
+                         (str(int(table.loc[rank[0], 'rank'])) if len(rank) else "-") if c == "rank" else
+                         _fmt(study_row.get(c, ""))) for c in cols], style="bold cyan")
+        return t
+
+    t, _ = narrowest_fit(build, [("zeta_min",), ("J_R",), ("zeta_mode1",), ("J_P_net",)], _console().width)
     _console().print(t)
     bad = int((table["error"] != "").sum())
     if bad:
@@ -259,7 +270,7 @@ def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
             df.to_parquet(tmp, index=False)
         files.append(out / "placement.parquet")
     except ImportError:
-        _console().print("pyarrow is not installed: placement.parquet not written (pip install 'flexdamp[parquet]')")
+        _note("pyarrow is not installed: placement.parquet not written (pip install 'flexdamp[parquet]')")
     files.append(plot_pareto(out / "pareto.png", table, front, study, f"{actuator}, {n} elements"))
     return files
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from rich.table import Table
 
-__all__ = ["fmt", "frequency_table", "run_table", "compare_table"]
+__all__ = ["fmt", "frequency_table", "run_table", "compare_table", "narrowest_fit"]
 
 if TYPE_CHECKING:  # pandas is imported where a table is read (the CLI starts 0.2 s faster)
     import pandas as pd
@@ -88,6 +88,27 @@ def _display(kind: str) -> str:
         return kind
 
 
+def narrowest_fit(build: Callable[[tuple[str, ...]], Table], optional: Sequence[Sequence[str]],
+                  width: int | None) -> tuple[Table, tuple[str, ...]]:
+    """``build(left_out)``, leaving out the ``optional`` column groups in turn while it is wider than
+    ``width`` (a terminal's columns): a number is never cut or split across lines. Returns the table
+    and the columns left out (``width=None``: the whole table)."""
+    from rich.console import Console
+    from rich.measure import Measurement
+
+    left: tuple[str, ...] = ()
+    t = build(left)
+    if width is None:
+        return t, left
+    c = Console(width=1000)
+    for group in optional:
+        if Measurement.get(c, c.options, t).maximum <= width:
+            break
+        left += tuple(group)
+        t = build(left)
+    return t, left
+
+
 def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's Table 1 (T1, LQR)",
                   width: int | None = None) -> Table:
     """Each actuator system x initial condition: J, J_P_abs, J_D beside Table 1's with ratios (fits 100 columns).
@@ -96,15 +117,7 @@ def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's T
     out, and the caption says so: a number is never cut short. The other columns of
     :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
     """
-    t = _compare_table(df, title, ratios=True)
-    if width is not None:
-        from rich.console import Console
-        from rich.measure import Measurement
-
-        c = Console(width=1000)
-        if Measurement.get(c, c.options, t).maximum > width:
-            t = _compare_table(df, title, ratios=False)
-    return t
+    return narrowest_fit(lambda left: _compare_table(df, title, ratios=not left), [("ratio",)], width)[0]
 
 
 def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
@@ -157,8 +170,8 @@ def damping_table(df, title: str) -> Table:
               "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). A real eigenvalue "
               "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz.", caption_justify="left")
     for col in ("mode", "locked (Hz)", "open loop (Hz)", "zeta open", "closed loop (Hz)", "zeta closed",
-                "participation"):
-        t.add_column(col, justify="right")
+                "participation"):  # one word: never cut (the others wrap at their spaces)
+        t.add_column(col, justify="right", min_width=len(col) if col == "participation" else None)
     for r in df.itertuples():
         t.add_row(str(r.mode), f"{r.f_locked_hz:.4g}", f"{r.f_open_hz:.4g}", fmt(r.zeta_open),
                   f"{r.f_closed_hz:.4g}", fmt(r.zeta_closed), f"{r.participation:.2f}")
