@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from flexdamp.cli import main
+from flexdamp.cli.core import SAMPLES_PER_PERIOD
 from flexdamp.control import NotStabilizableError
 from flexdamp.study import cases as cases_mod
 
@@ -229,3 +230,24 @@ def test_place_a_new_actuator_type_needs_no_cli_change(capsys, tmp_path):
     df = pd.read_csv(tmp_path / "placement.csv")
     assert len(df) == 4 and (df["error"].isna() | (df["error"] == "")).all()  # C(4, 3) placements
     assert re.search(r"study \d+ .*2,3,4", out)  # the class's study placement, ranked
+
+
+def test_simulate_says_when_its_sampling_aliases_the_modes_that_carry_energy(tmp_path, capsys):
+    from flexdamp.scenario import ScenarioBuilder, load_scenario
+
+    # 'all' holds 20 J in each of the 8 locked modes; 10 ms gives fewer than 4 samples a period above 25 Hz
+    f = ScenarioBuilder(load_scenario(None)).plant("proof_mass", None).locked_modes().frequencies_hz
+    fast = [k + 1 for k in range(len(f)) if f[k] > 25.0]
+    assert main(["simulate", "-a", "proof_mass", "-i", "all", "--t-end", "0.3", "-q", "-o", str(tmp_path / "a")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"modes {fast[0]}-{fast[-1]} ({f[fast[0] - 1]:.3g}-{f[-1]:.3g} Hz), which carry energy" in err
+    finer = float(err.split("--out-dt ")[1].split()[0])
+    assert SAMPLES_PER_PERIOD * 2 * f[-1] * finer <= 1.0  # at least twice the samples a period it asks of 10 ms
+    # finer sampling, or a start in mode 1 alone (0.79 Hz): nothing to say
+    for args in (["-i", "all", "--out-dt", str(finer)], ["-i", "mode1"]):
+        assert main(["simulate", "-a", "proof_mass", *args, "--t-end", "0.3", "-q", "-o", str(tmp_path / "b")]) == 0
+        assert "alias" not in capsys.readouterr().err
+    rows = len(pd.read_csv(tmp_path / "a" / "timeseries.csv"))
+    assert rows == pytest.approx(0.3 / 0.01 + 1, abs=1)
+    assert main(["simulate", "-a", "proof_mass", "--out-dt", "0", "-o", str(tmp_path / "c")]) == 2
+    assert "out-dt: must be a finite number > 0 s" in capsys.readouterr().err

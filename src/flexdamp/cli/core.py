@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Optional
 
@@ -94,6 +95,9 @@ def simulate(
     vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
     t_end: Optional[float] = typer.Option(None, "--t-end", "--t-max", help="Time limit of the run (s; --t-max as in rates and the scenario's simulation.t_max)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
+    out_dt: Optional[float] = typer.Option(None, "--out-dt", help="Output interval of the time series (s; default the "
+                                           "scenario's simulation.out_dt). With -o, a note says when it is too "
+                                           "coarse for the modes that carry energy, and what would resolve them."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
     sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
                                                 "rate (Hz, zero-order hold; lqr or energy_lqr). With a current "
@@ -182,6 +186,7 @@ def simulate(
     node_list = _nodes(nodes)
     if truth_elements is not None:
         _truth(sc, truth_elements)
+    t_max = _t_end(sc, t_end, out_dt)
     if out is not None:
         check_out_dir(out)
     sampled = {} if sample_rate is None else {"sample_rate": sample_rate, "delay": delay}
@@ -192,11 +197,11 @@ def simulate(
             from ..study.spillover import run_truth_case
 
             res = run_truth_case(sc, actuator, node_list, initial, truth_elements, method=method, options=options,
-                                 V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                                 V_max=_vmax(vmax), t_max=t_max, controller=controller, out_dt=out_dt,
                                  progress=seconds, hardware=hardware, **sampled)
         else:
             res = run_case(sc, actuator, node_list, initial, method=method, options=options,
-                           V_max=_vmax(vmax), t_max=_t_end(sc, t_end), controller=controller,
+                           V_max=_vmax(vmax), t_max=t_max, controller=controller, out_dt=out_dt,
                            progress=seconds, disturbance=dist, hardware=hardware, **sampled)
         if bar is not None:  # a run that stops early (the energy tolerance) ends its bar there
             t_end = float(res.result.t_end)
@@ -392,16 +397,65 @@ def _hardware(sc, **given: Optional[float]):
     return hw if hw.active else None
 
 
-def _t_end(sc, t_end: Optional[float]) -> Optional[float]:
+def _t_end(sc, t_end: Optional[float], out_dt: Optional[float] = None) -> Optional[float]:
+    """``--t-end`` checked, with ``--out-dt`` (or the scenario's ``out_dt``): not too many output samples."""
     from ..simulate.api import check_output_grid
 
     _positive("t-end", t_end, "s")
-    if t_end is not None:
+    _positive("out-dt", out_dt, "s")
+    span = t_end if t_end is not None else sc.simulation.t_max.value
+    field, dt = ("out-dt", out_dt) if out_dt is not None else ("simulation.out_dt", sc.simulation.out_dt.value)
+    if t_end is not None or out_dt is not None:
         try:
-            check_output_grid(t_end, sc.simulation.out_dt.value, "t-end", "simulation.out_dt")
+            check_output_grid(span, dt, "t-end" if t_end is not None else "simulation.t_max", field)
         except ValueError as exc:
-            raise InputError("t-end: " + str(exc).split(": ", 1)[1]) from None
+            raise InputError(("out-dt: " if out_dt is not None else "t-end: ") + str(exc).split(": ", 1)[1]) from None
     return t_end
+
+
+#: Output samples a period needs for a curve drawn through them to follow that mode (fewer: it aliases).
+SAMPLES_PER_PERIOD = 4
+#: Share of the initial energy above which a mode counts as carrying energy.
+ENERGY_SHARE = 0.01
+
+
+def aliased_modes(res, dt: float) -> tuple[list[int], list[float], float | None]:
+    """The locked modes holding at least :data:`ENERGY_SHARE` of the initial energy that an output
+    interval ``dt`` (s) samples fewer than :data:`SAMPLES_PER_PERIOD` times a period: their numbers,
+    frequencies (Hz), and an interval that resolves them (``None`` when none alias)."""
+    import numpy as np
+
+    from ..plant import modal_energies
+
+    f, e = modal_energies(res.plant, res.x0)
+    if not e.sum() > 0:
+        return [], [], None
+    carry = e >= ENERGY_SHARE * e.sum()
+    bad = np.nonzero(carry & (f * dt * SAMPLES_PER_PERIOD > 1.0))[0]
+    if not bad.size:
+        return [], [], None
+    need = 1.0 / (2 * SAMPLES_PER_PERIOD * float(f[carry].max()))  # twice as fine as the limit
+    step = 10.0 ** math.floor(math.log10(need))
+    suggest = max(m * step for m in (1, 2, 5) if m * step <= need)
+    return [int(k) + 1 for k in bad], [float(f[k]) for k in bad], suggest
+
+
+def _aliasing(res) -> str:
+    """A figure title's line, and a note on stderr, when the output interval aliases modes that carry energy."""
+    t = res.result.t
+    if len(t) < 2:
+        return ""
+    dt = float((t[-1] - t[0]) / (len(t) - 1)) if len(t) > 2 else float(t[1] - t[0])
+    modes, freqs, finer = aliased_modes(res, dt)
+    if not modes:
+        return ""
+    which = f"{modes[0]}-{modes[-1]}" if modes == list(range(modes[0], modes[-1] + 1)) else ", ".join(map(str, modes))
+    hz = f"{min(freqs):.3g}-{max(freqs):.3g} Hz" if len(freqs) > 1 else f"{freqs[0]:.3g} Hz"
+    _note(f"note: the time series are sampled every {dt:g} s, fewer than {SAMPLES_PER_PERIOD} samples a period of "
+          f"mode{'s' if len(modes) > 1 else ''} {which} ({hz}), which carry energy: their curves alias (no index "
+          f"depends on the sampling); --out-dt {finer:g} resolves them (about "
+          f"{res.result.t_end / finer:,.0f} rows over this run)")
+    return f"\n(at this sampling mode{'s' if len(modes) > 1 else ''} {which} alias: --out-dt {finer:g})"
 
 
 def _write_run(out: Path, res, progress=None) -> list[Path]:
@@ -428,7 +482,7 @@ def _write_run(out: Path, res, progress=None) -> list[Path]:
             res.result.switches_dataframe().to_csv(tmp, index=False)
         files.append(out / "switches.csv")
     tick("switches.csv")
-    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}"
+    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res)
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
                  lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
                  lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),

@@ -12,7 +12,7 @@ from .frequency import (disturbance_input, disturbance_matrix, frequency_grid, f
 from .export import export_plant, read_export
 from .pycontrol import to_nonlinear_iosystem, to_statespace
 from .signals import available_signals, signal_rows
-from .initial import modal_initial_state, parse_modes
+from .initial import modal_energies, modal_initial_state, parse_modes
 from .reduction import ReducedPlant, modes_below, reduce_below, reduce_modes
 from .rigid import deflate_rigid_body, rigid_body_modes
 from .spatial import assemble_spatial, controllable_families, family_coordinates, planar_restriction
@@ -21,5 +21,5 @@ __all__ = ["Plant", "assemble", "check_placement", "structural_damping_matrix", 
            "read_export", "to_statespace", "to_nonlinear_iosystem", "available_signals", "signal_rows",
            "ReducedPlant", "reduce_modes", "reduce_below", "modes_below", "disturbance_input", "disturbance_matrix", "frequency_response",
            "white_noise_rms", "frequency_grid", "natural_frequencies", "static_response", "impulse_state",
-           "modal_initial_state", "parse_modes", "assemble_spatial", "controllable_families",
+           "modal_initial_state", "parse_modes", "modal_energies", "assemble_spatial", "controllable_families",
            "family_coordinates", "planar_restriction"]

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from .assembly import Plant
 
-__all__ = ["modal_initial_state", "parse_modes"]
+__all__ = ["modal_initial_state", "parse_modes", "modal_energies"]
 
 
 def parse_modes(spec: str | int | Sequence[int], n_modes: int) -> list[int]:
@@ -86,3 +86,17 @@ def modal_initial_state(
         strain = 0.5 * phi @ plant.K @ phi
         q0 += sign * np.sqrt(e / strain) * phi
     return np.concatenate([q0, np.zeros(plant.n_q)])
+
+
+def modal_energies(plant: Plant, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The locked modes' natural frequencies (Hz) and the mechanical energy (J) of state ``x`` in each.
+
+    ``eta = phi' M q`` and ``eta' = phi' M q'`` with the mass-normalised locked shapes ``phi``:
+    ``1/2 (omega^2 eta^2 + eta'^2)`` per mode. Exact (and summing to the energy) for a state made of
+    locked modes, such as :func:`modal_initial_state`'s; a projection for any other.
+    """
+    modes = plant.locked_modes()
+    n = plant.n_q
+    x = np.asarray(x, dtype=float)
+    eta, deta = modes.shapes.T @ (plant.M @ x[:n]), modes.shapes.T @ (plant.M @ x[n:])
+    return modes.frequencies_hz, 0.5 * (modes.omega**2 * eta**2 + deta**2)
