@@ -83,21 +83,28 @@ def check_out_dir(path: str | Path, field: str = "out") -> Path:
     file, when it cannot be created (unreachable, read-only) or written into.
     """
     p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise OutputError(f"{field}: {p} is a file, not a folder")
-    anc = p
-    while not anc.exists() and anc != anc.parent:
-        anc = anc.parent
+    try:
+        if p.exists() and not p.is_dir():
+            raise OutputError(f"{field}: {p} is a file, not a folder")
+        anc = p
+        while not anc.exists() and anc != anc.parent:
+            anc = anc.parent
+    except OSError as exc:  # e.g. a name too long to look up
+        raise OutputError(f"{field}: cannot create folder {p} ({_reason(exc)})") from None
     if anc.exists() and not anc.is_dir():
         raise OutputError(f"{field}: cannot create folder {p}: {anc} is a file")
-    new = [q for q in (p, *p.parents) if not q.exists()]  # the folders this call creates, deepest first
+    # the folders this call may create, deepest first: each step of the path as written (not '..'), judged
+    # by its normalised form ('new/../old' creates 'new', never counts 'old' as new)
+    chain = [q for q in (p.absolute(), *p.absolute().parents) if q.name not in ("..", ".")]
+    existed = {q: os.path.isdir(os.path.normpath(q)) for q in chain}
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"{field}: cannot create folder {p} ({_reason(exc)})") from None
-    created = _CREATED.get()
-    if created is not None:
-        created.extend(new)
+    finally:  # those made, also when a deeper one failed (a name too long)
+        created = _CREATED.get()
+        if created is not None:
+            created.extend(q for q in chain if not existed[q] and os.path.isdir(q))  # (never raises)
     try:
         fd, probe = tempfile.mkstemp(dir=p, prefix=".flexdamp-probe-")
         os.close(fd)

@@ -251,3 +251,10 @@ def test_simulate_says_when_its_sampling_aliases_the_modes_that_carry_energy(tmp
     assert rows == pytest.approx(0.3 / 0.01 + 1, abs=1)
     assert main(["simulate", "-a", "proof_mass", "--out-dt", "0", "-o", str(tmp_path / "c")]) == 2
     assert "out-dt: must be a finite number > 0 s" in capsys.readouterr().err
+    assert main(["simulate", "-a", "proof_mass", "--out-dt", "1e12", "-o", str(tmp_path / "c")]) == 2
+    assert "out-dt: must be at most the run's time limit, 600 s" in capsys.readouterr().err
+    # a sampled controller records once a hold: a finer --out-dt cannot help, and the note does not offer it
+    assert main(["simulate", "-a", "proof_mass", "-i", "all", "--sample-rate", "100", "--out-dt", str(finer),
+                 "--t-end", "0.3", "-q", "-o", str(tmp_path / "d")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "sampled every 0.01 s (this run's step or hold: no finer --out-dt applies)" in err and "resolves" not in err

@@ -100,6 +100,10 @@ def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsy
     out = capsys.readouterr().out
     assert ("┃" in out or "──" in out) and max(len(line) for line in out.splitlines()) <= width
     assert "…" not in out
+    # a box table's line ends on its border: one cropped at the terminal's edge would not
+    box = "┃│┏┓┡┩└┘┗┛┣┫"
+    cropped = [ln for ln in out.splitlines() if ln.strip() and ln.strip()[0] in box and ln.rstrip()[-1] not in box]
+    assert not cropped, cropped[:3]
 
 
 def test_help_and_hints_show_their_brackets(capsys):

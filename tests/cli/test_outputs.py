@@ -322,3 +322,14 @@ def test_tidy_on_failure_keeps_what_holds_anything_and_every_folder_on_success(t
     assert (tmp_path / "e" / "f").is_dir()
     outputs.check_out_dir(tmp_path / "g")  # outside a block: nothing is tracked, nothing removed
     assert (tmp_path / "g").is_dir()
+
+
+def test_tidy_judges_a_folder_by_where_it_is_not_how_it_is_written(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "keepme").mkdir()
+    # 'ghost/../keepme' makes 'ghost' (the path passes through it) and is 'keepme', which was there
+    one_error(capsys, main(["simulate", "-a", "proof_mass", "-i", "mode9", "-o", "ghost/../keepme"]), "initial")
+    assert (tmp_path / "keepme").is_dir() and not (tmp_path / "ghost").exists()
+    # a name too long: one line on the field, and the folder made before it failed goes again
+    one_error(capsys, main(["simulate", "-a", "proof_mass", "-o", "newdir/" + "x" * 300]), "out")
+    assert not (tmp_path / "newdir").exists()

@@ -24,12 +24,14 @@ def test_run_case_row(small_toml):
     assert res.x0.shape == (res.plant.n_states,)
 
 
-def test_rows_name_the_nodes_the_units_sit_on(small_toml):
-    # the class's own place resolved: the root truss at node 0, the tip truss on the tip node
+def test_the_study_tables_name_the_nodes_the_units_sit_on(small_toml):
+    # a case without nodes: the class's own place resolved, the root truss at node 0, the tip truss on the tip
+    # node; a plain run_case keeps what it was given (a sweep's rows stay as its spec says)
     s = load_scenario(small_toml)
     n = s.beam_params.n_elements.value
-    for kind, where in (("planar_truss", "0"), ("planar_truss_proof_mass", str(n))):
-        assert run_case(s, kind, None, "mode1", t_max=0.05).row["nodes"] == where
+    got = compare(s, kinds=["planar_truss", "planar_truss_proof_mass"], initials=["mode1"], t_max=0.05)
+    assert dict(zip(got["actuator"], got["nodes"])) == {"planar_truss": "0", "planar_truss_proof_mass": str(n)}
+    assert run_case(s, "planar_truss", None, "mode1", t_max=0.05).row["nodes"] == ""
 
 
 def test_run_case_overrides(small_toml):

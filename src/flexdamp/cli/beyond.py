@@ -139,7 +139,10 @@ def place(
     start = {"initial": initial, "E0": None if e0 is None else float(f"{e0:.10g}"), "elements": n,
              "V_max": float(build.motor().V_max)}
     files.append(_write_place_meta(out, table, method, checked if verify else None, start))
-    _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers, start)
+    from ..explore.placement import rank_column
+
+    ranked = [rank_column(k, jp) for k in (w or {rank_by: 1.0})]  # never left out of the terminal's table
+    _print_place(table, method, study, study_row, ranked, top, actuator, n, controller, wall, workers, start)
     if verify:
         _print_verify(checked, table.attrs["ranked_by"])
     _console().print("wrote " + ", ".join(str(f) for f in files))
@@ -218,15 +221,16 @@ def _over_limit(table, v_max: float) -> str:
             "with it)") if over else ""
 
 
-def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, controller, wall, workers,
+def _print_place(table, method, study, study_row, ranked, top, actuator, n, controller, wall, workers,
                  start: dict) -> None:
     from rich.table import Table
 
     from ..study.tables import narrowest_fit
 
     e0 = "" if start["E0"] is None else f", E0 = {start['E0']:.4g} J"
+    failed = (table.head(top)["error"] != "").any() or bool(study_row and study_row.get("error"))
     every = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
-        ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if (table["error"] != "").any() else [])
+        ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if failed else [])
 
     def build(left: tuple[str, ...]) -> Table:
         cols = [c for c in every if c not in left]
@@ -237,7 +241,7 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
         for col in cols:  # the error text folds: the table stays within the terminal
             t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",
                          overflow="fold" if col == "error" else "ellipsis", no_wrap=col != "error",
-                         max_width=40 if col == "error" else None)
+                         max_width=30 if col == "error" else None)
         for _, r in table.head(top).iterrows():
             t.add_row(*[",".join(map(str, r["nodes"])) if c == "nodes" else _fmt(r.get(c, "")) for c in cols])
         if study_row is not None:
@@ -248,7 +252,8 @@ def _print_place(table, method, study, study_row, rank_by, w, top, actuator, n, 
                          _fmt(study_row.get(c, ""))) for c in cols], style="bold cyan")
         return t
 
-    t, _ = narrowest_fit(build, [("zeta_min",), ("J_R",), ("zeta_mode1",), ("J_P_net",)], _console().width)
+    optional = [(c,) for c in ("zeta_min", "J_R", "zeta_mode1", "J_P_net") if c not in ranked]
+    t, _ = narrowest_fit(build, optional, _console().width)
     _console().print(t)
     bad = int((table["error"] != "").sum())
     if bad:

@@ -203,6 +203,8 @@ def simulate(
             res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                            V_max=_vmax(vmax), t_max=t_max, controller=controller, out_dt=out_dt,
                            progress=seconds, disturbance=dist, hardware=hardware, **sampled)
+        if not res.row["nodes"]:  # the class's own place (the root truss's 0, the tip truss's n), as the study names it
+            res.row["nodes"] = ",".join(map(str, res.plant.actuator_nodes))
         if bar is not None:  # a run that stops early (the energy tolerance) ends its bar there
             t_end = float(res.result.t_end)
             bar(f"{t_end:.3g} s simulated, ended by {res.row['ended_by']}", t_end, t_end)
@@ -226,12 +228,15 @@ def simulate(
         damping = modal_damping(res.plant, closed_loop=res.design.closed_loop_matrix(res.plant))
     else:
         damping = modal_damping(res.plant, res.design.K)
-    _console().print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)"))
+    con = _console()
+    con.print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)", width=con.width))
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
         with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
-            files = _write_run(out, res, bars.task("write"))
+            asked = out_dt if out_dt is not None else sc.simulation.out_dt.value
+            span = t_max if t_max is not None else sc.simulation.t_max.value
+            files = _write_run(out, res, bars.task("write"), asked=asked, span=span)
         _console().print("wrote " + ", ".join(str(p) for p in files))
 
 
@@ -404,6 +409,8 @@ def _t_end(sc, t_end: Optional[float], out_dt: Optional[float] = None) -> Option
     _positive("t-end", t_end, "s")
     _positive("out-dt", out_dt, "s")
     span = t_end if t_end is not None else sc.simulation.t_max.value
+    if out_dt is not None and out_dt > span:
+        raise InputError(f"out-dt: must be at most the run's time limit, {span:g} s (got {out_dt:g})")
     field, dt = ("out-dt", out_dt) if out_dt is not None else ("simulation.out_dt", sc.simulation.out_dt.value)
     if t_end is not None or out_dt is not None:
         try:
@@ -440,25 +447,43 @@ def aliased_modes(res, dt: float) -> tuple[list[int], list[float], float | None]
     return [int(k) + 1 for k in bad], [float(f[k]) for k in bad], suggest
 
 
-def _aliasing(res) -> str:
-    """A figure title's line, and a note on stderr, when the output interval aliases modes that carry energy."""
+def _aliasing(res, asked: float | None = None, span: float | None = None) -> str:
+    """A figure title's line, and a note on stderr, when the output interval aliases modes that carry energy.
+
+    ``asked``: the output interval asked for (s); ``span``: the time limit the run was checked against
+    (s), so that a suggested interval is one the output-size check accepts (with a ``--t-end`` if needed).
+    """
+    import numpy as np
+
+    from ..simulate.api import MAX_OUTPUT_SAMPLES
+
     t = res.result.t
     if len(t) < 2:
         return ""
-    dt = float((t[-1] - t[0]) / (len(t) - 1)) if len(t) > 2 else float(t[1] - t[0])
+    dt = float(np.median(np.diff(t)))  # the grid's interval (a run's last one may be shorter)
     modes, freqs, finer = aliased_modes(res, dt)
     if not modes:
         return ""
-    which = f"{modes[0]}-{modes[-1]}" if modes == list(range(modes[0], modes[-1] + 1)) else ", ".join(map(str, modes))
-    hz = f"{min(freqs):.3g}-{max(freqs):.3g} Hz" if len(freqs) > 1 else f"{freqs[0]:.3g} Hz"
+    one = len(modes) == 1
+    which = (str(modes[0]) if one else f"{modes[0]}-{modes[-1]}" if modes == list(range(modes[0], modes[-1] + 1))
+             else ", ".join(map(str, modes)))
+    hz = f"{freqs[0]:.3g} Hz" if one else f"{min(freqs):.3g}-{max(freqs):.3g} Hz"
+    what = f"mode{'' if one else 's'} {which} ({hz}), which carr{'ies' if one else 'y'} energy"
+    if asked is not None and dt > 1.5 * asked:  # the engine records once a step or a hold, not finer
+        _note(f"note: the time series are sampled every {dt:g} s (this run's step or hold: no finer --out-dt "
+              f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what}: their curves alias "
+              "(no index depends on the sampling)")
+        return f"\n(at this sampling mode{'' if one else 's'} {which} alias)"
+    fix = f"--out-dt {finer:g}"
+    if span is not None and span / finer > MAX_OUTPUT_SAMPLES:  # the output-size check needs a shorter limit
+        fix += f" --t-end {math.ceil(res.result.t_end):g}"
     _note(f"note: the time series are sampled every {dt:g} s, fewer than {SAMPLES_PER_PERIOD} samples a period of "
-          f"mode{'s' if len(modes) > 1 else ''} {which} ({hz}), which carry energy: their curves alias (no index "
-          f"depends on the sampling); --out-dt {finer:g} resolves them (about "
+          f"{what}: their curves alias (no index depends on the sampling); {fix} resolves them (about "
           f"{res.result.t_end / finer:,.0f} rows over this run)")
-    return f"\n(at this sampling mode{'s' if len(modes) > 1 else ''} {which} alias: --out-dt {finer:g})"
+    return f"\n(at this sampling mode{'' if one else 's'} {which} alias: {fix})"
 
 
-def _write_run(out: Path, res, progress=None) -> list[Path]:
+def _write_run(out: Path, res, progress=None, asked: float | None = None, span: float | None = None) -> list[Path]:
     from ..study import plots
     from ..study.parallel import Ticker
 
@@ -482,7 +507,7 @@ def _write_run(out: Path, res, progress=None) -> list[Path]:
             res.result.switches_dataframe().to_csv(tmp, index=False)
         files.append(out / "switches.csv")
     tick("switches.csv")
-    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res)
+    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res, asked, span)
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
                  lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
                  lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),

@@ -136,9 +136,7 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     kw.setdefault("J_weights", (plant.state_weight(c.Q.value), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
-    # the nodes the units sit on, defaults resolved: the root truss's 0, the tip truss's n, not '-'
-    row = case_row(kind, nodes or list(plant.actuator_nodes), initial, controller or scenario.control.controller.value,
-                   result, design, wall)
+    row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)
     return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
 
 
@@ -193,9 +191,15 @@ def _compare_jobs(scenario: Scenario, kinds: Iterable[str] | None, initials: lis
     return out
 
 
+def case_nodes(case, plant: Plant) -> list[int]:
+    """The nodes a study case's units sit on: its own, or where its class puts them (the root truss's 0,
+    the tip truss's n), so that the study's tables name them (not '-')."""
+    return list(case.nodes or ()) or list(plant.actuator_nodes)
+
+
 def _row_of(scenario, case, initial, prepared, controller, sim_overrides) -> dict[str, Any]:
-    return run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, controller=controller,
-                    **sim_overrides).row
+    return run_case(scenario, case.actuator, case_nodes(case, prepared[0]), initial, prepared=prepared,
+                    controller=controller, **sim_overrides).row
 
 
 def iter_compare(scenario: Scenario, kinds: Iterable[str] | None = None, initials: Iterable[str] | None = None,

@@ -23,7 +23,8 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import modal_damping
-from .cases import RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, expected_cost, prepare, run_case
+from .cases import (RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, case_nodes, expected_cost, prepare,
+                    run_case)
 from .parallel import JobGroup, Ticker
 from .realism import AS_BUILT_INITIALS, DAMPING, as_built_table, damped_scenario
 from .reference import TABLE1_JP_COLUMN, table1
@@ -282,7 +283,7 @@ def plan_study(
             sc, prep = damped, damped_prep[kind]
 
         def go() -> tuple:
-            res = run_case(sc, kind, case.nodes, initial, prepared=prep, controller=ctrl, **kw)
+            res = run_case(sc, kind, case_nodes(case, prep[0]), initial, prepared=prep, controller=ctrl, **kw)
             return res.row, res.result, res.x0
         return go
 

@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable
 import pandas as pd
 
 from ..actuators import actuator_class
-from .cases import prepare, run_case
+from .cases import case_nodes, prepare, run_case
 from .parallel import JobGroup, Ticker
 from ..scenario import Scenario, load_scenario
 
@@ -154,7 +154,7 @@ def plan_sensitivity(
             prep = prepare(sc, case.actuator, case.nodes, controller=controller)
             out = []
             for ini in initials:
-                res = run_case(sc, case.actuator, case.nodes, ini, prepared=prep, controller=controller,
+                res = run_case(sc, case.actuator, case_nodes(case, prep[0]), ini, prepared=prep, controller=controller,
                                power_split=False, method="exact")
                 out.append({"parameter": var.parameter, "variation": var.label,
                             **{k: res.row[k] for k in ("actuator", "controller", "initial")},

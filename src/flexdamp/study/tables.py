@@ -160,19 +160,28 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
     return [float(f) for f in keep], int(len(freqs) - len(keep))
 
 
-def damping_table(df, title: str) -> Table:
+def damping_table(df, title: str, width: int | None = None) -> Table:
     """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`).
 
     The columns are damping.csv's, in words; the caption defines the participation and says how
-    a real (overdamped) eigenvalue shows.
+    a real (overdamped) eigenvalue shows. Narrower than the table (``width``), the locked and then
+    the open-loop columns are left out, and the caption says so.
     """
-    t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
-              "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). A real eigenvalue "
-              "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz.", caption_justify="left")
-    for col in ("mode", "locked (Hz)", "open loop (Hz)", "zeta open", "closed loop (Hz)", "zeta closed",
-                "participation"):  # one word: never cut (the others wrap at their spaces)
-        t.add_column(col, justify="right", min_width=len(col) if col == "participation" else None)
-    for r in df.itertuples():
-        t.add_row(str(r.mode), f"{r.f_locked_hz:.4g}", f"{r.f_open_hz:.4g}", fmt(r.zeta_open),
-                  f"{r.f_closed_hz:.4g}", fmt(r.zeta_closed), f"{r.participation:.2f}")
-    return t
+    cols = {"mode": lambda r: str(r.mode), "locked (Hz)": lambda r: f"{r.f_locked_hz:.4g}",
+            "open loop (Hz)": lambda r: f"{r.f_open_hz:.4g}", "zeta open": lambda r: fmt(r.zeta_open),
+            "closed loop (Hz)": lambda r: f"{r.f_closed_hz:.4g}", "zeta closed": lambda r: fmt(r.zeta_closed),
+            "participation": lambda r: f"{r.participation:.2f}"}
+
+    def build(left: tuple[str, ...]) -> Table:
+        gone = f" Left out at this width: {', '.join(left)} (damping.csv has every column)." if left else ""
+        t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
+                  "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). A real eigenvalue "
+                  "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz." + gone, caption_justify="left")
+        shown = [c for c in cols if c not in left]
+        for col in shown:
+            t.add_column(col, justify="right")
+        for r in df.itertuples():
+            t.add_row(*[cols[c](r) for c in shown])
+        return t
+
+    return narrowest_fit(build, [("locked (Hz)",), ("zeta open",), ("open loop (Hz)",)], width)[0]
