@@ -8,6 +8,7 @@ import typer
 
 from ..outputs import atomic_path, check_out_dir, write_text
 from ._app import DEFAULT_OUT, ScenarioOpt, _console, _scenario, app
+from .progress import progress_bars
 
 
 @app.command()
@@ -15,8 +16,9 @@ def truss(
     scenario: Path | None = ScenarioOpt,
     indices: bool = typer.Option(False, "--indices", help="Also run the mode-1 proof-mass and reaction-wheel "
                                  "cells on the beam, the beam at the truss's levels and the truss, planar and "
-                                 "3-D (costly: several minutes)."),
+                                 "3-D (ten time-stepped runs: 10-20 s on 2 cores, with a progress bar)."),
     out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for truss.md and the CSVs."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display (for scripts)."),
 ) -> None:
     """The truss's beam constants (unit-load cases) and natural frequencies beside the beam model's;
     with --indices, how much the equivalent beam's miss moves the study's mode-1 cells. Writes truss.md,
@@ -26,7 +28,10 @@ def truss(
     sc = _scenario(scenario)
     out = check_out_dir(out)
     tables = {"truss_equivalent.csv": equivalent_table(sc), "truss_frequencies.csv": frequency_table(sc)}
-    cells = index_table(sc) if indices else None
+    cells = None
+    if indices:
+        with progress_bars(quiet) as bars:  # ten time-stepped cells
+            cells = index_table(sc, progress=bars.task("truss cells"))
     if cells is not None:
         tables["truss_indices.csv"] = cells.drop(columns=["wall_time"])
     for name, df in tables.items():

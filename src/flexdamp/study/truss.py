@@ -14,7 +14,7 @@ Three tables, each a :class:`pandas.DataFrame`:
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -168,8 +168,8 @@ def _run_cell(scenario: Scenario, plant, family: str | None) -> dict[str, Any]:
 
 
 def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "reaction_wheel"),
-                three_d: bool = True) -> pd.DataFrame:
-    """The mode-1 cells of ``kinds`` (the study's units and nodes) on four models (costly: minutes).
+                three_d: bool = True, progress: Callable[[str, int, int | None], None] | None = None) -> pd.DataFrame:
+    """The mode-1 cells of ``kinds`` (the study's units and nodes) on four models (ten time-stepped runs: 10-20 s).
 
     ``beam``: the scenario's (the planar study's cells); ``beam@levels``: the same beam on ``truss_bays``
     elements with the units at the truss's levels (the mesh and the placement of the truss, the
@@ -177,8 +177,13 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
     ``three_d``, the 3-D beam on ``truss_bays`` elements and the 3-D truss between rigid plates carrying the
     same units in the x-y plane (proof masses along y, wheels about z) from the first y-bending mode.
     ``J`` sums ``Q`` over every state, so it compares only between models of as many coordinates
-    (``beam@levels`` and the trusses); ``J_D`` and ``J_P_abs`` compare everywhere.
+    (``beam@levels`` and the trusses); ``J_D`` and ``J_P_abs`` compare everywhere. ``progress(description,
+    done, total)`` after each cell.
     """
+    from .parallel import Ticker
+
+    spatial = [k for k in kinds if three_d and k in ("proof_mass", "reaction_wheel")]
+    tick = Ticker(progress, 3 * len(kinds) + 2 * len(spatial))
     ts = _truss_scenario(scenario)
     bays = ts.structure.truss_bays.value
     tb = ScenarioBuilder(ts)
@@ -192,7 +197,8 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
             f1 = float(r.plant.locked_modes().frequencies_hz[0])
             rows.append(dict(actuator=kind, model=model, nodes=",".join(map(str, nd or [])), f1_locked_hz=f1,
                              **{k: r.row[k] for k in ("J", "J_P_abs", "J_D", "energy_audit", "wall_time")}))
-        if three_d and kind in ("proof_mass", "reaction_wheel"):
+            tick(f"{kind} on {model}")
+        if kind in spatial:
             kind3, axis = ("proof_mass_3d", "y") if kind == "proof_mass" else ("reaction_wheel_3d", "z")
             for model, sc, nd in (("beam3d@levels", _with_elements(scenario, bays), levels), ("truss_3d", ts, nodes)):
                 b = ScenarioBuilder(sc)
@@ -201,6 +207,7 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
                 f1 = float(plant.locked_modes().frequencies_hz[np.nonzero(fams == "bending_y")[0][0]])
                 rows.append(dict(actuator=kind, model=model, nodes=",".join(map(str, levels)), f1_locked_hz=f1,
                                  **_run_cell(sc, plant, "bending_y")))
+                tick(f"{kind} on {model}")
     return pd.DataFrame(rows)
 
 
