@@ -471,16 +471,17 @@ def _aliasing(res, asked: float | None = None, span: float | None = None) -> str
     what = f"mode{'' if one else 's'} {which} ({hz}), which carr{'ies' if one else 'y'} energy"
     if asked is not None and dt > 1.5 * asked:  # the engine records once a step or a hold, not finer
         _note(f"note: the time series are sampled every {dt:g} s (this run's step or hold: no finer --out-dt "
-              f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what}: their curves alias "
-              "(no index depends on the sampling)")
-        return f"\n(at this sampling mode{'' if one else 's'} {which} alias)"
+              f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what}: "
+              f"{'its curve aliases' if one else 'their curves alias'} (no index depends on the sampling)")
+        return f"\n(at this sampling mode{'' if one else 's'} {which} alias{'es' if one else ''})"
     fix = f"--out-dt {finer:g}"
     if span is not None and span / finer > MAX_OUTPUT_SAMPLES:  # the output-size check needs a shorter limit
-        fix += f" --t-end {math.ceil(res.result.t_end):g}"
+        fix += f" --t-end {min(math.ceil(res.result.t_end), MAX_OUTPUT_SAMPLES * finer):g}"
     _note(f"note: the time series are sampled every {dt:g} s, fewer than {SAMPLES_PER_PERIOD} samples a period of "
-          f"{what}: their curves alias (no index depends on the sampling); {fix} resolves them (about "
+          f"{what}: {'its curve aliases' if one else 'their curves alias'} (no index depends on the sampling); {fix} "
+          f"resolves {'it' if one else 'them'} (about "
           f"{res.result.t_end / finer:,.0f} rows over this run)")
-    return f"\n(at this sampling mode{'' if one else 's'} {which} alias: {fix})"
+    return f"\n(at this sampling mode{'' if one else 's'} {which} alias{'es' if one else ''}: {fix})"
 
 
 def _write_run(out: Path, res, progress=None, asked: float | None = None, span: float | None = None) -> list[Path]:
