@@ -123,7 +123,7 @@ def tidy_on_failure() -> Iterator[None]:
     try:
         yield
     except BaseException:
-        for q in sorted(created, key=lambda q: len(q.absolute().parts), reverse=True):
+        for q in sorted(created, key=lambda q: len(q.parts), reverse=True):  # (absolute: check_out_dir's chain)
             with contextlib.suppress(OSError):
                 q.rmdir()  # only an empty folder goes
         raise

@@ -124,7 +124,8 @@ def place(
                                   exhaustive_limit=exhaustive_limit, progress=bars.task("place"), jp=jp)
         wall = time.perf_counter() - t0
         if verify:
-            checked = _verify(problem, table, verify, sc.simulation_kwargs(), rank_by, w, jp, bars.task("verify"))
+            checked = _verify(problem, table, verify, sc.simulation_kwargs(), _rank_key(rank_by, w, jp),
+                              bars.task("verify"))
     study = cls.study_nodes(n) if count == cls.study_units else None
     study_row = None
     if study is not None:
@@ -139,22 +140,24 @@ def place(
     start = {"initial": initial, "E0": None if e0 is None else float(f"{e0:.10g}"), "elements": n,
              "V_max": float(build.motor().V_max)}
     files.append(_write_place_meta(out, table, method, checked if verify else None, start))
-    from ..explore.placement import rank_column
-
-    ranked = [rank_column(k, jp) for k in (w or {rank_by: 1.0})]  # never left out of the terminal's table
+    ranked = list(_rank_key(rank_by, w, jp))  # never left out of the terminal's table
     _print_place(table, method, study, study_row, ranked, top, actuator, n, controller, wall, workers, start)
     if verify:
         _print_verify(checked, table.attrs["ranked_by"])
     _console().print("wrote " + ", ".join(str(f) for f in files))
 
 
-def _verify(problem, table, k, sim_kwargs, rank_by, w, jp, progress):
-    """The top ``k`` placements re-run WITH the voltage limit, ranked by the same key."""
-    import pandas as pd
-
+def _rank_key(rank_by: str, w: dict[str, float] | None, jp: str) -> dict[str, float]:
+    """The table columns a placement is scored on, with their weights (one column, weight 1, without ``w``)."""
     from ..explore.placement import rank_column
 
-    key = {rank_column(a, jp): b for a, b in w.items()} if w else {rank_column(rank_by, jp): 1.0}
+    return {rank_column(a, jp): b for a, b in w.items()} if w else {rank_column(rank_by, jp): 1.0}
+
+
+def _verify(problem, table, k, sim_kwargs, key: dict[str, float], progress):
+    """The top ``k`` placements re-run WITH the voltage limit, scored on the same ``key`` (column: weight)."""
+    import pandas as pd
+
     from ..study.parallel import Ticker
 
     rows = []

@@ -468,20 +468,20 @@ def _aliasing(res, asked: float | None = None, span: float | None = None) -> str
     which = (str(modes[0]) if one else f"{modes[0]}-{modes[-1]}" if modes == list(range(modes[0], modes[-1] + 1))
              else ", ".join(map(str, modes)))
     hz = f"{freqs[0]:.3g} Hz" if one else f"{min(freqs):.3g}-{max(freqs):.3g} Hz"
-    what = f"mode{'' if one else 's'} {which} ({hz}), which carr{'ies' if one else 'y'} energy"
+    noun, verb = (f"mode {which}", "aliases") if one else (f"modes {which}", "alias")
+    what = f"{noun} ({hz}), which carr{'ies' if one else 'y'} energy: {'its curve' if one else 'their curves'} {verb}"
     if asked is not None and dt > 1.5 * asked:  # the engine records once a step or a hold, not finer
         _note(f"note: the time series are sampled every {dt:g} s (this run's step or hold: no finer --out-dt "
-              f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what}: "
-              f"{'its curve aliases' if one else 'their curves alias'} (no index depends on the sampling)")
-        return f"\n(at this sampling mode{'' if one else 's'} {which} alias{'es' if one else ''})"
+              f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what} (no index depends on the "
+              "sampling)")
+        return f"\n(at this sampling {noun} {verb})"
     fix = f"--out-dt {finer:g}"
     if span is not None and span / finer > MAX_OUTPUT_SAMPLES:  # the output-size check needs a shorter limit
         fix += f" --t-end {min(math.ceil(res.result.t_end), MAX_OUTPUT_SAMPLES * finer):g}"
     _note(f"note: the time series are sampled every {dt:g} s, fewer than {SAMPLES_PER_PERIOD} samples a period of "
-          f"{what}: {'its curve aliases' if one else 'their curves alias'} (no index depends on the sampling); {fix} "
-          f"resolves {'it' if one else 'them'} (about "
+          f"{what} (no index depends on the sampling); {fix} resolves {'it' if one else 'them'} (about "
           f"{res.result.t_end / finer:,.0f} rows over this run)")
-    return f"\n(at this sampling mode{'' if one else 's'} {which} alias{'es' if one else ''}: {fix})"
+    return f"\n(at this sampling {noun} {verb}: {fix})"
 
 
 def _write_run(out: Path, res, progress=None, asked: float | None = None, span: float | None = None) -> list[Path]:
@@ -560,7 +560,7 @@ def compare(
         df.to_csv(tmp, index=False)
     con = _console()
     con.print(compare_table(df, width=con.width))
-    _console().print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")
+    con.print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")
 
 
 @app.command()

@@ -404,7 +404,7 @@ def _agreement(f: dict[str, Any]) -> str:
     also = f.get("ours_also")
     if not also or _agree(also["holds"], study) == main:
         return main
-    return f"{main} on |J_P_net|, {_agree(also['holds'], study)} on {also['jp']}"
+    return f"{main} on {jp_label(FINDINGS_JP)}, {_agree(also['holds'], study)} on {also['jp']}"
 
 
 def short_name(finding_id: str) -> str:
@@ -425,7 +425,7 @@ def variant_sentence(res: dict[str, Any]) -> str:
 
 def varied_sentence(res: dict[str, Any]) -> str:
     """Which assumed constants the sensitivity moved (one at a time) and which it left at their values."""
-    from .sensitivity import LINK_INERTIAS
+    from .sensitivity import LINK_INERTIAS, LINK_INERTIAS_PARAMETER as LINKS
 
     rows = (res.get("sensitivity") or {}).get("rows") or []
     moved = {r["parameter"] for r in rows} - {"(default)"}
@@ -433,11 +433,11 @@ def varied_sentence(res: dict[str, Any]) -> str:
                if p.get("source") == "assumed" and not p["parameter"].startswith("simulation.")]
 
     def is_moved(name: str) -> bool:
-        return name in moved or (name.rsplit(".", 1)[-1] in LINK_INERTIAS and "truss link inertias" in moved)
+        return name in moved or (name.rsplit(".", 1)[-1] in LINK_INERTIAS and LINKS in moved)
 
     nodes = sorted(m for m in moved if m.startswith("study.cases.") and m.endswith(".nodes"))
-    named = [m for m in sorted(moved) if m not in nodes and m != "truss link inertias"]
-    named += ["the truss links' inertias"] if "truss link inertias" in moved else []
+    named = [m for m in sorted(moved) if m not in nodes and m != LINKS]
+    named += ["the truss links' inertias"] if LINKS in moved else []
     if nodes:  # one variation moves every such type's units to the same other nodes (one assumed placement)
         kinds = [m.split(".")[2].replace("_", " ") for m in nodes]
         named.append(f"the {' and '.join(kinds)} units' nodes (together: the same other nodes for each)")

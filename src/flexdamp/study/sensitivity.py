@@ -29,6 +29,8 @@ __all__ = ["Variation", "default_variations", "run_sensitivity", "plan_sensitivi
 SENS_INDICES = ("J", "J_P_net", "J_D")
 #: The truss links' inertias (assumed in parameters.md), varied on every type that has them.
 LINK_INERTIAS = ("link_pivot_inertia", "link_extension_inertia")
+#: The ``parameter`` of the variations that scale every truss type's link inertias together.
+LINK_INERTIAS_PARAMETER = "truss link inertias"
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,7 @@ def default_variations(scenario: Scenario) -> list[Variation]:
     for f in (0.5, 2.0):
         ov = {kind: {name: f * scenario.actuator_params[kind][name].value
                      for name in LINK_INERTIAS if name in scenario.actuator_params[kind]} for kind in linked}
-        out.append(Variation("truss link inertias", f"link inertias x{f:g}", ov, linked))
+        out.append(Variation(LINK_INERTIAS_PARAMETER, f"link inertias x{f:g}", ov, linked))
     return out
 
 
