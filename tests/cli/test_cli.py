@@ -258,3 +258,8 @@ def test_simulate_says_when_its_sampling_aliases_the_modes_that_carry_energy(tmp
                  "--t-end", "0.3", "-q", "-o", str(tmp_path / "d")]) == 0
     err = " ".join(capsys.readouterr().err.split())
     assert "sampled every 0.01 s (this run's step or hold: no finer --out-dt applies)" in err and "resolves" not in err
+    # the same at the scenario's own interval (a 100 Hz hold records every 0.01 s, whatever is asked)
+    assert main(["simulate", "-a", "proof_mass", "-i", "all", "--sample-rate", "100", "--t-end", "0.3", "-q",
+                 "-o", str(tmp_path / "e")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "no finer --out-dt applies" in err and "resolves" not in err

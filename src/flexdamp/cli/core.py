@@ -234,9 +234,9 @@ def simulate(
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
         with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
-            asked = out_dt if out_dt is not None else sc.simulation.out_dt.value
             span = t_max if t_max is not None else sc.simulation.t_max.value
-            files = _write_run(out, res, bars.task("write"), asked=asked, span=span)
+            files = _write_run(out, res, bars.task("write"), finest=_finest_record(sc, method, options, sample_rate),
+                               span=span)
         _console().print("wrote " + ", ".join(str(p) for p in files))
 
 
@@ -447,11 +447,24 @@ def aliased_modes(res, dt: float) -> tuple[list[int], list[float], float | None]
     return [int(k) + 1 for k in bad], [float(f[k]) for k in bad], suggest
 
 
-def _aliasing(res, asked: float | None = None, span: float | None = None) -> str:
+def _finest_record(sc, method: Optional[str], options, sample_rate: Optional[float]) -> Optional[float]:
+    """The finest output interval (s) a run can record: a sampled loop's hold, RK2's step; ``None``: any."""
+    if sample_rate is not None:
+        return 1.0 / sample_rate
+    if (method or sc.simulation.integrator.value) != "rk2":
+        return None
+    from ..simulate import make_options
+
+    given = options if method is not None else sc.simulation_kwargs()["options"]
+    return float(make_options("rk2", given).step)
+
+
+def _aliasing(res, finest: float | None = None, span: float | None = None) -> str:
     """A figure title's line, and a note on stderr, when the output interval aliases modes that carry energy.
 
-    ``asked``: the output interval asked for (s); ``span``: the time limit the run was checked against
-    (s), so that a suggested interval is one the output-size check accepts (with a ``--t-end`` if needed).
+    ``finest``: the finest interval the run can record (a hold or a fixed step, :func:`_finest_record`);
+    ``span``: the time limit the run was checked against (s), so that a suggested interval is one the
+    output-size check accepts (with a ``--t-end`` if needed).
     """
     import numpy as np
 
@@ -470,7 +483,7 @@ def _aliasing(res, asked: float | None = None, span: float | None = None) -> str
     hz = f"{freqs[0]:.3g} Hz" if one else f"{min(freqs):.3g}-{max(freqs):.3g} Hz"
     noun, verb = (f"mode {which}", "aliases") if one else (f"modes {which}", "alias")
     what = f"{noun} ({hz}), which carr{'ies' if one else 'y'} energy: {'its curve' if one else 'their curves'} {verb}"
-    if asked is not None and dt > 1.5 * asked:  # the engine records once a step or a hold, not finer
+    if finest is not None and finer < finest * (1 - 1e-9):  # the engine records once a step or a hold, not finer
         _note(f"note: the time series are sampled every {dt:g} s (this run's step or hold: no finer --out-dt "
               f"applies), fewer than {SAMPLES_PER_PERIOD} samples a period of {what} (no index depends on the "
               "sampling)")
@@ -484,7 +497,7 @@ def _aliasing(res, asked: float | None = None, span: float | None = None) -> str
     return f"\n(at this sampling {noun} {verb}: {fix})"
 
 
-def _write_run(out: Path, res, progress=None, asked: float | None = None, span: float | None = None) -> list[Path]:
+def _write_run(out: Path, res, progress=None, finest: float | None = None, span: float | None = None) -> list[Path]:
     from ..study import plots
     from ..study.parallel import Ticker
 
@@ -508,7 +521,7 @@ def _write_run(out: Path, res, progress=None, asked: float | None = None, span: 
             res.result.switches_dataframe().to_csv(tmp, index=False)
         files.append(out / "switches.csv")
     tick("switches.csv")
-    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res, asked, span)
+    name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res, finest, span)
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
                  lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
                  lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
