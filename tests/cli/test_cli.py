@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from flexdamp.cli import main
-from flexdamp.cli.core import SAMPLES_PER_PERIOD
+from flexdamp.simulate import SAMPLES_PER_PERIOD
 from flexdamp.control import NotStabilizableError
 from flexdamp.study import cases as cases_mod
 

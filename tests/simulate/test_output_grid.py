@@ -44,3 +44,37 @@ def test_a_run_ends_where_it_is_told(case, t_max, out_dt):
     assert run.t_end <= t_max * (1 + 1e-12)
     assert run.t_end == pytest.approx(t_max, rel=1e-6)
     assert run.t[-1] == run.t_end
+
+
+def test_aliased_modes_are_those_sampled_fewer_than_four_times_a_period(case):
+    """Against the sampling rule itself, one mode at a time: a start in mode k aliases exactly when
+    dt > 1 / (4 f_k), and the suggested interval gives at least 8 samples a period of every mode."""
+    from flexdamp.plant import modal_initial_state
+    from flexdamp.simulate import SAMPLES_PER_PERIOD, aliased_modes
+
+    p, _, _ = case
+    f = p.locked_modes().frequencies_hz
+    for k in (1, 3, 6):
+        x0 = modal_initial_state(p, f"mode{k}")
+        limit = 1.0 / (SAMPLES_PER_PERIOD * f[k - 1])
+        assert aliased_modes(p, x0, 0.99 * limit) == ([], [], None)
+        modes, hz, finer = aliased_modes(p, x0, 1.01 * limit)
+        assert modes == [k] and hz == pytest.approx([f[k - 1]])
+        assert finer * f[k - 1] <= 1 / (2 * SAMPLES_PER_PERIOD) and aliased_modes(p, x0, finer)[0] == []
+    assert aliased_modes(p, np.zeros(p.n_states), 1.0) == ([], [], None)  # at rest: nothing to alias
+
+
+def test_the_study_figures_sampling_resolves_every_mode_of_its_starts():
+    """SERIES_DT (the study's figure series) against the rule, for every actuator and start it draws."""
+    from flexdamp.plant import modal_initial_state
+    from flexdamp.scenario import ScenarioBuilder, load_scenario
+    from flexdamp.simulate import aliased_modes
+    from flexdamp.study.results import SERIES_DT
+
+    sc = load_scenario(None)
+    build = ScenarioBuilder(sc)
+    for case in sc.cases():
+        p = build.plant(case.actuator, case.nodes)
+        for start in sc.study.initials:
+            x0 = modal_initial_state(p, start, energy=sc.initial_energy(start))
+            assert aliased_modes(p, x0, SERIES_DT)[0] == [], (case.actuator, start)

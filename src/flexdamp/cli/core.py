@@ -420,33 +420,6 @@ def _t_end(sc, t_end: Optional[float], out_dt: Optional[float] = None) -> Option
     return t_end
 
 
-#: Output samples a period needs for a curve drawn through them to follow that mode (fewer: it aliases).
-SAMPLES_PER_PERIOD = 4
-#: Share of the initial energy above which a mode counts as carrying energy.
-ENERGY_SHARE = 0.01
-
-
-def aliased_modes(res, dt: float) -> tuple[list[int], list[float], float | None]:
-    """The locked modes holding at least :data:`ENERGY_SHARE` of the initial energy that an output
-    interval ``dt`` (s) samples fewer than :data:`SAMPLES_PER_PERIOD` times a period: their numbers,
-    frequencies (Hz), and an interval that resolves them (``None`` when none alias)."""
-    import numpy as np
-
-    from ..plant import modal_energies
-
-    f, e = modal_energies(res.plant, res.x0)
-    if not e.sum() > 0:
-        return [], [], None
-    carry = e >= ENERGY_SHARE * e.sum()
-    bad = np.nonzero(carry & (f * dt * SAMPLES_PER_PERIOD > 1.0))[0]
-    if not bad.size:
-        return [], [], None
-    need = 1.0 / (2 * SAMPLES_PER_PERIOD * float(f[carry].max()))  # twice as fine as the limit
-    step = 10.0 ** math.floor(math.log10(need))
-    suggest = max(m * step for m in (1, 2, 5) if m * step <= need)
-    return [int(k) + 1 for k in bad], [float(f[k]) for k in bad], suggest
-
-
 def _finest_record(sc, method: Optional[str], options, sample_rate: Optional[float]) -> Optional[float]:
     """The finest output interval (s) a run can record: a sampled loop's hold, RK2's step; ``None``: any."""
     if sample_rate is not None:
@@ -468,13 +441,14 @@ def _aliasing(res, finest: float | None = None, span: float | None = None) -> st
     """
     import numpy as np
 
+    from ..simulate import SAMPLES_PER_PERIOD, aliased_modes
     from ..simulate.api import MAX_OUTPUT_SAMPLES
 
     t = res.result.t
     if len(t) < 2:
         return ""
     dt = float(np.median(np.diff(t)))  # the grid's interval (a run's last one may be shorter)
-    modes, freqs, finer = aliased_modes(res, dt)
+    modes, freqs, finer = aliased_modes(res.plant, res.x0, dt)
     if not modes:
         return ""
     one = len(modes) == 1

@@ -21,8 +21,10 @@ from .hardware import Hardware
 from .loop import ClosedLoop
 from .methods import METHODS, Method, make_options
 from .options import ExactOptions, RadauOptions, RK2Options
+from .resolution import ENERGY_SHARE, SAMPLES_PER_PERIOD, aliased_modes
 from .result import Indices, RunStats, SimulationResult
 
 __all__ = ["Hardware", "simulate", "INTEGRATORS", "METHODS", "Method", "make_options", "ExactOptions", "RK2Options",
            "RadauOptions", "modal_initial_state", "parse_modes", "ClosedLoop", "Indices", "RunStats",
-           "SimulationResult", "Disturbance", "DISTURBANCE_KINDS"]
+           "SimulationResult", "Disturbance", "DISTURBANCE_KINDS", "aliased_modes", "SAMPLES_PER_PERIOD",
+           "ENERGY_SHARE"]
