@@ -202,6 +202,46 @@ def test_energy_findings_are_judged_on_both_variants_and_say_when_the_verdict_de
     assert "'inertial similar energy' would fail" in variant_sentence({"findings": [got]})
 
 
+def test_energy_findings_are_judged_on_the_energy_drawn_too_and_the_report_names_who_regenerates():
+    """A regenerating motor's |J_P_net| is a return, a driving one's a draw: J_P_drawn (what a supply that takes
+    nothing back delivers) is judged beside, and the report says which actuators return energy."""
+    import pandas as pd
+
+    from flexdamp.study.findings import JP_FINDINGS
+    from flexdamp.study.report import _return_over_draw, regeneration_sentence, return_sentence
+
+    ours = _ours_from_table1()
+    ours = ours.assign(J_P_drawn=0.01 * ours["J_P_abs"])
+    ours.loc[ours["actuator"] == "planar_truss", "J_P_net"] *= -1  # the planar truss draws, the others return
+    ours.loc[ours["actuator"] == "planar_truss", "J_P_drawn"] = ours["J_P_abs"]
+    # the wheel draws 30 times what the proof mass draws from mode 1, while |J_P_net| is alike: fails on drawn only
+    wheel1 = (ours["actuator"] == "reaction_wheel") & (ours["initial"] == "mode1")
+    ours.loc[wheel1, "J_P_drawn"] = 30 * 0.01 * 76.3
+    got = {f["id"]: f for f in findings(ours, table1())}
+    assert {k for k, f in got.items() if f["ours_drawn"]} == set(JP_FINDINGS)
+    sim = got["inertial_similar_energy"]
+    assert sim["ours"]["holds"] is True and sim["ours_drawn"]["holds"] is False
+    assert sim["ours_drawn"]["numbers"]["ratio.mode1"] == pytest.approx(30.0)
+    assert "On the energy a supply must deliver (J_P_drawn" in sim["paragraph"]
+    table = ours.to_dict("records")
+    res = {"table": table, "primary_controller": "lqr"}
+    text = regeneration_sentence(res)
+    assert text.startswith("The proof mass, reaction wheel, planar truss proof mass regenerate: J_P_net < 0")
+    assert "while the planar truss draws energy" in text
+    assert regeneration_sentence({"table": [dict(r, J_P_net=abs(r["J_P_net"])) for r in table],
+                                  "primary_controller": "lqr"}) == ""
+    # a variation where the wheel returns more than the planar truss draws: named; a larger draw elsewhere: not
+    t = pd.DataFrame({"actuator": ["planar_truss", "reaction_wheel", "proof_mass"] * 2,
+                      "initial": ["mode2"] * 3 + ["mode3"] * 3,
+                      "J_P_net": [99.1, -99.5, -98.0, 43.0, -98.8, 50.0]})
+    flagged = _return_over_draw(t)
+    assert flagged == [{"initial": "mode2", "actuator": "reaction_wheel", "J_P_net": -99.5,
+                        "planar_truss_J_P_net": 99.1}]
+    sens = {"sensitivity": {"findings_by_variation": [{"variation": "R_a = 1 Ohm", "return_over_draw": flagged}]}}
+    assert "R_a = 1 Ohm, mode2: the reaction wheel returns 99.5 J" in return_sentence(sens)
+    assert return_sentence({"sensitivity": {"findings_by_variation": [{"variation": "x"}]}}) == ""
+
+
 def test_similar_energy_states_the_test_with_the_planar_truss_proof_mass():
     # Sec. 7.1 calls the truss proof mass inertia-type too: with it, Table 1's mode 2 (778 J against 94.2 and
     # 96.7 J) is the largest spread; the verdict (proof mass and wheel, as the test says) is unchanged
@@ -257,4 +297,40 @@ def test_a_peak_is_called_raised_only_inside_its_band_and_beyond_rounding():
               "peaks": [peak(1, 20.0, False), peak(2, -4.9, True), peak(3, -3.0, False), peak(4, -RAISED_DB / 2, False)]}
     body, _ = frequency_blocks(record, None, None)
     text = " ".join(b[1] for b in body if b[0] == "p")
-    assert f"raises a peak inside its band by more than {RAISED_DB:g} dB: planar truss mode 3." in text
+    # a band edge's rise is the flank of a neighbouring mode: named, marked as such; a rounding's is not named
+    assert (f"raises the response by more than {RAISED_DB:g} dB at: planar truss modes 2*, 3 (* a band edge: the "
+            "flank of a neighbouring or moved mode, not a peak)") in text
+
+
+def test_the_frequency_summary_compares_closed_loops_over_the_whole_band_and_names_where_the_loop_softens():
+    """On curves built by hand: the largest closed-loop magnitude includes the band's ends (a mechanism's
+    compliance grows toward 0 Hz), and the bands where closed is above open are found to the grid point."""
+    import numpy as np
+    import pandas as pd
+
+    from flexdamp.study.frequency import largest_response, raised_bands
+    from flexdamp.study.report import RAISED_DB, frequency_blocks
+
+    f = np.geomspace(0.05, 100.0, 401)
+    open_dB = -40.0 - 20 * np.log10(f / 0.05)  # a mechanism: compliance falling with frequency
+    closed_dB = open_dB + np.where((f > 0.1) & (f < 2.0), 3.0, -1.0)  # softer on 0.1-2 Hz only
+    closed_dB[np.argmin(abs(f - 10.0))] += 2.0  # one grid point: a rounding, not a band
+    rows = [{"actuator": "planar_truss", "loop": loop, "frequency_Hz": x, "magnitude_dB": m}
+            for loop, curve in (("open", open_dB), ("closed", closed_dB)) for x, m in zip(f, curve)]
+    table = pd.DataFrame(rows)
+    (lo, hi), = raised_bands(table, "planar_truss", RAISED_DB)
+    assert lo == f[f > 0.1][0] and hi == f[f < 2.0][-1]
+    assert largest_response(table, "planar_truss") == (pytest.approx(closed_dB[0]), 0.05)
+    assert raised_bands(table, "proof_mass", RAISED_DB) == [] and largest_response(table, "proof_mass") is None
+    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_Hz": 0.05, "f_max_Hz": 100.0,
+              "closed_largest": {"planar_truss": {"dB": closed_dB[0], "Hz": 0.05},
+                                 "proof_mass": {"dB": -60.0, "Hz": 0.8}},
+              "raised_bands_Hz": {"planar_truss": [(lo, hi)], "proof_mass": []},
+              "peaks": [{"actuator": "proof_mass", "mode": 1, "peak_reduction_dB": 30.0, "open_peak_at_edge": False,
+                         "closed_peak_at_edge": False, "natural_frequency_Hz": 0.8, "open_peak_dB": -30.0,
+                         "open_peak_Hz": 0.8, "closed_peak_dB": -60.0, "closed_peak_Hz": 0.8}]}
+    body, _ = frequency_blocks(record, None, None)
+    text = " ".join(b[1] for b in body if b[0] == "p")
+    assert ("lowest first (what is left to respond, dB re 1 m/N; the systems compare on it): proof mass -60 dB at "
+            "0.8 Hz; planar truss -41 dB at 0.05 Hz (the lowest frequency drawn") in text
+    assert f"over: planar truss {lo:.3g}-{hi:.3g} Hz: there the loop softens the structure" in text

@@ -197,13 +197,14 @@ def _summary(con, out: Path) -> None:
     from ..study.findings import jp_label
 
     t = Table(title="Findings of Sec. 7.1", caption=f"energy judged on {jp_label(res['findings_jp'])}; "
-              f"beside it on {res['jp_column_beside_table1']}, the variant beside Table 1")
-    for c in ("finding", "ours", f"ours on {res['jp_column_beside_table1']}", "study's Table 1"):
+              f"beside it on {res['jp_column_beside_table1']}, the variant beside Table 1, and on J_P_drawn, "
+              "the energy drawn from the supply")
+    for c in ("finding", "ours", f"ours on {res['jp_column_beside_table1']}", "ours on J_P_drawn", "study's Table 1"):
         t.add_column(c)
     verdict = {True: "holds", False: "fails", None: "-"}
     for f in res["findings"]:
-        also = f.get("ours_also")
-        t.add_row(f["claim"], verdict[f["ours"]["holds"]], verdict[also["holds"]] if also else "(J_D only)",
+        t.add_row(f["claim"], verdict[f["ours"]["holds"]],
+                  *(verdict[f[k]["holds"]] if f.get(k) else "(J_D only)" for k in ("ours_also", "ours_drawn")),
                   verdict[(f["study"] or {}).get("holds")])
     con.print(t)
 

@@ -90,7 +90,11 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                    f"{m['reading']['label']}). RMS of log10(ours/Table 1) over the 48 numbers: default "
                    f"{fom['default']['overall']:.3f}, fitted {fom['fitted']['overall']:.3f} (unsaturated)"
                    + (f", {sat['fitted']['overall']:.3f} (saturated runs; default {sat['default']['overall']:.3f})"
-                      if sat else "") + ". The fitted set is consistent with Table 1 under that reading, "
+                      if sat else "") + ". The unsaturated search compares Table 1's J_P with |J_P_net| under "
+                   "either J_P reading (J_P_abs is not a quadratic form of the initial state, so it has no "
+                   "unsaturated closed form): the readings table's unsaturated rows, labelled 'J_P absolute', compare "
+                   "|J_P_net|, and only its rows of saturated runs tell the two J_P readings apart. The fitted set is consistent with Table 1 "
+                   "under that reading, "
                    "not a recovery of the study's constants" + (" (the fit is degenerate)." if
                                                                  m["identifiability"].get("degenerate") else ".")))
     B.append(("table", ["constant", "fitted", "default", "identified"],

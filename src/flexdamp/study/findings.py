@@ -2,8 +2,8 @@
 
 Every finding is a function of a table with columns ``actuator, initial, J_D`` and a J_P
 column named by its caller (ours: :data:`FINDINGS_JP`, and the energy findings once more on
-:data:`~flexdamp.study.reference.TABLE1_JP_COLUMN`, the variant beside Table 1; the study's
-Table 1: ``J_P``). It returns a :class:`Finding`: whether the claim holds, the numbers it
+:data:`~flexdamp.study.reference.TABLE1_JP_COLUMN`, the variant beside Table 1, and on
+:data:`DRAWN_JP`, the energy drawn from the supply; the study's Table 1: ``J_P``). It returns a :class:`Finding`: whether the claim holds, the numbers it
 was judged on, and one generated sentence. :func:`findings` runs all of them on our
 table and on the study's Table 1, so the report can say, for each claim, whether our
 numbers support it and whether the study's own table does.
@@ -20,7 +20,8 @@ import pandas as pd
 from ..actuators import actuator_class
 from .reference import TABLE1_JP_COLUMN
 
-__all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "jp_label"]
+__all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "DRAWN_JP",
+           "jp_label"]
 
 #: The J_P variant our findings on energy are judged on, in the study table and in every
 #: sensitivity variation alike: the magnitude of the net electrical energy ``|J_P_net|``.
@@ -29,6 +30,10 @@ __all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "para
 #: energy decays slowly (the reaction wheel from mode 1 reaches the 600 s limit with 0.9 % of
 #: E0 left: 167.6 J there, 168.1 J at 1171 s). Both readings fit Table 1's signs and sizes.
 FINDINGS_JP = "J_P_net_mag"
+#: The J_P variant of a supply that takes nothing back: the positive part of the electrical power,
+#: integrated. ``|J_P_net|`` weighs what a regenerating motor returns (J_P_net < 0: the inertia-type
+#: actuators) against what a driving one draws (the planar truss); this reading does not.
+DRAWN_JP = "J_P_drawn"
 
 
 def jp_label(jp: str) -> str:
@@ -220,22 +225,29 @@ def findings(ours: pd.DataFrame, study: pd.DataFrame | None, ours_jp: str = FIND
     ``J_P_net_mag`` (:data:`FINDINGS_JP`) is made from ``J_P_net`` when the table lacks it. The
     findings on energy (:data:`JP_FINDINGS`) are judged on ours a second time on ``also_jp`` (the
     variant beside Table 1) when the table has it: ``ours_also`` (``None`` for the others), so a
-    verdict that depends on the variant says so.
+    verdict that depends on the variant says so; and on :data:`DRAWN_JP`, the energy a supply must
+    deliver: ``ours_drawn``.
     """
     if ours_jp == "J_P_net_mag" and ours_jp not in ours.columns and "J_P_net" in ours.columns:
         ours = ours.assign(J_P_net_mag=ours["J_P_net"].abs())
-    second = also_jp is not None and also_jp != ours_jp and also_jp in ours.columns and ours[also_jp].notna().any()
+    def has(jp: str | None) -> bool:
+        return jp is not None and jp != ours_jp and jp in ours.columns and bool(ours[jp].notna().any())
+
+    def record(f: Finding | None, jp: str) -> dict[str, Any] | None:
+        return None if f is None else {"jp": jp, "holds": f.holds, "numbers": f.numbers, "text": f.text}
+
     out = []
     for fn in FINDINGS:
         a = fn(ours, ours_jp)
         b = fn(study, "J_P") if study is not None else None
-        c = fn(ours, also_jp) if second and a.key in JP_FINDINGS else None
+        energy = a.key in JP_FINDINGS
+        c = fn(ours, also_jp) if energy and has(also_jp) else None
+        d = fn(ours, DRAWN_JP) if energy and has(DRAWN_JP) and DRAWN_JP != also_jp else None
         out.append({"id": a.key, "claim": a.claim, "test": a.test,
                     "ours": {"holds": a.holds, "numbers": a.numbers, "text": a.text},
-                    "ours_also": None if c is None else {"jp": also_jp, "holds": c.holds, "numbers": c.numbers,
-                                                         "text": c.text},
+                    "ours_also": record(c, also_jp or ""), "ours_drawn": record(d, DRAWN_JP),
                     "study": None if b is None else {"holds": b.holds, "numbers": b.numbers, "text": b.text},
-                    "paragraph": paragraph(a, b, c, also_jp or "")})
+                    "paragraph": paragraph(a, b, c, also_jp or "", d)})
     return out
 
 
@@ -245,14 +257,19 @@ def _verdict(h: bool | None, plural: bool = False) -> str:
     return {True: "supports", False: "does not support", None: "cannot judge"}[h]
 
 
-def paragraph(ours: Finding, study: Finding | None, also: Finding | None = None, also_jp: str = "") -> str:
+def paragraph(ours: Finding, study: Finding | None, also: Finding | None = None, also_jp: str = "",
+              drawn: Finding | None = None) -> str:
     """The generated paragraph of one finding (numbers formatted as in the tables); ``also``: ours
-    judged on the J_P variant ``also_jp`` instead."""
+    judged on the J_P variant ``also_jp`` instead; ``drawn``: ours judged on the energy drawn from
+    the supply (:data:`DRAWN_JP`)."""
     s = f"**{ours.claim}** Test: {ours.test}. Our numbers {_verdict(ours.holds, plural=True)} it: {ours.text}."
     if also is not None:
         s += (f" Judged on {jp_label(also_jp)} instead, our numbers {_verdict(also.holds, plural=True)} it"
               + (" too" if also.holds == ours.holds else " (the verdict depends on the J_P variant)")
               + f": {also.text}.")
+    if drawn is not None:
+        s += (f" On the energy a supply must deliver ({jp_label(DRAWN_JP)}: no credit for what regenerating "
+              f"motors return), our numbers {_verdict(drawn.holds, plural=True)} it: {drawn.text}.")
     if study is not None:
         s += f" The study's Table 1 {_verdict(study.holds)} it: {study.text}."
         if ours.holds is not None and study.holds is not None:

@@ -40,6 +40,8 @@ __all__ = [
     "frequency_study",
     "mode_bands",
     "mode_peaks",
+    "largest_response",
+    "raised_bands",
     "study_frequency",
     "system_response",
 ]
@@ -282,6 +284,37 @@ def frequency_study(scenario: Scenario, spec: FrequencySpec, kinds: Iterable[str
 def _concat(peaks: list[pd.DataFrame]) -> pd.DataFrame:
     peaks = [p for p in peaks if len(p)]
     return pd.concat(peaks, ignore_index=True) if peaks else pd.DataFrame(columns=list(PEAK_COLUMNS))
+
+
+def largest_response(table: pd.DataFrame, actuator: str, loop: str = "closed") -> tuple[float, float] | None:
+    """The largest magnitude of one curve over the frequencies drawn: ``(magnitude_dB, frequency_Hz)``
+    (``None`` when the curve is missing). Unlike a mode's peak it includes the band's ends, where a
+    mechanism's compliance (the root truss) is largest."""
+    rows = table[(table["actuator"] == actuator) & (table["loop"] == loop)]
+    if rows.empty:
+        return None
+    top = rows.loc[rows["magnitude_dB"].idxmax()]
+    return float(top["magnitude_dB"]), float(top["frequency_Hz"])
+
+
+def raised_bands(table: pd.DataFrame, actuator: str, rise_dB: float, min_ratio: float = 1.2) -> list[tuple[float, float]]:
+    """The frequency bands (Hz) in which a closed loop is more compliant than the open loop.
+
+    ``table``: :data:`FREQUENCY_COLUMNS` rows. A band is a run of the open curve's frequencies at which
+    the closed loop's magnitude is more than ``rise_dB`` above the open loop's (the closed curve read
+    there by linear interpolation in log frequency, dB), from its first to its last such frequency;
+    bands narrower than a factor ``min_ratio`` (a peak moved by the loop, a grid's rounding) are left
+    out. Empty when a curve is missing."""
+    rows = table[table["actuator"] == actuator]
+    op, cl = (rows[rows["loop"] == k].sort_values("frequency_Hz") for k in ("open", "closed"))
+    if op.empty or cl.empty:
+        return []
+    f = op["frequency_Hz"].to_numpy(float)
+    up = np.interp(np.log(f), np.log(cl["frequency_Hz"].to_numpy(float)), cl["magnitude_dB"].to_numpy(float)) \
+        - op["magnitude_dB"].to_numpy(float) > rise_dB
+    edges = np.flatnonzero(np.diff(np.r_[0, up.astype(int), 0]))  # starts and ends (exclusive) of the runs
+    bands = [(float(f[a]), float(f[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+    return [(lo, hi) for lo, hi in bands if hi >= min_ratio * lo]
 
 
 def study_frequency(run, spec: FrequencySpec | None = None) -> FrequencyResult:

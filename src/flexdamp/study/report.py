@@ -128,16 +128,33 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         }
     if sens is not None and len(sens):
         srows = [dict(r, id=_id(r["variation"], r["actuator"], r["initial"])) for r in sens.to_dict("records")]
-        judged = {}
-        for label, t in variation_tables(sens).items():
+        judged, tables = {}, variation_tables(sens)
+        for label, t in tables.items():
             judged[label] = findings(t, None, FINDINGS_JP)
-        verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs}}
+        verdicts = [{"id": label, "variation": label, **{f["id"]: f["ours"]["holds"] for f in fs},
+                     "return_over_draw": _return_over_draw(tables[label])}
                     for label, fs in judged.items()]
         out["sensitivity"] = {"rows": srows, "findings_by_variation": verdicts,
                               "note": "indices-only runs on the exact integrator (the default rows are the study's "
                                       "own runs); J_P here is J_P_net, and the findings are judged on |J_P_net| "
                                       "as in the findings table"}
     return to_jsonable(out)
+
+
+def _return_over_draw(t: pd.DataFrame) -> list[dict[str, Any]]:
+    """Where an actuator that regenerates (J_P_net < 0) has a larger |J_P_net| than the planar truss, which
+    draws and has the largest signed J_P_net: the starts at which 'planar truss most energy' fails only on a
+    return weighed against a draw."""
+    out = []
+    for ini, grp in t.groupby("initial", sort=False):
+        v = grp.set_index("actuator")["J_P_net"]
+        if "planar_truss" not in v or not v["planar_truss"] > 0:
+            continue
+        top = v.abs().drop("planar_truss").idxmax()
+        if v[top] < 0 and abs(v[top]) > v["planar_truss"] and v.idxmax() == "planar_truss":  # first when signed
+            out.append({"initial": ini, "actuator": top, "J_P_net": float(v[top]),
+                        "planar_truss_J_P_net": float(v["planar_truss"])})
+    return out
 
 
 def as_built_record(run: StudyRun) -> dict[str, Any]:
@@ -176,21 +193,24 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "our numbers are set beside Clark's Table 1, and his findings of Sec. 7.1 tested on both."))
     B.append(("h", 2, "Verdicts"))
     also = res["jp_column_beside_table1"]
-    B.append(("table", ["finding (Sec. 7.1)", "our numbers", f"ours on {also}", "the study's Table 1", "agree?"],
-              [[f["claim"], _yes(f["ours"]["holds"]),
-                _yes(f["ours_also"]["holds"]) if f.get("ours_also") else "(J_D only)",
-                _yes((f["study"] or {}).get("holds")), _agreement(f)] for f in res["findings"]]))
+    drawn = any(f.get("ours_drawn") for f in res["findings"])
+    B.append(("table", ["finding (Sec. 7.1)", f"our numbers ({jp_label(res.get('findings_jp', 'J_P_net_mag'))} or J_D)",
+                        f"ours on {also}"] + (["ours on J_P_drawn"] if drawn else [])
+              + ["the study's Table 1", "agree?"],
+              [[f["claim"], _yes(f["ours"]["holds"]), _reading(f, "ours_also")]
+               + ([_reading(f, "ours_drawn")] if drawn else [])
+               + [_yes((f["study"] or {}).get("holds")), _agreement(f)] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
                    f"(ours) and J_P (Table 1); J_P beside Table 1 below is {also}. " + variant_sentence(res)
-                   + sensitivity_sentence(res)))
+                   + regeneration_sentence(res) + sensitivity_sentence(res)))
     fitted = fitted_sentence(res)
     if fitted:
         B.append(("p", fitted))
     key = _key_numbers(res)
     if key:
         B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
-        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "|J_P_net| (J)", "J_P_abs (J)",
-                            "J_P Table 1 (J)", "saturated time (s)"], key))
+        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "J_P_net (J)", "J_P_drawn (J)",
+                            "J_P_abs (J)", "J_P Table 1 (J)", "saturated time (s)"], key))
     B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no unit: Q and R weigh states "
                    "and volts alike); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
                    "J_P (J) three ways: J_P_net = int sum_k V_k i_k dt (negative where the motors regenerate, "
@@ -279,7 +299,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     if sens:
         B.append(("h", 2, "Sensitivity to the assumed constants"))
         B.append(("p", f"{varied_sentence(res)} The findings are judged again on "
-                       f"the same definitions. {sensitivity_sentence(res)} Note: {sens['note']}. The change of "
+                       f"the same definitions. {sensitivity_sentence(res)} {return_sentence(res)}Note: {sens['note']}. The change of "
                        "every index in every run (value / default - 1: for J_P_net, negative where the motors "
                        "regenerate, the change of its magnitude) is in the appendix and in sensitivity.csv."))
         keys = [f["id"] for f in res["findings"]]
@@ -321,6 +341,8 @@ def frequency_record(result, primary: str) -> dict[str, Any]:
     """``results.json``'s ``frequency_response``: what was measured and each mode's peaks
     (:func:`~flexdamp.study.frequency.mode_peaks`, :data:`~flexdamp.study.frequency.PEAK_COLUMNS`)
     of a :class:`~flexdamp.study.frequency.FrequencyResult`; the curves are in frequency.csv."""
+    from .frequency import largest_response, raised_bands
+
     spec = result.spec
     peaks = result.peaks if result.peaks is not None else pd.DataFrame()
     rows = [dict(r, id=_id(r["actuator"], r["controller"], f"mode{int(r['mode'])}"))
@@ -332,6 +354,12 @@ def frequency_record(result, primary: str) -> dict[str, Any]:
             "peak": "largest magnitude in the mode's band (geometric means with the neighbouring open-loop "
                     "natural frequencies), refined between grid points",
             "peak_reduction_dB": "20 log10(open_peak / closed_peak): positive, the loop lowers the peak",
+            "closed_largest": {k: dict(zip(("dB", "Hz"), largest_response(result.table, k) or (None, None)))
+                               for k in dict.fromkeys(result.table["actuator"])},
+            "raised_bands_Hz": {k: raised_bands(result.table, k, RAISED_DB)
+                                for k in dict.fromkeys(result.table["actuator"])},
+            "raised_bands": f"[low, high] Hz: where the closed loop is more than {RAISED_DB:g} dB above the open "
+                            "loop (more compliant), bands narrower than a factor 1.2 left out",
             "peaks": rows}
 
 
@@ -351,23 +379,7 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
                   + ("The dotted lines are the open loop's natural frequencies. " if figure else "") + where))]
     appendix: list[tuple] = []
     if record["peaks"]:
-        best: dict[str, dict[str, Any]] = {}
-        raised: dict[str, list[int]] = {}
-        for r in record["peaks"]:
-            red = r["peak_reduction_dB"]
-            if red is not None and red > best.get(r["actuator"], {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
-                best[r["actuator"]] = r
-            # a peak raised: inside its band on both loops, and by more than a rounding of the grid
-            if red is not None and red < -RAISED_DB and not (r["open_peak_at_edge"] or r["closed_peak_at_edge"]):
-                raised.setdefault(r["actuator"], []).append(r["mode"])
-        edge = lambda r: "*" if r["open_peak_at_edge"] or r["closed_peak_at_edge"] else ""  # noqa: E731
-        text = "Largest peak reduction of each system, 20 log10(open / closed): " + "; ".join(
-            f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{edge(r)} at open-loop mode {r['mode']} "
-            f"({_f(r['natural_frequency_Hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak inside)."
-        if raised:
-            text += f" The loop raises a peak inside its band by more than {RAISED_DB:g} dB: " + "; ".join(
-                f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(map(str, m))}" for k, m in raised.items()) + "."
-        out.append(("p", text + " Every mode's peaks: Appendix C."))
+        out.append(("p", _peaks_text(record) + " Every mode's peaks: Appendix C."))
         appendix.append(("h", 2, "Appendix C: frequency-response peaks"))
         words = CONTROLLER_WORDS.get(record["controller"], record["controller"])
         appendix.append(("p", f"Each mode's peak, open and closed loop ({words}): the largest magnitude in "
@@ -391,6 +403,48 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     return out, appendix
 
 
+def _peaks_text(record: dict[str, Any]) -> str:
+    """The frequency section's summary: each system's highest closed-loop peak (what is left to ring; the systems
+    compare on it), the reductions (which also measure how lightly the open loop rings), where the loop raises
+    the response, and where it softens the structure at low frequency."""
+    best: dict[str, dict[str, Any]] = {}
+    raised: dict[str, list[str]] = {}
+    for r in record["peaks"]:
+        k, red = r["actuator"], r["peak_reduction_dB"]
+        if red is not None and red > best.get(k, {"peak_reduction_dB": -np.inf})["peak_reduction_dB"]:
+            best[k] = r
+        if red is not None and red < -RAISED_DB:  # beyond a rounding of the grid; at a band edge: a flank, said so
+            raised.setdefault(k, []).append(f"{r['mode']}{_edge(r)}")
+    top = {k: v for k, v in (record.get("closed_largest") or {}).items() if v.get("dB") is not None}
+    lo, hi = record["f_min_Hz"], record["f_max_Hz"]
+    at = lambda f: (" (the lowest frequency drawn: the response still rises toward 0 Hz)" if f <= lo * (1 + 1e-9)  # noqa: E731
+                    else " (the highest frequency drawn)" if f >= hi * (1 - 1e-9) else "")
+    text = (f"Largest closed-loop magnitude of each system over {lo:g}-{hi:g} Hz, lowest first (what is left to "
+            f"respond, dB re 1 {record['unit']}; the systems compare on it): " + "; ".join(
+                f"{_name(k)} {_f(v['dB'], 3)} dB at {_f(v['Hz'], 3)} Hz{at(v['Hz'])}"
+                for k, v in sorted(top.items(), key=lambda kv: kv[1]["dB"])) + ". " if top else "")
+    text += ("Largest peak reduction, "
+            "20 log10(open / closed), which also measures how lightly the shorted open loop rings: " + "; ".join(
+                f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{_edge(r)} at open-loop mode {r['mode']} "
+                f"({_f(r['natural_frequency_Hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak "
+            "inside).")
+    if raised:
+        text += (f" The loop raises the response by more than {RAISED_DB:g} dB at: " + "; ".join(
+            f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(m)}" for k, m in raised.items())
+            + " (* a band edge: the flank of a neighbouring or moved mode, not a peak).")
+    soft = {k: b for k, b in (record.get("raised_bands_Hz") or {}).items() if b}
+    if soft:
+        text += (f" The closed loop is more compliant than the open loop (by more than {RAISED_DB:g} dB) over: "
+                 + "; ".join(f"{_name(k)} " + ", ".join(f"{_f(lo, 3)}-{_f(hi, 3)} Hz" for lo, hi in b)
+                             for k, b in soft.items())
+                 + ": there the loop softens the structure.")
+    return text
+
+
+def _edge(r: dict[str, Any]) -> str:
+    return "*" if r["open_peak_at_edge"] or r["closed_peak_at_edge"] else ""
+
+
 def _agree(a: Any, b: Any) -> str:
     if a is None or b is None:
         return "-"
@@ -401,10 +455,33 @@ def _agreement(f: dict[str, Any]) -> str:
     """Whether ours and Table 1 agree on a finding; on both J_P variants where they give different answers."""
     study = (f["study"] or {}).get("holds")
     main = _agree(f["ours"]["holds"], study)
-    also = f.get("ours_also")
-    if not also or _agree(also["holds"], study) == main:
+    other = [o for o in (f.get("ours_also"), f.get("ours_drawn")) if o and _agree(o["holds"], study) != main]
+    if not other:
         return main
-    return f"{main} on {jp_label(FINDINGS_JP)}, {_agree(also['holds'], study)} on {also['jp']}"
+    return (f"{main} on {jp_label(FINDINGS_JP)}, {_agree(other[0]['holds'], study)} on "
+            + " and ".join(o["jp"] for o in other))
+
+
+def _reading(f: dict[str, Any], key: str) -> str:
+    """A verdict cell of a second J_P reading (``ours_also``, ``ours_drawn``): the findings on J_D have none."""
+    return _yes(f[key]["holds"]) if f.get(key) else "(J_D only)"
+
+
+def regeneration_sentence(res: dict[str, Any]) -> str:
+    """Which actuators return more electrical energy than they draw (J_P_net < 0) from every start, and what that
+    does to a magnitude reading (``""`` when none does)."""
+    rows = [r for r in res["table"] if r["controller"] == res["primary_controller"] and r.get("J_P_net") is not None]
+    kinds = list(dict.fromkeys(r["actuator"] for r in rows))
+    back = [k for k in kinds if all(r["J_P_net"] < 0 for r in rows if r["actuator"] == k)]
+    if not back:
+        return ""
+    drive = [k for k in kinds if all(r["J_P_net"] > 0 for r in rows if r["actuator"] == k)]
+    names = lambda ks: ", ".join(_name(k) for k in ks)  # noqa: E731
+    return (f"The {names(back)} regenerate: J_P_net < 0 from every start (their motors brake the beam and return "
+            "most of its energy, less the copper loss J_R, to the supply)"
+            + (f", while the {names(drive)} draw{'s' if len(drive) == 1 else ''} energy" if drive else "")
+            + "; a magnitude |J_P_net| weighs a return against a draw, so the energy findings are also judged on "
+              "J_P_drawn, the energy a supply that takes nothing back must deliver. ")
 
 
 def short_name(finding_id: str) -> str:
@@ -481,6 +558,21 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
     return f"Of the {n} variations of the assumed constants, only " + "; ".join(flips) + "."
 
 
+def return_sentence(res: dict[str, Any]) -> str:
+    """The variations under which 'planar truss most energy' fails only because |J_P_net| weighs an actuator's
+    return against the planar truss's draw (``""`` when none does)."""
+    parts = []
+    for v in (res.get("sensitivity") or {}).get("findings_by_variation") or []:
+        for r in v.get("return_over_draw") or []:
+            parts.append(f"{v['variation']}, {r['initial']}: the {_name(r['actuator'])} returns {_f(-r['J_P_net'])} J "
+                         f"(J_P_net {_f(r['J_P_net'])} J), the planar truss draws {_f(r['planar_truss_J_P_net'])} J")
+    if not parts:
+        return ""
+    return ("Where 'planar truss most energy' fails here, it fails on a return weighed against a draw ("
+            + "; ".join(parts) + "); the signed J_P_net ranks the planar truss first there. The sensitivity runs "
+            "do not split the power into drawn and returned (that would triple their cost), so J_P_drawn is not judged here. ")
+
+
 def fitted_sentence(res: dict[str, Any]) -> str | None:
     """On a scenario with constants fitted to Table 1 (provenance ``fitted``, e.g. ``study-fitted``):
     which of Sec. 7.1's findings hold under that set, from this study's own verdicts; ``None``
@@ -504,8 +596,9 @@ def verdict_sentence(res: dict[str, Any]) -> str:
     parts = []
     for f in res["findings"]:
         ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
-        also = f.get("ours_also")
-        alt = f" (on {also['jp']}: {_yes(also['holds'])})" if also and also["holds"] != ours else ""
+        alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in (f.get("ours_also"), f.get("ours_drawn"))
+                if o and o["holds"] != ours]
+        alt = f" ({'; '.join(alts)})" if alts else ""
         parts.append(f"{short_name(f['id'])}: ours {_yes(ours)}{alt}, Table 1 {_yes(study)}")
     return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."
 
@@ -515,7 +608,7 @@ def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
     for r in res["table"]:
         if r["controller"] != res["primary_controller"] or r["initial"] != "all":
             continue
-        rows.append([_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(abs(r["J_P_net"])),
+        rows.append([_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_P_drawn"]),
                      _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"])])
     return rows
 
