@@ -266,6 +266,11 @@ def test_higher_modes_is_judged_on_J_D_and_states_the_damping_ratios_beside():
     assert f.holds is True
     assert "proof mass 0.01, 0.009, 0.011;" in f.text and "reaction wheel 0.001, 0.002, 0.004 (rising)" in f.text
     assert f.numbers["zeta.reaction_wheel.mode3"] == 0.004
+    assert (f.numbers["zeta_rising"], f.numbers["zeta_judged"]) == (1, 4)  # the wheel alone
+    from flexdamp.study.report import _zeta_note
+
+    assert _zeta_note({"ours": {"numbers": f.numbers}}) == " on J_D; zeta rises for 1 of 4"
+    assert _zeta_note({"ours": {"numbers": higher_modes_better(table1()).numbers}}) == ""
     assert "zeta" not in higher_modes_better(table1()).text  # Table 1 has no damping ratios
 
 
@@ -275,12 +280,15 @@ def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left
     params = [{"parameter": p, "source": "assumed"} for p in
               ("beam.length", "motor.R_a", "planar_truss.link_pivot_inertia", "planar_truss.d",
                "control.energy_weight", "study.cases.proof_mass.nodes")] + [{"parameter": "motor.K_T", "source": "study"}]
-    rows = [{"parameter": p, "controller": "lqr"} for p in
-            ("(default)", "motor.R_a", "truss link inertias", "study.cases.proof_mass.nodes",
-             "study.cases.reaction_wheel.nodes")]
+    rows = [{"parameter": p, "controller": "lqr", "variation": v} for p, v in
+            (("(default)", "default"), ("motor.R_a", "R_a = 1 Ohm"), ("motor.R_a", "R_a = 5 Ohm"),
+             ("motor.R_a", "R_a = 1 Ohm"), ("truss link inertias", "link inertias x2"),
+             ("study.cases.proof_mass.nodes", "nodes 1,2,3"), ("study.cases.reaction_wheel.nodes", "nodes 1,2,3"))]
     text = varied_sentence({"scenario": {"parameters": params}, "sensitivity": {"rows": rows}})
-    assert "moved one at a time over their plausible ranges: motor.R_a, the truss links' inertias, the proof " \
-           "mass and reaction wheel units' nodes" in text
+    # each with the values tried (once each), beside the plausible range where parameters.md has one
+    assert "not to their ends: a flip further out is not excluded): motor.R_a (R_a = 1 Ohm, R_a = 5 Ohm; plausible " \
+           "0.5-20 Ohm); the truss links' inertias (link inertias x2); the proof mass and reaction wheel units' " \
+           "nodes" in text
     # what was assumed and not moved is named; the energy LQR's weight does not enter LQR runs; K_T is the study's
     assert text.endswith("Left at their values: beam.length, planar_truss.d.")
 
@@ -334,3 +342,21 @@ def test_the_frequency_summary_compares_closed_loops_over_the_whole_band_and_nam
     assert ("lowest first (what is left to respond, dB re 1 m/N; the systems compare on it): proof mass -60 dB at "
             "0.8 Hz; planar truss -41 dB at 0.05 Hz (the lowest frequency drawn") in text
     assert f"over: planar truss {lo:.3g}-{hi:.3g} Hz: there the loop softens the structure" in text
+
+
+def test_the_damping_table_shows_the_open_loop_once_and_says_how_slow_a_real_pole_is():
+    from flexdamp.study.report import _damping_caption, _damping_rows
+
+    def rec(ctrl, mode, zo, zc, fo, fc, tau_o=None, tau_c=None):
+        return {"actuator": "planar_truss", "controller": ctrl, "mode": mode, "zeta_open": zo, "zeta_closed": zc,
+                "f_open_hz": fo, "f_closed_hz": fc, "time_constant_open_s": tau_o, "time_constant_closed_s": tau_c}
+
+    d = [rec("lqr", 1, 1.0, 1.0, 0.1, 0.02, 1.6, 8.0), rec("lqr", 2, 0.2, 0.1, 4.0, 5.0),
+         rec("energy_lqr", 1, 1.0, 0.5, 0.1, 0.3, 1.6), rec("energy_lqr", 2, 0.2, 0.3, 4.0, 5.0)]
+    rows = _damping_rows(d, [1, 2])
+    assert [r[1] for r in rows] == ["open loop (V = 0)", "lqr", "energy_lqr"]  # the open loop once
+    assert rows[0][2:] == ["1", "0.2"] and rows[2][2:] == ["0.5", "0.3"]
+    text = _damping_caption(d)
+    assert "planar truss (open loop) mode 1: real, |lambda|/2pi = 0.1 Hz, time constant 1.6 s" in text
+    assert "planar truss (lqr) mode 1: real, |lambda|/2pi = 0.02 Hz, time constant 8 s" in text
+    assert text.count("open loop) mode 1") == 1 and "(energy_lqr) mode 1" not in text

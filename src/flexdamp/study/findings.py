@@ -201,6 +201,8 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
             for i, x in enumerate(z, 1):
                 nums[f"zeta.{k}.mode{i}"] = x
             rising = z[0] < z[1] < z[2]
+            nums["zeta_rising"] = nums.get("zeta_rising", 0) + int(rising)
+            nums["zeta_judged"] = nums.get("zeta_judged", 0) + 1
             zetas.append(f"{_name(k)} {', '.join(f'{x:.3g}' for x in z)}{' (rising)' if rising else ''}")
     if not parts:
         return _missing("higher_modes_better", claim, test)

@@ -92,8 +92,11 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
     damping = []
     for (kind, ctrl), d in run.damping.items():
         for rec in d.drop(columns="eigenvalue").to_dict(orient="records"):
+            # a real eigenvalue (zeta = 1) does not oscillate: its time constant 1/|lambda| says how slow it is
+            tau = {f"time_constant_{k}_s": (1 / (2 * np.pi * rec[f"f_{k}_hz"]) if rec[f"zeta_{k}"] >= 1.0
+                                            and rec[f"f_{k}_hz"] > 0 else None) for k in ("open", "closed")}
             damping.append({"id": _id(kind, ctrl, f"mode{int(rec['mode'])}"), "actuator": kind, "controller": ctrl,
-                            **rec})
+                            **rec, **tau})
     riccati = {_id(k, c): float(run.runs[(k, c, i)].design.residual) for (k, c, i) in run.runs}
     audits = [abs(r["energy_audit"]) for r in rows if r["energy_audit"] is not None]
     out: dict[str, Any] = {
@@ -197,7 +200,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("table", ["finding (Sec. 7.1)", f"our numbers ({jp_label(res.get('findings_jp', 'J_P_net_mag'))} or J_D)",
                         f"ours on {also}"] + (["ours on J_P_drawn"] if drawn else [])
               + ["the study's Table 1", "agree?"],
-              [[f["claim"], _yes(f["ours"]["holds"]), _reading(f, "ours_also")]
+              [[f["claim"], _yes(f["ours"]["holds"]) + _zeta_note(f), _reading(f, "ours_also")]
                + ([_reading(f, "ours_drawn")] if drawn else [])
                + [_yes((f["study"] or {}).get("holds")), _agreement(f)] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
@@ -271,14 +274,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                   [[_name(r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
                     _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
 
-    B.append(("h", 2, "Closed-loop damping ratio of each beam mode"))
+    B.append(("h", 2, "Damping ratio of each beam mode, open and closed loop"))
     modes = sorted({d["mode"] for d in res["damping"]})
-    groups: dict[tuple[str, str], dict[int, Any]] = {}
-    for d in res["damping"]:
-        groups.setdefault((d["actuator"], d["controller"]), {})[d["mode"]] = d["zeta_closed"]
-    B.append(("table", ["actuator", "controller"] + [f"zeta mode {m}" for m in modes],
-              [[_name(k), c] + [_f(z.get(m)) for m in modes] for (k, c), z in groups.items()]))
-    B.append(("p", "Unsaturated loop: eigenvalues of A - B K, each labelled by the locked beam mode it resembles most."))
+    B.append(("table", ["actuator", "loop"] + [f"zeta mode {m}" for m in modes], _damping_rows(res["damping"], modes)))
+    B.append(("p", _damping_caption(res["damping"])))
 
     if res.get("as_built"):
         from .realism import as_built_blocks
@@ -403,6 +402,36 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     return out, appendix
 
 
+def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[str]]:
+    """Per actuator: the open loop (motors shorted, the same under every controller), then each closed loop."""
+    groups: dict[str, dict[str, dict[int, Any]]] = {}
+    for d in damping:
+        loops = groups.setdefault(d["actuator"], {"open loop (V = 0)": {}})
+        loops["open loop (V = 0)"][d["mode"]] = d["zeta_open"]
+        loops.setdefault(d["controller"], {})[d["mode"]] = d["zeta_closed"]
+    return [[_name(k), loop] + [_f(z.get(m)) for m in modes] for k, loops in groups.items() for loop, z in loops.items()]
+
+
+def _damping_caption(damping: list[dict[str, Any]]) -> str:
+    """What the damping table shows, and every real closed-loop eigenvalue it shows as zeta = 1, with its time constant."""
+    real, seen = [], set()
+    for d in damping:
+        for loop, k in (("open loop", "open"), (d["controller"], "closed")):
+            tau = d.get(f"time_constant_{k}_s")
+            if tau is not None and (d["actuator"], loop, d["mode"]) not in seen:
+                seen.add((d["actuator"], loop, d["mode"]))
+                real.append((d["actuator"], loop, d["mode"], d[f"f_{k}_hz"], tau))
+    text = ("Eigenvalues of the unsaturated loop (closed: A - B K; open: V = 0, each motor shorted, so only its "
+            "back-emf damps), each labelled by the locked beam mode it resembles most (damping.csv of `flexdamp "
+            "simulate` gives the frequencies and the label's fit). A real eigenvalue shows as zeta = 1: it does not "
+            "oscillate, and it can be slow")
+    if real:
+        text += ": " + "; ".join(
+            f"{_name(k)} ({loop}) mode {m}: real, |lambda|/2pi = {_f(f)} Hz, time constant {_f(tau)} s"
+            for k, loop, m, f, tau in real)
+    return text + "."
+
+
 def _peaks_text(record: dict[str, Any]) -> str:
     """The frequency section's summary: each system's highest closed-loop peak (what is left to ring; the systems
     compare on it), the reductions (which also measure how lightly the open loop rings), where the loop raises
@@ -462,6 +491,14 @@ def _agreement(f: dict[str, Any]) -> str:
             + " and ".join(o["jp"] for o in other))
 
 
+def _zeta_note(f: dict[str, Any]) -> str:
+    """Beside a verdict read off J_D alone (higher modes better): for how many actuators the damping ratio rises too."""
+    n = f["ours"]["numbers"]
+    if not n.get("zeta_judged"):
+        return ""
+    return f" on J_D; zeta rises for {n['zeta_rising']} of {n['zeta_judged']}"
+
+
 def _reading(f: dict[str, Any], key: str) -> str:
     """A verdict cell of a second J_P reading (``ours_also``, ``ours_drawn``): the findings on J_D have none."""
     return _yes(f[key]["holds"]) if f.get(key) else "(J_D only)"
@@ -502,7 +539,10 @@ def variant_sentence(res: dict[str, Any]) -> str:
 
 def varied_sentence(res: dict[str, Any]) -> str:
     """Which assumed constants the sensitivity moved (one at a time) and which it left at their values."""
+    from .calib_constants import PARAMS
     from .sensitivity import LINK_INERTIAS, LINK_INERTIAS_PARAMETER as LINKS
+
+    PLAUSIBLE = {".".join(p.paths[0]): (p.lo, p.hi, p.unit) for p in PARAMS.values() if len(p.paths) == 1}
 
     rows = (res.get("sensitivity") or {}).get("rows") or []
     moved = {r["parameter"] for r in rows} - {"(default)"}
@@ -513,8 +553,19 @@ def varied_sentence(res: dict[str, Any]) -> str:
         return name in moved or (name.rsplit(".", 1)[-1] in LINK_INERTIAS and LINKS in moved)
 
     nodes = sorted(m for m in moved if m.startswith("study.cases.") and m.endswith(".nodes"))
-    named = [m for m in sorted(moved) if m not in nodes and m != LINKS]
-    named += ["the truss links' inertias"] if LINKS in moved else []
+    labels: dict[str, list[str]] = {}
+    for r in rows:
+        labels.setdefault(r["parameter"], [])
+        if r["variation"] not in labels[r["parameter"]]:
+            labels[r["parameter"]].append(r["variation"])
+
+    def values(name: str) -> str:  # the values tried, beside the plausible range where parameters.md gives one
+        rng = PLAUSIBLE.get(name)
+        return (f" ({', '.join(labels.get(name, []))}" + (f"; plausible {rng[0]:g}-{rng[1]:g} {rng[2]}" if rng else "")
+                + ")")
+
+    named = [m + values(m) for m in sorted(moved) if m not in nodes and m != LINKS]
+    named += [f"the truss links' inertias{values(LINKS)}"] if LINKS in moved else []
     if nodes:  # one variation moves every such type's units to the same other nodes (one assumed placement)
         kinds = [m.split(".")[2].replace("_", " ") for m in nodes]
         named.append(f"the {' and '.join(kinds)} units' nodes (together: the same other nodes for each)")
@@ -522,7 +573,8 @@ def varied_sentence(res: dict[str, Any]) -> str:
     weights = [a for a in left if a in ("control.energy_weight", "control.stroke_weight")]
     if weights and {r["controller"] for r in rows} == {"lqr"}:  # the energy LQR's weights: not in these runs
         left = [a for a in left if a not in weights]
-    text = "The assumed constants moved one at a time over their plausible ranges: " + ", ".join(named) + "."
+    text = ("The assumed constants moved one at a time, each to the values named (inside the plausible ranges of "
+            "parameters.md, not to their ends: a flip further out is not excluded): " + "; ".join(named) + ".")
     if left:
         text += " Left at their values: " + ", ".join(left) + "."
     return text
