@@ -198,3 +198,24 @@ def test_voltage_strip_names_each_drive_and_marks_a_short_stretch(tmp_path, monk
     ticks = [ln for ln in lines if ln.get_marker() == "|"]
     assert sorted(float(x) for ln in ticks for x in ln.get_xdata()) == sorted(
         float(x) for k in range(3) for x in pm.result.saturated_intervals(k)[:, 0])
+
+
+def test_mode_shapes_share_one_sign_convention_and_a_panel_names_shapes_drawn_on_each_other():
+    """Fig. 2: every shape scaled to a largest |w| of 1 with the tip positive (when the tip moves), so a
+    shape the actuators barely change lies on the bare beam's; the panel then says which coincide."""
+    import numpy as np
+
+    from flexdamp.scenario import ScenarioBuilder
+
+    build = ScenarioBuilder(load_scenario(None))
+    plant = build.plant("proof_mass", None)
+    x = np.linspace(0.0, plant.beam.length, 201)
+    for y in (f_y[1] for f_y in plots._shapes_along(plant, plant.locked_modes(), 6, x)):
+        assert np.max(np.abs(y)) == pytest.approx(1.0)
+        assert y[-1] > 0 or abs(y[-1]) < plots._TIP_SIGN_SHARE
+    y = np.sin(x)
+    same = [("bare beam", "k", [(1.0, y)]), ("actuators locked", "b", [(1.1, y + 0.004)]),
+            ("actuators free", "r", [(1.2, -y)])]
+    assert plots._coincide(same, 0) == "actuators locked: the bare beam's shape (within 0.004 of the peak)"
+    assert plots._coincide(same[:2], 0) == "the 2 shapes coincide (within 0.004 of the peak)"
+    assert plots._coincide([same[0], same[2]], 0) == ""

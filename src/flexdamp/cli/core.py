@@ -497,7 +497,7 @@ def _write_run(out: Path, res, progress=None, finest: float | None = None, span:
     tick("switches.csv")
     name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res, finest, span)
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),
-                 lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip deflection: {name}"),
+                 lambda: plots.plot_tip(out / "tip.png", res.plant, res.result, f"Beam tip, lateral displacement: {name}"),
                  lambda: plots.plot_voltage(out / "voltage.png", res.plant, res.result, f"Motor voltages: {name}"),
                  lambda: plots.plot_actuator_coordinates(out / "actuator_coordinates.png", res.plant, res.result,
                                                          f"Actuator coordinates: {name}")):

@@ -46,7 +46,7 @@ def _save(fig, path: Path, keep: bool = False) -> Path:
 
 
 def response_figure(path: Path, plant, result, span: float, title: str) -> Path:
-    """Figs. 11-14: (a) system energy (J) and (b) beam tip deflection (m) versus time (s)."""
+    """Figs. 11-14: (a) system energy (J) and (b) the beam tip's absolute lateral displacement (m) versus time (s)."""
     return response_figures([(path, plant, result, span, title)])[0]
 
 
@@ -66,10 +66,11 @@ def response_figures(items) -> list[Path]:
             a.axhline(0.01 * result.E0, color="C3", ls=":", lw=0.8, label="1 % of E(0)")
             a.set_ylabel("energy (J)")
             a.set_title("a. system energy")
-            b.plot(r.t, r.x[:, : plant.n_q] @ plant.tip_row, "C2-", label="tip deflection")
-            b.set_ylabel("tip deflection (m)")
+            b.plot(r.t, r.x[:, : plant.n_q] @ plant.tip_row, "C2-", label="tip displacement")
+            b.set_ylabel("tip displacement (m)")
             b.set_xlabel("time t (s)")
-            b.set_title("b. beam tip deflection")
+            # absolute: on a root truss most of it can be the whole beam's rigid rotation, not bending
+            b.set_title("b. beam tip: absolute lateral displacement (rigid motion included)")
             for ax in (a, b):
                 ax.grid(alpha=0.3)
                 ax.legend()
@@ -123,7 +124,10 @@ def initial_shape_figure(path: Path, run) -> Path:
 
 @plots.styled
 def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> Path:
-    """Bar chart of J, J_P (abs) and J_D per actuator and initial condition; the study's Table 1 as markers."""
+    """J, J_P (abs) and J_D per actuator and initial condition, ours (filled) beside the study's Table 1 (hollow),
+    a line between them: on the log axis its length is the ratio, which a bar's length would not be."""
+    from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation, NullFormatter
+
     t = table[table["controller"] == controller]
     kinds = list(dict.fromkeys(t["actuator"]))
     initials = list(dict.fromkeys(t["initial"]))
@@ -134,20 +138,28 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
         for i, kind in enumerate(kinds):
             sub = t[t["actuator"] == kind].set_index("initial").reindex(initials)
             xs = np.arange(len(initials)) + (i - (len(kinds) - 1) / 2) * width
-            ax.bar(xs, sub[col].abs(), width, color=f"C{i}", label=f"{_name(kind)} (ours)")
-            ax.plot(xs, sub[ref], "k_", ms=12, mew=2, label="study's Table 1" if i == 0 else None)
+            ours, study = sub[col].abs().to_numpy(float), sub[ref].to_numpy(float)
+            ax.vlines(xs, np.fmin(ours, study), np.fmax(ours, study), color=f"C{i}", lw=1.2, alpha=0.6)
+            ax.plot(xs, ours, "o", color=f"C{i}", ms=7, label=f"{_name(kind)} (ours)")
+            ax.plot(xs, study, "o", mfc="white", mec=f"C{i}", mew=1.6, ms=7,
+                    label=f"{_name(kind)} (Table 1)")
         ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=True))
+        lo, hi = ax.get_ylim()
+        # decades only, as powers of ten; an axis short of two decades also gets its 2s and 5s, as plain numbers
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v)))
+                                                   in (2, 5) else "") if hi / lo < 100 else NullFormatter())
         ax.set_xticks(np.arange(len(initials)), initials)
         ax.set_xlabel("initial condition")
         ax.set_ylabel(label)
         ax.set_title(label.split(" (")[0])
         ax.grid(alpha=0.3, axis="y")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=10, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=len(kinds), fontsize=10, frameon=False)
     fig.suptitle(f"Indices across actuators and initial conditions ({_CONTROLLER_WORDS.get(controller, controller)}; "
-                 "bars ours, markers the study's)")
+                 "filled ours, hollow the study's Table 1)")
     # the legend below the panels; between panels, the next one's tick labels and y label
-    plots.place_axes(fig, left=plots.left_inches(axes[:1]), right=0.16, top=0.73, bottom=0.96,
+    plots.place_axes(fig, left=plots.left_inches(axes[:1]), right=0.16, top=0.73, bottom=1.3,
                      wgap=plots.left_inches(axes[1:]))
     return _save(fig, path)
 
@@ -299,7 +311,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
             continue
         seen.add(kind)
         caps.append(f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
-                    f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free)")
+                    f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free; lateral "
+                    "deflection scaled to a largest |w| of 1, the tip's positive)")
         items.append((out / f"fig02_modes_{kind}.png", bare, res.plant, 4, f"Fig. 2: mode shapes, {_name(kind)}"))
     if items:
         figs.append((caps, partial(plots.plot_mode_shape_figures, items), 0.3 * len(items)))
@@ -335,7 +348,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
                                  crop(series, 5.0),
                                  f"Fig. 15: planar truss coordinates, all modes, {_CONTROLLER_WORDS.get(pc, pc)}")))
     figs.append(_one(f"Indices across actuators and initial conditions under {_CONTROLLER_WORDS.get(pc, pc)}: "
-                     "J (no unit), J_P_abs (J) and J_D (J s), bars ours, markers the study's Table 1",
+                     "J (no unit), J_P_abs (J) and J_D (J s), ours filled, the study's Table 1 hollow, a line between "
+                     "them (on the log axis its length is the ratio)",
                      partial(indices_figure, out / "indices.png", run.table, pc), 0.4))
     ctrls = " and ".join(_CONTROLLER_WORDS.get(c, c) for c in dict.fromkeys(c for _, c, _ in run.runs))
     figs.append(_one(f"Closed-loop damping ratio of each beam mode under {ctrls} (unsaturated loop)",

@@ -174,8 +174,13 @@ _COORDINATE_WORDS: dict[tuple[str | None, str], str] = {
 _RIGID_HZ = 1e-6  # modes below this are rigid-body motions of free actuator coordinates
 
 
+#: A tip deflection this small (of the largest) does not fix a shape's sign; its largest deflection does.
+_TIP_SIGN_SHARE = 0.05
+
+
 def _shapes_along(plant: Plant, modes: Modes, n: int, x: np.ndarray) -> list[tuple[float, np.ndarray]]:
-    """First ``n`` flexible modes as (frequency Hz, deflection along x scaled to max |y| = 1)."""
+    """First ``n`` flexible modes as (frequency Hz, deflection along x scaled to max |y| = 1, the tip's
+    deflection positive: one convention, so that a shape changed by the actuators compares with the bare one)."""
     out = []
     for i, f in enumerate(modes.frequencies_hz):
         if f < _RIGID_HZ:
@@ -184,11 +189,31 @@ def _shapes_along(plant: Plant, modes: Modes, n: int, x: np.ndarray) -> list[tup
         peak = np.max(np.abs(y))
         # an actuator-dominated mode barely moves the beam: show it flat rather than amplify noise
         y = y / peak if peak > 1e-9 * max(1.0, np.max(np.abs(modes.shapes[:, i]))) else 0 * y
-        k = np.argmax(np.abs(y))
+        k = -1 if abs(y[-1]) >= _TIP_SIGN_SHARE else int(np.argmax(np.abs(y)))
         out.append((float(f), y * (np.sign(y[k]) or 1.0)))
         if len(out) == n:
             break
     return out
+
+
+#: Shapes closer than this (of the peak, everywhere) are drawn on top of each other: the panel says so.
+_COINCIDE = 0.01
+
+
+def _coincide(shapes: list[tuple[str, str, list[tuple[float, np.ndarray]]]], i: int) -> str:
+    """A panel's note naming the shapes of mode ``i`` that lie on the first one's (the bare beam's), or ``""``."""
+    sets = [(label, s[i][1]) for label, _, s in shapes if i < len(s)]
+    if len(sets) < 2:
+        return ""
+    (first, y0), rest = sets[0], sets[1:]
+    near = [(label, float(np.max(np.abs(y - y0)))) for label, y in rest]
+    near = [(label, d) for label, d in near if d < _COINCIDE]
+    if not near:
+        return ""
+    within = f"within {max(max(d for _, d in near), 1e-3):.1g} of the peak"
+    if len(near) == len(rest):
+        return f"the {len(sets)} shapes coincide ({within})"
+    return f"{' and '.join(label for label, _ in near)}: the {first}'s shape ({within})"
 
 
 def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, n_modes: int = 4,
@@ -232,11 +257,14 @@ def plot_mode_shape_figures(items) -> list[Path]:
                 for k, xk in enumerate(bare.beam.node_positions[nodes] if nodes else []):
                     ax.axvline(xk, color="0.5", lw=0.8, ls="-.", zorder=1,
                                label="actuator node" if k == 0 and i == 0 else None)
-                ax.set_ylabel(f"mode {i + 1}\n(normalised, -)")
+                note = _coincide(shapes, i)
+                if note:  # say so, rather than leave lines hidden under each other
+                    ax.text(0.01, 0.95, note, transform=ax.transAxes, va="top", fontsize=9, color="0.3")
+                ax.set_ylabel(f"mode {i + 1}\n(max |w| = 1, -)")
                 ax.axhline(0, color="0.8", lw=0.5)
                 ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
             axes[-1, 0].set_xlabel("position along the beam x (m)")
-            head = title or "Mode shapes (lateral deflection)"
+            head = title or "Mode shapes (lateral deflection w, scaled to a largest |w| of 1, tip positive)"
             if plant is not None:
                 head += "\n" + describe_layout(plant)
             fig.suptitle(head)
@@ -271,14 +299,14 @@ def plot_energy(path: str | Path, result: SimulationResult, title: str = "") -> 
 
 @styled
 def plot_tip(path: str | Path, plant: Plant, result: SimulationResult, title: str = "") -> Path:
-    """Absolute tip deflection (m) versus time (s)."""
+    """Absolute tip lateral displacement (m) versus time (s)."""
     fig, ax = plt.subplots(dpi=_DPI, figsize=(7, 3.5))
-    ax.plot(result.t, result.x[:, : plant.n_q] @ plant.tip_row, "C0-", label="tip deflection")
+    ax.plot(result.t, result.x[:, : plant.n_q] @ plant.tip_row, "C0-", label="tip displacement (absolute)")
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("tip deflection (m)")
+    ax.set_ylabel("tip displacement (m)")
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title(title or "Beam tip deflection")
+    ax.set_title(title or "Beam tip, lateral displacement")
     fig.tight_layout()
     return _save(fig, path)
 
