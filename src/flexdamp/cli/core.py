@@ -190,6 +190,17 @@ def simulate(
     if out is not None:
         check_out_dir(out)
     sampled = {} if sample_rate is None else {"sample_rate": sample_rate, "delay": delay}
+    if sample_rate is not None and truth_elements is None:  # an unstable sampled loop only chatters at its limits
+        from ..simulate.sampled import sampled_margin
+        from ..study.cases import prepare
+
+        sampled["prepared"] = prep = prepare(sc, actuator, node_list, controller=controller)
+        margin = sampled_margin(prep[0].A, prep[0].B, prep[1].K, sample_rate, delay)
+        if margin <= 0:
+            _note(f"warning: the unsaturated loop sampled at {sample_rate:g} Hz{' with a delay' if delay else ''} is "
+                  f"unstable (margin {margin:.3g} 1/s, -ln(spectral radius) x rate): the run can only end in a "
+                  "saturated limit cycle, and the damping table below is the continuous loop's; `flexdamp rates` "
+                  "compares rates")
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
@@ -210,7 +221,8 @@ def simulate(
             bar(f"{t_end:.3g} s simulated, ended by {res.row['ended_by']}", t_end, t_end)
     where = f" at nodes {','.join(map(str, node_list))}" if node_list else ""
     what = f", {dist.kind} {dist.load} at {dist.node}" if dist is not None else ""
-    _console().print(run_table(res.row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
+    row = run_row(res)
+    _console().print(run_table(row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
     st = res.result.stats
     if st.peak_current_A is not None:
         extra = [f"peak current {st.peak_current_A:.4g} A"]
@@ -236,8 +248,8 @@ def simulate(
         with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
             span = t_max if t_max is not None else sc.simulation.t_max.value
             files = _write_run(out, res, bars.task("write"), finest=_finest_record(sc, method, options, sample_rate),
-                               span=span)
-        _console().print("wrote " + ", ".join(str(p) for p in files))
+                               span=span, row=row)
+        _console().print("wrote " + ", ".join(str(p) for p in [out / "damping.csv", *files]))
 
 
 
@@ -275,6 +287,13 @@ def _truth(sc, truth_elements: int) -> None:
     if not n < truth_elements <= 400 or truth_elements % n:
         raise InputError(f"truth-elements: must be a multiple of the scenario's {n} beam elements (every design "
                          f"node a truth node) from {2 * n} to 400, got {truth_elements}")
+    from ..scenario import ScenarioBuilder
+    from ..study.spillover import TRUTH_DAMPING
+
+    if ScenarioBuilder(sc).structural_damping() is None:  # the truth is damped: say so, it moves every index
+        _note(f"note: the truth model carries {TRUTH_DAMPING * 100:g} % structural damping in every mode (the scenario's "
+              "beam has none; set [beam] damping_ratio to choose): part of any change of J or J_D is that damping, "
+              "not the finer mesh")
 
 
 def _hardware_with(hardware, controller: str) -> None:
@@ -471,7 +490,25 @@ def _aliasing(res, finest: float | None = None, span: float | None = None) -> st
     return f"\n(at this sampling {noun} {verb}: {fix})"
 
 
-def _write_run(out: Path, res, progress=None, finest: float | None = None, span: float | None = None) -> list[Path]:
+#: ``summary.csv``'s columns after the results tables' own (``ROW_COLUMNS`` and ``wall_time``), where a run has them.
+EXTRA_COLUMNS = ("ended_with_tail", "J_S", "J_stop", "J_W", "peak_current", "peak_stroke", "notes")
+
+
+def run_row(res) -> dict[str, Any]:
+    """One run's row for the terminal and ``summary.csv``: the results tables' columns, then
+    :data:`EXTRA_COLUMNS` where the run has them: whether the indices include the exact tail to
+    t = inf (``ended_with_tail``), the structural dissipation ``J_S`` (J), what end stops took
+    ``J_stop`` (J), a disturbance's work ``J_W`` (J), the peak current (A) and stroke (m) of a
+    hardware run, and the run's notes (``"; "``-joined)."""
+    r, ind = res.result, res.result.indices
+    extra = {"ended_with_tail": bool(r.tail_added), "J_S": ind.J_S, "J_stop": ind.J_stop, "J_W": r.disturbance_work,
+             "peak_current": r.stats.peak_current_A, "peak_stroke": r.stats.peak_stroke_m,
+             "notes": "; ".join(r.notes) or None}
+    return dict(res.row) | {k: v for k, v in extra.items() if v is not None}
+
+
+def _write_run(out: Path, res, progress=None, finest: float | None = None, span: float | None = None,
+               row: dict[str, Any] | None = None) -> list[Path]:
     from ..study import plots
     from ..study.parallel import Ticker
 
@@ -482,7 +519,7 @@ def _write_run(out: Path, res, progress=None, finest: float | None = None, span:
     import pandas as pd
 
     with atomic_path(out / "summary.csv") as tmp:  # the numbers first: a plot failing later keeps them
-        pd.DataFrame([res.row]).to_csv(tmp, index=False)
+        pd.DataFrame([res.row if row is None else row]).to_csv(tmp, index=False)
     tick("summary.csv")
     with atomic_path(csv) as tmp:
         res.result.to_dataframe(res.plant).to_csv(tmp, index=False)

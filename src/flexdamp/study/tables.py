@@ -45,13 +45,34 @@ def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: st
     return t
 
 
+def audit_label(row: dict[str, Any]) -> str:
+    """The energy audit's formula with the terms this run has (:func:`flexdamp.metrics.energy_audit`)."""
+    work = row.get("J_W") is not None
+    terms = "E0-E+J_P_net" + ("+J_W" if work else "") + "-J_R" + "".join(
+        f"-{k}" for k in ("J_S", "J_stop") if row.get(k) is not None)
+    return f"({terms})/{'(E0+|J_W|)' if work else 'E0'}"
+
+
+def _ended(row: dict[str, Any]) -> str:
+    """How a run ended, and for one cut by its time limit whether its indices run to t = inf (the exact tail
+    added) or stop at t_end (``ended_with_tail``; unknown: as the row says)."""
+    tail = row.get("ended_with_tail")
+    if row["ended_by"] != "time_limit" or tail is None:
+        return row["ended_by"]
+    return row["ended_by"] + (" + exact tail" if tail else " (indices to t_end)")
+
+
 def run_table(row: dict[str, Any], title: str) -> Table:
-    """Indices and diagnostics of one closed-loop run."""
+    """Indices and diagnostics of one closed-loop run; ``J_S`` (structural dissipation) and ``J_stop``
+    (end stops) where the run has them, and the energy audit named by the terms it balances."""
     t = Table(title=title)
     t.add_column("quantity")
     t.add_column("value", justify="right")
     t.add_column("unit")
     sat = row.get("saturated_time")
+    extra = [(name, row[k], "J") for k, name in (("J_S", "J_S (structural dissipation)"),
+                                                  ("J_stop", "J_stop (taken by the end stops)"))
+             if row.get(k) is not None]
     lines = [
         ("J (LQR cost, applied voltages)", row["J"], ""),
         ("J_P_net (int sum V i dt)", row["J_P_net"], "J"),
@@ -59,19 +80,22 @@ def run_table(row: dict[str, Any], title: str) -> Table:
         ("J_P_abs (int sum |V i| dt)", row["J_P_abs"], "J"),
         ("J_D (integral of system energy)", row["J_D"], "J s"),
         ("J_R (copper loss)", row["J_R"], "J"),
+        *extra,
         ("E(0)", row["E0"], "J"),
         ("peak voltage", row["peak_voltage"], "V"),
         ("saturated time (any motor at its limit)", sat, "s"),
         ("time to 1 % of E(0)", row["time_to_1pct"], "s"),
-        ("energy audit (E0-E+J_P_net-J_R)/E0", row["energy_audit"], ""),
+        (f"energy audit {audit_label(row)}", row["energy_audit"], ""),
         ("Riccati residual (relative)", row["riccati_residual"], ""),
-        ("run ended by", row["ended_by"], ""),
+        ("run ended by", _ended(row), ""),
         ("simulated span", row["t_end"], "s"),
         ("integrator", row["integrator"], ""),
         ("wall time", row["wall_time"], "s"),
     ]
     for name, value, unit in lines:
         t.add_row(name, fmt(value, 4), unit)
+    if row.get("notes"):  # what qualifies the numbers (indices truncated at t_end, a hand-over) goes with them
+        t.caption = "About these numbers: " + row["notes"]
     return t
 
 
