@@ -127,6 +127,8 @@ def test_octave_script_reproduces_J_D(tmp_path, small):
     assert got["J_D"] == pytest.approx(res.indices.J_D, rel=1e-4)
     assert got["J"] == pytest.approx(res.indices.J, rel=1e-4)
     assert got["J_P_net"] == pytest.approx(res.indices.J_P_net, rel=1e-4)
+    # J_P_abs: the integral to t_final plus each motor's net remainder on its side, the same rule as flexdamp's
+    assert got["J_P_abs"] == pytest.approx(res.indices.J_P_abs, rel=1e-4)
 
 
 def test_octave_script_text(small):

@@ -8,8 +8,9 @@ default long enough for the energy to fall ~1e-10 of its start, from the slowest
 eigenvalue), then the exact remainder ``t_final -> inf`` of ``J``, ``J_P`` (net) and ``J_D``
 of the unsaturated loop is added from Lyapunov equations when the loop provably can no longer
 saturate from the state at ``t_final`` (the modal bound of
-:meth:`flexdamp.simulate.ClosedLoop.command_bound`); the absolute ``J_P`` has no such closed
-form: it is the integral to ``t_final``.
+:meth:`flexdamp.simulate.ClosedLoop.command_bound`). The absolute ``J_P`` has no closed-form
+remainder; like flexdamp's, it takes each motor's net remainder on its own side (one more
+Lyapunov equation per motor), so that the script and flexdamp print the same quantity.
 """
 
 from __future__ import annotations
@@ -109,6 +110,13 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
         "  if use_lyap, P = lyap(Acl', W); else, P = reshape(-(L \\ W(:)), n, n); end",
         "  tail(k) = xT' * P * xT;",
         "end",
+        "% each motor's net remainder, which J_P_abs takes on its side (as flexdamp does: no closed form for |p|)",
+        "tail_P = zeros(numel(R_a), 1);",
+        "for k = 1:numel(R_a)",
+        "  W = -gain(k, :)' * (-gain(k, :) - K_B(k) * S_x(k, :)) / R_a(k); W = 0.5 * (W + W');",
+        "  if use_lyap, P = lyap(Acl', W); else, P = reshape(-(L \\ W(:)), n, n); end",
+        "  tail_P(k) = xT' * P * xT;",
+        "end",
     ]
     lines += [
         "% the unsaturated loop from xT provably never saturates if a bound on sup_t |gain_k x(t)| is",
@@ -126,10 +134,10 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
     lines += [
         "if ~linear",
         "  fprintf('warning: the loop may still saturate at t_final = %g s; remainder not added\\n', t_final);",
-        "  tail(:) = 0;",
+        "  tail(:) = 0; tail_P(:) = 0;",
         "end",
-        "J = idx(1) + tail(1); J_P_net = idx(2) + tail(2); J_P_abs = idx(3); J_D = idx(4) + tail(3);",
-        "fprintf('(J_P_abs: the integral to t_final, no closed-form remainder)\\n');",
+        "J = idx(1) + tail(1); J_P_net = idx(2) + tail(2); J_P_abs = idx(3) + sum(abs(tail_P)); J_D = idx(4) + tail(3);",
+        "fprintf('(J_P_abs: the integral to t_final plus each motor''s net remainder on its side, as flexdamp)\\n');",
         "fprintf('initial = %s\\n', initial);",
         "fprintf('t_final = %.6g s, steps = %d, wall = %.3g s, E(t_final)/E0 = %.3g\\n', t_final, numel(t) - 1, wall, (xT' * W_E * xT) / E0);",
         "fprintf('remainder added: J %.6g, J_P_net %.6g, J_D %.6g\\n', tail(1), tail(2), tail(3));",
