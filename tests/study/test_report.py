@@ -360,3 +360,23 @@ def test_the_damping_table_shows_the_open_loop_once_and_says_how_slow_a_real_pol
     assert "planar truss (open loop) mode 1: real, |lambda|/2pi = 0.1 Hz, time constant 1.6 s" in text
     assert "planar truss (lqr) mode 1: real, |lambda|/2pi = 0.02 Hz, time constant 8 s" in text
     assert text.count("open loop) mode 1") == 1 and "(energy_lqr) mode 1" not in text
+
+
+def test_the_frequency_appendix_maps_its_mode_numbers_to_the_damping_tables_where_they_differ():
+    from flexdamp.study.report import mode_numbering
+
+    def peak(kind, mode, f):
+        return {"actuator": kind, "mode": mode, "natural_frequency_Hz": f}
+
+    def label(kind, mode, f, zeta=0.01):
+        return {"actuator": kind, "controller": "lqr", "mode": mode, "f_open_hz": f, "zeta_open": zeta}
+
+    record = {"peaks": [peak("proof_mass", 1, 0.79), peak("proof_mass", 2, 4.96),
+                        peak("planar_truss", 1, 3.685), peak("planar_truss", 2, 28.6)]}
+    damping = [label("proof_mass", 1, 0.7905), label("proof_mass", 2, 4.96),
+               label("planar_truss", 1, 0.139, zeta=1.0), label("planar_truss", 2, 3.69)]
+    text = mode_numbering(record, damping, "lqr")
+    assert text == ("Mode numbers here and in the damping table (labelled by the locked-actuator modes) differ for "
+                    "planar truss: open-loop mode 1 (3.685 Hz) = the damping table's mode 2, open-loop mode 2 "
+                    "(28.6 Hz) = no mode of the damping table.")
+    assert mode_numbering({"peaks": record["peaks"][:2]}, damping, "lqr") == ""  # the same numbers: nothing to say

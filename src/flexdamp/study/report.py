@@ -362,8 +362,27 @@ def frequency_record(result, primary: str) -> dict[str, Any]:
             "peaks": rows}
 
 
+def mode_numbering(record: dict[str, Any], damping: list[dict[str, Any]], primary: str) -> str:
+    """Where the frequency response's open-loop mode numbers differ from the damping table's (locked-actuator)
+    ones: which is which, matched by the open-loop natural frequency (within 1 %); ``""`` where they agree."""
+    parts = []
+    for kind in dict.fromkeys(r["actuator"] for r in record["peaks"]):
+        labels = [d for d in damping if d["actuator"] == kind and d["controller"] == primary and d.get("f_open_hz")]
+        pairs = []
+        for r in (r for r in record["peaks"] if r["actuator"] == kind):
+            f = r["natural_frequency_Hz"]
+            match = next((d for d in labels if d["zeta_open"] < 1.0 and abs(d["f_open_hz"] / f - 1) <= 0.01), None)
+            pairs.append((r["mode"], f, match["mode"] if match else None))
+        if any(m != k for k, _, m in pairs):
+            parts.append(f"{_name(kind)}: " + ", ".join(
+                f"open-loop mode {k} ({_f(f, 4)} Hz) = " + (f"the damping table's mode {m}" if m else "no mode of the damping table")
+                for k, f, m in pairs))
+    return ("Mode numbers here and in the damping table (labelled by the locked-actuator modes) differ for "
+            + "; ".join(parts) + ".") if parts else ""
+
+
 def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
-                     csv: str | None) -> tuple[list[tuple], list[tuple]]:
+                     csv: str | None, damping: list[dict[str, Any]] | None = None) -> tuple[list[tuple], list[tuple]]:
     """The report's section on the frequency response and its appendix (the peak table):
     ``results.json``'s ``frequency_response`` (``record``), its figure's caption and file and the CSV
     of the curves (both ``None`` without figures)."""
@@ -390,6 +409,9 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
                          "numbered by the open loop's natural frequencies in range; the damping table numbers the "
                          "locked-actuator modes, which differ for the root truss (its open loop is a mechanism held by "
                          "dampers)."))
+        numbering = mode_numbering(record, damping or [], record["controller"])
+        if numbering:
+            appendix.append(("p", numbering))
         star = lambda r, k: "*" if r[f"{k}_peak_at_edge"] else ""  # noqa: E731
         appendix.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
                               "at (Hz)", "reduction (dB)"],
@@ -804,7 +826,8 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["frequency.csv"] = out / "frequency.csv"
     if len(freq.table):  # its own section, before the figure list
-        body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None)
+        body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None,
+                                          res["damping"])
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
         blocks[at:at] = body
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))

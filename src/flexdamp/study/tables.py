@@ -74,7 +74,7 @@ def run_table(row: dict[str, Any], title: str) -> Table:
                                                   ("J_stop", "J_stop (taken by the end stops)"))
              if row.get(k) is not None]
     lines = [
-        ("J (LQR cost, applied voltages)", row["J"], ""),
+        ("J (LQR cost, applied voltages)", row["J"], "-"),
         ("J_P_net (int sum V i dt)", row["J_P_net"], "J"),
         ("J_P_drawn (positive power only)", row["J_P_drawn"], "J"),
         ("J_P_abs (int sum |V i| dt)", row["J_P_abs"], "J"),
