@@ -48,9 +48,12 @@ def assert_one_line_error(rc, err, field):
     # every command checks controller names against the one registry, with its one message
     (["simulate", "-a", "proof_mass", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
     (["compare", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
-    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
-    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"], "controller: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
-    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr, lqg, dvf, iff, ppf (got 'pid')"),
+    # the commands that read the gain K itself name the full-state controllers only, for any other name
+    (["place", "-c", "pid"], "controller: must be one of lqr, energy_lqr, the full-state controllers (got 'pid')"),
+    (["place", "-c", "iff"], "controller: must be one of lqr, energy_lqr, the full-state controllers (got 'iff')"),
+    (["export", "-a", "proof_mass", "-c", "pid", "-o", "x.npz"],
+     "controller: must be one of lqr, energy_lqr, the full-state controllers (got 'pid')"),
+    (["study", "--controllers", "lqr,pid"], "controllers: must be one of lqr, energy_lqr, the full-state controllers (got 'pid')"),
 ])
 def test_bad_cli_input(capsys, args, field):
     rc, out, err = run(capsys, *args)

@@ -145,7 +145,108 @@ def test_the_command_lists_a_failed_case_by_its_parameters(tmp_path, monkeypatch
         return real(raw, params)
 
     monkeypatch.setattr(sweep_mod, "run_one", flaky)
-    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q", "-j", "1"]) == 0
-    out = capsys.readouterr().out
+    # a case that fails while running: the others are kept, the command says how many failed and exits 1
+    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q", "-j", "1"]) == 1
+    out, err = capsys.readouterr()
     line = next(x for x in out.splitlines() if "mode 99" in x)
     assert "R_a=1" in line and "initial=all" in line, line  # what the case is, then its id
+    assert err.count("\n") == 1 and err.startswith("error: 1 of 4 sweep case(s) failed at run time"), err
+    t = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert len(t) == 4 and t["error"].notna().sum() == 1 and t["J"].notna().sum() == 3
+    # a resume that skips the failed case still reports it: the table is not whole
+    monkeypatch.setattr(sweep_mod, "run_one", lambda raw, params: pytest.fail("nothing is left to run"))
+    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q", "-j", "1"]) == 1
+    assert capsys.readouterr().err.startswith("error: 1 of 4 sweep case(s) failed")
+    monkeypatch.setattr(sweep_mod, "run_one", real)  # --retry-failed reruns it, unbroken: status 0
+    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q", "-j", "1",
+                 "--retry-failed"]) == 0
+    assert pd.read_csv(tmp_path / "out" / "results.csv")["J"].notna().sum() == 4
+
+
+RK2_NO_STEP = """
+[defaults]
+actuator = "proof_mass"
+nodes = [1, 2]
+"beam.n_elements" = 2
+"simulation.t_max" = 0.05
+[grid]
+"simulation.integrator" = ["rk2"]
+"""
+
+
+def test_a_sweep_case_without_its_integrators_step_is_refused_before_any_run(tmp_path, monkeypatch, capsys):
+    from flexdamp.cli import main
+
+    with pytest.raises(ScenarioError, match=r"^grid\[0\]: simulation\.dt: required by the rk2 integrator"):
+        load_spec(text=RK2_NO_STEP)
+    (tmp_path / "s.toml").write_text(RK2_NO_STEP)
+    monkeypatch.setattr(sweep_mod, "run_all", lambda *a, **k: pytest.fail("ran before the cases were checked"))
+    assert main(["sweep", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: grid[0]: simulation.dt: "), err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_a_sweep_can_give_the_step_the_default_leaves_out(tmp_path):
+    """``simulation.dt`` is not in the default scenario (it is optional) but a sweep may set it; each rk2 case
+    then runs with that step, equal to run_case on the same scenario."""
+    spec = load_spec(text=RK2_NO_STEP.replace('["rk2"]', '["rk2"]\n"simulation.dt" = [2e-5, 5e-5]'))
+    res = run_sweep(spec, tmp_path / "out")
+    t = res.table
+    assert len(t) == 2 and (t["error"] == "").all() and (t["integrator"] == "rk2").all()
+    for _, r in t.iterrows():
+        sc = load_scenario(None, {"beam": {"n_elements": 2}, "study": {"cases": []},
+                                  "simulation": {"t_max": 0.05, "integrator": "rk2", "dt": r["simulation.dt"]}})
+        direct = run_case(sc, "proof_mass", [1, 2], "mode1")
+        assert direct.result.stats.step == r["simulation.dt"]
+        for k in INDICES:
+            assert r[k] == pytest.approx(direct.row[k], rel=1e-12, abs=1e-12), k
+    assert t["J"].iloc[0] != pytest.approx(t["J"].iloc[1], rel=1e-9)  # the step reached the runs
+
+
+#: The README's "Every results table ... has the same leading columns in the same order", written out here.
+README_LEADING = ["actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R",
+                  "E0", "peak_voltage", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual",
+                  "ended_by", "t_end", "integrator"]
+
+
+def test_results_table_leads_with_the_columns_of_every_results_table_and_names_the_nodes_used(tmp_path):
+    from flexdamp.cli import main
+
+    spec = load_spec(text="""
+[defaults]
+"beam.n_elements" = 2
+"simulation.t_max" = 0.05
+[grid]
+"motor.R_a" = [1.0, 2.3]
+[[cases]]
+actuator = "proof_mass"
+nodes = [1, 2]
+[[cases]]
+actuator = "planar_truss"
+[[cases]]
+actuator = "planar_truss_proof_mass"
+""")
+    res = run_sweep(spec, tmp_path / "out")
+    csv = pd.read_csv(tmp_path / "out" / "results.csv", dtype={"nodes": str})
+    for t in (res.table, csv, pd.read_parquet(tmp_path / "out" / "results.parquet")):
+        assert list(t.columns[: len(README_LEADING)]) == README_LEADING
+        # then the case's scenario parameters (the [defaults] and the grid's) and its id
+        n = len(README_LEADING)
+        assert list(t.columns[n:n + 4]) == ["beam.n_elements", "simulation.t_max", "motor.R_a", "case_id"]
+    # the nodes used: the case's own, else the class's place (the root bay at node 0, the tip truss at the
+    # tip, node n_elements = 2), as compare.csv names them
+    assert dict(zip(csv["actuator"], csv["nodes"])) == {"proof_mass": "1,2", "planar_truss": "0",
+                                                         "planar_truss_proof_mass": "2"}
+    # the same schema and values as compare.csv of the same scenario
+    sc = tmp_path / "s.toml"
+    sc.write_text('[beam]\nn_elements = 2\n[simulation]\nt_max = 0.05\n[motor]\nR_a = 1.0\n'
+                  '[[study.cases]]\nactuator = "proof_mass"\nnodes = [1, 2]\n'
+                  '[[study.cases]]\nactuator = "planar_truss"\n[[study.cases]]\nactuator = "planar_truss_proof_mass"\n')
+    assert main(["compare", "-s", str(sc), "-i", "mode1", "-o", str(tmp_path / "cmp"), "-q", "-j", "1"]) == 0
+    cmp = pd.read_csv(tmp_path / "cmp" / "compare.csv", dtype={"nodes": str})
+    assert list(cmp.columns[: len(README_LEADING)]) == README_LEADING
+    mine = csv[csv["motor.R_a"] == 1.0].set_index("actuator")
+    for _, r in cmp.iterrows():
+        assert mine.loc[r["actuator"], "nodes"] == r["nodes"]
+        assert mine.loc[r["actuator"], "J"] == pytest.approx(r["J"], rel=1e-12)

@@ -37,6 +37,19 @@ def test_a_dt_for_radau_fails_on_load():
         scenario(integrator="radau", dt=1e-3)
 
 
+def test_rk2_without_its_step_fails_on_load_naming_the_field():
+    """RK2 has no default step (``RK2Options(step)``): a scenario choosing it without ``dt`` is refused on
+    load, so no run (simulate, compare, study, a sweep's case) can fail on the missing option."""
+    with pytest.raises(ScenarioError, match=r"^simulation\.dt: required by the rk2 integrator \(its fixed step\): "
+                                            r"give a finite number > 0 s"):
+        scenario(integrator="rk2")
+    with pytest.raises(ValueError, match=r"options\.step: required"):  # what a run would have said
+        make_options("rk2", scenario(integrator="exact").simulation_kwargs()["options"])
+    assert scenario(integrator="rk2", dt=5e-5).simulation_kwargs()["options"] == {"step": 5e-5}
+    for method in ("exact", "radau"):  # their steps are optional
+        assert scenario(integrator=method).simulation_kwargs()["options"] == {}
+
+
 def test_overrides_merge_by_method():
     rk2 = scenario(integrator="rk2", dt=5e-5)
     assert _sim_kwargs(rk2, {"method": None, "options": None})["options"] == {"step": 5e-5}

@@ -359,6 +359,14 @@ def sweep(
     if res.parquet_note:
         _console().print(res.parquet_note)
     _console().print("wrote " + ", ".join(str(f) for f in res.files))
+    bad = int((res.table["error"].fillna("").astype(str) != "").sum()) if "error" in res.table else 0
+    if bad:  # earlier runs' failures kept by a resume count too: the table is not whole
+        import sys
+
+        print(f"error: {bad} of {len(s.cases)} sweep case(s) failed at run time (results.csv's error column; "
+              f"--retry-failed reruns them); the {len(res.table) - bad} other finished case(s) are kept",
+              file=sys.stderr)
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -384,6 +392,9 @@ def export(
     from ..plant.export import EXPORT_FORMATS
     from ..study.cases import prepare, run_case
 
+    if out.is_dir():  # before the format, which a folder's name would otherwise stand in for
+        ends = [f".{e}" for e in EXPORT_FORMATS]
+        raise InputError(f"out: {out} is a folder; give a file name ending {', '.join(ends[:-1])} or {ends[-1]}")
     f = (fmt or out.suffix.lstrip(".")).lower()
     if f not in EXPORT_FORMATS:
         raise InputError(f"format: must be one of {', '.join(EXPORT_FORMATS)} (got {f or out.name!r})")
@@ -412,6 +423,8 @@ def export(
         export_plant(plant, tmp, f, design=design, Q=Q, R=R, initial_states=states, **extra)
     path = out
     note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
-    what = f"; simulates {extra['initial']} to {extra['t_final']:.4g} s" if extra else f"; initial states {', '.join(states)}"
+    what = (f"; simulates {extra['initial']} to {extra['t_final']:.4g} s (Octave's ode15s needs about 0.5-2 s of "
+            "wall time per simulated second: --t-final 5 is enough, the exact remainder is added)"
+            if extra else f"; initial states {', '.join(states)}")
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
                      f"gain of {controller or sc.control.controller.value}{what}{note}")

@@ -33,7 +33,8 @@ def modes(
         raise InputError(f"plot-modes: must be an integer >= 1 (got {n_plot})")
     sc = _scenario(scenario)
     beam = sc.beam()
-    bare = assemble(beam, [])
+    boundary = sc.beam_params.boundary.value  # a free-floating beam's plants are free too
+    bare = assemble(beam, [], boundary=boundary)
     if actuator is not None:
         cases = [(actuator, _nodes(nodes) if nodes else None)]
     else:
@@ -44,16 +45,25 @@ def modes(
         check_out_dir(out)
     plants = []
     for kind, nd in cases:
-        plants.append((kind, nd, assemble(beam, sc.actuators(kind, nd))))
-    columns: dict[str, list[float]] = {"bare beam": list(bare.locked_modes().frequencies_hz)}
-    notes = []
+        plants.append((kind, nd, assemble(beam, sc.actuators(kind, nd), boundary=boundary)))
+
+    def shown(freqs) -> tuple[list[float], int]:
+        # a rigid-body mode comes out at round-off, about sqrt(eps) of the highest frequency
+        return flexible(freqs, max(1e-6, 1e-6 * float(max(freqs, default=0.0))))
+
+    bare_hz, n_rigid = shown(bare.locked_modes().frequencies_hz)
+    columns: dict[str, list[float]] = {"bare beam": bare_hz}
+    notes = [f"bare beam: {n_rigid} rigid-body (0 Hz) mode(s) not shown"] if n_rigid else []
     for kind, nd, plant in plants:
         label = kind + (f"@{','.join(map(str, nd))}" if nd else "")
-        columns[f"{label} locked"] = list(plant.locked_modes().frequencies_hz)
-        free, n_rigid = flexible(plant.modes().frequencies_hz)
+        locked, n_locked = shown(plant.locked_modes().frequencies_hz)
+        columns[f"{label} locked"] = locked
+        free, n_rigid = shown(plant.modes().frequencies_hz)
         columns[f"{label} free"] = free
         if n_rigid:
-            notes.append(f"{label.replace('_', ' ').replace('@', ' at ')}: {n_rigid} rigid-body (0 Hz) free mode(s) not shown")
+            what = f"{n_locked} locked and {n_rigid} free" if n_locked else f"{n_rigid}"
+            notes.append(f"{label.replace('_', ' ').replace('@', ' at ')}: {what} rigid-body (0 Hz) "
+                         f"{'' if n_locked else 'free '}mode(s) not shown")
     notes.append("4 significant digits" + ("; every digit in natural_frequencies.csv" if out is not None else
                                            " (-o: every digit in a CSV)"))
     _console().print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
@@ -273,7 +283,7 @@ def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay
     try:
         check_full_state(controller or sc.control.controller.value, "sample-rate")
     except ValueError as exc:
-        raise InputError(str(exc).replace("must be a full-state controller", "needs a full-state controller")) from None
+        raise InputError(str(exc).replace("must be one of", "needs one of", 1)) from None
     if hardware is None and (integrator is not None or dt is not None):
         raise InputError("sample-rate: a sampled run is exact between samples; drop --integrator and --dt")
     if hardware is not None and (hardware.slew_rate is not None or hardware.inductance is not None):
@@ -433,7 +443,8 @@ def _t_end(sc, t_end: Optional[float], out_dt: Optional[float] = None) -> Option
     field, dt = ("out-dt", out_dt) if out_dt is not None else ("simulation.out_dt", sc.simulation.out_dt.value)
     if t_end is not None or out_dt is not None:
         try:
-            check_output_grid(span, dt, "t-end" if t_end is not None else "simulation.t_max", field)
+            # the run may last to its time limit: name the option that shortens it
+            check_output_grid(span, dt, "t-end" if t_end is not None else "--t-end (simulation.t_max)", field)
         except ValueError as exc:
             raise InputError(("out-dt: " if out_dt is not None else "t-end: ") + str(exc).split(": ", 1)[1]) from None
     return t_end

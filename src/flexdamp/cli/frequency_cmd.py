@@ -15,7 +15,7 @@ from ._app import (
     ScenarioOpt,
     _console,
     _beam_node,
-    _controller,
+    _full_state,
     _nodes,
     _positive,
     _scenario,
@@ -72,10 +72,11 @@ def frequency(
     sc = _scenario(scenario)
     # where the load sits is the scenario's [disturbance] unless an option says otherwise (its amplitude and
     # kind do not matter: the response is per unit load)
+    node_field = "disturbance.node" if disturbance_node is None else "disturbance-node"
     disturbance_node = str(sc.disturbance.node.value) if disturbance_node is None else disturbance_node
     disturbance_load = sc.disturbance.load.value if disturbance_load is None else disturbance_load
-    for c in controller or []:
-        _controller(c)
+    for c in controller or []:  # the closed loop is A - B K: the full-state controllers only (a compensator has no K)
+        _full_state(c)
     if disturbance_load not in ("force", "moment"):
         raise InputError(f"disturbance-load: must be force or moment (got {disturbance_load!r})")
     if magnitude not in ("dB", "log"):
@@ -85,8 +86,12 @@ def frequency(
     node_list = _nodes(nodes)
     if node_list is not None and len(actuator or []) != 1:
         raise InputError("nodes: give exactly one --actuator with --nodes")
+    where = _beam_node(disturbance_node, node_field)
+    if where == 0 and sc.beam_params.boundary.value == "clamped":  # the root is held: no load reaches the beam
+        raise InputError(f"{node_field}: node 0 is clamped to the ground (beam.boundary = \"clamped\"); must be a "
+                         f"beam node in [1, {sc.beam().n_elements}] or 'tip' (got 0)")
     with _named():
-        spec = FrequencySpec(_beam_node(disturbance_node, "disturbance-node"), disturbance_load, response, f_min, f_max, points)
+        spec = FrequencySpec(where, disturbance_load, response, f_min, f_max, points)
     check_out_dir(out)
     with progress_bars(quiet) as bars, _named():
         res = frequency_study(sc, spec, kinds=actuator or None, nodes=node_list,
@@ -132,7 +137,17 @@ def _mode_summary(res) -> None:
     for h in ["actuator", "nodes", "controller"] + [f"mode {k}" for k in modes]:
         t.add_column(h, justify="left" if not h.startswith("mode") else "right", overflow="fold")
     for (kind, nodes, ctrl), c in res.peaks.groupby(["actuator", "nodes", "controller"], sort=False):
-        by = {int(r.mode): f"{r.peak_reduction_dB:.3g}" + ("*" if r.closed_peak_at_edge or r.open_peak_at_edge else "")
+        by = {int(r.mode): _dB_cell(r.peak_reduction_dB, r.closed_peak_at_edge or r.open_peak_at_edge)
               for r in c.itertuples()}
         t.add_row(kind, nodes, ctrl, *[by.get(k, "-") for k in modes])
     _console().print(t)
+
+
+def _dB_cell(value, at_edge: bool) -> str:
+    """A peak reduction (dB) for the table, ``*`` at a band edge; ``-`` where there is none (a peak of
+    zero: no response to compare)."""
+    import math
+
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.3g}" + ("*" if at_edge else "")

@@ -18,11 +18,13 @@ DEFAULT_STUDY_OUT = Path("flexdamp-study")
 
 
 def _controllers(text: str) -> list[str]:
-    from ..control import controller_names
+    from ..control import CONTROLLERS
 
+    # the study reads the gain K itself: the full-state controllers only, and one message for any other name
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:
-        raise InputError(f"controllers: give at least one of {', '.join(controller_names())}")
+        full = [k for k, c in CONTROLLERS.items() if c.full_state]
+        raise InputError(f"controllers: give at least one of {', '.join(full)}")
     return list(dict.fromkeys(_full_state(c, "controllers") for c in names))
 
 
@@ -223,12 +225,41 @@ def _real_change(where: str, a, b) -> bool:
     return not (num and _DIAGNOSTICS.search(where) and abs(b - a) <= DIAGNOSTIC_ATOL)
 
 
+#: The longest value a cell of the changes table shows as it is (longer: summarised by :func:`_short`).
+_LONGEST_CELL = 80
+
+
+def _short(value) -> str:
+    """A value for one cell of the changes table: a dict or list by its size, a long text cut."""
+    if isinstance(value, dict):
+        return f"(a dict of {len(value)} key{'s' if len(value) != 1 else ''})"
+    if isinstance(value, list):
+        return f"(a list of {len(value)} item{'s' if len(value) != 1 else ''})"
+    text = str(value)
+    return text if len(text) <= _LONGEST_CELL else text[:_LONGEST_CELL - 3] + "..."
+
+
+def _only_in(a, b) -> str | None:
+    """``"old"`` or ``"new"`` when a change is a section (a dict or list) in one of the two results only
+    (:func:`~flexdamp.study.results.diff_results` marks a missing key's section ``(present)``/``(removed)`` or
+    ``(absent)``/``(added)``; a section switched off is ``null``)."""
+    if (a, b) == ("(present)", "(removed)") or (isinstance(a, (dict, list)) and b is None):
+        return "old"
+    if (a, b) == ("(absent)", "(added)") or (a is None and isinstance(b, (dict, list))):
+        return "new"
+    return None
+
+
 def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
     from rich.table import Table
 
     from ..study.results import diff_results
 
     changes = [c for c in diff_results(old, new, rtol=rtol) if not _NOT_RESULTS.search(c[0]) and _real_change(*c)]
+    # a section in one results only (e.g. --no-sensitivity against a run with it): one line each, not its contents
+    sections = [(w, _only_in(a, b), a if _only_in(a, b) == "old" else b) for w, a, b in changes
+                if _only_in(a, b) is not None]
+    changes = [c for c in changes if _only_in(c[1], c[2]) is None]
     tol = f"{rtol:g}".replace("e-0", "e-").replace("e+0", "e+")
 
     def rel(a, b) -> float | None:
@@ -238,9 +269,15 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
     numbers = sorted(((w, a, b, rel(a, b)) for w, a, b in changes if rel(a, b) is not None),
                      key=lambda c: -c[3])
     others = [(w, a, b, None) for w, a, b in changes if rel(a, b) is None]
+    for where, side, value in sections[:_SHOWN_CHANGES]:
+        size = f" {_short(value)}" if isinstance(value, (dict, list)) else ""
+        con.print(f"{where}: only in the {side} results{size}")
+    if len(sections) > _SHOWN_CHANGES:
+        con.print(f"... and {len(sections) - _SHOWN_CHANGES} more section(s) in one of the two results only")
     if not changes:
-        con.print(f"no change beyond rtol {tol} against {path} (timing and software fields ignored; the "
-                  f"round-off diagnostics energy_audit and riccati_residual to {DIAGNOSTIC_ATOL:g} absolute)")
+        con.print(f"no change beyond rtol {tol} against {path}" + (" in what both hold" if sections else "") +
+                  f" (timing and software fields ignored; the round-off diagnostics energy_audit and "
+                  f"riccati_residual to {DIAGNOSTIC_ATOL:g} absolute)")
         return
     line = f"{len(numbers)} number(s) differ beyond rtol {tol}"
     if numbers:
@@ -256,5 +293,5 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
     for c in ("where", "old", "new", "relative change"):
         t.add_column(c, justify="left" if c == "where" else "right", overflow="fold")
     for where, a, b, r in shown:
-        t.add_row(where, str(a), str(b), "" if r is None else f"{r:.3g}")
+        t.add_row(where, _short(a), _short(b), "" if r is None else f"{r:.3g}")
     con.print(t)

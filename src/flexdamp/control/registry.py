@@ -158,8 +158,7 @@ def get_controller(name: object, field: str = "controller") -> Controller:
 def check_full_state(name: object, field: str = "controller") -> str:
     """``name`` if it is a registered full-state controller (an LQR design), else ``ValueError`` on one line
     (for the searches, which rank gains by the Lyapunov indices of ``A - B K``)."""
-    check_controller(name, field)
-    if not CONTROLLERS[name].full_state:  # type: ignore[index]
-        full = ", ".join(k for k, c in CONTROLLERS.items() if c.full_state)
-        raise ValueError(f"{field}: must be a full-state controller, one of {full} (got {name!r})")
+    full = [k for k, c in CONTROLLERS.items() if c.full_state]
+    if name not in full:  # one message for an unknown name and a compensator alike
+        raise ValueError(f"{field}: must be one of {', '.join(full)}, the full-state controllers (got {name!r})")
     return name  # type: ignore[return-value]

@@ -26,7 +26,7 @@ def run_one(raw: dict, params: dict[str, Any]) -> dict[str, Any]:
     Each case runs :func:`flexdamp.study.run_case` (the same simulation, saturation and
     indices as ``flexdamp simulate``). ``error`` is empty on success, else ``Type: message``.
     """
-    from ..study.cases import ROW_COLUMNS, run_case
+    from ..study.cases import ROW_COLUMNS, prepare, run_case
 
     case = SweepCase("", params, "")
     t0 = time.perf_counter()
@@ -34,8 +34,11 @@ def run_one(raw: dict, params: dict[str, Any]) -> dict[str, Any]:
     try:
         with limit_blas_threads(1):
             sc = scenario_from_dict(raw, case.overrides(raw))
-            res = run_case(sc, params["actuator"], params.get("nodes") or None, str(params["initial"]),
-                           controller=params.get("controller"))
+            kind, controller = params["actuator"], params.get("controller")
+            prepared = prepare(sc, kind, params.get("nodes") or None, controller=controller)
+            # the row names the nodes used (the study case's, or the class's place) as compare.csv does
+            nodes = list(params.get("nodes") or ()) or list(prepared[0].actuator_nodes)
+            res = run_case(sc, kind, nodes, str(params["initial"]), prepared=prepared, controller=controller)
         out = {k: _clean(v) for k, v in res.row.items()}
         out["error"] = ""
     except Exception as exc:  # recorded, the sweep goes on

@@ -18,6 +18,7 @@ from typing import Any
 from ..control import check_controller
 from ..scenario import ScenarioBuilder, read_toml, scenario_from_dict
 from ..scenario.params import ScenarioError, deep_merge
+from ..scenario.schema import allowed_keys
 
 __all__ = ["SweepSpec", "SweepCase", "load_spec", "case_id", "SPECIAL_KEYS"]
 
@@ -99,6 +100,8 @@ def _check_key(key: str, raw: dict, where: str) -> None:
     if len(parts) < 2 or not all(parts):
         raise ScenarioError(f"{where}.{key}: expected one of {', '.join(SPECIAL_KEYS)} or a dotted scenario "
                             "parameter such as motor.R_a")
+    if len(parts) == 2 and parts[1] in allowed_keys().get(parts[0], ()) and parts[1] not in raw.get(parts[0], {}):
+        return  # a field the default leaves out (simulation.dt)
     d: Any = raw
     for i, p in enumerate(parts):
         if not isinstance(d, dict) or p not in d:

@@ -115,13 +115,19 @@ class SweepStore:
         write_text(self.parts / f"{row['case_id']}.json", json.dumps(row, default=str))
 
     def table(self, done: dict[str, dict]) -> pd.DataFrame:
-        """The spec's finished cases in spec order: id and varied parameters first, no tracebacks."""
+        """The spec's finished cases in spec order, no tracebacks: the leading columns of every results
+        table (:data:`~flexdamp.study.cases.RESULT_COLUMNS`: actuator, nodes, controller, initial, J, ...),
+        then the swept scenario parameters (``motor.R_a``, ...), ``case_id`` and the run's own columns
+        (``wall_time``, ``error``, ``case_seconds``, ``host``)."""
+        from ..study.cases import RESULT_COLUMNS
+
         rows = [done[c.case_id] for c in self.spec.cases if c.case_id in done]
         df = pd.DataFrame(rows)
         if "traceback" in df:
             df = df.drop(columns="traceback")
         if not df.empty:
-            front = ["case_id"] + [k for k in self.spec.varied if k in df]
+            front = [k for k in RESULT_COLUMNS if k in df]
+            front += [k for k in self.spec.varied if k in df and k not in front] + ["case_id"]
             df = df[front + [c for c in df.columns if c not in front]]
         return df
 

@@ -11,9 +11,9 @@ Layer 7 of the pipeline. May import every layer below it: :mod:`flexdamp.structu
 from .build import ScenarioBuilder
 from .params import Param, ScenarioError
 from .schema import (
-    DT_OPTION, CaseSpec, Scenario, actuator_fields, default_scenario_path, dt_options, load_scenario, read_toml,
-    scenario_from_dict,
+    DT_OPTION, CaseSpec, Scenario, actuator_fields, default_scenario_path, dt_options, load_scenario, method_options,
+    read_toml, scenario_from_dict,
 )
 
 __all__ = ["Scenario", "ScenarioBuilder", "CaseSpec", "Param", "ScenarioError", "load_scenario", "read_toml",
-           "default_scenario_path", "actuator_fields", "scenario_from_dict", "DT_OPTION", "dt_options"]
+           "default_scenario_path", "actuator_fields", "scenario_from_dict", "DT_OPTION", "dt_options", "method_options"]

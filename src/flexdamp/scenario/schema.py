@@ -11,6 +11,7 @@ here: its parameters default to the class's own defaults.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 import tomllib
@@ -39,7 +40,7 @@ if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at
     import pandas as pd
 
 __all__ = ["Scenario", "CaseSpec", "load_scenario", "read_toml", "default_scenario_path", "actuator_fields",
-           "scenario_from_dict", "DT_OPTION", "dt_options"]
+           "scenario_from_dict", "DT_OPTION", "dt_options", "method_options", "allowed_keys"]
 
 _INITIAL = re.compile(r"^(all|(mode)?\d+(\s*,\s*(mode)?\d+)*)$")
 
@@ -72,6 +73,25 @@ def dt_options(method: str, dt: float | None, field: str = "simulation.dt") -> d
         raise ScenarioError(f"{field}: the {method} integrator has no step (dt is used by "
                             f"{' and '.join(DT_OPTION)}); leave it out")
     return {DT_OPTION[method]: dt}
+
+
+def method_options(method: str, dt: float | None, field: str = "simulation.dt") -> dict[str, float]:
+    """:func:`dt_options`, checked the way ``simulate(method=method)`` will check them (a required
+    step, its range), so that a run cannot fail on its options: ``ScenarioError`` naming ``field``."""
+    from ..simulate import make_options
+
+    options = dt_options(method, dt, field)
+    try:
+        make_options(method, options)
+    except ValueError as exc:
+        msg, prefix = str(exc), f"options.{DT_OPTION.get(method)}: "
+        if not msg.startswith(prefix):
+            raise ScenarioError(f"{field}: {msg}") from None
+        if dt is None:
+            raise ScenarioError(f"{field}: required by the {method} integrator (its fixed step): give a finite "
+                                "number > 0 s, e.g. 5e-05") from None
+        raise ScenarioError(f"{field}: {msg[len(prefix):]}") from None
+    return options
 
 
 def _controller(p: Param) -> Param:
@@ -374,7 +394,7 @@ class SimulationSection(_Section):
 
     @model_validator(mode="after")
     def _dt_has_a_meaning(self) -> "SimulationSection":
-        dt_options(self.integrator.value, self.dt.value if self.dt is not None else None)
+        method_options(self.integrator.value, self.dt.value if self.dt is not None else None)
         if self.dt is not None and self.dt.value > self.t_max.value:
             raise ValueError(f"simulation.dt: must be at most simulation.t_max = {self.t_max.value:g} s "
                              f"(got {self.dt.value:g})")
@@ -538,8 +558,17 @@ class Scenario(BaseModel):
         return {k: p.value for k, p in self.actuator_params[kind].items()}
 
     def cases(self) -> list[CaseSpec]:
-        """The actuator systems to compare: the study's, plus one default case per other registered type."""
+        """The actuator systems to compare: ``study.cases``.
+
+        A file's ``[[study.cases]]`` replace the default's whole (:func:`~.params.deep_merge`), so
+        its cases are exactly the file's (``examples/free_floating.toml``'s three, no root truss
+        added back). Only the built-in default's list (a scenario that gives no cases) gets one
+        default case per registered type it lacks, so that a new actuator type needs no scenario
+        change.
+        """
         cases = list(self.study.cases)
+        if cases != default_cases():
+            return cases
         listed = {c.actuator for c in cases}
         n = self.beam_params.n_elements.value
         for kind in sorted(Actuator.registry):
@@ -681,6 +710,16 @@ def _check_initial(spec: str, n_modes: int, where: str) -> list[int]:
         raise ScenarioError(f"{where}: {str(exc).split(': ', 1)[-1]}") from None
 
 
+@functools.cache
+def _default_case_dicts() -> tuple[dict, ...]:
+    return tuple(read_toml(None).get("study", {}).get("cases", []))
+
+
+def default_cases() -> list[CaseSpec]:
+    """The ``study.cases`` of the built-in default scenario (``data/default.toml``)."""
+    return [CaseSpec.model_validate(c) for c in _default_case_dicts()]
+
+
 def default_scenario_path():
     """The packaged default scenario (an ``importlib.resources`` traversable)."""
     return resources.files("flexdamp") / "data" / "default.toml"
@@ -718,7 +757,9 @@ def read_toml(path: str | Path | None) -> dict:
         raise ScenarioError(f"scenario {p}: invalid TOML: {msg}") from None
 
 
-def _allowed_keys() -> dict[str, list[str]]:
+def allowed_keys() -> dict[str, list[str]]:
+    """The keys a scenario file may have: ``""`` -> its sections (and actuator types), each section ->
+    its fields (those the default leaves out, such as ``simulation.dt``, included)."""
     out = {"": list(_SECTIONS) + sorted(Actuator.registry)}
     for name, model in (("meta", MetaSection), ("beam", BeamSection), ("structure", StructureSection),
                         ("motor", MotorSection),
@@ -754,4 +795,4 @@ def scenario_from_dict(raw: dict, overrides: dict | None = None) -> Scenario:
     try:
         return Scenario.model_validate(raw)
     except ValidationError as exc:
-        raise ScenarioError(one_line(exc, _allowed_keys())) from None
+        raise ScenarioError(one_line(exc, allowed_keys())) from None
