@@ -72,7 +72,7 @@ def study_dir(tmp_path_factory):
 def test_report_files(study_dir):
     for name in ("report.md", "report.html", "results.json", "table1.csv", "fig10_initial_shape.png",
                  "fig11_proof_mass.png", "fig13_planar_truss_5s.png", "fig15_truss_coordinates.png",
-                 "indices.png", "damping.png", "frequency.png", "frequency.csv"):
+                 "indices.png", "damping.png", "frequency.png", "frequency.csv", "voltages.png"):
         assert (study_dir / name).is_file(), name
     md = (study_dir / "report.md").read_text()
     # the frequency figure (drawn with the others) in its own section, not in the figure list

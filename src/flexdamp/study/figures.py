@@ -84,6 +84,40 @@ def response_figures(items) -> list[Path]:
     return paths
 
 
+#: The span (s) the voltage figure draws: the study's runs saturate in their first tenths of a second.
+VOLTAGE_SPAN = 1.0
+
+
+@plots.styled
+def voltage_figure(path: Path, items, span: float = VOLTAGE_SPAN, title: str = "") -> Path:
+    """Each system's applied motor voltages (V) over the first ``span`` s, one panel per system
+    (``items``: ``(name, plant, result)``), the voltage limits dashed and the stretches with any motor at
+    its limit shaded (the exact engine's switch times, whatever the output interval)."""
+    fig, axes = plt.subplots(len(items), 1, figsize=(9, 1.9 * len(items) + 1.0), sharex=True, squeeze=False)
+    for ax, (name, plant, result) in zip(axes[:, 0], items):
+        r = crop(result, span)
+        for k, drive in enumerate(plant.drive_names):
+            ax.plot(r.t, r.V[:, k], lw=0.9, color=f"C{k}",
+                    label=plots.describe_coordinate(drive, unit=True).removesuffix(": motor"))
+        vmax = float(np.max(plant.V_max))
+        for v in (vmax, -vmax):
+            ax.axhline(v, color="0.4", ls="--", lw=0.8)
+        for k in range(len(plant.drive_names)):
+            for a, b in result.saturated_intervals(k):
+                if a < span:
+                    ax.axvspan(a, min(b, span), color="0.85", lw=0, zorder=0)
+        ax.set_ylabel("V (V)")
+        ax.set_title(f"{name}: any motor at its limit for {result.saturated_time_any:.3g} s in all", fontsize=10)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time t (s)")
+    axes[-1, 0].set_xlim(0, span)
+    fig.suptitle(title or "Applied motor voltages")
+    legend = max(plots.artist_inches(fig, ax.get_legend())[0] for ax in axes[:, 0])
+    plots.place_axes(fig, left=plots.left_inches(axes[:, 0]), right=legend + 0.3, top=0.8, bottom=0.61, hgap=0.45)
+    return _save(fig, path)
+
+
 @plots.styled
 def initial_shape_figure(path: Path, run) -> Path:
     """Fig. 10: (a) beam deflection (m) along the beam (m) of the all-mode initial condition, per system;
@@ -338,6 +372,16 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
                           f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}"))
     if items:
         figs.append((caps, partial(response_figures, items), 0.15 * len(items)))
+    volts = [(_name(k), run.runs[(k, pc, "all")].plant, _series(run, (k, pc, "all"))) for k in FIGURE_NUMBERS
+             if (k, pc, "all") in run.runs and _series(run, (k, pc, "all")) is not None]
+    if volts:
+        words = _CONTROLLER_WORDS.get(pc, pc)
+        figs.append(_one((f"Applied motor voltages under {words} from the all-mode initial condition, the first "
+                          f"{VOLTAGE_SPAN:g} s, each system's motors (dashed: the voltage limit; shaded: any motor at "
+                          "its limit, from the exact switch times; the saturated time in each title is the whole "
+                          "run's)"),
+                         partial(voltage_figure, out / "voltages.png", volts,
+                                 title=f"Applied motor voltages, all modes, {words} (first {VOLTAGE_SPAN:g} s)"), 0.3))
     res = run.runs.get(("planar_truss", pc, "all"))
     series = _series(run, ("planar_truss", pc, "all"))
     if res is not None and series is not None:
