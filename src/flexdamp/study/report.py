@@ -331,6 +331,8 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Parameters and provenance"))
     B.append(("table", ["parameter", "value", "unit", "source", "note"],
               [[p["parameter"], p["value"], p["unit"], p["source"], p["note"]] for p in sc["parameters"]]))
+    B.append(("h", 2, "Terms used"))
+    B.append(("table", ["term", "meaning"], [list(t) for t in GLOSSARY]))
     B.append(("h", 2, "Software"))
     B.append(("p", ", ".join(f"{k} {v}" for k, v in res["software"].items())))
     return B
@@ -511,6 +513,38 @@ def _agreement(f: dict[str, Any]) -> str:
         return main
     return (f"{main} on {jp_label(FINDINGS_JP)}, {_agree(other[0]['holds'], study)} on "
             + " and ".join(o["jp"] for o in other))
+
+
+#: The report's terms of art, in one place (the report's last section but one).
+GLOSSARY = (
+    ("J, J_P_net, J_P_drawn, J_P_abs, J_D", "the indices: see 'The indices' at the top"),
+    ("J_R (copper loss)", "int sum_k R_a i_k^2 dt (J): the motors' resistive heating; J_P_net = J_R - (what the "
+                          "structure lost) for an undamped beam"),
+    ("J_S (structural dissipation)", "int q'^T C q' dt (J), q' the coordinates' rates: what a damped structure dissipates itself (as built)"),
+    ("regenerate", "a motor returning electrical energy to its supply (power V i < 0), as a brake does"),
+    ("exact engine", "the default integrator: between switches of the voltage limit the loop is linear and is "
+                     "propagated by matrix exponentials, the switches located to round-off, the indices "
+                     "integrated in closed form, and the remainder to t = inf added from Lyapunov equations"),
+    ("exact tail / remainder", "the indices from the end of a run to t = inf, added where the loop provably can "
+                               "no longer saturate"),
+    ("unsaturated loop", "V = -K x without the voltage limit: the linear closed loop the indices-only runs and "
+                         "the damping ratios refer to"),
+    ("energy LQR (energy_lqr)", "the LQR of Sec. 7.2 whose cost weighs the mechanical energy and the motors' "
+                                "electrical power (Eq. 7.3; control.energy_weight, control.stroke_weight) instead "
+                                "of Q = 1e4 I, R = I"),
+    ("locked modes", "the structure's modes with every actuator held (motors locked): the labels of the "
+                     "damping table"),
+    ("participation", "the share of a closed-loop eigenvector's beam deflection in the locked mode it is "
+                      "labelled by (mass-weighted; 1 = that mode alone)"),
+    ("Gram matrix", "G with index = x0' G x0 for the unsaturated loop (a Lyapunov solution per index): what makes "
+                    "the 'all' entry a sum over the modes and their correlations"),
+    ("band, band edge", "a mode's band in the frequency response runs between the geometric means with its "
+                        "neighbouring open-loop natural frequencies; a largest value at its edge is a neighbour's "
+                        "flank, not a peak"),
+    ("velocity-authority bound", "a lower bound on J_D of an inertial actuator: its motor cannot move the part "
+                                 "faster than its no-load speed at V_max, which limits how fast it can take energy "
+                                 "out of a mode (study.bounds); the pointwise bound is 2/pi of the cycle-averaged one"),
+)
 
 
 def _zeta_note(f: dict[str, Any]) -> str:
