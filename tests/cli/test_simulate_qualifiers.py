@@ -74,3 +74,15 @@ def test_an_unstable_sampled_loop_is_said_before_it_runs(capsys):
         err = capsys.readouterr().err
         assert ("is unstable" in err) == unstable, rate
     assert seen == {100.0: True, 1000.0: False}  # both answers were checked
+
+
+def test_compare_and_simulate_write_what_each_column_is(tmp_path, capsys):
+    assert main(["compare", "-a", "proof_mass", "-i", "mode1", "-q", "-o", str(tmp_path / "c")]) == 0
+    assert main(["simulate", "-a", "proof_mass", "--inductance", "0.005", "--t-end", "0.02", "-q",
+                 "-o", str(tmp_path / "s")]) == 0
+    for table, cols in ((tmp_path / "c" / "compare.csv", tmp_path / "c" / "compare_columns.csv"),
+                        (tmp_path / "s" / "summary.csv", tmp_path / "s" / "summary_columns.csv")):
+        got = pd.read_csv(cols, keep_default_na=False)
+        assert list(got["column"]) == list(pd.read_csv(table).columns)
+        assert not got["description"].str.startswith("a scenario parameter").any(), table
+    assert dict(zip(got["column"], got["unit"]))["peak_current"] == "A"

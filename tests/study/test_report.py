@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from support import TINY
@@ -380,3 +381,14 @@ def test_the_frequency_appendix_maps_its_mode_numbers_to_the_damping_tables_wher
                     "planar truss: open-loop mode 1 (3.685 Hz) = the damping table's mode 2, open-loop mode 2 "
                     "(28.6 Hz) = no mode of the damping table.")
     assert mode_numbering({"peaks": record["peaks"][:2]}, damping, "lqr") == ""  # the same numbers: nothing to say
+
+
+def test_every_results_csv_column_is_defined_with_its_unit(study_dir):
+    """table1.csv beside table1_columns.csv: every column named, none left to the fallback, the indices in
+    their units."""
+    t = pd.read_csv(study_dir / "table1.csv")
+    cols = pd.read_csv(study_dir / "table1_columns.csv", keep_default_na=False)
+    assert list(cols["column"]) == list(t.columns)
+    assert not cols["description"].str.startswith("a scenario parameter").any()
+    unit = dict(zip(cols["column"], cols["unit"]))
+    assert (unit["J"], unit["J_P_abs"], unit["J_D"], unit["saturated_time"]) == ("-", "J", "J s", "s")

@@ -529,15 +529,20 @@ def _write_run(out: Path, res, progress=None, finest: float | None = None, span:
     csv = out / "timeseries.csv"
     import pandas as pd
 
+    from ..study.cases import columns_frame
+
+    summary = pd.DataFrame([res.row if row is None else row])
     with atomic_path(out / "summary.csv") as tmp:  # the numbers first: a plot failing later keeps them
-        pd.DataFrame([res.row if row is None else row]).to_csv(tmp, index=False)
+        summary.to_csv(tmp, index=False)
+    with atomic_path(out / "summary_columns.csv") as tmp:
+        columns_frame(summary.columns).to_csv(tmp, index=False)
     tick("summary.csv")
     with atomic_path(csv) as tmp:
         res.result.to_dataframe(res.plant).to_csv(tmp, index=False)
     with atomic_path(out / "timeseries_columns.csv") as tmp:  # the units a CSV header cannot carry
         res.result.columns_dataframe(res.plant).to_csv(tmp, index=False)
     tick("timeseries.csv")
-    files = [csv, out / "timeseries_columns.csv", out / "summary.csv"]
+    files = [csv, out / "timeseries_columns.csv", out / "summary.csv", out / "summary_columns.csv"]
     if res.result.switch_times.size:  # the exact switch times, which the output grid may not resolve
         with atomic_path(out / "switches.csv") as tmp:
             res.result.switches_dataframe().to_csv(tmp, index=False)
@@ -567,7 +572,7 @@ def compare(
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare
-    from ..study.cases import results_frame
+    from ..study.cases import columns_frame, results_frame
     from ..study.tables import compare_table
 
     sc = _scenario(scenario)
@@ -593,9 +598,12 @@ def compare(
                          on_row=save, controllers=controller or None, jobs=jobs)
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
+    with atomic_path(out / "compare_columns.csv") as tmp:  # the units a CSV header cannot carry
+        columns_frame(df.columns).to_csv(tmp, index=False)
     con = _console()
     con.print(compare_table(df, width=con.width))
-    con.print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation)")
+    con.print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation) and "
+              f"{out / 'compare_columns.csv'} (units)")
 
 
 @app.command()

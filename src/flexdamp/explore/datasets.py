@@ -11,25 +11,14 @@ from typing import Sequence
 
 import pandas as pd
 
+from ..study.cases import COLUMNS
+
 __all__ = ["sweep_dataset", "INDEX_UNITS"]
 
-#: Units and descriptions of the summary columns of a run (``run_case``'s row).
-INDEX_UNITS: dict[str, tuple[str, str]] = {
-    "J": ("1", "LQR cost 1/2 int (x'Qx + V'RV) dt (weighted)"),
-    "J_P_net": ("J", "net electrical energy int sum V i dt"),
-    "J_P_drawn": ("J", "electrical energy drawn (positive power only)"),
-    "J_P_abs": ("J", "absolute electrical energy int sum |V i| dt"),
-    "J_D": ("J s", "integrated mechanical energy int E dt"),
-    "J_R": ("J", "copper loss int sum R_a i^2 dt"),
-    "E0": ("J", "initial mechanical energy"),
-    "peak_voltage": ("V", "largest applied voltage"),
-    "saturated_time": ("s", "time with any motor at its voltage limit, over the whole run"),
-    "time_to_1pct": ("s", "time to 1 % of the initial energy"),
-    "energy_audit": ("1", "energy balance residual relative to E0"),
-    "riccati_residual": ("1", "relative Riccati residual"),
-    "t_end": ("s", "simulated span"),
-    "wall_time": ("s", "wall-clock time of the run"),
-}
+#: Units (CF style: ``"1"`` for a dimensionless number) and descriptions of a run's numeric summary columns:
+#: the results tables' one dictionary (:data:`flexdamp.study.cases.COLUMNS`), for the Dataset's attributes.
+INDEX_UNITS: dict[str, tuple[str, str]] = {k: ("1" if u == "-" else u, d) for k, (u, d) in COLUMNS.items() if u}
+
 
 _SPECIAL = ("actuator", "nodes", "controller", "initial")
 

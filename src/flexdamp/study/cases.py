@@ -41,6 +41,63 @@ TABLE1_COLUMNS = ("J_table1", "J_P_table1", "J_D_table1", "J_ratio", f"{TABLE1_J
 #: One run's row: :data:`RESULT_COLUMNS` and its wall time (s; not deterministic, so not in table1.csv).
 ROW_COLUMNS = RESULT_COLUMNS + ("wall_time",)
 
+#: What each column of a results table is, ``column: (unit, description)``: the one dictionary a results
+#: CSV's ``*_columns.csv`` is written from (:func:`columns_frame`; a CSV keeps no units).
+COLUMNS: dict[str, tuple[str, str]] = {
+    "actuator": ("", "actuator type (a name of flexdamp.actuators)"),
+    "nodes": ("", "beam nodes the units sit on (comma-separated)"),
+    "controller": ("", "the controller's name (lqr: the study's Q I, R I)"),
+    "initial": ("", "initial condition: modeN, all (every modelled mode at 20 J), a list of modes, or rest"),
+    "J": ("-", "the LQR cost 1/2 int (x'Qx + V'RV) dt of the applied voltages, Q and R the study's (no unit)"),
+    "J_P_net": ("J", "int sum_k V_k i_k dt: net electrical energy, negative where the motors regenerate"),
+    "J_P_drawn": ("J", "int of the positive part of sum_k V_k i_k: what a supply that takes nothing back delivers"),
+    "J_P_abs": ("J", "int sum_k |V_k i_k| dt: absolute electrical energy (the variant beside Table 1's J_P)"),
+    "J_D": ("J s", "int E dt: the time integral of the mechanical energy (lower: more damping)"),
+    "J_R": ("J", "int sum_k R_a i_k^2 dt: copper loss"),
+    "E0": ("J", "mechanical energy of the initial state"),
+    "peak_voltage": ("V", "largest applied |V| of any motor (at most the voltage limit)"),
+    "saturated_time": ("s", "time with any motor at its voltage limit, over the whole run"),
+    "time_to_1pct": ("s", "first time the energy falls below 1 % of E0 (empty: not within the run)"),
+    "energy_audit": ("-", "(E0 - E_end + J_P_net - J_R [- J_S - J_stop]) / E0 over the run: zero for an exact run"),
+    "riccati_residual": ("-", "relative residual of the LQR's Riccati equation"),
+    "ended_by": ("", "energy_tolerance, time_limit or invariant_set (the loop can no longer saturate: rest exact)"),
+    "t_end": ("s", "simulated span"),
+    "integrator": ("", "exact, rk2 or radau"),
+    "wall_time": ("s", "wall-clock time of the run (not deterministic)"),
+    "J_table1": ("-", "the study's Table 1 J"),
+    "J_P_table1": ("J", "the study's Table 1 J_P"),
+    "J_D_table1": ("J s", "the study's Table 1 J_D"),
+    "J_ratio": ("-", "J / J_table1"),
+    f"{TABLE1_JP_COLUMN}_ratio": ("-", f"{TABLE1_JP_COLUMN} / J_P_table1"),
+    "J_D_ratio": ("-", "J_D / J_D_table1"),
+    "ended_with_tail": ("", "whether the indices include the exact remainder to t = inf"),
+    "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),
+    "J_stop": ("J", "energy the end stops took"),
+    "J_W": ("J", "work an external disturbance did on the structure"),
+    "peak_current": ("A", "largest armature current |i| of a run with hardware limits"),
+    "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
+    "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
+    "parameter": ("", "the assumed constant a sensitivity variation moved"),
+    "variation": ("", "the variation (its value), or default"),
+    **{f"{k}_change": ("-", f"{k} / its default value - 1 (for J_P_net: of its magnitude)" if k == "J_P_net" else
+                       f"{k} / its default value - 1") for k in ("J", "J_P_net", "J_D")},
+}
+
+
+def columns_frame(columns: Iterable[str]) -> pd.DataFrame:
+    """``column, unit, description`` of a results table's ``columns`` (:data:`COLUMNS`); ``zeta_k`` is the
+    closed-loop damping ratio of locked mode k; any other column is a scenario parameter a sweep varied."""
+    rows = []
+    for c in columns:
+        if c in COLUMNS:
+            unit, what = COLUMNS[c]
+        elif c.startswith("zeta_") and c[5:].isdigit():
+            unit, what = "-", f"closed-loop damping ratio of locked mode {c[5:]} (unsaturated loop)"
+        else:
+            unit, what = "", "a scenario parameter (its unit: flexdamp params)"
+        rows.append({"column": c, "unit": unit, "description": what})
+    return pd.DataFrame(rows, columns=["column", "unit", "description"])
+
 
 @dataclass(frozen=True)
 class CaseResult:

@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from ..outputs import atomic_path, write_text
+from .cases import columns_frame
 from .findings import FINDINGS_JP, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
 from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
@@ -820,10 +821,16 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
     with atomic_path(csv) as tmp:
         run.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
     files["table1.csv"] = csv
+    tables = {"table1": run.table}
     if sens is not None and len(sens):
         with atomic_path(out / "sensitivity.csv") as tmp:
             sens.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["sensitivity.csv"] = out / "sensitivity.csv"
+        tables["sensitivity"] = sens
+    for name, table in tables.items():  # the units and meanings a CSV header cannot carry
+        with atomic_path(out / f"{name}_columns.csv") as tmp:
+            columns_frame(table.columns).to_csv(tmp, index=False, lineterminator="\n")
+        files[f"{name}_columns.csv"] = out / f"{name}_columns.csv"
     if realism is not None:  # only when asked for: the default results.json is unchanged
         res["realism"] = to_jsonable(realism.to_dict(orient="records"))
         with atomic_path(out / "realism.csv") as tmp:
