@@ -20,6 +20,7 @@ import pandas as pd
 
 from ..outputs import atomic_path, write_text
 from ..scenario import ScenarioError
+from ..study.cases import columns_frame
 from .sweep_spec import SweepSpec
 
 __all__ = ["SweepStore"]
@@ -139,9 +140,11 @@ class SweepStore:
         """``results.csv`` and, with pyarrow, ``results.parquet`` (atomically); the files and a note
         when Parquet is missing."""
         df = self.table(done)
-        files = [self.out / "results.csv"]
+        files = [self.out / "results.csv", self.out / "results_columns.csv"]
         with atomic_path(files[0]) as tmp:
             df.to_csv(tmp, index=False)
+        with atomic_path(files[1]) as tmp:  # what each column is, with its unit
+            columns_frame(df.columns).to_csv(tmp, index=False)
         note = ""
         try:
             import pyarrow  # noqa: F401

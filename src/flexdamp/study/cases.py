@@ -77,6 +77,10 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "peak_current": ("A", "largest armature current |i| of a run with hardware limits"),
     "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
     "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
+    "case_id": ("", "a sweep case's id (a hash of its parameters)"),
+    "error": ("", "why a case failed (empty: it ran)"),
+    "case_seconds": ("s", "a sweep case's wall time, its runs together"),
+    "host": ("", "the machine a sweep case ran on"),
     "parameter": ("", "the assumed constant a sensitivity variation moved"),
     "variation": ("", "the variation (its value), or default"),
     **{f"{k}_change": ("-", f"{k} / its default value - 1 (for J_P_net: of its magnitude)" if k == "J_P_net" else
