@@ -68,3 +68,12 @@ def test_run_case_runs_the_scenarios_method_and_step():
     assert res.row["integrator"] == "rk2" and res.result.stats.step == 2e-5
     res = run_case(sc, "proof_mass", initial="mode1", method="exact", power_split=False)
     assert res.row["integrator"] == "exact" and res.result.stats.step != 2e-5  # adaptive
+
+
+def test_a_users_dt_is_in_seconds():
+    from flexdamp.scenario import ScenarioError, load_scenario
+
+    sc = load_scenario(None, {"simulation": {"integrator": "rk2", "dt": 5e-5}})
+    assert (sc.simulation.dt.value, sc.simulation.dt.unit, sc.simulation.dt.source) == (5e-5, "s", "user")
+    with pytest.raises(ScenarioError, match=r"simulation.dt: unit must be 's' \(got 'ms'\)"):
+        load_scenario(None, {"simulation": {"integrator": "rk2", "dt": {"value": 0.05, "unit": "ms"}}})

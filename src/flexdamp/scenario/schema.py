@@ -392,6 +392,17 @@ class SimulationSection(_Section):
     out_dt: Positive
     dt: OptionalPositive = None
 
+    @field_validator("dt", mode="before")
+    @classmethod
+    def _dt_in_seconds(cls, v: Any) -> Any:
+        # not in the default file (it has no default), so a user's dt gets its unit here, as out_dt has it there
+        if v is None:
+            return v
+        table = dict(v) if isinstance(v, dict) else {"value": v}
+        if table.setdefault("unit", "s") != "s":
+            raise ValueError(f"unit must be 's' (got {table['unit']!r}); values are not converted")
+        return table
+
     @model_validator(mode="after")
     def _dt_has_a_meaning(self) -> "SimulationSection":
         method_options(self.integrator.value, self.dt.value if self.dt is not None else None)
