@@ -53,7 +53,8 @@ def test_compare_runs_the_examples_three_cases(capsys, tmp_path):
 
 
 def test_frequency_runs_the_examples_three_cases(capsys, tmp_path):
-    run(capsys, "frequency", "-s", EXAMPLE, "-c", "lqr", "-q", "-o", tmp_path)
+    out = run(capsys, "frequency", "-s", EXAMPLE, "-c", "lqr", "-q", "-o", tmp_path)
+    assert "the rigid-body motion a load gives the whole beam is left out" in " ".join(out.split())
     df = pd.read_csv(tmp_path / "frequency.csv", dtype={"nodes": str})
     assert list(dict.fromkeys(df["actuator"])) == list(CASES) and set(df["loop"]) == {"open", "closed"}
     assert np.isfinite(df["magnitude"]).all()
