@@ -29,3 +29,13 @@ def test_rk2_with_dt_compares(capsys, tmp_path):
     assert main(["compare", "-s", str(sc), "-a", "proof_mass", "-i", "mode1", "-j", "1", "-q",
                  "-o", str(tmp_path / "out")]) == 0, capsys.readouterr().err
     assert list(pd.read_csv(tmp_path / "out" / "compare.csv")["integrator"]) == ["rk2"]
+
+
+@pytest.mark.parametrize("given, integrator", [(["--dt", "5e-5"], "rk2"), (["--integrator", "exact"], "exact")])
+def test_the_command_line_supplies_the_step_a_file_lacks(given, integrator, capsys, tmp_path):
+    # a file choosing rk2 without its step runs when --dt gives it (or --integrator picks another method)
+    sc = tmp_path / "rk2.toml"
+    sc.write_text(TINY.replace("[simulation]\n", '[simulation]\nintegrator = "rk2"\n'))
+    assert main(["simulate", "-s", str(sc), "-a", "proof_mass", "--t-end", "0.05", "-q", *given,
+                 "-o", str(tmp_path / "out")]) == 0, capsys.readouterr().err
+    assert pd.read_csv(tmp_path / "out" / "summary.csv")["integrator"].iloc[0] == integrator

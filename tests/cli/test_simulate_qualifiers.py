@@ -86,3 +86,15 @@ def test_compare_and_simulate_write_what_each_column_is(tmp_path, capsys):
         assert list(got["column"]) == list(pd.read_csv(table).columns)
         assert not got["description"].str.startswith("a scenario parameter").any(), table
     assert dict(zip(got["column"], got["unit"]))["peak_current"] == "A"
+
+
+def test_a_one_sided_remainder_of_the_absolute_power_is_said_to_be_a_lower_bound(tmp_path, capsys):
+    """J_P_drawn and J_P_abs have no closed-form remainder: cut at 20 s with 86 % of E0 left, each motor's net
+    remainder counted on its side is below what the whole run draws (int |p| >= |int p|), and the run says so."""
+    assert main(["simulate", "-a", "reaction_wheel", "-i", "mode1", "--t-end", "20", "-q", "-o", str(tmp_path / "a")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "J_P_drawn and J_P_abs: the remainder from t = 20 s" in out and "a lower bound" in out
+    assert main(["simulate", "-a", "reaction_wheel", "-i", "mode1", "-q", "-o", str(tmp_path / "b")]) == 0
+    cut, whole = _summary(tmp_path / "a"), _summary(tmp_path / "b")
+    assert cut["J_P_abs"] < whole["J_P_abs"] and cut["J_P_drawn"] < whole["J_P_drawn"]
+    assert cut["J_D"] == pytest.approx(whole["J_D"], rel=1e-6)  # exact either way

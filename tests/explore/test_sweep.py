@@ -250,3 +250,15 @@ actuator = "planar_truss_proof_mass"
     for _, r in cmp.iterrows():
         assert mine.loc[r["actuator"], "nodes"] == r["nodes"]
         assert mine.loc[r["actuator"], "J"] == pytest.approx(r["J"], rel=1e-12)
+
+
+def test_a_sweeps_columns_file_gives_a_swept_parameter_its_unit(tmp_path, capsys):
+    from pathlib import Path
+
+    from flexdamp.cli import main
+
+    spec = Path(__file__).resolve().parents[2] / "examples" / "sweep_ra.toml"
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out"), "-q", "-j", "1"]) == 0
+    cols = pd.read_csv(tmp_path / "out" / "results_columns.csv", keep_default_na=False).set_index("column")
+    assert cols.loc["motor.R_a", "unit"] == "Ohm"  # the scenario's own unit for it
+    assert list(cols.index) == list(pd.read_csv(tmp_path / "out" / "results.csv").columns)

@@ -227,8 +227,14 @@ def test_energy_findings_are_judged_on_the_energy_drawn_too_and_the_report_names
     table = ours.to_dict("records")
     res = {"table": table, "primary_controller": "lqr"}
     text = regeneration_sentence(res)
-    assert text.startswith("The proof mass, reaction wheel, planar truss proof mass regenerate: J_P_net < 0")
+    assert text.startswith("Under LQR the proof mass, reaction wheel, planar truss proof mass regenerate: J_P_net < 0")
     assert "while the planar truss draws energy" in text
+    # one that regenerates, nothing that draws: the singular, and no claim about a draw
+    one = [dict(r, J_P_net=-abs(r["J_P_net"])) for r in table if r["actuator"] in ("reaction_wheel", "planar_truss")]
+    one = [dict(r, J_P_net=1.0) if r["actuator"] == "planar_truss" and r["initial"] == "mode1" else r for r in one]
+    text = regeneration_sentence({"table": one, "primary_controller": "lqr"})
+    assert text == ("Under LQR the reaction wheel regenerates: J_P_net < 0 from every start (its motors brake the "
+                    "beam and return most of its energy, less the copper loss J_R, to the supply). ")
     assert regeneration_sentence({"table": [dict(r, J_P_net=abs(r["J_P_net"])) for r in table],
                                   "primary_controller": "lqr"}) == ""
     # a variation where the wheel returns more than the planar truss draws: named; a larger draw elsewhere: not
@@ -236,11 +242,22 @@ def test_energy_findings_are_judged_on_the_energy_drawn_too_and_the_report_names
                       "initial": ["mode2"] * 3 + ["mode3"] * 3,
                       "J_P_net": [99.1, -99.5, -98.0, 43.0, -98.8, 50.0]})
     flagged = _return_over_draw(t)
+    # mode2: the wheel's return above the truss's draw; mode3: the wheel's 98.8 J return above 43 J, but the
+    # proof mass draws 50 J > 43 J there: an exception that is not only a return against a draw
     assert flagged == [{"initial": "mode2", "actuator": "reaction_wheel", "J_P_net": -99.5,
-                        "planar_truss_J_P_net": 99.1}]
+                        "planar_truss_J_P_net": 99.1, "return_over_draw": True},
+                       {"initial": "mode3", "actuator": "reaction_wheel", "J_P_net": -98.8,
+                        "planar_truss_J_P_net": 43.0, "return_over_draw": False}]
     sens = {"sensitivity": {"findings_by_variation": [{"variation": "R_a = 1 Ohm", "return_over_draw": flagged}]}}
-    assert "R_a = 1 Ohm, mode2: the reaction wheel returns 99.5 J" in return_sentence(sens)
+    assert ("under R_a = 1 Ohm (1 of its 2 exceptions; mode2: the reaction wheel returns 99.5 J"
+            in return_sentence(sens))
     assert return_sentence({"sensitivity": {"findings_by_variation": [{"variation": "x"}]}}) == ""
+    # a table of the planar truss alone (a one-case study), or two cases of one type: no crash, no exception
+    alone = pd.DataFrame({"actuator": ["planar_truss"], "initial": ["mode1"], "J_P_net": [99.0]})
+    assert _return_over_draw(alone) == []
+    twice = pd.DataFrame({"actuator": ["planar_truss", "planar_truss", "proof_mass"], "initial": ["mode1"] * 3,
+                          "J_P_net": [99.0, 120.0, -110.0]})
+    assert _return_over_draw(twice) == []  # the truss's larger case (120 J) is above the proof mass's 110 J
 
 
 def test_similar_energy_states_the_test_with_the_planar_truss_proof_mass():
@@ -287,9 +304,9 @@ def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left
              ("study.cases.proof_mass.nodes", "nodes 1,2,3"), ("study.cases.reaction_wheel.nodes", "nodes 1,2,3"))]
     text = varied_sentence({"scenario": {"parameters": params}, "sensitivity": {"rows": rows}})
     # each with the values tried (once each), beside the plausible range where parameters.md has one
-    assert "not to their ends: a flip further out is not excluded): motor.R_a (R_a = 1 Ohm, R_a = 5 Ohm; plausible " \
-           "0.5-20 Ohm); the truss links' inertias (link inertias x2); the proof mass and reaction wheel units' " \
-           "nodes" in text
+    assert "are wider: a flip further out is not excluded): motor.R_a (R_a = 1 Ohm, R_a = 5 Ohm; calibration " \
+           "range 0.5-20 Ohm); the truss links' inertias (link inertias x2); the proof mass and reaction wheel " \
+           "units' nodes" in text
     # what was assumed and not moved is named; the energy LQR's weight does not enter LQR runs; K_T is the study's
     assert text.endswith("Left at their values: beam.length, planar_truss.d.")
 
@@ -341,7 +358,7 @@ def test_the_frequency_summary_compares_closed_loops_over_the_whole_band_and_nam
     body, _ = frequency_blocks(record, None, None)
     text = " ".join(b[1] for b in body if b[0] == "p")
     assert ("lowest first (what is left to respond, dB re 1 m/N; the systems compare on it): proof mass -60 dB at "
-            "0.8 Hz; planar truss -41 dB at 0.05 Hz (the lowest frequency drawn") in text
+            "0.8 Hz; planar truss -41 dB at 0.05 Hz (largest at the lowest frequency drawn)") in text
     assert f"over: planar truss {lo:.3g}-{hi:.3g} Hz: there the loop softens the structure" in text
 
 

@@ -110,10 +110,22 @@ def _full_state(name: Optional[str], field: str = "controller") -> Optional[str]
     return None if name is None else check_full_state(name, field)
 
 
-def _scenario(path: Optional[Path]):
-    from ..scenario import load_scenario
+def _scenario(path: Optional[Path], integrator: Optional[str] = None, dt: Optional[float] = None):
+    """The scenario at ``path`` (default the built-in one). A file whose integrator needs a step it does not
+    give (``integrator = "rk2"`` without ``dt``) loads when the command line supplies what it lacks
+    (``--dt``, or another ``--integrator``): those then take the file's place."""
+    from ..scenario import ScenarioError, load_scenario
 
-    return load_scenario(path)
+    try:
+        return load_scenario(path)
+    except ScenarioError as exc:
+        if (integrator is None and dt is None) or not str(exc).startswith("simulation.dt:"):
+            raise
+        given = {k: v for k, v in (("integrator", integrator), ("dt", dt)) if v is not None}
+        try:
+            return load_scenario(path, {"simulation": given})
+        except ScenarioError:
+            raise exc from None
 
 
 def _method_options(sc, integrator: Optional[str], dt: Optional[float]) -> tuple[Optional[str], Optional[dict]]:

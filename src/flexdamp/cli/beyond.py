@@ -424,7 +424,8 @@ def export(
     path = out
     note = " (free-floating: the zero-momentum coordinates, see deflate_rigid_body)" if plant.boundary == "free" else ""
     what = (f"; simulates {extra['initial']} to {extra['t_final']:.4g} s (Octave's ode15s needs about 0.5-2 s of "
-            "wall time per simulated second: --t-final 5 is enough, the exact remainder is added)"
+            "wall time per simulated second; J, J_P_net and J_D get the exact remainder, J_P_abs each motor's net "
+            "one, a lower bound a longer --t-final sharpens)"
             if extra else f"; initial states {', '.join(states)}")
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
                      f"gain of {controller or sc.control.controller.value}{what}{note}")

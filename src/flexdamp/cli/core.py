@@ -152,7 +152,7 @@ def simulate(
     from ..study import run_case
     from ..study.tables import damping_table, run_table
 
-    sc = _scenario(scenario)
+    sc = _scenario(scenario, integrator, dt)
     dist = _disturbance(sc, disturbance, disturbance_node, disturbance_load, disturbance_amplitude,
                         disturbance_bandwidth, seed)
     if initial is None:

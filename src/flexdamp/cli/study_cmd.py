@@ -82,7 +82,7 @@ def study(
 
     start = time.perf_counter()
     # every input is checked before any case runs
-    sc = _scenario(scenario)
+    sc = _scenario(scenario, integrator, dt)
     if sc.disturbance.active:
         raise InputError("disturbance: the study runs free decays from its initial conditions; the scenario's "
                          "[disturbance] is read by flexdamp simulate (set its kind = \"none\" for the study)")

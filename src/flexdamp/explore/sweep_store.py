@@ -136,6 +136,17 @@ class SweepStore:
         """Whether the tables were last written more than :attr:`TABLE_EVERY_S` ago."""
         return time.monotonic() - self._last_tables >= self.TABLE_EVERY_S
 
+    def _parameters(self, columns) -> dict[str, tuple[str, str]]:
+        """``{dotted path: (unit, note)}`` of the columns that are parameters of the base scenario."""
+        out = {}
+        for c in columns:
+            node: Any = self.spec.raw
+            for part in str(c).split("."):
+                node = node.get(part) if isinstance(node, dict) else None
+            if isinstance(node, dict) and "value" in node:
+                out[c] = (node.get("unit", ""), node.get("note", ""))
+        return out
+
     def write_tables(self, done: dict[str, dict]) -> tuple[list[Path], str]:
         """``results.csv`` and, with pyarrow, ``results.parquet`` (atomically); the files and a note
         when Parquet is missing."""
@@ -143,8 +154,8 @@ class SweepStore:
         files = [self.out / "results.csv", self.out / "results_columns.csv"]
         with atomic_path(files[0]) as tmp:
             df.to_csv(tmp, index=False)
-        with atomic_path(files[1]) as tmp:  # what each column is, with its unit
-            columns_frame(df.columns).to_csv(tmp, index=False)
+        with atomic_path(files[1]) as tmp:  # what each column is, with its unit (a swept one's from the scenario)
+            columns_frame(df.columns, self._parameters(df.columns)).to_csv(tmp, index=False)
         note = ""
         try:
             import pyarrow  # noqa: F401

@@ -106,6 +106,11 @@ def power_derivatives(probe: NDArray, layout) -> tuple[NDArray, NDArray, NDArray
     return V * i, dV * i + V * di, ddV * i + 2 * dV * di + V * ddi
 
 
+
+#: Energy left at a run's end (share of E0) above which the tail's one-sided J_P_drawn and J_P_abs are said
+#: to be lower bounds (below it they move by less than about that share of E0).
+TAIL_SPLIT_SHARE = 1e-3
+
 class Tally:
     """Accumulates one run; :meth:`finish` turns it into a :class:`SimulationResult`."""
 
@@ -257,6 +262,11 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+            if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0:
+                # |p| and max(p, 0) have no closed-form remainder: each motor's net one, a lower bound
+                self.notes.append(f"J_P_drawn and J_P_abs: the remainder from t = {t_end:.4g} s ({E_end / self.E0:.2%} "
+                                  "of E0 left) is each motor's net value counted on its side, a lower bound (J, "
+                                  "J_P_net and J_D are exact); a longer run sharpens them")
         elif forced:
             pass
         elif hardware and not loop.hardware.linear_tail:

@@ -27,7 +27,7 @@ REST = "rest"
 
 #: The one column schema of every results table (``table1.csv``, ``compare.csv``, sweep
 #: results), in this order. Each J_P column names its variant: ``J_P_net`` (``int sum V i dt``),
-#: ``J_P_drawn`` (positive power only), ``J_P_abs`` (``int sum |V i| dt``). ``saturated_time``
+#: ``J_P_drawn`` (each motor's positive power only), ``J_P_abs`` (``int sum |V i| dt``). ``saturated_time``
 #: (s) is the time with any motor at its voltage limit, over the whole run (the one
 #: saturation figure: a percentage would depend on how long a run was stepped).
 #: ``peak_voltage`` (V) is the largest applied voltage (at most the limit).
@@ -50,7 +50,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "initial": ("", "initial condition: modeN, all (every modelled mode at 20 J), a list of modes, or rest"),
     "J": ("-", "the LQR cost 1/2 int (x'Qx + V'RV) dt of the applied voltages, Q and R the study's (no unit)"),
     "J_P_net": ("J", "int sum_k V_k i_k dt: net electrical energy, negative where the motors regenerate"),
-    "J_P_drawn": ("J", "int of the positive part of sum_k V_k i_k: what a supply that takes nothing back delivers"),
+    "J_P_drawn": ("J", "sum_k int max(V_k i_k, 0) dt: what the motors' supplies deliver if they take nothing back"),
     "J_P_abs": ("J", "int sum_k |V_k i_k| dt: absolute electrical energy (the variant beside Table 1's J_P)"),
     "J_D": ("J s", "int E dt: the time integral of the mechanical energy (lower: more damping)"),
     "J_R": ("J", "int sum_k R_a i_k^2 dt: copper loss"),
@@ -70,7 +70,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "J_ratio": ("-", "J / J_table1"),
     f"{TABLE1_JP_COLUMN}_ratio": ("-", f"{TABLE1_JP_COLUMN} / J_P_table1"),
     "J_D_ratio": ("-", "J_D / J_D_table1"),
-    "ended_with_tail": ("", "whether the indices include the exact remainder to t = inf"),
+    "ended_with_tail": ("", "whether J, J_P_net, J_D and J_R include the exact remainder to t = inf (J_P_drawn and "
+                            "J_P_abs then take each motor's net remainder on its side: a lower bound, see notes)"),
     "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),
     "J_stop": ("J", "energy the end stops took"),
     "J_W": ("J", "work an external disturbance did on the structure"),
@@ -88,13 +89,17 @@ COLUMNS: dict[str, tuple[str, str]] = {
 }
 
 
-def columns_frame(columns: Iterable[str]) -> pd.DataFrame:
+def columns_frame(columns: Iterable[str], parameters: dict[str, tuple[str, str]] | None = None) -> pd.DataFrame:
     """``column, unit, description`` of a results table's ``columns`` (:data:`COLUMNS`); ``zeta_k`` is the
-    closed-loop damping ratio of locked mode k; any other column is a scenario parameter a sweep varied."""
+    closed-loop damping ratio of locked mode k; any other column is a scenario parameter a sweep varied,
+    described by ``parameters`` (``{dotted path: (unit, note)}``) where given."""
     rows = []
     for c in columns:
         if c in COLUMNS:
             unit, what = COLUMNS[c]
+        elif parameters and c in parameters:
+            unit, note = parameters[c]
+            what = f"the swept scenario parameter {c}" + (f" ({note})" if note else "")
         elif c.startswith("zeta_") and c[5:].isdigit():
             unit, what = "-", f"closed-loop damping ratio of locked mode {c[5:]} (unsaturated loop)"
         else:

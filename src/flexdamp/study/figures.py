@@ -174,8 +174,9 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
             xs = np.arange(len(initials)) + (i - (len(kinds) - 1) / 2) * width
             ours, study = sub[col].abs().to_numpy(float), sub[ref].to_numpy(float)
             ax.vlines(xs, np.fmin(ours, study), np.fmax(ours, study), color=f"C{i}", lw=1.2, alpha=0.6)
-            ax.plot(xs, ours, "o", color=f"C{i}", ms=7, label=f"{_name(kind)} (ours)")
-            ax.plot(xs, study, "o", mfc="white", mec=f"C{i}", mew=1.6, ms=7,
+            # ours on top, Table 1's ring larger and open: where the two nearly meet, both stay visible
+            ax.plot(xs, ours, "o", color=f"C{i}", ms=6, zorder=3, label=f"{_name(kind)} (ours)")
+            ax.plot(xs, study, "o", mfc="none", mec=f"C{i}", mew=1.6, ms=9, zorder=2,
                     label=f"{_name(kind)} (Table 1)")
         ax.set_yscale("log")
         ax.yaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=True))

@@ -146,18 +146,21 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
 
 
 def _return_over_draw(t: pd.DataFrame) -> list[dict[str, Any]]:
-    """Where an actuator that regenerates (J_P_net < 0) has a larger |J_P_net| than the planar truss, which
-    draws and has the largest signed J_P_net: the starts at which 'planar truss most energy' fails only on a
-    return weighed against a draw."""
+    """Each start at which 'planar truss most energy' fails (another actuator's |J_P_net| above the planar
+    truss's), and whether it fails on a return weighed against a draw (``return_over_draw``: the larger one
+    regenerates, J_P_net < 0, while the planar truss draws and has the largest signed J_P_net). A table
+    without the planar truss or another actuator has none; several cases of one type count by their largest."""
     out = []
     for ini, grp in t.groupby("initial", sort=False):
-        v = grp.set_index("actuator")["J_P_net"]
-        if "planar_truss" not in v or not v["planar_truss"] > 0:
+        v = grp.groupby("actuator", sort=False)["J_P_net"].agg(lambda x: x.loc[x.abs().idxmax()]).dropna()
+        if "planar_truss" not in v or len(v) < 2:
             continue
         top = v.abs().drop("planar_truss").idxmax()
-        if v[top] < 0 and abs(v[top]) > v["planar_truss"] and v.idxmax() == "planar_truss":  # first when signed
-            out.append({"initial": ini, "actuator": top, "J_P_net": float(v[top]),
-                        "planar_truss_J_P_net": float(v["planar_truss"])})
+        if abs(v[top]) <= abs(v["planar_truss"]):
+            continue  # the planar truss is largest: no exception here
+        out.append({"initial": ini, "actuator": top, "J_P_net": float(v[top]),
+                    "planar_truss_J_P_net": float(v["planar_truss"]),
+                    "return_over_draw": bool(v[top] < 0 < v["planar_truss"] and v.idxmax() == "planar_truss")})
     return out
 
 
@@ -218,7 +221,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no unit: Q and R weigh states "
                    "and volts alike); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
                    "J_P (J) three ways: J_P_net = int sum_k V_k i_k dt (negative where the motors regenerate, "
-                   "returning energy to the supply), J_P_drawn its positive part only, J_P_abs = "
+                   "returning energy to the supply), J_P_drawn = sum_k int max(V_k i_k, 0) dt (each motor's drawn power only), J_P_abs = "
                    "int sum_k |V_k i_k| dt. Table 1's J_P is set beside J_P_abs: its entries are all positive and "
                    "sized like it."))
     assumed = [p for p in sc["parameters"] if p.get("source") == "assumed" and not p["parameter"].startswith("simulation.")]
@@ -471,8 +474,8 @@ def _peaks_text(record: dict[str, Any]) -> str:
             raised.setdefault(k, []).append(f"{r['mode']}{_edge(r)}")
     top = {k: v for k, v in (record.get("closed_largest") or {}).items() if v.get("dB") is not None}
     lo, hi = record["f_min_Hz"], record["f_max_Hz"]
-    at = lambda f: (" (the lowest frequency drawn: the response still rises toward 0 Hz)" if f <= lo * (1 + 1e-9)  # noqa: E731
-                    else " (the highest frequency drawn)" if f >= hi * (1 - 1e-9) else "")
+    at = lambda f: (" (largest at the lowest frequency drawn)" if f <= lo * (1 + 1e-9)  # noqa: E731
+                    else " (largest at the highest frequency drawn)" if f >= hi * (1 - 1e-9) else "")
     text = (f"Largest closed-loop magnitude of each system over {lo:g}-{hi:g} Hz, lowest first (what is left to "
             f"respond, dB re 1 {record['unit']}; the systems compare on it): " + "; ".join(
                 f"{_name(k)} {_f(v['dB'], 3)} dB at {_f(v['Hz'], 3)} Hz{at(v['Hz'])}"
@@ -562,20 +565,25 @@ def _reading(f: dict[str, Any], key: str) -> str:
 
 
 def regeneration_sentence(res: dict[str, Any]) -> str:
-    """Which actuators return more electrical energy than they draw (J_P_net < 0) from every start, and what that
-    does to a magnitude reading (``""`` when none does)."""
-    rows = [r for r in res["table"] if r["controller"] == res["primary_controller"] and r.get("J_P_net") is not None]
+    """Which actuators return more electrical energy than they draw (J_P_net < 0) from every start under the
+    primary controller, which draw, and what that does to a magnitude reading (``""`` when none returns)."""
+    pc = res["primary_controller"]
+    rows = [r for r in res["table"] if r["controller"] == pc and r.get("J_P_net") is not None]
     kinds = list(dict.fromkeys(r["actuator"] for r in rows))
     back = [k for k in kinds if all(r["J_P_net"] < 0 for r in rows if r["actuator"] == k)]
     if not back:
         return ""
     drive = [k for k in kinds if all(r["J_P_net"] > 0 for r in rows if r["actuator"] == k)]
     names = lambda ks: ", ".join(_name(k) for k in ks)  # noqa: E731
-    return (f"The {names(back)} regenerate: J_P_net < 0 from every start (their motors brake the beam and return "
-            "most of its energy, less the copper loss J_R, to the supply)"
-            + (f", while the {names(drive)} draw{'s' if len(drive) == 1 else ''} energy" if drive else "")
-            + "; a magnitude |J_P_net| weighs a return against a draw, so the energy findings are also judged on "
-              "J_P_drawn, the energy a supply that takes nothing back must deliver. ")
+    one = len(back) == 1
+    text = (f"Under {CONTROLLER_WORDS.get(pc, pc)} the {names(back)} regenerate{'s' if one else ''}: J_P_net < 0 from "
+            f"every start ({'its motors brake' if one else 'their motors brake'} the beam and return most of its "
+            "energy, less the copper loss J_R, to the supply)")
+    if not drive:
+        return text + ". "
+    return (text + f", while the {names(drive)} draw{'s' if len(drive) == 1 else ''} energy; a magnitude |J_P_net| "
+            "weighs a return against a draw, so the energy findings are also judged on J_P_drawn, the energy "
+            "supplies that take nothing back must deliver. ")
 
 
 def short_name(finding_id: str) -> str:
@@ -618,7 +626,7 @@ def varied_sentence(res: dict[str, Any]) -> str:
 
     def values(name: str) -> str:  # the values tried, beside the plausible range where parameters.md gives one
         rng = PLAUSIBLE.get(name)
-        return (f" ({', '.join(labels.get(name, []))}" + (f"; plausible {rng[0]:g}-{rng[1]:g} {rng[2]}" if rng else "")
+        return (f" ({', '.join(labels.get(name, []))}" + (f"; calibration range {rng[0]:g}-{rng[1]:g} {rng[2]}" if rng else "")
                 + ")")
 
     named = [m + values(m) for m in sorted(moved) if m not in nodes and m != LINKS]
@@ -630,8 +638,8 @@ def varied_sentence(res: dict[str, Any]) -> str:
     weights = [a for a in left if a in ("control.energy_weight", "control.stroke_weight")]
     if weights and {r["controller"] for r in rows} == {"lqr"}:  # the energy LQR's weights: not in these runs
         left = [a for a in left if a not in weights]
-    text = ("The assumed constants moved one at a time, each to the values named (inside the plausible ranges of "
-            "parameters.md, not to their ends: a flip further out is not excluded): " + "; ".join(named) + ".")
+    text = ("The assumed constants moved one at a time, each to the values named (parameters.md's ranges for the "
+            "calibration, given beside, are wider: a flip further out is not excluded): " + "; ".join(named) + ".")
     if left:
         text += " Left at their values: " + ", ".join(left) + "."
     return text
@@ -668,18 +676,26 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
 
 
 def return_sentence(res: dict[str, Any]) -> str:
-    """The variations under which 'planar truss most energy' fails only because |J_P_net| weighs an actuator's
-    return against the planar truss's draw (``""`` when none does)."""
+    """The sensitivity variations under which 'planar truss most energy' fails on a return weighed against a
+    draw (|J_P_net| of a regenerating actuator above the planar truss's draw), and how many of that variation's
+    exceptions they are (``""`` when none is)."""
     parts = []
     for v in (res.get("sensitivity") or {}).get("findings_by_variation") or []:
-        for r in v.get("return_over_draw") or []:
-            parts.append(f"{v['variation']}, {r['initial']}: the {_name(r['actuator'])} returns {_f(-r['J_P_net'])} J "
-                         f"(J_P_net {_f(r['J_P_net'])} J), the planar truss draws {_f(r['planar_truss_J_P_net'])} J")
+        rows = v.get("return_over_draw") or []
+        back = [r for r in rows if r.get("return_over_draw", True)]
+        if not back:
+            continue
+        which = "; ".join(f"{r['initial']}: the {_name(r['actuator'])} returns {_f(-r['J_P_net'])} J (J_P_net "
+                          f"{_f(r['J_P_net'])} J), the planar truss draws {_f(r['planar_truss_J_P_net'])} J"
+                          for r in back)
+        share = "its only exception" if len(rows) == 1 else (f"all {len(rows)} of its exceptions" if len(back) == len(rows)
+                                                             else f"{len(back)} of its {len(rows)} exceptions")
+        parts.append(f"{v['variation']} ({share}; {which})")
     if not parts:
         return ""
-    return ("Where 'planar truss most energy' fails here, it fails on a return weighed against a draw ("
-            + "; ".join(parts) + "); the signed J_P_net ranks the planar truss first there. The sensitivity runs "
-            "do not split the power into drawn and returned (that would triple their cost), so J_P_drawn is not judged here. ")
+    return ("'Planar truss most energy' fails on a return weighed against a draw under " + "; ".join(parts)
+            + ": there the signed J_P_net ranks the planar truss first. The sensitivity runs do not split the "
+            "power into drawn and returned (that would triple their cost), so J_P_drawn is not judged here. ")
 
 
 def fitted_sentence(res: dict[str, Any]) -> str | None:

@@ -76,7 +76,7 @@ def run_table(row: dict[str, Any], title: str) -> Table:
     lines = [
         ("J (LQR cost, applied voltages)", row["J"], "-"),
         ("J_P_net (int sum V i dt)", row["J_P_net"], "J"),
-        ("J_P_drawn (positive power only)", row["J_P_drawn"], "J"),
+        ("J_P_drawn (each motor's positive power)", row["J_P_drawn"], "J"),
         ("J_P_abs (int sum |V i| dt)", row["J_P_abs"], "J"),
         ("J_D (integral of system energy)", row["J_D"], "J s"),
         ("J_R (copper loss)", row["J_R"], "J"),
