@@ -409,3 +409,17 @@ def test_every_results_csv_column_is_defined_with_its_unit(study_dir):
     assert not cols["description"].str.startswith("a scenario parameter").any()
     unit = dict(zip(cols["column"], cols["unit"]))
     assert (unit["J"], unit["J_P_abs"], unit["J_D"], unit["saturated_time"]) == ("-", "J", "J s", "s")
+
+
+def test_the_opening_says_what_this_run_compared():
+    from flexdamp.study.report import compared_sentence
+
+    rows = [{"actuator": k, "controller": "lqr", "initial": i} for k in ("proof_mass", "reaction_wheel")
+            for i in ("mode1", "all")]
+    res = {"scenario": {"description": "free-free beam", "parameters": [{"parameter": "beam.boundary",
+                                                                         "value": "free"}]}, "table": rows}
+    assert compared_sentence(res) == (
+        "**What was compared.** Free-free beam. Each of the two actuator systems (proof mass and reaction wheel) is "
+        "driven by the same DC motor under full-state LQR with voltage saturation and damps the free-floating "
+        "truss-beam from two initial conditions (mode1, all); our numbers are set beside Clark's Table 1, and his "
+        "findings of Sec. 7.1 tested on both.")

@@ -194,10 +194,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B: list[tuple] = []
     sc = res["scenario"]
     B.append(("h", 1, f"flexdamp study: {sc['name']}"))
-    B.append(("p", f"**What was compared.** {sc['description']}. Each actuator system (proof mass, reaction wheel, "
-                   "planar truss, planar truss proof mass) is driven by the same DC motor under full-state LQR "
-                   "with voltage saturation and damps the cantilevered truss-beam from four initial conditions; "
-                   "our numbers are set beside Clark's Table 1, and his findings of Sec. 7.1 tested on both."))
+    B.append(("p", compared_sentence(res)))
     B.append(("h", 2, "Verdicts"))
     also = res["jp_column_beside_table1"]
     drawn = any(f.get("ours_drawn") for f in res["findings"])
@@ -428,6 +425,26 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     if figure:
         out.append(("img", *figure))
     return out, appendix
+
+
+def compared_sentence(res: dict[str, Any]) -> str:
+    """The report's opening: what this run compared (its actuator systems, controllers, beam and starts)."""
+    sc = res["scenario"]
+    kinds = list(dict.fromkeys(r["actuator"] for r in res["table"]))
+    ctrls = list(dict.fromkeys(r["controller"] for r in res["table"]))
+    starts = list(dict.fromkeys(r["initial"] for r in res["table"]))
+    boundary = next((p["value"] for p in sc["parameters"] if p["parameter"] == "beam.boundary"), "clamped")
+    beam = "free-floating" if boundary == "free" else "cantilevered"
+    words = lambda xs: " and ".join(xs) if len(xs) < 3 else ", ".join(xs[:-1]) + " and " + xs[-1]  # noqa: E731
+    n = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
+    what = sc["description"][:1].upper() + sc["description"][1:]
+    return (f"**What was compared.** {what}. "
+            + (f"Each of the {n.get(len(kinds), len(kinds))} actuator systems" if len(kinds) > 1 else "The actuator system")
+            + f" ({words([_name(k) for k in kinds])}) is driven by the same DC motor under full-state "
+            + words([CONTROLLER_WORDS.get(c, c) for c in ctrls]) + f" with voltage saturation and damps the {beam} "
+            f"truss-beam from {n.get(len(starts), len(starts))} initial condition{'s' if len(starts) > 1 else ''} "
+            f"({', '.join(starts)}); our numbers are set beside Clark's Table 1, and his findings of Sec. 7.1 tested "
+            "on both.")
 
 
 def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[str]]:
