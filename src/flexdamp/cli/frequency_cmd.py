@@ -109,9 +109,9 @@ def frequency(
     _summary(res)
     _mode_summary(res)
     if sc.beam_params.boundary.value == "free":  # what the curves leave out
-        _console().print("On a free beam the response is the deflated plant's (its zero-momentum coordinates, as "
-                         "the controller sees it): the rigid-body motion a load gives the whole beam is left out, "
-                         "so the curves show its deformation only.")
+        from ..study.report import FREE_BEAM_RESPONSE
+
+        _console().print(FREE_BEAM_RESPONSE)
     _console().print(f"wrote {csv} ({len(res.table)} rows), {peaks} ({len(res.peaks)} rows), {png}")
 
 

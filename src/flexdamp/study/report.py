@@ -384,8 +384,15 @@ def mode_numbering(record: dict[str, Any], damping: list[dict[str, Any]], primar
             + "; ".join(parts) + ".") if parts else ""
 
 
+#: What a free beam's frequency response leaves out (the report and ``flexdamp frequency`` say it alike).
+FREE_BEAM_RESPONSE = ("On a free beam the response is the deflated plant's (its zero-momentum coordinates, as the "
+                      "controller sees it): the rigid-body motion a load gives the whole beam is left out, so the "
+                      "curves show its deformation only.")
+
+
 def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
-                     csv: str | None, damping: list[dict[str, Any]] | None = None) -> tuple[list[tuple], list[tuple]]:
+                     csv: str | None, damping: list[dict[str, Any]] | None = None,
+                     free: bool = False) -> tuple[list[tuple], list[tuple]]:
     """The report's section on the frequency response and its appendix (the peak table):
     ``results.json``'s ``frequency_response`` (``record``), its figure's caption and file and the CSV
     of the curves (both ``None`` without figures)."""
@@ -397,7 +404,8 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
                   "locked, and the root truss is a mechanism held by dampers, its compliance growing toward low "
                   "frequency) beside the closed loop of each actuator system (V = -K x with the study's gain, "
                   "unsaturated: the small-signal picture of the saturated loop). "
-                  + ("The dotted lines are the open loop's natural frequencies. " if figure else "") + where))]
+                  + ("The dotted lines are the open loop's natural frequencies. " if figure else "") + where
+                  + (" " + FREE_BEAM_RESPONSE if free else "")))]
     appendix: list[tuple] = []
     if record["peaks"]:
         out.append(("p", _peaks_text(record) + " Every mode's peaks: Appendix C."))
@@ -901,7 +909,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         files["frequency.csv"] = out / "frequency.csv"
     if len(freq.table):  # its own section, before the figure list
         body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None,
-                                          res["damping"])
+                                          res["damping"], free=run.scenario.beam_params.boundary.value == "free")
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
         blocks[at:at] = body
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
