@@ -421,5 +421,6 @@ def test_the_opening_says_what_this_run_compared():
     assert compared_sentence(res) == (
         "**What was compared.** Free-free beam. Each of the two actuator systems (proof mass and reaction wheel) is "
         "driven by the same DC motor under full-state LQR with voltage saturation and damps the free-floating "
-        "truss-beam from two initial conditions (mode1, all); our numbers are set beside Clark's Table 1, and his "
-        "findings of Sec. 7.1 tested on both.")
+        "truss-beam from two initial conditions (mode1, all); our numbers are set beside Clark's Table 1 (a "
+        "cantilever's: beside a free-floating beam a reference, not a target), and his findings of Sec. 7.1 tested "
+        "on both.")

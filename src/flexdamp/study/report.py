@@ -451,8 +451,9 @@ def compared_sentence(res: dict[str, Any]) -> str:
             + f" ({words([_name(k) for k in kinds])}) is driven by the same DC motor under full-state "
             + words([CONTROLLER_WORDS.get(c, c) for c in ctrls]) + f" with voltage saturation and damps the {beam} "
             f"truss-beam from {n.get(len(starts), len(starts))} initial condition{'s' if len(starts) > 1 else ''} "
-            f"({', '.join(starts)}); our numbers are set beside Clark's Table 1, and his findings of Sec. 7.1 tested "
-            "on both.")
+            f"({', '.join(starts)}); our numbers are set beside Clark's Table 1"
+            + (" (a cantilever's: beside a free-floating beam a reference, not a target)" if beam == "free-floating"
+               else "") + ", and his findings of Sec. 7.1 tested on both.")
 
 
 def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[str]]:
