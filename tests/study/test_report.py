@@ -424,3 +424,12 @@ def test_the_opening_says_what_this_run_compared():
         "truss-beam from two initial conditions (mode1, all); our numbers are set beside Clark's Table 1 (a "
         "cantilever's: beside a free-floating beam a reference, not a target), and his findings of Sec. 7.1 tested "
         "on both.")
+
+
+def test_frequency_csv_names_the_trusses_nodes_as_the_results_tables_do(tmp_path, capsys):
+    from flexdamp.cli import main
+
+    assert main(["frequency", "-a", "planar_truss", "-a", "planar_truss_proof_mass", "-c", "lqr", "-q",
+                 "-o", str(tmp_path)]) == 0
+    t = pd.read_csv(tmp_path / "frequency.csv", dtype={"nodes": str})
+    assert t.groupby("actuator")["nodes"].first().to_dict() == {"planar_truss": "0", "planar_truss_proof_mass": "4"}

@@ -80,3 +80,28 @@ def test_animation_frames_draw_the_truss_sections_and_the_axial_motion_to_scale(
     turned = np.arctan2(sec[0, 2] - tip[2], sec[0, 1] - tip[1]) - np.arctan2(start[1], start[0])
     assert turned == pytest.approx(0.6)
     np.testing.assert_allclose(f["section"][0, 2, :3, 1:], truss.section[:, 1:], atol=1e-12)  # at rest
+
+
+def test_the_index_tables_beam_cells_run_on_the_beam_whatever_model_the_scenario_chose(monkeypatch):
+    """examples/minimast_truss.toml chooses the truss: its 'beam' and 'beam@levels' cells must still be the
+    beam's (they ran on the truss, equal to truss_planar), so the table is the default scenario's."""
+    from types import SimpleNamespace
+
+    import flexdamp.study.truss as truss_mod
+
+    seen = []
+
+    def fake_run_case(sc, kind, nodes, initial, **kw):  # records the model each cell runs on
+        seen.append((sc.structure.model.value, sc.beam_params.n_elements.value))
+        modes = SimpleNamespace(frequencies_hz=np.array([1.0]))
+        row = {"J": 1.0, "J_P_abs": 1.0, "J_D": 1.0, "energy_audit": 0.0, "wall_time": 0.0}
+        return SimpleNamespace(plant=SimpleNamespace(locked_modes=lambda: modes), row=row)
+
+    monkeypatch.setattr(truss_mod, "run_case", fake_run_case)
+    for model in ("beam", "truss"):
+        seen.clear()
+        table = truss_mod.index_table(load_scenario(None, {"structure": {"model": model}}), kinds=("proof_mass",),
+                                      three_d=False)
+        bays = load_scenario(None).structure.truss_bays.value
+        assert list(table["model"]) == ["beam", "beam@levels", "truss_planar"]
+        assert seen == [("beam", 4), ("beam", bays), ("truss", 4)], (model, seen)

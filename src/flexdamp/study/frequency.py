@@ -271,7 +271,7 @@ def frequency_study(scenario: Scenario, spec: FrequencySpec, kinds: Iterable[str
             plant, designs[ctrl] = prepare(scenario, kind, nd, where=where, controller=ctrl)
         if plant is None:  # the open loop only
             plant = prepare(scenario, kind, nd, where=where)[0]
-        label = ",".join(map(str, nd)) if nd else ""
+        label = ",".join(map(str, nd or plant.actuator_nodes))  # the class's own place where none was given
         rows, f_n = system_response(plant, designs, spec, kind, label)
         frames.append(rows)
         natural[(kind, label)] = f_n
@@ -327,7 +327,7 @@ def study_frequency(run, spec: FrequencySpec | None = None) -> FrequencyResult:
         if ctrl != run.primary or kind in seen:
             continue
         seen.add(kind)
-        label = ",".join(map(str, case.nodes)) if case.nodes else ""
+        label = ",".join(map(str, case.nodes or case.plant.actuator_nodes))  # as the results tables name it
         rows, f_n = system_response(case.plant, {ctrl: case.design}, spec, kind, label)
         frames.append(rows)
         natural[(kind, label)] = f_n

@@ -30,12 +30,17 @@ __all__ = ["equivalent_table", "frequency_table", "index_table", "truss_report"]
 _BETA = np.array([1.875104068711961, 4.694091132974175, 7.854757438237613])
 
 
-def _truss_scenario(scenario: Scenario) -> Scenario:
-    """``scenario`` with ``structure.model = "truss"`` (its other fields as they are)."""
+def _with_model(scenario: Scenario, model: str) -> Scenario:
+    """``scenario`` with ``structure.model = model`` (``"beam"`` or ``"truss"``; its other fields as they are)."""
     raw = scenario.model_dump(by_alias=True, exclude={"actuator_params"})
     raw.update({k: {n: p for n, p in v.items()} for k, v in scenario.actuator_params.items()})
-    raw["structure"]["model"] = {"value": "truss", "source": "user", "note": "the truss"}
+    raw["structure"]["model"] = {"value": model, "source": "user", "note": f"the {model}"}
     return scenario_from_dict(raw)
+
+
+def _truss_scenario(scenario: Scenario) -> Scenario:
+    """``scenario`` with ``structure.model = "truss"`` (its other fields as they are)."""
+    return _with_model(scenario, "truss")
 
 
 def _one(v) -> float:
@@ -185,14 +190,15 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
     spatial = [k for k in kinds if three_d and k in ("proof_mass", "reaction_wheel")]
     tick = Ticker(progress, 3 * len(kinds) + 2 * len(spatial))
     ts = _truss_scenario(scenario)
+    beam = _with_model(scenario, "beam")  # the beam cells on the beam whichever model the scenario chose
     bays = ts.structure.truss_bays.value
     tb = ScenarioBuilder(ts)
     rows = []
     for kind in kinds:
         nodes = next((c.nodes for c in scenario.study.cases if c.actuator == kind and c.nodes), None)
         levels = [tb.structure_node(k) for k in nodes] if nodes else None
-        fine = _with_elements(scenario, bays)
-        for model, sc, nd in (("beam", scenario, nodes), ("beam@levels", fine, levels), ("truss_planar", ts, nodes)):
+        fine = _with_elements(beam, bays)
+        for model, sc, nd in (("beam", beam, nodes), ("beam@levels", fine, levels), ("truss_planar", ts, nodes)):
             r = run_case(sc, kind, nd, "mode1")
             f1 = float(r.plant.locked_modes().frequencies_hz[0])
             rows.append(dict(actuator=kind, model=model, nodes=",".join(map(str, nd or [])), f1_locked_hz=f1,
@@ -200,7 +206,7 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
             tick(f"{kind} on {model}")
         if kind in spatial:
             kind3, axis = ("proof_mass_3d", "y") if kind == "proof_mass" else ("reaction_wheel_3d", "z")
-            for model, sc, nd in (("beam3d@levels", _with_elements(scenario, bays), levels), ("truss_3d", ts, nodes)):
+            for model, sc, nd in (("beam3d@levels", fine, levels), ("truss_3d", ts, nodes)):
                 b = ScenarioBuilder(sc)
                 plant = _bending(b.spatial_plant(b.spatial_actuators(kind3, list(nd), axis)))
                 fams = np.array(plant.locked_families())
