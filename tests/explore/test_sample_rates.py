@@ -77,3 +77,20 @@ def test_rates_bad_input_is_one_line(tmp_path, capsys, args, field):
     rc = main(["rates", "-o", str(tmp_path), "-q", *args])
     _, err = capsys.readouterr()
     assert rc == 2 and err.strip().count("\n") == 0 and field in err
+
+
+def test_a_rate_rows_absolute_energy_is_marked_a_lower_bound_where_the_run_left_energy():
+    """The wheel from mode 1 keeps most of E0 after 5 s: J and J_D exact (the tail), J_P_abs a one-sided lower
+    bound, said so; the proof mass settles inside 600 s: complete. Against the whole run: below it."""
+    from flexdamp.explore.sampling import sample_rate_table
+    from flexdamp.scenario import load_scenario
+    from flexdamp.study import run_case
+
+    sc = load_scenario(None)
+    t = sample_rate_table(sc, rates=[1000.0], kinds=["reaction_wheel"], t_max=5.0).set_index("rate_hz")
+    assert bool(t.loc[np.inf, "complete"]) and not bool(t.loc[np.inf, "J_P_abs_complete"])
+    assert "J_P_abs a lower bound" in t.loc[np.inf, "note"]
+    whole = run_case(sc, "reaction_wheel", None, "mode1").result.indices
+    assert t.loc[np.inf, "J_P_abs"] < whole.J_P_abs and t.loc[np.inf, "J_D"] == pytest.approx(whole.J_D, rel=1e-6)
+    pm = sample_rate_table(sc, rates=[], kinds=["proof_mass"], t_max=600.0).set_index("rate_hz")
+    assert bool(pm.loc[np.inf, "J_P_abs_complete"]) and pm.loc[np.inf, "note"] == ""

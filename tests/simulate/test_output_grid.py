@@ -78,3 +78,10 @@ def test_the_study_figures_sampling_resolves_every_mode_of_its_starts():
         for start in sc.study.initials:
             x0 = modal_initial_state(p, start, energy=sc.initial_energy(start))
             assert aliased_modes(p, x0, SERIES_DT)[0] == [], (case.actuator, start)
+
+
+@pytest.mark.parametrize("bad, message", [(np.nan, "must be finite"), (0.0, "holds no energy")])
+def test_an_initial_state_without_a_meaning_is_said_so(case, bad, message):
+    p, d, x0 = case
+    with pytest.raises(ValueError, match=f"^initial: the initial state {message}"):
+        simulate(p, d, np.full_like(x0, bad))

@@ -103,17 +103,20 @@ def place(
     n = beam.n_elements
     cls = actuator_class(actuator)  # where units may sit and the study's placement are the class's
     count = count if count is not None else cls.study_units
-    cand = _nodes(nodes) or cls.candidate_nodes(n, boundary)
-    if len(set(cand)) < count:
-        raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
+    given = _nodes(nodes)
+    if given is not None and len(set(given)) < len(given):
+        raise InputError(f"nodes: each candidate node once (got {nodes})")
+    cand = given or cls.candidate_nodes(n, boundary)
     energy = sc.initial_energy(initial)
     c = sc.control
     factory = ActuatorFactory(actuator, build.motor(), tuple(sorted(sc.actuator_values(actuator).items())))
-    for k in sorted(set(cand)):  # every candidate must fit the beam on its own
+    for k in sorted(set(cand)):  # every candidate must fit the beam on its own (before counting them)
         try:
             check_placement(beam, [factory(k)], boundary)
         except ValueError as exc:
             raise InputError(f"nodes: node {k}: {str(exc).split(': ', 1)[-1]}") from None
+    if len(set(cand)) < count:
+        raise InputError(f"count: {count} units need at least {count} candidate nodes (have {len(set(cand))})")
     problem = PlacementProblem(beam, factory, count, tuple(cand), initial=initial, Q=c.Q.value, R=c.R.value,
                                boundary=boundary, controller=controller, energy_weight=c.energy_weight.value,
                                stroke_weight=c.stroke_weight.value, energy=energy)
@@ -403,6 +406,8 @@ def export(
     _full_state(controller)
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
         raise InputError(f"t-final: must be a finite number of seconds > 0 (got {t_final!r})")
+    if t_final is not None and f != "m":
+        raise InputError(f"t-final: only the m script simulates (got --format {f}; the data formats hold no run)")
     sc = _scenario(scenario)
     kinds_nodes = _nodes(nodes)
     check_out_file(out)
@@ -427,5 +432,7 @@ def export(
             "wall time per simulated second; J, J_P_net and J_D get the exact remainder, J_P_abs each motor's net "
             "one, a lower bound a longer --t-final sharpens)"
             if extra else f"; initial states {', '.join(states)}")
+    law = controller or sc.control.controller.value
+    weights = "" if law == "lqr" else f"; Q and R are the study's J weights, not the weights {law} designed the gain with"
     _console().print(f"wrote {path}: {plant.n_q} coordinates, {plant.n_states} states, {plant.n_motors} motors, "
-                     f"gain of {controller or sc.control.controller.value}{what}{note}")
+                     f"gain of {law}{what}{note}{weights}")

@@ -24,7 +24,7 @@ def _rates(text: str | None) -> tuple[float, ...] | None:
         if not (math.isfinite(f) and 0 < f <= 1e6):
             raise InputError(f"rates: each rate must be a number in (0, 1e6] Hz, got {part.strip()!r}")
         out.append(f)
-    return tuple(out)
+    return tuple(dict.fromkeys(out))  # a rate given twice runs once
 
 
 @app.command()
@@ -89,7 +89,8 @@ def _print(table, safe: dict, tolerance: float) -> None:
         unstable = set(g.loc[g["stability_margin"] <= 0, "rate_hz"])
         cells = [f"{by[r]:.3f}" if r in by and math.isfinite(by[r]) else "unstable" if r in unstable else "-"
                  for r in rates]
-        t.add_row(kind, *cells, "none tried" if safe.get(kind) is None else f"{safe[kind]:g} Hz")
+        none = "none: unstable at every rate tried" if unstable >= set(rates) else "none of those tried"
+        t.add_row(kind, *cells, none if safe.get(kind) is None else f"{safe[kind]:g} Hz")
     _console().print(t)
     _console().print(f"lowest safe rate: the lowest tried rate at and above which every tried rate keeps J_D "
                      f"within {100 * tolerance:g} % of continuous")

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from ..outputs import atomic_path, check_out_dir, write_text
-from ._app import DEFAULT_OUT, ScenarioOpt, _console, _scenario, app
+from ._app import DEFAULT_OUT, InputError, ScenarioOpt, _console, _scenario, app
 from .progress import progress_bars
 
 
@@ -26,6 +26,9 @@ def truss(
     from ..study.truss import equivalent_table, frequency_table, index_table, truss_report
 
     sc = _scenario(scenario)
+    if sc.beam_params.boundary.value != "clamped":  # the truss is the Mini-Mast on its base: no free model of it
+        raise InputError(f"beam.boundary: the truss comparison is of the clamped Mini-Mast; must be 'clamped' "
+                         f"(got {sc.beam_params.boundary.value!r})")
     out = check_out_dir(out)
     tables = {"truss_equivalent.csv": equivalent_table(sc), "truss_frequencies.csv": frequency_table(sc)}
     cells = None

@@ -65,12 +65,17 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
 def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
     i = res.result.indices
     ok = res.result.tail_added
+    # the tail makes J and J_D exact, not J_P_abs: its remainder is one-sided where energy was left (the run says so)
+    abs_ok = ok and not any(n.startswith("J_P_drawn and J_P_abs") for n in res.result.notes)
     inf = np.inf
+    note = "" if ok else "did not settle (indices truncated)"
+    if ok and not abs_ok:
+        note = "J_P_abs a lower bound (energy left at t_max: its remainder one-sided); J, J_D exact"
     return {"actuator": kind, "rate_hz": rate, "J": i.J, "J_P_abs": i.J_P_abs, "J_D": i.J_D,
             "J_ratio": i.J / base.J if ok else inf, "J_P_abs_ratio": i.J_P_abs / base.J_P_abs if ok else inf,
-            "J_D_ratio": i.J_D / base.J_D if ok else inf, "complete": ok,
+            "J_D_ratio": i.J_D / base.J_D if ok else inf, "complete": ok, "J_P_abs_complete": abs_ok,
             "peak_voltage": float(np.max(res.result.peak_voltage)), "wall_time": res.row["wall_time"],
-            "note": "" if ok else "did not settle (indices truncated)"}
+            "note": note}
 
 
 def lowest_safe_rate(table: pd.DataFrame, tolerance: float = 0.10) -> dict[str, float | None]:

@@ -129,6 +129,8 @@ class Tally:
         self.peak_cmd = np.abs(loop.command(x0))
         self.n_switches = 0
         self._switches: list[tuple[float, tuple[int, ...]]] = []  # (t, pattern entered), exact engine
+        if not np.all(np.isfinite(x0)):
+            raise ValueError("initial: the initial state must be finite (it holds NaN or inf)")
         self.E0 = float(p.energy(np.asarray(x0, float)))
         if not self.E0 > 0 and loop.forcing is None:  # a step or noise may start from rest
             raise ValueError("initial: the initial state holds no energy")

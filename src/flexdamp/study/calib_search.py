@@ -152,6 +152,10 @@ def calibrate(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = Reading
     Calibration
     """
     weights = dict(weights or {})
+    saturated_only = [n for n in params if n in PARAMS and not PARAMS[n].lyapunov]
+    if saturated_only and not confirm:  # fitted on the saturated confirmation runs alone
+        raise ValueError(f"param: {', '.join(saturated_only)} is fitted on the saturated runs only, which "
+                         "--no-confirm skips: drop --no-confirm, or the parameter")
     model = model or Model(params, scenario)
     defaults = model.defaults()
     free = [PARAMS[n] for n in params if PARAMS[n].lyapunov]
