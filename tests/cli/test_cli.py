@@ -164,7 +164,8 @@ def test_compare_keeps_partial_results(capsys, small_toml, tmp_path, monkeypatch
 
     monkeypatch.setattr(cases_mod, "run_case", wheel_fails)
     rc, _, err = run(capsys, "compare", "-s", small_toml, "-o", tmp_path, "-q", "-j", "1")
-    assert_one_line_error(rc, err, "input: the wheel's run failed")
+    # an error naming no field is not the user's: one line, status 1 (an internal error), the rows before it kept
+    assert rc == 1 and err.startswith("error: internal: ValueError: the wheel's run failed") and err.count("\n") == 1
     df = pd.read_csv(tmp_path / "compare.csv")
     assert list(df["actuator"]) == ["proof_mass", "proof_mass"]
 

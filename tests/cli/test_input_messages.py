@@ -183,3 +183,24 @@ def test_compare_to_a_run_with_sensitivity_end_to_end(capsys, tmp_path):
     lines = [line for line in out.splitlines() if line.strip()]
     assert f"sensitivity: only in the old results (a dict of {len(old['sensitivity'])} keys)" in lines
     assert len(lines) <= 5, out  # not the section dumped (hundreds of lines before)
+
+
+def test_an_error_that_names_no_field_is_a_bug_not_bad_input(monkeypatch, capsys):
+    """A ValueError or KeyError without 'field: ' (e.g. a KeyError from a missing dict entry) is said as an
+    internal error, status 1, not passed off as the user's mistake; FLEXDAMP_DEBUG=1 re-raises it."""
+    import flexdamp.cli.core as core
+
+    def broken(*a, **k):
+        raise KeyError("V_max")
+
+    monkeypatch.setattr(core, "_scenario", broken)
+    assert main(["params"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: internal: KeyError: 'V_max' (set FLEXDAMP_DEBUG=1") and err.count("\n") == 1
+    monkeypatch.setenv("FLEXDAMP_DEBUG", "1")
+    with pytest.raises(KeyError):
+        main(["params"])
+    # one that names its field is bad input, as before
+    monkeypatch.delenv("FLEXDAMP_DEBUG")
+    monkeypatch.setattr(core, "_scenario", lambda *a: (_ for _ in ()).throw(ValueError("beam.EI: must be > 0")))
+    assert main(["params"]) == 2 and capsys.readouterr().err == "error: beam.EI: must be > 0\n"

@@ -177,9 +177,20 @@ def main(argv: list[str] | None = None) -> int:
     except (typer.Abort, KeyboardInterrupt):
         print("error: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, ArithmeticError, KeyError, OSError) as exc:
+    except OSError as exc:  # a file or folder the user named
         print(_describe(exc), file=sys.stderr)
         return 2
+    except (ValueError, ArithmeticError, KeyError) as exc:
+        msg = " ".join(str(exc).split())
+        if _FIELD.match(msg) or (isinstance(exc, ArithmeticError) and msg):
+            print(_describe(exc), file=sys.stderr)  # bad input names its field (one line, status 2)
+            return 2
+        # a ValueError or KeyError naming no field is a bug, not bad input: said as one (status 1), traceback if asked
+        if os.environ.get("FLEXDAMP_DEBUG"):
+            raise
+        print(_one_line("internal", f"{type(exc).__name__}: {msg or type(exc).__name__} (set FLEXDAMP_DEBUG=1 "
+                                    "for the traceback)"), file=sys.stderr)
+        return 1
     except Exception as exc:  # a bug, not bad input: still one line unless asked for the traceback
         if os.environ.get("FLEXDAMP_DEBUG"):
             raise
