@@ -152,15 +152,20 @@ def print_summary(con, rec: dict) -> None:
         row("down-weighted refit", dw["figure_of_merit"]["fitted"])
         row("  ... weighted", dw["figure_of_merit"]["fitted_weighted"])
     con.print(t)
-    t = Table(title="Reading switches (refit per reading; J_P on saturated runs)", width=100)
-    t.add_column("reading", max_width=70)
-    t.add_column("RMS", justify="right")
+    rows = []
     for r in rec["reading_switches"]:
         v = r.get("fom_unsaturated")
         if v is None or v != v:  # NaN in the saturated rows
             v = r.get("fom_saturated")
-        t.add_row(r["reading"], "-" if v is None else f"{v:.3f}")
-    con.print(t)
+        if v is not None and v == v:  # a row of runs made (--no-readings, --no-confirm: none)
+            rows.append((r["reading"], f"{v:.3f}"))
+    if rows:
+        t = Table(title="Reading switches (refit per reading; J_P on saturated runs)", width=100)
+        t.add_column("reading", max_width=70)
+        t.add_column("RMS", justify="right")
+        for row_ in rows:
+            t.add_row(*row_)
+        con.print(t)
     if rec["unreproducible"]:
         t = Table(title="Cells no fitted set brings within a factor 2", width=100)
         for c in ("cell", "best", "reason"):

@@ -7,6 +7,8 @@ the cores, so every path here runs BLAS single-threaded.
 
 from __future__ import annotations
 
+import sys
+
 import re
 from concurrent.futures import as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -100,6 +102,7 @@ def _run_dask(fn, shared, jobs, scheduler, client) -> Iterator[tuple[str, Any]]:
     own = client is None
     if own:
         check_scheduler(scheduler)
+        print(f"connecting to the Dask scheduler at {scheduler} (up to 10 s)", file=sys.stderr)  # a wait, said
         try:
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
