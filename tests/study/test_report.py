@@ -433,3 +433,18 @@ def test_frequency_csv_names_the_trusses_nodes_as_the_results_tables_do(tmp_path
                  "-o", str(tmp_path)]) == 0
     t = pd.read_csv(tmp_path / "frequency.csv", dtype={"nodes": str})
     assert t.groupby("actuator")["nodes"].first().to_dict() == {"planar_truss": "0", "planar_truss_proof_mass": "4"}
+
+
+def test_the_findings_say_what_J_D_does_not_see_where_a_closed_loop_is_slow_and_real():
+    from flexdamp.study.report import rigid_caveat
+
+    def rec(kind, ctrl, tau):
+        return {"actuator": kind, "controller": ctrl, "time_constant_closed_s": tau}
+
+    res = {"primary_controller": "lqr", "damping": [rec("planar_truss", "lqr", 8.59), rec("planar_truss", "lqr", 5.1),
+                                                    rec("proof_mass", "lqr", None), rec("planar_truss", "energy_lqr", 153.0),
+                                                    rec("reaction_wheel", "lqr", 0.5)]}
+    text = rigid_caveat(res)
+    assert "(the planar truss's slowest, 8.59 s; the damping table)" in text and "Fig. 13" in text
+    assert "reaction wheel" not in text and "153" not in text  # faster than 1 s; another controller's
+    assert rigid_caveat({"primary_controller": "lqr", "damping": [rec("proof_mass", "lqr", None)]}) == ""

@@ -50,8 +50,9 @@ def _reason(kind: str, initial: str, index: str, sup: pd.DataFrame, energy: pd.D
     if index == "J_P":
         e = energy[(energy.actuator == kind) & (energy.initial == initial)]
         if len(e) and not bool(e.iloc[0]["regenerating_possible"]) and kind in INERTIAL_KINDS + ("planar_truss_proof_mass",):
-            reasons.append(f"Table 1's J_P {e.iloc[0]['J_P_table1']:.4g} J > E0 {e.iloc[0]['E0']:.4g} J: under |net| the copper loss would "
-                           f"be {e.iloc[0]['J_R_if_drawing']:.4g} J for an inertial actuator whose motors regenerate")
+            reasons.append(f"Table 1's J_P {e.iloc[0]['J_P_table1']:.4g} J > E0 {e.iloc[0]['E0']:.4g} J: under |net| its motors "
+                           f"would have drawn net energy (copper loss {e.iloc[0]['J_R_if_drawing']:.4g} J), which an "
+                           "inertial actuator's motors, regenerating on our model, do not")
         elif len(e) and "copper_ratio" in e and abs(math.log10(max(e.iloc[0]["copper_ratio"], 1e-12))) > 1:
             reasons.append(f"implied copper loss {e.iloc[0]['implied_J_R_nearest_model']:.4g} J is "
                            f"{e.iloc[0]['copper_ratio']:.3g}x the model's")

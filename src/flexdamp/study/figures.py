@@ -204,10 +204,17 @@ def damping_figure(path: Path, run) -> Path:
     """Closed-loop damping ratio (-) of each beam mode versus mode number, per actuator and controller."""
     fig, ax = plt.subplots(figsize=(11, 5))
     kinds = list(dict.fromkeys(k for k, _ in run.damping))
+    real_shown = False
     for (kind, ctrl), d in run.damping.items():
         i = kinds.index(kind)
-        ax.plot(d["mode"], d["zeta_closed"], "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
+        z = d["zeta_closed"].to_numpy(float)
+        real = z >= 1.0  # a real eigenvalue: no oscillation, and no measure of how fast (it may be slow)
+        ax.plot(d["mode"], np.where(real, np.nan, z), "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
                 label=f"{_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
+        if real.any():
+            ax.plot(d["mode"][real], np.ones(int(real.sum())), "x", color=f"C{i}", ms=10, mew=2,
+                    label=None if real_shown else "real pole (no oscillation; its time constant: the damping table)")
+            real_shown = True
     ax.set_yscale("log")
     ax.set_xlabel("beam mode number")
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
@@ -380,7 +387,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         figs.append(_one((f"Applied motor voltages under {words} from the all-mode initial condition, the first "
                           f"{VOLTAGE_SPAN:g} s, each system's motors (dashed: the voltage limit; shaded: any motor at "
                           "its limit, from the exact switch times; the saturated time in each title is the whole "
-                          "run's)"),
+                          f"run's). The lines join samples {1e3 * run.sim.get('series_dt', 1e-3):g} ms apart, slower "
+                          "than the switching: read the limit's stretches from the shading, not from the lines"),
                          partial(voltage_figure, out / "voltages.png", volts,
                                  title=f"Applied motor voltages, all modes, {words} (first {VOLTAGE_SPAN:g} s)"), 0.3))
     res = run.runs.get(("planar_truss", pc, "all"))

@@ -276,7 +276,10 @@ def paragraph(ours: Finding, study: Finding | None, also: Finding | None = None,
         s += f" The study's Table 1 {_verdict(study.holds)} it: {study.text}."
         if ours.holds is not None and study.holds is not None:
             s += " Ours and the study's agree" if ours.holds == study.holds else " Ours and the study's disagree"
-            if also is not None and also.holds is not None and (also.holds == study.holds) != (ours.holds == study.holds):
-                s += f" ({'they agree' if also.holds == study.holds else 'they disagree'} on {jp_label(also_jp)})"
+            other = [(f, jp) for f, jp in ((also, also_jp), (drawn, DRAWN_JP))
+                     if f is not None and f.holds is not None and (f.holds == study.holds) != (ours.holds == study.holds)]
+            if other:  # the readings on which the agreement turns (both turn the same way: it is yes or no)
+                s += (f" ({'they agree' if other[0][0].holds == study.holds else 'they disagree'} on "
+                      + " and ".join(jp_label(jp) for _, jp in other) + ")")
             s += "."
     return s

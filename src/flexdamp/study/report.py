@@ -215,8 +215,8 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
         B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "J_P_net (J)", "J_P_drawn (J)",
                             "J_P_abs (J)", "J_P Table 1 (J)", "saturated time (s)"], key))
-    B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no unit: Q and R weigh states "
-                   "and volts alike); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
+    B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no single unit: the study's "
+                   "Q = 1e4 I and R = I weigh metres, radians, their rates and volts as plain numbers); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
                    "J_P (J) three ways: J_P_net = int sum_k V_k i_k dt (negative where the motors regenerate, "
                    "returning energy to the supply), J_P_drawn = sum_k int max(V_k i_k, 0) dt (each motor's drawn power only), J_P_abs = "
                    "int sum_k |V_k i_k| dt. Table 1's J_P is set beside J_P_abs: its entries are all positive and "
@@ -231,8 +231,10 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "(J, J_P_net and J_D then get their exact remainder to t = inf; J_P_abs and J_P_drawn take "
                    "the remainder's net value on one side, by its sign); "
                    f"the figures' time series cover {min(sim.get('t_record'), sim.get('t_max'))} s, sampled every "
-                   f"{1e3 * sim.get('series_dt', 1e-3):g} ms by runs of their own: the lines drawn between the "
-                   "samples differ from a ten times finer sampling by less than 1 % of each curve's peak. The "
+                   f"{1e3 * sim.get('series_dt', 1e-3):g} ms by runs of their own: the energy, tip and coordinate "
+                   "lines drawn between the samples differ from a ten times finer sampling by less than 1 % of each "
+                   "curve's peak (tested); the voltages switch faster than that (the voltage figure's shading, "
+                   "from the exact switch times, does not depend on the sampling). The "
                    f"indices come from separate runs, recorded every {sim.get('out_dt')} s, and depend on neither "
                    "sampling. Saturated time: the time any motor is at its voltage limit."
                    + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
@@ -252,6 +254,9 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    f"{th['similar_ratio']}."))
     for f in res["findings"]:
         B.append(("p", f["paragraph"]))
+    caveat = rigid_caveat(res)
+    if caveat:
+        B.append(("p", caveat))
 
     B.append(("h", 2, "Table 1 regenerated, beside the study's"))
     hdr = ["actuator", "initial", "J", "J T1", "J ratio", "J_P_abs (J)", "J_P T1 (J)", "J_P_abs ratio", "J_D (J s)",
@@ -435,6 +440,27 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     return out, appendix
 
 
+def rigid_caveat(res: dict[str, Any]) -> str:
+    """What J_D does not see: where an actuator system's closed loop has slow real poles (the root truss, a
+    mechanism, lets the beam rotate rigidly, which holds no energy), their time constants (``""``: none)."""
+    pc = res["primary_controller"]
+    slow: dict[str, float] = {}
+    for d in res["damping"]:
+        tau = d.get("time_constant_closed_s")
+        if d["controller"] == pc and tau is not None and tau > 1.0:  # slower than a second
+            slow[d["actuator"]] = max(tau, slow.get(d["actuator"], 0.0))
+    if not slow:
+        return ""
+    which = "; ".join(f"the {_name(k)}'s slowest, {_f(t)} s" for k, t in slow.items())
+    return ("**What J_D does not see.** J_D integrates the mechanical energy; a rigid motion holds none. Where a "
+            "system's closed loop has slow real (non-oscillating) poles, the structure can sit displaced with "
+            f"little energy and J_D does not count it: under {CONTROLLER_WORDS.get(pc, pc)}, real poles with time "
+            f"constants above 1 s ({which}; the damping table). "
+            + ("The root truss is a mechanism: the beam rotates on it rigidly, and Fig. 13's tip takes seconds to "
+               "come back while the energy is already below 1 % of E0. " if "planar_truss" in slow else "")
+            + "The damping findings hold on J_D; a settling or excursion index would judge that motion.")
+
+
 def compared_sentence(res: dict[str, Any]) -> str:
     """The report's opening: what this run compared (its actuator systems, controllers, beam and starts)."""
     sc = res["scenario"]
@@ -559,9 +585,11 @@ GLOSSARY = (
                                "no longer saturate"),
     ("unsaturated loop", "V = -K x without the voltage limit: the linear closed loop the indices-only runs and "
                          "the damping ratios refer to"),
-    ("energy LQR (energy_lqr)", "the LQR of Sec. 7.2 whose cost weighs the mechanical energy and the motors' "
-                                "electrical power (Eq. 7.3; control.energy_weight, control.stroke_weight) instead "
-                                "of Q = 1e4 I, R = I"),
+    ("energy LQR (energy_lqr)", "the LQR of Sec. 7.2: it minimises int ((1 - w) E + w sum_k R_a i_k^2) dt, "
+                                "mechanical energy and copper loss (w = control.energy_weight; a small "
+                                "control.stroke_weight keeps the actuators' own coordinates in view). By the energy "
+                                "balance, w = 0.5 is Eq. 7.2's T + V + P: the supply power V i itself is indefinite "
+                                "(a motor can return energy) and cannot be an LQR weight"),
     ("locked modes", "the structure's modes with every actuator held (motors locked): the labels of the "
                      "damping table"),
     ("participation", "the share of a closed-loop eigenvector's beam deflection in the locked mode it is "
