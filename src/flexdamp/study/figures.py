@@ -179,11 +179,14 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
             ax.plot(xs, study, "o", mfc="none", mec=f"C{i}", mew=1.6, ms=9, zorder=2,
                     label=f"{_name(kind)} (Table 1)")
         ax.set_yscale("log")
-        ax.yaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=True))
         lo, hi = ax.get_ylim()
-        # decades only, as powers of ten; an axis short of two decades also gets its 2s and 5s, as plain numbers
-        ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v)))
-                                                   in (2, 5) else "") if hi / lo < 100 else NullFormatter())
+        if hi / lo < 100:  # short of two decades: plain numbers at the decades and at their 2s and 5s
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if round(v / 10 ** np.floor(np.log10(v)))
+                                                       in (2, 5) else ""))
+        else:  # decades only, as powers of ten
+            ax.yaxis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=True))
+            ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xticks(np.arange(len(initials)), initials)
         ax.set_xlabel("initial condition")
         ax.set_ylabel(label)
@@ -353,8 +356,9 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
             continue
         seen.add(kind)
         caps.append(f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
-                    f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free; lateral "
-                    "deflection scaled to a largest |w| of 1, the tip's positive)")
+                    f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free, the free "
+                    "actuator coordinates' 0 Hz motions left out; lateral deflection scaled to a largest |w| of 1, "
+                    "the tip's positive)")
         items.append((out / f"fig02_modes_{kind}.png", bare, res.plant, 4, f"Fig. 2: mode shapes, {_name(kind)}"))
     if items:
         figs.append((caps, partial(plots.plot_mode_shape_figures, items), 0.3 * len(items)))
