@@ -448,3 +448,16 @@ def test_the_findings_say_what_J_D_does_not_see_where_a_closed_loop_is_slow_and_
     assert "(the planar truss's slowest, 8.59 s; the damping table)" in text and "Fig. 13" in text
     assert "reaction wheel" not in text and "153" not in text  # faster than 1 s; another controller's
     assert rigid_caveat({"primary_controller": "lqr", "damping": [rec("proof_mass", "lqr", None)]}) == ""
+
+
+def test_the_energy_lqr_table_says_where_its_real_poles_are_slower_than_lqrs():
+    from flexdamp.study.report import _slow_beside
+
+    def rec(kind, ctrl, tau):
+        return {"actuator": kind, "controller": ctrl, "time_constant_closed_s": tau}
+
+    res = {"primary_controller": "lqr", "damping": [rec("planar_truss", "lqr", 8.59), rec("planar_truss", "energy_lqr", 153.0),
+                                                    rec("proof_mass", "energy_lqr", 2.0), rec("proof_mass", "lqr", 3.0)]}
+    assert _slow_beside(res) == (" A J_D ratio below 1 does not see slow real poles (What J_D does not see, above): "
+                                 "under energy LQR the planar truss's slowest has a time constant of 153 s (LQR: 8.59 s).")
+    assert _slow_beside({"primary_controller": "lqr", "damping": res["damping"][2:]}) == ""  # faster than LQR's

@@ -275,7 +275,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     all_runs = ("table", hdr, rows)
     if res["energy_lqr_vs_lqr"]:
         B.append(("h", 3, "What the energy LQR (Sec. 7.2) buys over the diagonal LQR"))
-        B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)."))
+        B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)." + _slow_beside(res)))
         B.append(("table", ["actuator", "initial", "J ratio", "J_P_abs ratio", "J_D ratio"],
                   [[_name(r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
                     _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
@@ -440,15 +440,32 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
     return out, appendix
 
 
+def _slowest_real(res: dict[str, Any], controller: str) -> dict[str, float]:
+    """Per actuator, the longest time constant (s, above 1 s) of a real closed-loop pole under ``controller``."""
+    slow: dict[str, float] = {}
+    for d in res["damping"]:
+        tau = d.get("time_constant_closed_s")
+        if d["controller"] == controller and tau is not None and tau > 1.0:  # slower than a second
+            slow[d["actuator"]] = max(tau, slow.get(d["actuator"], 0.0))
+    return slow
+
+
+def _slow_beside(res: dict[str, Any]) -> str:
+    """For the energy-LQR table: where its slow real poles are slower than LQR's (J_D does not see them)."""
+    e, base = _slowest_real(res, "energy_lqr"), _slowest_real(res, res["primary_controller"])
+    worse = [k for k, t in e.items() if t > base.get(k, 0.0)]
+    if not worse:
+        return ""
+    return (" A J_D ratio below 1 does not see slow real poles (What J_D does not see, above): under energy LQR "
+            + "; ".join(f"the {_name(k)}'s slowest has a time constant of {_f(e[k])} s"
+                        + (f" (LQR: {_f(base[k])} s)" if k in base else "") for k in worse) + ".")
+
+
 def rigid_caveat(res: dict[str, Any]) -> str:
     """What J_D does not see: where an actuator system's closed loop has slow real poles (the root truss, a
     mechanism, lets the beam rotate rigidly, which holds no energy), their time constants (``""``: none)."""
     pc = res["primary_controller"]
-    slow: dict[str, float] = {}
-    for d in res["damping"]:
-        tau = d.get("time_constant_closed_s")
-        if d["controller"] == pc and tau is not None and tau > 1.0:  # slower than a second
-            slow[d["actuator"]] = max(tau, slow.get(d["actuator"], 0.0))
+    slow = _slowest_real(res, pc)
     if not slow:
         return ""
     which = "; ".join(f"the {_name(k)}'s slowest, {_f(t)} s" for k, t in slow.items())
