@@ -9,6 +9,9 @@ import json
 from importlib import resources
 from typing import Any
 
+from .tables import _display as _words  # an actuator in the report's words
+
+
 __all__ = ["SHIPPED_NAME", "shipped_calibration", "read_calibration", "report_blocks"]
 
 #: The shipped record, in ``flexdamp/data``; regenerate with its ``provenance.command``
@@ -106,7 +109,7 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                for r in rec["reading_switches"]]))
     if rec["unreproducible"]:
         B.append(("table", ["cell", "best factor", "reason"],
-                  [[f"{u['actuator']} {u['initial']} {u['index']}", f"{u['best_factor']:.2g}", u["reason"]]
+                  [[f"{_words(u['actuator'])} {u['initial']} {u['index']}", f"{u['best_factor']:.2g}", u["reason"]]
                    for u in rec["unreproducible"]]))
     sup = rec["consistency"]["superposition"]
     B.append(("p", "Table 1's own superposition. Unsaturated, J, J_D and the copper loss J_R are quadratic forms of "
@@ -118,20 +121,20 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                    "at all': whether the 'all' entry lies in the range any correlations of modes with that diagonal "
                    "allow (triangle inequality); 'yes' leaves the cell unexplained, not confirmed."))
     B.append(("table", ["actuator", "index", "Table 1 'all'", "implied by its modes 1-3", "ratio", "possible at all"],
-              [[s["actuator"], s["index"], f"{s['table_all']:.4g}", f"{s['implied_all']:.4g}", f"{s['ratio']:.3g}",
+              [[_words(s["actuator"]), s["index"], f"{s['table_all']:.4g}", f"{s['implied_all']:.4g}", f"{s['ratio']:.3g}",
                 "yes" if s["possible"] else "no"] for s in sup]))
     B += findings_blocks(rec, ours, ours_jp)
     bad = [t for t in rec["consistency"]["text_vs_table"] if t["holds_on_table1"] is False]
     if bad:
         B.append(("p", "Sec. 7.1 against Table 1 itself: " + "; ".join(f"{t['claim']} fails ({t['detail']})" for t in bad)))
     below = [b for b in rec["bounds"] if b["study_below_bound"]]
-    cells = ", ".join(sorted({f"{b['actuator']} {b['initial']}" for b in rec["bounds"]}))
+    cells = ", ".join(sorted({f"{_words(b['actuator'])} {b['initial']}" for b in rec["bounds"]}))
     if below:
         strict = [b for b in below if b.get("study_below_strict_bound")]
         B.append(("p", "Below the velocity-authority bound on J_D (cycle-averaged) at the fitted constants: "
-                       + ", ".join(f"{b['actuator']} {b['initial']} ({b['J_D_study']:.4g} < {b['J_D_bound']:.4g} J s)"
+                       + ", ".join(f"{_words(b['actuator'])} {b['initial']} ({b['J_D_study']:.4g} < {b['J_D_bound']:.4g} J s)"
                                    for b in below)
-                       + (f"; below even the pointwise bound: {', '.join(b['actuator'] + ' ' + b['initial'] for b in strict)}."
+                       + (f"; below even the pointwise bound: {', '.join(_words(b['actuator']) + ' ' + b['initial'] for b in strict)}."
                           if strict else "; none below the pointwise bound (2/pi of it)." if "J_D_bound_strict" in below[0]
                           else ".")))
     elif rec["bounds"]:
