@@ -461,3 +461,22 @@ def test_the_energy_lqr_table_says_where_its_real_poles_are_slower_than_lqrs():
     assert _slow_beside(res) == (" A J_D ratio below 1 does not see slow real poles (What J_D does not see, above): "
                                  "under energy LQR the planar truss's slowest has a time constant of 153 s (LQR: 8.59 s).")
     assert _slow_beside({"primary_controller": "lqr", "damping": res["damping"][2:]}) == ""  # faster than LQR's
+
+
+def test_the_damping_caption_says_the_shorted_open_loop_is_only_neutrally_stable(study_dir):
+    """Against the plant: each system's A (V = 0) has as many zero eigenvalues as the report says (the
+    actuators' free positions: three units, three positions)."""
+    import numpy as np
+
+    from flexdamp.study.cases import prepare
+    from flexdamp.study.report import _neutral_sentence
+
+    res = json.loads((study_dir / "results.json").read_text())
+    zero = res["open_loop_zero_eigenvalues"]
+    sc = load_scenario(study_dir.parent / "tiny.toml")
+    for kind, n in zero.items():
+        plant, _ = prepare(sc, kind)
+        ev = np.linalg.eigvals(plant.A)
+        assert n == int(np.sum(np.abs(ev) < 1e-6)) == plant.n_motors, kind  # one free position per motor
+    assert f"proof mass {zero['proof_mass']} zero eigenvalues" in _neutral_sentence(zero)
+    assert _neutral_sentence({"proof_mass": 0}) == ""

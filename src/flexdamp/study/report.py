@@ -99,6 +99,11 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
             damping.append({"id": _id(kind, ctrl, f"mode{int(rec['mode'])}"), "actuator": kind, "controller": ctrl,
                             **rec, **tau})
     riccati = {_id(k, c): float(run.runs[(k, c, i)].design.residual) for (k, c, i) in run.runs}
+    zero_open: dict[str, int] = {}  # the open loop's (V = 0) zero eigenvalues: positions nothing but the loop holds
+    for (k, _, _), case in run.runs.items():
+        if k not in zero_open:
+            ev = np.abs(np.linalg.eigvals(case.plant.A))
+            zero_open[k] = int(np.sum(ev <= 1e-9 * max(float(ev.max()), 1.0)))
     audits = [abs(r["energy_audit"]) for r in rows if r["energy_audit"] is not None]
     out: dict[str, Any] = {
         "format": "flexdamp-study/1",
@@ -112,6 +117,7 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         "table": rows,
         "study_table1": [dict(r, id=_id(r["actuator"], r["initial"])) for r in study.to_dict("records")],
         "damping": damping,
+        "open_loop_zero_eigenvalues": zero_open,
         "findings": findings(lqr, study, FINDINGS_JP),
         "findings_jp": FINDINGS_JP,
         "energy_lqr_vs_lqr": _energy_lqr_gain(table),
@@ -283,7 +289,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Damping ratio of each beam mode, open and closed loop"))
     modes = sorted({d["mode"] for d in res["damping"]})
     B.append(("table", ["actuator", "loop"] + [f"zeta mode {m}" for m in modes], _damping_rows(res["damping"], modes)))
-    B.append(("p", _damping_caption(res["damping"])))
+    B.append(("p", _damping_caption(res["damping"]) + _neutral_sentence(res.get("open_loop_zero_eigenvalues") or {})))
 
     if res.get("as_built"):
         from .realism import as_built_blocks
@@ -507,6 +513,17 @@ def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[
         loops["open loop (V = 0)"][d["mode"]] = d["zeta_open"]
         loops.setdefault(d["controller"], {})[d["mode"]] = d["zeta_closed"]
     return [[_name(k), loop] + [_f(z.get(m)) for m in modes] for k, loops in groups.items() for loop, z in loops.items()]
+
+
+def _neutral_sentence(zero: dict[str, int]) -> str:
+    """The open loops' zero eigenvalues: with the motors shorted nothing holds the actuators' own positions."""
+    zero = {k: n for k, n in zero.items() if n}
+    if not zero:
+        return ""
+    return (" With the motors shorted (V = 0) the open loop is only neutrally stable: "
+            + ", ".join(f"{_name(k)} {n} zero eigenvalue{'s' if n != 1 else ''}" for k, n in zero.items())
+            + " (the actuators' own positions, a proof mass's travel, a wheel's angle, a link's extension, which "
+              "only the loop holds).")
 
 
 def _damping_caption(damping: list[dict[str, Any]]) -> str:
