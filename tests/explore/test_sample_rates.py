@@ -38,7 +38,7 @@ def test_sampled_margin_tends_to_the_continuous_one():
 def test_lowest_safe_rate_is_the_lowest_of_an_unbroken_run_from_the_top():
     t = pd.DataFrame({"actuator": ["a"] * 5 + ["b"] * 3,
                       "rate_hz": [np.inf, 1000.0, 100.0, 50.0, 20.0, np.inf, 1000.0, 100.0],
-                      "J_D_ratio": [1.0, 1.01, 1.2, 1.05, 1.5, 1.0, 1.3, 1.0]})
+                      "J_D_vs_continuous": [1.0, 1.01, 1.2, 1.05, 1.5, 1.0, 1.3, 1.0]})
     # a: 100 Hz breaks the run, so 50 Hz (back within 10 %) does not count; b: not even the highest rate
     assert lowest_safe_rate(t, 0.10) == {"a": 1000.0, "b": None}
     assert lowest_safe_rate(t, 0.25) == {"a": 50.0, "b": None}
@@ -50,10 +50,10 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     out, err = capsys.readouterr()
     assert rc == 0, err
     df = pd.read_csv(tmp_path / "rates.csv")
-    assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_ratio", "J_P_abs_ratio", "J_D_ratio", "stability_margin",
+    assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_vs_continuous", "J_P_abs_vs_continuous", "J_D_vs_continuous", "stability_margin",
             "complete", "note"} <= set(df.columns)
     fast = df[df["rate_hz"] == 2000].iloc[0]
-    assert bool(fast["complete"]) and abs(fast["J_D_ratio"] - 1) < 1e-3  # fast sampling -> the continuous loop
+    assert bool(fast["complete"]) and abs(fast["J_D_vs_continuous"] - 1) < 1e-3  # fast sampling -> the continuous loop
     cont = df[np.isinf(df["rate_hz"])].iloc[0]
     assert fast["stability_margin"] == pytest.approx(cont["stability_margin"], rel=1e-2)
     slow = df[df["rate_hz"] == 20].iloc[0]

@@ -85,7 +85,7 @@ def _print(table, safe: dict, tolerance: float) -> None:
         t.add_column(f"{r:g}", justify="right")
     t.add_column("lowest safe", justify="right")
     for kind, g in table.groupby("actuator", sort=False):
-        by = dict(zip(g["rate_hz"], g["J_D_ratio"]))
+        by = dict(zip(g["rate_hz"], g["J_D_vs_continuous"]))
         unstable = set(g.loc[g["stability_margin"] <= 0, "rate_hz"])
         cells = [f"{by[r]:.3f}" if r in by and math.isfinite(by[r]) else "unstable" if r in unstable else "-"
                  for r in rates]

@@ -22,12 +22,13 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                       initial: str = "mode1", kinds: Iterable[str] | None = None, t_max: float = 60.0,
                       progress: Callable[[str, int, int], None] | None = None) -> pd.DataFrame:
     """One row per (actuator, rate), and one per actuator at ``rate = inf`` (continuous): ``J``,
-    ``J_P_abs``, ``J_D``, their ratios to continuous, whether the indices are complete (the run
+    ``J_P_abs``, ``J_D``, their ratios to the continuous loop's (``J_vs_continuous``, ``J_P_abs_vs_continuous``,
+    ``J_D_vs_continuous``: not the ``*_ratio`` columns of the results tables, which are ours / Table 1), whether the indices are complete (the run
     reached the set where it cannot saturate again within ``t_max``, so the rest is exact), the
     stability margin of the unsaturated sampled loop (1/s, :func:`~flexdamp.simulate.sampled.sampled_margin`;
     the continuous loop's ``-max Re lambda`` on the ``inf`` row) and the wall time (s). A rate whose
     linear loop is unstable is not run (its saturated run could only chatter at the limits) and, like
-    a run that diverges or does not settle, gets ``J_D_ratio = inf`` and a note saying which."""
+    a run that diverges or does not settle, gets ``J_D_vs_continuous = inf`` and a note saying which."""
     rates = sorted((float(r) for r in rates), reverse=True)
     cases = [c for c in scenario.cases() if kinds is None or c.actuator in set(kinds)]
     rows: list[dict[str, Any]] = []
@@ -42,8 +43,8 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
         for f in rates:
             margin = sampled_margin(plant.A, plant.B, design.K, f, delay)
             if margin <= 0:
-                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
-                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "stability_margin": margin,
+                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_vs_continuous": np.inf,
+                             "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin,
                              "note": "unstable sampled loop (not run)"})
                 done += 1
                 if progress:
@@ -54,8 +55,8 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                                sample_rate=f, delay=delay)
                 rows.append(_row(case.actuator, f, res, base) | {"stability_margin": margin})
             except ArithmeticError:
-                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_ratio": np.inf,
-                             "J_P_abs_ratio": np.inf, "J_D_ratio": np.inf, "stability_margin": margin, "note": "diverged"})
+                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_vs_continuous": np.inf,
+                             "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "note": "diverged"})
             done += 1
             if progress:
                 progress(f"{case.actuator} {f:g} Hz", done, total)
@@ -72,8 +73,8 @@ def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
     if ok and not abs_ok:
         note = "J_P_abs a lower bound (energy left at t_max: its remainder one-sided); J, J_D exact"
     return {"actuator": kind, "rate_hz": rate, "J": i.J, "J_P_abs": i.J_P_abs, "J_D": i.J_D,
-            "J_ratio": i.J / base.J if ok else inf, "J_P_abs_ratio": i.J_P_abs / base.J_P_abs if ok else inf,
-            "J_D_ratio": i.J_D / base.J_D if ok else inf, "complete": ok, "J_P_abs_complete": abs_ok,
+            "J_vs_continuous": i.J / base.J if ok else inf, "J_P_abs_vs_continuous": i.J_P_abs / base.J_P_abs if ok else inf,
+            "J_D_vs_continuous": i.J_D / base.J_D if ok else inf, "complete": ok, "J_P_abs_complete": abs_ok,
             "peak_voltage": float(np.max(res.result.peak_voltage)), "wall_time": res.row["wall_time"],
             "note": note}
 
@@ -85,7 +86,7 @@ def lowest_safe_rate(table: pd.DataFrame, tolerance: float = 0.10) -> dict[str, 
     for kind, g in table[np.isfinite(table["rate_hz"])].groupby("actuator", sort=False):
         g = g.sort_values("rate_hz", ascending=False)
         safe = None
-        for f, r in zip(g["rate_hz"], g["J_D_ratio"]):
+        for f, r in zip(g["rate_hz"], g["J_D_vs_continuous"]):
             if not abs(r - 1) <= tolerance:
                 break
             safe = float(f)

@@ -518,7 +518,7 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
     whose run diverged or did not settle is left out of its line (the CSV says which)."""
     sampled = table[np.isfinite(table["rate_hz"].astype(float))]
     fig, axes = plt.subplots(1, 3, dpi=_DPI, figsize=(13, 4.8), sharex=True)
-    for ax, col, label in zip(axes, ("J_ratio", "J_P_abs_ratio", "J_D_ratio"),
+    for ax, col, label in zip(axes, ("J_vs_continuous", "J_P_abs_vs_continuous", "J_D_vs_continuous"),
                               ("J / J (continuous)", "J_P_abs / J_P_abs (continuous)", "J_D / J_D (continuous)")):
         for k, (kind, g) in enumerate(sampled.groupby("actuator", sort=False)):
             bad = g.loc[g["stability_margin"] <= 0, "rate_hz"] if "stability_margin" in g else g.iloc[:0]["rate_hz"]
@@ -529,7 +529,7 @@ def plot_sample_rates(path: str | Path, table, tolerance: float = 0.10, title: s
             ax.plot(g["rate_hz"], g[col], marker="os^D"[k % 4], ms=9 - 1.5 * (k % 4), ls="-", color=f"C{k}",
                     label=name)
         ax.axhline(1.0, color="0.5", lw=0.8)
-        if col == "J_D_ratio":
+        if col == "J_D_vs_continuous":
             ax.axhspan(1 - tolerance, 1 + tolerance, color="C2", alpha=0.12,
                        label=f"within {100 * tolerance:g} % of continuous")
         ax.set_xscale("log")
