@@ -297,11 +297,11 @@ def _truth(sc, truth_elements: int) -> None:
     if not n < truth_elements <= 400 or truth_elements % n:
         raise InputError(f"truth-elements: must be a multiple of the scenario's {n} beam elements (every design "
                          f"node a truth node) from {2 * n} to 400, got {truth_elements}")
-    from ..scenario import ScenarioBuilder
-    from ..study.spillover import TRUTH_DAMPING
+    from ..study.spillover import truth_damping
 
-    if ScenarioBuilder(sc).structural_damping() is None:  # the truth is damped: say so, it moves every index
-        _note(f"note: the truth model carries {TRUTH_DAMPING * 100:g} % structural damping in every mode (the scenario's "
+    damping, assumed = truth_damping(sc)
+    if assumed:  # the truth is damped: say so, it moves every index
+        _note(f"note: the truth model carries {damping * 100:g} % structural damping in every mode (the scenario's "
               "beam has none; set [beam] damping_ratio to choose): part of any change of J or J_D is that damping, "
               "not the finer mesh")
 
@@ -501,13 +501,9 @@ def _aliasing(res, finest: float | None = None, span: float | None = None) -> st
     return f"\n(at this sampling {noun} {verb}: {fix})"
 
 
-#: ``summary.csv``'s columns after the results tables' own (``ROW_COLUMNS`` and ``wall_time``), where a run has them.
-EXTRA_COLUMNS = ("ended_with_tail", "J_S", "J_stop", "J_W", "peak_current", "peak_stroke", "notes")
-
-
 def run_row(res) -> dict[str, Any]:
-    """One run's row for the terminal and ``summary.csv``: the results tables' columns, then
-    :data:`EXTRA_COLUMNS` where the run has them: whether the indices include the exact tail to
+    """One run's row for the terminal and ``summary.csv``: the results tables' columns, then (defined in
+    :data:`flexdamp.study.cases.COLUMNS`) where the run has them: whether the indices include the exact tail to
     t = inf (``ended_with_tail``), the structural dissipation ``J_S`` (J), what end stops took
     ``J_stop`` (J), a disturbance's work ``J_W`` (J), the peak current (A) and stroke (m) of a
     hardware run, and the run's notes (``"; "``-joined)."""

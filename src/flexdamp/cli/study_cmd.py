@@ -196,7 +196,7 @@ def _summary(con, out: Path) -> None:
     from rich.table import Table
 
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    from ..study.findings import jp_label
+    from ..study.findings import SECOND_READINGS, jp_label
 
     t = Table(title="Findings of Sec. 7.1", caption=f"energy judged on {jp_label(res['findings_jp'])}; "
               f"beside it on {res['jp_column_beside_table1']}, the variant beside Table 1, and on J_P_drawn, "
@@ -206,7 +206,7 @@ def _summary(con, out: Path) -> None:
     verdict = {True: "holds", False: "fails", None: "-"}
     for f in res["findings"]:
         t.add_row(f["claim"], verdict[f["ours"]["holds"]],
-                  *(verdict[f[k]["holds"]] if f.get(k) else "(J_D only)" for k in ("ours_also", "ours_drawn")),
+                  *(verdict[f[k]["holds"]] if f.get(k) else "(J_D only)" for k in SECOND_READINGS),
                   verdict[(f["study"] or {}).get("holds")])
     con.print(t)
 

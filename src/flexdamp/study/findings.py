@@ -20,7 +20,7 @@ import pandas as pd
 from ..actuators import actuator_class
 from .reference import TABLE1_JP_COLUMN
 
-__all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "DRAWN_JP",
+__all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "DRAWN_JP", "SECOND_READINGS",
            "jp_label"]
 
 #: The J_P variant our findings on energy are judged on, in the study table and in every
@@ -34,6 +34,8 @@ FINDINGS_JP = "J_P_net_mag"
 #: integrated. ``|J_P_net|`` weighs what a regenerating motor returns (J_P_net < 0: the inertia-type
 #: actuators) against what a driving one draws (the planar truss); this reading does not.
 DRAWN_JP = "J_P_drawn"
+#: The keys of a finding's second and third readings (on the J_P variant beside Table 1, and on DRAWN_JP).
+SECOND_READINGS = ("ours_also", "ours_drawn")
 
 
 def jp_label(jp: str) -> str:

@@ -22,7 +22,7 @@ import pandas as pd
 from ..actuators import actuator_class
 from ..outputs import atomic_path, write_text
 from .cases import columns_frame
-from .findings import FINDINGS_JP, THRESHOLDS, findings, jp_label
+from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
 from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
 from .results import SIG, StudyRun, dumps, to_jsonable
@@ -598,7 +598,7 @@ def _agreement(f: dict[str, Any]) -> str:
     """Whether ours and Table 1 agree on a finding; on both J_P variants where they give different answers."""
     study = (f["study"] or {}).get("holds")
     main = _agree(f["ours"]["holds"], study)
-    other = [o for o in (f.get("ours_also"), f.get("ours_drawn")) if o and _agree(o["holds"], study) != main]
+    other = [o for o in map(f.get, SECOND_READINGS) if o and _agree(o["holds"], study) != main]
     if not other:
         return main
     return (f"{main} on {jp_label(FINDINGS_JP)}, {_agree(other[0]['holds'], study)} on "
@@ -809,8 +809,7 @@ def verdict_sentence(res: dict[str, Any]) -> str:
     parts = []
     for f in res["findings"]:
         ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
-        alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in (f.get("ours_also"), f.get("ours_drawn"))
-                if o and o["holds"] != ours]
+        alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in map(f.get, SECOND_READINGS) if o and o["holds"] != ours]
         alt = f" ({'; '.join(alts)})" if alts else ""
         parts.append(f"{short_name(f['id'])}: ours {_yes(ours)}{alt}, Table 1 {_yes(study)}")
     return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."

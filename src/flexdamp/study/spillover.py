@@ -34,10 +34,21 @@ from ..simulate import modal_initial_state, simulate
 from ..structure import Beam
 from .cases import CaseResult, _sim_kwargs, case_row, prepare
 
-__all__ = ["TRUTH_DAMPING", "truth_plant", "carry_over", "spillover_row", "spillover_table", "run_truth_case"]
+__all__ = ["TRUTH_DAMPING", "truth_damping", "truth_plant", "carry_over", "spillover_row", "spillover_table", "run_truth_case"]
 
 #: Modal damping ratio of the truth model where the scenario's beam has none (assumed; the issue's 1 %).
 TRUTH_DAMPING = 0.01
+
+
+def truth_damping(scenario: Scenario) -> tuple[float | list[float], bool]:
+    """The truth model's structural damping ratio(s): the scenario's ``beam.damping_ratio``, or
+    :data:`TRUTH_DAMPING` where it has none; and whether it is that assumed value."""
+    damping = ScenarioBuilder(scenario).structural_damping()
+    if damping is None:
+        return TRUTH_DAMPING, True
+    if isinstance(damping, list) and len(set(damping)) == 1:
+        damping = damping[-1]
+    return damping, False
 
 
 def _ratio(scenario: Scenario, truth_elements: int) -> int:
@@ -60,11 +71,8 @@ def truth_plant(scenario: Scenario, kind: str, nodes: list[int] | None, truth_el
     if nodes is None:
         nodes = next((c.nodes for c in scenario.study.cases if c.actuator == kind), None)
     fine = None if nodes is None else [k * r for k in nodes]
-    damping = build.structural_damping()
-    if isinstance(damping, list):
-        damping = damping[-1] if len(set(damping)) == 1 else damping
     return assemble(beam, build.actuators(kind, fine, beam=beam), boundary=build.boundary,
-                    structural_damping=TRUTH_DAMPING if damping is None else damping)
+                    structural_damping=truth_damping(scenario)[0])
 
 
 def state_map(design: Plant, truth: Plant, ratio: int) -> np.ndarray:
