@@ -66,8 +66,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
 def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
     i = res.result.indices
     ok = res.result.tail_added
-    # the tail makes J and J_D exact, not J_P_abs: its remainder is one-sided where energy was left (the run says so)
-    abs_ok = ok and not any(n.startswith("J_P_drawn and J_P_abs") for n in res.result.notes)
+    abs_ok = ok and not res.result.abs_power_bounded  # the tail makes J and J_D exact, J_P_abs only a lower bound
     inf = np.inf
     note = "" if ok else "did not settle (indices truncated)"
     if ok and not abs_ok:

@@ -137,6 +137,9 @@ class SimulationResult:
         no longer saturate, so the rest was integrated exactly).
     tail_added : bool
         Whether the exact remainder ``t_end -> inf`` of the unsaturated loop was added.
+    abs_power_bounded : bool
+        Whether ``J_P_drawn`` and ``J_P_abs`` are only lower bounds: the tail was added with energy left,
+        and each motor's remainder counted by its net value on one side (``notes`` says so).
     saturation_time : ndarray
         Seconds each motor spent saturated; ``saturated_time_any`` for any motor.
     peak_voltage, peak_command : ndarray
@@ -183,6 +186,7 @@ class SimulationResult:
     stats: RunStats = field(default_factory=RunStats)
     disturbance_work: float | None = None
     notes: tuple[str, ...] = field(default=())
+    abs_power_bounded: bool = False
     switch_times: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False, compare=False)
     switch_patterns: NDArray[np.int8] = field(default_factory=lambda: np.zeros((0, 0), np.int8), repr=False,
                                               compare=False)

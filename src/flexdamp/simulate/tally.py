@@ -242,7 +242,7 @@ class Tally:
             raise ValueError(f"method: {integrator} does not tally the structural dissipation J_S of a damped plant")
         audit = energy_audit(self.E0, E_end + stored, vals["J_P"], vals["J_R"], vals.get("J_S"), vals.get("J_stop"),
                              self.work)
-        tail_added = False
+        tail_added = one_sided = False
         unlimited = not np.all(np.isfinite(loop.V_max)) and not hardware
         forced = loop.forcing is not None
         if forced:  # the disturbance goes on: no free decay to add
@@ -266,6 +266,7 @@ class Tally:
             tail_added = True
             if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0:
                 # |p| and max(p, 0) have no closed-form remainder: each motor's net one, a lower bound
+                one_sided = True
                 self.notes.append(f"J_P_drawn and J_P_abs: the remainder from t = {t_end:.4g} s ({E_end / self.E0:.2%} "
                                   "of E0 left) is each motor's net value counted on its side, a lower bound (J, "
                                   "J_P_net and J_D are exact); a longer run sharpens them")
@@ -293,6 +294,7 @@ class Tally:
             energy_audit=float(audit),
             ended_by=ended_by,
             tail_added=tail_added,
+            abs_power_bounded=one_sided,
             saturation_time=self.sat_time.copy(),
             saturated_time_any=float(self.sat_any),
             # the applied voltage is sat(-K x), within the limit by definition; the exact engine's probe
