@@ -38,4 +38,11 @@ def test_study_in_three_dimensions_writes_its_files(tmp_path, capsys):
     assert max(r["J_rel_diff"] for r in doc["planar_check"]) < 1e-9
     assert doc["reached"]["spatial_truss"]["torsion"] is True
     assert [r["spatial"] for r in doc["bay_check"]] == ["spatial_truss", "spatial_truss_proof_mass"]
+    for r in doc["bay_check"]:  # 3-D / planar, under the X_vs_planar names (not table1.csv's *_ratio)
+        assert not {"J_ratio", "J_P_abs_ratio", "J_D_ratio"} & set(r)
+        for k in ("J", "J_P_abs", "J_D"):
+            assert r[f"{k}_vs_planar"] == pytest.approx(r[f"{k}_3d"] / r[f"{k}_planar"], rel=1e-9)
+    header = (out / "bay_check.csv").read_text().splitlines()[0].split(",")
+    assert {"J_vs_planar", "J_P_abs_vs_planar", "J_D_vs_planar"} <= set(header) and "J_ratio" not in header
+    assert "J_vs_planar: J of the 3-D model / J of the planar model" in (out / "spatial.md").read_text()
     assert "3-D study" in capsys.readouterr().out

@@ -458,9 +458,42 @@ def test_the_energy_lqr_table_says_where_its_real_poles_are_slower_than_lqrs():
 
     res = {"primary_controller": "lqr", "damping": [rec("planar_truss", "lqr", 8.59), rec("planar_truss", "energy_lqr", 153.0),
                                                     rec("proof_mass", "energy_lqr", 2.0), rec("proof_mass", "lqr", 3.0)]}
-    assert _slow_beside(res) == (" A J_D ratio below 1 does not see slow real poles (What J_D does not see, above): "
+    assert _slow_beside(res) == (" A J_D_vs_lqr below 1 does not see slow real poles (What J_D does not see, above): "
                                  "under energy LQR the planar truss's slowest has a time constant of 153 s (LQR: 8.59 s).")
     assert _slow_beside({"primary_controller": "lqr", "damping": res["damping"][2:]}) == ""  # faster than LQR's
+
+
+def test_the_energy_lqr_table_is_energy_lqr_over_lqr_under_its_own_names():
+    """results.json's energy_lqr_vs_lqr rows and the report's table: J_vs_lqr ... = energy_lqr / lqr of the same
+    actuator and initial (not table1.csv's *_ratio, ours / Table 1), the header and caption naming them."""
+    import pandas as pd
+
+    from flexdamp.study.report import _energy_lqr_gain, render_blocks
+
+    def row(kind, ctrl, ini, J, jp, jd):
+        return {"actuator": kind, "controller": ctrl, "initial": ini, "J": J, "J_P_abs": jp, "J_D": jd,
+                "J_ratio": 99.0, "J_P_abs_ratio": 99.0, "J_D_ratio": 99.0}
+
+    table = pd.DataFrame([row("proof_mass", "lqr", "mode1", 2.0, 4.0, 8.0),
+                          row("proof_mass", "energy_lqr", "mode1", 3.0, 1.0, 2.0),
+                          row("proof_mass", "lqr", "all", 5.0, 5.0, 5.0),
+                          row("reaction_wheel", "energy_lqr", "all", 1.0, 1.0, 1.0)])  # no lqr row: left out
+    gain = _energy_lqr_gain(table)
+    assert gain == [{"id": "proof_mass|mode1", "actuator": "proof_mass", "initial": "mode1",
+                     "J_vs_lqr": 1.5, "J_P_abs_vs_lqr": 0.25, "J_D_vs_lqr": 0.25}]
+    res = {"scenario": {"name": "x", "description": "d", "parameters": []}, "findings": [], "thresholds":
+           {"far_better_factor": 5, "similar_ratio": 1.5}, "jp_column_beside_table1": "J_P_abs", "table": [],
+           "damping": [], "primary_controller": "lqr", "simulation": {"t_record": 1, "t_max": 1},
+           "energy_lqr_vs_lqr": gain, "diagnostics": {"riccati_residual": {}, "riccati_residual_max": None,
+                                                      "energy_audit_max_abs": None}, "software": {}}
+    blocks = render_blocks(res, [], None)
+    tables = [b for b in blocks if b[0] == "table" and "J_vs_lqr" in b[1]]
+    assert len(tables) == 1
+    _, hdr, rows = tables[0]
+    assert hdr == ["actuator", "initial", "J_vs_lqr", "J_P_abs_vs_lqr", "J_D_vs_lqr"]
+    assert [float(v) for v in rows[0][2:]] == [1.5, 0.25, 0.25]
+    text = " ".join(b[1] for b in blocks if b[0] == "p")
+    assert "J_vs_lqr: J under energy_lqr / J under lqr" in text
 
 
 def test_the_damping_caption_says_the_shorted_open_loop_is_only_neutrally_stable(study_dir):

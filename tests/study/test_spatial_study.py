@@ -60,7 +60,11 @@ def test_the_truss_bays_reach_every_motion_and_sit_beside_their_planar_siblings(
     assert np.all(np.abs(bays.energy_audit) < 1e-9)
     b = small.bay_check.set_index("spatial")
     assert list(b.planar) == ["planar_truss", "planar_truss_proof_mass"]
-    assert np.all(np.isfinite(b[["J_ratio", "J_P_abs_ratio", "J_D_ratio"]].to_numpy()))
+    # 3-D / planar of each index, row by row (named X_vs_planar; *_ratio is table1.csv's ours / Table 1)
+    assert not {"J_ratio", "J_P_abs_ratio", "J_D_ratio"} & set(b.columns)
+    for k in ("J", "J_P_abs", "J_D"):
+        np.testing.assert_allclose(b[f"{k}_vs_planar"], b[f"{k}_3d"] / b[f"{k}_planar"], rtol=1e-12)
+    assert np.all(np.isfinite(b[["J_vs_planar", "J_P_abs_vs_planar", "J_D_vs_planar"]].to_numpy()))
     # the bays' runs report their links' peak stroke (m), the other cases have no links
     assert np.all(bays.peak_link_stroke > 0) and t[~t.case.isin(bays.case) & t.controllable].peak_link_stroke.isna().all()
     assert np.all(b.peak_link_stroke_planar > 0) and np.all(b.peak_link_stroke_3d > 0)

@@ -70,6 +70,11 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "J_ratio": ("-", "J / J_table1"),
     f"{TABLE1_JP_COLUMN}_ratio": ("-", f"{TABLE1_JP_COLUMN} / J_P_table1"),
     "J_D_ratio": ("-", "J_D / J_D_table1"),
+    # other ratios are named X_vs_Y: X of this row / X of Y (never *_ratio, which is ours / Table 1)
+    **{f"{k}_vs_planar": ("-", f"{k} of the 3-D model / {k} of the planar model")
+       for k in ("J", "J_P_abs", "J_D")},
+    **{f"{k}_vs_lqr": ("-", f"{k} under energy_lqr / {k} under lqr, same actuator and initial condition "
+                            "(below 1: energy_lqr is better on it)") for k in ("J", "J_P_abs", "J_D")},
     "ended_with_tail": ("", "whether J, J_P_net, J_D and J_R include the exact remainder to t = inf (J_P_drawn and "
                             "J_P_abs then take each motor's net remainder on its side: a lower bound, see notes)"),
     "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),

@@ -21,7 +21,7 @@ import pandas as pd
 
 from ..actuators import actuator_class
 from ..outputs import atomic_path, write_text
-from .cases import columns_frame
+from .cases import COLUMNS, columns_frame
 from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
 from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
@@ -53,7 +53,8 @@ def software() -> dict[str, str]:
 
 
 def _energy_lqr_gain(table: pd.DataFrame) -> list[dict[str, Any]]:
-    """energy_lqr / lqr ratios of J, J_P abs, J_D per actuator and initial (what Sec. 7.2's controller buys)."""
+    """``J_vs_lqr``, ``J_P_abs_vs_lqr``, ``J_D_vs_lqr`` (energy_lqr / lqr: :data:`~.cases.COLUMNS`) per actuator and
+    initial (what Sec. 7.2's controller buys)."""
     t = table.set_index(["actuator", "controller", "initial"])
     rows = []
     for (kind, ctrl, ini) in t.index:
@@ -61,7 +62,7 @@ def _energy_lqr_gain(table: pd.DataFrame) -> list[dict[str, Any]]:
             continue
         a, b = t.loc[(kind, "lqr", ini)], t.loc[(kind, "energy_lqr", ini)]
         rows.append({"id": _id(kind, ini), "actuator": kind, "initial": ini,
-                     **{f"{k}_ratio": (b[k] / a[k]) if a[k] else None for k in ("J", "J_P_abs", "J_D")}})
+                     **{f"{k}_vs_lqr": (b[k] / a[k]) if a[k] else None for k in ("J", "J_P_abs", "J_D")}})
     return rows
 
 
@@ -281,10 +282,11 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     all_runs = ("table", hdr, rows)
     if res["energy_lqr_vs_lqr"]:
         B.append(("h", 3, "What the energy LQR (Sec. 7.2) buys over the diagonal LQR"))
-        B.append(("p", "Ratios energy_lqr / lqr (below 1: energy_lqr is better on that index)." + _slow_beside(res)))
-        B.append(("table", ["actuator", "initial", "J ratio", "J_P_abs ratio", "J_D ratio"],
-                  [[_name(r["actuator"]), r["initial"], _f(r["J_ratio"]), _f(r["J_P_abs_ratio"]),
-                    _f(r["J_D_ratio"])] for r in res["energy_lqr_vs_lqr"]]))
+        B.append(("p", f"J_vs_lqr: {COLUMNS['J_vs_lqr'][1]}; J_P_abs_vs_lqr and J_D_vs_lqr the same for J_P_abs "
+                       "and J_D." + _slow_beside(res)))
+        B.append(("table", ["actuator", "initial", "J_vs_lqr", "J_P_abs_vs_lqr", "J_D_vs_lqr"],
+                  [[_name(r["actuator"]), r["initial"], _f(r["J_vs_lqr"]), _f(r["J_P_abs_vs_lqr"]),
+                    _f(r["J_D_vs_lqr"])] for r in res["energy_lqr_vs_lqr"]]))
 
     B.append(("h", 2, "Damping ratio of each beam mode, open and closed loop"))
     modes = sorted({d["mode"] for d in res["damping"]})
@@ -462,7 +464,7 @@ def _slow_beside(res: dict[str, Any]) -> str:
     worse = [k for k, t in e.items() if t > base.get(k, 0.0)]
     if not worse:
         return ""
-    return (" A J_D ratio below 1 does not see slow real poles (What J_D does not see, above): under energy LQR "
+    return (" A J_D_vs_lqr below 1 does not see slow real poles (What J_D does not see, above): under energy LQR "
             + "; ".join(f"the {_name(k)}'s slowest has a time constant of {_f(e[k])} s"
                         + (f" (LQR: {_f(base[k])} s)" if k in base else "") for k in worse) + ".")
 

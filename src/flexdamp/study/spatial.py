@@ -38,7 +38,7 @@ from ..plant import (
 from ..scenario import Scenario, ScenarioBuilder
 from ..metrics import damping_ratio
 from ..simulate import simulate
-from .cases import design_controller, run_case
+from .cases import COLUMNS, design_controller, run_case
 from .parallel import Ticker, default_jobs, run_jobs
 from .reference import table1
 
@@ -256,7 +256,8 @@ _BAY_CASES = {name: kind for name, kind, *_ in SPATIAL_CASES if not spatial_actu
 def _bay_check(scenario: Scenario, table: pd.DataFrame, tick) -> pd.DataFrame:
     """The truss bays beside their planar siblings: the planar study's mode-1 run and the 3-D run from
     the first y-bending mode. Not a special case (six links and motors against three; the 3-D bay
-    also moves out of the plane), so the numbers differ: how much is the finding."""
+    also moves out of the plane), so the numbers differ: how much is the finding (``J_vs_planar``,
+    ``J_P_abs_vs_planar``, ``J_D_vs_planar``: 3-D / planar, :data:`~.cases.COLUMNS`)."""
     rows = []
     for name, kind in _BAY_CASES.items():
         planar = spatial_actuator_class(kind).planar_kind
@@ -265,7 +266,7 @@ def _bay_check(scenario: Scenario, table: pd.DataFrame, tick) -> pd.DataFrame:
         t = table[(table.case == name) & (table.initial == "bending_y_mode1")].iloc[0]
         rows.append(dict(planar=planar, spatial=name, J_planar=r["J"], J_3d=t.J, J_P_abs_planar=r["J_P_abs"],
                          J_P_abs_3d=t.J_P_abs, J_D_planar=r["J_D"], J_D_3d=t.J_D,
-                         **{f"{k}_ratio": t[k] / r[k] for k in ("J", "J_P_abs", "J_D")},
+                         **{f"{k}_vs_planar": t[k] / r[k] for k in ("J", "J_P_abs", "J_D")},
                          peak_link_stroke_planar=_peak_link(run.result), peak_link_stroke_3d=t.peak_link_stroke))
         tick(f"bay check {planar} mode1")
     return pd.DataFrame(rows)
@@ -307,8 +308,8 @@ def spatial_findings(study: SpatialStudy) -> list[dict[str, Any]]:
     if len(study.bay_check):
         out.append(dict(claim="the spatial truss bays (six links, six motors) beside their planar siblings (three) "
                               "from the first y-bending mode",
-                        result="; ".join(f"{r.spatial}: J {r.J_3d:.4g} vs {r.J_planar:.4g} planar (x{r.J_ratio:.3g}), "
-                                         f"J_P_abs x{r.J_P_abs_ratio:.3g}, J_D x{r.J_D_ratio:.3g}"
+                        result="; ".join(f"{r.spatial}: J {r.J_3d:.4g} vs {r.J_planar:.4g} planar (x{r.J_vs_planar:.3g}), "
+                                         f"J_P_abs x{r.J_P_abs_vs_planar:.3g}, J_D x{r.J_D_vs_planar:.3g}"
                                          for r in study.bay_check.itertuples()),
                         holds=None))
     if len(study.planar_check):
@@ -364,6 +365,8 @@ def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = 
         bc = list(study.bay_check.columns)
         lines += ["| " + " | ".join(bc) + " |", "|" + "---|" * len(bc)]
         lines += ["| " + " | ".join(fmt(r[c]) for c in bc) + " |" for r in study.bay_check.to_dict("records")]
+        lines += ["", f"J_vs_planar: {COLUMNS['J_vs_planar'][1]}; J_P_abs_vs_planar and J_D_vs_planar the same "
+                      "for J_P_abs and J_D."]
     lines += ["", "## Findings", ""] + [f"- {f['claim']}: {f['result']}"
                                          + ("" if f["holds"] is None else f" ({'holds' if f['holds'] else 'does not hold'})")
                                          for f in study.findings]
