@@ -15,7 +15,8 @@ from scipy.optimize import brentq
 
 from flexdamp.actuators import DCMotor, ProofMass
 from flexdamp.plant import assemble
-from flexdamp.structure import Beam, element_mass, element_stiffness, hermite_shape_functions, normal_modes
+from flexdamp.structure import (Beam, bending_cantilever_frequencies, element_mass, element_stiffness,
+                                hermite_shape_functions, normal_modes)
 
 L, EI, RHO = 20.16, 1.339e7, 34.3
 BETA_L = np.array([1.8751040687119611, 4.6940911329741745, 7.8547574382376126, 10.995540734875467])
@@ -50,6 +51,15 @@ def test_cantilever_frequencies_match_analytic():
     np.testing.assert_allclose(omega[2:4], analytic_omega(BETA_L[2:4]), rtol=1e-5)
     omega = clamped_omega(80)
     np.testing.assert_allclose(omega[:4], analytic_omega(BETA_L), rtol=1e-6)
+
+
+def test_bending_cantilever_frequencies_are_the_continuum_the_elements_converge_to():
+    # the package's closed form against the 80-element model and this file's tabulated roots (checked above)
+    np.testing.assert_allclose(bending_cantilever_frequencies(EI, RHO, L, 4), clamped_omega(80)[:4], rtol=1e-6)
+    np.testing.assert_allclose(bending_cantilever_frequencies(EI, 2 * RHO, L, 2), analytic_omega(BETA_L[:2], rho=2 * RHO),
+                               rtol=1e-13)
+    with pytest.raises(ValueError, match="n: must be an integer in 1..4"):
+        bending_cantilever_frequencies(EI, RHO, L, 5)
 
 
 @pytest.mark.parametrize("mode", [0, 1, 2, 3])

@@ -2,6 +2,8 @@
 the fit recovering constants from synthetic Table 1 numbers made by flexdamp, the J_D bound
 against simulated runs, and the shipped fitted scenario."""
 
+import math
+
 import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
@@ -268,6 +270,41 @@ def test_shipped_calibration_record_has_provenance_and_a_section():
     blocks = report_blocks(rec)
     assert blocks[0] == ("h", 2, "Why our numbers differ from Table 1")
     assert prov["command"] in blocks[1][1] and "--calibration none" in blocks[1][1]
+
+
+def test_calibration_section_says_where_the_fitted_constants_sit_against_their_anchors():
+    """The fitted rho's bare first bending frequency, said in the report, is the finite-element beam's at that
+    rho (a second method: 60 elements, EI and length held); a fitted value inside its anchor is not called
+    outside, and without the study's beam no frequency is claimed."""
+    import copy
+
+    from flexdamp.study.calibration_record import report_blocks, shipped_calibration
+    from flexdamp.structure import Beam, normal_modes
+
+    rec = shipped_calibration()
+    sc = load_scenario()
+    bp = sc.beam_params
+    beam = (bp.EI.value, bp.length.value, bp.mass_per_length.value)
+    blocks = report_blocks(rec, beam=beam)
+    table = next(b for b in blocks if b[0] == "table" and b[1][-1] == "against its default's anchor")
+    cells = {r[0]: r[-1] for r in table[2]}
+    rho = rec["main"]["fitted"]["rho"]["value"]
+    M, K = Beam(bp.length.value, bp.EI.value, rho, 60).free_free_matrices()
+    f1 = normal_modes(M[2:, 2:], K[2:, 2:]).omega[0] / (2 * math.pi)
+    assert f"bare first bending frequency {f1:.3g} Hz" in cells["rho"] and cells["rho"].endswith("outside")
+    assert not 0.8 <= f1 <= 0.9 and not 1.0 <= rec["main"]["fitted"]["R_a"]["value"] <= 5.0  # the shipped fit
+    said = next(b[1] for b in blocks if b[0] == "p" and b[1].startswith("Outside the anchors"))
+    assert f"puts the bare first bending frequency at {f1:.3g} Hz" in said and "R_a = 7.24 Ohm, above the 1-5 Ohm" in said
+    inside = copy.deepcopy(rec)
+    inside["main"]["fitted"]["R_a"]["value"] = 3.0
+    inside["main"]["fitted"]["rho"]["value"] = 34.0  # 0.864 Hz
+    blocks = report_blocks(inside, beam=beam)
+    assert not any(b[0] == "p" and b[1].startswith("Outside the anchors") for b in blocks)
+    cells = {r[0]: r[-1] for r in next(b for b in blocks if b[0] == "table" and b[1][-1].startswith("against"))[2]}
+    assert cells["R_a"].endswith("inside") and cells["rho"].endswith("inside")
+    no_beam = {r[0]: r[-1] for r in next(b for b in report_blocks(rec) if b[0] == "table"
+                                         and b[1][-1].startswith("against"))[2]}
+    assert no_beam["rho"] == "-" and no_beam["R_a"].endswith("outside")
 
 
 def _record_numbers(rec):

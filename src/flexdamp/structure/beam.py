@@ -13,7 +13,18 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Beam", "hermite_shape_functions", "element_mass", "element_stiffness"]
+__all__ = ["Beam", "hermite_shape_functions", "element_mass", "element_stiffness", "bending_cantilever_frequencies"]
+
+#: ``beta_j L`` of a uniform clamped-free Euler-Bernoulli beam (the roots of ``cos x cosh x = -1``).
+CANTILEVER_BETA_L = (1.875104068711961, 4.694091132974175, 7.854757438237613, 10.995540734875467)
+
+
+def bending_cantilever_frequencies(EI: float, mass_per_length: float, length: float, n: int = 1) -> NDArray[np.float64]:
+    """First ``n`` (at most 4) circular frequencies (rad/s) ``(beta_j L)^2 sqrt(EI / (rho L^4))`` of a uniform
+    clamped-free Euler-Bernoulli beam: the continuum the elements converge to (the bare beam, no actuators)."""
+    if not 1 <= n <= len(CANTILEVER_BETA_L):
+        raise ValueError(f"n: must be an integer in 1..{len(CANTILEVER_BETA_L)}, got {n!r}")
+    return np.asarray(CANTILEVER_BETA_L[:n]) ** 2 * np.sqrt(EI / (mass_per_length * length**4))
 
 
 def hermite_shape_functions(s: ArrayLike, h: float) -> NDArray[np.float64]:

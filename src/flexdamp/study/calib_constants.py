@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FitParam", "PARAMS", "DEFAULT_PARAMS", "PRIOR_SIGMA", "TRUSS_KINDS"]
+__all__ = ["FitParam", "PARAMS", "DEFAULT_PARAMS", "PRIOR_SIGMA", "TRUSS_KINDS", "Anchor", "ANCHORS"]
 
 TRUSS_KINDS = ("planar_truss", "planar_truss_proof_mass")
 
@@ -78,5 +78,41 @@ PARAMS: dict[str, FitParam] = {p.name: p for p in (
              prior=True, kinds=TRUSS_KINDS),
 )}
 DEFAULT_PARAMS = ("rho", "R_a")
+
+
+@dataclass(frozen=True)
+class Anchor:
+    """What a constant's default was chosen to match (``parameters.md``): a fitted value that leaves
+    ``lo``-``hi`` no longer stands for the physical constant the default did.
+
+    ``quantity``: the anchored quantity in words; ``frequency``: whether it is the bare beam's first
+    bending frequency (Hz, from the mass per length with ``EI`` and the length held) rather than the
+    constant itself.
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    quantity: str
+    source: str
+    frequency: bool = False
+
+    def value(self, v: float, EI: float | None = None, length: float | None = None) -> float | None:
+        """The anchored quantity at constant value ``v`` (``None``: a frequency without ``EI`` and ``length``)."""
+        if not self.frequency:
+            return float(v)
+        if EI is None or length is None:
+            return None
+        from ..structure import bending_cantilever_frequencies
+
+        return float(bending_cantilever_frequencies(EI, v, length, 1)[0] / (2 * math.pi))
+
+
+#: The anchors of the fitted defaults, from ``parameters.md``'s constants table.
+ANCHORS: dict[str, Anchor] = {
+    "rho": Anchor(0.8, 0.9, "Hz", "bare first bending frequency", "the Mini-Mast's first bending modes",
+                  frequency=True),
+    "R_a": Anchor(1.0, 5.0, "Ohm", "armature resistance", "servo motors of this torque constant"),
+}
 #: One sigma of the priors, in the scaled coordinate (half the plausible range).
 PRIOR_SIGMA = 0.5

@@ -6,6 +6,7 @@ default study only reads this JSON (no fit, no SciPy)."""
 from __future__ import annotations
 
 import json
+import math
 from importlib import resources
 from typing import Any
 
@@ -79,11 +80,38 @@ def findings_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = Non
     return [("p", text), ("table", hdr, rows)]
 
 
+def _anchor(name: str, fit: dict[str, Any], beam: tuple[float, float, float] | None) -> tuple[str, str] | None:
+    """``(cell, outside)`` of a fitted constant against its default's anchor (:data:`.calib_constants.ANCHORS`):
+    the table's cell and, when the fitted value leaves the anchor, the sentence's clause (else ``""``);
+    ``None`` without an anchor. A frequency anchor needs ``beam`` (``EI``, length, mass per length of the
+    scenario), and only serves when its mass per length is the record's default (the beam it was fitted on)."""
+    from .calib_constants import ANCHORS
+
+    a = ANCHORS.get(name)
+    if a is None:
+        return None
+    held = None
+    if a.frequency and beam is not None and math.isclose(beam[2], fit["default"], rel_tol=1e-9):
+        held = beam[:2]
+    if a.frequency and held is None:
+        return None
+    v, v0 = a.value(fit["value"], *(held or ())), a.value(fit["default"], *(held or ()))
+    where = "inside" if a.lo <= v <= a.hi else "outside"
+    shown = f"{a.quantity} {v:.3g} {a.unit}" + (f" (default {v0:.3g})" if a.frequency else "")
+    cell = f"{shown}; anchor {a.lo:g}-{a.hi:g} {a.unit}: {where}"
+    side = "above" if v > a.hi else "below"
+    clause = (f"{name} = {fit['value']:.3g} {fit['unit']}"
+              + (f" puts the {a.quantity} at {v:.3g} {a.unit} ({v0:.3g} at the default)" if a.frequency else "")
+              + f", {side} the {a.lo:g}-{a.hi:g} {a.unit} of {a.source}")
+    return cell, clause if where == "outside" else ""
+
+
 def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
-                  ours_jp: str | None = None) -> list[tuple]:
+                  ours_jp: str | None = None, beam: tuple[float, float, float] | None = None) -> list[tuple]:
     """The report section "Why our numbers differ from Table 1" from a ``calibration.json`` record
     (blocks as :func:`flexdamp.study.report.render_blocks`); ``ours``, ``ours_jp``: the study's own
-    findings, set beside the fitted set's (:func:`findings_blocks`)."""
+    findings, set beside the fitted set's (:func:`findings_blocks`); ``beam``: ``(EI, length,
+    mass_per_length)`` of the study's scenario, for the fitted mass per length's first bending frequency."""
     m = rec["main"]
     fom = m["figure_of_merit"]
     B: list[tuple] = [("h", 2, "Why our numbers differ from Table 1")]
@@ -100,10 +128,18 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                    "under that reading, "
                    "not a recovery of the study's constants" + (" (the fit is degenerate)." if
                                                                  m["identifiability"].get("degenerate") else ".")))
-    B.append(("table", ["constant", "fitted", "default", "identified"],
+    anchors = {n: _anchor(n, f, beam) for n, f in m["fitted"].items()}
+    B.append(("table", ["constant", "fitted", "default", "identified", "against its default's anchor"],
               [[n, f"{f['value']:.4g} {f['unit']}", f"{f['default']:.4g}",
-                m["identifiability"].get("params", {}).get(n, {}).get("identified", "-")]
+                m["identifiability"].get("params", {}).get(n, {}).get("identified", "-"),
+                anchors[n][0] if anchors[n] else "-"]
                for n, f in m["fitted"].items()]))
+    outside = [a[1] for a in anchors.values() if a and a[1]]
+    if outside:
+        B.append(("p", "Outside the anchors their defaults were chosen from (parameters.md): " + "; ".join(outside)
+                       + ". The fitted set agrees better with Table 1 through constants outside what the defaults "
+                         "stand for, so the study runs on the defaults and the fit is a reading of Table 1, not a "
+                         "correction of them."))
     B.append(("table", ["reading", "RMS"],
               [[r["reading"], f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
                for r in rec["reading_switches"]]))

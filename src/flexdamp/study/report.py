@@ -982,7 +982,9 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         from .calibration_record import report_blocks
 
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Solver diagnostics")), len(blocks))
-        blocks[at:at] = report_blocks(calibration, res["findings"], res.get("findings_jp"))
+        bp = run.scenario.beam_params
+        blocks[at:at] = report_blocks(calibration, res["findings"], res.get("findings_jp"),
+                                      beam=(bp.EI.value, bp.length.value, bp.mass_per_length.value))
     if realism is not None:
         from .realism import report_blocks as realism_blocks
 

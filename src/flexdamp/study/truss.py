@@ -21,14 +21,11 @@ import pandas as pd
 import scipy.linalg as sla
 
 from ..scenario import Scenario, ScenarioBuilder, scenario_from_dict
-from ..structure import Beam3D, TrussBeam, equivalent_beam
+from ..structure import Beam3D, TrussBeam, bending_cantilever_frequencies, equivalent_beam
 from ..structure.truss import classify_modes, timoshenko_cantilever_frequencies
 from .cases import design_controller, run_case
 
 __all__ = ["equivalent_table", "frequency_table", "index_table", "truss_report"]
-
-_BETA = np.array([1.875104068711961, 4.694091132974175, 7.854757438237613])
-
 
 def _with_model(scenario: Scenario, model: str) -> Scenario:
     """``scenario`` with ``structure.model = model`` (``"beam"`` or ``"truss"``; its other fields as they are)."""
@@ -128,7 +125,7 @@ def frequency_table(scenario: Scenario) -> pd.DataFrame:
         hits = [f for f, (m, _) in zip(freqs, labels) if m == motion]
         return float(hits[j]) if j < len(hits) else np.nan
 
-    eb = _BETA**2 * np.sqrt(eq.EI_y / (eq.rho * L**4)) / (2 * np.pi)
+    eb = bending_cantilever_frequencies(eq.EI_y, eq.rho, L, 3) / (2 * np.pi)
     hz = lambda w: w / (2 * np.pi)  # noqa: E731
     tip = dict(tip_mass=eq.rho * h / 2)  # the tip level: half a bay of mass past the beam's distribution
     end = hz(timoshenko_cantilever_frequencies(eq.EI_y, 1e11, eq.rho, 0.0, L, 3, **tip))
