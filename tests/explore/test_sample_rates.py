@@ -59,6 +59,11 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     slow = df[df["rate_hz"] == 20].iloc[0]
     assert slow["stability_margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
     assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
+    cols = pd.read_csv(tmp_path / "rates_columns.csv", keep_default_na=False).set_index("column")
+    assert list(cols.index) == list(df.columns)  # every column described, in the CSV's order
+    assert "a scenario parameter" not in " ".join(cols["description"])  # none fell through to the catch-all
+    assert cols.loc["stability_margin", "unit"] == "1/s" and cols.loc["rate_hz", "unit"] == "Hz"
+    assert "continuous" in cols.loc["J_D_vs_continuous", "description"]
 
 
 def test_rates_when_every_rate_is_unstable(tmp_path, capsys, small_toml):

@@ -45,9 +45,10 @@ def rates(
 ) -> None:
     """The study's LQR run sampled (zero-order hold, exact between samples) at each rate beside the
     continuous loop: J, J_P_abs and J_D and their ratios to continuous per actuator, and the lowest rate
-    at and above which J_D stays within --tolerance. Writes rates.csv and rates.png."""
+    at and above which J_D stays within --tolerance. Writes rates.csv (its columns in rates_columns.csv) and rates.png."""
     from ..explore.sampling import RATES, lowest_safe_rate, sample_rate_table
     from ..study import plots
+    from ..study.cases import columns_frame
 
     sc = _scenario(scenario)
     chosen = _rates(rate_list) or RATES
@@ -67,11 +68,13 @@ def rates(
                                   progress=bars.task("rates"))
     with atomic_path(out / "rates.csv") as tmp:  # the numbers first: a plot failing later keeps them
         table.to_csv(tmp, index=False)
+    with atomic_path(out / "rates_columns.csv") as tmp:  # the units and meanings a CSV header cannot carry
+        columns_frame(table.columns).to_csv(tmp, index=False, lineterminator="\n")
     safe = lowest_safe_rate(table, tolerance)
     png = plots.plot_sample_rates(out / "rates.png", table, tolerance,
                                   f"Sampled LQR against continuous ({initial}{', one-sample delay' if delay else ''})")
     _print(table, safe, tolerance)
-    _console().print(f"wrote {out / 'rates.csv'} ({len(table)} rows), {png}")
+    _console().print(f"wrote {out / 'rates.csv'} ({len(table)} rows), {out / 'rates_columns.csv'}, {png}")
 
 
 def _print(table, safe: dict, tolerance: float) -> None:

@@ -75,6 +75,16 @@ COLUMNS: dict[str, tuple[str, str]] = {
        for k in ("J", "J_P_abs", "J_D")},
     **{f"{k}_vs_lqr": ("-", f"{k} under energy_lqr / {k} under lqr, same actuator and initial condition "
                             "(below 1: energy_lqr is better on it)") for k in ("J", "J_P_abs", "J_D")},
+    **{f"{k}_vs_continuous": ("-", f"{k} of the sampled loop / {k} of the continuous loop, same actuator "
+                                   "(inf: not run, diverged or did not settle)") for k in ("J", "J_P_abs", "J_D")},
+    "rate_hz": ("Hz", "the controller's sample rate (zero-order hold; inf: the continuous loop)"),
+    "complete": ("", "whether the run reached the set where it cannot saturate again, so J and J_D are exact to "
+                     "t = inf"),
+    "J_P_abs_complete": ("", "whether J_P_abs is exact too (false: energy was left at the time limit, so its "
+                             "remainder is one-sided, a lower bound)"),
+    "stability_margin": ("1/s", "-max Re lambda of the unsaturated loop (sampled: -ln(spectral radius) x the rate); "
+                                "below 0: unstable"),
+    "note": ("", "why a row's numbers are qualified or missing (not run, diverged, truncated)"),
     "ended_with_tail": ("", "whether J, J_P_net, J_D and J_R include the exact remainder to t = inf (J_P_drawn and "
                             "J_P_abs then take each motor's net remainder on its side: a lower bound, see notes)"),
     "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),
