@@ -26,12 +26,14 @@ def test_run_case_row(small_toml):
 
 def test_the_study_tables_name_the_nodes_the_units_sit_on(small_toml):
     # a case without nodes: the class's own place resolved, the root truss at node 0, the tip truss on the tip
-    # node; a plain run_case keeps what it was given (a sweep's rows stay as its spec says)
+    # node; a plain run_case without nodes names the same places (the study case's, or the class's)
     s = load_scenario(small_toml)
     n = s.beam_params.n_elements.value
     got = compare(s, kinds=["planar_truss", "planar_truss_proof_mass"], initials=["mode1"], t_max=0.05)
     assert dict(zip(got["actuator"], got["nodes"])) == {"planar_truss": "0", "planar_truss_proof_mass": str(n)}
-    assert run_case(s, "planar_truss", None, "mode1", t_max=0.05).row["nodes"] == ""
+    assert run_case(s, "planar_truss", None, "mode1", t_max=0.05).row["nodes"] == "0"
+    case = next(c for c in s.cases() if c.actuator == "proof_mass")
+    assert run_case(s, "proof_mass", None, "mode1", t_max=0.05).row["nodes"] == ",".join(map(str, case.nodes))
 
 
 def test_run_case_overrides(small_toml):

@@ -45,3 +45,14 @@ def test_truth_modes_of_the_design_are_close_and_the_design_carries_over():
 def test_truth_elements_must_refine_the_design_mesh():
     with pytest.raises(ScenarioError, match="^truth-elements: must be a multiple"):
         truth_plant(_scenario(), "proof_mass", [1, 2], 5)
+
+
+def test_a_truth_run_names_the_design_models_nodes():
+    # a run on a truth model 3x finer: its row names nodes in the design's numbering (the scenario's 1,2),
+    # not the truth's (3,6), whether the nodes are given or taken from the scenario's case
+    from flexdamp.study.spillover import run_truth_case
+
+    sc = _scenario()
+    for nodes in (None, [1, 2]):
+        res = run_truth_case(sc, "proof_mass", nodes, "mode1", 6, t_max=0.05)
+        assert res.row["nodes"] == "1,2" and tuple(res.plant.actuator_nodes) == (3, 6)

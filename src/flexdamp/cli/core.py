@@ -224,8 +224,6 @@ def simulate(
             res = run_case(sc, actuator, node_list, initial, method=method, options=options,
                            V_max=_vmax(vmax), t_max=t_max, controller=controller, out_dt=out_dt,
                            progress=seconds, disturbance=dist, hardware=hardware, **sampled)
-        if not res.row["nodes"]:  # the class's own place (the root truss's 0, the tip truss's n), as the study names it
-            res.row["nodes"] = ",".join(map(str, res.plant.actuator_nodes))
         if bar is not None:  # a run that stops early (the energy tolerance) ends its bar there
             t_end = float(res.result.t_end)
             bar(f"{t_end:.3g} s simulated, ended by {res.row['ended_by']}", t_end, t_end)

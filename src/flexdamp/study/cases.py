@@ -217,7 +217,9 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     kw.setdefault("J_weights", (plant.state_weight(c.Q.value), c.R.value * np.eye(m)))
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
-    row = case_row(kind, nodes, initial, controller or scenario.control.controller.value, result, design, wall)
+    # the row names where the units sit, given or not (the class's own nodes: the root truss's 0...)
+    row = case_row(kind, list(nodes or ()) or list(plant.actuator_nodes), initial,
+                   controller or scenario.control.controller.value, result, design, wall)
     return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
 
 

@@ -161,7 +161,9 @@ def run_truth_case(scenario: Scenario, kind: str, nodes: list[int] | None, initi
     start = time.perf_counter()
     result = simulate(truth, ctrl, x0, **kw)
     wall = time.perf_counter() - start
-    row = case_row(kind, nodes, initial, (controller or c.controller.value) + f" on {truth_elements} elements",
+    # the row names the design model's nodes (the user's), not the finer truth's
+    row = case_row(kind, list(nodes or ()) or list(design_plant.actuator_nodes), initial,
+                   (controller or c.controller.value) + f" on {truth_elements} elements",
                    result, design, wall)
     comp = ctrl if isinstance(ctrl, Compensator) else None
     return CaseResult(kind, nodes, initial, truth, comp if comp is not None else _Gain(ctrl), x0, result, row)
