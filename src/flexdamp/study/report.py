@@ -100,11 +100,6 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
             damping.append({"id": _id(kind, ctrl, f"mode{int(rec['mode'])}"), "actuator": kind, "controller": ctrl,
                             **rec, **tau})
     riccati = {_id(k, c): float(run.runs[(k, c, i)].design.residual) for (k, c, i) in run.runs}
-    zero_open: dict[str, int] = {}  # the open loop's (V = 0) zero eigenvalues: positions nothing but the loop holds
-    for (k, _, _), case in run.runs.items():
-        if k not in zero_open:
-            ev = np.abs(np.linalg.eigvals(case.plant.A))
-            zero_open[k] = int(np.sum(ev <= 1e-9 * max(float(ev.max()), 1.0)))
     audits = [abs(r["energy_audit"]) for r in rows if r["energy_audit"] is not None]
     out: dict[str, Any] = {
         "format": "flexdamp-study/1",
@@ -118,7 +113,7 @@ def build_results(run: StudyRun, sens: pd.DataFrame | None = None) -> dict[str, 
         "table": rows,
         "study_table1": [dict(r, id=_id(r["actuator"], r["initial"])) for r in study.to_dict("records")],
         "damping": damping,
-        "open_loop_zero_eigenvalues": zero_open,
+        "open_loop_zero_eigenvalues": run.open_loop_zero_eigenvalues(),
         "findings": findings(lqr, study, FINDINGS_JP),
         "findings_jp": FINDINGS_JP,
         "energy_lqr_vs_lqr": _energy_lqr_gain(table),

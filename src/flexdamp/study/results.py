@@ -128,6 +128,16 @@ class StudyRun:
         """The recorded time series (a ``SimulationResult``) of run ``key`` for a figure, or ``None``."""
         return self.series.get(key)
 
+    def open_loop_zero_eigenvalues(self) -> dict[str, int]:
+        """Per actuator, how many eigenvalues of the open loop (``V = 0``, the motors shorted) are zero
+        (``|lambda| <= 1e-9 max(|lambda|max, 1)``): positions that nothing but the loop holds."""
+        out: dict[str, int] = {}
+        for (kind, _, _), case in self.runs.items():
+            if kind not in out:
+                ev = np.abs(np.linalg.eigvals(case.plant.A))
+                out[kind] = int(np.sum(ev <= 1e-9 * max(float(ev.max()), 1.0)))
+        return out
+
     @property
     def primary(self) -> str:
         """The controller the figures and findings use: ``lqr`` (the study's) when it was run."""
