@@ -292,6 +292,36 @@ def test_higher_modes_is_judged_on_J_D_and_states_the_damping_ratios_beside():
     assert "zeta" not in higher_modes_better(table1()).text  # Table 1 has no damping ratios
 
 
+def test_each_flip_names_its_largest_jd_move_and_whether_the_voltage_limit_takes_part():
+    from flexdamp.study.report import moves_sentence
+
+    def row(variation, kind, change, sat):
+        return {"variation": variation, "actuator": kind, "initial": "mode1", "J_D_change": change,
+                "saturated_time": sat}
+
+    res = {"findings": [{"id": "a", "ours": {"holds": True}}],
+           "sensitivity": {"findings_by_variation": [{"variation": "default", "a": True},
+                                                     {"variation": "R_a = 1 Ohm", "a": False},
+                                                     {"variation": "V_max = 50 V", "a": False},
+                                                     {"variation": "still", "a": True}],
+                           "rows": [row("default", "planar_truss", 0.0, 0.0), row("default", "proof_mass", 0.0, 0.4),
+                                    row("R_a = 1 Ohm", "planar_truss", 0.703, 0.0),
+                                    row("R_a = 1 Ohm", "proof_mass", -0.1, 0.5),
+                                    row("V_max = 50 V", "planar_truss", 0.01, 0.0),
+                                    row("V_max = 50 V", "proof_mass", 0.3, 0.9),
+                                    row("still", "planar_truss", 5.0, 0.0)]}}
+    text = moves_sentence(res)
+    assert ("under R_a = 1 Ohm, the planar truss's mode1 J_D, +70 % (saturated 0 s, at the default 0 s: neither run "
+            "reaches the voltage limit, so the move is the LQR design's on the changed plant)") in text
+    assert "under V_max = 50 V, the proof mass's mode1 J_D, +30 % (saturated 0.9 s, at the default 0.4 s: the " \
+           "voltage limit takes part)" in text
+    assert "still" not in text  # flips nothing: not named, however large its move
+    # a record from before the sensitivity rows carried their saturated time: no claim
+    old = {**res, "sensitivity": {**res["sensitivity"], "rows": [{k: v for k, v in r.items() if k != "saturated_time"}
+                                                                 for r in res["sensitivity"]["rows"]]}}
+    assert moves_sentence(old) == ""
+
+
 def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left():
     from flexdamp.study.report import varied_sentence
 

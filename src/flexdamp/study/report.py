@@ -307,17 +307,18 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     if sens:
         B.append(("h", 2, "Sensitivity to the assumed constants"))
         B.append(("p", f"{varied_sentence(res)} The findings are judged again on "
-                       f"the same definitions. {sensitivity_sentence(res)} {return_sentence(res)}Note: {sens['note']}. The change of "
+                       f"the same definitions. {sensitivity_sentence(res)} {moves_sentence(res)}{return_sentence(res)}Note: "
+                       f"{sens['note']}. The change of "
                        "every index in every run (value / default - 1: for J_P_net, negative where the motors "
                        "regenerate, the change of its magnitude) is in the appendix and in sensitivity.csv."))
         keys = [f["id"] for f in res["findings"]]
         B.append(("table", ["variation"] + [short_name(k) for k in keys],
                   [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))
         sens_rows = ("table", ["variation", "actuator", "initial", "J", "J change", "J_P_net (J)", "J_P_net change",
-                               "J_D (J s)", "J_D change"],
+                               "J_D (J s)", "J_D change", "saturated (s)"],
                      [[r["variation"], _name(r["actuator"]), r["initial"], _f(r["J"]),
                        _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]),
-                       _f(r["J_D_change"])] for r in sens["rows"]])
+                       _f(r["J_D_change"]), _f(r.get("saturated_time"))] for r in sens["rows"]])
     else:
         sens_rows = None
 
@@ -758,6 +759,39 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
     if not flips:
         return f"None of the {n} variations of the assumed constants flips a finding."
     return f"Of the {n} variations of the assumed constants, only " + "; ".join(flips) + "."
+
+
+def moves_sentence(res: dict[str, Any]) -> str:
+    """For each variation that flips a finding, its largest J_D move and whether the voltage limit takes part
+    in it (the run's and the default's saturated time): a move of runs that never saturate is the LQR design's
+    on the changed plant, not the limit's (``""`` when no variation flips one)."""
+    sens = res.get("sensitivity") or {}
+    verdicts = sens.get("findings_by_variation") or []
+    base = next((v for v in verdicts if v["variation"] == "default"), None)
+    if base is None:
+        base = {f["id"]: f["ours"]["holds"] for f in res["findings"]}
+    keys = [f["id"] for f in res["findings"]]
+    rows = sens.get("rows") or []
+    default = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == "default"}
+    parts = []
+    for v in verdicts:
+        if v["variation"] == "default" or all(v.get(k) == base.get(k) for k in keys):
+            continue
+        mine = [r for r in rows if r["variation"] == v["variation"] and r.get("J_D_change") is not None
+                and (r["actuator"], r["initial"]) in default]
+        if not mine or "saturated_time" not in mine[0]:
+            continue
+        r = max(mine, key=lambda r: abs(r["J_D_change"]))
+        d = default[(r["actuator"], r["initial"])]
+        still = r["saturated_time"] == 0 and d["saturated_time"] == 0
+        parts.append(f"under {v['variation']}, the {_name(r['actuator'])}'s {r['initial']} J_D, "
+                     f"{100 * r['J_D_change']:+.0f} % (saturated {_f(r['saturated_time'])} s, at the default "
+                     f"{_f(d['saturated_time'])} s: " + ("neither run reaches the voltage limit, so the move is the "
+                                                          "LQR design's on the changed plant" if still else
+                                                          "the voltage limit takes part") + ")")
+    if not parts:
+        return ""
+    return "The largest J_D move behind each flip: " + "; ".join(parts) + ". "
 
 
 def return_sentence(res: dict[str, Any]) -> str:

@@ -161,7 +161,8 @@ def plan_sensitivity(
                 out.append({"parameter": var.parameter, "variation": var.label,
                             **{k: res.row[k] for k in ("actuator", "controller", "initial")},
                             "nodes": res.row["nodes"] or "-",  # as in table1.csv
-                            **{k: res.row[k] for k in SENS_INDICES}, "ended_by": res.row["ended_by"]})
+                            **{k: res.row[k] for k in SENS_INDICES}, "saturated_time": res.row["saturated_time"],
+                            "ended_by": res.row["ended_by"]})
             return out
         return go
 
@@ -184,7 +185,7 @@ def plan_sensitivity(
                 row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
         # the leading columns of every results table (RESULT_COLUMNS), each index beside its change
         cols = ["parameter", "variation", "actuator", "nodes", "controller", "initial"]
-        cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")] + ["ended_by"]
+        cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")] + ["saturated_time", "ended_by"]
         return pd.DataFrame(rows)[cols] if rows else pd.DataFrame(columns=cols)
 
     vmax = scenario.motor_params.V_max.value
@@ -213,7 +214,7 @@ def _baseline_rows(baseline: pd.DataFrame | None, controller: str, initials: lis
             r = t.loc[(case.actuator, ini)]
             rows.append({"parameter": "(default)", "variation": DEFAULT, "actuator": case.actuator, "nodes": r["nodes"],
                          "controller": controller, "initial": ini, **{k: float(r[k]) for k in SENS_INDICES},
-                         "ended_by": r["ended_by"]})
+                         "saturated_time": float(r["saturated_time"]), "ended_by": r["ended_by"]})
     return rows
 
 
