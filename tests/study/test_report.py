@@ -543,3 +543,24 @@ def test_the_damping_caption_says_the_shorted_open_loop_is_only_neutrally_stable
         assert n == int(np.sum(np.abs(ev) < 1e-6)) == plant.n_motors, kind  # one free position per motor
     assert f"proof mass {zero['proof_mass']} zero eigenvalues" in _neutral_sentence(zero)
     assert _neutral_sentence({"proof_mass": 0}) == ""
+
+
+def test_a_label_that_hardly_bends_the_beam_is_marked_rigid_in_the_damping_table_and_said():
+    from flexdamp.study.report import RIGID_LABEL, _damping_caption, _damping_rows
+
+    def rec(kind, mode, bend, bend_open):
+        return {"actuator": kind, "controller": "lqr", "mode": mode, "zeta_open": 0.2, "zeta_closed": 1.0,
+                "f_open_hz": 0.1, "f_closed_hz": 0.0185, "bending_ratio": bend, "bending_ratio_open": bend_open,
+                "time_constant_open_s": None, "time_constant_closed_s": None}
+
+    damping = [rec("planar_truss", 1, 2e-7, 6.7e-4), rec("planar_truss", 2, 1.08, 0.49),
+               rec("proof_mass", 1, RIGID_LABEL, float("nan"))]
+    rows = {(r[0], r[1]): r[2:] for r in _damping_rows(damping, [1, 2])}
+    assert rows[("planar truss", "lqr")] == ["1 (rigid)", "1"]
+    assert rows[("planar truss", "open loop (V = 0)")] == ["0.2 (rigid)", "0.2"]
+    assert rows[("proof mass", "lqr")][0] == "1"  # at the threshold: not below it
+    text = _damping_caption(damping)
+    assert ("planar truss (open loop) mode 1 (bending ratio 0.00067); planar truss (lqr) mode 1 (bending ratio "
+            "2e-07)") in text
+    assert "proof mass" not in text.split("Labels that are")[1] and "mode 2" not in text
+    assert "Labels that are" not in _damping_caption(damping[1:])

@@ -24,7 +24,7 @@ from .gramians import BalancedSchur
 if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
     import pandas as pd
 
-__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio"]
+__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio"]
 
 
 def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
@@ -41,13 +41,33 @@ def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
     return num / np.where(den > 0, den, np.inf)
 
 
-def _label(plant: Plant, A: NDArray, schur: BalancedSchur | None = None) -> tuple[NDArray, NDArray, NDArray]:
+def bending_ratio(plant: Plant, q: NDArray, modes: ArrayLike) -> NDArray[np.float64]:
+    """How much each column of ``q`` (displacements over the plant's ``q``; complex eigenvector parts) bends
+    the structure, against the locked mode it is labelled by: its strain energy ``q^H K q`` over what locked
+    mode ``modes[k]`` (0 = first) stores at the same mass-weighted absolute beam deflection,
+    ``omega_k^2 v^H M_b v`` (``v`` the deflection, ``M_b`` the bare beam's mass, as the labels weigh it).
+
+    About 1 for a bending mode (somewhat above where actuator masses ride on the beam); near 0 for a motion
+    of positions the stiffness does not hold (a root truss's plate carrying the beam rigidly), whose
+    deflection can still resemble the mode's shape closely."""
+    q = np.asarray(q)
+    q = q[:, None] if q.ndim == 1 else q
+    Mb, _ = plant.beam.free_free_matrices()
+    v = plant.nodal_map @ q
+    strain = np.sum(q.conj() * (plant.K @ q), axis=0).real
+    held = plant.locked_modes().omega[np.asarray(modes, dtype=int)] ** 2 * np.sum(v.conj() * (Mb @ v), axis=0).real
+    return strain / np.where(held > 0, held, np.inf)
+
+
+def _label(plant: Plant, A: NDArray, schur: BalancedSchur | None = None,
+           vectors: bool = False) -> tuple[NDArray, ...]:
     """Eigenvalue (upper half-plane or real) and participation assigned to each locked mode.
 
     Shapes are compared as absolute beam deflections (``nodal_map``), weighted by the
     bare beam's mass, so a mode riding on a moving truss plate is still recognised.
     With ``schur`` (a :class:`~.gramians.BalancedSchur` of this very ``A``) the eigenpairs come
-    from that Schur form instead of a new eigendecomposition.
+    from that Schur form instead of a new eigendecomposition. ``vectors``: also the assigned
+    eigenvectors (columns, in the same order).
     """
     if schur is not None and schur.is_of(A):
         lam = schur.eigenvalues
@@ -65,7 +85,8 @@ def _label(plant: Plant, A: NDArray, schur: BalancedSchur | None = None) -> tupl
 
     rows, cols = linear_sum_assignment(-part)
     order = np.argsort(rows)
-    return lam_keep[cols[order]], part[rows[order], cols[order]], rows[order]
+    out = (lam_keep[cols[order]], part[rows[order], cols[order]], rows[order])
+    return out + (vec_keep[:, cols[order]],) if vectors else out
 
 
 def mode_eigenvalue(plant: Plant, A: NDArray, mode: int = 1) -> complex | None:
@@ -123,26 +144,33 @@ def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = T
     -------
     DataFrame
         ``mode, f_locked_hz, f_open_hz, zeta_open, f_closed_hz, zeta_closed,
-        participation, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``.
+        participation, bending_ratio, bending_ratio_open, eigenvalue``; ``zeta = -Re(lambda) / |lambda|``;
+        ``bending_ratio`` (``_open``): how much the closed-loop (open-loop) eigenvector bends the beam against
+        its mode (:func:`bending_ratio`; near 0, the label is a resemblance of shape, not a bending mode).
     """
     import pandas as pd
 
     locked = plant.locked_modes().frequencies_hz
     if (K is None) == (closed_loop is None):
         raise ValueError("modal_damping: give a gain K or a closed_loop matrix (one of them)")
-    lam_c, part_c, modes_c = _label(plant, plant.A - plant.B @ K if closed_loop is None else closed_loop, schur)
-    open_by_mode = {}
+    lam_c, part_c, modes_c, vec_c = _label(plant, plant.A - plant.B @ K if closed_loop is None else closed_loop, schur,
+                                           vectors=True)
+    bend_c = bending_ratio(plant, vec_c[: plant.n_q], modes_c)
+    open_by_mode, bend_open = {}, {}
     if open_loop:
-        lam_o, _, modes_o = _label(plant, plant.A)
+        lam_o, _, modes_o, vec_o = _label(plant, plant.A, vectors=True)
         open_by_mode = dict(zip(modes_o, lam_o))
+        bend_open = dict(zip(modes_o, bending_ratio(plant, vec_o[: plant.n_q], modes_o)))
     cols: dict[str, list] = {k: [] for k in ("mode", "f_locked_hz", "f_open_hz", "zeta_open", "f_closed_hz",
-                                              "zeta_closed", "participation", "eigenvalue")}
-    for mode, l1, part in zip(modes_c, lam_c, part_c):
+                                              "zeta_closed", "participation", "bending_ratio", "bending_ratio_open",
+                                              "eigenvalue")}
+    for mode, l1, part, bend in zip(modes_c, lam_c, part_c, bend_c):
         l0 = open_by_mode.get(mode, np.nan)
         for k, v in (("mode", int(mode) + 1), ("f_locked_hz", float(locked[mode])),
                      ("f_open_hz", float(abs(l0) / (2 * np.pi))), ("zeta_open", float(damping_ratio(l0))),
                      ("f_closed_hz", float(abs(l1) / (2 * np.pi))), ("zeta_closed", float(damping_ratio(l1))),
-                     ("participation", float(part)), ("eigenvalue", complex(l1))):
+                     ("participation", float(part)), ("bending_ratio", float(bend)),
+                     ("bending_ratio_open", float(bend_open.get(mode, np.nan))), ("eigenvalue", complex(l1))):
             cols[k].append(v)
     # built by columns (the same scalars as row by row): a table of dicts costs a search 1 ms per placement
     return pd.DataFrame({k: np.array(v, dtype=complex if k == "eigenvalue" else int if k == "mode" else float)

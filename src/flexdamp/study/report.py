@@ -505,12 +505,17 @@ def compared_sentence(res: dict[str, Any]) -> str:
 
 def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[str]]:
     """Per actuator: the open loop (motors shorted, the same under every controller), then each closed loop."""
-    groups: dict[str, dict[str, dict[int, Any]]] = {}
+    groups: dict[str, dict[str, dict[int, str]]] = {}
+
+    def cell(zeta: Any, bending: Any) -> str:  # a label that hardly bends the beam says so (see the caption)
+        return _f(zeta) + (" (rigid)" if bending is not None and bending == bending and bending < RIGID_LABEL else "")
+
     for d in damping:
         loops = groups.setdefault(d["actuator"], {"open loop (V = 0)": {}})
-        loops["open loop (V = 0)"][d["mode"]] = d["zeta_open"]
-        loops.setdefault(d["controller"], {})[d["mode"]] = d["zeta_closed"]
-    return [[_name(k), loop] + [_f(z.get(m)) for m in modes] for k, loops in groups.items() for loop, z in loops.items()]
+        loops["open loop (V = 0)"][d["mode"]] = cell(d["zeta_open"], d.get("bending_ratio_open"))
+        loops.setdefault(d["controller"], {})[d["mode"]] = cell(d["zeta_closed"], d.get("bending_ratio"))
+    return [[_name(k), loop] + [z.get(m, _f(None)) for m in modes] for k, loops in groups.items()
+            for loop, z in loops.items()]
 
 
 def _neutral_sentence(zero: dict[str, int]) -> str:
@@ -522,6 +527,11 @@ def _neutral_sentence(zero: dict[str, int]) -> str:
             + ", ".join(f"{_name(k)} {n} zero eigenvalue{'s' if n != 1 else ''}" for k, n in zero.items())
             + " (the actuators' own positions, a proof mass's travel, a wheel's angle, a link's extension, which "
               "only the loop holds).")
+
+
+#: A label whose eigenvector's bending ratio (:func:`flexdamp.metrics.bending_ratio`) is below this is said to be
+#: a rigid motion that resembles its mode's shape (the root truss's: 0.001 and below; bending modes: 0.47 and up).
+RIGID_LABEL = 0.1
 
 
 def _damping_caption(damping: list[dict[str, Any]]) -> str:
@@ -541,7 +551,22 @@ def _damping_caption(damping: list[dict[str, Any]]) -> str:
         text += ": " + "; ".join(
             f"{_name(k)} ({loop}) mode {m}: real, |lambda|/2pi = {_f(f)} Hz, time constant {_f(tau)} s"
             for k, loop, m, f, tau in real)
-    return text + "."
+    text += "."
+    rigid, seen = [], set()
+    for d in damping:
+        for loop, k in (("open loop", "bending_ratio_open"), (d["controller"], "bending_ratio")):
+            r = d.get(k)
+            if r is not None and r == r and r < RIGID_LABEL and (d["actuator"], loop, d["mode"]) not in seen:
+                seen.add((d["actuator"], loop, d["mode"]))
+                rigid.append(f"{_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})")
+    if rigid:
+        text += (" Labels that are a resemblance of shape, not a bending mode (bending ratio below "
+                 f"{RIGID_LABEL:g}: the eigenvector stores less than that share of the strain energy its mode would "
+                 "at the same deflection): " + "; ".join(rigid)
+                 + ": a motion of positions the stiffness does not hold (a truss plate carrying the beam above it "
+                   "rigidly), which looks like that mode's shape but hardly bends the beam; its zeta and time "
+                   "constant are the hold on that motion, and the mode's bending decays through other eigenvalues.")
+    return text
 
 
 def _peaks_text(record: dict[str, Any]) -> str:
@@ -626,6 +651,9 @@ GLOSSARY = (
                      "damping table"),
     ("participation", "the share of a closed-loop eigenvector's beam deflection in the locked mode it is "
                       "labelled by (mass-weighted; 1 = that mode alone)"),
+    ("bending ratio", "an eigenvector's strain energy over what its labelled locked mode would store at the same "
+                      "(mass-weighted) beam deflection: about 1 for a bending mode, near 0 for a rigid motion that "
+                      "only resembles the mode's shape"),
     ("Gram matrix", "G with index = x0' G x0 for the unsaturated loop (a Lyapunov solution per index): what makes "
                     "the 'all' entry a sum over the modes and their correlations"),
     ("band, band edge", "a mode's band in the frequency response runs between the geometric means with its "

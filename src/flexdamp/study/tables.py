@@ -187,19 +187,22 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
 def damping_table(df, title: str, width: int | None = None) -> Table:
     """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`).
 
-    The columns are damping.csv's, in words; the caption defines the participation and says how
+    The columns are damping.csv's, in words; the caption defines the participation and the bending ratio and says how
     a real (overdamped) eigenvalue shows. Narrower than the table (``width``), the locked and then
     the open-loop columns are left out, and the caption says so.
     """
     cols = {"mode": lambda r: str(r.mode), "locked (Hz)": lambda r: f"{r.f_locked_hz:.4g}",
             "open loop (Hz)": lambda r: f"{r.f_open_hz:.4g}", "zeta open": lambda r: fmt(r.zeta_open),
             "closed loop (Hz)": lambda r: f"{r.f_closed_hz:.4g}", "zeta closed": lambda r: fmt(r.zeta_closed),
-            "participation": lambda r: f"{r.participation:.2f}"}
+            "participation": lambda r: f"{r.participation:.2f}",
+            "bending": lambda r: f"{r.bending_ratio:.2g}" if hasattr(r, "bending_ratio") else "-"}
 
     def build(left: tuple[str, ...]) -> Table:
         gone = f" Left out at this width: {', '.join(left)} (damping.csv has every column)." if left else ""
         t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
-                  "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). A real eigenvalue "
+                  "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). bending: its strain "
+                  "energy over what that mode stores at the same deflection (about 1 for a bending mode; near 0, a "
+                  "rigid motion that only resembles the mode's shape). A real eigenvalue "
                   "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz." + gone, caption_justify="left")
         shown = [c for c in cols if c not in left]
         for col in shown:
