@@ -55,7 +55,9 @@ def test_current_limit_under_a_compensator(capsys, small_toml, runs, controller,
     assert limit * (1 - 1e-3) <= res.stats.peak_current_A <= limit * (1 + 1e-6)  # reached, never passed
     assert _unlimited_peak(plant, ctrl, x0, kw) > 1.5 * limit  # the limit was in force
     assert abs(res.energy_audit) < 1e-7  # E0 - E + J_P - J_R = 0 with the clipped voltages
-    assert f"peak current {limit:.4g} A" in out
+    # one peak current: the result's (the tables') is the hardware engine's, and the terminal table shows it
+    assert res.peak_current == pytest.approx(res.stats.peak_current_A, rel=1e-9)
+    assert any(line.startswith("│ peak current (any motor)") and f"{limit:.4g}" in line for line in out.splitlines())
 
 
 @pytest.mark.slow

@@ -206,7 +206,7 @@ def test_a_sweep_can_give_the_step_the_default_leaves_out(tmp_path):
 
 #: The README's "Every results table ... has the same leading columns in the same order", written out here.
 README_LEADING = ["actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R",
-                  "E0", "peak_voltage", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual",
+                  "E0", "peak_voltage", "peak_current", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual",
                   "ended_by", "t_end", "integrator"]
 
 

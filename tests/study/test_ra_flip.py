@@ -1,5 +1,5 @@
-"""Why R_a = 1 Ohm flips 'planar truss mode1' (the report's sensitivity section): the root truss's mode-1 J_D
-rises by 60-70 % although no run reaches the voltage limit, and the rise is the LQR design's answer to the
+"""Why R_a = 1 Ohm flips 'planar truss mode1' (the report's sensitivity section, the README's paragraph): the
+root truss's mode-1 J_D rises by 70 % (54.3 to 92.4 J s) although no run reaches the voltage limit, and the rise is the LQR design's answer to the
 cheaper torque (K_T/R_a per volt), not the motors' stronger back-EMF damping (K_T K_B/R_a).
 
 Truths used: the exact Lyapunov J_D (int E dt of the unsaturated loop) against the saturated engine's run (the
@@ -40,8 +40,11 @@ def test_the_flip_is_unsaturated_so_the_saturated_run_is_the_lyapunov_value(root
         assert run.row["saturated_time"] == 0.0, R_a
         assert run.row["J_D"] == pytest.approx(_jd(plant, design.K, x0), rel=1e-8)
     jd = {R_a: _jd(plant, design.K, x0) for R_a, (_, plant, design, x0) in root_truss.items()}
-    rise = jd[1.0] / jd[2.3] - 1
-    assert 0.5 < rise < 0.9  # the sensitivity table's +70 %
+    assert round(jd[2.3], 1) == 54.3 and round(jd[1.0], 1) == 92.4  # as the README prints them
+    assert round(100 * (jd[1.0] / jd[2.3] - 1)) == 70
+    J = {R_a: run_case(sc, KIND, None, "mode1", prepared=(plant, design)).row["J"]
+         for R_a, (sc, plant, design, _) in root_truss.items()}
+    assert round(100 * (1 - J[1.0] / J[2.3])) == 33  # the design's own cost falls
 
 
 def test_cheaper_torque_raises_jd_and_stronger_back_emf_alone_lowers_it(root_truss):
@@ -70,3 +73,26 @@ def test_the_lqr_weight_charges_a_rigid_root_swing_far_less_per_joule_than_bendi
         return 1e4 * (x @ x) / plant.energy(x)
 
     assert per_joule(swing) * 100 < per_joule(bend)
+
+
+def test_most_of_jd_is_the_rigid_swing_and_both_it_and_the_bending_rise(root_truss):
+    """J_D split exactly (M-orthogonal): the kinetic energy of the velocity's part in the positions the
+    stiffness does not hold (the swing of the beam on the root plate), the rest of the kinetic energy, and the
+    strain energy; each a Lyapunov integral of the same unsaturated loop."""
+    parts = {}
+    for R_a, (_, plant, design, x0) in root_truss.items():
+        n = plant.n_q
+        M, K = plant.M, plant.K
+        w, U = np.linalg.eigh(K)
+        F = U[:, np.abs(w) <= 1e-9 * np.abs(w).max()]
+        P = F @ np.linalg.solve(F.T @ M @ F, F.T @ M)  # M-orthogonal projection on the free positions
+        Y = state_integral(plant.A - plant.B @ design.K, x0)
+        Yv, Yq = Y[n:, n:], Y[:n, :n]
+        swing = 0.5 * np.sum((P.T @ M @ P) * Yv)
+        rest = 0.5 * np.sum(((np.eye(n) - P).T @ M @ (np.eye(n) - P)) * Yv)
+        strain = 0.5 * np.sum(K * Yq)
+        assert swing + rest + strain == pytest.approx(_jd(plant, design.K, x0), rel=1e-9)  # the split is exact
+        parts[R_a] = (swing, rest + strain)
+    assert round(100 * parts[2.3][0] / sum(parts[2.3])) == 83  # the swing: most of J_D
+    assert round(100 * (parts[1.0][0] / parts[2.3][0] - 1)) == 74
+    assert round(100 * (parts[1.0][1] / parts[2.3][1] - 1)) == 54  # the bending rises too: nothing traded

@@ -232,8 +232,8 @@ def simulate(
     row = run_row(res)
     _console().print(run_table(row, f"{actuator}{where}, initial {initial}{what}, {res.row['controller']}"))
     st = res.result.stats
-    if st.peak_current_A is not None:
-        extra = [f"peak current {st.peak_current_A:.4g} A"]
+    if st.peak_current_A is not None:  # a hardware run (its peak current is in the table above)
+        extra = []
         if st.peak_stroke_m is not None:
             extra.append(f"peak stroke {st.peak_stroke_m:.4g} m")
         if res.result.indices.J_stop is not None:
@@ -241,7 +241,8 @@ def simulate(
         if res.result.handover_time is not None:
             extra.append(f"radau handed over to the exact engine at t = {res.result.handover_time:.4g} s (no limit "
                          "can act again)")
-        _console().print(f"hardware ({hardware.describe() if hardware else 'none'}): " + ", ".join(extra))
+        _console().print(f"hardware ({hardware.describe() if hardware else 'none'})" + (": " + ", ".join(extra)
+                                                                                       if extra else ""))
     if dist is not None:
         _disturbance_lines(res, dist)
     if hasattr(res.design, "closed_loop_matrix"):  # a compensator: the loop over [x; x_c]
@@ -503,11 +504,11 @@ def run_row(res) -> dict[str, Any]:
     """One run's row for the terminal and ``summary.csv``: the results tables' columns, then (defined in
     :data:`flexdamp.study.cases.COLUMNS`) where the run has them: whether the indices include the exact tail to
     t = inf (``ended_with_tail``), the structural dissipation ``J_S`` (J), what end stops took
-    ``J_stop`` (J), a disturbance's work ``J_W`` (J), the peak current (A) and stroke (m) of a
-    hardware run, and the run's notes (``"; "``-joined)."""
+    ``J_stop`` (J), a disturbance's work ``J_W`` (J), the peak stroke (m) of a run with end stops, and
+    the run's notes (``"; "``-joined)."""
     r, ind = res.result, res.result.indices
     extra = {"ended_with_tail": bool(r.tail_added), "J_S": ind.J_S, "J_stop": ind.J_stop, "J_W": r.disturbance_work,
-             "peak_current": r.stats.peak_current_A, "peak_stroke": r.stats.peak_stroke_m,
+             "peak_stroke": r.stats.peak_stroke_m,
              "notes": "; ".join(r.notes) or None}
     return dict(res.row) | {k: v for k, v in extra.items() if v is not None}
 

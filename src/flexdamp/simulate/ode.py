@@ -139,7 +139,8 @@ def _model(loop: ClosedLoop):
 
 
 class _Peaks:
-    """Largest ``|i|`` (A) and proof-mass ``|x|`` (m) over the accepted steps of a hardware run."""
+    """Largest ``|i|`` (A) and proof-mass ``|x|`` (m) over the accepted steps (the current of every run, the
+    stroke and the stats of a hardware run)."""
 
     def __init__(self, ints):
         self.ints, self.current, self.stroke = ints, 0.0, 0.0
@@ -157,7 +158,9 @@ class _Peaks:
         return out
 
 
-def _finish(tally: Tally, ints, acc: NDArray, sat_time, sat_any, t, y, ended_by, integrator, **info):
+def _finish(tally: Tally, ints, acc: NDArray, sat_time, sat_any, t, y, ended_by, integrator, *, peaks: _Peaks,
+            **info):
+    tally.saw_current(peaks.current)  # at every accepted step, not only the recorded ones
     k = len(ints.names)
     m = ints.m
     drawn = acc[k : k + m]
@@ -188,7 +191,6 @@ def run_rk2(
     y = ints.initial(x0)
     peaks = _Peaks(ints)
     peaks(y)
-    hardware = _has_hardware(loop)
     acc = np.zeros(ints.n_int)
     sat_time = np.zeros(ints.m)
     sat_any = 0.0
@@ -217,8 +219,7 @@ def run_rk2(
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
         u = ints.applied(y)
         tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
-        if hardware:
-            peaks(y)
+        peaks(y)
         if step % every == 0:
             tally.record(t, *ints.outputs(y))
         if progress is not None and step % 256 == 0:
@@ -229,7 +230,7 @@ def run_rk2(
     t = step * dt
     if tally.times[-1] != t:
         tally.record(t, *ints.outputs(y))
-    return _finish(tally, ints, acc, sat_time, sat_any, t, y, ended_by, "rk2", step=dt, **peaks.info())
+    return _finish(tally, ints, acc, sat_time, sat_any, t, y, ended_by, "rk2", step=dt, peaks=peaks, **peaks.info())
 
 
 def radau_system(model, ny: int):
@@ -364,12 +365,11 @@ def run_radau(
         if progress is not None:
             progress(reached[0], t_max)
         reached[0] = max(reached[0], float(t))
-        if hardware:
-            peaks(y[:ny])
+        peaks(y[:ny])  # the peak current (every run) and stroke at every accepted step
         return 1.0
 
     hardware = _has_hardware(loop)
-    watch = [report] if progress is not None or hardware else []
+    watch = [report]
     hand = _Handover(loop, n) if hardware and options.handover else None
     if hand is not None and hand.why is None:
         def handover(t, z):
@@ -454,7 +454,7 @@ def run_radau(
     sat_time = y[ny + ints.n_int : ny + ints.n_int + m]
     if not handed or t0 >= t_max:
         res = _finish(tally, ints, acc, sat_time, float(y[-1]), t0, y[:ny], ended_by, "radau", rtol=rtol,
-                      **peaks.info())
+                      peaks=peaks, **peaks.info())
         if hand is not None and hand.why is not None:  # after the tally's own notes
             from dataclasses import replace
 
@@ -494,7 +494,7 @@ def run_radau(
         tally.watch_block(sub.t[1:] + t0, sub.energy[1:])
     tally.peak_V = np.maximum(tally.peak_V, sub.peak_voltage)
     tally.peak_cmd = np.maximum(tally.peak_cmd, sub.peak_command)
-    peaks.current = max(peaks.current, float(np.abs(sub.current).max(initial=0.0)))
+    peaks.current = max(peaks.current, sub.peak_current)  # the exact engine's, at its steps
     if ints.stops.size:
         peaks.stroke = max(peaks.stroke, float(np.abs(sub.x[:, ints.stops[ints.stops < n_x]]).max(initial=0.0)))
     tally.notes.append(f"handed over to the exact engine at t = {t0:.6g} s (inside an invariant set of the "
@@ -502,4 +502,4 @@ def run_radau(
     tally.notes.extend(sub.notes)
     own = tail if sub.tail_added else None
     return _finish(tally, ints, acc, sat_time, float(y[-1]), t0 + sub.t_end, solver.x, sub.ended_by, "radau",
-                   rtol=rtol, handover_time=t0, own_tail=own, **peaks.info())
+                   rtol=rtol, handover_time=t0, own_tail=own, peaks=peaks, **peaks.info())

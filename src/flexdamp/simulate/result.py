@@ -144,6 +144,11 @@ class SimulationResult:
         Seconds each motor spent saturated; ``saturated_time_any`` for any motor.
     peak_voltage, peak_command : ndarray
         Largest applied ``|V|`` and commanded ``|K x|`` per motor (V).
+    peak_current : float
+        Largest armature current ``|i|`` of any motor (A), at the steps and samples the engine passes
+        through (the exact engine's steps and switches, the ODE solvers' steps or outputs, a sampled loop's
+        hold starts; a hardware engine's extrema inside a hold): above ``V_max / R_a`` where a motor is driven
+        against its back-EMF.
     time_to_1pct : float or None
         First time the energy falls below 1 % of ``E0`` (s).
     t, x, V, current, energy : ndarray
@@ -178,6 +183,7 @@ class SimulationResult:
     peak_command: NDArray[np.float64]
     time_to_1pct: float | None
     n_switches: int
+    peak_current: float
     t: NDArray[np.float64]
     x: NDArray[np.float64]
     V: NDArray[np.float64]
@@ -250,6 +256,7 @@ class SimulationResult:
         out.update(
             E0=self.E0,
             peak_voltage=float(np.max(self.peak_voltage)) if self.peak_voltage.size else 0.0,
+            peak_current=self.peak_current,
             peak_command=float(np.max(self.peak_command)) if self.peak_command.size else 0.0,
             saturated_fraction=self.saturated_fraction,
             saturated_time=self.saturated_time_any,

@@ -295,6 +295,7 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
             sat_any += h * bool(sat.any())
             tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(K @ x))
             tally.peak_V = np.maximum(tally.peak_V, np.abs(V))
+            tally.saw_current(G @ w)
             x_next = ends[0]
             V = np.clip(-K @ (x if delay else x_next), -vmax, vmax)
             x = x_next
@@ -346,6 +347,7 @@ def linear_block(hold: _Hold, M: NDArray, tally: Tally, x: NDArray, V: NDArray, 
     tally.watch_block(t[:b_used], E[:b_used])
     tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(Vs[: b_used + 1]).max(axis=0))
     tally.peak_V = np.maximum(tally.peak_V, np.abs(Vs[:b_used]).max(axis=0))
+    tally.saw_current(w @ G.T)
     return a, dr, rt, b_used, xs[b_used], Vs[b_used], bool(done.size), w
 
 

@@ -126,6 +126,7 @@ class Tally:
         self.sat_time = np.zeros(m)
         self.sat_any = 0.0
         self.peak_V = np.zeros(m)
+        self.peak_I = 0.0  # largest |i| (A) of any motor at the samples and steps the engine shows the tally
         self.peak_cmd = np.abs(loop.command(x0))
         self.n_switches = 0
         self._switches: list[tuple[float, tuple[int, ...]]] = []  # (t, pattern entered), exact engine
@@ -150,12 +151,18 @@ class Tally:
     def record(self, t: float, x: NDArray, V: NDArray, i: NDArray) -> None:
         """Store one output sample."""
         self._series.append((np.array([t], float), np.array(x)[None], np.array(V)[None], np.array(i)[None]))
+        self.saw_current(i)
         self.last_time = t
 
     def record_many(self, t: NDArray, x: NDArray, V: NDArray, i: NDArray) -> None:
         """Store output samples ``t`` ``(s,)`` with rows ``x``, ``V``, ``i``."""
         self._series.append((np.array(t, float), np.array(x), np.array(V), np.array(i)))
+        self.saw_current(i)
         self.last_time = float(t[-1])
+
+    def saw_current(self, i: NDArray) -> None:
+        """Armature currents ``i`` (A; any shape) the run passed through: the peak current keeps the largest."""
+        self.peak_I = max(self.peak_I, float(np.abs(np.asarray(i, float)).max(initial=0.0)))
 
     def _stack(self, k: int) -> NDArray:
         return np.concatenate([part[k] for part in self._series])
@@ -175,6 +182,7 @@ class Tally:
             self.sat_any += tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(probe1[layout.command]))
         self.peak_V = np.maximum(self.peak_V, np.abs(probe1[layout.voltage]))
+        self.saw_current(probe1[layout.current])
         if split is not None:
             self.drawn += split[0]
             self.returned += split[1]
@@ -190,6 +198,7 @@ class Tally:
             self.sat_any += s * tau
         self.peak_cmd = np.maximum(self.peak_cmd, np.abs(PR[1:, layout.command]).max(axis=0))
         self.peak_V = np.maximum(self.peak_V, np.abs(PR[1:, layout.voltage]).max(axis=0))
+        self.saw_current(PR[1:, layout.current])
         if split is not None:
             self.drawn += split[0]
             self.returned += split[1]
@@ -301,6 +310,8 @@ class Tally:
             # may read a few 1e-5 V over it at a located switch (its switch-location tolerance)
             peak_voltage=np.minimum(self.peak_V, loop.V_max),
             peak_command=self.peak_cmd.copy(),
+            # a hardware engine also tracks the current between its steps (the extrema in a hold): the larger
+            peak_current=max(self.peak_I, float(info.get("peak_current_A") or 0.0)),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
             switch_times=np.array([t for t, _ in self._switches], dtype=float),

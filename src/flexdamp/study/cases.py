@@ -30,10 +30,11 @@ REST = "rest"
 #: ``J_P_drawn`` (each motor's positive power only), ``J_P_abs`` (``int sum |V i| dt``). ``saturated_time``
 #: (s) is the time with any motor at its voltage limit, over the whole run (the one
 #: saturation figure: a percentage would depend on how long a run was stepped).
-#: ``peak_voltage`` (V) is the largest applied voltage (at most the limit).
+#: ``peak_voltage`` (V) is the largest applied voltage (at most the limit), ``peak_current`` (A) the largest
+#: armature current (see :attr:`flexdamp.simulate.SimulationResult.peak_current`).
 RESULT_COLUMNS = (
     "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
-    "peak_voltage", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
+    "peak_voltage", "peak_current", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
     "integrator",
 )
 #: Table 1's values and the ratios ours / Table 1 (after :data:`RESULT_COLUMNS` where a table has them).
@@ -90,7 +91,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),
     "J_stop": ("J", "energy the end stops took"),
     "J_W": ("J", "work an external disturbance did on the structure"),
-    "peak_current": ("A", "largest armature current |i| of a run with hardware limits"),
+    "peak_current": ("A", "largest armature current |i| of any motor, at the run's steps and samples (up to t_end; "
+                          "above V_max / R_a where a motor is driven against its back-EMF)"),
     "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
     "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
     "case_id": ("", "a sweep case's id (a hash of its parameters)"),

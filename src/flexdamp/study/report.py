@@ -270,9 +270,11 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("p", "T1 = the study's Table 1; ratio = ours / T1. Every run (both controllers) with the other indices "
                    "and diagnostics is in the appendix."))
     hdr = ["actuator", "controller", "initial", "J", "J_P_net (J)", "J_P_drawn (J)", "J_P_abs (J)", "J_D (J s)",
-           "peak voltage (V)", "saturated time (s)", "t to 1 % E0 (s)", "energy audit", "ended by"]
+           "peak voltage (V)", "peak current (A)", "saturated time (s)", "t to 1 % E0 (s)", "energy audit",
+           "ended by"]
     rows = [[_name(r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
-             _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r["saturated_time"]),
+             _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r.get("peak_current")),
+             _f(r["saturated_time"]),
              _f(r["time_to_1pct"]), _f(r["energy_audit"], 2), r["ended_by"]] for r in res["table"]]
     all_runs = ("table", hdr, rows)
     if res["energy_lqr_vs_lqr"]:

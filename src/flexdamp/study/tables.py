@@ -83,6 +83,7 @@ def run_table(row: dict[str, Any], title: str) -> Table:
         *extra,
         ("E(0)", row["E0"], "J"),
         ("peak voltage", row["peak_voltage"], "V"),
+        ("peak current (any motor)", row.get("peak_current"), "A"),
         ("saturated time (any motor at its limit)", sat, "s"),
         ("time to 1 % of E(0)", row["time_to_1pct"], "s"),
         (f"energy audit {audit_label(row)}", row["energy_audit"], ""),
