@@ -290,6 +290,13 @@ def test_higher_modes_is_judged_on_J_D_and_states_the_damping_ratios_beside():
     assert _zeta_note({"ours": {"numbers": f.numbers}}) == " on J_D; zeta rises for 1 of 4"
     assert _zeta_note({"ours": {"numbers": higher_modes_better(table1()).numbers}}) == ""
     assert "zeta" not in higher_modes_better(table1()).text  # Table 1 has no damping ratios
+    # a rigid label among modes 1-3 (the root truss's mode 1): that actuator's zeta is not judged, and said so
+    t["rigid_labels"] = ["1" if a == "planar_truss" else "" for a in t["actuator"]]
+    g = higher_modes_better(t)
+    assert "planar truss not judged (mode 1's label is a rigid motion, not its bending)" in g.text
+    assert (g.numbers["zeta_rising"], g.numbers["zeta_judged"], g.numbers["zeta_rigid"]) == (1, 3, 1)
+    assert "zeta.planar_truss.mode1" not in g.numbers and g.holds is True  # the verdict is J_D's
+    assert _zeta_note({"ours": {"numbers": g.numbers}}) == " on J_D; zeta rises for 1 of 3 (1 not judged: a rigid label)"
 
 
 def test_each_flip_names_its_largest_jd_move_and_whether_the_voltage_limit_takes_part():
@@ -320,6 +327,10 @@ def test_each_flip_names_its_largest_jd_move_and_whether_the_voltage_limit_takes
     old = {**res, "sensitivity": {**res["sensitivity"], "rows": [{k: v for k, v in r.items() if k != "saturated_time"}
                                                                  for r in res["sensitivity"]["rows"]]}}
     assert moves_sentence(old) == ""
+    nan = {**res, "sensitivity": {**res["sensitivity"], "rows": [dict(r, saturated_time=float("nan"))
+                                                                 if r["variation"] == "R_a = 1 Ohm" else r
+                                                                 for r in res["sensitivity"]["rows"]]}}
+    assert "R_a" not in moves_sentence(nan) and "V_max = 50 V" in moves_sentence(nan)  # no claim without it
 
 
 def test_the_sensitivity_says_which_assumed_constants_it_moved_and_which_it_left():
@@ -546,7 +557,8 @@ def test_the_damping_caption_says_the_shorted_open_loop_is_only_neutrally_stable
 
 
 def test_a_label_that_hardly_bends_the_beam_is_marked_rigid_in_the_damping_table_and_said():
-    from flexdamp.study.report import RIGID_LABEL, _damping_caption, _damping_rows
+    from flexdamp.metrics import RIGID_BENDING as RIGID_LABEL
+    from flexdamp.study.report import _damping_caption, _damping_rows
 
     def rec(kind, mode, bend, bend_open):
         return {"actuator": kind, "controller": "lqr", "mode": mode, "zeta_open": 0.2, "zeta_closed": 1.0,
@@ -564,3 +576,6 @@ def test_a_label_that_hardly_bends_the_beam_is_marked_rigid_in_the_damping_table
             "2e-07)") in text
     assert "proof mass" not in text.split("Labels that are")[1] and "mode 2" not in text
     assert "Labels that are" not in _damping_caption(damping[1:])
+    assert "Labels far above" not in text
+    fast = _damping_caption([rec("proof_mass", 2, 1.2, 4584.0)])
+    assert "Labels far above their mode" in fast and "proof mass (open loop) mode 2 (bending ratio 4.6e+03)" in fast

@@ -26,7 +26,7 @@ def run_one(raw: dict, params: dict[str, Any]) -> dict[str, Any]:
     Each case runs :func:`flexdamp.study.run_case` (the same simulation, saturation and
     indices as ``flexdamp simulate``). ``error`` is empty on success, else ``Type: message``.
     """
-    from ..study.cases import ROW_COLUMNS, prepare, run_case
+    from ..study.cases import ROW_COLUMNS, nodes_used, prepare, run_case
 
     case = SweepCase("", params, "")
     t0 = time.perf_counter()
@@ -37,7 +37,7 @@ def run_one(raw: dict, params: dict[str, Any]) -> dict[str, Any]:
             kind, controller = params["actuator"], params.get("controller")
             prepared = prepare(sc, kind, params.get("nodes") or None, controller=controller)
             # the row names the nodes used (the study case's, or the class's place) as compare.csv does
-            nodes = list(params.get("nodes") or ()) or list(prepared[0].actuator_nodes)
+            nodes = nodes_used(params.get("nodes"), prepared[0])
             res = run_case(sc, kind, nodes, str(params["initial"]), prepared=prepared, controller=controller)
         out = {k: _clean(v) for k, v in res.row.items()}
         out["error"] = ""

@@ -24,7 +24,8 @@ from .gramians import BalancedSchur
 if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
     import pandas as pd
 
-__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio"]
+__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels",
+           "RIGID_BENDING", "FAST_BENDING"]
 
 
 def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
@@ -41,6 +42,22 @@ def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
     return num / np.where(den > 0, den, np.inf)
 
 
+#: Below this bending ratio a label is a rigid motion that only resembles its mode's shape (the root truss's
+#: mode-1 labels: 2e-7 closed, 7e-4 open; the bending labels of the default study: 0.47 and up).
+RIGID_BENDING = 0.1
+#: Above this bending ratio a label is a much faster motion than its mode (about (omega_eig / omega_locked)^2).
+FAST_BENDING = 10.0
+
+
+def rigid_labels(table: "pd.DataFrame", column: str = "bending_ratio") -> list[int]:
+    """The modes of a :func:`modal_damping` table whose label (closed loop; ``column="bending_ratio_open"``:
+    the open loop's) is a rigid motion, bending ratio below :data:`RIGID_BENDING`."""
+    if column not in table:
+        return []
+    r = table[column].to_numpy(float)
+    return [int(m) for m, x in zip(table["mode"], r) if x == x and x < RIGID_BENDING]
+
+
 def bending_ratio(plant: Plant, q: NDArray, modes: ArrayLike) -> NDArray[np.float64]:
     """How much each column of ``q`` (displacements over the plant's ``q``; complex eigenvector parts) bends
     the structure, against the locked mode it is labelled by: its strain energy ``q^H K q`` over what locked
@@ -49,7 +66,9 @@ def bending_ratio(plant: Plant, q: NDArray, modes: ArrayLike) -> NDArray[np.floa
 
     About 1 for a bending mode (somewhat above where actuator masses ride on the beam); near 0 for a motion
     of positions the stiffness does not hold (a root truss's plate carrying the beam rigidly), whose
-    deflection can still resemble the mode's shape closely."""
+    deflection can still resemble the mode's shape closely. For an elastic eigenvector it is about
+    ``(omega_eig / omega_locked)^2``: well below 1 also for a mode the loop softens a lot (the root truss's
+    open-loop mode 2: 0.49), far above 1 for a much faster motion labelled by the mode's shape."""
     q = np.asarray(q)
     q = q[:, None] if q.ndim == 1 else q
     Mb, _ = plant.beam.free_free_matrices()

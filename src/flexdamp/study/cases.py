@@ -95,6 +95,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
                           "above V_max / R_a where a motor is driven against its back-EMF)"),
     "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
     "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
+    "rigid_labels": ("", "the modes whose closed-loop label is a rigid motion (bending ratio below 0.1: it resembles "
+                         "the mode's shape but does not bend the beam), so their zeta_k is that motion's"),
     "case_id": ("", "a sweep case's id (a hash of its parameters)"),
     "error": ("", "why a case failed (empty: it ran)"),
     "case_seconds": ("s", "a sweep case's wall time, its runs together"),
@@ -220,7 +222,7 @@ def run_case(scenario: Scenario, kind: str, nodes: list[int] | None = None, init
     result = simulate(plant, design, x0, **kw)
     wall = time.perf_counter() - start
     # the row names where the units sit, given or not (the class's own nodes: the root truss's 0...)
-    row = case_row(kind, list(nodes or ()) or list(plant.actuator_nodes), initial,
+    row = case_row(kind, nodes_used(nodes, plant), initial,
                    controller or scenario.control.controller.value, result, design, wall)
     return CaseResult(kind, nodes, initial, plant, design, x0, result, row)
 
@@ -276,10 +278,15 @@ def _compare_jobs(scenario: Scenario, kinds: Iterable[str] | None, initials: lis
     return out
 
 
+def nodes_used(nodes, plant: Plant) -> list[int]:
+    """The nodes units sit on: ``nodes`` as given, or (none given) where the plant put them (the study case's,
+    or the class's place: the root truss's 0, the tip truss's n), so that every table names them."""
+    return list(nodes or ()) or list(plant.actuator_nodes)
+
+
 def case_nodes(case, plant: Plant) -> list[int]:
-    """The nodes a study case's units sit on: its own, or where its class puts them (the root truss's 0,
-    the tip truss's n), so that the study's tables name them (not '-')."""
-    return list(case.nodes or ()) or list(plant.actuator_nodes)
+    """The nodes a study case's units sit on (:func:`nodes_used` of its own)."""
+    return nodes_used(case.nodes, plant)
 
 
 def _row_of(scenario, case, initial, prepared, controller, sim_overrides) -> dict[str, Any]:

@@ -77,6 +77,15 @@ def _val(t: pd.DataFrame, kind: str, initial: str, col: str) -> float | None:
     return float(v)
 
 
+def _rigid_modes(t: pd.DataFrame, kind: str) -> set[int]:
+    """The modes whose closed-loop label is a rigid motion on ``kind``'s rows (``rigid_labels``, "1,2")."""
+    if "rigid_labels" not in t:
+        return set()
+    hit = np.flatnonzero(t["actuator"].to_numpy() == kind)
+    v = t["rigid_labels"].to_numpy()[hit[0]] if hit.size else ""
+    return {int(m) for m in str(v).split(",") if m.strip().isdigit()} if isinstance(v, str) else set()
+
+
 def _g(v: float) -> str:
     return f"{v:,.0f}" if abs(v) >= 1000 else f"{v:.3g}"
 
@@ -199,7 +208,12 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         if not ok:
             fails.append(_name(k))
         z = [_val(t, k, "mode1", f"zeta_{i}") if f"zeta_{i}" in t else None for i in (1, 2, 3)]
-        if all(x is not None for x in z):
+        rigid = _rigid_modes(t, k) & {1, 2, 3}
+        if rigid and all(x is not None for x in z):  # a rigid motion's zeta says nothing of the mode's bending
+            zetas.append(f"{_name(k)} not judged (mode {', '.join(map(str, sorted(rigid)))}'s label is a rigid "
+                         "motion, not its bending)")
+            nums["zeta_rigid"] = nums.get("zeta_rigid", 0) + 1
+        elif all(x is not None for x in z):
             for i, x in enumerate(z, 1):
                 nums[f"zeta.{k}.mode{i}"] = x
             rising = z[0] < z[1] < z[2]

@@ -252,7 +252,7 @@ def frequency_study(scenario: Scenario, spec: FrequencySpec, kinds: Iterable[str
                     progress: Callable[[str, int, int], None] | None = None) -> FrequencyResult:
     """:func:`system_response` of every study case of ``scenario`` (or of ``kinds``; ``nodes``
     with one kind), each closed by ``controllers`` (default LQR and energy LQR)."""
-    from .cases import _selected, prepare
+    from .cases import _selected, nodes_used, prepare
 
     controllers = list(controllers) if controllers is not None else ["lqr", "energy_lqr"]
     if nodes is not None:
@@ -271,7 +271,7 @@ def frequency_study(scenario: Scenario, spec: FrequencySpec, kinds: Iterable[str
             plant, designs[ctrl] = prepare(scenario, kind, nd, where=where, controller=ctrl)
         if plant is None:  # the open loop only
             plant = prepare(scenario, kind, nd, where=where)[0]
-        label = ",".join(map(str, nd or plant.actuator_nodes))  # the class's own place where none was given
+        label = ",".join(map(str, nodes_used(nd, plant)))  # the class's own place where none was given
         rows, f_n = system_response(plant, designs, spec, kind, label)
         frames.append(rows)
         natural[(kind, label)] = f_n
@@ -321,13 +321,15 @@ def study_frequency(run, spec: FrequencySpec | None = None) -> FrequencyResult:
     """:func:`system_response` of each actuator system of a study run (``run``: a
     :class:`~flexdamp.study.results.StudyRun`), closed by the study's primary controller, from
     the plants and gains the study ran (no design here)."""
+    from .cases import nodes_used
+
     spec = spec or FrequencySpec()
     frames, natural, seen, peaks = [], {}, set(), []
     for (kind, ctrl, _), case in run.runs.items():
         if ctrl != run.primary or kind in seen:
             continue
         seen.add(kind)
-        label = ",".join(map(str, case.nodes or case.plant.actuator_nodes))  # as the results tables name it
+        label = ",".join(map(str, nodes_used(case.nodes, case.plant)))  # as the results tables name it
         rows, f_n = system_response(case.plant, {ctrl: case.design}, spec, kind, label)
         frames.append(rows)
         natural[(kind, label)] = f_n

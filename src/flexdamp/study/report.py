@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
+from ..metrics import FAST_BENDING, RIGID_BENDING
 from ..outputs import atomic_path, write_text
 from .cases import COLUMNS, columns_frame
 from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
@@ -510,7 +511,7 @@ def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[
     groups: dict[str, dict[str, dict[int, str]]] = {}
 
     def cell(zeta: Any, bending: Any) -> str:  # a label that hardly bends the beam says so (see the caption)
-        return _f(zeta) + (" (rigid)" if bending is not None and bending == bending and bending < RIGID_LABEL else "")
+        return _f(zeta) + (" (rigid)" if bending is not None and bending == bending and bending < RIGID_BENDING else "")
 
     for d in damping:
         loops = groups.setdefault(d["actuator"], {"open loop (V = 0)": {}})
@@ -531,9 +532,6 @@ def _neutral_sentence(zero: dict[str, int]) -> str:
               "only the loop holds).")
 
 
-#: A label whose eigenvector's bending ratio (:func:`flexdamp.metrics.bending_ratio`) is below this is said to be
-#: a rigid motion that resembles its mode's shape (the root truss's: 0.001 and below; bending modes: 0.47 and up).
-RIGID_LABEL = 0.1
 
 
 def _damping_caption(damping: list[dict[str, Any]]) -> str:
@@ -554,16 +552,25 @@ def _damping_caption(damping: list[dict[str, Any]]) -> str:
             f"{_name(k)} ({loop}) mode {m}: real, |lambda|/2pi = {_f(f)} Hz, time constant {_f(tau)} s"
             for k, loop, m, f, tau in real)
     text += "."
-    rigid, seen = [], set()
+    rigid, fast, seen = [], [], set()
     for d in damping:
         for loop, k in (("open loop", "bending_ratio_open"), (d["controller"], "bending_ratio")):
             r = d.get(k)
-            if r is not None and r == r and r < RIGID_LABEL and (d["actuator"], loop, d["mode"]) not in seen:
-                seen.add((d["actuator"], loop, d["mode"]))
-                rigid.append(f"{_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})")
+            if r is None or r != r or (d["actuator"], loop, d["mode"]) in seen:
+                continue
+            seen.add((d["actuator"], loop, d["mode"]))
+            said = f"{_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})"
+            if r < RIGID_BENDING:
+                rigid.append(said)
+            elif r > FAST_BENDING:
+                fast.append(said)
+    if fast:
+        text += (f" Labels far above their mode (bending ratio above {FAST_BENDING:g}, about the square of the "
+                 "eigenvalue's frequency over the mode's): " + "; ".join(fast) + ": a much faster motion that carries "
+                 "the mode's shape, not the mode.")
     if rigid:
         text += (" Labels that are a resemblance of shape, not a bending mode (bending ratio below "
-                 f"{RIGID_LABEL:g}: the eigenvector stores less than that share of the strain energy its mode would "
+                 f"{RIGID_BENDING:g}: the eigenvector stores less than that share of the strain energy its mode would "
                  "at the same deflection): " + "; ".join(rigid)
                  + ": a motion of positions the stiffness does not hold (a truss plate carrying the beam above it "
                    "rigidly), which looks like that mode's shape but hardly bends the beam; its zeta and time "
@@ -672,7 +679,9 @@ def _zeta_note(f: dict[str, Any]) -> str:
     n = f["ours"]["numbers"]
     if not n.get("zeta_judged"):
         return ""
-    return f" on J_D; zeta rises for {n['zeta_rising']} of {n['zeta_judged']}"
+    rigid = n.get("zeta_rigid")
+    return (f" on J_D; zeta rises for {n['zeta_rising']} of {n['zeta_judged']}"
+            + (f" ({rigid} not judged: a rigid label)" if rigid else ""))
 
 
 def _reading(f: dict[str, Any], key: str) -> str:
@@ -792,9 +801,10 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
 
 
 def moves_sentence(res: dict[str, Any]) -> str:
-    """For each variation that flips a finding, its largest J_D move and whether the voltage limit takes part
-    in it (the run's and the default's saturated time): a move of runs that never saturate is the LQR design's
-    on the changed plant, not the limit's (``""`` when no variation flips one)."""
+    """For each variation that flips a finding, its largest J_D move over all its runs (not necessarily the
+    flipped finding's cells) and whether the voltage limit takes part in it (the run's and the default's
+    saturated time): a move of runs that never saturate is the LQR design's on the changed plant, not the
+    limit's (``""`` when no variation flips one; no claim where a saturated time is missing)."""
     sens = res.get("sensitivity") or {}
     verdicts = sens.get("findings_by_variation") or []
     base = next((v for v in verdicts if v["variation"] == "default"), None)
@@ -813,7 +823,10 @@ def moves_sentence(res: dict[str, Any]) -> str:
             continue
         r = max(mine, key=lambda r: abs(r["J_D_change"]))
         d = default[(r["actuator"], r["initial"])]
-        still = r["saturated_time"] == 0 and d["saturated_time"] == 0
+        sat = (r.get("saturated_time"), d.get("saturated_time"))
+        if any(x is None or x != x for x in sat):
+            continue  # no saturated time: no claim about the limit
+        still = sat[0] == 0 and sat[1] == 0
         parts.append(f"under {v['variation']}, the {_name(r['actuator'])}'s {r['initial']} J_D, "
                      f"{100 * r['J_D_change']:+.0f} % (saturated {_f(r['saturated_time'])} s, at the default "
                      f"{_f(d['saturated_time'])} s: " + ("neither run reaches the voltage limit, so the move is the "
@@ -821,7 +834,7 @@ def moves_sentence(res: dict[str, Any]) -> str:
                                                           "the voltage limit takes part") + ")")
     if not parts:
         return ""
-    return "The largest J_D move behind each flip: " + "; ".join(parts) + ". "
+    return "Where each variation that flips a finding moves J_D most: " + "; ".join(parts) + ". "
 
 
 def return_sentence(res: dict[str, Any]) -> str:

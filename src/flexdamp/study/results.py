@@ -22,7 +22,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 import pandas as pd
 
-from ..metrics import modal_damping
+from ..metrics import modal_damping, rigid_labels
 from .cases import (RESULT_COLUMNS, TABLE1_COLUMNS, CaseResult, _sim_kwargs, case_nodes, expected_cost, prepare,
                     run_case)
 from .parallel import JobGroup, Ticker
@@ -160,12 +160,14 @@ def case_rows(runs: dict[tuple[str, str, str], CaseResult],
             out[f"{col}_table1"] = t1
             out[f"{ours}_ratio"] = (r[ours] / t1) if (have and r[ours] is not None and t1) else None
         d = damping[(kind, ctrl)]
+        # the modes whose zeta_k is a rigid motion's (the label resembles the mode's shape but does not bend it)
+        out["rigid_labels"] = ",".join(map(str, rigid_labels(d)))
         for m, z in zip(d["mode"], d["zeta_closed"]):
             out[f"zeta_{int(m)}"] = float(z)
         rows.append(out)
     df = pd.DataFrame(rows)
     zcols = sorted([c for c in df.columns if c.startswith("zeta_")], key=lambda c: int(c.split("_")[1]))
-    return df[[c for c in TABLE_COLUMNS if c in df.columns] + zcols]
+    return df[[c for c in TABLE_COLUMNS if c in df.columns] + ["rigid_labels"] + zcols]
 
 
 @dataclass

@@ -32,7 +32,7 @@ from ..scenario import Scenario, ScenarioBuilder
 from ..scenario.params import ScenarioError
 from ..simulate import modal_initial_state, simulate
 from ..structure import Beam
-from .cases import CaseResult, _sim_kwargs, case_row, prepare
+from .cases import CaseResult, _sim_kwargs, case_row, nodes_used, prepare
 
 __all__ = ["TRUTH_DAMPING", "truth_damping", "truth_plant", "carry_over", "spillover_row", "spillover_table", "run_truth_case"]
 
@@ -162,7 +162,7 @@ def run_truth_case(scenario: Scenario, kind: str, nodes: list[int] | None, initi
     result = simulate(truth, ctrl, x0, **kw)
     wall = time.perf_counter() - start
     # the row names the design model's nodes (the user's), not the finer truth's
-    row = case_row(kind, list(nodes or ()) or list(design_plant.actuator_nodes), initial,
+    row = case_row(kind, nodes_used(nodes, design_plant), initial,
                    (controller or c.controller.value) + f" on {truth_elements} elements",
                    result, design, wall)
     comp = ctrl if isinstance(ctrl, Compensator) else None

@@ -196,7 +196,7 @@ def damping_table(df, title: str, width: int | None = None) -> Table:
             "open loop (Hz)": lambda r: f"{r.f_open_hz:.4g}", "zeta open": lambda r: fmt(r.zeta_open),
             "closed loop (Hz)": lambda r: f"{r.f_closed_hz:.4g}", "zeta closed": lambda r: fmt(r.zeta_closed),
             "participation": lambda r: f"{r.participation:.2f}",
-            "bending": lambda r: f"{r.bending_ratio:.2g}" if hasattr(r, "bending_ratio") else "-"}
+            "bending": lambda r: f"{r.bending_ratio:.2g}"}
 
     def build(left: tuple[str, ...]) -> Table:
         gone = f" Left out at this width: {', '.join(left)} (damping.csv has every column)." if left else ""
