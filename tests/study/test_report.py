@@ -579,3 +579,18 @@ def test_a_label_that_hardly_bends_the_beam_is_marked_rigid_in_the_damping_table
     assert "Labels far above" not in text
     fast = _damping_caption([rec("proof_mass", 2, 1.2, 4584.0)])
     assert "Labels far above their mode" in fast and "proof mass (open loop) mode 2 (bending ratio 4.6e+03)" in fast
+
+
+def test_the_key_numbers_show_each_systems_peak_current_from_all(study_dir):
+    # the column beside the saturated time: the 'all' rows' peak_current of table1.csv, row by row
+    import pandas as pd
+
+    from flexdamp.study.report import _f
+
+    md = (study_dir / "report.md").read_text().splitlines()
+    at = next(i for i, line in enumerate(md) if line.startswith("| actuator | J_D ours"))
+    assert md[at].rstrip(" |").endswith("saturated time (s) | peak current (A)")
+    shown = [line.strip("| ").split(" | ")[-1] for line in md[at + 2:] if line.startswith("|")][:4]
+    t = pd.read_csv(study_dir / "table1.csv")
+    rows = t[(t["initial"] == "all") & (t["controller"] == "lqr")]
+    assert shown == [_f(v) for v in rows["peak_current"]] and (rows["peak_current"] > 0).all()

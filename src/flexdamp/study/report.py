@@ -217,7 +217,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     if key:
         B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
         B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "J_P_net (J)", "J_P_drawn (J)",
-                            "J_P_abs (J)", "J_P Table 1 (J)", "saturated time (s)"], key))
+                            "J_P_abs (J)", "J_P Table 1 (J)", "saturated time (s)", "peak current (A)"], key))
     B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no single unit: the study's "
                    "Q = 1e4 I and R = I weigh metres, radians, their rates and volts as plain numbers); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
                    "J_P (J) three ways: J_P_net = int sum_k V_k i_k dt (negative where the motors regenerate, "
@@ -895,7 +895,7 @@ def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
         if r["controller"] != res["primary_controller"] or r["initial"] != "all":
             continue
         rows.append([_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_P_drawn"]),
-                     _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"])])
+                     _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"]), _f(r.get("peak_current"))])
     return rows
 
 
