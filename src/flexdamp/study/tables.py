@@ -69,30 +69,31 @@ def run_table(row: dict[str, Any], title: str) -> Table:
     t.add_column("quantity")
     t.add_column("value", justify="right")
     t.add_column("unit")
-    sat = row.get("saturated_time")
-    extra = [(name, row[k], "J") for k, name in (("J_S", "J_S (structural dissipation)"),
-                                                  ("J_stop", "J_stop (taken by the end stops)"))
-             if row.get(k) is not None]
-    lines = [
-        ("J (LQR cost, applied voltages)", row["J"], "-"),
-        ("J_P_net (int sum V i dt)", row["J_P_net"], "J"),
-        ("J_P_drawn (each motor's positive power)", row["J_P_drawn"], "J"),
-        ("J_P_abs (int sum |V i| dt)", row["J_P_abs"], "J"),
-        ("J_D (integral of system energy)", row["J_D"], "J s"),
-        ("J_R (copper loss)", row["J_R"], "J"),
+    from .cases import COLUMNS  # the units: the results tables' one dictionary (here: brief labels)
+
+    extra = [(k, name) for k, name in (("J_S", "J_S (structural dissipation)"),
+                                       ("J_stop", "J_stop (taken by the end stops)")) if row.get(k) is not None]
+    labelled = [
+        ("J", "J (LQR cost, applied voltages)"),
+        ("J_P_net", "J_P_net (int sum V i dt)"),
+        ("J_P_drawn", "J_P_drawn (each motor's positive power)"),
+        ("J_P_abs", "J_P_abs (int sum |V i| dt)"),
+        ("J_D", "J_D (integral of system energy)"),
+        ("J_R", "J_R (copper loss)"),
         *extra,
-        ("E(0)", row["E0"], "J"),
-        ("peak voltage", row["peak_voltage"], "V"),
-        ("peak current (any motor)", row.get("peak_current"), "A"),
-        ("saturated time (any motor at its limit)", sat, "s"),
-        ("time to 1 % of E(0)", row["time_to_1pct"], "s"),
-        (f"energy audit {audit_label(row)}", row["energy_audit"], ""),
-        ("Riccati residual (relative)", row["riccati_residual"], ""),
-        ("run ended by", _ended(row), ""),
-        ("simulated span", row["t_end"], "s"),
-        ("integrator", row["integrator"], ""),
-        ("wall time", row["wall_time"], "s"),
+        ("E0", "E(0)"),
+        ("peak_voltage", "peak voltage"),
+        ("peak_current", "peak current (any motor)"),
+        ("saturated_time", "saturated time (any motor at its limit)"),
+        ("time_to_1pct", "time to 1 % of E(0)"),
+        ("energy_audit", f"energy audit {audit_label(row)}"),
+        ("riccati_residual", "Riccati residual (relative)"),
+        ("ended_by", "run ended by"),
+        ("t_end", "simulated span"),
+        ("integrator", "integrator"),
+        ("wall_time", "wall time"),
     ]
+    lines = [(name, _ended(row) if key == "ended_by" else row.get(key), COLUMNS[key][0]) for key, name in labelled]
     for name, value, unit in lines:
         t.add_row(name, fmt(value, 4), unit)
     if row.get("notes"):  # what qualifies the numbers (indices truncated at t_end, a hand-over) goes with them
