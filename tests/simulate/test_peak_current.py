@@ -42,3 +42,35 @@ def test_a_start_at_rest_draws_ohms_current_and_the_stall_current_at_the_limit()
     np.testing.assert_allclose(res.current[0], V0 / sc.motor_params.R_a.value, rtol=1e-12)
     assert res.peak_current >= stall * (1 - 1e-12)
     assert res.summary()["peak_current"] == res.peak_current
+
+
+def test_the_exact_tails_current_is_bounded_and_said_when_it_could_pass_the_peak():
+    """An unlimited loop cut at 1 ms gets its exact tail at once; the root truss from mode 2 draws 23 A at
+    t = 0 and about 38 A at 0.08 s, inside that tail: the run says the peak is the stepped part's only and
+    gives a bound, which the tail's currents (matrix exponential, 1 ms grid over 3 s) stay below. Run to
+    the energy tolerance, the tail's currents stay below the peak and nothing is said."""
+    import re
+
+    import scipy.linalg as sla
+
+    sc = load_scenario()
+    plant, design = prepare(sc, "planar_truss", None)
+    res = run_case(sc, "planar_truss", None, "mode2", prepared=(plant, design), V_max=float("inf"), t_max=1e-3).result
+    note = next(n for n in res.notes if "bounded by" in n)
+    bound = float(re.search(r"bounded by ([0-9.e+]+) A", note).group(1))
+    n = plant.n_states
+    G = plant.current_matrix
+    Gx = G[:, :n] - G[:, n:] @ design.K
+    step = sla.expm((plant.A - plant.B @ design.K) * 1e-3)
+    x, tail_peak = res.x[-1].copy(), 0.0
+    for _ in range(3000):
+        tail_peak = max(tail_peak, float(np.abs(Gx @ x).max()))
+        x = step @ x
+    assert res.peak_current < tail_peak <= bound * (1 + 1e-9)  # the stepped peak is not the run's; the bound holds
+    full = run_case(sc, "planar_truss", None, "mode2", prepared=(plant, design)).result
+    assert not any("bounded by" in n for n in full.notes)
+    x, later = full.x[-1].copy(), 0.0
+    for _ in range(3000):
+        later = max(later, float(np.abs(Gx @ x).max()))
+        x = step @ x
+    assert later < full.peak_current

@@ -234,6 +234,23 @@ class Tally:
                 self.t_1pct = float(t)
         self._last = (t, E)
 
+    def _bound_tail_current(self, x_end: NDArray, t_end: float, engine_peak: float) -> None:
+        """The exact tail's currents are not stepped; a bound says whether they can pass the peak seen.
+
+        Each motor's current on the unsaturated loop is a row of the state, ``i = G [x; -K x]``, so
+        :meth:`~.loop.ClosedLoop.row_bound` (every closed-loop mode decays: the modal sum) bounds it from the
+        tail's start on. Below the peak seen (the default study: at most 1.3 % of it), that peak is the whole
+        run's; else a note says the peak is the stepped part's only."""
+        loop = self.loop
+        G = np.asarray(loop.current_matrix, float)
+        n = loop.Acl.shape[0]
+        x = np.asarray(x_end, float)[:n]
+        bound = float(np.max(loop.row_bound(G[:, :n] - G[:, n:] @ loop.K, x), initial=0.0))
+        seen = max(self.peak_I, engine_peak)
+        if bound > seen:
+            self.notes.append(f"peak_current {seen:.4g} A is the largest up to t = {t_end:.4g} s: the exact tail's "
+                              f"currents after it are bounded by {bound:.4g} A only")
+
     def finish(self, t_end: float, x_end: NDArray, ended_by: str, *, integrator: str, stored: float = 0.0,
                own_tail: dict[str, float] | None | bool = False, **info) -> SimulationResult:
         """The result. ``stored`` (J) is energy held at the end outside the mechanical energy (a
@@ -273,6 +290,8 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
+            if own_tail is False and hasattr(loop, "row_bound"):
+                self._bound_tail_current(x_end, t_end, float(info.get("peak_current_A") or 0.0))
             if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0:
                 # |p| and max(p, 0) have no closed-form remainder: each motor's net one, a lower bound
                 one_sided = True
