@@ -103,7 +103,7 @@ def test_export_carries_the_run(tmp_path, small):
 
 
 def _octave_indices(text):
-    return {k: float(v) for k, v in re.findall(r"^(J|J_P_net|J_P_abs|J_D) = (\S+)", text, re.M)}
+    return {k: float(v) for k, v in re.findall(r"^(J|J_P_net|J_P_abs|J_D|peak_current) = (\S+)", text, re.M)}
 
 
 @pytest.mark.slow
@@ -117,7 +117,7 @@ def test_octave_script_reproduces_J_D(tmp_path, small):
     res = simulate(plant, d, x0, t_max=5.0)
     assert res.tail_added and res.saturated_time_any > 0
     path = export_plant(plant, tmp_path / "run.m", design=d, initial_states={"mode1": x0}, t_final=5.0,
-                        reference=res.indices.as_dict())
+                        reference=res.indices.as_dict() | {"peak_current": res.peak_current})
     exe = shutil.which("octave-cli") or shutil.which("octave")
     out = subprocess.run([exe, "--no-gui", "-q", str(path)] if exe.endswith("octave") else [exe, "-q", str(path)],
                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
@@ -129,6 +129,8 @@ def test_octave_script_reproduces_J_D(tmp_path, small):
     assert got["J_P_net"] == pytest.approx(res.indices.J_P_net, rel=1e-4)
     # J_P_abs: the integral to t_final plus each motor's net remainder on its side, the same rule as flexdamp's
     assert got["J_P_abs"] == pytest.approx(res.indices.J_P_abs, rel=1e-4)
+    # the peak current at ode15s's steps against the exact engine's steps (both to the run's largest |i|)
+    assert got["peak_current"] == pytest.approx(res.peak_current, rel=1e-3)
 
 
 def test_octave_script_text(small):

@@ -137,13 +137,16 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
         "  tail(:) = 0; tail_P(:) = 0;",
         "end",
         "J = idx(1) + tail(1); J_P_net = idx(2) + tail(2); J_P_abs = idx(3) + sum(abs(tail_P)); J_D = idx(4) + tail(3);",
+        "% the largest armature current of any motor (A), at ode15s's steps to t_final",
+        "i_all = zeros(numel(t), numel(R_a)); for j = 1:numel(t), i_all(j, :) = current(z(j, 1:n)')'; end",
+        "peak_current = max(abs(i_all(:)));",
         "fprintf('(J_P_abs: the integral to t_final plus each motor''s net remainder on its side, as flexdamp)\\n');",
         "fprintf('initial = %s\\n', initial);",
         "fprintf('t_final = %.6g s, steps = %d, wall = %.3g s, E(t_final)/E0 = %.3g\\n', t_final, numel(t) - 1, wall, (xT' * W_E * xT) / E0);",
         "fprintf('remainder added: J %.6g, J_P_net %.6g, J_D %.6g\\n', tail(1), tail(2), tail(3));",
     ]
     ref = dict(reference or {})
-    for k in ("J", "J_P_net", "J_P_abs", "J_D"):
+    for k in ("J", "J_P_net", "J_P_abs", "J_D", "peak_current"):
         if k in ref:
             lines.append(f"fprintf('{k} = %.12g   (flexdamp: %.12g)\\n', {k}, {ref[k]!r});")
         else:
