@@ -49,3 +49,19 @@ def test_sweep_table_as_dataset():
         sweep_dataset(pd.DataFrame(rows), axes=["nope"])
     with pytest.raises(ValueError, match="do not identify the cases"):
         sweep_dataset(pd.DataFrame(rows), axes=["controller"])
+
+
+def test_a_sweep_of_the_studys_cases_keeps_each_actuators_nodes_as_a_coordinate():
+    # the nodes follow the actuator (a study's cases): no nodes dimension, so no empty cells; where one
+    # actuator sits on several node sets (a placement sweep) the nodes are a dimension again
+    pytest.importorskip("xarray")
+    cases = {"proof_mass": "2,3,4", "planar_truss": "0"}
+    rows = [{"case_id": f"{a}{ra}", "actuator": a, "nodes": nd, "motor.R_a": ra, "J_D": ra + len(nd)}
+            for a, nd in cases.items() for ra in (1.0, 2.3)]
+    ds = sweep_dataset(pd.DataFrame(rows))
+    assert set(ds.J_D.dims) == {"actuator", "motor.R_a"} and not np.isnan(ds.J_D.values).any()
+    assert dict(zip(ds["actuator"].values, ds["nodes"].values)) == cases
+    assert float(ds.J_D.sel(actuator="planar_truss", **{"motor.R_a": 2.3})) == pytest.approx(3.3)
+    rows.append({"case_id": "pm-other", "actuator": "proof_mass", "nodes": "1,2,3", "motor.R_a": 1.0, "J_D": 9.0})
+    ds = sweep_dataset(pd.DataFrame(rows))
+    assert set(ds.J_D.dims) == {"actuator", "nodes", "motor.R_a"}

@@ -24,9 +24,19 @@ _SPECIAL = ("actuator", "nodes", "controller", "initial")
 
 
 def _default_axes(table: pd.DataFrame) -> list[str]:
-    """Varied grid keys: the special keys and dotted scenario paths with more than one value."""
+    """Varied grid keys: the special keys and dotted scenario paths with more than one value; ``nodes`` is
+    not one where each actuator has its own (a study's cases: the nodes follow the actuator, and as a
+    dimension of their own most of the grid would be empty)."""
     cand = [c for c in table.columns if c in _SPECIAL or "." in c]
-    return [c for c in cand if table[c].nunique(dropna=False) > 1]
+    axes = [c for c in cand if table[c].nunique(dropna=False) > 1]
+    if _nodes_follow_actuator(table, axes):
+        axes.remove("nodes")
+    return axes
+
+
+def _nodes_follow_actuator(table: pd.DataFrame, axes: Sequence[str]) -> bool:
+    return ("nodes" in axes and "actuator" in axes
+            and bool((table.groupby("actuator", sort=False)["nodes"].nunique(dropna=False) == 1).all()))
 
 
 def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
@@ -39,8 +49,8 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
         One row per case.
     axes : sequence of str, optional
         Grid dimensions; default the varied keys (``actuator, nodes, controller, initial`` and
-        dotted parameters like ``motor.R_a`` taking more than one value). Cells of the grid
-        that no case ran are NaN.
+        dotted parameters like ``motor.R_a`` taking more than one value), except ``nodes`` where each
+        actuator has one (then a coordinate along ``actuator``). Cells of the grid that no case ran are NaN.
     variables : sequence of str, optional
         Columns to carry (default every numeric non-axis column). Known indices get ``units``
         and ``long_name`` attributes (:data:`INDEX_UNITS`).
@@ -49,6 +59,8 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
         import xarray  # noqa: F401
     except ImportError as exc:  # pragma: no cover - optional dependency
         raise ImportError("sweep_dataset needs xarray: pip install 'flexdamp[xarray]'") from exc
+    follow = axes is None and _nodes_follow_actuator(table, [c for c in ("actuator", "nodes") if c in table
+                                                             and table[c].nunique(dropna=False) > 1])
     axes = list(_default_axes(table) if axes is None else axes)
     missing = [a for a in axes if a not in table.columns]
     if missing:
@@ -66,6 +78,9 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
         dup = keyed.index[keyed.index.duplicated()][0]
         raise ValueError(f"axes: {', '.join(axes)} do not identify the cases (repeated {dup!r}); add the other varied columns")
     ds = keyed[list(variables)].to_xarray()
+    if follow:  # each actuator's nodes, a coordinate along the actuator dimension
+        by = table.drop_duplicates("actuator").set_index("actuator")["nodes"]
+        ds = ds.assign_coords(nodes=("actuator", [str(by[a]) for a in ds["actuator"].values]))
     for v in variables:
         if v in INDEX_UNITS:
             ds[v].attrs.update(units=INDEX_UNITS[v][0], long_name=INDEX_UNITS[v][1])
