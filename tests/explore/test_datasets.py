@@ -65,3 +65,16 @@ def test_a_sweep_of_the_studys_cases_keeps_each_actuators_nodes_as_a_coordinate(
     rows.append({"case_id": "pm-other", "actuator": "proof_mass", "nodes": "1,2,3", "motor.R_a": 1.0, "J_D": 9.0})
     ds = sweep_dataset(pd.DataFrame(rows))
     assert set(ds.J_D.dims) == {"actuator", "nodes", "motor.R_a"}
+
+
+def test_a_failed_case_without_nodes_and_nodes_read_as_numbers_keep_the_coordinate():
+    # a failed case's row has no nodes (NaN); single-node cases a CSV reads as floats (4.0): still one set of
+    # nodes per actuator, labelled as the tables write them
+    pytest.importorskip("xarray")
+    rows = [{"case_id": f"t{ra}", "actuator": "planar_truss_proof_mass", "nodes": 4.0, "motor.R_a": ra, "J_D": ra}
+            for ra in (1.0, 2.3)]
+    rows += [{"case_id": "pm1", "actuator": "proof_mass", "nodes": 3.0, "motor.R_a": 1.0, "J_D": 5.0},
+             {"case_id": "pm2", "actuator": "proof_mass", "nodes": np.nan, "motor.R_a": 2.3, "J_D": np.nan}]
+    ds = sweep_dataset(pd.DataFrame(rows))
+    assert set(ds.J_D.dims) == {"actuator", "motor.R_a"}
+    assert dict(zip(ds["actuator"].values, ds["nodes"].values)) == {"planar_truss_proof_mass": "4", "proof_mass": "3"}

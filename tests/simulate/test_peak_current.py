@@ -74,3 +74,48 @@ def test_the_exact_tails_current_is_bounded_and_said_when_it_could_pass_the_peak
         later = max(later, float(np.abs(Gx @ x).max()))
         x = step @ x
     assert later < full.peak_current
+
+
+def test_the_tail_bound_holds_on_a_compensated_loop(monkeypatch):
+    """Under LQG the loop is augmented (plant and estimator states): the bound the tally takes for the tail's
+    currents is above their largest value by the matrix exponential of that loop (1 ms grid over 3 s)."""
+    import scipy.linalg as sla
+
+    from flexdamp.simulate import tally
+
+    seen = {}
+    bound_of = tally.Tally._bound_tail_current
+
+    def spy(self, x_end, t_end, engine_peak):
+        seen.update(loop=self.loop, x=np.array(x_end))
+        return bound_of(self, x_end, t_end, engine_peak)
+
+    monkeypatch.setattr(tally.Tally, "_bound_tail_current", spy)
+    sc = load_scenario()
+    res = run_case(sc, "proof_mass", None, "mode1", controller="lqg", V_max=float("inf"), t_max=1e-3).result
+    loop = seen["loop"]
+    n = loop.Acl.shape[0]
+    assert n > sc.beam_params.n_elements.value * 4 + 6  # the estimator's states are in the loop
+    G = np.asarray(loop.current_matrix, float)
+    Gx = G[:, :n] - G[:, n:] @ loop.K
+    bound = float(np.max(loop.row_bound(Gx, seen["x"][:n])))
+    step, x, true = sla.expm(loop.Acl * 1e-3), seen["x"][:n].copy(), 0.0
+    for _ in range(3000):
+        true = max(true, float(np.abs(Gx @ x).max()))
+        x = step @ x
+    assert true <= bound * (1 + 1e-9)
+    assert res.tail_added and (true <= res.peak_current or any("bounded by" in n for n in res.notes))
+
+
+@pytest.mark.slow
+def test_a_radau_hand_over_says_the_whole_runs_tail_once():
+    # the exact engine Radau hands over to keeps quiet on the tail: the whole run's note has the run's end time
+    from flexdamp.simulate import Hardware
+
+    sc = load_scenario()
+    res = run_case(sc, "proof_mass", None, "mode1", method="radau", hardware=Hardware(current_limit=10.0),
+                   t_max=0.45).result
+    assert res.handover_time is not None and res.peak_current == pytest.approx(10.0, rel=1e-3)
+    assert not any("bounded by" in n for n in res.notes)
+    split = [n for n in res.notes if n.startswith("J_P_drawn and J_P_abs")]
+    assert len(split) == 1 and f"from t = {res.t_end:.4g} s" in split[0]

@@ -31,3 +31,24 @@ def test_compare_table_fits_without_cutting_a_number(width):
     ratios = "1.9" in text
     assert ratios == (width >= 100)  # the ratios go first when the table does not fit, and the caption says so
     assert ("ratios to T1 left out" in " ".join(text.split())) == (not ratios)
+
+
+def test_the_run_tables_units_are_the_columns_files(small_toml):
+    # every row of simulate's table carries the unit study.cases.COLUMNS gives its column (one definition)
+    from flexdamp.cli.core import run_row
+    from flexdamp.scenario import load_scenario
+    from flexdamp.study.cases import COLUMNS, run_case
+    from flexdamp.study.tables import run_table
+
+    res = run_case(load_scenario(small_toml), "proof_mass", [1, 2], "mode1", t_max=0.2)
+    console = Console(width=200, record=True)
+    console.print(run_table(run_row(res), "run"))
+    units = {}
+    for line in console.export_text().splitlines():
+        cells = [c.strip() for c in line.strip("│ ").split("│")]
+        if len(cells) == 3:
+            units[cells[0]] = cells[2]
+    assert units["J_D (integral of system energy)"] == COLUMNS["J_D"][0] == "J s"
+    assert units["peak current (any motor)"] == COLUMNS["peak_current"][0] == "A"
+    assert units["J (LQR cost, applied voltages)"] == COLUMNS["J"][0]
+    assert units["Riccati residual (relative)"] == COLUMNS["riccati_residual"][0] == "-"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import numpy as np
 import pandas as pd
 
 from ..study.cases import COLUMNS
@@ -35,8 +36,19 @@ def _default_axes(table: pd.DataFrame) -> list[str]:
 
 
 def _nodes_follow_actuator(table: pd.DataFrame, axes: Sequence[str]) -> bool:
+    # a failed case's row may have no nodes (NaN): it does not make the nodes vary within its actuator
     return ("nodes" in axes and "actuator" in axes
-            and bool((table.groupby("actuator", sort=False)["nodes"].nunique(dropna=False) == 1).all()))
+            and bool((table.groupby("actuator", sort=False)["nodes"].nunique(dropna=True) <= 1).all()))
+
+
+def _node_label(v) -> str:
+    """A ``nodes`` cell as the tables write it: ``"2,3,4"``, ``"4"`` (not ``"4.0"`` where a CSV read it as a
+    number), ``""`` for none."""
+    if v is None or (isinstance(v, float) and np.isnan(v)):
+        return ""
+    if isinstance(v, (int, float, np.integer, np.floating)) and float(v).is_integer():
+        return str(int(v))
+    return str(v)
 
 
 def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
@@ -78,9 +90,9 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
         dup = keyed.index[keyed.index.duplicated()][0]
         raise ValueError(f"axes: {', '.join(axes)} do not identify the cases (repeated {dup!r}); add the other varied columns")
     ds = keyed[list(variables)].to_xarray()
-    if follow:  # each actuator's nodes, a coordinate along the actuator dimension
-        by = table.drop_duplicates("actuator").set_index("actuator")["nodes"]
-        ds = ds.assign_coords(nodes=("actuator", [str(by[a]) for a in ds["actuator"].values]))
+    if follow:  # each actuator's nodes (its first given), a coordinate along the actuator dimension
+        by = table.dropna(subset=["nodes"]).drop_duplicates("actuator").set_index("actuator")["nodes"]
+        ds = ds.assign_coords(nodes=("actuator", [_node_label(by.get(a)) for a in ds["actuator"].values]))
     for v in variables:
         if v in INDEX_UNITS:
             ds[v].attrs.update(units=INDEX_UNITS[v][0], long_name=INDEX_UNITS[v][1])

@@ -138,7 +138,7 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
         "end",
         "J = idx(1) + tail(1); J_P_net = idx(2) + tail(2); J_P_abs = idx(3) + sum(abs(tail_P)); J_D = idx(4) + tail(3);",
         "% the largest armature current of any motor (A), at ode15s's steps to t_final",
-        "i_all = zeros(numel(t), numel(R_a)); for j = 1:numel(t), i_all(j, :) = current(z(j, 1:n)')'; end",
+        "i_all = current(z(:, 1:n)');  % every step at once (columns)",
         "peak_current = max(abs(i_all(:)));",
         "fprintf('(J_P_abs: the integral to t_final plus each motor''s net remainder on its side, as flexdamp)\\n');",
         "fprintf('initial = %s\\n', initial);",

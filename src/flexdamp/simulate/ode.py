@@ -327,6 +327,7 @@ class _Handover:
         solver = ExactSolver(free, x, t_max=t_max - t_h, energy_tol=tol, t_record=max(t_record - t_h, 0.0),
                              out_dt=out_dt, h=o.switch_step, levels=o.levels, power_split=power_split,
                              store_bytes=o.cache_mb * 2**20)
+        solver.tally.inner = True  # the Radau run's tally says what qualifies the whole run's tail
         solver.run()
         return solver
 

@@ -143,6 +143,9 @@ class Tally:
         self.last_time: float | None = None
         self.notes: list[str] = []
         self.result: SimulationResult | None = None
+        #: a run finished inside another (Radau's hand-over to the exact engine): the outer tally says what
+        #: qualifies the whole run's tail (its time, energy and peak current), this one stays silent on it
+        self.inner = False
 
     def entered(self, t: float, pattern: tuple[int, ...]) -> None:
         """The saturation pattern (per motor 0, +1 or -1) entered at ``t`` (s): the start's, then each switch's."""
@@ -290,9 +293,11 @@ class Tally:
                 else:
                     self.returned[k] += part
             tail_added = True
-            if own_tail is False and hasattr(loop, "row_bound"):
+            # the continuous loop's tail: its own, or the exact engine's a hand-over passes on
+            continuous = own_tail is False or info.get("handover_time") is not None
+            if continuous and not self.inner and hasattr(loop, "row_bound"):
                 self._bound_tail_current(x_end, t_end, float(info.get("peak_current_A") or 0.0))
-            if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0:
+            if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0 and not self.inner:
                 # |p| and max(p, 0) have no closed-form remainder: each motor's net one, a lower bound
                 one_sided = True
                 self.notes.append(f"J_P_drawn and J_P_abs: the remainder from t = {t_end:.4g} s ({E_end / self.E0:.2%} "
