@@ -30,6 +30,8 @@ def test_who_reaches_torsion_and_audits(small):
     t = small.table
     ran = t[t.controllable]
     assert np.all(np.abs(ran.energy_audit) < 1e-8)
+    # the peak current as in the planar tables, on every row that ran (none on the rows that could not)
+    assert np.all(ran.peak_current > 0) and t[~t.controllable].peak_current.isna().all()
     assert not t[(t.case == "proof_mass_3d") & (t.initial == "torsion_mode1")].controllable.any()
 
 

@@ -64,7 +64,7 @@ _FAMILIES = ("bending_y", "bending_z", "torsion")
 #: the momentum-wheel case's runs (torsion is not coupled by a spin about the beam axis: the same as without)
 MOMENTUM_INITIALS = ("bending_y_mode1", "all")
 TABLE_COLUMNS = ("case", "axes", "spin_rate", "initial", "controllable", "J", "J_P_abs", "J_D", "E0",
-                 "peak_voltage", "saturated_time", "energy_audit", "peak_link_stroke", "zeta_bending_y1", "zeta_bending_z1",
+                 "peak_voltage", "peak_current", "saturated_time", "energy_audit", "peak_link_stroke", "zeta_bending_y1", "zeta_bending_z1",
                  "zeta_torsion1", "wall_time")
 
 
@@ -140,7 +140,7 @@ def _run(scenario: Scenario, plant: Plant, design, family: str | None, modes) ->
     res = simulate(plant, design, x0, **kw)
     i = res.indices
     row = dict(J=i.J, J_P_abs=i.J_P_abs, J_D=i.J_D, E0=res.E0, peak_voltage=float(np.max(res.peak_voltage)),
-               saturated_time=float(res.saturated_time_any), energy_audit=float(res.energy_audit),
+               peak_current=float(res.peak_current), saturated_time=float(res.saturated_time_any), energy_audit=float(res.energy_audit),
                peak_link_stroke=_peak_link(res), wall_time=time.perf_counter() - start)
     return row, res
 
