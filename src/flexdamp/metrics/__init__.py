@@ -7,8 +7,8 @@ Layer 4 of the pipeline. May import: :mod:`flexdamp.structure`, :mod:`flexdamp.a
 the indices do not depend on how the gain was designed.
 """
 
-from .damping import (FAST_BENDING, RIGID_BENDING, bending_ratio, closed_loop_zeta, damping_ratio, modal_damping,
-                      mode_eigenvalue, rigid_labels)
+from .damping import (FAST_BENDING, RIGID_BENDING, bending_ratio, closed_loop_zeta, damping_ratio, is_rigid,
+                      modal_damping, mode_eigenvalue, rigid_labels)
 from .forms import INDEX_NAMES, copper_loss_form, output_forms, quadratic_forms
 from .indices import Indices, energy_audit
 from .gramians import BalancedSchur, closed_loop_gramians, loop_gramians, lyapunov_many, solve_lyapunov
@@ -19,5 +19,5 @@ __all__ = ["BalancedSchur", "Indices", "energy_audit", "INDEX_NAMES", "quadratic
            "closed_loop_gramians", "loop_gramians", "lyapunov_many", "pad_forms", "augmented_forms",
            "augmented_gramians", "augmented_indices",
            "solve_lyapunov", "lyapunov_indices", "fast_indices", "state_integral", "modal_damping", "mode_eigenvalue",
-           "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels", "RIGID_BENDING",
-           "FAST_BENDING"]
+           "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels", "is_rigid",
+           "RIGID_BENDING", "FAST_BENDING"]

@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at
     import pandas as pd
 
 __all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels",
-           "RIGID_BENDING", "FAST_BENDING"]
+           "is_rigid", "RIGID_BENDING", "FAST_BENDING"]
 
 
 def _participation(plant: Plant, vec: NDArray) -> NDArray[np.float64]:
@@ -49,13 +49,17 @@ RIGID_BENDING = 0.1
 FAST_BENDING = 10.0
 
 
+def is_rigid(ratio: float | None) -> bool:
+    """Whether a label of this bending ratio is a rigid motion (below :data:`RIGID_BENDING`; missing: no)."""
+    return ratio is not None and ratio == ratio and ratio < RIGID_BENDING
+
+
 def rigid_labels(table: "pd.DataFrame", column: str = "bending_ratio") -> list[int]:
     """The modes of a :func:`modal_damping` table whose label (closed loop; ``column="bending_ratio_open"``:
-    the open loop's) is a rigid motion, bending ratio below :data:`RIGID_BENDING`."""
+    the open loop's) is a rigid motion (:func:`is_rigid`)."""
     if column not in table:
         return []
-    r = table[column].to_numpy(float)
-    return [int(m) for m, x in zip(table["mode"], r) if x == x and x < RIGID_BENDING]
+    return [int(m) for m, x in zip(table["mode"], table[column].to_numpy(float)) if is_rigid(x)]
 
 
 def bending_ratio(plant: Plant, q: NDArray, modes: ArrayLike) -> NDArray[np.float64]:

@@ -145,8 +145,10 @@ class _Peaks:
     def __init__(self, ints):
         self.ints, self.current, self.stroke = ints, 0.0, 0.0
 
-    def __call__(self, y: NDArray) -> None:
-        self.current = max(self.current, float(np.abs(self.ints.outputs(y)[2]).max(initial=0.0)))
+    def __call__(self, y: NDArray, i: NDArray | None = None) -> None:
+        """The peaks at ``y``; ``i``: its currents when the caller has them already."""
+        i = self.ints.outputs(y)[2] if i is None else i
+        self.current = max(self.current, float(np.abs(i).max(initial=0.0)))
         self.stroke = max(self.stroke, self.ints.stroke(y))
 
     def info(self) -> dict:
@@ -217,11 +219,11 @@ def run_rk2(
             raise ArithmeticError(f"rk2: the run diverged at t = {t:.4g} s (step = {dt:g} s unresolved)")
         tally.watch_energy(t, E)
         tally.peak_cmd = np.maximum(tally.peak_cmd, np.abs(loop.command(x)))
-        u = ints.applied(y)
-        tally.peak_V = np.maximum(tally.peak_V, np.abs(u))
-        peaks(y)
+        out = ints.outputs(y)  # x, applied voltages, currents: once a step for the peaks and the record
+        tally.peak_V = np.maximum(tally.peak_V, np.abs(out[1]))
+        peaks(y, out[2])
         if step % every == 0:
-            tally.record(t, *ints.outputs(y))
+            tally.record(t, *out)
         if progress is not None and step % 256 == 0:
             progress(t, t_max)
         if t >= t_record and E <= energy_tol * E0 and not forced:

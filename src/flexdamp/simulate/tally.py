@@ -263,6 +263,7 @@ class Tally:
         when it could not bound it."""
         loop, p = self.loop, self.loop.plant
         hardware = loop.hardware is not None and loop.hardware.active
+        engine_peak = float(info.get("peak_current_A") or 0.0)  # a hardware engine's own, between its steps
         vals = dict(zip(self.names, self.acc))
         if "J_P" not in vals:  # integrated per motor only
             vals["J_P"] = sum(vals[f"P{k}"] for k in range(p.n_motors))
@@ -295,8 +296,8 @@ class Tally:
             tail_added = True
             # the continuous loop's tail: its own, or the exact engine's a hand-over passes on
             continuous = own_tail is False or info.get("handover_time") is not None
-            if continuous and not self.inner and hasattr(loop, "row_bound"):
-                self._bound_tail_current(x_end, t_end, float(info.get("peak_current_A") or 0.0))
+            if continuous and not self.inner:
+                self._bound_tail_current(x_end, t_end, engine_peak)
             if self.power_split and E_end > TAIL_SPLIT_SHARE * self.E0 and not self.inner:
                 # |p| and max(p, 0) have no closed-form remainder: each motor's net one, a lower bound
                 one_sided = True
@@ -334,8 +335,7 @@ class Tally:
             # may read a few 1e-5 V over it at a located switch (its switch-location tolerance)
             peak_voltage=np.minimum(self.peak_V, loop.V_max),
             peak_command=self.peak_cmd.copy(),
-            # a hardware engine also tracks the current between its steps (the extrema in a hold): the larger
-            peak_current=max(self.peak_I, float(info.get("peak_current_A") or 0.0)),
+            peak_current=max(self.peak_I, engine_peak),
             time_to_1pct=self.t_1pct,
             n_switches=self.n_switches,
             switch_times=np.array([t for t, _ in self._switches], dtype=float),

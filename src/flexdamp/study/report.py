@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ..actuators import actuator_class
-from ..metrics import FAST_BENDING, RIGID_BENDING
+from ..metrics import FAST_BENDING, RIGID_BENDING, is_rigid
 from ..outputs import atomic_path, write_text
 from .cases import COLUMNS, columns_frame
 from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
@@ -511,7 +511,7 @@ def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[
     groups: dict[str, dict[str, dict[int, str]]] = {}
 
     def cell(zeta: Any, bending: Any) -> str:  # a label that hardly bends the beam says so (see the caption)
-        return _f(zeta) + (" (rigid)" if bending is not None and bending == bending and bending < RIGID_BENDING else "")
+        return _f(zeta) + (" (rigid)" if is_rigid(bending) else "")
 
     for d in damping:
         loops = groups.setdefault(d["actuator"], {"open loop (V = 0)": {}})
@@ -530,8 +530,6 @@ def _neutral_sentence(zero: dict[str, int]) -> str:
             + ", ".join(f"{_name(k)} {n} zero eigenvalue{'s' if n != 1 else ''}" for k, n in zero.items())
             + " (the actuators' own positions, a proof mass's travel, a wheel's angle, a link's extension, which "
               "only the loop holds).")
-
-
 
 
 def _damping_caption(damping: list[dict[str, Any]]) -> str:
@@ -560,7 +558,7 @@ def _damping_caption(damping: list[dict[str, Any]]) -> str:
                 continue
             seen.add((d["actuator"], loop, d["mode"]))
             said = f"{_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})"
-            if r < RIGID_BENDING:
+            if is_rigid(r):
                 rigid.append(said)
             elif r > FAST_BENDING:
                 fast.append(said)
@@ -775,6 +773,22 @@ def varied_sentence(res: dict[str, Any]) -> str:
 RAISED_DB = 0.5
 
 
+def _flipping(res: dict[str, Any]) -> list[tuple[dict[str, Any], list[str]]]:
+    """Each sensitivity variation that flips one of our findings, with the ids it flips (against the default
+    variation's verdicts, or the findings' own where the record has no default row)."""
+    verdicts = (res.get("sensitivity") or {}).get("findings_by_variation") or []
+    base = next((v for v in verdicts if v["variation"] == "default"), None)
+    if base is None:
+        base = {f["id"]: f["ours"]["holds"] for f in res["findings"]}
+    keys = [f["id"] for f in res["findings"]]
+    out = []
+    for v in verdicts:
+        changed = [k for k in keys if v.get(k) != base.get(k)]
+        if v["variation"] != "default" and changed:
+            out.append((v, changed))
+    return out
+
+
 def sensitivity_sentence(res: dict[str, Any]) -> str:
     """One generated sentence: which variations of the assumed constants flip which of our findings.
 
@@ -783,17 +797,8 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
     verdicts = sens.get("findings_by_variation") or []
     if not verdicts:
         return "No sensitivity runs."
-    base = next((v for v in verdicts if v["variation"] == "default"), None)
-    keys = [f["id"] for f in res["findings"]]
-    if base is None:
-        base = {f["id"]: f["ours"]["holds"] for f in res["findings"]}
-    flips = []
-    for v in verdicts:
-        if v["variation"] == "default":
-            continue
-        changed = [k for k in keys if v.get(k) != base.get(k)]
-        if changed:
-            flips.append(f"{v['variation']} flips {len(changed)} ({', '.join(short_name(k) for k in changed)})")
+    flips = [f"{v['variation']} flips {len(changed)} ({', '.join(short_name(k) for k in changed)})"
+             for v, changed in _flipping(res)]
     n = sum(v["variation"] != "default" for v in verdicts)
     if not flips:
         return f"None of the {n} variations of the assumed constants flips a finding."
@@ -805,18 +810,10 @@ def moves_sentence(res: dict[str, Any]) -> str:
     flipped finding's cells) and whether the voltage limit takes part in it (the run's and the default's
     saturated time): a move of runs that never saturate is the LQR design's on the changed plant, not the
     limit's (``""`` when no variation flips one; no claim where a saturated time is missing)."""
-    sens = res.get("sensitivity") or {}
-    verdicts = sens.get("findings_by_variation") or []
-    base = next((v for v in verdicts if v["variation"] == "default"), None)
-    if base is None:
-        base = {f["id"]: f["ours"]["holds"] for f in res["findings"]}
-    keys = [f["id"] for f in res["findings"]]
-    rows = sens.get("rows") or []
+    rows = (res.get("sensitivity") or {}).get("rows") or []
     default = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == "default"}
     parts = []
-    for v in verdicts:
-        if v["variation"] == "default" or all(v.get(k) == base.get(k) for k in keys):
-            continue
+    for v, _ in _flipping(res):
         mine = [r for r in rows if r["variation"] == v["variation"] and r.get("J_D_change") is not None
                 and (r["actuator"], r["initial"]) in default]
         if not mine or "saturated_time" not in mine[0]:
