@@ -43,9 +43,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
         for f in rates:
             margin = sampled_margin(plant.A, plant.B, design.K, f, delay)
             if margin <= 0:
-                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_vs_continuous": np.inf,
-                             "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin,
-                             "note": "unstable sampled loop (not run)"})
+                rows.append(_not_run(case.actuator, f, margin, "unstable sampled loop (not run)"))
                 done += 1
                 if progress:
                     progress(f"{case.actuator} {f:g} Hz", done, total)
@@ -55,12 +53,17 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                                sample_rate=f, delay=delay)
                 rows.append(_row(case.actuator, f, res, base) | {"stability_margin": margin})
             except ArithmeticError:
-                rows.append({"actuator": case.actuator, "rate_hz": f, "complete": False, "J_vs_continuous": np.inf,
-                             "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "note": "diverged"})
+                rows.append(_not_run(case.actuator, f, margin, "diverged"))
             done += 1
             if progress:
                 progress(f"{case.actuator} {f:g} Hz", done, total)
     return pd.DataFrame(rows)
+
+
+def _not_run(kind: str, rate: float, margin: float, note: str) -> dict[str, Any]:
+    """The row of a rate with no indices (its loop unstable, or its run diverged): infinite ratios."""
+    return {"actuator": kind, "rate_hz": rate, "complete": False, "J_vs_continuous": np.inf,
+            "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "note": note}
 
 
 def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
