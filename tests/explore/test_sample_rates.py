@@ -58,6 +58,7 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     assert fast["stability_margin"] == pytest.approx(cont["stability_margin"], rel=1e-2)
     slow = df[df["rate_hz"] == 20].iloc[0]
     assert slow["stability_margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
+    assert df["J_P_abs_complete"].dtype == bool and not slow["J_P_abs_complete"]  # no indices: not exact (was NaN)
     assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
     cols = pd.read_csv(tmp_path / "rates_columns.csv", keep_default_na=False).set_index("column")
     assert list(cols.index) == list(df.columns)  # every column described, in the CSV's order

@@ -62,7 +62,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
 
 def _not_run(kind: str, rate: float, margin: float, note: str) -> dict[str, Any]:
     """The row of a rate with no indices (its loop unstable, or its run diverged): infinite ratios."""
-    return {"actuator": kind, "rate_hz": rate, "complete": False, "J_vs_continuous": np.inf,
+    return {"actuator": kind, "rate_hz": rate, "complete": False, "J_P_abs_complete": False, "J_vs_continuous": np.inf,
             "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "note": note}
 
 
