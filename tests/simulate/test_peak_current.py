@@ -76,6 +76,42 @@ def test_the_exact_tails_current_is_bounded_and_said_when_it_could_pass_the_peak
     assert later < full.peak_current
 
 
+
+@pytest.mark.parametrize("delay, hardware", [(False, None), (True, None), (True, {"current_limit": 1e6})])
+def test_a_sampled_loops_tail_current_is_bounded_and_said_as_the_continuous_ones(delay, hardware):
+    """A 1 kHz sampled loop (with and without its one-sample delay; with an amplifier's current limit never
+    reached: the hold-by-hold engine's own tail), unlimited in voltage and cut at 1 ms, from a start
+    whose currents vanish (mode 2's state less its part along the current rows): its own exact tail (the
+    sample map's) gets a bound too, which the tail's currents at the next 3,000 samples (stepped here by the
+    zero-order hold's matrix exponential) stay below, and a note while it is above the peak."""
+    import re
+
+    import scipy.linalg as sla
+
+    from flexdamp.plant.initial import modal_initial_state
+    from flexdamp.simulate import simulate
+
+    sc = load_scenario()
+    plant, design = prepare(sc, "proof_mass", None)
+    n, m = plant.n_states, plant.n_motors
+    G = plant.current_matrix
+    Gx = G[:, :n] - G[:, n:] @ design.K
+    x0 = modal_initial_state(plant, "mode2")
+    x0 = x0 - np.linalg.pinv(Gx) @ (Gx @ x0)  # no current at t = 0
+    res = simulate(plant, design, x0, V_max=float("inf"), t_max=1e-3, sample_rate=1000.0, delay=delay,
+                   hardware=hardware)
+    assert res.tail_added and (hardware is None) == (res.integrator == "sampled")
+    note = next(n for n in res.notes if "bounded by" in n)
+    bound = float(re.search(r"bounded by ([0-9.e+]+) A", note).group(1))
+    E = sla.expm(np.block([[plant.A, plant.B], [np.zeros((m, n + m))]]) * 1e-3)
+    Phi, Gam = E[:n, :n], E[:n, n:]
+    x, V, tail_peak = res.x[-1].copy(), res.V[-1].copy(), 0.0
+    for _ in range(3000):
+        tail_peak = max(tail_peak, float(np.abs(G @ np.concatenate([x, V])).max()))
+        x_next = Phi @ x + Gam @ V
+        V, x = -design.K @ (x if delay else x_next), x_next
+    assert res.peak_current < tail_peak <= bound * (1 + 1e-9)
+
 def test_the_tail_bound_holds_on_a_compensated_loop(monkeypatch):
     """Under LQG the loop is augmented (plant and estimator states): the bound the tally takes for the tail's
     currents is above their largest value by the matrix exponential of that loop (1 ms grid over 3 s)."""

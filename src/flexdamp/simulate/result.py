@@ -147,10 +147,10 @@ class SimulationResult:
     peak_current : float
         Largest armature current ``|i|`` of any motor (A), at the steps and samples the engine passes
         through (the exact engine's steps and switches, the ODE solvers' steps or outputs, a sampled loop's
-        hold starts; a hardware engine's extrema inside a hold), the whole run's where the continuous
-        loop's exact tail was added and its currents are bounded below it (else :attr:`notes` says so; a
-        sampled loop's tail is not searched): above ``V_max / R_a`` where a motor is driven against its
-        back-EMF.
+        hold starts; a hardware engine's extrema inside a hold), the whole run's where an exact tail was
+        added and its currents are bounded below it (the continuous loop's modal sum; a sampled loop's, the
+        sample map's at its samples and hold sub-grid); else :attr:`notes` says so. Above ``V_max / R_a``
+        where a motor is driven against its back-EMF.
     time_to_1pct : float or None
         First time the energy falls below 1 % of ``E0`` (s).
     t, x, V, current, energy : ndarray

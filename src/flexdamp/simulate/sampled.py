@@ -314,6 +314,7 @@ def run_sampled(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool = False,
     if stable and _cannot_saturate(M, K, S, z, vmax):
         Y = [discrete_lyapunov(M, X) for X in Xh]
         tail = {name: float(z @ Yf @ z) for name, Yf in zip(names, Y)}
+        tally.bound_tail_current(float(modal_reach(M, current_rows(hold, G, K, delay), z).max(initial=0.0)), t_end)
     return tally.finish(t_end, x, ended_by, integrator="sampled", own_tail=tail, step=h)
 
 
@@ -370,23 +371,34 @@ def _sample_map(A, B, K, hold: _Hold, delay: bool):
     return M, [L.T @ X @ L for X in Xh], S
 
 
-def _cannot_saturate(M, K, S, z, vmax) -> bool:
-    """True if ``|K x_j| < V_max`` for every later sample of the unsaturated sample map from ``z``.
+def modal_reach(M: NDArray, C: NDArray, z: NDArray) -> NDArray[np.float64]:
+    """Upper bound on ``sup_{k>=0} |C_i M^k z|`` for every row ``i`` (every ``|mu_j| < 1``).
 
-    Writes ``z = sum_j v_j c_j`` in the eigenvectors of ``M`` (every ``|mu_j| < 1``), so
-    ``|K S z_k| <= sum_j |K S v_j| |c_j|``; falls back to the invariant ellipsoid of ``M' P M - P = -I``
-    when the eigenvectors are ill-conditioned (as :meth:`.loop.ClosedLoop.command_bound` does)."""
-    if not np.all(np.isfinite(vmax)):
-        return True
-    KS = K @ S
+    Writes ``z = sum_j v_j c_j`` in the eigenvectors of ``M``, so ``|C M^k z| <= sum_j |C v_j| |c_j|``;
+    falls back to the invariant ellipsoid of ``M' P M - P = -I`` when the eigenvectors are
+    ill-conditioned (as :meth:`.loop.ClosedLoop.command_bound` does)."""
     mu, Vec = np.linalg.eig(M)
     cond = np.linalg.cond(Vec)
     if cond < 1e8:
         c = np.linalg.solve(Vec, z)
-        KV = np.abs(KS @ Vec)
-        reach = KV @ np.abs(c) + 1e-12 * cond * KV.sum(axis=1) * np.abs(c).max()
-    else:
-        P = discrete_lyapunov(M, np.eye(M.shape[0]))
-        P = 0.5 * (P + P.T)
-        reach = np.sqrt(float(z @ P @ z) * np.einsum("ij,jk,ik->i", KS, np.linalg.inv(P), KS))
-    return bool(np.all(reach <= (1 - 1e-9) * vmax))
+        CV = np.abs(C @ Vec)
+        return CV @ np.abs(c) + 1e-12 * cond * CV.sum(axis=1) * np.abs(c).max()
+    P = discrete_lyapunov(M, np.eye(M.shape[0]))
+    P = 0.5 * (P + P.T)
+    return np.sqrt(float(z @ P @ z) * np.einsum("ij,jk,ik->i", C, np.linalg.inv(P), C))
+
+
+def current_rows(hold: _Hold, G: NDArray, K: NDArray, delay: bool) -> NDArray[np.float64]:
+    """The motors' currents at every sub-grid point of a hold from its sample's ``z``:
+    ``i(t_k + s) = G e^{F s} L z_k`` stacked over the points ``(points m, dim z)``."""
+    n, m = hold.n, hold.m
+    L = np.eye(n + m) if delay else np.vstack([np.eye(n), -K])
+    return np.vstack([G @ E @ L for E in hold.Esub])
+
+
+def _cannot_saturate(M, K, S, z, vmax) -> bool:
+    """True if ``|K x_j| < V_max`` for every later sample of the unsaturated sample map from ``z``
+    (:func:`modal_reach` of the rows ``K S``, ``x = S z``)."""
+    if not np.all(np.isfinite(vmax)):
+        return True
+    return bool(np.all(modal_reach(M, K @ S, z) <= (1 - 1e-9) * vmax))

@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 from .loop import ClosedLoop
 from .result import SimulationResult
 from .sampled import (PowerSplit, _F, _Hold, _cannot_saturate, _sample_map, _substeps, _widths, check_rate,
-                      discrete_lyapunov, hold_integrals, linear_block, sample_ended)
+                      current_rows, discrete_lyapunov, hold_integrals, linear_block, modal_reach, sample_ended)
 from .tally import Tally
 
 __all__ = ["LimitedHold", "run_sampled_limited"]
@@ -420,6 +420,8 @@ def run_sampled_limited(loop: ClosedLoop, x0: NDArray, rate: float, delay: bool 
     tally.add_sums(acc, drawn=drawn, returned=returned, sat_time=sat_time, sat_any=sat_any)
     tally.n_switches = hold.n_switches
     tail = free.tail(x, V) if linear or free.no_limit_ahead(x, V) else None
+    if tail is not None:
+        tally.bound_tail_current(free.current_bound(free._z(x, V)), t_end, peak_i)
     return tally.finish(t_end, x, ended_by, integrator="sampled exact (current limit)", own_tail=tail, step=h,
                         peak_current_A=peak_i)
 
@@ -430,14 +432,11 @@ class _Free:
 
     def __init__(self, loop: ClosedLoop, h: float, delay: bool, I_max: float):
         p = loop.plant
-        n, m = p.n_states, p.n_motors
         self.loop, self.delay, self.I_max = loop, delay, I_max
         self.hold = _Hold(loop, h, True)  # its sub-grid: where the currents are bounded
         self.M, self.Xh, self.S = _sample_map(p.A, p.B, loop.K, self.hold, delay)
         self.stable = bool(np.max(np.abs(np.linalg.eigvals(self.M))) < 1)
-        # the currents at every sub-grid point of a hold from its start z: i(t_k + s) = G e^{F s} L z_k
-        L = np.eye(n + m) if delay else np.vstack([np.eye(n), -loop.K])
-        self.C = np.vstack([loop.current_matrix @ E @ L for E in self.hold.Esub])  # (points m, dim z)
+        self.C = current_rows(self.hold, loop.current_matrix, loop.K, delay)  # (points m, dim z)
         self.G = loop.current_matrix
 
     def _z(self, x: NDArray, V: NDArray) -> NDArray:
@@ -453,14 +452,12 @@ class _Free:
         z = self._z(x, V)
         if not _cannot_saturate(self.M, self.loop.K, self.S, z, vmax):
             return False
-        mu, Vec = np.linalg.eig(self.M)
-        cond = np.linalg.cond(Vec)
-        if cond >= 1e8:
-            return False
-        c = np.linalg.solve(Vec, z)
-        CV = np.abs(self.C @ Vec)
-        reach = CV @ np.abs(c) + 1e-12 * cond * CV.sum(axis=1) * np.abs(c).max()
-        return bool(np.all(reach <= TAIL_MARGIN * self.I_max))
+        return self.current_bound(z) <= TAIL_MARGIN * self.I_max
+
+    def current_bound(self, z: NDArray) -> float:
+        """Bound (A) on every motor's ``|i|`` on the sub-grid of every hold from the sample ``z`` on
+        (:func:`.sampled.modal_reach`)."""
+        return float(modal_reach(self.M, self.C, z).max(initial=0.0))
 
     def peak_current(self, w: NDArray) -> float:
         """Largest ``|i|`` (A) on the sub-grid of the holds starting at ``w`` ``(holds, n+m)``."""

@@ -238,19 +238,24 @@ class Tally:
         self._last = (t, E)
 
     def _bound_tail_current(self, x_end: NDArray, t_end: float, engine_peak: float) -> None:
-        """The exact tail's currents are not stepped; a bound says whether they can pass the peak seen.
+        """The continuous loop's exact tail: its currents are not stepped; a bound says whether they can
+        pass the peak seen.
 
         Each motor's current on the unsaturated loop is a row of the state, ``i = G [x; -K x]``, so
         :meth:`~.loop.ClosedLoop.row_bound` (every closed-loop mode decays: the modal sum) bounds it from the
-        tail's start on. Below the peak seen (the default study: at most 1.3 % of it), that peak is the whole
-        run's; else a note says the peak is the stepped part's only."""
+        tail's start on (the default study: at most 1.3 % of the peak seen)."""
         loop = self.loop
         G = np.asarray(loop.current_matrix, float)
         n = loop.Acl.shape[0]
         x = np.asarray(x_end, float)[:n]
-        bound = float(np.max(loop.row_bound(G[:, :n] - G[:, n:] @ loop.K, x), initial=0.0))
+        self.bound_tail_current(float(np.max(loop.row_bound(G[:, :n] - G[:, n:] @ loop.K, x), initial=0.0)),
+                                t_end, engine_peak)
+
+    def bound_tail_current(self, bound: float, t_end: float, engine_peak: float = 0.0) -> None:
+        """An exact tail from ``t_end`` on whose currents are at most ``bound`` (A): below the peak seen, that
+        peak is the whole run's; else a note says the peak is the stepped part's only."""
         seen = max(self.peak_I, engine_peak)
-        if bound > seen:
+        if bound > seen and not self.inner:
             self.notes.append(f"peak_current {seen:.4g} A is the largest up to t = {t_end:.4g} s: the exact tail's "
                               f"currents after it are bounded by {bound:.4g} A only")
 

@@ -92,8 +92,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "J_stop": ("J", "energy the end stops took"),
     "J_W": ("J", "work an external disturbance did on the structure"),
     "peak_current": ("A", "largest armature current |i| of any motor, at the run's steps and samples (the "
-                          "continuous loop's exact tail bounded below it, else notes say so; a sampled loop's tail "
-                          "not searched; above V_max / R_a where a motor is driven against its back-EMF)"),
+                          "exact tail's bounded below it, else notes say so; above V_max / R_a where a motor is "
+                          "driven against its back-EMF)"),
     "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
     "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
     "rigid_labels": ("", "the modes whose closed-loop label is a rigid motion (bending ratio below 0.1: it resembles "
