@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -160,6 +161,12 @@ def test_sensitivity_tiny(tmp_path):
     assert (sens["J_change"].iloc[:4] == 0.0).all()
     changed = sens.iloc[4]
     assert changed["actuator"] == "proof_mass" and changed["J_change"] != 0.0 and abs(changed["J_change"]) < 10
+    # one signed definition for every index: (value - default) / |default|, so a regenerating motor
+    # (J_P_net < 0) that returns more moves J_P_net down, and its change is negative
+    default = sens[(sens["variation"] == "default") & (sens["actuator"] == "proof_mass")].iloc[0]
+    for k in ("J", "J_P_net", "J_D"):
+        assert changed[f"{k}_change"] == pytest.approx((changed[k] - default[k]) / abs(default[k]), rel=1e-12)
+        assert np.sign(changed[f"{k}_change"]) == np.sign(changed[k] - default[k])
 
 
 def test_display_names_come_from_the_actuator_classes(monkeypatch):

@@ -19,7 +19,7 @@ from .parallel import Ticker, run_jobs
 from .reference import TABLE1_JP_COLUMN, with_table1
 from ..scenario import CaseSpec, Scenario, ScenarioBuilder
 
-__all__ = ["CaseResult", "REST", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
+__all__ = ["relative_change", "CaseResult", "REST", "prepare", "run_case", "iter_compare", "compare", "ROW_COLUMNS", "RESULT_COLUMNS",
            "TABLE1_COLUMNS"]
 
 #: The initial condition "at rest" of a run a disturbance starts (``run_case(..., disturbance=...)``).
@@ -104,9 +104,19 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "host": ("", "the machine a sweep case ran on"),
     "parameter": ("", "the assumed constant a sensitivity variation moved"),
     "variation": ("", "the variation (its value), or default"),
-    **{f"{k}_change": ("-", f"{k} / its default value - 1 (for J_P_net: of its magnitude)" if k == "J_P_net" else
-                       f"{k} / its default value - 1") for k in ("J", "J_P_net", "J_D")},
+    **{f"{k}_change": ("-", f"relative change of {k} from its default value, ({k} - default) / |default|"
+                       + (" (negative: less drawn or more returned)" if k == "J_P_net" else ""))
+       for k in ("J", "J_P_net", "J_D")},
 }
+
+
+def relative_change(value: float | None, base: float | None) -> float | None:
+    """``(value - base) / |base|``: the relative change of an index from a reference run, signed as the
+    index moves (a regenerating motor's ``J_P_net < 0`` returning more: negative); ``None`` when either is
+    missing or ``base`` is 0. Every ``*_change`` column (sensitivity, realism, as built) is this."""
+    if value is None or base is None or not base:
+        return None
+    return (value - base) / abs(base)
 
 
 def columns_frame(columns: Iterable[str], parameters: dict[str, tuple[str, str]] | None = None) -> pd.DataFrame:

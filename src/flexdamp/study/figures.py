@@ -424,7 +424,8 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
                      partial(damping_figure, out / "damping.png", run)))
     if sens is not None and len(sens):
         cap = (f"Sensitivity to the assumed constants under {_CONTROLLER_WORDS.get(pc, pc)}: change of J, J_P_net "
-               "and J_D per varied constant (all-mode initial condition; every condition in the appendix table)")
+               "and J_D per varied constant, (value - default) / |default| (J_P_net: negative where less is drawn or "
+               "more returned); all-mode initial condition, every condition in the appendix table")
         figs.append(_one(cap, partial(sensitivity_figure, out / "sensitivity.png", sens), 1.2))
     if frequency is not None and len(frequency.table):
         figs.append(_one("Frequency response", partial(frequency_figure, out, frequency), 0.5))

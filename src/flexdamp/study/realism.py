@@ -37,7 +37,7 @@ from typing import Any
 import pandas as pd
 
 from ..scenario import Param, Scenario
-from .cases import prepare, run_case
+from .cases import prepare, relative_change, run_case
 
 __all__ = ["AS_BUILT_COLUMNS", "AS_BUILT_INITIALS", "EFFECTS", "REALISM_COLUMNS", "STROKE_LIMIT", "as_built_blocks",
            "as_built_table", "change", "current_limit", "damped_scenario", "inductance", "linear_growth_rate",
@@ -69,13 +69,6 @@ AS_BUILT_COLUMNS = ("actuator", "nodes", "controller", "initial", "J_ideal", "J"
                     "J_P_abs", "J_P_abs_change", "J_D_ideal", "J_D", "J_D_change", "energy_audit", "ended_by")
 
 
-def change(value: float | None, base: float | None) -> float | None:
-    """``value / base - 1``, the relative change of an index from the idealised run (``None`` when
-    either is missing or ``base`` is 0)."""
-    if value is None or base is None or not base:
-        return None
-    return value / base - 1.0
-
 
 def damped_scenario(scenario: Scenario) -> Scenario | None:
     """``scenario`` with :data:`DAMPING` on every beam mode, or ``None`` when ``scenario`` is not
@@ -96,7 +89,7 @@ def as_built_table(ideal: Iterable[dict[str, Any]], damped: Iterable[dict[str, A
         b = base[(r["actuator"], r["controller"], r["initial"])]
         row = {k: r[k] for k in ("actuator", "nodes", "controller", "initial", "energy_audit", "ended_by")}
         for k in ("J", "J_P_abs", "J_D"):
-            row.update({f"{k}_ideal": b[k], k: r[k], f"{k}_change": change(r[k], b[k])})
+            row.update({f"{k}_ideal": b[k], k: r[k], f"{k}_change": relative_change(r[k], b[k])})
         rows.append(row)
     return pd.DataFrame(rows, columns=list(AS_BUILT_COLUMNS))
 
@@ -153,7 +146,7 @@ def realism_table(scenario: Scenario, initials: Iterable[str] = ("mode1",), kind
     -------
     pandas.DataFrame
         :data:`REALISM_COLUMNS`: the indices, their relative change from the idealised (exact) run
-        (``J_change = J / J_ideal - 1``), the peak current (A) and stroke (m) of the hardware runs,
+        (``J_change = (J - J_ideal) / |J_ideal|``, :func:`.cases.relative_change`), the peak current (A) and stroke (m) of the hardware runs,
         the stops' energy ``J_stop`` (J), the energy audit and the wall time (s).
     """
     damped = _damped(scenario, DAMPING)
@@ -216,7 +209,7 @@ def realism_table(scenario: Scenario, initials: Iterable[str] = ("mode1",), kind
             ideal[(case.actuator, ini)] = row
         base = ideal[(case.actuator, ini)]
         for k in ("J", "J_P_abs", "J_D"):
-            row[f"{k}_change"] = change(row[k], base[k])
+            row[f"{k}_change"] = relative_change(row[k], base[k])
         rows.append(row)
         if progress is not None:
             progress(f"{case.actuator} {ini} {effect}", n, len(plan))
@@ -252,7 +245,7 @@ def report_blocks(table: pd.DataFrame) -> list[tuple]:
     L_set = next((r["setting"] for r in rows if r["effect"] == "inductance"), "")
     blocks: list[tuple] = [
         ("h", 2, "The actuators as built: damping, current limit, end stops, slew rate, inductance"),
-        ("p", "Each effect alone, against the study's idealised case (exact engine; change = ours / idealised - 1). "
+        ("p", "Each effect alone, against the study's idealised case (exact engine; change = (ours - idealised) / |idealised|). "
               f"Damping: {DAMPING:g} on every beam mode (exact engine). Current limit: {I_set}, a quarter of the "
               "stall current at the supply voltage (a 10 A-class amplifier). End stops: +-"
               f"{STROKE_LIMIT:g} m on every proof mass, a stiff spring-damper contact whose take is J_stop. "
@@ -285,7 +278,7 @@ def as_built_blocks(record: dict[str, Any], name: Callable[[str], str]) -> list[
     blocks.append(("p", f"The study's plant is undamped; a truss-beam as built has about 1-2 % modal damping. "
                         f"Below, {record['setting']} ({record['controller']}, initial {ini}, {record['integrator']} "
                         "engine: the damping is a term of C, the gain redesigned on the damped plant), beside the "
-                        "idealised runs of Table 1; change = damped / idealised - 1. The amplifier current limit and "
+                        "idealised runs of Table 1; change = (damped - idealised) / |idealised|. The amplifier current limit and "
                         "the proof-mass end stops (and the slew rate and inductance) are modelled on Radau only, "
                         "not by the exact engine: their rows are in the section 'The actuators as built' that "
                         "`flexdamp study --realism` adds (opt-in: slow Radau runs)."))

@@ -177,7 +177,7 @@ def as_built_record(run: StudyRun) -> dict[str, Any]:
     return {"effect": "structural damping", "damping_ratio": DAMPING, "setting": f"beam.damping_ratio = {DAMPING:g} "
             "on every beam mode", "integrator": "exact", "controller": run.primary,
             "initials": list(AS_BUILT_INITIALS), "rows": rows, "skipped": run.as_built_skipped,
-            "change": "damped / idealised - 1 (the idealised run is the table's exact run)",
+            "change": "(damped - idealised) / |idealised| (the idealised run is the table's exact run)",
             "hardware_effects": "the current limit and the proof-mass end stops run on Radau only (the exact "
                                 "engine does not model them): flexdamp study --realism"}
 
@@ -312,8 +312,8 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f"{varied_sentence(res)} The findings are judged again on "
                        f"the same definitions. {sensitivity_sentence(res)} {moves_sentence(res)}{return_sentence(res)}Note: "
                        f"{sens['note']}. The change of "
-                       "every index in every run (value / default - 1: for J_P_net, negative where the motors "
-                       "regenerate, the change of its magnitude) is in the appendix and in sensitivity.csv."))
+                       "every index in every run ((value - default) / |default|: for J_P_net, negative where less "
+                       "is drawn or more returned) is in the appendix and in sensitivity.csv."))
         keys = [f["id"] for f in res["findings"]]
         B.append(("table", ["variation"] + [short_name(k) for k in keys],
                   [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))

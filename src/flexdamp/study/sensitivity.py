@@ -20,7 +20,7 @@ from typing import Any, Callable, Iterable
 import pandas as pd
 
 from ..actuators import actuator_class
-from .cases import case_nodes, prepare, run_case
+from .cases import case_nodes, prepare, relative_change, run_case
 from .parallel import JobGroup, Ticker
 from ..scenario import Scenario, load_scenario
 
@@ -181,8 +181,7 @@ def plan_sensitivity(
         base = {(r["actuator"], r["initial"]): r for r in rows if r["variation"] == DEFAULT}
         for row in rows:
             for k in SENS_INDICES:
-                b = base.get((row["actuator"], row["initial"]), {}).get(k)
-                row[f"{k}_change"] = (row[k] / b - 1.0) if b else None
+                row[f"{k}_change"] = relative_change(row[k], base.get((row["actuator"], row["initial"]), {}).get(k))
         # the leading columns of every results table (RESULT_COLUMNS), each index beside its change
         cols = ["parameter", "variation", "actuator", "nodes", "controller", "initial"]
         cols += [c for k in SENS_INDICES for c in (k, f"{k}_change")] + ["saturated_time", "ended_by"]
