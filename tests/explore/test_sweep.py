@@ -207,7 +207,19 @@ def test_a_sweep_can_give_the_step_the_default_leaves_out(tmp_path):
 #: The README's "Every results table ... has the same leading columns in the same order", written out here.
 README_LEADING = ["actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R",
                   "E0", "peak_voltage", "peak_current", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual",
-                  "ended_by", "t_end", "integrator"]
+                  "ended_by", "t_end", "integrator", "ended_with_tail", "notes"]
+
+
+def test_the_readmes_column_contract_is_the_one_schema():
+    """The README's list of every results table's leading columns is RESULT_COLUMNS, in order."""
+    import re
+    from pathlib import Path
+
+    from flexdamp.study.cases import RESULT_COLUMNS
+
+    text = " ".join((Path(__file__).parents[2] / "README.md").read_text(encoding="utf-8").split())
+    listed = re.search(r"has the same leading columns in the same order: `([^`]+)`", text).group(1)
+    assert [c.strip() for c in listed.split(",")] == list(RESULT_COLUMNS) == README_LEADING
 
 
 def test_results_table_leads_with_the_columns_of_every_results_table_and_names_the_nodes_used(tmp_path):

@@ -601,3 +601,21 @@ def test_the_key_numbers_show_each_systems_peak_current_from_all(study_dir):
     t = pd.read_csv(study_dir / "table1.csv")
     rows = t[(t["initial"] == "all") & (t["controller"] == "lqr")]
     assert shown == [_f(v) for v in rows["peak_current"]] and (rows["peak_current"] > 0).all()
+
+
+def test_the_reports_opt_in_sections_say_what_the_options_help_says():
+    """The report's sentence on the opt-in sections and `flexdamp study --help` name the same durations."""
+    import typer
+
+    import flexdamp.cli as cli
+    from flexdamp.study.report import OPT_IN_SENTENCE
+
+    study = typer.main.get_command(cli._app.app).commands["study"]
+    helps = {p.name: p.help for p in study.params if p.name in ("realism", "practical")}
+    parts = dict(re.findall(r"`flexdamp study --(\w+)` \(([^)]*)\)", OPT_IN_SENTENCE))
+    assert set(parts) == set(helps) == {"realism", "practical"}
+    for name, help_text in helps.items():
+        duration = re.search(r"Radau runs: ([^)]*)\)", help_text).group(1)
+        assert parts[name].endswith(f"Radau runs: {duration}"), name
+        for effect in ("slew rate", "inductance") if name == "realism" else ("robustness to unmodelled modes",):
+            assert effect in parts[name] and effect in help_text

@@ -501,15 +501,12 @@ def _aliasing(res, finest: float | None = None, span: float | None = None) -> st
 
 
 def run_row(res) -> dict[str, Any]:
-    """One run's row for the terminal and ``summary.csv``: the results tables' columns, then (defined in
-    :data:`flexdamp.study.cases.COLUMNS`) where the run has them: whether the indices include the exact tail to
-    t = inf (``ended_with_tail``), the structural dissipation ``J_S`` (J), what end stops took
-    ``J_stop`` (J), a disturbance's work ``J_W`` (J), the peak stroke (m) of a run with end stops, and
-    the run's notes (``"; "``-joined)."""
+    """One run's row for the terminal and ``summary.csv``: the results tables' columns (``ended_with_tail`` and
+    ``notes`` among them) and ``wall_time``, then (defined in :data:`flexdamp.study.cases.COLUMNS`) where the run
+    has them: the structural dissipation ``J_S`` (J), what end stops took ``J_stop`` (J), a disturbance's work
+    ``J_W`` (J) and the peak stroke (m) of a run with end stops."""
     r, ind = res.result, res.result.indices
-    extra = {"ended_with_tail": bool(r.tail_added), "J_S": ind.J_S, "J_stop": ind.J_stop, "J_W": r.disturbance_work,
-             "peak_stroke": r.stats.peak_stroke_m,
-             "notes": "; ".join(r.notes) or None}
+    extra = {"J_S": ind.J_S, "J_stop": ind.J_stop, "J_W": r.disturbance_work, "peak_stroke": r.stats.peak_stroke_m}
     return dict(res.row) | {k: v for k, v in extra.items() if v is not None}
 
 

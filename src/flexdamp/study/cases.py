@@ -31,11 +31,13 @@ REST = "rest"
 #: (s) is the time with any motor at its voltage limit, over the whole run (the one
 #: saturation figure: a percentage would depend on how long a run was stepped).
 #: ``peak_voltage`` (V) is the largest applied voltage (at most the limit), ``peak_current`` (A) the largest
-#: armature current (see :attr:`flexdamp.simulate.SimulationResult.peak_current`).
+#: armature current (see :attr:`flexdamp.simulate.SimulationResult.peak_current`). ``ended_with_tail``
+#: says whether the indices run to t = inf (the exact remainder added) and ``notes`` what qualifies a
+#: row's numbers (a lower bound, indices truncated at ``t_end``), as ``simulate`` prints them.
 RESULT_COLUMNS = (
     "actuator", "nodes", "controller", "initial", "J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D", "J_R", "E0",
     "peak_voltage", "peak_current", "saturated_time", "time_to_1pct", "energy_audit", "riccati_residual", "ended_by", "t_end",
-    "integrator",
+    "integrator", "ended_with_tail", "notes",
 )
 #: Table 1's values and the ratios ours / Table 1 (after :data:`RESULT_COLUMNS` where a table has them).
 TABLE1_COLUMNS = ("J_table1", "J_P_table1", "J_D_table1", "J_ratio", f"{TABLE1_JP_COLUMN}_ratio", "J_D_ratio")
@@ -250,6 +252,8 @@ def case_row(kind: str, nodes: list[int] | None, initial: str, controller: str, 
             v = s[key]
             row[key] = float(v) if isinstance(v, (np.floating, float, int)) and not isinstance(v, bool) else v
     row["riccati_residual"] = None if design.residual is None else float(design.residual)
+    row["ended_with_tail"] = bool(result.tail_added)
+    row["notes"] = "; ".join(result.notes)
     row["wall_time"] = wall
     return {k: row.get(k) for k in ROW_COLUMNS}
 

@@ -40,7 +40,7 @@ from ..scenario import Param, Scenario
 from .cases import prepare, relative_change, run_case
 
 __all__ = ["AS_BUILT_COLUMNS", "AS_BUILT_INITIALS", "EFFECTS", "REALISM_COLUMNS", "STROKE_LIMIT", "as_built_blocks",
-           "as_built_table", "change", "current_limit", "damped_scenario", "inductance", "linear_growth_rate",
+           "as_built_table", "current_limit", "damped_scenario", "inductance", "linear_growth_rate",
            "realism_table", "report_blocks", "slew_rate"]
 
 #: The proof masses' end stops (m from centre).

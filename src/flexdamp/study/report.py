@@ -192,6 +192,16 @@ def _yes(h: Any) -> str:
     return {True: "holds", False: "fails", None: "-"}.get(h, str(h))
 
 
+#: The sections ``flexdamp study`` runs only when asked, said where they are not in the report (their
+#: contents and durations as the options' help words them: a test keeps them equal).
+OPT_IN_SENTENCE = (
+    "Opt-in sections, not run by default: `flexdamp study --realism` (the actuators as built: structural damping, "
+    "a current limit, end stops, a slew rate and the motor inductance; Radau runs: tens of minutes) and "
+    "`flexdamp study --practical` (the second table: the four actuators under LQR, LQG, collocated and digital "
+    "control on a finer, damped truth model with the current limit, its findings, and the robustness to "
+    "unmodelled modes; Radau runs: about 3 min on a loaded 2-core machine).")
+
+
 def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time: float | None) -> list[tuple]:
     """The report as blocks: ``("h", level, text)``, ``("p", text)``, ``("table", header, rows)``, ``("img", caption, file)``."""
     B: list[tuple] = []
@@ -204,9 +214,9 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("table", ["finding (Sec. 7.1)", f"our numbers ({jp_label(res.get('findings_jp', 'J_P_net_mag'))} or J_D)",
                         f"ours on {also}"] + (["ours on J_P_drawn"] if drawn else [])
               + ["the study's Table 1", "agree?"],
-              [[f["claim"], _yes(f["ours"]["holds"]) + _zeta_note(f), _reading(f, "ours_also")]
+              [[f["claim"], ours_verdict(f), _reading(f, "ours_also")]
                + ([_reading(f, "ours_drawn")] if drawn else [])
-               + [_yes((f["study"] or {}).get("holds")), _agreement(f)] for f in res["findings"]]))
+               + [_yes((f["study"] or {}).get("holds")), agreement(f, also)] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
                    f"(ours) and J_P (Table 1); J_P beside Table 1 below is {also}. " + variant_sentence(res)
                    + regeneration_sentence(res) + sensitivity_sentence(res)))
@@ -240,14 +250,11 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                    "from the exact switch times, does not depend on the sampling). The "
                    f"indices come from separate runs, recorded every {sim.get('out_dt')} s, and depend on neither "
                    "sampling. Saturated time: the time any motor is at its voltage limit."
-                   + (f" Run time: {run_time:.1f} s (wall clock on this machine; not in results.json)."
+                   + (f" Run time: {run_time:.1f} s (wall clock on this machine of the runs, before the figures and "
+                      "this report are made: the whole process takes longer; not in results.json)."
                       if run_time is not None else "")))
     if "practical" not in res:
-        B.append(("p", "Opt-in sections, not run by default: `flexdamp study --realism` (the actuators as built: "
-                       "structural damping, a current limit, end stops) and `flexdamp study --practical` (the second "
-                       "table: the four actuators under LQR, LQG, collocated and digital control on a finer, damped "
-                       "truth model with the current limit, its findings, and the robustness to unmodelled modes; "
-                       "Radau runs, tens of minutes on a loaded two-core machine)."))
+        B.append(("p", OPT_IN_SENTENCE))
     B.append(("toc",))
 
     B.append(("h", 2, "Findings of Sec. 7.1"))
@@ -624,15 +631,25 @@ def _agree(a: Any, b: Any) -> str:
     return "yes" if a == b else "no"
 
 
-def _agreement(f: dict[str, Any]) -> str:
-    """Whether ours and Table 1 agree on a finding; on both J_P variants where they give different answers."""
+def agreement(f: dict[str, Any], beside: str | None = None) -> str:
+    """Whether ours and Table 1 agree on a finding. Where the J_P readings give different answers, it says
+    so first and leads with ``beside`` (the variant set beside Table 1's J_P: the like-for-like reading)."""
     study = (f["study"] or {}).get("holds")
     main = _agree(f["ours"]["holds"], study)
     other = [o for o in map(f.get, SECOND_READINGS) if o and _agree(o["holds"], study) != main]
     if not other:
         return main
-    return (f"{main} on {jp_label(FINDINGS_JP)}, {_agree(other[0]['holds'], study)} on "
-            + " and ".join(o["jp"] for o in other))
+    other.sort(key=lambda o: o["jp"] != beside)
+    named = [o["jp"] + (" (beside Table 1)" if o["jp"] == beside else "") for o in other]
+    return (f"depends on J_P: {_agree(other[0]['holds'], study)} on " + " and ".join(named)
+            + f", {main} on {jp_label(FINDINGS_JP)}")
+
+
+def ours_verdict(f: dict[str, Any]) -> str:
+    """Our verdict on a finding as every output words it: ``holds``/``fails``, on which J_P where the
+    readings differ, and beside a verdict read off J_D alone how many damping ratios rise too."""
+    differ = any(o and o["holds"] != f["ours"]["holds"] for o in map(f.get, SECOND_READINGS))
+    return _yes(f["ours"]["holds"]) + (f" on {jp_label(FINDINGS_JP)}" if differ else "") + _zeta_note(f)
 
 
 #: The report's terms of art, in one place (the report's last section but one).
@@ -845,7 +862,7 @@ def return_sentence(res: dict[str, Any]) -> str:
         if not back:
             continue
         which = "; ".join(f"{r['initial']}: the {_name(r['actuator'])} returns {_f(-r['J_P_net'])} J (J_P_net "
-                          f"{_f(r['J_P_net'])} J), the planar truss draws {_f(r['planar_truss_J_P_net'])} J"
+                          f"{_f(r['J_P_net'])} J), the planar truss's J_P_net is {_f(r['planar_truss_J_P_net'])} J"
                           for r in back)
         share = "its only exception" if len(rows) == 1 else (f"all {len(rows)} of its exceptions" if len(back) == len(rows)
                                                              else f"{len(back)} of its {len(rows)} exceptions")
@@ -876,13 +893,14 @@ def fitted_sentence(res: dict[str, Any]) -> str | None:
 
 
 def verdict_sentence(res: dict[str, Any]) -> str:
-    """One generated sentence: each finding's verdict on our numbers and on the study's Table 1 (the README quotes it)."""
+    """One generated sentence: each finding's verdict on our numbers (worded as the report's verdicts
+    table, :func:`ours_verdict`) and on the study's Table 1 (the README quotes it)."""
     parts = []
     for f in res["findings"]:
         ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
         alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in map(f.get, SECOND_READINGS) if o and o["holds"] != ours]
         alt = f" ({'; '.join(alts)})" if alts else ""
-        parts.append(f"{short_name(f['id'])}: ours {_yes(ours)}{alt}, Table 1 {_yes(study)}")
+        parts.append(f"{short_name(f['id'])}: ours {ours_verdict(f)}{alt}, Table 1 {_yes(study)}")
     return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."
 
 
