@@ -619,3 +619,18 @@ def test_the_reports_opt_in_sections_say_what_the_options_help_says():
         assert parts[name].endswith(f"Radau runs: {duration}"), name
         for effect in ("slew rate", "inductance") if name == "realism" else ("robustness to unmodelled modes",):
             assert effect in parts[name] and effect in help_text
+
+
+def test_a_flip_that_only_weighs_a_return_against_a_draw_is_named_so():
+    from flexdamp.study.report import sensitivity_sentence
+
+    def res(weighed):
+        rows = [{"initial": "mode2", "actuator": "reaction_wheel", "J_P_net": -99.5, "planar_truss_J_P_net": 99.1,
+                 "return_over_draw": weighed}]
+        return {"findings": [{"id": "planar_truss_most_energy", "ours": {"holds": True}}],
+                "sensitivity": {"findings_by_variation": [
+                    {"variation": "default", "planar_truss_most_energy": True},
+                    {"variation": "R_a = 1 Ohm", "planar_truss_most_energy": False, "return_over_draw": rows}]}}
+
+    assert "most energy on |J_P_net|: a return weighed against a draw)" in sensitivity_sentence(res(True))
+    assert sensitivity_sentence(res(False)).endswith("flips 1 (planar truss most energy).")

@@ -49,7 +49,7 @@ TRUSS = ("planar_truss", "planar_truss_proof_mass")
 #: Thresholds of the tests (stated in the report; part of results.json).
 THRESHOLDS = {
     "far_better_factor": 5.0,   # "much better": J_D at least this many times smaller
-    "similar_ratio": 1.5,       # "very close": largest / smallest J_P at most this
+    "similar_ratio": 1.5,       # "very similar": largest / smallest J_P at most this
 }
 
 

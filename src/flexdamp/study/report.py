@@ -260,7 +260,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Findings of Sec. 7.1"))
     th = res["thresholds"]
     B.append(("p", f"Each claim is tested on the {res['primary_controller']} rows of the table below and on the study's Table 1; thresholds: "
-                   f"'much better' = a factor of at least {th['far_better_factor']}, 'very close' = a ratio of at most "
+                   f"'much better' = a factor of at least {th['far_better_factor']}, 'very similar' = a ratio of at most "
                    f"{th['similar_ratio']}."))
     for f in res["findings"]:
         B.append(("p", f["paragraph"]))
@@ -676,8 +676,9 @@ GLOSSARY = (
     ("participation", "the share of a closed-loop eigenvector's beam deflection in the locked mode it is "
                       "labelled by (mass-weighted; 1 = that mode alone)"),
     ("bending ratio", "an eigenvector's strain energy over what its labelled locked mode would store at the same "
-                      "(mass-weighted) beam deflection: about 1 for a bending mode, near 0 for a rigid motion that "
-                      "only resembles the mode's shape"),
+                      "(mass-weighted) beam deflection: about 1 for a bending mode (somewhat above where actuator "
+                      "masses ride on the beam: the deflection is weighed by the bare beam's mass), near 0 for a "
+                      "rigid motion that only resembles the mode's shape"),
     ("Gram matrix", "G with index = x0' G x0 for the unsaturated loop (a Lyapunov solution per index): what makes "
                     "the 'all' entry a sum over the modes and their correlations"),
     ("band, band edge", "a mode's band in the frequency response runs between the geometric means with its "
@@ -814,7 +815,13 @@ def sensitivity_sentence(res: dict[str, Any]) -> str:
     verdicts = sens.get("findings_by_variation") or []
     if not verdicts:
         return "No sensitivity runs."
-    flips = [f"{v['variation']} flips {len(changed)} ({', '.join(short_name(k) for k in changed)})"
+    def named(v: dict[str, Any], key: str) -> str:
+        # a flip of 'planar truss most energy' that only a return weighed against a draw makes: said
+        weighed = key == "planar_truss_most_energy" and any(r.get("return_over_draw") for r in
+                                                            v.get("return_over_draw") or [])
+        return short_name(key) + (" on |J_P_net|: a return weighed against a draw" if weighed else "")
+
+    flips = [f"{v['variation']} flips {len(changed)} ({', '.join(named(v, k) for k in changed)})"
              for v, changed in _flipping(res)]
     n = sum(v["variation"] != "default" for v in verdicts)
     if not flips:

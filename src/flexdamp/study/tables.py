@@ -158,7 +158,7 @@ def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
         "J_P: J_P_abs; the ratios to T1 left out at this width"
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
               collapse_padding=True,
-              caption=f"{legend}.\n{first}; sat = saturated time (s); every column "
+              caption=f"{legend}.\n{first}; J_P_abs in J; sat = saturated time (s); every column "
                       "(J_P_net, J_P_drawn, peak voltage, energy audit, ...) is in the CSV", caption_justify="left")
     ratio = ["ratio"] if ratios else []
     names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", "T1", *ratio, "J_P_abs", "T1",
@@ -203,8 +203,8 @@ def damping_table(df, title: str, width: int | None = None) -> Table:
         gone = f" Left out at this width: {', '.join(left)} (damping.csv has every column)." if left else ""
         t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
                   "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). bending: its strain "
-                  "energy over what that mode stores at the same deflection (about 1 for a bending mode; near 0, a "
-                  "rigid motion that only resembles the mode's shape). A real eigenvalue "
+                  "energy over what that mode stores at the same deflection (about 1 for a bending mode, somewhat above where "
+                  "actuator masses ride on the beam; near 0, a rigid motion that only resembles the mode's shape). A real eigenvalue "
                   "(overdamped) shows zeta = 1 and |lambda|/2pi as its Hz." + gone, caption_justify="left")
         shown = [c for c in cols if c not in left]
         for col in shown:
