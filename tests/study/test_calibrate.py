@@ -413,3 +413,20 @@ def test_calibration_section_sets_the_fitted_findings_beside_ours():
     assert "flips: " in text and text.count(";") == 0  # exactly one finding flipped
     assert len(findings_blocks(rec, ours, "J_P_abs")[1][1]) == 3  # judged on another J_P: no side-by-side column
     assert findings_blocks({"main": {}}, ours, "J_P_net_mag") == []
+
+
+def test_a_readings_row_of_unsaturated_runs_names_the_j_p_it_compared():
+    """The unsaturated search compares |J_P_net| under either J_P reading (no closed form of J_P_abs): its rows
+    of the report's readings table say so; the rows of saturated runs keep their reading's name."""
+    from flexdamp.study.calib_readings import READINGS, Reading
+    from flexdamp.study.calibration_record import _reading_row
+
+    for r in READINGS:
+        assert Reading.from_key(r.key) == r
+        ours = r.ours(saturated=False)["J_P"]
+        assert ours == "J_P_net_mag" and "absolute" not in r.compared_label(False)
+        assert r.compared_label(True) == r.label
+    row = {"reading": "J with 1/2, J_P absolute, J_D over total energy", "key": "Jhalf-JPabs-JDtotal"}
+    assert _reading_row(row) == "J with 1/2, J_P as |J_P_net| (unsaturated), J_D over total energy"
+    sat = {"reading": "... -> J_P absolute (saturated runs at the optimum)", "key": "Jhalf-JPabs-JDtotal|sat|JPabs"}
+    assert _reading_row(sat) == sat["reading"]

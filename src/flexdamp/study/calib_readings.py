@@ -60,6 +60,19 @@ class Reading:
     def key(self) -> str:
         return f"J{'half' if self.J_half else 'full'}-JP{self.J_P}-JD{self.J_D}"
 
+    @classmethod
+    def from_key(cls, key: str) -> "Reading":
+        """The reading of :attr:`key` (a record's ``reading_switches`` row key; a ``|sat|...`` suffix ignored)."""
+        h, p, d = key.split("|")[0].split("-")
+        return cls(h == "Jhalf", p[2:], d[2:])
+
+    def compared_label(self, saturated: bool) -> str:
+        """:attr:`label` naming what Table 1's J_P is compared with (:meth:`ours`): on unsaturated runs
+        ``|J_P_net|`` under either J_P reading, so a label there never says "absolute"."""
+        if saturated or self.J_P == "net":
+            return self.label
+        return self.label.replace("J_P absolute", "J_P as |J_P_net| (unsaturated)")
+
 
     def ours(self, saturated: bool) -> dict[str, str]:
         """Table 1's column -> the name of our quantity it is compared with under this reading

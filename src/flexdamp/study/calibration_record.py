@@ -11,6 +11,7 @@ from importlib import resources
 from typing import Any
 
 from .tables import _display as _words  # an actuator in the report's words
+from .calib_readings import Reading
 
 
 __all__ = ["SHIPPED_NAME", "shipped_calibration", "read_calibration", "report_blocks"]
@@ -106,6 +107,13 @@ def _anchor(name: str, fit: dict[str, Any], beam: tuple[float, float, float] | N
     return cell, clause if where == "outside" else ""
 
 
+def _reading_row(r: dict[str, Any]) -> str:
+    """A readings-table row's label, naming what its J_P was compared with (:meth:`.Reading.compared_label`)."""
+    if "|sat|" in r.get("key", "") or "key" not in r:
+        return r["reading"]
+    return Reading.from_key(r["key"]).compared_label(False)
+
+
 def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                   ours_jp: str | None = None, beam: tuple[float, float, float] | None = None) -> list[tuple]:
     """The report section "Why our numbers differ from Table 1" from a ``calibration.json`` record
@@ -118,13 +126,14 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
     B.append(("p", _provenance_sentence(rec)))
     sat = (fom.get("fitted_saturated") or {})
     B.append(("p", "Lost constants fitted to the study's own Table 1 (flexdamp calibrate; reading: "
-                   f"{m['reading']['label']}). RMS of log10(ours/Table 1) over the 48 numbers: default "
+                   f"{m['reading']['label']}). RMS of "
+                   "log10(ours/Table 1) over the 48 numbers: default "
                    f"{fom['default']['overall']:.3f}, fitted {fom['fitted']['overall']:.3f} (unsaturated)"
                    + (f", {sat['fitted']['overall']:.3f} (saturated runs; default {sat['default']['overall']:.3f})"
                       if sat else "") + ". The unsaturated search compares Table 1's J_P with |J_P_net| under "
                    "either J_P reading (J_P_abs is not a quadratic form of the initial state, so it has no "
-                   "unsaturated closed form): the readings table's unsaturated rows, labelled 'J_P absolute', compare "
-                   "|J_P_net|, and only its rows of saturated runs tell the two J_P readings apart. The fitted set is consistent with Table 1 "
+                   "unsaturated closed form): the readings table's unsaturated rows compare |J_P_net|, and only its rows "
+                   "of saturated runs tell the two J_P readings apart. The fitted set is consistent with Table 1 "
                    "under that reading, "
                    "not a recovery of the study's constants" + (" (the fit is degenerate)." if
                                                                  m["identifiability"].get("degenerate") else ".")))
@@ -141,7 +150,7 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                          "stand for, so the study runs on the defaults and the fit is a reading of Table 1, not a "
                          "correction of them."))
     B.append(("table", ["reading", "RMS"],
-              [[r["reading"], f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
+              [[_reading_row(r), f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
                for r in rec["reading_switches"]]))
     if rec["unreproducible"]:
         B.append(("table", ["cell", "best factor", "reason"],
