@@ -181,3 +181,13 @@ def test_sweep_progress_shows_parameter_values(tmp_path, capsys, terminal):
     assert "2/2" in line and "R_a=" in line
     for cid in pd.read_csv(tmp_path / "sw" / "results.csv")["case_id"]:
         assert cid not in err  # values, not hash ids
+
+
+def test_more_jobs_than_cores_are_said_and_a_search_starts_no_idle_processes(tmp_path, capsys):
+    import os
+
+    many = 4 * (os.cpu_count() or 1)
+    assert main(["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-q", "-j", str(many), "-o", str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    assert f"note: jobs: {many} processes share this machine's" in " ".join(err.split())
+    assert "J_D in J s" in " ".join(out.split())  # the table's units

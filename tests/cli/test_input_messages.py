@@ -173,14 +173,14 @@ def test_compare_to_a_run_with_sensitivity_end_to_end(capsys, tmp_path):
     sc.write_text(TINY.replace('initials = ["mode1", "mode2", "mode3", "all"]', 'initials = ["mode2"]'))
     common = ["-s", sc, "--controllers", "lqr", "--no-figures", "-q"]
     assert main([str(a) for a in ["study", "-o", tmp_path / "st1", *common]]) == 0
-    capsys.readouterr()
+    assert "Findings of Sec. 7.1" in capsys.readouterr().out  # -q takes the progress away, not the results
     rc = main([str(a) for a in ["study", "-o", tmp_path / "st3", "--no-sensitivity", *common,
-                                "--compare-to", tmp_path / "st1" / "results.json"]])
+                                "--compare-to", tmp_path / "st1"]])  # the folder: its results.json
     out, err = capsys.readouterr()
     assert rc == 0, err
     old = json.loads((tmp_path / "st1" / "results.json").read_text())
     assert isinstance(old["sensitivity"], dict) and old["sensitivity"]
-    lines = [line for line in out.splitlines() if line.strip()]
+    lines = [line for line in out.split("wrote ", 1)[1].splitlines() if line.strip()]  # after the findings table
     assert f"sensitivity: only in the old results (a dict of {len(old['sensitivity'])} keys)" in lines
     assert len(lines) <= 5, out  # not the section dumped (hundreds of lines before)
 

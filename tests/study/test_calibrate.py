@@ -245,9 +245,11 @@ def test_cli_calibrate_writes_outputs_and_report_section(tmp_path):
 
     out = tmp_path / "cal"
     rc = main(["calibrate", "-p", "rho", "--starts", "0", "--no-readings", "--no-confirm", "--downweight", "1",
-               "-q", "-o", str(out)])
+               "--jp", "J_P_net", "-q", "-o", str(out)])
     assert rc == 0
     rec = json.loads((out / "calibration.json").read_text())
+    # --jp names the variants as place --jp does; the record's reading and command line say the same
+    assert rec["main"]["reading"]["J_P"] == "net" and "--jp J_P_net" in rec["provenance"]["command"]
     assert rec["main"]["fitted"]["rho"]["source"] == "fitted"
     assert (out / "calibration_cells.csv").exists() and (out / "study-fitted.toml").exists()
     assert load_scenario(out / "study-fitted.toml").beam_params.mass_per_length.source == "fitted"

@@ -47,7 +47,9 @@ def _console() -> Console:
 
 def _note(text: str) -> None:
     """A note on how a command runs (not a result): on stderr, so a pipe of stdout carries results only."""
-    Console(stderr=True, markup=False, width=None if sys.stderr.isatty() else 200).print(text)
+    # piped: the width COLUMNS asks for, else long lines (a log keeps a note on one line)
+    wide = sys.stderr.isatty() or os.environ.get("COLUMNS")
+    Console(stderr=True, markup=False, width=None if wide else 200).print(text)
 
 
 def _nodes(text: Optional[str]) -> Optional[list[int]]:
@@ -175,4 +177,8 @@ def _jobs(jobs: Optional[int]) -> int:
 
     if jobs is not None and jobs < 1:
         raise InputError(f"jobs: must be >= 1 (got {jobs})")
+    cores = os.cpu_count() or 1
+    if jobs is not None and jobs > cores:
+        _note(f"note: jobs: {jobs} processes share this machine's {cores} cores (no faster than {cores}; the "
+              "search or sweep starts at most as many as it has tasks)")
     return jobs or default_jobs()

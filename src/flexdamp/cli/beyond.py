@@ -212,9 +212,10 @@ def _write_place_meta(out: Path, table, method, checked, start: dict) -> Path:
 
 
 def _fmt(v) -> str:
-    if isinstance(v, float):
-        return "nan" if not math.isfinite(v) else f"{v:.4g}"
-    return str(v)
+    """A cell as compare's and simulate's tables write numbers (:func:`flexdamp.study.tables.fmt`)."""
+    from ..study.tables import fmt
+
+    return fmt(v, 4) if isinstance(v, float) else str(v)
 
 
 def _over_limit(table, v_max: float) -> str:
@@ -242,7 +243,8 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
         cols = [c for c in every if c not in left]
         gone = f"; left out at this width: {', '.join(left)} (every column is in placement.csv)" if left else ""
         t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
-                  caption=f"ranked by {table.attrs['ranked_by']}; {method}; {len(table)} evaluated in {wall:.1f} s "
+                  caption=f"ranked by {table.attrs['ranked_by']}; J_P_net, J_P_abs, J_R in J, J_D in J s; "
+                          f"{method}; {len(table)} evaluated in {wall:.1f} s "
                           f"with {workers} worker(s)" + _over_limit(table, start["V_max"]) + gone)
         for col in cols:  # the error text folds: the table stays within the terminal
             t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",

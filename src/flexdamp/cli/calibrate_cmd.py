@@ -21,7 +21,8 @@ def calibrate(
     scenario: Optional[Path] = ScenarioOpt,
     out: Path = typer.Option(DEFAULT_CAL_OUT, "--out", "-o", help="Output folder."),
     j_full: bool = typer.Option(False, "--j-full", help="Read Table 1's J without the 1/2 of Eq. 5.1."),
-    jp: str = typer.Option("abs", "--jp", help="Read J_P as 'abs' (absolute) or 'net' (|net|)."),
+    jp: str = typer.Option("J_P_abs", "--jp", help="Read Table 1's J_P as J_P_abs (absolute) or J_P_net (its "
+                           "magnitude), as place --jp names them ('abs' and 'net' accepted too)."),
     jd: str = typer.Option("total", "--jd", help="Read J_D over 'total' or 'beam' energy."),
     starts: int = typer.Option(3, "--starts", help="Extra starts of the search (Latin hypercube)."),
     downweight: float = typer.Option(0.1, "--downweight", help="Weight of the cells no fit reproduces, in the refit."),
@@ -42,8 +43,10 @@ def calibrate(
     bad = [p for p in params if p not in PARAMS]
     if bad:
         raise InputError(f"param: unknown constant {bad[0]!r}; choose from {', '.join(PARAMS)}")
-    if jp not in ("abs", "net"):
-        raise InputError(f"jp: must be 'abs' or 'net' (got {jp!r})")
+    reading_jp = {"J_P_abs": "abs", "J_P_net": "net", "abs": "abs", "net": "net"}.get(jp)
+    if reading_jp is None:
+        raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
+    jp = {"abs": "J_P_abs", "net": "J_P_net"}[reading_jp]  # the command line recorded names it as place does
     if jd not in ("total", "beam"):
         raise InputError(f"jd: must be 'total' or 'beam' (got {jd!r})")
     if starts < 0:
@@ -63,7 +66,7 @@ def calibrate(
     from .progress import on_terminal
 
     step = (lambda s: None) if quiet or not on_terminal() else (lambda s: con.print(f"{s}...", style="dim"))
-    rec, tables, main = run_calibration(params, Reading(not j_full, jp, jd), scenario=scenario, n_starts=starts,
+    rec, tables, main = run_calibration(params, Reading(not j_full, reading_jp, jd), scenario=scenario, n_starts=starts,
                                         downweight=downweight, readings=not no_readings, confirm=not no_confirm,
                                         profile=profile, on_step=step)
     rec["provenance"] = provenance(params, scenario, j_full, jp, jd, starts, downweight, no_readings, no_confirm,

@@ -110,8 +110,9 @@ def simulate(
                                            "coarse for the modes that carry energy, and what would resolve them."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
     sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
-                                                "rate (Hz, zero-order hold; lqr or energy_lqr). With a current "
-                                                "limit or end stops the holds are integrated by radau (or rk2)."),
+                                                "rate (Hz, zero-order hold; lqr or energy_lqr). Exact hold by hold, "
+                                                "with a current limit too; with end stops the holds are "
+                                                "integrated by radau (or rk2)."),
     delay: bool = typer.Option(False, "--delay", help="With --sample-rate: a one-sample computational delay."),
     truth_elements: Optional[int] = typer.Option(None, "--truth-elements", help="Design on the scenario's beam, "
                                                  "simulate on a finer truth model with this many elements (spillover; "
@@ -147,7 +148,8 @@ def simulate(
     With hardware limits (--current-limit, --stroke-limit, --slew-rate, --inductance
     or a scenario's [hardware]) the run is Radau's (the exact engine does not model them)
     unless --integrator rk2 is given; under a compensator too (not the inductance), on the truth
-    model (--truth-elements), and sampled (--sample-rate: the current limit and end stops)."""
+    model (--truth-elements), and sampled (--sample-rate: the current limit and end stops; a current limit
+    alone runs exact hold by hold unless --integrator radau is given)."""
     from ..metrics import modal_damping
     from ..study import run_case
     from ..study.tables import damping_table, run_table
@@ -250,7 +252,8 @@ def simulate(
     else:
         damping = modal_damping(res.plant, res.design.K)
     con = _console()
-    con.print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)", width=con.width))
+    con.print(damping_table(damping, "Closed-loop damping of each beam mode (unsaturated loop)", width=con.width,
+                            csv=None if out is None else str(out / "damping.csv")))
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
@@ -266,7 +269,7 @@ def simulate(
 def _sampling(sc, controller: Optional[str], sample_rate: Optional[float], delay: bool, integrator, dt,
               hardware=None) -> None:
     """``--sample-rate`` and ``--delay``: a finite rate > 0 Hz, a full-state controller; no integrator
-    options unless hardware limits are on (the holds are then integrated by radau or rk2)."""
+    options unless hardware limits are on (end stops: the holds are then integrated by radau or rk2)."""
     from ..control import check_full_state
 
     if sample_rate is None:
@@ -384,8 +387,8 @@ def _disturbance_lines(res, dist) -> None:
     tip = r.x[:, : p.n_q] @ p.tip_row
     d = dist.load_vector(p)
     if r.disturbance_work is not None:
-        _console().print(f"work done by the disturbance W_d: {r.disturbance_work:.6g} J (the energy audit above is "
-                         "(E0 - E + J_P_net + W_d - J_R) / (E0 + |W_d|))")
+        _console().print(f"work done by the disturbance J_W: {r.disturbance_work:.6g} J (the energy audit above is "
+                         "(E0 - E + J_P_net + J_W - J_R) / (E0 + |J_W|))")
     if dist.kind != "impulse" and not hasattr(res.design, "K"):  # a compensator: no full-state gain to predict with
         _console().print(f"tip deflection at t = {r.t_end:.4g} s: {tip[-1]:.6g} m (the linear prediction is for a "
                          "full-state gain; not shown under a compensator)")
@@ -594,7 +597,7 @@ def compare(
         columns_frame(df.columns).to_csv(tmp, index=False)
     con = _console()
     con.print(compare_table(df, width=con.width))
-    con.print(f"wrote {csv} ({len(df)} rows, {df['wall_time'].sum():.1f} s of simulation) and "
+    con.print(f"wrote {csv} ({len(df)} rows; the runs took {df['wall_time'].sum():.1f} s of wall time) and "
               f"{out / 'compare_columns.csv'} (units)")
 
 
@@ -622,3 +625,4 @@ def params(scenario: Optional[Path] = ScenarioOpt,
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(PROVENANCE_COLUMNS)
             w.writerows(rows)
+        _console().print(f"wrote {out / 'provenance.csv'} ({len(rows)} parameters)")

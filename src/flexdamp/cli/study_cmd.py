@@ -31,6 +31,8 @@ def _controllers(text: str) -> list[str]:
 def _read_old(path: Optional[Path]) -> Optional[dict]:
     if path is None:
         return None
+    if Path(path).is_dir():  # an earlier study's output folder: its results.json
+        path = Path(path) / "results.json"
     try:
         old = json.loads(Path(path).read_text(encoding="utf-8"))
         if not isinstance(old, dict) or "table" not in old or "findings" not in old:
@@ -52,7 +54,7 @@ def study(
                                              "a non-exact run is also compared with exact."),
     dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
                                        "(default adaptive) or RK2's fixed step (required)."),
-    compare_to: Optional[Path] = typer.Option(None, "--compare-to", help="An older results.json: print what changed."),
+    compare_to: Optional[Path] = typer.Option(None, "--compare-to", help="An older results.json (or the folder of an earlier study): print what changed."),
     rtol: float = typer.Option(1e-6, "--rtol", help="Relative tolerance of --compare-to."),
     no_sensitivity: bool = typer.Option(False, "--no-sensitivity", help="Skip the sensitivity runs."),
     controllers: str = typer.Option("lqr,energy_lqr", "--controllers", help="Comma-separated: lqr, energy_lqr."),
@@ -149,8 +151,7 @@ def study(
                               progress=bars.task("report"))
     removed, listed = remove_stale(out, files)
     con = _console()
-    if not quiet:
-        _summary(con, out)
+    _summary(con, out)  # a result: -q takes away the progress display only, as on every command
     con.print(f"wrote {len(files)} files into {out} (report: {files['report.html']})")
     if removed:
         con.print(f"removed {len(removed)} file(s) of the earlier run that this report does not mention: "
@@ -186,9 +187,8 @@ def _spatial(sc, out: Path, quiet: bool, jobs: Optional[int], animate: bool = Fa
         study = run_spatial_study(sc, progress=bars.task("3-D runs"), jobs=jobs)
     files = write_spatial_outputs(out, study, scenario=sc, animate=animate)
     con = _console()
-    if not quiet:
-        for f in study.findings:
-            con.print(f"{f['claim']}: {f['result']}")
+    for f in study.findings:
+        con.print(f"{f['claim']}: {f['result']}")
     con.print(f"wrote {len(files)} files into {out} (3-D study: {files['spatial.md']}; {study.wall_time:.0f} s)")
 
 

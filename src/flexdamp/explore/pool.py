@@ -27,12 +27,12 @@ def map_local(fn: Callable[[Any], Any], items: Sequence[Any], workers: int = 1, 
 
     ``fn`` and the items must be picklable when ``workers > 1``.
     """
-    if workers <= 1:
+    if workers <= 1 or len(items) <= 1:
         with limit_blas_threads(1):
             for item in items:
                 yield fn(item)
         return
-    with local_pool(workers) as pool:
+    with local_pool(min(workers, len(items))) as pool:  # no idle processes
         yield from pool.map(fn, items, chunksize=chunksize)
 
 
@@ -63,7 +63,7 @@ def run_all(fn: Callable[[Any, Any], Any], shared: Any, jobs: Iterable[tuple[str
             for name, arg in jobs:
                 yield name, fn(shared, arg)
     else:
-        with local_pool(workers) as pool:
+        with local_pool(min(workers, len(jobs))) as pool:
             futs = {pool.submit(fn, shared, arg): name for name, arg in jobs}
             for fut in as_completed(futs):
                 try:

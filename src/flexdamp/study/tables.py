@@ -186,7 +186,7 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
     return [float(f) for f in keep], int(len(freqs) - len(keep))
 
 
-def damping_table(df, title: str, width: int | None = None) -> Table:
+def damping_table(df, title: str, width: int | None = None, csv: str | None = "damping.csv") -> Table:
     """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`).
 
     The columns are damping.csv's, in words; the caption defines the participation and the bending ratio and says how
@@ -200,7 +200,8 @@ def damping_table(df, title: str, width: int | None = None) -> Table:
             "bending": lambda r: f"{r.bending_ratio:.2g}"}
 
     def build(left: tuple[str, ...]) -> Table:
-        gone = f" Left out at this width: {', '.join(left)} (damping.csv has every column)." if left else ""
+        where = f"{csv} has every column" if csv else "-o DIR writes damping.csv with every column"
+        gone = f" Left out at this width: {', '.join(left)} ({where})." if left else ""
         t = Table(title=title, caption="participation: the share of the closed-loop eigenvector's beam deflection "
                   "in the locked mode it is labelled by (mass-weighted; 1 = that mode alone). bending: its strain "
                   "energy over what that mode stores at the same deflection (about 1 for a bending mode, somewhat above where "
