@@ -207,6 +207,10 @@ def test_slew_rate_bounds_the_voltage_rate():
     assert rate.max() > 0.9 * S  # it binds: the ideal voltage jumps at t = 0
     assert r.V[0, 0] == 0.0
     assert abs(r.energy_audit) < 1e-8
+    # the slew rate holds the motor off its command while the voltage is below V_max: saturated time counts it
+    assert r.saturated_time_any > 0 and np.abs(r.V).max() < 100.0
+    why = " ".join(r.notes)
+    assert "slew amplifier's states" in why and "inductance's" not in why  # names only the effects that are on
 
 
 @pytest.mark.slow

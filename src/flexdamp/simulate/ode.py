@@ -289,8 +289,9 @@ class _Handover:
         if loop.forcing is not None:
             self.why = "an external step or noise acts"
         elif not hw.linear_tail:
-            self.why = ("the slew amplifier's and the inductance's states are not states of the exact engine's "
-                        "loop (their rows are linear, their dynamics not x' = A x + B sat(-K x))")
+            added = " and ".join(w for w, on in (("the slew amplifier's", hw.slew_rate is not None),
+                                                 ("the inductance's", hw.inductance is not None)) if on)
+            self.why = f"{added} states are not states of the exact engine's loop x' = A x + B sat(-K x)"
         elif not loop.asymptotically_stable:
             self.why = "the unsaturated loop is not asymptotically stable (no invariant set)"
         else:

@@ -59,7 +59,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "J_R": ("J", "int sum_k R_a i_k^2 dt: copper loss"),
     "E0": ("J", "mechanical energy of the initial state"),
     "peak_voltage": ("V", "largest applied |V| of any motor (at most the voltage limit)"),
-    "saturated_time": ("s", "time with any motor at its voltage limit, over the whole run"),
+    "saturated_time": ("s", "time with any motor at its voltage limit, over the whole run (with hardware limits: "
+                            "held off its command by any limit, the voltage, current or slew rate)"),
     "time_to_1pct": ("s", "first time the energy falls below 1 % of E0 (empty: not within the run)"),
     "energy_audit": ("-", "(E0 - E_end + J_P_net - J_R [- J_S - J_stop]) / E0 over the run: zero for an exact run"),
     "riccati_residual": ("-", "relative residual of the LQR's Riccati equation"),

@@ -84,7 +84,7 @@ def run_table(row: dict[str, Any], title: str) -> Table:
         ("E0", "E(0)"),
         ("peak_voltage", "peak voltage"),
         ("peak_current", "peak current (any motor)"),
-        ("saturated_time", "saturated time (any motor at its limit)"),
+        ("saturated_time", "saturated time (any motor held at a limit)"),
         ("time_to_1pct", "time to 1 % of E(0)"),
         ("energy_audit", f"energy audit {audit_label(row)}"),
         ("riccati_residual", "Riccati residual (relative)"),
