@@ -204,3 +204,13 @@ def test_an_error_that_names_no_field_is_a_bug_not_bad_input(monkeypatch, capsys
     monkeypatch.delenv("FLEXDAMP_DEBUG")
     monkeypatch.setattr(core, "_scenario", lambda *a: (_ for _ in ()).throw(ValueError("beam.EI: must be > 0")))
     assert main(["params"]) == 2 and capsys.readouterr().err == "error: beam.EI: must be > 0\n"
+
+
+def test_a_value_of_the_wrong_type_is_said_with_what_was_given_and_the_option_as_typed(capsys):
+    assert main(["place", "-e", "abc"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: elements: ") and err.rstrip().endswith("(got 'abc')") and err.count("\n") == 1
+    assert main(["simulate", "-a", "proof_mass", "--t-max", "soon"]) == 2  # an alias: named as the user wrote it
+    assert capsys.readouterr().err.startswith("error: t-max: ")
+    assert main(["simulate", "-a", "proof_mass", "--t-end=soon"]) == 2
+    assert "(got 'soon')" in capsys.readouterr().err

@@ -44,12 +44,28 @@ def _describe(exc: BaseException) -> str:
     return _one_line("input", msg)
 
 
-def _usage(exc: clickexc.UsageError) -> str:
+def _typed(opts: list[str], argv: list[str] | None) -> tuple[str | None, str | None]:
+    """The option of ``opts`` the command line used (an alias as typed) and the value given to it."""
+    args = list(argv or [])
+    for i, a in enumerate(args):
+        for o in opts:
+            if a == o:
+                return o, args[i + 1] if i + 1 < len(args) else None
+            if a.startswith(o + "="):
+                return o, a[len(o) + 1:]
+    return None, None
+
+
+def _usage(exc: clickexc.UsageError, argv: list[str] | None = None) -> str:
     param = getattr(exc, "param", None)
     hint = None
     if param is not None:
         opts = getattr(param, "opts", None) or [param.name]
-        hint = opts[0].lstrip("-")
+        used, value = _typed(list(opts), argv)
+        longs = [o for o in opts if o.startswith("--")] or list(opts)
+        hint = (used if used and used.startswith("--") else longs[0]).lstrip("-")  # an alias as typed
+        if isinstance(exc, clickexc.BadParameter) and value is not None:  # say what was given
+            return _one_line(hint, f"{exc.message.rstrip('.')} (got {value!r})")
     elif isinstance(exc, clickexc.NoSuchOption):
         hint = exc.option_name.lstrip("-")
         return _one_line(hint, "no such option" + (f"; did you mean {', '.join(exc.possibilities)}?"
@@ -172,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
         if type(exc).__name__ == "NoArgsIsHelpError" and exc.ctx is not None:
             print(exc.ctx.get_help())  # bare `flexdamp` (or a bare group): the help, status 2 as click does
             return 2
-        print(_usage(exc), file=sys.stderr)
+        print(_usage(exc, sys.argv[1:] if argv is None else argv), file=sys.stderr)
         return 2
     except (typer.Abort, KeyboardInterrupt):
         print("error: interrupted", file=sys.stderr)

@@ -208,6 +208,9 @@ def _validate_case(raw: dict, case: SweepCase) -> None:
         ScenarioBuilder(sc).actuators(p["actuator"], nodes or None, where="nodes")
         sc.initial_energy(str(p["initial"]))
     except ValueError as exc:
-        raise ScenarioError(f"{case.where}: {exc}") from None
+        msg = str(exc)
+        if p.get("nodes"):  # the case's nodes became the scenario's one case: name the spec's own field
+            msg = msg.replace("study.cases[0].nodes", "nodes")
+        raise ScenarioError(f"{case.where}: {msg}") from None
 
 
