@@ -46,10 +46,13 @@ def test_progress_once_per_case_with_its_parameter_values(tmp_path):
     calls = []
     run_sweep(spec, tmp_path / "out", limit=3, progress=lambda *a: calls.append(a))
     assert [(done, total) for _, done, total in calls] == [(1, 4), (2, 4), (3, 4)]
-    assert calls[0][0] == "R_a=1.0 initial=mode1"  # what varies, not the hash id
+    assert calls[0][0] == "R_a=1 initial=mode1"  # what varies, not the hash id; 1 for 1.0 (every digit kept)
     calls.clear()
     run_sweep(spec, tmp_path / "out", progress=lambda *a: calls.append(a))  # resumed: one case left
     assert calls == [("R_a=2.3 initial=all", 4, 4)]
+    from flexdamp.explore.sweep_spec import _text
+
+    assert _text(1.0000001) == "1.0000001" and _text(100.0) == "100" and _text([2, 3.5]) == "2,3.5"
 
 
 def test_case_ids_are_stable():

@@ -14,14 +14,17 @@ from typing import Callable, Iterator, Optional
 __all__ = ["Progress", "progress_bars", "on_terminal"]
 
 Callback = Callable[[str, int, Optional[int]], None]
+#: Columns a bar's line needs besides its label: the task's name, a 12-wide bar, the count and both times.
+LABEL_SPARE = 44
 
 
 class Progress:
     """Named tasks of one rich display; :meth:`task` gives each its callback."""
 
-    def __init__(self, bar=None) -> None:
+    def __init__(self, bar=None, label_width: int = 48) -> None:
         self._bar = bar
         self._tasks: dict[str, int] = {}
+        self._width = label_width
 
     def task(self, name: str) -> Optional[Callback]:
         """The callback of task ``name`` (its bar appears at the first call); ``None`` when quiet."""
@@ -31,7 +34,8 @@ class Progress:
         def update(what: str, done: float, total: Optional[float]) -> None:
             # counts of items as n/N; a continuous quantity (simulated seconds) says itself in ``what``
             count = f"{done}/{'?' if total is None else total}" if isinstance(done, int) else ""
-            what = what if len(what) <= 48 else what[:47] + "…"  # a long name must not squeeze the times
+            w = self._width  # what the terminal leaves beside the bar and the times: a long name cannot squeeze them
+            what = what if len(what) <= w else what[: w - 1] + "…"
             if name not in self._tasks:
                 self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="", count=count)
             self._bar.update(self._tasks[name], completed=done, total=total, what=what, count=count)
@@ -56,6 +60,8 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
 
     # the last item done goes last: a narrow terminal cuts it, not the counts
     console = Console(stderr=True)
-    with Bars(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[count]}"), TimeElapsedColumn(),
-              TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False), console=console) as bar:
-        yield Progress(bar)
+    # a short bar: the label (a sweep case's parameters, a placement's nodes) gets the rest of the line
+    with Bars(TextColumn("[bold]{task.description}"), BarColumn(bar_width=12), TextColumn("{task.fields[count]}"),
+              TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False),
+              console=console) as bar:
+        yield Progress(bar, label_width=max(48, console.width - LABEL_SPARE))

@@ -84,7 +84,11 @@ class SweepSpec:
 
 
 def _text(value: Any) -> str:
-    return ",".join(map(str, value)) if isinstance(value, list) else str(value)
+    if isinstance(value, list):
+        return ",".join(map(_text, value))
+    if isinstance(value, float) and float(f"{value:g}") == value:
+        return f"{value:g}"  # 100, not 100.0: labels stay short (every digit kept where :g would drop one)
+    return str(value)
 
 
 def case_id(params: dict[str, Any]) -> str:
