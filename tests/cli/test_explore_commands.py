@@ -92,6 +92,7 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     ["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2", "-q"],
     ["place", "-a", "proof_mass", "-k", "3", "-e", "8", "-q"],
     ["compare", "-a", "reaction_wheel", "-i", "mode1", "-q"],
+    ["params"], ["modes"],
 ])
 def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsys, monkeypatch):
     # 100 columns: everything; 80 (a terminal's default): fewer columns, said in the caption, never a cut cell
@@ -104,6 +105,19 @@ def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsy
     box = "┃│┏┓┡┩└┘┗┛┣┫"
     cropped = [ln for ln in out.splitlines() if ln.strip() and ln.strip()[0] in box and ln.rstrip()[-1] not in box]
     assert not cropped, cropped[:3]
+
+
+
+@pytest.mark.parametrize("command, words", [(["params"], ["free-floating", "Mini-Mast"]),
+                                            (["modes"], ["PM proof mass", "RW reaction wheel"])])
+def test_a_100_column_table_splits_no_word(command, words, capsys, monkeypatch):
+    """The parameter notes wrap at spaces (each section's name heads its rows), the actuators' headers are
+    their short names with a legend: no word is folded across lines."""
+    monkeypatch.setenv("COLUMNS", "100")
+    assert main(command) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for w in words:
+        assert w in text, w
 
 
 def test_help_and_hints_show_their_brackets(capsys):

@@ -110,7 +110,9 @@ def test_mode_summary_shows_a_dash_where_no_load_reaches_the_beam(small_toml, ca
     peaks = mode_peaks(plant, {"lqr": design}, spec, "proof_mass")  # at the clamped root: no peak to reduce
     assert len(peaks) and peaks["peak_reduction_dB"].isna().all()
     _mode_summary(SimpleNamespace(peaks=peaks))
-    row = next(line for line in capsys.readouterr().out.splitlines() if "proof_mass" in line)
+    out = capsys.readouterr().out
+    assert "PM proof mass" in out  # the short name's legend
+    row = next(line for line in out.splitlines() if line.startswith("│ PM "))
     cells = [c.strip() for c in row.strip("│ ").split("│")]
     assert cells[2] == "lqr" and cells[3:] == ["-"] * len(peaks), row
 

@@ -54,6 +54,8 @@ def modes(
     bare_hz, n_rigid = shown(bare.locked_modes().frequencies_hz)
     columns: dict[str, list[float]] = {"bare beam": bare_hz}
     notes = [f"bare beam: {n_rigid} rigid-body (0 Hz) mode(s) not shown"] if n_rigid else []
+    from ..study.tables import kind_legend
+
     for kind, nd, plant in plants:
         label = kind + (f"@{','.join(map(str, nd))}" if nd else "")
         locked, n_locked = shown(plant.locked_modes().frequencies_hz)
@@ -66,8 +68,9 @@ def modes(
                          f"{'' if n_locked else 'free '}mode(s) not shown")
     notes.append("4 significant digits" + ("; every digit in natural_frequencies.csv" if out is not None else
                                            " (-o: every digit in a CSV)"))
+    legend = kind_legend(kind for kind, _, _ in plants)
     _console().print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
-                                     "; ".join(notes)))
+                                     "; ".join(([legend] if legend else []) + notes)))
     if out is None:
         return
     written = [_write_frequencies(out / "natural_frequencies.csv", columns)]
@@ -609,17 +612,35 @@ def params(scenario: Optional[Path] = ScenarioOpt,
 
     from rich.table import Table
 
+    from rich.text import Text
+
     from ..scenario.schema import PROVENANCE_COLUMNS
 
     rows = _scenario(scenario).provenance_rows()
     if out is not None:
         check_out_dir(out)
-    t = Table(title="Scenario parameters and provenance")
-    for c in PROVENANCE_COLUMNS:  # names whole (to copy or grep), the rest folds where a terminal is narrow
+    con = _console()
+    # names whole (to copy or grep) where the terminal has room; narrower, each section's name heads its rows,
+    # the unit goes beside the value and the notes keep room to wrap at spaces (provenance.csv has it all)
+    grouped = con.width < 140
+    cols = [c for c in PROVENANCE_COLUMNS if not (grouped and c == "unit")]
+    t = Table(title="Scenario parameters and provenance",
+              caption="each section's parameters under its name, the unit beside the value (a wider terminal "
+                      "shows the whole names)" if grouped else None)
+    for c in cols:
         t.add_column(c, no_wrap=c == "parameter", overflow="fold")
+    section = None
     for r in rows:
-        t.add_row(*[str(v) for v in r])
-    _console().print(t)
+        cell = dict(zip(PROVENANCE_COLUMNS, (str(v) for v in r)))
+        if grouped:
+            head, _, name = cell["parameter"].rpartition(".")
+            if head != section:
+                section = head
+                t.add_row(Text(head, style="bold"), *[""] * (len(cols) - 1))
+            cell["parameter"] = f"  {name}" if head else name
+            cell["value"] = f"{cell['value']} {cell['unit']}".rstrip()
+        t.add_row(*[cell[c] for c in cols])
+    con.print(t)
     if out is not None:
         with atomic_path(out / "provenance.csv") as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")

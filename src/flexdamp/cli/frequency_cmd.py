@@ -138,12 +138,15 @@ def _mode_summary(res) -> None:
     modes = sorted(res.peaks["mode"].unique())
     t = Table(title="Peak reduction of each open-loop mode, 20 log10(open / closed) in its band (dB; * = at a "
                     "band edge, no peak inside)")
+    from ..study.tables import SHORT, kind_legend
+
+    t.caption = kind_legend(res.peaks["actuator"]) or None
     for h in ["actuator", "nodes", "controller"] + [f"mode {k}" for k in modes]:
         t.add_column(h, justify="left" if not h.startswith("mode") else "right", overflow="fold")
     for (kind, nodes, ctrl), c in res.peaks.groupby(["actuator", "nodes", "controller"], sort=False):
         by = {int(r.mode): _dB_cell(r.peak_reduction_dB, r.closed_peak_at_edge or r.open_peak_at_edge)
               for r in c.itertuples()}
-        t.add_row(kind, nodes, ctrl, *[by.get(k, "-") for k in modes])
+        t.add_row(SHORT.get(kind, kind), nodes, ctrl, *[by.get(k, "-") for k in modes])
     _console().print(t)
 
 

@@ -31,14 +31,17 @@ def fmt(v: Any, digits: int = 3) -> str:
 def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: str = "") -> Table:
     """One column of natural frequencies (Hz) per configuration, one row per mode.
 
-    Four significant digits and headers in words (they wrap at spaces): the study's nine
-    configurations fit 100 columns; the CSV keeps every digit.
+    Four significant digits and headers in words (they wrap at spaces; the study's actuators by their
+    :data:`SHORT` names, :func:`kind_legend` in ``caption``): the study's nine configurations fit 100
+    columns; the CSV keeps every digit and the whole names.
     """
     t = Table(title=title, caption=caption or None)
     t.add_column("mode", justify="right")
     for name in columns:
+        kind, sep, rest = name.partition("@") if "@" in name else name.partition(" ")
+        head = SHORT.get(kind, kind) + sep + rest  # the study's actuators by their short names (the caller's legend)
         # headers fold rather than cut: a narrow terminal splits a long word, never hides it
-        t.add_column(name.replace("_", " ").replace("@", " at "), justify="right", overflow="fold")
+        t.add_column(head.replace("_", " ").replace("@", " at "), justify="right", overflow="fold")
     n = max((len(v) for v in columns.values()), default=0)
     for i in range(n):
         t.add_row(str(i + 1), *[f"{v[i]:#.4g}" if i < len(v) else "" for v in columns.values()])
@@ -105,6 +108,12 @@ def run_table(row: dict[str, Any], title: str) -> Table:
 SHORT = {"proof_mass": "PM", "reaction_wheel": "RW", "planar_truss": "PT", "planar_truss_proof_mass": "PTPM"}
 
 
+def kind_legend(kinds) -> str:
+    """``"PM proof mass; RW reaction wheel"``: the legend of the short names a table shows for ``kinds``
+    (those without a short name are shown whole and left out of it)."""
+    return "; ".join(f"{SHORT[k]} {_display(k)}" for k in dict.fromkeys(kinds) if k in SHORT)
+
+
 def _display(kind: str) -> str:
     from ..actuators import actuator_class
 
@@ -153,7 +162,7 @@ def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
 
     ctrls = list(dict.fromkeys(df["controller"])) if "controller" in df else []
     kinds = list(dict.fromkeys(df["actuator"]))
-    legend = "; ".join(f"{SHORT.get(k, k)} {_display(k)}" for k in kinds)
+    legend = kind_legend(kinds)
     first = "ratio = ours / T1 (J_P: J_P_abs)" if ratios else \
         "J_P: J_P_abs; the ratios to T1 left out at this width"
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
