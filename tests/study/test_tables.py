@@ -19,18 +19,21 @@ def _rows() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-@pytest.mark.parametrize("width", [72, 80, 100])
+@pytest.mark.parametrize("width", [56, 72, 80, 100])
 def test_compare_table_fits_without_cutting_a_number(width):
     buf = io.StringIO()
     Console(file=buf, width=width).print(compare_table(_rows(), width=width))
     text = buf.getvalue()
+    words = " ".join(text.split())
     assert "…" not in text and max(len(line) for line in text.splitlines()) <= width
-    for v in (1020022.4, 530000.0, 168.2, 95.0, 12738.1, 2630.0, 1.1e-4):
-        assert (fmt(v) if v > 1e-3 else fmt(v, 2)) in text
+    table1 = "T1's values" not in words  # left out only below the ratios, and said
+    for v in (1020022.4, 168.2, 12738.1) + ((530000.0, 95.0, 2630.0) if table1 else ()):
+        assert fmt(v) in text
+    assert table1 == (width >= 72)
     assert fmt(1020022.4) in text and "1.10e-04" in text  # not '0.00': it did saturate
     ratios = "1.9" in text
     assert ratios == (width >= 100)  # the ratios go first when the table does not fit, and the caption says so
-    assert ("ratios to T1 left out" in " ".join(text.split())) == (not ratios)
+    assert ("left out at this width: the ratios to T1" in words) == (not ratios)
 
 
 def test_the_run_tables_units_are_the_columns_files(small_toml):

@@ -149,29 +149,33 @@ def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's T
     """Each actuator system x initial condition: J, J_P_abs, J_D beside Table 1's with ratios (fits 100 columns).
 
     Narrower than the table (``width``, a terminal's columns), the three ratio columns are left
-    out, and the caption says so: a number is never cut short. The other columns of
-    :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
+    out, then Table 1's own and the saturated time, and the caption says so: a number is never cut
+    short. The other columns of :data:`~flexdamp.study.cases.RESULT_COLUMNS` are in the CSV.
     """
-    return narrowest_fit(lambda left: _compare_table(df, title, ratios=not left), [("ratio",)], width)[0]
+    return narrowest_fit(lambda left: _compare_table(df, title, left), [("ratio",), ("T1",), ("sat",)], width)[0]
 
 
-def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
+def _compare_table(df: pd.DataFrame, title: str, left: tuple[str, ...] = ()) -> Table:
     import pandas as pd  # loaded already: df is a DataFrame
 
     from rich import box
 
+    ratios, table1, sat = "ratio" not in left, "T1" not in left, "sat" not in left
     ctrls = list(dict.fromkeys(df["controller"])) if "controller" in df else []
     kinds = list(dict.fromkeys(df["actuator"]))
-    legend = kind_legend(kinds)
-    first = "ratio = ours / T1 (J_P: J_P_abs)" if ratios else \
-        "J_P: J_P_abs; the ratios to T1 left out at this width"
+    gone = {"ratio": "the ratios to T1", "T1": "T1's values", "sat": "the saturated time"}
+    first = ("ratio = ours / T1 (J_P: J_P_abs)" if ratios else "J_P: J_P_abs") + \
+        ("" if not left else f"; left out at this width: {', '.join(gone[k] for k in left)}")
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
               collapse_padding=True,
-              caption=f"{legend}.\n{first}; J_P_abs in J; sat = saturated time (s); every column "
-                      "(J_P_net, J_P_drawn, peak voltage, energy audit, ...) is in the CSV", caption_justify="left")
+              caption=f"{kind_legend(kinds)}.\n{first}; J_P_abs in J" + ("; sat = saturated time (s)" if sat else "")
+                      + "; every column (J_P_net, J_P_drawn, peak voltage, energy audit, ...) is in the CSV",
+              caption_justify="left")
     ratio = ["ratio"] if ratios else []
-    names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", "T1", *ratio, "J_P_abs", "T1",
-                                                                   *ratio, "J_D (J s)", "T1", *ratio, "sat (s)"]
+    t1 = ["T1"] if table1 else []
+    names = ["actuator"] + (["ctrl"] if len(ctrls) > 1 else []) + ["initial", "J", *t1, *ratio, "J_P_abs", *t1,
+                                                                   *ratio, "J_D (J s)", *t1, *ratio] + \
+        (["sat (s)"] if sat else [])
     for name in names:
         t.add_column(name, justify="left" if name in ("actuator", "ctrl", "initial") else "right")
     for _, r in df.iterrows():
@@ -179,11 +183,11 @@ def _compare_table(df: pd.DataFrame, title: str, ratios: bool) -> Table:
         if len(ctrls) > 1:
             cells.append({"lqr": "LQR", "energy_lqr": "E-LQR"}.get(r["controller"], r["controller"]))
         cells.append(r["initial"])
-        for ours, t1, rat in (("J", "J_table1", "J_ratio"), ("J_P_abs", "J_P_table1", "J_P_abs_ratio"),
-                              ("J_D", "J_D_table1", "J_D_ratio")):
-            cells += [fmt(r[ours]), fmt(r[t1])] + ([fmt(r[rat], 2)] if ratios else [])
-        # significant digits: 1.1e-4 s at the limit is not 'never saturated'
-        cells.append("-" if pd.isna(r["saturated_time"]) else fmt(r["saturated_time"], 2))
+        for ours, t1col, rat in (("J", "J_table1", "J_ratio"), ("J_P_abs", "J_P_table1", "J_P_abs_ratio"),
+                                 ("J_D", "J_D_table1", "J_D_ratio")):
+            cells += [fmt(r[ours])] + ([fmt(r[t1col])] if table1 else []) + ([fmt(r[rat], 2)] if ratios else [])
+        if sat:  # significant digits: 1.1e-4 s at the limit is not 'never saturated'
+            cells.append("-" if pd.isna(r["saturated_time"]) else fmt(r["saturated_time"], 2))
         t.add_row(*cells)
     return t
 
