@@ -45,4 +45,18 @@ def truss(
     _console().print(f"first bending: beam {f.loc[('bending_y', 1), 'beam_model']:.4g} Hz, truss "
                    f"{f.loc[('bending_y', 1), 'truss']:.4g} Hz; torsion: beam {f.loc[('torsion', 1), 'beam_model']:.4g} "
                    f"Hz, truss {f.loc[('torsion', 1), 'truss']:.4g} Hz")
-    _console().print(f"wrote {len(tables) + 1} files into {out}")
+    if cells is not None:  # what the runs computed, as the CSV has it (the wall time aside)
+        from rich.table import Table
+
+        from ..study.tables import SHORT, fmt, kind_legend
+
+        t = Table(title="Mode-1 cells: the beam, the beam at the truss's levels, the truss (LQR, voltage limit)",
+                  caption=f"{kind_legend(cells['actuator'])}; J (-), J_P_abs (J), J_D (J s); truss_indices.csv "
+                          "has every digit")
+        for c in ("actuator", "model", "nodes", "f1 locked (Hz)", "J", "J_P_abs", "J_D"):
+            t.add_column(c, justify="left" if c in ("actuator", "model", "nodes") else "right")
+        for r in cells.itertuples():
+            t.add_row(SHORT.get(r.actuator, r.actuator), r.model, str(r.nodes), f"{r.f1_locked_hz:.4g}", fmt(r.J, 4),
+                      fmt(r.J_P_abs, 4), fmt(r.J_D, 4))
+        _console().print(t)
+    _console().print(f"wrote {out / 'truss.md'}, " + ", ".join(str(out / n) for n in tables))

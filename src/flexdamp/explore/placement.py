@@ -138,7 +138,7 @@ class PlacementProblem:
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             row.update({k: np.nan for k in INDEX_COLUMNS + (("J_P_abs",) if self.abs_power else ())})
             row["error"] = f"{type(exc).__name__}: {exc}"
-        row["seconds"] = time.perf_counter() - t0
+        row["wall_time"] = time.perf_counter() - t0  # as every results table names it
         return row
 
     def _setup(self, nodes: Sequence[int]):
