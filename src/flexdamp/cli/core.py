@@ -214,8 +214,8 @@ def simulate(
         if margin <= 0:
             _note(f"warning: the unsaturated loop sampled at {sample_rate:g} Hz{' with a delay' if delay else ''} is "
                   f"unstable (margin {margin:.3g} 1/s, -ln(spectral radius) x rate): the run can only end in a "
-                  "saturated limit cycle, and the damping table below is the continuous loop's; `flexdamp rates` "
-                  "compares rates")
+                  "saturated limit cycle, and the damping table below is the continuous loop's; it runs to the "
+                  "time limit (--t-end shortens it); `flexdamp rates` compares rates")
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
         seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
