@@ -197,11 +197,28 @@ def test_sweep_progress_shows_parameter_values(tmp_path, capsys, terminal):
         assert cid not in err  # values, not hash ids
 
 
-def test_more_jobs_than_cores_are_said_and_a_search_starts_no_idle_processes(tmp_path, capsys):
+def test_more_jobs_than_cores_are_said_and_a_search_starts_no_idle_processes(tmp_path, capsys, monkeypatch):
+    import contextlib
     import os
+
+    import flexdamp.explore.pool as pool
 
     many = 4 * (os.cpu_count() or 1)
     assert main(["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-q", "-j", str(many), "-o", str(tmp_path)]) == 0
     out, err = capsys.readouterr()
     assert f"note: jobs: {many} processes share this machine's" in " ".join(err.split())
-    assert "J_D in J s" in " ".join(out.split())  # the table's units
+    text = " ".join(out.split())
+    assert "J_D in J s" in text  # the table's units
+    assert "with 1 worker(s)" in text  # 4 placements: not worth a process each, and said so
+    # a pool starts no more processes than it has tasks
+    asked = []
+
+    @contextlib.contextmanager
+    def fake_pool(workers, context=None):
+        asked.append(workers)
+        yield SimpleNamespace(map=lambda fn, items, chunksize=1: map(fn, items))
+
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(pool, "local_pool", fake_pool)
+    assert list(pool.map_local(abs, [-1, -2, -3], workers=many)) == [1, 2, 3] and asked == [3]

@@ -216,3 +216,5 @@ def test_a_value_of_the_wrong_type_is_said_with_what_was_given_and_the_option_as
     assert capsys.readouterr().err.startswith("error: t-max: ")
     assert main(["simulate", "-a", "proof_mass", "--t-end=soon"]) == 2
     assert "(got 'soon')" in capsys.readouterr().err
+    assert main(["place", "-e", "8", "-e", "many"]) == 2  # given twice: click takes the last, and so does the message
+    assert "(got 'many')" in capsys.readouterr().err

@@ -40,7 +40,8 @@ def test_xarray_dataset(run):
 def test_sweep_table_as_dataset():
     pytest.importorskip("xarray")
     rows = [{"case_id": f"c{i}{j}", "motor.R_a": ra, "controller": c, "actuator": "proof_mass", "J_D": 10 * ra + j,
-             "ended_by": "energy_tolerance"} for i, ra in enumerate([1.0, 2.3]) for j, c in enumerate(["lqr", "energy_lqr"])]
+             "ended_by": "energy_tolerance", "notes": np.nan, "error": np.nan}  # all-empty text columns, as a CSV reads them
+            for i, ra in enumerate([1.0, 2.3]) for j, c in enumerate(["lqr", "energy_lqr"])]
     ds = sweep_dataset(pd.DataFrame(rows))
     assert set(ds.dims) == {"motor.R_a", "controller"} and list(ds.data_vars) == ["J_D"]
     assert float(ds.J_D.sel({"motor.R_a": 2.3, "controller": "energy_lqr"})) == pytest.approx(24.0)

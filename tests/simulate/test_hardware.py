@@ -210,7 +210,7 @@ def test_slew_rate_bounds_the_voltage_rate():
     # the slew rate holds the motor off its command while the voltage is below V_max: saturated time counts it
     assert r.saturated_time_any > 0 and np.abs(r.V).max() < 100.0
     why = " ".join(r.notes)
-    assert "slew amplifier's states" in why and "inductance's" not in why  # names only the effects that are on
+    assert "slew amplifier's states" in why and "(slew rate)" in why and "inductance" not in why  # only those on
 
 
 @pytest.mark.slow

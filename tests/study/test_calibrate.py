@@ -421,7 +421,7 @@ def test_a_readings_row_of_unsaturated_runs_names_the_j_p_it_compared():
     """The unsaturated search compares |J_P_net| under either J_P reading (no closed form of J_P_abs): its rows
     of the report's readings table say so; the rows of saturated runs keep their reading's name."""
     from flexdamp.study.calib_readings import READINGS, Reading
-    from flexdamp.study.calibration_record import _reading_row
+    from flexdamp.study.calibration_record import reading_row_label as _reading_row
 
     for r in READINGS:
         assert Reading.from_key(r.key) == r

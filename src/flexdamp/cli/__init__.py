@@ -45,15 +45,16 @@ def _describe(exc: BaseException) -> str:
 
 
 def _typed(opts: list[str], argv: list[str] | None) -> tuple[str | None, str | None]:
-    """The option of ``opts`` the command line used (an alias as typed) and the value given to it."""
-    args = list(argv or [])
+    """The option of ``opts`` the command line used (an alias as typed) and the value given to it: the last
+    one where it is given twice, as click takes it."""
+    args, found = list(argv or []), (None, None)
     for i, a in enumerate(args):
         for o in opts:
             if a == o:
-                return o, args[i + 1] if i + 1 < len(args) else None
-            if a.startswith(o + "="):
-                return o, a[len(o) + 1:]
-    return None, None
+                found = o, args[i + 1] if i + 1 < len(args) else None
+            elif a.startswith(o + "="):
+                found = o, a[len(o) + 1:]
+    return found
 
 
 def _usage(exc: clickexc.UsageError, argv: list[str] | None = None) -> str:

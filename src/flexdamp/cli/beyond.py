@@ -234,7 +234,11 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
 
     from ..study.tables import narrowest_fit
 
+    from ..explore.placement import workers_used
+
     e0 = "" if start["E0"] is None else f", E0 = {start['E0']:.4g} J"
+    # the processes the search ran on (an exhaustive one: all at once; the heuristic's batches: up to -j)
+    used = workers_used(len(table), workers) if method.startswith("exhaustive") else f"up to {workers}"
     failed = (table.head(top)["error"] != "").any() or bool(study_row and study_row.get("error"))
     every = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
         ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if failed else [])
@@ -245,7 +249,7 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
         t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
                   caption=f"ranked by {table.attrs['ranked_by']}; J_P_net, J_P_abs, J_R in J, J_D in J s; "
                           f"{method}; {len(table)} evaluated in {wall:.1f} s "
-                          f"with {workers} worker(s)" + _over_limit(table, start["V_max"]) + gone)
+                          f"with {used} worker(s)" + _over_limit(table, start["V_max"]) + gone)
         for col in cols:  # the error text folds: the table stays within the terminal
             t.add_column(col, justify="right" if col not in ("nodes", "error") else "left",
                          overflow="fold" if col == "error" else "ellipsis", no_wrap=col != "error",

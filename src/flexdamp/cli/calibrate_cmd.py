@@ -46,7 +46,6 @@ def calibrate(
     reading_jp = {"J_P_abs": "abs", "J_P_net": "net", "abs": "abs", "net": "net"}.get(jp)
     if reading_jp is None:
         raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
-    jp = {"abs": "J_P_abs", "net": "J_P_net"}[reading_jp]  # the command line recorded names it as place does
     if jd not in ("total", "beam"):
         raise InputError(f"jd: must be 'total' or 'beam' (got {jd!r})")
     if starts < 0:
@@ -124,6 +123,8 @@ def print_summary(con, rec: dict) -> None:
     """Terminal summary (tables fit in 100 columns)."""
     from rich.table import Table
 
+    from ..study.calibration_record import reading_row_label
+
     m = rec["main"]
     fom = m["figure_of_merit"]
     t = Table(title=f"Consistent with Table 1 ({m['reading']['label']})", width=100)
@@ -161,7 +162,7 @@ def print_summary(con, rec: dict) -> None:
         if v is None or v != v:  # NaN in the saturated rows
             v = r.get("fom_saturated")
         if v is not None and v == v:  # a row of runs made (--no-readings, --no-confirm: none)
-            rows.append((r["reading"], f"{v:.3f}"))
+            rows.append((reading_row_label(r), f"{v:.3f}"))
     if rows:
         t = Table(title="Reading switches (refit per reading; J_P on saturated runs)", width=100)
         t.add_column("reading", max_width=70)

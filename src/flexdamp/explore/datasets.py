@@ -80,7 +80,9 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
     if not axes:
         raise ValueError("axes: the table varies nothing; name the axes (columns) to use")
     if variables is None:
-        variables = [c for c in table.columns if c not in axes and c != "case_id"
+        # text columns (notes, error: unit-less in COLUMNS) read back from a CSV as NaN when all empty: not variables
+        text = {k for k, (u, _) in COLUMNS.items() if not u}
+        variables = [c for c in table.columns if c not in axes and c != "case_id" and c not in text
                      and pd.api.types.is_numeric_dtype(table[c]) and not pd.api.types.is_bool_dtype(table[c])]
     bad = [v for v in variables if v not in table.columns]
     if bad:

@@ -198,12 +198,16 @@ def _score(row: dict, rank_by: str, weights: dict[str, float] | None) -> float:
     return float(row[rank_by])
 
 
+def workers_used(placements: int, workers: int) -> int:
+    """The processes a search of ``placements`` runs on with ``workers`` asked for: one where too few
+    placements would pay for the processes (fewer than 4 a worker)."""
+    return 1 if workers <= 1 or placements < 4 * workers else workers
+
+
 def _evaluate_all(problem: PlacementProblem, placements: list[tuple[int, ...]], workers: int,
                   on_row: Callable[[dict], None]) -> list[dict]:
-    if workers <= 1 or len(placements) < 4 * workers:
-        workers, chunk = 1, 1  # too few to pay for the processes
-    else:
-        chunk = max(1, min(16, len(placements) // (workers * 8)))
+    workers = workers_used(len(placements), workers)
+    chunk = 1 if workers == 1 else max(1, min(16, len(placements) // (workers * 8)))
     out = []
     for row in map_local(problem.evaluate, placements, workers, chunksize=chunk):
         out.append(row)

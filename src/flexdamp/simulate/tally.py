@@ -312,8 +312,11 @@ class Tally:
         elif forced:
             pass
         elif hardware and not loop.hardware.linear_tail:
+            hw = loop.hardware
+            added = ", ".join(w for w, on in (("inductance", hw.inductance is not None),
+                                              ("slew rate", hw.slew_rate is not None)) if on)
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by}: no exact tail with the hardware's added "
-                              "states (inductance, slew rate): indices are truncated there")
+                              f"states ({added}): indices are truncated there")
         else:
             why = "could still saturate" if loop.asymptotically_stable else "is not asymptotically stable"
             self.notes.append(f"stopped at t = {t_end:.4g} s by {ended_by} while the loop {why}: indices are truncated there")

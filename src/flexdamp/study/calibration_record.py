@@ -107,8 +107,9 @@ def _anchor(name: str, fit: dict[str, Any], beam: tuple[float, float, float] | N
     return cell, clause if where == "outside" else ""
 
 
-def _reading_row(r: dict[str, Any]) -> str:
-    """A readings-table row's label, naming what its J_P was compared with (:meth:`.Reading.compared_label`)."""
+def reading_row_label(r: dict[str, Any]) -> str:
+    """A ``reading_switches`` row's label naming what its J_P was compared with (:meth:`.Reading.compared_label`;
+    records written before it said 'J_P absolute' on unsaturated rows too)."""
     if "|sat|" in r.get("key", "") or "key" not in r:
         return r["reading"]
     return Reading.from_key(r["key"]).compared_label(False)
@@ -150,7 +151,7 @@ def report_blocks(rec: dict[str, Any], ours: list[dict[str, Any]] | None = None,
                          "stand for, so the study runs on the defaults and the fit is a reading of Table 1, not a "
                          "correction of them."))
     B.append(("table", ["reading", "RMS"],
-              [[_reading_row(r), f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
+              [[reading_row_label(r), f"{(r.get('fom_unsaturated') if r.get('fom_unsaturated') == r.get('fom_unsaturated') and r.get('fom_unsaturated') is not None else r.get('fom_saturated')):.3f}"]
                for r in rec["reading_switches"]]))
     if rec["unreproducible"]:
         B.append(("table", ["cell", "best factor", "reason"],

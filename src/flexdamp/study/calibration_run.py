@@ -101,7 +101,7 @@ def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = R
                     step(f"fit ({r.label})")
                     fits[r.key] = calibrate(params, r, model=model, n_starts=n_starts, confirm=False)
     for key, cal in fits.items():
-        switch_rows.append({"reading": cal.reading.label, "key": key, "fom_unsaturated": cal.fom["overall"],
+        switch_rows.append({"reading": cal.reading.compared_label(False), "key": key, "fom_unsaturated": cal.fom["overall"],
                             **{f"fom_{k}": v for k, v in cal.fom["per_index"].items()},
                             **{n: cal.values.get(n) for n in params if PARAMS[n].lyapunov}})
     if main.saturated_raw is not None:
@@ -138,7 +138,7 @@ def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = R
         "format": "flexdamp-calibration/1",
         "main": main.summary(),
         "reading_switches": switches.to_dict("records"),
-        "best_reading": fits[best_key].reading.label,
+        "best_reading": fits[best_key].reading.compared_label(False),
         "unreproducible": unrepro,
         "unreproducible_threshold_log10": UNREPRODUCIBLE_LOG10,
         "downweighted": None if down is None else {**down.summary(), "weight": downweight},

@@ -28,7 +28,8 @@ REST = "rest"
 #: The one column schema of every results table (``table1.csv``, ``compare.csv``, sweep
 #: results), in this order. Each J_P column names its variant: ``J_P_net`` (``int sum V i dt``),
 #: ``J_P_drawn`` (each motor's positive power only), ``J_P_abs`` (``int sum |V i| dt``). ``saturated_time``
-#: (s) is the time with any motor at its voltage limit, over the whole run (the one
+#: (s) is the time with any motor at its voltage limit (with hardware limits: held off its command by any
+#: limit), over the whole run (the one
 #: saturation figure: a percentage would depend on how long a run was stepped).
 #: ``peak_voltage`` (V) is the largest applied voltage (at most the limit), ``peak_current`` (A) the largest
 #: armature current (see :attr:`flexdamp.simulate.SimulationResult.peak_current`). ``ended_with_tail``

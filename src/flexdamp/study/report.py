@@ -22,7 +22,7 @@ import pandas as pd
 from ..actuators import actuator_class
 from ..metrics import FAST_BENDING, RIGID_BENDING, is_rigid
 from ..outputs import atomic_path, write_text
-from .cases import COLUMNS, columns_frame
+from .cases import COLUMNS, columns_frame, relative_change
 from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
 from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
@@ -76,7 +76,7 @@ def _integrator_diff(table: pd.DataFrame, ref: pd.DataFrame) -> list[dict[str, A
             continue
         b = r.loc[key]
         rows.append({"id": _id(*key), "actuator": key[0], "controller": key[1], "initial": key[2],
-                     **{f"{k}_rel_diff": (a[k] / b[k] - 1.0) if b[k] else None for k in INDEX_COLS}})
+                     **{f"{k}_rel_diff": relative_change(a[k], b[k]) for k in INDEX_COLS}})
     return rows
 
 
@@ -307,7 +307,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     if ic:
         B.append(("h", 2, f"Integrator: {ic['integrator']} against exact"))
         mx = ic["max_abs_rel_diff"]
-        B.append(("p", f"Relative difference of each index, {ic['integrator']} (dt = {ic['dt']} s) / exact - 1. "
+        B.append(("p", f"Relative difference of each index, ({ic['integrator']} (dt = {ic['dt']} s) - exact) / |exact|. "
                        "Largest magnitude: " + ", ".join(f"{k} {_f(v)}" for k, v in mx.items()) + "."))
         B.append(("table", ["actuator", "controller", "initial"] + [f"{k} diff" for k in INDEX_COLS],
                   [[_name(r["actuator"]), r["controller"], r["initial"]]

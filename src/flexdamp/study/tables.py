@@ -168,7 +168,7 @@ def _compare_table(df: pd.DataFrame, title: str, left: tuple[str, ...] = ()) -> 
         ("" if not left else f"; left out at this width: {', '.join(gone[k] for k in left)}")
     t = Table(title=title, box=box.SIMPLE_HEAD, padding=(0, 0), pad_edge=False, title_justify="left",
               collapse_padding=True,
-              caption=f"{kind_legend(kinds)}.\n{first}; J_P_abs in J" + ("; sat = saturated time (s)" if sat else "")
+              caption=(f"{kind_legend(kinds)}.\n" if kind_legend(kinds) else "") + f"{first}; J_P_abs in J" + ("; sat = saturated time (s)" if sat else "")
                       + "; every column (J_P_net, J_P_drawn, peak voltage, energy audit, ...) is in the CSV",
               caption_justify="left")
     ratio = ["ratio"] if ratios else []
@@ -199,7 +199,7 @@ def flexible(freqs: np.ndarray, rigid_hz: float = 1e-6) -> tuple[list[float], in
     return [float(f) for f in keep], int(len(freqs) - len(keep))
 
 
-def damping_table(df, title: str, width: int | None = None, csv: str | None = "damping.csv") -> Table:
+def damping_table(df, title: str, width: int | None = None, csv: str | None = None) -> Table:
     """Closed-loop frequency and damping ratio of each beam mode (from :func:`flexdamp.metrics.modal_damping`).
 
     The columns are damping.csv's, in words; the caption defines the participation and the bending ratio and says how
