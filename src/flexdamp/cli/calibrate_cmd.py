@@ -124,6 +124,7 @@ def print_summary(con, rec: dict) -> None:
     from rich.table import Table
 
     from ..study.calibration_record import reading_row_label
+    from ..study.tables import SHORT, kind_legend
 
     m = rec["main"]
     fom = m["figure_of_merit"]
@@ -137,8 +138,9 @@ def print_summary(con, rec: dict) -> None:
     con.print(t)
     if m["identifiability"].get("degenerate"):
         con.print("the fit is degenerate: constants are not separately identified", style="yellow")
-    t = Table(title="RMS of log10(ours / Table 1)", width=100)
-    for c in ("", "overall", "proof_mass", "reaction_wheel", "planar_truss", "pt_proof_mass"):
+    kinds = ("proof_mass", "reaction_wheel", "planar_truss", "planar_truss_proof_mass")
+    t = Table(title="RMS of log10(ours / Table 1)", width=100, caption=kind_legend(kinds))
+    for c in ("", "overall", *(SHORT[k] for k in kinds)):  # the short names every terminal table uses
         t.add_column(c, justify="right")
 
     def row(label: str, f: dict | None) -> None:
