@@ -195,14 +195,14 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
     assert (tmp_path / "modes_bare.png").stat().st_size > 0
     assert (tmp_path / "modes_proof_mass.png").stat().st_size > 0
     freq = pd.read_csv(tmp_path / "natural_frequencies.csv")
-    assert list(freq.columns) == ["configuration", "mode", "natural_frequency_Hz"]
+    assert list(freq.columns) == ["configuration", "mode", "natural_frequency_hz"]
     # the bare beam's first mode against the analytic Euler-Bernoulli cantilever (beta_1 L = 1.8751)
     from flexdamp.scenario import load_scenario
 
     beam = load_scenario(small_toml).beam()
     EI, rho, L = float(np.atleast_1d(beam.EI)[0]), float(np.atleast_1d(beam.mass_per_length)[0]), beam.length
     f1 = 1.8751040687**2 / (2 * np.pi * L**2) * np.sqrt(EI / rho)
-    bare = freq[freq["configuration"] == "bare beam"].set_index("mode")["natural_frequency_Hz"]
+    bare = freq[freq["configuration"] == "bare beam"].set_index("mode")["natural_frequency_hz"]
     assert bare[1] == pytest.approx(f1, rel=2e-3)
     rc, stdout, _ = run(capsys, "params", "--out", tmp_path)
     assert rc == 0 and "derived" in stdout

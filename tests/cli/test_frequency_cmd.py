@@ -24,14 +24,14 @@ def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, cap
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     plant, design = prepare(load_scenario(None), "reaction_wheel", None, controller="lqr")
     c = df[df["loop"] == "closed"]
-    w = 2 * np.pi * c["frequency_Hz"].to_numpy()
+    w = 2 * np.pi * c["frequency_hz"].to_numpy()
     sys = control.ss(plant.A - plant.B @ design.K, disturbance_matrix(plant, plant.tip_row),
                      np.concatenate([plant.tip_row, np.zeros(plant.n_q)])[None], 0)
     fr = control.frequency_response(sys, w)
     np.testing.assert_allclose(c["magnitude"], np.squeeze(fr.magnitude), rtol=1e-8)
     o = df[df["loop"] == "open"]
     k = o["magnitude"].to_numpy().argmax()
-    assert o["frequency_Hz"].iloc[k] == pytest.approx(plant.locked_modes().frequencies_hz[0], rel=1e-4)
+    assert o["frequency_hz"].iloc[k] == pytest.approx(plant.locked_modes().frequencies_hz[0], rel=1e-4)
     assert "wrote" in out and "Peak of each curve" in out
     # each mode's peaks: the study's one definition (mode_peaks) on the same plant and gain
     from flexdamp.study.frequency import FrequencySpec, mode_peaks
@@ -77,7 +77,7 @@ def test_frequency_reads_the_scenarios_disturbance_section(tmp_path, capsys, sma
     # virtual work: a unit moment at node 1 does work on its rotation beta_1 ([y_0, beta_0, y_1, beta_1, ...])
     d = plant.nodal_map[plant.beam.lateral_row(1) + 1]
     o = df[df["loop"] == "open"]
-    w = 2 * np.pi * o["frequency_Hz"].to_numpy()
+    w = 2 * np.pi * o["frequency_hz"].to_numpy()
     sys = control.ss(plant.A, disturbance_matrix(plant, d), np.concatenate([plant.tip_row, np.zeros(plant.n_q)])[None], 0)
     np.testing.assert_allclose(o["magnitude"], np.squeeze(control.frequency_response(sys, w).magnitude), rtol=1e-8)
     # an option still overrides the section

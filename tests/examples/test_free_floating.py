@@ -31,10 +31,10 @@ def test_modes_are_the_free_free_beams(capsys, tmp_path):
     configs = list(dict.fromkeys(f["configuration"]))
     assert configs == ["bare beam"] + [f"{k}{'@' + n if k != 'planar_truss_proof_mass' else ''} {w}"
                                        for k, n in CASES.items() for w in ("locked", "free")]
-    assert (f["natural_frequency_Hz"] > 0.1).all()  # no rigid-body (0 Hz) mode listed
+    assert (f["natural_frequency_hz"] > 0.1).all()  # no rigid-body (0 Hz) mode listed
     L, EI, rho = 20.16, 1.339e7, 34.3  # default.toml's beam, which the example keeps
     analytic = np.array([4.7300408, 7.8532046, 10.9956078]) ** 2 / (2 * np.pi * L**2) * np.sqrt(EI / rho)
-    bare = f[f["configuration"] == "bare beam"]["natural_frequency_Hz"].to_numpy()
+    bare = f[f["configuration"] == "bare beam"]["natural_frequency_hz"].to_numpy()
     for got, exact, rtol in zip(bare, analytic, (2e-3, 1e-2, 2e-2)):  # 4 Hermite elements, consistent mass:
         assert exact <= got <= exact * (1 + rtol)  # Rayleigh-Ritz bounds from above
     # an actuator given on the command line, at the root node a clamped beam would refuse

@@ -48,7 +48,7 @@ def test_closed_and_open_loop_match_python_control(systems, kind, response, node
     sig = signal_rows(plant, response)
     for (loop, ctrl), c in rows.groupby(["loop", "controller"]):
         K = None if loop == "open" else designs[ctrl].K
-        mag, ph = _oracle(plant, K, d, sig.C[0], sig.D[0], c["frequency_Hz"].to_numpy())
+        mag, ph = _oracle(plant, K, d, sig.C[0], sig.D[0], c["frequency_hz"].to_numpy())
         np.testing.assert_allclose(c["magnitude"], mag, rtol=1e-8)
         np.testing.assert_allclose(c["magnitude_dB"], 20 * np.log10(mag), atol=1e-7)
         # the same angle, up to whole turns (each side unwraps its own way)
@@ -65,7 +65,7 @@ def test_a_motor_current_response_folds_the_voltage_term_into_the_loop(systems):
     sig = signal_rows(plant, name)
     assert rows["unit"].iloc[0] == "A/N"
     c = rows[rows["loop"] == "closed"]
-    mag, _ = _oracle(plant, designs["lqr"].K, plant.disturbance_input(), sig.C[0], sig.D[0], c["frequency_Hz"].to_numpy())
+    mag, _ = _oracle(plant, designs["lqr"].K, plant.disturbance_input(), sig.C[0], sig.D[0], c["frequency_hz"].to_numpy())
     np.testing.assert_allclose(c["magnitude"], mag, rtol=1e-8)
 
 
@@ -77,13 +77,13 @@ def test_open_loop_peaks_at_the_natural_frequencies_of_flexdamp_modes(systems, k
     plant, designs = systems[kind]
     rows, f_n = system_response(plant, designs, FrequencySpec(), kind)
     c = rows[rows["loop"] == "open"]
-    m, f = c["magnitude"].to_numpy(), c["frequency_Hz"].to_numpy()
+    m, f = c["magnitude"].to_numpy(), c["frequency_hz"].to_numpy()
     peaks = f[1:-1][(m[1:-1] > m[:-2]) & (m[1:-1] > m[2:])]
     np.testing.assert_allclose(peaks[:3], f_n[:3], rtol=1e-6)  # lightly damped: a peak at |lambda| (1 - zeta^2)
     locked = plant.locked_modes().frequencies_hz[:3]
     np.testing.assert_allclose(peaks[:3], locked, rtol=2e-4)  # the shorted motors are nearly rigid
     assert set(f_n) <= set(f)  # the natural frequencies are on the grid, marked in the table
-    assert set(c.loc[c["natural_frequency"], "frequency_Hz"]) == set(f_n)
+    assert set(c.loc[c["natural_frequency"], "frequency_hz"]) == set(f_n)
 
 
 @pytest.mark.parametrize("kind", ["proof_mass", "reaction_wheel", "planar_truss_proof_mass"])

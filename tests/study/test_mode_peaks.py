@@ -51,16 +51,16 @@ def test_peaks_match_python_control_sampled_densely(systems, kind):
     plant, designs, peaks = systems[kind]
     assert list(peaks.columns) == list(PEAK_COLUMNS) and len(peaks) >= 4
     for r in peaks.itertuples():
-        for K, peak, at, edge in ((None, r.open_peak, r.open_peak_Hz, r.open_peak_at_edge),
-                                  (designs["lqr"].K, r.closed_peak, r.closed_peak_Hz, r.closed_peak_at_edge)):
-            ref, magnitude_at = _oracle_peak(plant, K, r.band_low_Hz, r.band_high_Hz)
+        for K, peak, at, edge in ((None, r.open_peak, r.open_peak_hz, r.open_peak_at_edge),
+                                  (designs["lqr"].K, r.closed_peak, r.closed_peak_hz, r.closed_peak_at_edge)):
+            ref, magnitude_at = _oracle_peak(plant, K, r.band_low_hz, r.band_high_hz)
             # ours is refined between grid points: never below the dense sampling, and above it by at
             # most the sampling's own shortfall (0.005 half-widths off the top: 1.3e-5 relative)
             assert peak >= ref * (1 - 1e-10), (r.mode, K is None)
             assert peak == pytest.approx(ref, rel=1e-4), (r.mode, K is None)
             assert magnitude_at(at) == pytest.approx(peak, rel=1e-9)  # the peak is where it says
-            assert r.band_low_Hz <= at <= r.band_high_Hz
-            assert edge == (at in (r.band_low_Hz, r.band_high_Hz))
+            assert r.band_low_hz <= at <= r.band_high_hz
+            assert edge == (at in (r.band_low_hz, r.band_high_hz))
         assert r.peak_reduction_dB == pytest.approx(20 * np.log10(r.open_peak / r.closed_peak), abs=1e-12)
         assert r.open_peak_dB == pytest.approx(20 * np.log10(r.open_peak), abs=1e-12)
 
@@ -77,7 +77,7 @@ def test_lightly_damped_open_loop_peaks_follow_the_modal_formula(systems, kind):
     for r in peaks.itertuples():
         if r.mode > 3:
             continue
-        i = int(np.argmin(np.abs(lam - (lam.real + 2j * np.pi * r.natural_frequency_Hz))
+        i = int(np.argmin(np.abs(lam - (lam.real + 2j * np.pi * r.natural_frequency_hz))
                           + 1e9 * (lam.imag <= 0)))
         residue = (c @ V[:, i]) * (W[i] @ E)
         modal = abs(residue) / -lam[i].real

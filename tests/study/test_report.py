@@ -364,10 +364,10 @@ def test_a_peak_is_called_raised_only_inside_its_band_and_beyond_rounding():
 
     def peak(mode, red, edge):
         return {"actuator": "planar_truss", "mode": mode, "peak_reduction_dB": red, "open_peak_at_edge": edge,
-                "closed_peak_at_edge": edge, "natural_frequency_Hz": float(mode), "open_peak_dB": -80.0,
-                "open_peak_Hz": float(mode), "closed_peak_dB": -80.0 - red, "closed_peak_Hz": float(mode)}
+                "closed_peak_at_edge": edge, "natural_frequency_hz": float(mode), "open_peak_dB": -80.0,
+                "open_peak_hz": float(mode), "closed_peak_dB": -80.0 - red, "closed_peak_hz": float(mode)}
 
-    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_Hz": 0.01, "f_max_Hz": 300.0,
+    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_hz": 0.01, "f_max_hz": 300.0,
               "peaks": [peak(1, 20.0, False), peak(2, -4.9, True), peak(3, -3.0, False), peak(4, -RAISED_DB / 2, False)]}
     body, _ = frequency_blocks(record, None, None)
     text = " ".join(b[1] for b in body if b[0] == "p")
@@ -389,20 +389,20 @@ def test_the_frequency_summary_compares_closed_loops_over_the_whole_band_and_nam
     open_dB = -40.0 - 20 * np.log10(f / 0.05)  # a mechanism: compliance falling with frequency
     closed_dB = open_dB + np.where((f > 0.1) & (f < 2.0), 3.0, -1.0)  # softer on 0.1-2 Hz only
     closed_dB[np.argmin(abs(f - 10.0))] += 2.0  # one grid point: a rounding, not a band
-    rows = [{"actuator": "planar_truss", "loop": loop, "frequency_Hz": x, "magnitude_dB": m}
+    rows = [{"actuator": "planar_truss", "loop": loop, "frequency_hz": x, "magnitude_dB": m}
             for loop, curve in (("open", open_dB), ("closed", closed_dB)) for x, m in zip(f, curve)]
     table = pd.DataFrame(rows)
     (lo, hi), = raised_bands(table, "planar_truss", RAISED_DB)
     assert lo == f[f > 0.1][0] and hi == f[f < 2.0][-1]
     assert largest_response(table, "planar_truss") == (pytest.approx(closed_dB[0]), 0.05)
     assert raised_bands(table, "proof_mass", RAISED_DB) == [] and largest_response(table, "proof_mass") is None
-    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_Hz": 0.05, "f_max_Hz": 100.0,
+    record = {"disturbance": "force", "unit": "m/N", "controller": "lqr", "f_min_hz": 0.05, "f_max_hz": 100.0,
               "closed_largest": {"planar_truss": {"dB": closed_dB[0], "Hz": 0.05},
                                  "proof_mass": {"dB": -60.0, "Hz": 0.8}},
-              "raised_bands_Hz": {"planar_truss": [(lo, hi)], "proof_mass": []},
+              "raised_bands_hz": {"planar_truss": [(lo, hi)], "proof_mass": []},
               "peaks": [{"actuator": "proof_mass", "mode": 1, "peak_reduction_dB": 30.0, "open_peak_at_edge": False,
-                         "closed_peak_at_edge": False, "natural_frequency_Hz": 0.8, "open_peak_dB": -30.0,
-                         "open_peak_Hz": 0.8, "closed_peak_dB": -60.0, "closed_peak_Hz": 0.8}]}
+                         "closed_peak_at_edge": False, "natural_frequency_hz": 0.8, "open_peak_dB": -30.0,
+                         "open_peak_hz": 0.8, "closed_peak_dB": -60.0, "closed_peak_hz": 0.8}]}
     body, _ = frequency_blocks(record, None, None)
     text = " ".join(b[1] for b in body if b[0] == "p")
     assert ("lowest first (what is left to respond, dB re 1 m/N; the systems compare on it): proof mass -60 dB at "
@@ -432,7 +432,7 @@ def test_the_frequency_appendix_maps_its_mode_numbers_to_the_damping_tables_wher
     from flexdamp.study.report import mode_numbering
 
     def peak(kind, mode, f):
-        return {"actuator": kind, "mode": mode, "natural_frequency_Hz": f}
+        return {"actuator": kind, "mode": mode, "natural_frequency_hz": f}
 
     def label(kind, mode, f, zeta=0.01):
         return {"actuator": kind, "controller": "lqr", "mode": mode, "f_open_hz": f, "zeta_open": zeta}

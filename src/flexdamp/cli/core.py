@@ -89,7 +89,7 @@ def _write_frequencies(path: Path, columns: dict[str, list[float]]) -> Path:
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["configuration", "mode", "natural_frequency_Hz"])
+        w.writerow(["configuration", "mode", "natural_frequency_hz"])
         for name, values in columns.items():
             w.writerows((name, i + 1, repr(float(f))) for i, f in enumerate(values))
     return path

@@ -125,7 +125,7 @@ def _summary(res) -> None:
     for (kind, nodes, loop, ctrl), c in res.table.groupby(["actuator", "nodes", "loop", "controller"], sort=False):
         k = int(c["magnitude"].to_numpy().argmax())
         t.add_row(kind, nodes, loop if loop == "open" else f"closed, {ctrl}", f"{c['magnitude'].iloc[k]:.4g}",
-                  f"{c['frequency_Hz'].iloc[k]:.4g}", f"{c['magnitude'].iloc[0]:.4g}")
+                  f"{c['frequency_hz'].iloc[k]:.4g}", f"{c['magnitude'].iloc[0]:.4g}")
     _console().print(t)
 
 

@@ -46,27 +46,27 @@ __all__ = [
     "system_response",
 ]
 
-#: The one column schema of ``frequency.csv``: ``frequency_Hz`` (Hz); the curve (``actuator``,
+#: The one column schema of ``frequency.csv``: ``frequency_hz`` (Hz); the curve (``actuator``,
 #: ``nodes``, ``loop`` = open/closed, ``controller``: empty for the open loop); the transfer
 #: (``disturbance``, ``response``, ``unit`` of the magnitude, e.g. m/N); ``magnitude`` (in
 #: ``unit``), ``magnitude_dB`` (dB re 1 ``unit``), ``phase_deg`` (deg, unwrapped along each
 #: curve), ``real``/``imag`` (in ``unit``); ``natural_frequency``: the row is at an open-loop
 #: natural frequency of the system.
-FREQUENCY_COLUMNS = ("frequency_Hz", "actuator", "nodes", "loop", "controller", "disturbance", "response", "unit",
+FREQUENCY_COLUMNS = ("frequency_hz", "actuator", "nodes", "loop", "controller", "disturbance", "response", "unit",
                      "magnitude", "magnitude_dB", "phase_deg", "real", "imag", "natural_frequency")
 
 _LOADS = {"force": "N", "moment": "N m"}
 
 #: The columns of :func:`mode_peaks`: the system and the closed loop's ``controller``; ``mode``
 #: (1, 2, ... in the order of the open loop's natural frequencies in range, actuator modes
-#: included) at ``natural_frequency_Hz``; its band ``[band_low_Hz, band_high_Hz]``; the largest
+#: included) at ``natural_frequency_hz``; its band ``[band_low_hz, band_high_hz]``; the largest
 #: magnitude in the band (in ``unit``) and where (Hz) of the open loop (``open_peak``) and of the
 #: closed loop (``closed_peak``), in dB re 1 ``unit`` too (``*_dB``), each ``*_at_edge`` when the
 #: largest value is at a band edge (no peak inside: a mode damped flat, or a neighbour's flank);
 #: ``peak_reduction_dB = 20 log10(open_peak / closed_peak)`` (positive: the loop lowers the peak).
-PEAK_COLUMNS = ("actuator", "nodes", "controller", "mode", "natural_frequency_Hz", "band_low_Hz", "band_high_Hz",
-                "unit", "open_peak", "open_peak_dB", "open_peak_Hz", "open_peak_at_edge", "closed_peak",
-                "closed_peak_dB", "closed_peak_Hz", "closed_peak_at_edge", "peak_reduction_dB")
+PEAK_COLUMNS = ("actuator", "nodes", "controller", "mode", "natural_frequency_hz", "band_low_hz", "band_high_hz",
+                "unit", "open_peak", "open_peak_dB", "open_peak_hz", "open_peak_at_edge", "closed_peak",
+                "closed_peak_dB", "closed_peak_hz", "closed_peak_at_edge", "peak_reduction_dB")
 
 
 @dataclass(frozen=True)
@@ -162,7 +162,7 @@ def system_response(plant: Plant, designs: Mapping[str, LQRDesign], spec: Freque
             raise ArithmeticError(f"frequency: {actuator} {loop} loop: the response is not finite on the grid "
                                   "(an undamped mode at a grid frequency)")
         frames.append(pd.DataFrame({
-            "frequency_Hz": f, "actuator": actuator, "nodes": nodes, "loop": loop, "controller": name,
+            "frequency_hz": f, "actuator": actuator, "nodes": nodes, "loop": loop, "controller": name,
             "disturbance": spec.describe(), "response": spec.response, "unit": unit, "magnitude": mag,
             # a response that vanishes identically (a signal the load cannot reach) is -inf dB: floor it
             "magnitude_dB": 20 * np.log10(np.maximum(mag, 1e-300)), "phase_deg": np.degrees(np.unwrap(np.angle(G))),
@@ -239,9 +239,9 @@ def mode_peaks(plant: Plant, designs: Mapping[str, LQRDesign], spec: FrequencySp
         for k, ((lo, hi), (po, fo, eo)) in enumerate(zip(bands, open_peaks)):
             pc, fc, ec = _band_peak(closed, f, lo, hi)
             rows.append({"actuator": actuator, "nodes": nodes, "controller": name, "mode": k + 1,
-                         "natural_frequency_Hz": float(f_n[k]), "band_low_Hz": float(lo), "band_high_Hz": float(hi),
-                         "unit": unit, "open_peak": po, "open_peak_dB": _dB(po), "open_peak_Hz": fo,
-                         "open_peak_at_edge": eo, "closed_peak": pc, "closed_peak_dB": _dB(pc), "closed_peak_Hz": fc,
+                         "natural_frequency_hz": float(f_n[k]), "band_low_hz": float(lo), "band_high_hz": float(hi),
+                         "unit": unit, "open_peak": po, "open_peak_dB": _dB(po), "open_peak_hz": fo,
+                         "open_peak_at_edge": eo, "closed_peak": pc, "closed_peak_dB": _dB(pc), "closed_peak_hz": fc,
                          "closed_peak_at_edge": ec,
                          "peak_reduction_dB": _dB(po / pc) if pc > 0 and po > 0 else None})
     return pd.DataFrame(rows, columns=list(PEAK_COLUMNS))
@@ -287,14 +287,14 @@ def _concat(peaks: list[pd.DataFrame]) -> pd.DataFrame:
 
 
 def largest_response(table: pd.DataFrame, actuator: str, loop: str = "closed") -> tuple[float, float] | None:
-    """The largest magnitude of one curve over the frequencies drawn: ``(magnitude_dB, frequency_Hz)``
+    """The largest magnitude of one curve over the frequencies drawn: ``(magnitude_dB, frequency_hz)``
     (``None`` when the curve is missing). Unlike a mode's peak it includes the band's ends, where a
     mechanism's compliance (the root truss) is largest."""
     rows = table[(table["actuator"] == actuator) & (table["loop"] == loop)]
     if rows.empty:
         return None
     top = rows.loc[rows["magnitude_dB"].idxmax()]
-    return float(top["magnitude_dB"]), float(top["frequency_Hz"])
+    return float(top["magnitude_dB"]), float(top["frequency_hz"])
 
 
 def raised_bands(table: pd.DataFrame, actuator: str, rise_dB: float, min_ratio: float = 1.2) -> list[tuple[float, float]]:
@@ -306,11 +306,11 @@ def raised_bands(table: pd.DataFrame, actuator: str, rise_dB: float, min_ratio: 
     bands narrower than a factor ``min_ratio`` (a peak moved by the loop, a grid's rounding) are left
     out. Empty when a curve is missing."""
     rows = table[table["actuator"] == actuator]
-    op, cl = (rows[rows["loop"] == k].sort_values("frequency_Hz") for k in ("open", "closed"))
+    op, cl = (rows[rows["loop"] == k].sort_values("frequency_hz") for k in ("open", "closed"))
     if op.empty or cl.empty:
         return []
-    f = op["frequency_Hz"].to_numpy(float)
-    up = np.interp(np.log(f), np.log(cl["frequency_Hz"].to_numpy(float)), cl["magnitude_dB"].to_numpy(float)) \
+    f = op["frequency_hz"].to_numpy(float)
+    up = np.interp(np.log(f), np.log(cl["frequency_hz"].to_numpy(float)), cl["magnitude_dB"].to_numpy(float)) \
         - op["magnitude_dB"].to_numpy(float) > rise_dB
     edges = np.flatnonzero(np.diff(np.r_[0, up.astype(int), 0]))  # starts and ends (exclusive) of the runs
     bands = [(float(f[a]), float(f[b - 1])) for a, b in zip(edges[::2], edges[1::2])]

@@ -486,8 +486,8 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
                 style = {"color": f"C{i}", "ls": ls, "lw": 1.3}
                 key = f"closed loop, {words}"
             y = curve["magnitude_dB"] if scale == "dB" else curve["magnitude"]
-            mag_ax.plot(curve["frequency_Hz"], y, **style)
-            h = ph_ax.plot(curve["frequency_Hz"], curve["phase_deg"], **style)[0]
+            mag_ax.plot(curve["frequency_hz"], y, **style)
+            h = ph_ax.plot(curve["frequency_hz"], curve["phase_deg"], **style)[0]
             handles.setdefault(f"{key}, {actuator_class(kind).display_name}" if loop == "closed" else key, h)
         where = f" at nodes {nodes}" if nodes else ""
         mag_ax.set_title(f"{actuator_class(kind).display_name}{where}: magnitude", fontsize=11)

@@ -369,15 +369,15 @@ def frequency_record(result, primary: str) -> dict[str, Any]:
     rows = [dict(r, id=_id(r["actuator"], r["controller"], f"mode{int(r['mode'])}"))
             for r in peaks.to_dict(orient="records")]
     unit = rows[0]["unit"] if rows else (result.table["unit"].iloc[0] if len(result.table) else "")
-    return {"disturbance": spec.describe(), "response": spec.response, "unit": unit, "f_min_Hz": spec.f_min,
-            "f_max_Hz": spec.f_max, "controller": primary, "open_loop": "V = 0 (motors shorted)",
+    return {"disturbance": spec.describe(), "response": spec.response, "unit": unit, "f_min_hz": spec.f_min,
+            "f_max_hz": spec.f_max, "controller": primary, "open_loop": "V = 0 (motors shorted)",
             "closed_loop": "V = -K x, unsaturated",
             "peak": "largest magnitude in the mode's band (geometric means with the neighbouring open-loop "
                     "natural frequencies), refined between grid points",
             "peak_reduction_dB": "20 log10(open_peak / closed_peak): positive, the loop lowers the peak",
             "closed_largest": {k: dict(zip(("dB", "Hz"), largest_response(result.table, k) or (None, None)))
                                for k in dict.fromkeys(result.table["actuator"])},
-            "raised_bands_Hz": {k: raised_bands(result.table, k, RAISED_DB)
+            "raised_bands_hz": {k: raised_bands(result.table, k, RAISED_DB)
                                 for k in dict.fromkeys(result.table["actuator"])},
             "raised_bands": f"[low, high] Hz: where the closed loop is more than {RAISED_DB:g} dB above the open "
                             "loop (more compliant), bands narrower than a factor 1.2 left out",
@@ -392,7 +392,7 @@ def mode_numbering(record: dict[str, Any], damping: list[dict[str, Any]], primar
         labels = [d for d in damping if d["actuator"] == kind and d["controller"] == primary and d.get("f_open_hz")]
         pairs = []
         for r in (r for r in record["peaks"] if r["actuator"] == kind):
-            f = r["natural_frequency_Hz"]
+            f = r["natural_frequency_hz"]
             match = next((d for d in labels if d["zeta_open"] < 1.0 and abs(d["f_open_hz"] / f - 1) <= 0.01), None)
             pairs.append((r["mode"], f, match["mode"] if match else None))
         if any(m != k for k, _, m in pairs):
@@ -432,7 +432,7 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
         words = CONTROLLER_WORDS.get(record["controller"], record["controller"])
         appendix.append(("p", f"Each mode's peak, open and closed loop ({words}): the largest magnitude in "
                          "the mode's band, from the geometric mean with the open-loop natural frequency below to "
-                         f"that with the one above, within {record['f_min_Hz']:g}-{record['f_max_Hz']:g} Hz; dB re "
+                         f"that with the one above, within {record['f_min_hz']:g}-{record['f_max_hz']:g} Hz; dB re "
                          f"1 {record['unit']}; reduction = 20 log10(open / closed), positive where the loop lowers "
                          "the peak. An asterisk: the largest value is at a band edge (no peak inside the band: the "
                          "mode damped flat or moved out of it, as the root truss moves its modes). Modes here are "
@@ -445,9 +445,9 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
         star = lambda r, k: "*" if r[f"{k}_peak_at_edge"] else ""  # noqa: E731
         appendix.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
                               "at (Hz)", "reduction (dB)"],
-                    [[_name(r["actuator"]), r["mode"], _f(r["natural_frequency_Hz"], 4),
-                      _f(r["open_peak_dB"], 4) + star(r, "open"), _f(r["open_peak_Hz"], 4),
-                      _f(r["closed_peak_dB"], 4) + star(r, "closed"), _f(r["closed_peak_Hz"], 4),
+                    [[_name(r["actuator"]), r["mode"], _f(r["natural_frequency_hz"], 4),
+                      _f(r["open_peak_dB"], 4) + star(r, "open"), _f(r["open_peak_hz"], 4),
+                      _f(r["closed_peak_dB"], 4) + star(r, "closed"), _f(r["closed_peak_hz"], 4),
                       _f(r["peak_reduction_dB"], 3)] for r in record["peaks"]]))
     if figure:
         out.append(("img", *figure))
@@ -596,7 +596,7 @@ def _peaks_text(record: dict[str, Any]) -> str:
         if red is not None and red < -RAISED_DB:  # beyond a rounding of the grid; at a band edge: a flank, said so
             raised.setdefault(k, []).append(f"{r['mode']}{_edge(r)}")
     top = {k: v for k, v in (record.get("closed_largest") or {}).items() if v.get("dB") is not None}
-    lo, hi = record["f_min_Hz"], record["f_max_Hz"]
+    lo, hi = record["f_min_hz"], record["f_max_hz"]
     at = lambda f: (" (largest at the lowest frequency drawn)" if f <= lo * (1 + 1e-9)  # noqa: E731
                     else " (largest at the highest frequency drawn)" if f >= hi * (1 - 1e-9) else "")
     text = (f"Largest closed-loop magnitude of each system over {lo:g}-{hi:g} Hz, lowest first (what is left to "
@@ -606,13 +606,13 @@ def _peaks_text(record: dict[str, Any]) -> str:
     text += ("Largest peak reduction, "
             "20 log10(open / closed), which also measures how lightly the shorted open loop rings: " + "; ".join(
                 f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{_edge(r)} at open-loop mode {r['mode']} "
-                f"({_f(r['natural_frequency_Hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak "
+                f"({_f(r['natural_frequency_hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak "
             "inside).")
     if raised:
         text += (f" The loop raises the response by more than {RAISED_DB:g} dB at: " + "; ".join(
             f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(m)}" for k, m in raised.items())
             + " (* a band edge: the flank of a neighbouring or moved mode, not a peak).")
-    soft = {k: b for k, b in (record.get("raised_bands_Hz") or {}).items() if b}
+    soft = {k: b for k, b in (record.get("raised_bands_hz") or {}).items() if b}
     if soft:
         text += (f" The closed loop is more compliant than the open loop (by more than {RAISED_DB:g} dB) over: "
                  + "; ".join(f"{_name(k)} " + ", ".join(f"{_f(lo, 3)}-{_f(hi, 3)} Hz" for lo, hi in b)
