@@ -197,17 +197,20 @@ def _summary(con, out: Path) -> None:
 
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     from ..study.findings import SECOND_READINGS, jp_label
-    from ..study.report import agreement, ours_verdict
+    from ..study.report import agreement, ours_verdict, short_name
 
     beside = res["jp_column_beside_table1"]
     t = Table(title="Findings of Sec. 7.1", caption=f"ours: energy judged on {jp_label(res['findings_jp'])}; "
               f"beside it on {beside}, the variant beside Table 1, and on J_P_drawn, the energy drawn from the "
-              "supply (as the report's verdicts)")
-    for c in ("finding", "ours", f"ours on {beside}", "ours on J_P_drawn", "study's Table 1", "agree?"):
-        t.add_column(c)
+              "supply (as the report's verdicts, where each claim is in full)")
+    t.add_column("finding", no_wrap=True)  # a short name (at most 24 characters)
+    t.add_column("ours")
+    for c in (f"ours on {beside}", "ours on J_P_drawn", "study's Table 1"):  # holds, fails, (J_D only)
+        t.add_column(c, max_width=10)
+    t.add_column("agree?")
     verdict = {True: "holds", False: "fails", None: "-"}
     for f in res["findings"]:
-        t.add_row(f["claim"], ours_verdict(f),
+        t.add_row(short_name(f["id"]), ours_verdict(f),  # the claims in the study's words: the report
                   *(verdict[f[k]["holds"]] if f.get(k) else "(J_D only)" for k in SECOND_READINGS),
                   verdict[(f["study"] or {}).get("holds")], agreement(f, beside))
     con.print(t)
