@@ -19,7 +19,8 @@ def calibrate(
                                               help="Constant to fit (repeatable): rho, R_a, V_max, d, h, m_i, r_i, "
                                                    "J_phi, J_l. Default rho and R_a."),
     scenario: Optional[Path] = ScenarioOpt,
-    out: Path = typer.Option(DEFAULT_CAL_OUT, "--out", "-o", help="Output folder."),
+    out: Path = typer.Option(DEFAULT_CAL_OUT, "--out", "-o", help="Output folder (a folder of its own: the "
+                             "record, its CSVs and the fitted scenario)."),
     j_full: bool = typer.Option(False, "--j-full", help="Read Table 1's J without the 1/2 of Eq. 5.1."),
     jp: str = typer.Option("J_P_abs", "--jp", help="Read Table 1's J_P as J_P_abs (absolute) or J_P_net (its "
                            "magnitude), as place --jp names them ('abs' and 'net' accepted too)."),

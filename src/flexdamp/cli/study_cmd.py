@@ -48,7 +48,8 @@ def _read_old(path: Optional[Path]) -> Optional[dict]:
 @app.command()
 def study(
     scenario: Optional[Path] = ScenarioOpt,
-    out: Path = typer.Option(DEFAULT_STUDY_OUT, "--out", "-o", help="Output folder."),
+    out: Path = typer.Option(DEFAULT_STUDY_OUT, "--out", "-o", help="Output folder (a folder of its own: a study "
+                             "removes the files of its earlier run there that its report no longer mentions)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display (for scripts)."),
     integrator: Optional[str] = typer.Option(None, "--integrator", help="exact (default), rk2 or radau; "
                                              "a non-exact run is also compared with exact."),
