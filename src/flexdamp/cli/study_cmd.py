@@ -197,8 +197,8 @@ def _summary(con, out: Path) -> None:
     from rich.table import Table
 
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    from ..study.findings import SECOND_READINGS, jp_label
-    from ..study.report import agreement, ours_verdict, short_name
+    from ..study.findings import jp_label
+    from ..study.report import short_name, verdict_cells
 
     beside = res["jp_column_beside_table1"]
     t = Table(title="Findings of Sec. 7.1", caption=f"ours: energy judged on {jp_label(res['findings_jp'])}; "
@@ -209,11 +209,8 @@ def _summary(con, out: Path) -> None:
     for c in (f"ours on {beside}", "ours on J_P_drawn", "study's Table 1"):  # holds, fails, (J_D only)
         t.add_column(c, max_width=10)
     t.add_column("agree?")
-    verdict = {True: "holds", False: "fails", None: "-"}
-    for f in res["findings"]:
-        t.add_row(short_name(f["id"]), ours_verdict(f),  # the claims in the study's words: the report
-                  *(verdict[f[k]["holds"]] if f.get(k) else "(J_D only)" for k in SECOND_READINGS),
-                  verdict[(f["study"] or {}).get("holds")], agreement(f, beside))
+    for f in res["findings"]:  # the claims in the study's words: the report
+        t.add_row(short_name(f["id"]), *verdict_cells(f, beside))
     con.print(t)
 
 

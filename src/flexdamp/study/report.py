@@ -214,9 +214,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("table", ["finding (Sec. 7.1)", f"our numbers ({jp_label(res.get('findings_jp', 'J_P_net_mag'))} or J_D)",
                         f"ours on {also}"] + (["ours on J_P_drawn"] if drawn else [])
               + ["the study's Table 1", "agree?"],
-              [[f["claim"], ours_verdict(f), _reading(f, "ours_also")]
-               + ([_reading(f, "ours_drawn")] if drawn else [])
-               + [_yes((f["study"] or {}).get("holds")), agreement(f, also)] for f in res["findings"]]))
+              [[f["claim"], *verdict_cells(f, also, drawn)] for f in res["findings"]]))
     B.append(("p", f"Findings on energy are judged on {jp_label(res.get('findings_jp', 'J_P_net_mag'))} "
                    f"(ours) and J_P (Table 1); J_P beside Table 1 below is {also}. " + variant_sentence(res)
                    + regeneration_sentence(res) + sensitivity_sentence(res)))
@@ -645,11 +643,22 @@ def agreement(f: dict[str, Any], beside: str | None = None) -> str:
             + f", {main} on {jp_label(FINDINGS_JP)}")
 
 
+def _differing(f: dict[str, Any]) -> list[dict[str, Any]]:
+    """A finding's second J_P readings whose verdict on our numbers is not the main one's."""
+    return [o for o in map(f.get, SECOND_READINGS) if o and o["holds"] != f["ours"]["holds"]]
+
+
 def ours_verdict(f: dict[str, Any]) -> str:
     """Our verdict on a finding as every output words it: ``holds``/``fails``, on which J_P where the
     readings differ, and beside a verdict read off J_D alone how many damping ratios rise too."""
-    differ = any(o and o["holds"] != f["ours"]["holds"] for o in map(f.get, SECOND_READINGS))
-    return _yes(f["ours"]["holds"]) + (f" on {jp_label(FINDINGS_JP)}" if differ else "") + _zeta_note(f)
+    return _yes(f["ours"]["holds"]) + (f" on {jp_label(FINDINGS_JP)}" if _differing(f) else "") + _zeta_note(f)
+
+
+def verdict_cells(f: dict[str, Any], beside: str, drawn: bool = True) -> list[str]:
+    """A verdicts-table row after its claim, as the report and the terminal show it: ours, ours on ``beside``
+    (and on J_P_drawn), the study's Table 1, and whether they agree."""
+    return ([ours_verdict(f), _reading(f, "ours_also")] + ([_reading(f, "ours_drawn")] if drawn else [])
+            + [_yes((f["study"] or {}).get("holds")), agreement(f, beside)])
 
 
 #: The report's terms of art, in one place (the report's last section but one).
@@ -904,8 +913,8 @@ def verdict_sentence(res: dict[str, Any]) -> str:
     table, :func:`ours_verdict`) and on the study's Table 1 (the README quotes it)."""
     parts = []
     for f in res["findings"]:
-        ours, study = f["ours"]["holds"], (f["study"] or {}).get("holds")
-        alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in map(f.get, SECOND_READINGS) if o and o["holds"] != ours]
+        study = (f["study"] or {}).get("holds")
+        alts = [f"on {o['jp']}: {_yes(o['holds'])}" for o in _differing(f)]
         alt = f" ({'; '.join(alts)})" if alts else ""
         parts.append(f"{short_name(f['id'])}: ours {ours_verdict(f)}{alt}, Table 1 {_yes(study)}")
     return "Findings of Sec. 7.1 on the default scenario: " + "; ".join(parts) + "."
