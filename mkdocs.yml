@@ -38,4 +38,5 @@ nav:
       - A sweep on Dask: howto/sweep-dask.md
       - Export to MATLAB / Octave and python-control: howto/export.md
       - Disturbances and frequency response: howto/frequency.md
+  - The study's lost constants (parameters.md): reference/parameters.md
   - API reference: api.md

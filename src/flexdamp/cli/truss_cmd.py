@@ -16,7 +16,7 @@ def truss(
     scenario: Path | None = ScenarioOpt,
     indices: bool = typer.Option(False, "--indices", help="Also run the mode-1 proof-mass and reaction-wheel "
                                  "cells on the beam, the beam at the truss's levels and the truss, planar and "
-                                 "3-D (ten time-stepped runs: 10-20 s on 2 cores, with a progress bar)."),
+                                 "3-D (ten time-stepped runs: 10-25 s on 2 cores, with a progress bar)."),
     out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for truss.md and the CSVs."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress display (for scripts)."),
 ) -> None:

@@ -171,7 +171,8 @@ def _run_cell(scenario: Scenario, plant, family: str | None) -> dict[str, Any]:
 
 def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "reaction_wheel"),
                 three_d: bool = True, progress: Callable[[str, int, int | None], None] | None = None) -> pd.DataFrame:
-    """The mode-1 cells of ``kinds`` (the study's units and nodes) on four models (ten time-stepped runs: 10-20 s).
+    """The mode-1 cells of ``kinds`` (the study's units and nodes) on four models (ten time-stepped runs:
+    10-25 s on 2 cores).
 
     ``beam``: the scenario's (the planar study's cells); ``beam@levels``: the same beam on ``truss_bays``
     elements with the units at the truss's levels (the mesh and the placement of the truss, the
