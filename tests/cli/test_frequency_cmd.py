@@ -44,22 +44,26 @@ def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, cap
 
 @pytest.mark.slow
 def test_simulate_with_an_impulse_starts_from_rest_and_matches_its_velocity_jump(tmp_path, capsys, small_toml):
-    # the impulse is the only motion: the run's first sample is E * I (no displacement, a velocity)
-    from flexdamp.plant import impulse_state
-
+    """The impulse I through load d is the only motion: integrating ``M q'' = d I delta(t)`` over an
+    instant, the first sample has q = 0 and q' = M^-1 d I, and E0 = I^2 d' M^-1 d / 2 (kinetic only);
+    both from the plant's M and d here, not from the code that builds the run's start."""
     rc = main(["simulate", "-a", "proof_mass", "-s", str(small_toml), "-d", "impulse", "--disturbance-amplitude", "2",
                "--disturbance-node", "1", "--quiet", "-o", str(tmp_path)])
     out, err = capsys.readouterr()
     assert rc == 0, err
+    assert "initial rest, impulse force at 1" in out
     summary = pd.read_csv(tmp_path / "summary.csv").iloc[0]
     assert summary["initial"] == "rest"
-    sc = load_scenario(small_toml)
-    plant, _ = prepare(sc, "proof_mass", None)
-    x_jump = impulse_state(plant, plant.disturbance_input(1), 2.0)
-    assert summary["E0"] == pytest.approx(float(plant.energy(x_jump)), rel=1e-12)
-    ts = pd.read_csv(tmp_path / "timeseries.csv")
-    assert "initial rest, impulse force at 1" in out
-    assert len(ts) > 1
+    plant, _ = prepare(load_scenario(small_toml), "proof_mass", None)
+    d = plant.disturbance_input(1)
+    v = np.linalg.solve(plant.M, d) * 2.0
+    assert summary["E0"] == pytest.approx(0.5 * 2.0**2 * d @ np.linalg.solve(plant.M, d), rel=1e-12)
+    first = pd.read_csv(tmp_path / "timeseries.csv").iloc[0]
+    names = list(plant.coordinates)
+    assert first["t"] == 0.0
+    np.testing.assert_allclose([first[c] for c in names], 0.0, atol=0)
+    np.testing.assert_allclose([first[f"d({c})/dt"] for c in names], v, rtol=1e-12, atol=1e-15)
+    assert np.abs(v).max() > 0  # the load moves the beam
 
 
 def test_frequency_reads_the_scenarios_disturbance_section(tmp_path, capsys, small_toml):

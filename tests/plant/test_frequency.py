@@ -53,28 +53,31 @@ def test_rms_single_mode_analytic():
     assert X[0, 0] == pytest.approx(W / (2 * c * k), rel=1e-12)
 
 
-@pytest.mark.slow
-def test_rms_against_monte_carlo():
+def test_rms_against_the_sampled_process_and_the_spectrum():
+    """Two methods independent of the continuous Lyapunov solve: (1) the exactly discretised
+    white-noise system (Van Loan) sampled at h has the continuous process's stationary covariance, the
+    discrete Lyapunov solution of ``X = Ad X Ad' + Qd``, for any h; (2) Parseval: the variance is
+    ``W / pi int_0^inf |G(i w)|^2 dw`` over the tip's frequency response (python-control's, above)."""
+    from scipy.integrate import quad
+
     p = assemble(Beam(20.16, 1.339e7, 34.3, 1), structural_damping=0.05)
     d = p.disturbance_input()
     W = 1.0e4
     rms = white_noise_rms(p, d, W)
-    # exact discretisation (Van Loan) of the white-noise-driven system, sampled
     E = disturbance_matrix(p, d)
-    n, h = p.n_states, 2e-3
-    Z = np.block([[-p.A, W * E @ E.T], [np.zeros((n, n)), p.A.T]]) * h
-    V = sla.expm(Z)
-    Ad = V[n:, n:].T
-    Qd = Ad @ V[:n, n:]
-    L = np.linalg.cholesky(0.5 * (Qd + Qd.T) + 1e-30 * np.eye(n))
-    rng = np.random.default_rng(1)
+    n = p.n_states
     c = np.concatenate([p.tip_row, np.zeros(p.n_q)])
-    N, burn = 400_000, 5_000
-    x = np.zeros(n)
-    ys = np.empty(N)
-    noise = rng.standard_normal((N + burn, n)) @ L.T
-    for i in range(N + burn):
-        x = Ad @ x + noise[i]
-        if i >= burn:
-            ys[i - burn] = c @ x
-    assert np.sqrt(np.mean(ys**2)) == pytest.approx(rms, rel=0.03)
+    for h in (2e-3, 0.05):
+        V = sla.expm(np.block([[-p.A, W * E @ E.T], [np.zeros((n, n)), p.A.T]]) * h)
+        Ad = V[n:, n:].T
+        Qd = Ad @ V[:n, n:]
+        Xd = sla.solve_discrete_lyapunov(Ad, 0.5 * (Qd + Qd.T))
+        assert np.sqrt(c @ Xd @ c) == pytest.approx(rms, rel=1e-9)
+    peaks = sorted(set(np.round(np.abs(np.linalg.eigvals(p.A).imag), 6)) - {0.0})
+    G2 = lambda w: abs(c @ np.linalg.solve(1j * w * np.eye(n) - p.A, E[:, 0])) ** 2  # noqa: E731
+    # break points around each damped natural frequency, where |G|^2 peaks
+    edges = [0.0] + [f * w for w in peaks for f in (0.5, 0.9, 1.0, 1.1, 2.0)] + [50 * max(peaks)]
+    edges = sorted(set(edges))
+    var = sum(quad(G2, a, b, limit=200, epsrel=1e-11)[0] for a, b in zip(edges[:-1], edges[1:]))
+    var += quad(G2, edges[-1], np.inf, limit=200, epsrel=1e-11)[0]
+    assert np.sqrt(W / np.pi * var) == pytest.approx(rms, rel=1e-7)

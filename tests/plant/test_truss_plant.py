@@ -96,18 +96,25 @@ def test_unpowered_motion_is_only_damped(plant):
     assert energies[-1] < energies[0]
 
 
-def test_free_response_matches_solve_ivp():
-    from scipy.integrate import solve_ivp
+def test_free_response_is_the_second_order_model_s():
+    """The open loop (motors at V = 0) as the exact engine runs it, against the matrix exponential of
+    ``[[0, I], [-M^-1 K, -M^-1 C]]`` built here from the plant's M, C and K (a wrong C or K in A fails)."""
+    from flexdamp.simulate import simulate
 
     plant = assemble(beam(), [PlanarTrussProofMass(MOTOR)])
     n = plant.n_q
     x0 = np.zeros(2 * n)
     x0[:n] = plant.locked_modes().shapes[:, 0] * 0.05
-    sol = solve_ivp(lambda t, x: plant.A @ x, (0, 2.0), x0, method="Radau", rtol=1e-10, atol=1e-12,
-                    t_eval=np.linspace(0, 2.0, 201))
-    E = plant.energy(sol.y)
-    assert np.all(np.diff(E) <= 1e-7 * E[0])
-    np.testing.assert_allclose(sol.y[:, -1], sla.expm(plant.A * 2.0) @ x0, atol=1e-7 * np.abs(x0).max())
+    Minv = np.linalg.inv(plant.M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ plant.K, -Minv @ plant.C]])
+    assert np.abs(plant.C).max() > 0  # the back-emf damps the truss: the check sees C
+    run = simulate(plant, None, x0, t_max=2.0, energy_tol=1e-12, out_dt=0.01)
+    assert run.t[-1] == pytest.approx(2.0)
+    for k in (50, 100, len(run.t) - 1):
+        want = sla.expm(A * run.t[k]) @ x0
+        np.testing.assert_allclose(run.x[k], want, atol=1e-8 * np.abs(x0).max())
+    E = plant.energy(run.x.T)
+    assert np.all(np.diff(E) <= 1e-9 * E[0]) and E[-1] < E[0]
 
 
 @pytest.mark.parametrize("cls", [PlanarTruss, PlanarTrussProofMass])
