@@ -81,6 +81,15 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     over = int((df["V_command_0"] > 100.0).sum())
     assert (f"{over} of {len(df)} command more than V_max = 100 V at t = 0" in " ".join(text.split())) == (over > 0)
     assert {"rank_unsaturated", "rank_saturated", "score_saturated", "saturated_time"} <= set(meta["verify"][0])
+    # the verified values are saturated runs of those placements: the study's own run at the scenario's V_max
+    for v in meta["verify"]:
+        res = run_case(sc, "proof_mass", [int(v["nodes"])], "all")
+        assert res.result.saturated_time_any > 0 and v["saturated_time"] == pytest.approx(res.result.saturated_time_any)
+        for k in ("J", "J_P_abs", "J_D"):
+            assert v[k] == pytest.approx(getattr(res.result.indices, k), rel=1e-6), k
+        assert v["score_saturated"] == v["J_P_abs"]
+    assert [v["rank_saturated"] for v in meta["verify"]] == [1, 2]
+    assert meta["verify"][0]["J_P_abs"] <= meta["verify"][1]["J_P_abs"]
     df = pd.read_csv(out / "placement.csv")
     assert list(df["J_P_abs"]) == sorted(df["J_P_abs"]) and "J_P" not in df
     assert main(["place", "--verify", "-1"]) == 2 and main(["place", "--jp", "J_P_drawn"]) == 2

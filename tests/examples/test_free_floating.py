@@ -61,7 +61,8 @@ def test_frequency_runs_the_examples_three_cases(capsys, tmp_path):
 
 
 def test_simulate_proof_mass_from_every_mode(capsys):
-    """The example's own command line: zero-momentum initial states of all 8 flexible modes, 20 J each."""
+    """The example's own command line: all 8 flexible modes, 20 J each (E(0) = 160 J), to the energy tolerance with
+    a closed energy audit (momentum conservation of the deflated free beam: tests/explore/test_beyond.py)."""
     out = run(capsys, "simulate", "-s", EXAMPLE, "-a", "proof_mass", "-i", "all", "-q")
     assert re.search(r"E\(0\)\W+160\W+J", out), out
     assert re.search(r"run ended by\W+energy_tolerance", out), out

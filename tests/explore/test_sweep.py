@@ -56,9 +56,22 @@ def test_progress_once_per_case_with_its_parameter_values(tmp_path):
 
 
 def test_case_ids_are_stable():
-    a = [c.case_id for c in load_spec(text=SPEC).cases]
-    b = [c.case_id for c in load_spec(text=SPEC).cases]
-    assert a == b
+    """A resumed sweep finds its cases by id in another process: the id is the documented digest of the
+    case's parameters (SHA-1 of their sorted-key JSON, computed here), the same under any hash seed."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    cases = load_spec(text=SPEC).cases
+    for c in cases:
+        assert c.case_id == hashlib.sha1(json.dumps(c.params, sort_keys=True).encode()).hexdigest()[:12]
+    code = ("from flexdamp.explore.sweep_spec import load_spec; "
+            f"print(' '.join(c.case_id for c in load_spec(text={SPEC!r}).cases))")
+    for seed in ("1", "2"):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": seed}).stdout.split()
+        assert out == [c.case_id for c in cases]
 
 
 def test_resume_does_not_redo_or_lose(tmp_path, monkeypatch):

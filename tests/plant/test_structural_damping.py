@@ -62,9 +62,6 @@ def test_energy_of_one_mode_decays_at_twice_zeta_omega():
     m = p.locked_modes()
     x0 = np.concatenate([m.shapes[:, 0], np.zeros(p.n_q)])
     w = m.omega[0]
-    T = 20 * 2 * np.pi / w  # 20 periods
-    sol = si.solve_ivp(lambda t, x: p.A @ x, (0, T), x0, method="Radau", rtol=1e-11, atol=1e-13, t_eval=[0, T])
-    E = p.energy(sol.y)
     # E(t) envelope: exp(-2 zeta w t); at whole periods of the damped motion the ratio is exact up to O(zeta)
     wd = w * np.sqrt(1 - zeta**2)
     sol = si.solve_ivp(lambda t, x: p.A @ x, (0, 20 * 2 * np.pi / wd), x0, method="Radau", rtol=1e-11, atol=1e-13)

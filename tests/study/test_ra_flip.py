@@ -44,6 +44,8 @@ def test_the_flip_is_unsaturated_so_the_saturated_run_is_the_lyapunov_value(root
     assert round(100 * (jd[1.0] / jd[2.3] - 1)) == 70
     J = {R_a: run_case(sc, KIND, None, "mode1", prepared=(plant, design)).row["J"]
          for R_a, (sc, plant, design, _) in root_truss.items()}
+    for R_a, (_, _, design, x0) in root_truss.items():  # unsaturated: the run's J is the optimum x0' S x0 / 2
+        assert J[R_a] == pytest.approx(0.5 * x0 @ design.S @ x0, rel=1e-8)
     assert round(100 * (1 - J[1.0] / J[2.3])) == 33  # the design's own cost falls
 
 

@@ -50,9 +50,13 @@ def json_numbers(obj) -> list[float]:
         pass
     elif isinstance(obj, (int, float)):
         out.append(float(obj))
-    elif isinstance(obj, str):
-        out += numbers_in(obj)
+    elif isinstance(obj, str) and len(obj) <= PROSE:
+        out += numbers_in(obj)  # labels such as nodes "2,3,4"; not sentences, whose numbers would match themselves
     return out
+
+
+#: Longest JSON string read for numbers: the report's sentences kept in results.json are longer.
+PROSE = 40
 
 
 def printed(v: float, half: float, pool: list[float]) -> bool:
@@ -91,9 +95,14 @@ def test_every_reported_number_is_in_results_json(study_dir):
     pool = json_numbers(res)
     md = (study_dir / "report.md").read_text()
     missing = []
+    section = ""
     for line in md.splitlines():
+        if line.startswith("## "):
+            section = line
         if line.startswith("Run time:") or line.startswith("!["):
             continue  # the run time is deliberately not in the JSON; image links are file names
+        if section.startswith("## Parameters and provenance") and line.startswith("| "):
+            line = line.rsplit("|", 2)[0]  # the scenario's notes are its words, quoted: their numbers are not results
         line = REF.sub("", RUN_TIME.sub("", line))
         for v, half in printed_numbers(line):
             if abs(v) <= 10 and v == int(v) and half == 0.5:
@@ -101,6 +110,30 @@ def test_every_reported_number_is_in_results_json(study_dir):
             if not printed(v, half, pool):
                 missing.append((v, line[:80]))
     assert not missing, missing[:10]
+
+
+def test_table1_cells_are_their_own_rows_numbers(study_dir):
+    """Keyed, not pooled: each cell of the report's regenerated Table 1 is its own row's number in
+    results.json (actuator, initial condition, column), to half a unit in its last printed digit."""
+    res = json.loads((study_dir / "results.json").read_text())
+    names = {"proof mass": "proof_mass", "reaction wheel": "reaction_wheel", "planar truss": "planar_truss",
+             "planar truss proof mass": "planar_truss_proof_mass"}
+    rows = {(r["actuator"], r["initial"]): r for r in res["table"] if r["controller"] == res["primary_controller"]}
+    md = (study_dir / "report.md").read_text().split("## Table 1 regenerated", 1)[1].split("\n## ", 1)[0]
+    lines = [ln for ln in md.splitlines() if ln.startswith("|")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    keys = {"J": "J", "J T1": "J_table1", "J ratio": "J_ratio", "J_P_abs (J)": "J_P_abs", "J_P T1 (J)": "J_P_table1",
+            "J_P_abs ratio": "J_P_abs_ratio", "J_D (J s)": "J_D", "J_D T1 (J s)": "J_D_table1", "J_D ratio": "J_D_ratio"}
+    assert set(keys) <= set(head), head
+    checked = 0
+    for ln in lines[2:]:
+        cells = dict(zip(head, (c.strip() for c in ln.strip("|").split("|"))))
+        row = rows[names[cells["actuator"]], cells["initial"]]
+        for col, key in keys.items():
+            (v, half), = printed_numbers(cells[col])
+            assert abs(v - row[key]) <= half * (1 + 1e-9), (cells["actuator"], cells["initial"], col, v, row[key])
+            checked += 1
+    assert checked == len(keys) * len(rows) == 9 * 16
 
 
 @pytest.mark.parametrize("fn", FINDINGS, ids=lambda f: f.__name__)

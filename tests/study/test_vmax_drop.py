@@ -5,7 +5,8 @@ cost the LQR minimises, rises above its unsaturated optimum.
 Truths used: the optimum ``x0' S x0 / 2`` (a clipped loop cannot beat it: J rises; the unsaturated run
 equals it), J_D split exactly (M-orthogonal) into the rigid swing's kinetic energy and the bending's, each
 integrated along the saturated run (Simpson on a 0.5 ms record, then the exact Lyapunov remainder of the
-unsaturated loop), summing back to the engine's J_D (a second method); the energy LQR, whose cost is
+unsaturated loop), summing back to the engine's J_D (a second method), and Radau runs of the cells printed
+(a second integrator, slow tests); the energy LQR, whose cost is
 J_D-like, as the counterfactual: there the same clipping raises J_D."""
 
 import numpy as np
@@ -89,3 +90,22 @@ def test_the_drop_is_resolved_radau_agrees(runs):
     sc = load_scenario()
     r = run_case(sc, KIND, None, "mode1", V_max=50.0, method="radau", options=RadauOptions(rtol=1e-9)).row
     assert r["integrator"] == "radau" and r["J_D"] == pytest.approx(runs[50.0, "mode1"]["J_D"], rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller, initial, vmax", [
+    ("energy_lqr", "mode1", 100.0), ("energy_lqr", "mode1", 50.0), ("lqr", "all", 100.0), ("lqr", "all", 50.0)])
+def test_the_other_printed_cells_radau_agrees(controller, initial, vmax):
+    """The cells the README prints beside mode 1 (the energy LQR's 10.2 and 12.9 J s, all modes' 19.0 and
+    13.3 J s, J's +40 %) by a second method: Radau (rtol 1e-7: agreement about 1e-9 measured, 10-16 s a run)
+    against the exact engine, every cell saturating (0.05-0.32 s)."""
+    from flexdamp.simulate import RadauOptions
+
+    sc = load_scenario()
+    prep = prepare(sc, KIND, controller=controller)
+    kw = dict(prepared=prep, controller=controller, V_max=vmax)
+    exact = run_case(sc, KIND, None, initial, **kw).row
+    radau = run_case(sc, KIND, None, initial, method="radau", options=RadauOptions(rtol=1e-7), **kw).row
+    assert exact["saturated_time"] > 0.01
+    for name in ("J", "J_D"):
+        assert radau[name] == pytest.approx(exact[name], rel=1e-7), name
