@@ -247,6 +247,22 @@ def test_rigid_plates_only_stiffen():
     assert planar[0] > rigid[0]
 
 
+@pytest.mark.parametrize("pattern", ["alternating", "helical"])
+def test_the_truss_beams_are_the_whole_truss_on_rigid_plates(pattern):
+    """The chains of bays the plants run on (``TrussBeam3D``, ``TrussBeam``), assembled bay by bay, against
+    the whole bar-by-bar truss projected on rigid-plate motions (``rigid_plate_matrices``, whose truss the
+    force method checks above): the same M and K, and the planar view their (y, beta) block, exactly."""
+    truss = mini_mast(6, pattern)
+    M3, K3 = TrussBeam3D(truss).free_free_matrices()
+    Mr, Kr = truss.rigid_plate_matrices()  # levels 1..n, root clamped: the 3-D chain's root plate left out
+    np.testing.assert_allclose(K3[6:, 6:], Kr, rtol=0, atol=1e-12 * np.abs(Kr).max())
+    np.testing.assert_allclose(M3[6:, 6:], Mr, rtol=0, atol=1e-12 * np.abs(Mr).max())
+    Mp, Kp = TrussBeam(truss).free_free_matrices()
+    yb = [6 * k + d for k in range(truss.n_bays + 1) for d in (1, 4)]  # each level's y and beta
+    np.testing.assert_allclose(Kp, K3[np.ix_(yb, yb)], rtol=0, atol=1e-12 * np.abs(Kp).max())
+    np.testing.assert_allclose(Mp, M3[np.ix_(yb, yb)], rtol=0, atol=1e-12 * np.abs(Mp).max())
+
+
 def test_bad_truss_input_names_the_field():
     with pytest.raises(ValueError, match="n_bays"):
         replace(mini_mast(), n_bays=0)

@@ -52,6 +52,22 @@ def test_modal_grams_superpose_to_direct_lyapunov(kind):
     assert x_all @ W @ x_all == pytest.approx(plant.energy(x_all), rel=1e-9)  # at rest: strain energy only
 
 
+def test_the_model_moves_the_constants_it_names():
+    """The fit's cells at values away from the defaults (rho, R_a and the truss's d) against unsaturated exact
+    runs of a scenario this test builds itself from the constants' own keys (a constant routed to the wrong
+    parameter fails here, whatever a fit on the model's own synthetic numbers recovers)."""
+    values = {"rho": 12.0, "R_a": 6.0, "d": 0.5}
+    cells = Model(tuple(values)).cells(values).set_index(["actuator", "initial"])
+    sc = load_scenario(None, {"beam": {"mass_per_length": 12.0}, "motor": {"R_a": 6.0},
+                              "planar_truss": {"d": 0.5}, "planar_truss_proof_mass": {"d": 0.5}})
+    default = Model(tuple(values)).cells({}).set_index(["actuator", "initial"])
+    for (kind, initial), row in cells.iterrows():
+        run = run_case(sc, kind, None, initial, V_max=math.inf).result.indices
+        for name, ours in (("J", row["J"]), ("J_P_net", row["J_P_net"]), ("J_D", row["J_D"])):
+            assert ours == pytest.approx(getattr(run, name), rel=1e-7), (kind, initial, name)
+        assert abs(row["J_D"] / default.loc[(kind, initial), "J_D"] - 1) > 1e-3  # the values do move the cell
+
+
 def test_psd_sum_range_against_random_vectors():
     rng = np.random.default_rng(1)
     norms = np.array([3.0, 1.0, 0.5])
