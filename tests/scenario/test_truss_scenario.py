@@ -93,8 +93,15 @@ def test_a_3d_truss_plant_labels_its_coupled_motions_and_aligns_the_bending_pair
     # 0.3 % across)
     assert abs(tip[2, y_mode]) < 1e-2 * abs(tip[1, y_mode])
     assert all(controllable_families(plant).values())
-    # the gyroscopic matrix stays skew on the truss
+    # the gyroscopic matrix stays skew on the truss, and is the spinning wheel's alone: h = I2 spin along x
+    # couples its level's rotations about z (beta) and about y (gamma), as on the beam (test_spatial_plant.py)
     assert plant.G is not None and np.allclose(plant.G, -plant.G.T)
+    level = b.structure_node(4)
+    i, j = plant.index(f"beam.beta{level}"), plant.index(f"beam.gamma{level}")
+    h = sc.actuator_values("reaction_wheel")["wheel_inertia"] * 50.0
+    expected = np.zeros_like(plant.G)
+    expected[i, j], expected[j, i] = h, -h
+    np.testing.assert_allclose(plant.G, expected, rtol=0, atol=1e-12 * h)
 
 
 @pytest.mark.slow

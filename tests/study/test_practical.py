@@ -60,7 +60,8 @@ def test_digital_margin_is_the_sample_maps_decay_rate():
 
 @pytest.mark.slow
 def test_small_table_end_to_end():
-    """Two cases of a 1-element design on a 2-element truth, a short run: every row's limit holds, the
+    """Two cases of a 1-element design on a 2-element truth, a short run: the proof mass's current-limited
+    rows hold the limit (a back-driven truss link may pass it, the supply clip winning: docs/hardware.md), the
     audits close, the report section lists every row and the findings name every controller."""
     sc = load_scenario(None, {"beam": {"n_elements": 1}, "simulation": {"t_max": 0.2},
                               "study": {"initials": ["mode1"], "cases": CASES}})

@@ -171,8 +171,8 @@ def test_study_table1_verdicts():
 
 
 def test_findings_flip_in_the_report_with_a_scenario(tmp_path):
-    # a scenario where the voltage limit is tiny: the truss cannot beat the inertial actuators on mode 1 any more?
-    # judged from a real (tiny) run: the paragraph reflects the table, whatever it says
+    # on a real (tiny) run, each finding's paragraph says the verdict computed from the run's table (the
+    # verdicts themselves flip with the numbers: test_findings_flip above)
     p = tmp_path / "tiny.toml"
     p.write_text(TINY)
     sc = load_scenario(p)
@@ -194,6 +194,13 @@ def test_sensitivity_tiny(tmp_path):
     assert (sens["J_change"].iloc[:4] == 0.0).all()
     changed = sens.iloc[4]
     assert changed["actuator"] == "proof_mass" and changed["J_change"] != 0.0 and abs(changed["J_change"]) < 10
+    # the rows are the runs their labels name: the user's scenario, and it at R_a = 5 Ohm, run here directly
+    from flexdamp.study.cases import run_case
+
+    for row, scenario in ((changed, load_scenario(p, {"motor": {"R_a": 5.0}})), (sens.iloc[0], sc)):
+        ind = run_case(scenario, row["actuator"], None, "all").result.indices
+        for k in ("J", "J_P_net", "J_D"):
+            assert row[k] == pytest.approx(getattr(ind, k), rel=1e-12), (row["variation"], k)
     # one signed definition for every index: (value - default) / |default|, so a regenerating motor
     # (J_P_net < 0) that returns more moves J_P_net down, and its change is negative
     default = sens[(sens["variation"] == "default") & (sens["actuator"] == "proof_mass")].iloc[0]

@@ -36,10 +36,32 @@ def test_who_reaches_torsion_and_audits(small):
 
 
 @pytest.mark.slow
-def test_spin_splits_the_first_bending_pair(small):
+def test_spin_splits_the_first_bending_pair_as_a_two_dof_gyroscope(small):
+    """The sweep's pair at 1000 rad/s against the two-mode gyroscope built here: the still structure's
+    degenerate pair (w0, w0), coupled by h = I2 spin at each x-wheel between its node's two slopes (beta,
+    gamma), splits into sqrt(w0^2 + g^2/4) -+ g/2 with g = |phi1' G phi2|; the higher pairs shift it by
+    about (g/w0)^2 / 2 (0.4 % here)."""
+    from flexdamp.scenario import ScenarioBuilder
+
     s = small.sweep.set_index("spin_rate")
     assert s.loc[0.0, "splitting_hz"] < 1e-9
-    assert s.loc[1000.0, "splitting_hz"] > 1e-3
+    sc = load_scenario(overrides={"beam": {"n_elements": 2}, "structure": {"dimensions": 3}, "study": {"cases": []}})
+    build = ScenarioBuilder(sc)
+    still = build.spatial_plant(build.spatial_actuators("reaction_wheel_3d", [1, 2], "xyz"))
+    modes = still.locked_modes()
+    h = sc.actuator_values("reaction_wheel")["wheel_inertia"] * 1000.0
+    G = np.zeros((still.n_q, still.n_q))
+    for k in (1, 2):  # a wheel about x at each node turns its node's rotation about y into one about z
+        b, c = still.index(f"beam.beta{k}"), still.index(f"beam.gamma{k}")
+        G[b, c], G[c, b] = h, -h
+    w0 = modes.omega[0]
+    assert modes.omega[1] == pytest.approx(w0, rel=1e-12)  # the symmetric section's degenerate pair
+    g = abs(modes.shapes[:, 0] @ G @ modes.shapes[:, 1])
+    pair = (np.sqrt(w0**2 + g**2 / 4) + np.array([-g / 2, g / 2])) / (2 * np.pi)
+    tol = 0.5 * (g / w0) ** 2
+    assert s.loc[1000.0, "momentum_per_wheel"] == pytest.approx(h)
+    assert s.loc[1000.0, ["f_pair_low_hz", "f_pair_high_hz"]].to_numpy() == pytest.approx(pair, rel=tol)
+    assert s.loc[1000.0, "splitting_hz"] == pytest.approx(g / (2 * np.pi), rel=4 * tol)
 
 
 def test_structure_section_is_off_by_default_and_listed_when_on():
