@@ -84,7 +84,9 @@ def test_the_truss_bays_reach_every_motion_and_sit_beside_their_planar_siblings(
     assert np.all(np.abs(bays.energy_audit) < 1e-9)
     b = small.bay_check.set_index("spatial")
     assert list(b.planar) == ["planar_truss", "planar_truss_proof_mass"]
-    # 3-D / planar of each index, row by row (named X_vs_planar; *_ratio is table1.csv's ours / Table 1)
+    # 3-D / planar of each index, row by row (named X_vs_planar; *_ratio is table1.csv's ours / Table 1): the
+    # columns' definition; that a bay in the plane with massless links is its planar sibling is physics tested
+    # on the plants (tests/plant/test_spatial_truss_plant.py)
     assert not {"J_ratio", "J_P_abs_ratio", "J_D_ratio"} & set(b.columns)
     for k in ("J", "J_P_abs", "J_D"):
         np.testing.assert_allclose(b[f"{k}_vs_planar"], b[f"{k}_3d"] / b[f"{k}_planar"], rtol=1e-12)
