@@ -122,13 +122,19 @@ def test_the_mini_mast_deflects_as_the_force_method_says(pattern, n):
 
 
 # ---- the equivalent beam ----------------------------------------------------------------------------
-def test_the_equivalent_beam_has_the_closed_form_bending_and_axial_constants():
+def test_the_equivalent_beam_has_the_closed_form_bending_axial_and_shear_constants():
     eq = equivalent_beam(mini_mast())
     # three longerons at R: EI = 3/2 EA_l R^2 (both planes, the section's symmetry), EA = 3 EA_l
     assert np.isclose(eq.EI_y, 1.5 * EA_L * R**2, rtol=1e-9) and np.isclose(eq.EI_z, eq.EI_y, rtol=1e-9)
     assert np.isclose(eq.EA, 3 * EA_L, rtol=1e-3)  # (diagonals add a little: 3e-4)
     assert eq.coupling < 1e-9  # whole periods of the alternating pattern: no cross responses
     assert np.isclose(eq.GA_y, eq.GA_z, rtol=1e-9)
+    # shear by hand: each face's diagonal (length L_d over a batten b and a bay h) stretches by delta b / L_d
+    # when the face slips by delta across the bay, and pushes back EA_d b^2 / L_d^3 delta across it: GA of a
+    # face is EA_d b^2 h / L_d^3, and the three faces at 120 degrees add it with cos^2 summing to 3/2
+    b = np.sqrt(3) * R
+    L_d = np.hypot(b, H)
+    assert np.isclose(eq.GA_y, 1.5 * EA_L * b**2 * H / L_d**3, rtol=1e-9)
     assert equivalent_beam(mini_mast(pattern="helical")).coupling > 0.1  # one handedness: twist under load
 
 
