@@ -17,7 +17,7 @@ COPIED = "958b90f3c7884a49e1c4e7259cbfce92103c455b7341af086961fd7ec7b5f968"
 
 def _body() -> str:
     copy = (ROOT / "docs" / "reference" / "parameters.md").read_text(encoding="utf-8")
-    head, sep, body = copy.partition("-->\n\n")  # after the one-line header saying what the copy is
+    head, sep, body = copy.partition("<!-- the notes -->\n\n")  # after the header saying what the copy is
     assert sep and head.startswith("<!-- A copy of the project's reference notes")
     return body
 
