@@ -69,9 +69,10 @@ def test_case_ids_are_stable():
     code = ("from flexdamp.explore.sweep_spec import load_spec; "
             f"print(' '.join(c.case_id for c in load_spec(text={SPEC!r}).cases))")
     for seed in ("1", "2"):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                             env={**os.environ, "PYTHONHASHSEED": seed}).stdout.split()
-        assert out == [c.case_id for c in cases]
+        got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env={**os.environ, "PYTHONHASHSEED": seed})
+        assert got.returncode == 0, got.stderr
+        assert got.stdout.split() == [c.case_id for c in cases]
 
 
 def test_resume_does_not_redo_or_lose(tmp_path, monkeypatch):

@@ -1,5 +1,5 @@
 """Disturbance inputs, frequency response (against python-control) and white-noise RMS
-(against an analytic single-mode case and a Monte Carlo run)."""
+(against an analytic single-mode case, the sampled process's discrete Lyapunov equation and Parseval)."""
 
 import control
 import numpy as np
@@ -57,7 +57,7 @@ def test_rms_against_the_sampled_process_and_the_spectrum():
     """Two methods independent of the continuous Lyapunov solve: (1) the exactly discretised
     white-noise system (Van Loan) sampled at h has the continuous process's stationary covariance, the
     discrete Lyapunov solution of ``X = Ad X Ad' + Qd``, for any h; (2) Parseval: the variance is
-    ``W / pi int_0^inf |G(i w)|^2 dw`` over the tip's frequency response (python-control's, above)."""
+    ``W / pi int_0^inf |G(i w)|^2 dw`` over the tip's frequency response (the resolvent, computed here)."""
     from scipy.integrate import quad
 
     p = assemble(Beam(20.16, 1.339e7, 34.3, 1), structural_damping=0.05)

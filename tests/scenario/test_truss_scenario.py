@@ -94,7 +94,7 @@ def test_a_3d_truss_plant_labels_its_coupled_motions_and_aligns_the_bending_pair
     assert abs(tip[2, y_mode]) < 1e-2 * abs(tip[1, y_mode])
     assert all(controllable_families(plant).values())
     # the gyroscopic matrix stays skew on the truss, and is the spinning wheel's alone: h = I2 spin along x
-    # couples its level's rotations about z (beta) and about y (gamma), as on the beam (test_spatial_plant.py)
+    # couples its level's rotations about z (beta) and about -y (gamma), as on the beam (test_spatial_plant.py)
     assert plant.G is not None and np.allclose(plant.G, -plant.G.T)
     level = b.structure_node(4)
     i, j = plant.index(f"beam.beta{level}"), plant.index(f"beam.gamma{level}")

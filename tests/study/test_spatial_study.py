@@ -39,8 +39,9 @@ def test_who_reaches_torsion_and_audits(small):
 def test_spin_splits_the_first_bending_pair_as_a_two_dof_gyroscope(small):
     """The sweep's pair at 1000 rad/s against the two-mode gyroscope built here: the still structure's
     degenerate pair (w0, w0), coupled by h = I2 spin at each x-wheel between its node's two slopes (beta,
-    gamma), splits into sqrt(w0^2 + g^2/4) -+ g/2 with g = |phi1' G phi2|; the higher pairs shift it by
-    about (g/w0)^2 / 2 (0.4 % here)."""
+    gamma), splits into sqrt(w0^2 + g^2/4) -+ g/2 with g = |phi1' G phi2|. The higher pairs shift each by about
+    g_1k^2 / (2 (w_k^2 - w0^2)) (4.5e-4 here, measured 8e-4 on the pair, 1.1e-3 on the split); (g/w0)^2 / 2
+    (4e-3) bounds it."""
     from flexdamp.scenario import ScenarioBuilder
 
     s = small.sweep.set_index("spin_rate")
@@ -61,7 +62,7 @@ def test_spin_splits_the_first_bending_pair_as_a_two_dof_gyroscope(small):
     tol = 0.5 * (g / w0) ** 2
     assert s.loc[1000.0, "momentum_per_wheel"] == pytest.approx(h)
     assert s.loc[1000.0, ["f_pair_low_hz", "f_pair_high_hz"]].to_numpy() == pytest.approx(pair, rel=tol)
-    assert s.loc[1000.0, "splitting_hz"] == pytest.approx(g / (2 * np.pi), rel=4 * tol)
+    assert s.loc[1000.0, "splitting_hz"] == pytest.approx(g / (2 * np.pi), rel=tol)
 
 
 def test_structure_section_is_off_by_default_and_listed_when_on():

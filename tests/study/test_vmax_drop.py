@@ -97,7 +97,7 @@ def test_the_drop_is_resolved_radau_agrees(runs):
     ("energy_lqr", "mode1", 100.0), ("energy_lqr", "mode1", 50.0), ("lqr", "all", 100.0), ("lqr", "all", 50.0)])
 def test_the_other_printed_cells_radau_agrees(controller, initial, vmax):
     """The cells the README prints beside mode 1 (the energy LQR's 10.2 and 12.9 J s, all modes' 19.0 and
-    13.3 J s, J's +40 %) by a second method: Radau (rtol 1e-7: agreement about 1e-9 measured, 10-16 s a run)
+    13.3 J s, J's +40 %) by a second method: Radau (rtol 1e-7: agreement 1e-9 to 6e-9 measured)
     against the exact engine, every cell saturating (0.05-0.32 s)."""
     from flexdamp.simulate import RadauOptions
 
