@@ -208,33 +208,28 @@ def damping_figure(path: Path, run) -> Path:
     """Closed-loop damping ratio (-) of each beam mode versus mode number, per actuator and controller."""
     fig, ax = plt.subplots(figsize=(11, 5))
     kinds = list(dict.fromkeys(k for k, _ in run.damping))
-    real_shown = rigid_shown = False
+    lines, marks = [], {}  # the legend: the systems' lines, then each kind of mark once
     for (kind, ctrl), d in run.damping.items():
         i = kinds.index(kind)
         z = d["zeta_closed"].to_numpy(float)
         real = z >= 1.0  # a real eigenvalue: no oscillation, and no measure of how fast (it may be slow)
-        ax.plot(d["mode"], np.where(real, np.nan, z), "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
-                label=f"{_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
+        lines += ax.plot(d["mode"], np.where(real, np.nan, z), "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
+                         label=f"{_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
         if real.any():
-            ax.plot(d["mode"][real], np.ones(int(real.sum())), "x", color=f"C{i}", ms=10, mew=2,
-                    label=None if real_shown else "real pole (no oscillation; its time constant: the damping table)")
-            real_shown = True
+            got = ax.plot(d["mode"][real], np.ones(int(real.sum())), "x", color=f"C{i}", ms=10, mew=2,
+                          label="real pole (no oscillation; its time constant: the damping table)")
+            marks.setdefault("real", got[0])
         rigid = np.isin(d["mode"].to_numpy(), rigid_labels(d))  # a label that does not bend the beam: ringed
         if rigid.any():
-            ax.plot(d["mode"][rigid], np.minimum(z[rigid], 1.0), "o", mfc="none", color=f"C{i}", ms=18, mew=1.5,
-                    label=None if rigid_shown else f"rigid motion, not the mode's bending (bending ratio < "
-                                                   f"{RIGID_BENDING:g})")
-            rigid_shown = True
+            got = ax.plot(d["mode"][rigid], np.minimum(z[rigid], 1.0), "o", mfc="none", color=f"C{i}", ms=18,
+                          mew=1.5, label=f"rigid motion, not the mode's bending (bending ratio < {RIGID_BENDING:g})")
+            marks.setdefault("rigid", got[0])
     ax.set_yscale("log")
     ax.set_xlabel("beam mode number")
     ax.set_ylabel("closed-loop damping ratio zeta (-)")
     ax.set_title("Closed-loop damping of each beam mode (unsaturated loop)")
     ax.grid(alpha=0.3, which="both")
-    handles, labels = ax.get_legend_handles_labels()
-    marks = [j for j, lab in enumerate(labels) if lab.startswith(("real pole", "rigid motion"))]  # after the lines
-    order = [j for j in range(len(labels)) if j not in marks] + marks
-    leg = ax.legend([handles[j] for j in order], [labels[j] for j in order], fontsize=10, loc="upper left",
-                    bbox_to_anchor=(1.01, 1.0))
+    leg = ax.legend(handles=lines + list(marks.values()), fontsize=10, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     plots.place_axes(fig, left=plots.left_inches([ax]), right=plots.artist_inches(fig, leg)[0] + 0.3, top=0.38,
                      bottom=0.61)
     return _save(fig, path)
