@@ -24,15 +24,16 @@ INDEX_UNITS: dict[str, tuple[str, str]] = {k: ("1" if u == "-" else u, d) for k,
 _SPECIAL = ("actuator", "nodes", "controller", "initial")
 
 
-def _default_axes(table: pd.DataFrame) -> list[str]:
+def _default_axes(table: pd.DataFrame) -> tuple[list[str], bool]:
     """Varied grid keys: the special keys and dotted scenario paths with more than one value; ``nodes`` is
     not one where each actuator has its own (a study's cases: the nodes follow the actuator, and as a
-    dimension of their own most of the grid would be empty)."""
+    dimension of their own most of the grid would be empty). Also whether that is so."""
     cand = [c for c in table.columns if c in _SPECIAL or "." in c]
     axes = [c for c in cand if table[c].nunique(dropna=False) > 1]
-    if _nodes_follow_actuator(table, axes):
+    follow = _nodes_follow_actuator(table, axes)
+    if follow:
         axes.remove("nodes")
-    return axes
+    return axes, follow
 
 
 def _nodes_follow_actuator(table: pd.DataFrame, axes: Sequence[str]) -> bool:
@@ -71,9 +72,7 @@ def sweep_dataset(table: pd.DataFrame, axes: Sequence[str] | None = None,
         import xarray  # noqa: F401
     except ImportError as exc:  # pragma: no cover - optional dependency
         raise ImportError("sweep_dataset needs xarray: pip install 'flexdamp[xarray]'") from exc
-    follow = axes is None and _nodes_follow_actuator(table, [c for c in ("actuator", "nodes") if c in table
-                                                             and table[c].nunique(dropna=False) > 1])
-    axes = list(_default_axes(table) if axes is None else axes)
+    axes, follow = _default_axes(table) if axes is None else (list(axes), False)
     missing = [a for a in axes if a not in table.columns]
     if missing:
         raise KeyError(f"axes: no column {missing[0]!r}; the table has {', '.join(map(str, table.columns))}")
