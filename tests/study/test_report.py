@@ -116,9 +116,10 @@ def test_table1_cells_are_their_own_rows_numbers(study_dir):
     """Keyed, not pooled: each cell of the report's regenerated Table 1 is its own row's number in
     results.json (actuator, initial condition, column), to half a unit in its last printed digit."""
     res = json.loads((study_dir / "results.json").read_text())
-    names = {"proof mass": "proof_mass", "reaction wheel": "reaction_wheel", "planar truss": "planar_truss",
-             "planar truss proof mass": "planar_truss_proof_mass"}
+    from flexdamp.actuators import actuator_class
+
     rows = {(r["actuator"], r["initial"]): r for r in res["table"] if r["controller"] == res["primary_controller"]}
+    names = {actuator_class(kind).display_name: kind for kind, _ in rows}  # the report names them so
     md = (study_dir / "report.md").read_text().split("## Table 1 regenerated", 1)[1].split("\n## ", 1)[0]
     lines = [ln for ln in md.splitlines() if ln.startswith("|")]
     head = [c.strip() for c in lines[0].strip("|").split("|")]
