@@ -1,16 +1,17 @@
 """What the CLI, the scenario and the reports read from an actuator class instead of its kind."""
 
-from flexdamp.actuators import Actuator, PlanarTruss, PlanarTrussProofMass, ProofMass, ReactionWheel, actuator_class
+from flexdamp.actuators import Actuator, PlanarTruss, PlanarTrussProofMass, ProofMass, ReactionWheel, display_name
 
 
 def test_display_names_through_the_registry():
-    assert {k: actuator_class(k).display_name for k in Actuator.registry} == {
+    assert {k: display_name(k) for k in Actuator.registry} == {
         "proof_mass": "proof mass", "reaction_wheel": "reaction wheel", "planar_truss": "planar truss",
         "planar_truss_proof_mass": "planar truss proof mass"}
 
 
 def test_a_new_kind_gets_its_own_display_name(fifth_type):
     assert fifth_type.display_name == "soft proof mass"  # not its parent's
+    assert display_name(fifth_type.kind) == "soft proof mass"  # the reports' name for it, by its kind
     assert fifth_type.study_units == 3 and fifth_type.node_rule() == "required"
 
 

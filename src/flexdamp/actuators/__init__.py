@@ -26,7 +26,7 @@ from .spatial import Frame3D, Kinematics3D, RigidBody3D, SpatialActuator, spatia
 for _cls in list(Actuator.registry.values()) + list(SpatialActuator.registry.values()):
     globals()[_cls.__name__] = _cls
 
-__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "actuator_class", "Frame3D", "Kinematics3D",
+__all__ = ["Actuator", "Drive", "Frame", "RigidBody", "DCMotor", "actuator_class", "display_name", "Frame3D", "Kinematics3D",
            "RigidBody3D", "SpatialActuator", "spatial_actuator_class"] + sorted(
     c.__name__ for c in list(Actuator.registry.values()) + list(SpatialActuator.registry.values())
 )
@@ -38,3 +38,8 @@ def actuator_class(kind: str) -> type[Actuator]:
         return Actuator.registry[kind]
     except KeyError:
         raise ValueError(f"actuator: unknown type {kind!r}; available: {', '.join(sorted(Actuator.registry))}") from None
+
+
+def display_name(kind: str) -> str:
+    """The words a report, figure or table uses for actuator type ``kind`` (its class's ``display_name``)."""
+    return actuator_class(kind).display_name

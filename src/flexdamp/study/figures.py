@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from ..actuators import actuator_class
+from ..actuators import display_name
 from ..metrics import RIGID_BENDING, rigid_labels
 from . import plots
 from .parallel import run_jobs
@@ -30,9 +30,6 @@ FIGURE_NUMBERS = {"proof_mass": 11, "reaction_wheel": 12, "planar_truss": 13, "p
 #: Controllers in words (legends).
 _CONTROLLER_WORDS = CONTROLLER_WORDS
 
-
-def _name(kind: str) -> str:
-    return actuator_class(kind).display_name
 
 
 def crop(result, span: float):
@@ -176,9 +173,9 @@ def indices_figure(path: Path, table: pd.DataFrame, controller: str = "lqr") -> 
             ours, study = sub[col].abs().to_numpy(float), sub[ref].to_numpy(float)
             ax.vlines(xs, np.fmin(ours, study), np.fmax(ours, study), color=f"C{i}", lw=1.2, alpha=0.6)
             # ours on top, Table 1's ring larger and open: where the two nearly meet, both stay visible
-            ax.plot(xs, ours, "o", color=f"C{i}", ms=6, zorder=3, label=f"{_name(kind)} (ours)")
+            ax.plot(xs, ours, "o", color=f"C{i}", ms=6, zorder=3, label=f"{display_name(kind)} (ours)")
             ax.plot(xs, study, "o", mfc="none", mec=f"C{i}", mew=1.6, ms=9, zorder=2,
-                    label=f"{_name(kind)} (Table 1)")
+                    label=f"{display_name(kind)} (Table 1)")
         ax.set_yscale("log")
         lo, hi = ax.get_ylim()
         if hi / lo < 100:  # short of two decades: plain numbers at the decades and at their 2s and 5s
@@ -214,7 +211,7 @@ def damping_figure(path: Path, run) -> Path:
         z = d["zeta_closed"].to_numpy(float)
         real = z >= 1.0  # a real eigenvalue: no oscillation, and no measure of how fast (it may be slow)
         lines += ax.plot(d["mode"], np.where(real, np.nan, z), "o-" if ctrl == "lqr" else "s--", color=f"C{i}",
-                         label=f"{_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
+                         label=f"{display_name(kind)}, {_CONTROLLER_WORDS.get(ctrl, ctrl)}")
         if real.any():
             got = ax.plot(d["mode"][real], np.ones(int(real.sum())), "x", color=f"C{i}", ms=10, mew=2,
                           label="real pole (no oscillation; its time constant: the damping table)")
@@ -315,7 +312,7 @@ def sensitivity_figure(path: Path, sens: pd.DataFrame, initial: str = "all") -> 
             ax.set_yticks(ticks, names)
             ax.tick_params(axis="y", length=0)
             ax.grid(alpha=0.3, axis="x")
-            ax.set_title(f"{_name(kind)}: {label.split(' (')[0]}")
+            ax.set_title(f"{display_name(kind)}: {label.split(' (')[0]}")
             ax.set_xlabel(f"change of {idx} (%)")
     from matplotlib.patches import Patch
 
@@ -361,11 +358,11 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         if kind in seen:
             continue
         seen.add(kind)
-        caps.append(f"Fig. 2: mode shapes of the beam with the {_name(kind)} actuator system: "
+        caps.append(f"Fig. 2: mode shapes of the beam with the {display_name(kind)} actuator system: "
                     f"{plots.describe_layout(res.plant, positions=False)} (bare beam, actuators locked and free, the free "
                     "actuator coordinates' 0 Hz motions left out; lateral deflection scaled to a largest |w| of 1, "
                     "the tip's positive)")
-        items.append((out / f"fig02_modes_{kind}.png", bare, res.plant, 4, f"Fig. 2: mode shapes, {_name(kind)}"))
+        items.append((out / f"fig02_modes_{kind}.png", bare, res.plant, 4, f"Fig. 2: mode shapes, {display_name(kind)}"))
     if items:
         figs.append((caps, partial(plots.plot_mode_shape_figures, items), 0.3 * len(items)))
     pc = run.primary
@@ -383,14 +380,14 @@ def study_figures(out: Path, run, sens: pd.DataFrame | None = None, jobs: int = 
         for span in spans:
             suffix = "" if span == 20.0 else f"_{span:g}s"
             first = "" if span == 20.0 else f" (the first {span:g} s)"
-            caps.append(f"Fig. {num}{first}: response of the {_name(kind)} system "
+            caps.append(f"Fig. {num}{first}: response of the {display_name(kind)} system "
                         f"({plots.describe_layout(res.plant, positions=False)}) under "
                         f"{_CONTROLLER_WORDS.get(pc, pc)} to the all-mode initial condition ({span:g} s)")
             items.append((out / f"fig{num}_{kind}{suffix}.png", res.plant, series, span,
-                          f"Fig. {num}: {_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}"))
+                          f"Fig. {num}: {display_name(kind)}, all modes, {_CONTROLLER_WORDS.get(pc, pc)}"))
     if items:
         figs.append((caps, partial(response_figures, items), 0.15 * len(items)))
-    volts = [(_name(k), run.runs[(k, pc, "all")].plant, _series(run, (k, pc, "all"))) for k in FIGURE_NUMBERS
+    volts = [(display_name(k), run.runs[(k, pc, "all")].plant, _series(run, (k, pc, "all"))) for k in FIGURE_NUMBERS
              if (k, pc, "all") in run.runs and _series(run, (k, pc, "all")) is not None]
     if volts:
         words = _CONTROLLER_WORDS.get(pc, pc)

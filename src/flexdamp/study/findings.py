@@ -17,7 +17,7 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-from ..actuators import actuator_class
+from ..actuators import display_name
 from .reference import TABLE1_JP_COLUMN
 
 __all__ = ["Finding", "FINDINGS", "JP_FINDINGS", "findings", "THRESHOLDS", "paragraph", "FINDINGS_JP", "DRAWN_JP", "SECOND_READINGS",
@@ -65,9 +65,6 @@ class Finding:
     text: str = ""
 
 
-def _name(kind: str) -> str:
-    return actuator_class(kind).display_name
-
 
 def _val(t: pd.DataFrame, kind: str, initial: str, col: str) -> float | None:
     # on the arrays: a boolean frame filter per value cost 8 ms, and the findings ask ~600 times
@@ -103,7 +100,7 @@ def truss_most_damping(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     worst_truss = max(v[k] for k in TRUSS)
     best_inertial = min(v[k] for k in INERTIAL)
     holds = worst_truss < best_inertial
-    text = ("J_D (all modes): " + ", ".join(f"{_name(k)} {_g(v[k])}" for k in TRUSS + INERTIAL) + " J s; "
+    text = ("J_D (all modes): " + ", ".join(f"{display_name(k)} {_g(v[k])}" for k in TRUSS + INERTIAL) + " J s; "
             f"the larger truss value ({_g(worst_truss)}) is {'below' if holds else 'not below'} "
             f"the smaller inertial value ({_g(best_inertial)})")
     return Finding("truss_most_damping", claim, test, holds, {f"J_D.{k}.all": v[k] for k in v}, text)
@@ -122,7 +119,7 @@ def planar_truss_mode1(t: pd.DataFrame, jp: str = "J_P") -> Finding:
     best = min(v.values())
     factor = best / pt if pt > 0 else float("inf")
     holds = factor >= f
-    text = (f"J_D (mode 1): planar truss {_g(pt)} J s against " + ", ".join(f"{_name(k)} {_g(v[k])}" for k in others)
+    text = (f"J_D (mode 1): planar truss {_g(pt)} J s against " + ", ".join(f"{display_name(k)} {_g(v[k])}" for k in others)
             + f"; the best inertia-type value is {_g(factor)} times the planar truss's "
             f"({'at least' if holds else 'less than'} {f:g})")
     nums = {"J_D.planar_truss.mode1": pt, **{f"J_D.{k}.mode1": v[k] for k in others}, "factor": factor}
@@ -178,7 +175,7 @@ def planar_truss_most_energy(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         for k, x in v.items():
             nums[f"{jp}.{k}.{ini}"] = x
         top = max(v, key=lambda k: v[k])
-        parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {_name(top)} {_g(v[top])} J"
+        parts.append(f"{ini}: planar truss {_g(v['planar_truss'])} J, largest {display_name(top)} {_g(v[top])} J"
                      if top != "planar_truss" else f"{ini}: planar truss {_g(v['planar_truss'])} J (largest)")
         if top != "planar_truss":
             exceptions.append(ini)
@@ -203,14 +200,14 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
         for i, x in enumerate(v, 1):
             nums[f"J_D.{k}.mode{i}"] = x
         ok = v[0] > v[1] > v[2]
-        parts.append(f"{_name(k)} {' > '.join(_g(x) for x in v) if ok else ', '.join(_g(x) for x in v)} J s"
+        parts.append(f"{display_name(k)} {' > '.join(_g(x) for x in v) if ok else ', '.join(_g(x) for x in v)} J s"
                      + ("" if ok else " (not decreasing)"))
         if not ok:
-            fails.append(_name(k))
+            fails.append(display_name(k))
         z = [_val(t, k, "mode1", f"zeta_{i}") if f"zeta_{i}" in t else None for i in (1, 2, 3)]
         rigid = _rigid_modes(t, k) & {1, 2, 3}
         if rigid and all(x is not None for x in z):  # a rigid motion's zeta says nothing of the mode's bending
-            zetas.append(f"{_name(k)} not judged (mode {', '.join(map(str, sorted(rigid)))}'s label is a rigid "
+            zetas.append(f"{display_name(k)} not judged (mode {', '.join(map(str, sorted(rigid)))}'s label is a rigid "
                          "motion, not its bending)")
             nums["zeta_rigid"] = nums.get("zeta_rigid", 0) + 1
         elif all(x is not None for x in z):
@@ -219,7 +216,7 @@ def higher_modes_better(t: pd.DataFrame, jp: str = "J_P") -> Finding:
             rising = z[0] < z[1] < z[2]
             nums["zeta_rising"] = nums.get("zeta_rising", 0) + int(rising)
             nums["zeta_judged"] = nums.get("zeta_judged", 0) + 1
-            zetas.append(f"{_name(k)} {', '.join(f'{x:.3g}' for x in z)}{' (rising)' if rising else ''}")
+            zetas.append(f"{display_name(k)} {', '.join(f'{x:.3g}' for x in z)}{' (rising)' if rising else ''}")
     if not parts:
         return _missing("higher_modes_better", claim, test)
     text = "J_D for modes 1, 2, 3: " + "; ".join(parts)

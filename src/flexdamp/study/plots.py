@@ -368,9 +368,9 @@ def describe_unit(label: str) -> str:
     """``"proof_mass[2]"`` -> ``"proof mass 2"``; a kind without a number -> its display name."""
     kind, _, num = label.partition("[")
     try:
-        from ..actuators import actuator_class
+        from ..actuators import display_name
 
-        words = actuator_class(kind).display_name
+        words = display_name(kind)
     except (KeyError, ValueError):  # an unknown kind: its name with spaces
         words = kind.replace("_", " ")
     num = num.rstrip("]")
@@ -463,7 +463,7 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
     (``natural``: Hz per ``(actuator, nodes)``) as dotted lines."""
     from matplotlib.ticker import NullLocator
 
-    from ..actuators import actuator_class
+    from ..actuators import display_name
 
     systems = list(dict.fromkeys(zip(table["actuator"], table["nodes"])))
     unit = table["unit"].iloc[0]
@@ -488,10 +488,10 @@ def plot_frequency_response(path: str | Path, table, natural: dict, title: str =
             y = curve["magnitude_dB"] if scale == "dB" else curve["magnitude"]
             mag_ax.plot(curve["frequency_hz"], y, **style)
             h = ph_ax.plot(curve["frequency_hz"], curve["phase_deg"], **style)[0]
-            handles.setdefault(f"{key}, {actuator_class(kind).display_name}" if loop == "closed" else key, h)
+            handles.setdefault(f"{key}, {display_name(kind)}" if loop == "closed" else key, h)
         where = f" at nodes {nodes}" if nodes else ""
-        mag_ax.set_title(f"{actuator_class(kind).display_name}{where}: magnitude", fontsize=11)
-        ph_ax.set_title(f"{actuator_class(kind).display_name}{where}: phase", fontsize=11)
+        mag_ax.set_title(f"{display_name(kind)}{where}: magnitude", fontsize=11)
+        ph_ax.set_title(f"{display_name(kind)}{where}: phase", fontsize=11)
         mag_ax.set_ylabel(f"|G| (dB re 1 {unit})" if scale == "dB" else f"|G| ({unit})")
         if scale != "dB":
             mag_ax.set_yscale("log")

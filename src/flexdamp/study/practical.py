@@ -35,7 +35,7 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-from ..actuators import actuator_class
+from ..actuators import display_name
 from ..plant import Plant
 from ..plant.sensors import location_sensors
 from ..scenario import Scenario
@@ -165,9 +165,6 @@ def practical_table(scenario: Scenario, truth_elements: int = TRUTH_ELEMENTS, jo
     return pd.DataFrame(rows, columns=list(PRACTICAL_COLUMNS))
 
 
-def _name(kind: str) -> str:
-    return actuator_class(kind).display_name
-
 
 def _ranking(t: pd.DataFrame, controller: str, index: str) -> list[str]:
     """Actuators from best (smallest ``index``) to worst; an unstable loop last."""
@@ -189,28 +186,28 @@ def practical_findings(table: pd.DataFrame, index: str = "J_D") -> list[dict[str
         unstable = [k for k, u in zip(t[t["controller"] == c]["actuator"], t[t["controller"] == c]["unstable"]) if u]
         bests[c] = rank[0]
         same = rank == ideal
-        text = (f"Under {c} on the truth model, by {index}: " + " < ".join(_name(k) for k in rank)
-                + (f" ({', '.join(_name(k) for k in unstable)} unstable)" if unstable else "")
-                + f"; the study's ranking ({' < '.join(_name(k) for k in ideal)}) "
+        text = (f"Under {c} on the truth model, by {index}: " + " < ".join(display_name(k) for k in rank)
+                + (f" ({', '.join(display_name(k) for k in unstable)} unstable)" if unstable else "")
+                + f"; the study's ranking ({' < '.join(display_name(k) for k in ideal)}) "
                 + ("survives." if same else "does not survive."))
         out.append({"id": f"ranking_{c}", "controller": c, "index": index, "ranking": rank, "ideal_ranking": ideal,
                     "unstable": unstable, "ranking_survives": same, "best": rank[0], "text": text})
     overall = set(bests.values())
-    realistic = ", ".join(f"{c}: {_name(k)}" for c, k in bests.items())
+    realistic = ", ".join(f"{c}: {display_name(k)}" for c, k in bests.items())
     if len(overall) == 1:
-        verdict = (f"{_name(next(iter(overall)))} is the best actuator by {index} under every realistic controller "
-                   f"({', '.join(CONTROLLERS)}); under the study's idealised LQR it is {_name(ideal[0])}.")
+        verdict = (f"{display_name(next(iter(overall)))} is the best actuator by {index} under every realistic controller "
+                   f"({', '.join(CONTROLLERS)}); under the study's idealised LQR it is {display_name(ideal[0])}.")
     else:
         verdict = (f"No one actuator is best by {index} under every realistic controller ({realistic}); under the "
-                   f"study's idealised LQR it is {_name(ideal[0])}.")
+                   f"study's idealised LQR it is {display_name(ideal[0])}.")
     survives = all(f["ranking_survives"] for f in out)
     n_surv = sum(f["ranking_survives"] for f in out)
     out.insert(0, {"id": "best_realistic", "index": index, "best": bests, "ideal_best": ideal[0], "text": verdict})
     t1 = study_ranking(index)
-    t1_text = (f" (Clark's own Table 1 ranks mode 1 by {index}: {' < '.join(_name(k) for k in t1)}; ours "
+    t1_text = (f" (Clark's own Table 1 ranks mode 1 by {index}: {' < '.join(display_name(k) for k in t1)}; ours "
                f"{'agrees' if t1 == ideal else 'differs'}.)") if t1 else ""
     out.insert(1, {"id": "ranking_survives", "index": index, "ranking_survives": survives, "table1_ranking": t1,
-                   "text": f"The study's ranking by {index} (the idealised run: {' < '.join(_name(k) for k in ideal)}) "
+                   "text": f"The study's ranking by {index} (the idealised run: {' < '.join(display_name(k) for k in ideal)}) "
                            f"survives under {n_surv} of the {len(CONTROLLERS)} realistic controllers.{t1_text}"})
     return out
 
@@ -260,7 +257,7 @@ def report_blocks(practical: dict[str, Any]) -> list[tuple]:
               f"Cost: {s['wall_time']:.0f} s of run time summed over the rows."),
         ("table", ["actuator", "controller", "law", "J", "J_P_abs (J)", "J_D (J s)", "peak current (A)",
                    "peak stroke (m)", "margin (1/s)", "ended by"],
-         [[_name(r["actuator"]), r["controller"], r["law"], _f(r["J"]), _f(r["J_P_abs"]), _f(r["J_D"]),
+         [[display_name(r["actuator"]), r["controller"], r["law"], _f(r["J"]), _f(r["J_P_abs"]), _f(r["J_D"]),
            _f(r["peak_current_A"]), _f(r["peak_stroke_m"]), _f(r["stability_margin"]),
            "unstable" if r["unstable"] else (r["ended_by"] or "-")] for r in practical["rows"]]),
     ]
@@ -273,10 +270,10 @@ def report_blocks(practical: dict[str, Any]) -> list[tuple]:
                        "damping ratio of the residual modes (the beam modes the design never saw)."))
         B.append(("table", ["actuator", "controller", "design margin (1/s)", "truth margin (1/s)", "unstable",
                             "least residual zeta", "at mode", "zeta mode 1"],
-                  [[_name(r["actuator"]), r["controller"], _f(r["design_margin"]), _f(r["truth_margin"]),
+                  [[display_name(r["actuator"]), r["controller"], _f(r["design_margin"]), _f(r["truth_margin"]),
                     "yes" if r["unstable"] else "no", _f(r["residual_zeta_min"]), str(r["residual_mode_min"]),
                     _f(r["zeta_mode1"])] for r in sp["rows"]]))
-        bad = [f"{_name(r['actuator'])} {r['controller']}" for r in sp["rows"] if r["unstable"]]
+        bad = [f"{display_name(r['actuator'])} {r['controller']}" for r in sp["rows"] if r["unstable"]]
         B.append(("p", ("Unstable on the truth model: " + ", ".join(bad) + ".") if bad
                   else "Every design stays stable on the truth model."))
     return B

@@ -229,14 +229,11 @@ def _pct(v: Any) -> str:
 
 def report_blocks(table: pd.DataFrame) -> list[tuple]:
     """The report's section on the table: a heading, a sentence on the settings, the table."""
-    from ..actuators import actuator_class
+    from ..actuators import display_name
     from .tables import fmt
 
     def _f(v: Any, digits: int = 3) -> str:  # the report's number format (report imports this module)
         return "-" if v is None else fmt(v, digits)
-
-    def _name(kind: str) -> str:
-        return actuator_class(kind).display_name
 
     rows = [{k: (None if not isinstance(v, str) and pd.isna(v) else v) for k, v in r.items()}
             for r in table.to_dict(orient="records")]  # no NaN in a report: a dash
@@ -255,7 +252,7 @@ def report_blocks(table: pd.DataFrame) -> list[tuple]:
               "the method's share of each change. Peak current and stroke are at Radau's accepted steps."),
         ("table", ["actuator", "initial", "effect", "J", "J change", "J_P_abs (J)", "J_P_abs change", "J_D (J s)",
                    "J_D change", "peak current (A)", "peak stroke (m)", "J_stop (J)", "ended by"],
-         [[_name(r["actuator"]), r["initial"], r["effect"], _f(r["J"]), _pct(r["J_change"]), _f(r["J_P_abs"]),
+         [[display_name(r["actuator"]), r["initial"], r["effect"], _f(r["J"]), _pct(r["J_change"]), _f(r["J_P_abs"]),
            _pct(r["J_P_abs_change"]), _f(r["J_D"]), _pct(r["J_D_change"]), _f(r["peak_current_A"]),
            _f(r["peak_stroke_m"]), _f(r["J_stop"]), r["ended_by"]] for r in rows]),
     ]

@@ -19,7 +19,7 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-from ..actuators import actuator_class
+from ..actuators import display_name
 from ..metrics import FAST_BENDING, RIGID_BENDING, is_rigid
 from ..outputs import atomic_path, write_text
 from .cases import COLUMNS, columns_frame, relative_change
@@ -34,9 +34,6 @@ __all__ = ["build_results", "write_outputs", "render_blocks", "to_markdown", "to
 
 INDEX_COLS = ("J", "J_P_net", "J_P_drawn", "J_P_abs", "J_D")
 
-
-def _name(kind: str) -> str:
-    return actuator_class(kind).display_name
 
 
 def _id(*parts: str) -> str:
@@ -269,7 +266,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     B.append(("h", 2, "Table 1 regenerated, beside the study's"))
     hdr = ["actuator", "initial", "J", "J T1", "J ratio", "J_P_abs (J)", "J_P T1 (J)", "J_P_abs ratio", "J_D (J s)",
            "J_D T1 (J s)", "J_D ratio"]
-    rows = [[_name(r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
+    rows = [[display_name(r["actuator"]), r["initial"], _f(r["J"]), _f(r["J_table1"]), _f(r["J_ratio"], 2),
              _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["J_P_abs_ratio"], 2), _f(r["J_D"]), _f(r["J_D_table1"]),
              _f(r["J_D_ratio"], 2)] for r in res["table"] if r["controller"] == res["primary_controller"]]
     B.append(("table", hdr, rows))
@@ -278,7 +275,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     hdr = ["actuator", "controller", "initial", "J", "J_P_net (J)", "J_P_drawn (J)", "J_P_abs (J)", "J_D (J s)",
            "peak voltage (V)", "peak current (A)", "saturated time (s)", "t to 1 % E0 (s)", "energy audit",
            "ended by"]
-    rows = [[_name(r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
+    rows = [[display_name(r["actuator"]), r["controller"], r["initial"], _f(r["J"]), _f(r["J_P_net"]),
              _f(r["J_P_drawn"]), _f(r["J_P_abs"]), _f(r["J_D"]), _f(r["peak_voltage"]), _f(r.get("peak_current")),
              _f(r["saturated_time"]),
              _f(r["time_to_1pct"]), _f(r["energy_audit"], 2), r["ended_by"]] for r in res["table"]]
@@ -288,7 +285,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f"J_vs_lqr: {COLUMNS['J_vs_lqr'][1]}; J_P_abs_vs_lqr and J_D_vs_lqr the same for J_P_abs "
                        "and J_D." + _slow_beside(res)))
         B.append(("table", ["actuator", "initial", "J_vs_lqr", "J_P_abs_vs_lqr", "J_D_vs_lqr"],
-                  [[_name(r["actuator"]), r["initial"], _f(r["J_vs_lqr"]), _f(r["J_P_abs_vs_lqr"]),
+                  [[display_name(r["actuator"]), r["initial"], _f(r["J_vs_lqr"]), _f(r["J_P_abs_vs_lqr"]),
                     _f(r["J_D_vs_lqr"])] for r in res["energy_lqr_vs_lqr"]]))
 
     B.append(("h", 2, "Damping ratio of each beam mode, open and closed loop"))
@@ -299,7 +296,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
     if res.get("as_built"):
         from .realism import as_built_blocks
 
-        B += as_built_blocks(res["as_built"], _name)
+        B += as_built_blocks(res["as_built"], display_name)
 
     ic = res.get("integrator_comparison")
     if ic:
@@ -308,7 +305,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", f"Relative difference of each index, ({ic['integrator']} (dt = {ic['dt']} s) - exact) / |exact|. "
                        "Largest magnitude: " + ", ".join(f"{k} {_f(v)}" for k, v in mx.items()) + "."))
         B.append(("table", ["actuator", "controller", "initial"] + [f"{k} diff" for k in INDEX_COLS],
-                  [[_name(r["actuator"]), r["controller"], r["initial"]]
+                  [[display_name(r["actuator"]), r["controller"], r["initial"]]
                    + [_f(r[f"{k}_rel_diff"]) for k in INDEX_COLS] for r in ic["rows"]]))
 
     sens = res.get("sensitivity")
@@ -324,7 +321,7 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
                   [[v["variation"]] + [_yes(v[k]) for k in keys] for v in sens["findings_by_variation"]]))
         sens_rows = ("table", ["variation", "actuator", "initial", "J", "J change", "J_P_net (J)", "J_P_net change",
                                "J_D (J s)", "J_D change", "saturated (s)"],
-                     [[r["variation"], _name(r["actuator"]), r["initial"], _f(r["J"]),
+                     [[r["variation"], display_name(r["actuator"]), r["initial"], _f(r["J"]),
                        _f(r["J_change"]), _f(r["J_P_net"]), _f(r["J_P_net_change"]), _f(r["J_D"]),
                        _f(r["J_D_change"]), _f(r.get("saturated_time"))] for r in sens["rows"]])
     else:
@@ -394,7 +391,7 @@ def mode_numbering(record: dict[str, Any], damping: list[dict[str, Any]], primar
             match = next((d for d in labels if d["zeta_open"] < 1.0 and abs(d["f_open_hz"] / f - 1) <= 0.01), None)
             pairs.append((r["mode"], f, match["mode"] if match else None))
         if any(m != k for k, _, m in pairs):
-            parts.append(f"{_name(kind)}: " + ", ".join(
+            parts.append(f"{display_name(kind)}: " + ", ".join(
                 f"open-loop mode {k} ({_f(f, 4)} Hz) = " + (f"the damping table's mode {m}" if m else "no mode of the damping table")
                 for k, f, m in pairs))
     return ("Mode numbers here and in the damping table (labelled by the locked-actuator modes) differ for "
@@ -443,7 +440,7 @@ def frequency_blocks(record: dict[str, Any], figure: tuple[str, str] | None,
         star = lambda r, k: "*" if r[f"{k}_peak_at_edge"] else ""  # noqa: E731
         appendix.append(("table", ["actuator", "open-loop mode", "f_n open (Hz)", "open peak (dB)", "at (Hz)", "closed peak (dB)",
                               "at (Hz)", "reduction (dB)"],
-                    [[_name(r["actuator"]), r["mode"], _f(r["natural_frequency_hz"], 4),
+                    [[display_name(r["actuator"]), r["mode"], _f(r["natural_frequency_hz"], 4),
                       _f(r["open_peak_dB"], 4) + star(r, "open"), _f(r["open_peak_hz"], 4),
                       _f(r["closed_peak_dB"], 4) + star(r, "closed"), _f(r["closed_peak_hz"], 4),
                       _f(r["peak_reduction_dB"], 3)] for r in record["peaks"]]))
@@ -469,7 +466,7 @@ def _slow_beside(res: dict[str, Any]) -> str:
     if not worse:
         return ""
     return (" A J_D_vs_lqr below 1 does not see slow real poles (What J_D does not see, above): under energy LQR "
-            + "; ".join(f"the {_name(k)}'s slowest has a time constant of {_f(e[k])} s"
+            + "; ".join(f"the {display_name(k)}'s slowest has a time constant of {_f(e[k])} s"
                         + (f" (LQR: {_f(base[k])} s)" if k in base else "") for k in worse) + ".")
 
 
@@ -480,7 +477,7 @@ def rigid_caveat(res: dict[str, Any]) -> str:
     slow = _slowest_real(res, pc)
     if not slow:
         return ""
-    which = "; ".join(f"the {_name(k)}'s slowest, {_f(t)} s" for k, t in slow.items())
+    which = "; ".join(f"the {display_name(k)}'s slowest, {_f(t)} s" for k, t in slow.items())
     return ("**What J_D does not see.** J_D integrates the mechanical energy; a rigid motion holds none. Where a "
             "system's closed loop has slow real (non-oscillating) poles, the structure can sit displaced with "
             f"little energy and J_D does not count it: under {CONTROLLER_WORDS.get(pc, pc)}, real poles with time "
@@ -503,7 +500,7 @@ def compared_sentence(res: dict[str, Any]) -> str:
     what = sc["description"][:1].upper() + sc["description"][1:]
     return (f"**What was compared.** {what}. "
             + (f"Each of the {n.get(len(kinds), len(kinds))} actuator systems" if len(kinds) > 1 else "The actuator system")
-            + f" ({words([_name(k) for k in kinds])}) is driven by the same DC motor under full-state "
+            + f" ({words([display_name(k) for k in kinds])}) is driven by the same DC motor under full-state "
             + words([CONTROLLER_WORDS.get(c, c) for c in ctrls]) + f" with voltage saturation and damps the {beam} "
             f"truss-beam from {n.get(len(starts), len(starts))} initial condition{'s' if len(starts) > 1 else ''} "
             f"({', '.join(starts)}); our numbers are set beside Clark's Table 1"
@@ -522,7 +519,7 @@ def _damping_rows(damping: list[dict[str, Any]], modes: list[int]) -> list[list[
         loops = groups.setdefault(d["actuator"], {"open loop (V = 0)": {}})
         loops["open loop (V = 0)"][d["mode"]] = cell(d["zeta_open"], d.get("bending_ratio_open"))
         loops.setdefault(d["controller"], {})[d["mode"]] = cell(d["zeta_closed"], d.get("bending_ratio"))
-    return [[_name(k), loop] + [z.get(m, _f(None)) for m in modes] for k, loops in groups.items()
+    return [[display_name(k), loop] + [z.get(m, _f(None)) for m in modes] for k, loops in groups.items()
             for loop, z in loops.items()]
 
 
@@ -532,7 +529,7 @@ def _neutral_sentence(zero: dict[str, int]) -> str:
     if not zero:
         return ""
     return (" With the motors shorted (V = 0) the open loop is only neutrally stable: "
-            + ", ".join(f"{_name(k)} {n} zero eigenvalue{'s' if n != 1 else ''}" for k, n in zero.items())
+            + ", ".join(f"{display_name(k)} {n} zero eigenvalue{'s' if n != 1 else ''}" for k, n in zero.items())
             + " (the actuators' own positions, a proof mass's travel, a wheel's angle, a link's extension, which "
               "only the loop holds).")
 
@@ -552,7 +549,7 @@ def _damping_caption(damping: list[dict[str, Any]]) -> str:
             "oscillate, and it can be slow")
     if real:
         text += ": " + "; ".join(
-            f"{_name(k)} ({loop}) mode {m}: real, |lambda|/2pi = {_f(f)} Hz, time constant {_f(tau)} s"
+            f"{display_name(k)} ({loop}) mode {m}: real, |lambda|/2pi = {_f(f)} Hz, time constant {_f(tau)} s"
             for k, loop, m, f, tau in real)
     text += "."
     rigid, fast, seen = [], [], set()
@@ -562,7 +559,7 @@ def _damping_caption(damping: list[dict[str, Any]]) -> str:
             if r is None or r != r or (d["actuator"], loop, d["mode"]) in seen:
                 continue
             seen.add((d["actuator"], loop, d["mode"]))
-            said = f"{_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})"
+            said = f"{display_name(d['actuator'])} ({loop}) mode {d['mode']} (bending ratio {r:.2g})"
             if is_rigid(r):
                 rigid.append(said)
             elif r > FAST_BENDING:
@@ -599,21 +596,21 @@ def _peaks_text(record: dict[str, Any]) -> str:
                     else " (largest at the highest frequency drawn)" if f >= hi * (1 - 1e-9) else "")
     text = (f"Largest closed-loop magnitude of each system over {lo:g}-{hi:g} Hz, lowest first (what is left to "
             f"respond, dB re 1 {record['unit']}; the systems compare on it): " + "; ".join(
-                f"{_name(k)} {_f(v['dB'], 3)} dB at {_f(v['Hz'], 3)} Hz{at(v['Hz'])}"
+                f"{display_name(k)} {_f(v['dB'], 3)} dB at {_f(v['Hz'], 3)} Hz{at(v['Hz'])}"
                 for k, v in sorted(top.items(), key=lambda kv: kv[1]["dB"])) + ". " if top else "")
     text += ("Largest peak reduction, "
             "20 log10(open / closed), which also measures how lightly the shorted open loop rings: " + "; ".join(
-                f"{_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{_edge(r)} at open-loop mode {r['mode']} "
+                f"{display_name(k)} {_f(r['peak_reduction_dB'], 3)} dB{_edge(r)} at open-loop mode {r['mode']} "
                 f"({_f(r['natural_frequency_hz'], 4)} Hz)" for k, r in best.items()) + " (* at a band edge: no peak "
             "inside).")
     if raised:
         text += (f" The loop raises the response by more than {RAISED_DB:g} dB at: " + "; ".join(
-            f"{_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(m)}" for k, m in raised.items())
+            f"{display_name(k)} mode{'s' if len(m) > 1 else ''} {', '.join(m)}" for k, m in raised.items())
             + " (* a band edge: the flank of a neighbouring or moved mode, not a peak).")
     soft = {k: b for k, b in (record.get("raised_bands_hz") or {}).items() if b}
     if soft:
         text += (f" The closed loop is more compliant than the open loop (by more than {RAISED_DB:g} dB) over: "
-                 + "; ".join(f"{_name(k)} " + ", ".join(f"{_f(lo, 3)}-{_f(hi, 3)} Hz" for lo, hi in b)
+                 + "; ".join(f"{display_name(k)} " + ", ".join(f"{_f(lo, 3)}-{_f(hi, 3)} Hz" for lo, hi in b)
                              for k, b in soft.items())
                  + ": there the loop softens the structure.")
     return text
@@ -724,7 +721,7 @@ def regeneration_sentence(res: dict[str, Any]) -> str:
     if not back:
         return ""
     drive = [k for k in kinds if all(r["J_P_net"] > 0 for r in rows if r["actuator"] == k)]
-    names = lambda ks: ", ".join(_name(k) for k in ks)  # noqa: E731
+    names = lambda ks: ", ".join(display_name(k) for k in ks)  # noqa: E731
     one = len(back) == 1
     text = (f"Under {CONTROLLER_WORDS.get(pc, pc)} the {names(back)} regenerate{'s' if one else ''}: J_P_net < 0 from "
             f"every start ({'its motors brake' if one else 'their motors brake'} the beam and return most of its "
@@ -857,7 +854,7 @@ def moves_sentence(res: dict[str, Any]) -> str:
         if any(x is None or x != x for x in sat):
             continue  # no saturated time: no claim about the limit
         still = sat[0] == 0 and sat[1] == 0
-        parts.append(f"under {v['variation']}, the {_name(r['actuator'])}'s {r['initial']} J_D, "
+        parts.append(f"under {v['variation']}, the {display_name(r['actuator'])}'s {r['initial']} J_D, "
                      f"{100 * r['J_D_change']:+.0f} % (saturated {_f(r['saturated_time'])} s, at the default "
                      f"{_f(d['saturated_time'])} s: " + ("neither run reaches the voltage limit, so the move is the "
                                                           "LQR design's on the changed plant" if still else
@@ -877,7 +874,7 @@ def return_sentence(res: dict[str, Any]) -> str:
         back = [r for r in rows if r.get("return_over_draw", True)]
         if not back:
             continue
-        which = "; ".join(f"{r['initial']}: the {_name(r['actuator'])} returns {_f(-r['J_P_net'])} J (J_P_net "
+        which = "; ".join(f"{r['initial']}: the {display_name(r['actuator'])} returns {_f(-r['J_P_net'])} J (J_P_net "
                           f"{_f(r['J_P_net'])} J), the planar truss's J_P_net is {_f(r['planar_truss_J_P_net'])} J"
                           for r in back)
         share = "its only exception" if len(rows) == 1 else (f"all {len(rows)} of its exceptions" if len(back) == len(rows)
@@ -925,7 +922,7 @@ def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
     for r in res["table"]:
         if r["controller"] != res["primary_controller"] or r["initial"] != "all":
             continue
-        rows.append([_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_P_drawn"]),
+        rows.append([display_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_P_drawn"]),
                      _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"]), _f(r.get("peak_current"))])
     return rows
 

@@ -115,10 +115,10 @@ def kind_legend(kinds) -> str:
 
 
 def _display(kind: str) -> str:
-    from ..actuators import actuator_class
+    from ..actuators import display_name
 
     try:
-        return actuator_class(kind).display_name
+        return display_name(kind)
     except (KeyError, ValueError):
         return kind
 
