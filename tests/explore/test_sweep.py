@@ -121,8 +121,11 @@ def test_spec_is_validated_before_running(tmp_path):
         load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\n"motor.R_x" = [1]\n')
     with pytest.raises(ScenarioError, match=r"motor.R_a"):
         load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\n"motor.R_a" = [1, -2]\n')
-    with pytest.raises(ScenarioError, match=r"cases\[1\]: .*nodes"):
+    with pytest.raises(ScenarioError, match=r"^cases\[1\]: nodes: must be an integer in \[1, 4\].*, got 9$"):
         load_spec(text='[[cases]]\nactuator = "proof_mass"\nnodes=[2]\n[[cases]]\nactuator = "proof_mass"\nnodes = [9]\n')
+    with pytest.raises(ScenarioError, match=r"^cases\[0\]: nodes: must be an integer in \[1, 6\]"):  # the case's beam
+        load_spec(text='[[cases]]\nactuator = "proof_mass"\nnodes = [7]\n"beam.n_elements" = 6\n')
+    assert len(load_spec(text='[[cases]]\nactuator = "proof_mass"\nnodes = [6]\n"beam.n_elements" = 6\n').cases) == 1
     with pytest.raises(ScenarioError, match="controller"):
         load_spec(text='[defaults]\nactuator = "proof_mass"\n[grid]\ncontroller = ["lqr", "pid"]\n')
     with pytest.raises(ScenarioError, match="bogus: unknown sweep key"):

@@ -206,15 +206,15 @@ def _validate_case(raw: dict, case: SweepCase) -> None:
         if nodes is not None and (not isinstance(nodes, list)
                                   or not all(isinstance(n, int) and not isinstance(n, bool) for n in nodes)):
             raise ScenarioError(f"nodes: must be a list of integers (got {nodes!r})")
-        sc = scenario_from_dict(raw, case.overrides(raw))
+        overrides = case.overrides(raw)
+        if nodes:  # the builder checks them below, on the case's beam, under the spec's own name "nodes"
+            overrides["study"]["cases"] = []  # (the same check the scenario makes of its study.cases)
+        sc = scenario_from_dict(raw, overrides)
         if p.get("controller") is not None:
             check_controller(p["controller"])
         ScenarioBuilder(sc).actuators(p["actuator"], nodes or None, where="nodes")
         sc.initial_energy(str(p["initial"]))
     except ValueError as exc:
-        msg = str(exc)
-        if p.get("nodes"):  # the case's nodes became the scenario's one case: name the spec's own field
-            msg = msg.replace("study.cases[0].nodes", "nodes")
-        raise ScenarioError(f"{case.where}: {msg}") from None
+        raise ScenarioError(f"{case.where}: {exc}") from None
 
 
