@@ -139,6 +139,25 @@ def test_the_equivalent_beam_has_the_closed_form_bending_axial_and_shear_constan
 
 
 @pytest.mark.parametrize("pattern", ["alternating", "helical"])
+@pytest.mark.parametrize("batten, diagonal", [(1.0, 1.0), (0.3, 2.0)])
+def test_the_torsion_constant_is_the_statics_of_one_bay(pattern, batten, diagonal):
+    """GJ by hand: a cut through a bay meets three longerons and three diagonals, equal by the threefold
+    symmetry. Torque: each diagonal's horizontal part F_d b / L_d at the face's distance R/2 from the axis,
+    so f_d = 2 L_d / (3 b R) per unit torque; no axial force: f_l = -f_d h / L_d. Battens, by a joint's
+    equilibrium: the helical pattern turns both diagonals at a joint the same way (their pull, inward,
+    is the battens' push: f_b = -f_d b / L_d); the alternating one meets the two diagonals of one face
+    in opposite senses, cancelling (f_b = 0). Unit load: twist per bay = sum f^2 L / EA, so
+    GJ = h / (3 sum f^2 L / EA) = 3 b^2 R^2 h / (4 (L_d^3 / EA_d + h^3 / EA_l [+ b^3 / EA_b]))."""
+    truss = replace(mini_mast(pattern=pattern), batten_EA=batten * EA_L, diagonal_EA=diagonal * EA_L)
+    b = np.sqrt(3) * R
+    L_d = np.hypot(b, H)
+    compliance = L_d**3 / truss.diagonal_EA + H**3 / truss.longeron_EA
+    if pattern == "helical":
+        compliance += b**3 / truss.batten_EA
+    assert np.isclose(equivalent_beam(truss).GJ, 3 * b**2 * R**2 * H / (4 * compliance), rtol=1e-9)
+
+
+@pytest.mark.parametrize("pattern", ["alternating", "helical"])
 def test_tip_deflection_is_the_timoshenko_beams(pattern):
     """The 18-bay truss under a tip shear: V L^3 / (3 EI) + V L / GA with the equivalent beam's constants
     (found on cantilevers of 4 and 12 bays, not this one), where Euler-Bernoulli misses the shear."""
