@@ -1,6 +1,7 @@
 """The search design (design_fast): the same gain as the reference LQR, with and without a cross term."""
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
 
 from flexdamp.actuators import ProofMass
@@ -64,3 +65,24 @@ def test_newton_refined_design_keeps_the_schur_of_its_final_gain():
     assert d.closed_loop_schur is not None
     assert np.array_equal(d.closed_loop_schur.matrix, plant.A - plant.B @ d.K)
     np.testing.assert_allclose(d.K, first.K, rtol=0, atol=1e-8 * np.abs(first.K).max())
+
+
+def test_lqr_refines_scipys_solution_where_its_residual_misses_the_tolerance():
+    # proof masses at the root of the 20-element beam: SciPy's balanced CARE lands at 1.8e-6 (was refused
+    # by `simulate`, while `place` scored the same design); Newton steps from it meet 1e-8
+    plant = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (1, 2, 3)])
+    Q, R = plant.state_weight(1e4), np.eye(3)
+
+    def residual(S):  # the Riccati equation's, term by term, here
+        K = np.linalg.solve(R, plant.B.T @ S)
+        terms = [plant.A.T @ S, S @ plant.A, S @ plant.B @ K, Q]
+        return np.linalg.norm(terms[0] + terms[1] - terms[2] + terms[3]) / max(np.linalg.norm(t) for t in terms)
+
+    raw = sla.solve_continuous_are(plant.A, plant.B, Q, R, balanced=True)
+    if residual(raw) <= 1e-8:
+        pytest.skip("this SciPy's solution already meets the tolerance: nothing to refine")
+    d = lqr(plant.A, plant.B, Q, R)
+    assert residual(d.S) <= 1e-8 and np.isclose(d.residual, residual(d.S), rtol=1e-6)
+    assert np.max(np.linalg.eigvals(plant.A - plant.B @ d.K).real) < 0
+    # the second method: the Hamiltonian's ordered Schur form (design_fast)
+    np.testing.assert_allclose(d.S, design_fast(plant.A, plant.B, Q, R).S, rtol=0, atol=1e-9 * np.abs(d.S).max())

@@ -64,3 +64,62 @@ def test_drawn_energy_does_not_depend_on_the_first_block(monkeypatch):
     assert rows[0]["t_end"] == pytest.approx(rows[1]["t_end"], abs=1e-3)
     for k in ("J_P_drawn", "J_P_abs", "J", "J_P_net", "J_D"):
         assert rows[0][k] == pytest.approx(rows[1][k], rel=1e-8), k
+
+
+def test_a_power_that_changes_sign_within_every_step_is_split_a_chunk_at_a_time(monkeypatch):
+    """Proof masses at the root of the 20-element beam, unsaturated: the controller's voltages ring the
+    14 kHz modes, so every 6 ms step's power changes sign and is halved down to its Taylor pieces
+    (2^7 each). Unbounded, `place --rank-by J_P` on the README's beam asked for 47 GiB at 96 s of
+    the run; the steps are now split a chunk at a time. Chunks change no number (each step's split is
+    its own), and J_P_net is the exact integral whatever the split."""
+    import flexdamp.simulate.exact.power_split as ps
+    from flexdamp.actuators import ProofMass
+    from flexdamp.control import lqr
+    from flexdamp.plant import assemble
+    from flexdamp.simulate import modal_initial_state, simulate
+    from flexdamp.structure import Beam
+    from support import MOTOR
+
+    plant = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (1, 2, 3)])
+    design = lqr(plant.A, plant.B, plant.state_weight(1e4), np.eye(3))
+    x0 = modal_initial_state(plant, "all", energy=20.0)
+    seen = []
+    split = ps._split_rows
+
+    def counted(region, level, Z, *args, **kwargs):
+        seen.append(len(Z))
+        return split(region, level, Z, *args, **kwargs)
+
+    monkeypatch.setattr(ps, "_split_rows", counted)
+    runs = []
+    for chunk in (ps._CHUNK, 16):
+        monkeypatch.setattr(ps, "_CHUNK", chunk)
+        seen.clear()
+        runs.append(simulate(plant, design, x0, V_max=np.inf, t_max=0.05).indices)
+        assert len(seen) > 20  # the halvings ran
+    assert max(seen) > 16  # ... on more steps at once than the small chunk: it was cut
+    (full, small) = runs
+    for k in ("J_P_abs", "J_P_drawn", "J_P_net", "J"):
+        assert getattr(small, k) == pytest.approx(getattr(full, k), rel=1e-12), k
+    assert full.J_P_abs - full.J_P_net > 1e-5 * full.J_P_abs  # energy was returned: the split had work
+
+
+@pytest.mark.slow
+def test_the_split_of_a_ringing_power_against_radau():
+    """The same run against SciPy's Radau (rtol 1e-8, 45 s): its J_P_abs and J_P_drawn, from its dense
+    output, agree to 5e-6 and 2.4e-6 (Radau at 1e-6 and 1e-8 are themselves 7.8e-6 apart on J_P_drawn)."""
+    from flexdamp.actuators import ProofMass
+    from flexdamp.control import lqr
+    from flexdamp.plant import assemble
+    from flexdamp.simulate import modal_initial_state, simulate
+    from flexdamp.structure import Beam
+    from support import MOTOR
+
+    plant = assemble(Beam(20.16, 1.339e7, 34.3, 20), [ProofMass(k, MOTOR) for k in (1, 2, 3)])
+    design = lqr(plant.A, plant.B, plant.state_weight(1e4), np.eye(3))
+    x0 = modal_initial_state(plant, "all", energy=20.0)
+    exact = simulate(plant, design, x0, V_max=np.inf, t_max=0.05).indices
+    radau = simulate(plant, design, x0, V_max=np.inf, t_max=0.05, method="radau", options={"rtol": 1e-8}).indices
+    assert exact.J_P_net == pytest.approx(radau.J_P_net, rel=1e-7)
+    assert exact.J_P_abs == pytest.approx(radau.J_P_abs, rel=2e-5)
+    assert exact.J_P_drawn == pytest.approx(radau.J_P_drawn, rel=2e-5)

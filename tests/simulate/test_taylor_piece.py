@@ -126,12 +126,13 @@ def test_power_split_matches_a_dense_quadrature(setting):
     assert (drawn >= 0).all() and (returned <= 1e-15 * scale).all()
 
 
-def test_row_powers_are_the_pieces_powers_and_their_split_the_dense_quadratures(setting):
+@pytest.mark.parametrize("theta", [MAX_THETA, 4.5])  # the kept series A^k / k!, and a longer piece's own
+def test_row_powers_are_the_pieces_powers_and_their_split_the_dense_quadratures(setting, theta):
     # the split's short steps take every row's power polynomial at once (row_powers): the same
     # polynomials as one TaylorPiece per row, and (scaled to sigma) the dense quadrature above
     p, loop, cache, z, h = setting
     region = cache[(1, 0, -1)]
-    tau = MAX_THETA / region.balanced_norm
+    tau = theta / region.balanced_norm
     rng = np.random.default_rng(3)
     Z = z + np.hstack([rng.normal(scale=0.3 * np.abs(z[:-1]).max(), size=(5, z.size - 1)), np.zeros((5, 1))])
     batch = row_powers(region, Z, tau)

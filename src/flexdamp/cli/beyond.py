@@ -245,9 +245,12 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
 
     def build(left: tuple[str, ...]) -> Table:
         cols = [c for c in every if c not in left]
+        energies = ", ".join(c for c in ("J_P_net", "J_P_abs", "J_R") if c in cols)  # the units of those shown
+        units = "; ".join(u for u in (f"{energies} in J" if energies else "", "J_D in J s" if "J_D" in cols else "")
+                          if u)
         gone = f"; left out at this width: {', '.join(left)} (every column is in placement.csv)" if left else ""
         t = Table(title=f"{actuator} placements on a {n}-element beam ({controller}; from {start['initial']}{e0})",
-                  caption=f"ranked by {table.attrs['ranked_by']}; J_P_net, J_P_abs, J_R in J, J_D in J s; "
+                  caption=f"ranked by {table.attrs['ranked_by']}; {units}; "
                           f"{method}; {len(table)} evaluated in {wall:.1f} s "
                           f"with {used} worker(s)" + _over_limit(table, start["V_max"]) + gone)
         for col in cols:  # the error text folds: the table stays within the terminal

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..metrics.gramians import BalancedSchur, solve_lyapunov
-from .lqr import LQRDesign, RiccatiAccuracyError, _checked, care_hamiltonian, lqr
+from ..metrics.gramians import BalancedSchur
+from .lqr import LQRDesign, RiccatiAccuracyError, _checked, care_hamiltonian, lqr, newton_refined
 
 __all__ = ["design_fast"]
 
@@ -52,18 +52,9 @@ def design_fast(A, B, Q, R, N=None, *, residual_tol: float = 1e-8, newton_steps:
     B = np.asarray(B, float)
     n, m = B.shape
     N = np.zeros((n, m)) if N is None else np.asarray(N, float)
-    Rinv_Nt = np.linalg.solve(R, N.T)
-    A0, Q0 = A - B @ Rinv_Nt, Q - N @ Rinv_Nt
-    Q0 = 0.5 * (Q0 + Q0.T)
     try:
         S, K, rel, _ = _checked(A, B, Q, R, N, care_hamiltonian(A, B, Q, R, N), eigenvalues=False)
-        for _ in range(newton_steps):
-            if np.isfinite(rel) and rel <= residual_tol:
-                break
-            # Kleinman: S_new is the cost of the gain K (K0 = K - R^-1 N' in the shifted problem)
-            K0 = K - Rinv_Nt
-            Acl = A0 - B @ K0
-            S, K, rel, _ = _checked(A, B, Q, R, N, solve_lyapunov(Acl.T, -(Q0 + K0.T @ R @ K0)), eigenvalues=False)
+        S, K, rel = newton_refined(A, B, Q, R, N, S, K, rel, residual_tol=residual_tol, steps=newton_steps)
         ok = bool(np.isfinite(rel) and rel <= residual_tol)
         if ok:
             schur = BalancedSchur(A - B @ K)

@@ -135,7 +135,7 @@ class PlacementProblem:
             with warnings.catch_warnings():  # near-singular Lyapunov solves of hopeless placements
                 warnings.simplefilter("ignore", RuntimeWarning)
                 self._evaluate_into(row, nodes)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as exc:  # one placement, not the search
             row.update({k: np.nan for k in INDEX_COLUMNS + (("J_P_abs",) if self.abs_power else ())})
             row["error"] = f"{type(exc).__name__}: {exc}"
         row["wall_time"] = time.perf_counter() - t0  # as every results table names it

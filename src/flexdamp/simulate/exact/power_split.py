@@ -23,6 +23,8 @@ _SPLIT_RTOL = 1e-7  # ... until two successive splits agree to this fraction of 
 _SERIES_THETA = 6.0  # ... or the step is short enough (in 1/||Ahat||_1) for its Taylor series
 _DOUBT = 1e-3  # a longer step's interpolant is trusted where it errs by less than this at the midpoint
 _PENDING = 2**21  # most numbers kept (16 MiB: the steps of all regions and levels) before they are split
+_CHUNK = 4096  # most steps split in one pass: each halving doubles the steps still mixed, so without a
+# bound a run whose power changes sign within every step (fast modes excited) grows them 2^8-fold
 
 
 def _series_fits(region: Region, tau: float) -> bool:
@@ -43,6 +45,12 @@ def _split_rows(region: Region, level: int, Z, PR0, PR1, total, p_forms: slice, 
     one level are halved together: one pass per level, not per step. ``doubt`` ``(rows, m)``
     marks where the interpolant's sign is not trusted (:func:`_doubtful`): split as if it changed.
     """
+    if len(Z) > _CHUNK:  # the rows are independent: split them a chunk at a time, memory bounded
+        cut = range(0, len(Z), _CHUNK)
+        return np.concatenate([
+            _split_rows(region, level, Z[a:a + _CHUNK], PR0[a:a + _CHUNK], PR1[a:a + _CHUNK], total[a:a + _CHUNK],
+                        p_forms, depth, None if whole is None else (whole[0][a:a + _CHUNK], whole[1][a:a + _CHUNK]),
+                        None if doubt is None else doubt[a:a + _CHUNK]) for a in cut])
     tau = region.h * 2.0**-level
     layout = region.layout
     drawn, returned = whole if whole is not None else \

@@ -91,25 +91,32 @@ class TaylorPiece:
 
 def row_powers(region: Region, Z: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
     """``(rows, m, 2K+1)``: :meth:`TaylorPiece.powers` of a piece of ``tau`` s from each row of
-    ``Z``, all rows at once (the same series; the split's short steps come by the hundred)."""
+    ``Z``, all rows at once (the same series; the split's short steps come by the hundred).
+
+    Only the voltage and current of each coefficient are needed, so the series is carried by
+    those ``2m`` rows of the probe (``probe (tau Ahat)^k / k!``, once per call) and each row of ``Z``
+    takes one product with them: ``2m/n`` of the arithmetic and memory of forming every ``a_k``."""
     K = terms_for(region.balanced_norm * tau)
-    if region.small and K <= _K_MAX:  # the kept A^k / k!, as TaylorPiece takes them
-        S = region.flow.series(_K_MAX)[: K + 1]  # (K+1, n, n): a[r, k] = S[k] @ Z[r], one matrix product
-        a = (Z @ S.transpose(2, 0, 1).reshape(S.shape[2], -1)).reshape(len(Z), K + 1, S.shape[1])
-        a *= (tau ** np.arange(K + 1))[:, None]
-    else:
-        At = (region.Ahat * tau).T
-        a = np.empty((len(Z), K + 1, Z.shape[1]))
-        a[:, 0] = Z
-        for k in range(K):
-            a[:, k + 1] = (a[:, k] @ At) / (k + 1)
     probe, layout = region.probe, region.layout
-    V = (a @ probe[layout.voltage].T).transpose(0, 2, 1)  # (rows, m, K+1)
-    i = (a @ probe[layout.current].T).transpose(0, 2, 1)
-    power = np.zeros(V.shape[:2] + (2 * K + 1,))
+    m = layout.m
+    rows = np.vstack([probe[layout.voltage], probe[layout.current]])  # (2m, n)
+    if region.small and K <= _K_MAX:  # the kept A^k / k!, as TaylorPiece takes them
+        P = rows @ region.flow.series(_K_MAX)[: K + 1]  # (K+1, 2m, n)
+        P *= (tau ** np.arange(K + 1))[:, None, None]
+    else:
+        At = region.Ahat * tau
+        P = np.empty((K + 1,) + rows.shape)
+        P[0] = rows
+        for k in range(K):
+            P[k + 1] = (P[k] @ At) / (k + 1)
+    # coefficient-major, (K+1, 2m, rows): each term of the product below is one contiguous pass (12x
+    # faster than row-major for thousands of rows)
+    Y = (P.reshape(-1, P.shape[2]) @ Z.T).reshape(K + 1, 2 * m, len(Z))
+    V, i = Y[:, :m], Y[:, m:]
+    power = np.zeros((2 * K + 1, m, len(Z)))
     for k in range(K + 1):  # the product of the two polynomials
-        power[:, :, k: k + K + 1] += V[:, :, k, None] * i
-    return power
+        power[k: k + K + 1] += V[k] * i
+    return power.transpose(2, 1, 0)
 
 
 _GRID = np.linspace(0.0, 1.0, 65)
