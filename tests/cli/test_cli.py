@@ -267,3 +267,16 @@ def test_simulate_says_when_its_sampling_aliases_the_modes_that_carry_energy(tmp
                  "-o", str(tmp_path / "e")]) == 0
     err = " ".join(capsys.readouterr().err.split())
     assert "no finer --out-dt applies" in err and "resolves" not in err
+
+
+def test_every_command_takes_quiet():
+    # issue 20: --quiet everywhere, so a script can pass it to any command (the click commands typer builds)
+    import typer
+
+    from flexdamp.cli._app import app
+
+    group = typer.main.get_command(app)
+    assert len(group.commands) >= 12
+    for name, command in group.commands.items():
+        flags = {f for p in command.params for f in p.opts}
+        assert {"--quiet", "-q"} <= flags, name

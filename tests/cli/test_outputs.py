@@ -134,11 +134,11 @@ def test_study_rerun_removes_the_earlier_runs_files(small_toml, tmp_path, capsys
     (out / "mine.txt").write_text("the user's own")
     capsys.readouterr()
     assert main(base + ["--no-figures"]) == 0
-    gone = first - {p.name for p in out.iterdir()}  # the figures and what only they feed (frequency.csv)
+    gone = first - {p.name for p in out.iterdir()}  # the figures (frequency.csv, a table, stays)
     assert set(pngs) <= gone
     said = [line for line in capsys.readouterr().out.splitlines() if line.startswith("removed")]
     assert len(said) == 1 and f"removed {len(gone)} file(s)" in said[0]
-    assert not list(out.glob("*.png")) and (out / "mine.txt").exists()
+    assert not list(out.glob("*.png")) and (out / "mine.txt").exists() and (out / "frequency.csv").exists()
     html = (out / "report.html").read_text()
     assert all(name not in html for name in pngs)
 

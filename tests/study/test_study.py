@@ -50,7 +50,7 @@ def test_deterministic_and_compare_to(capsys, tmp_path):
     for name in ("a", "b"):
         rc, _, err = run(capsys, "study", "--scenario", sc, "--out", tmp_path / name, *common)
         assert rc == 0, err
-    for f in ("results.json", "table1.csv"):
+    for f in ("results.json", "table1.csv", "frequency.csv"):  # (the curves' table with --no-figures too)
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
     rc, out, _ = run(capsys, "study", "--scenario", sc, "--out", tmp_path / "c", *common,
                      "--compare-to", tmp_path / "a" / "results.json")

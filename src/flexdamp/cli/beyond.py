@@ -387,13 +387,14 @@ def export(
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes (default the study's)."),
     fmt: Optional[str] = typer.Option(None, "--format", "-f", help="mat, npz, json or m (default from --out's suffix)."),
     out: Path = typer.Option(..., "--out", "-o", help="File to write."),
-    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain)."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain; default the scenario's control.controller: lqr)."),
     initial: Optional[str] = typer.Option(None, "--initial", "-i",
                                           help="m: the initial condition the script simulates (default the study's first)."),
     t_final: Optional[float] = typer.Option(None, "--t-final", "--t-max",
                                             help="m: seconds to integrate (default: as long as flexdamp's run, to "
                                             "simulation.energy_tol of E0; --t-max as in simulate and rates)."),
     scenario: Optional[Path] = ScenarioOpt,
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (the m script's reference run)."),
 ) -> None:
     """Write M, C, K, F, A, B, the gain, Q, R, V_max, motor constants, output rows and the study's
     initial states (MATLAB/Octave .mat, NumPy, JSON), or an Octave/MATLAB script (m) that rebuilds
@@ -430,8 +431,11 @@ def export(
     extra: dict = {}
     if f == "m":
         ini = initial or initials[0]
-        run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
-                       t_max=t_final)
+        with progress_bars(quiet) as bars:  # the reference run, which the script's J, J_P and J_D are set against
+            bar = bars.task("reference run")
+            seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
+            run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
+                           t_max=t_final, progress=seconds)
         extra = dict(initial=ini, t_final=t_final or run.result.t_end, reference=run.result.indices.as_dict())
     with atomic_path(out) as tmp:
         export_plant(plant, tmp, f, design=design, Q=Q, R=R, initial_states=states, **extra)

@@ -23,7 +23,7 @@ def calibrate(
                              "record, its CSVs and the fitted scenario)."),
     j_full: bool = typer.Option(False, "--j-full", help="Read Table 1's J without the 1/2 of Eq. 5.1."),
     jp: str = typer.Option("J_P_abs", "--jp", help="Read Table 1's J_P as J_P_abs (absolute) or J_P_net (its "
-                           "magnitude), as place --jp names them ('abs' and 'net' accepted too)."),
+                           "magnitude), the names place --jp takes (here 'abs' and 'net' are accepted too)."),
     jd: str = typer.Option("total", "--jd", help="Read J_D over 'total' or 'beam' energy."),
     starts: int = typer.Option(3, "--starts", help="Extra starts of the search (Latin hypercube)."),
     downweight: float = typer.Option(0.1, "--downweight", help="Weight of the cells no fit reproduces, in the refit."),

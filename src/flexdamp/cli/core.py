@@ -19,12 +19,13 @@ from .progress import progress_bars
 def modes(
     scenario: Optional[Path] = ScenarioOpt,
     actuator: Optional[str] = typer.Option(None, "--actuator", "-a", help="Actuator type; default every study case."),
-    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes, e.g. 2,3,4."),
+    nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Beam nodes, e.g. 2,3,4 (with --actuator)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write natural_frequencies.csv and the mode-shape PNGs "
                                        "here (without it, only the table: the figures take seconds)."),
     n_plot: int = typer.Option(4, "--plot-modes", help="Modes per plot (with --out)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (the figures' with --out)."),
 ) -> None:
-    """Natural frequencies (Hz) of the bare beam and with actuators (locked, free); with ``--out``, a CSV and
+    """Natural frequencies (Hz) of the bare beam and with actuators (locked, free); with --out, a CSV and
     mode-shape PNGs."""
     from ..plant import assemble
     from ..study.tables import flexible, frequency_table
@@ -77,9 +78,11 @@ def modes(
     from ..study import plots
 
     # one after the other on one figure (its panels and ticks kept)
-    written += plots.plot_mode_shape_figures([(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
-                                             + [(out / f"modes_{kind}.png", bare, plant, n_plot, f"Mode shapes: {kind}")
-                                                for kind, nd, plant in plants])
+    with progress_bars(quiet) as bars:
+        written += plots.plot_mode_shape_figures(
+            [(out / "modes_bare.png", bare, None, n_plot, "Mode shapes: bare beam")]
+            + [(out / f"modes_{kind}.png", bare, plant, n_plot, f"Mode shapes: {kind}") for kind, nd, plant in plants],
+            progress=bars.task("figures"))
     _console().print("wrote " + ", ".join(str(p) for p in written))
 
 
@@ -102,16 +105,16 @@ def simulate(
     initial: Optional[str] = typer.Option(None, "--initial", "-i", help="mode1 (default), mode2, mode3, all, a list "
                                           "like 1,3, or rest (the default with --disturbance)."),
     scenario: Optional[Path] = ScenarioOpt,
-    integrator: Optional[str] = typer.Option(None, "--integrator", help="exact, rk2 or radau."),
+    integrator: Optional[str] = typer.Option(None, "--integrator", help="exact, rk2 or radau (default the scenario's simulation.integrator: exact)."),
     dt: Optional[float] = typer.Option(None, "--dt", help="Step (s): the exact engine's switch-detection step "
                                        "(default adaptive) or RK2's fixed step (required)."),
-    vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none'."),
-    t_end: Optional[float] = typer.Option(None, "--t-end", "--t-max", help="Time limit of the run (s; --t-max as in rates and the scenario's simulation.t_max)."),
+    vmax: Optional[str] = typer.Option(None, "--vmax", help="Voltage limit (V) or 'none' (default the scenario's motor.V_max: 100 V)."),
+    t_end: Optional[float] = typer.Option(None, "--t-end", "--t-max", help="Time limit of the run (s; default the scenario's simulation.t_max, 600 s; --t-max as in rates)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Write the time series CSV and PNG plots here."),
     out_dt: Optional[float] = typer.Option(None, "--out-dt", help="Output interval of the time series (s; default the "
                                            "scenario's simulation.out_dt). With -o, a note says when it is too "
                                            "coarse for the modes that carry energy, and what would resolve them."),
-    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf."),
+    controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr (the study's), energy_lqr, lqg, dvf, iff or ppf (default the scenario's control.controller: lqr)."),
     sample_rate: Optional[float] = typer.Option(None, "--sample-rate", help="Run the controller sampled at this "
                                                 "rate (Hz, zero-order hold; lqr or energy_lqr). Exact hold by hold, "
                                                 "with a current limit too; with end stops the holds are "
@@ -606,7 +609,9 @@ def compare(
 
 @app.command()
 def params(scenario: Optional[Path] = ScenarioOpt,
-           out: Optional[Path] = typer.Option(None, "--out", "-o", help="Also write provenance.csv here.")) -> None:
+           out: Optional[Path] = typer.Option(None, "--out", "-o", help="Also write provenance.csv here."),
+           quiet: bool = typer.Option(False, "--quiet", "-q", help="Accepted as by every command (params shows no "
+                                      "progress: it takes well under a second).")) -> None:
     """Every parameter of the scenario with its unit and provenance (study, derived, assumed, user)."""
     import csv
 

@@ -227,10 +227,12 @@ def plot_mode_shapes(path: str | Path, bare: Plant, plant: Plant | None = None, 
 
 
 @styled
-def plot_mode_shape_figures(items) -> list[Path]:
+def plot_mode_shape_figures(items, progress=None) -> list[Path]:
     """:func:`plot_mode_shapes` of each ``(path, bare, plant, n_modes, title)``, one after the
-    other on one figure (its panels and ticks kept from one to the next: half a figure's time)."""
+    other on one figure (its panels and ticks kept from one to the next: half a figure's time);
+    ``progress(description, done, total)`` after each."""
     fig, paths = None, []
+    items = list(items)
     try:
         for path, bare, plant, n_modes, title in items:
             x = np.linspace(0.0, bare.beam.length, 201)
@@ -272,6 +274,8 @@ def plot_mode_shape_figures(items) -> list[Path]:
             place_axes(fig, left=left_inches(axes[:, 0]), right=legend + 0.3, top=0.45 + 0.3 * head.count("\n"),
                        bottom=0.61, hgap=0.21)
             paths.append(_save(fig, path, keep=True))
+            if progress is not None:
+                progress(Path(path).name, len(paths), len(items))
     finally:
         if fig is not None:
             plt.close(fig)

@@ -1067,12 +1067,12 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
             else:
                 figs.append((cap, path.name))
     blocks = render_blocks(res, figs, run_time)
-    if figures and len(freq.table):  # the curves: their CSV (the figure drawn above)
+    if len(freq.table):  # the curves: their CSV (a table: written with or without the figure)
         with atomic_path(out / "frequency.csv") as tmp:
             freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["frequency.csv"] = out / "frequency.csv"
-    if len(freq.table):  # its own section, before the figure list
-        body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv" if freq_fig else None,
+        # its own section, before the figure list
+        body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv",
                                           res["damping"], free=run.scenario.beam_params.boundary.value == "free")
         at = next((i for i, b in enumerate(blocks) if b[:3] == ("h", 2, "Figures")), len(blocks))
         blocks[at:at] = body
