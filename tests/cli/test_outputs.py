@@ -333,3 +333,19 @@ def test_tidy_judges_a_folder_by_where_it_is_not_how_it_is_written(tmp_path, cap
     # a name too long: one line on the field, and the folder made before it failed goes again
     one_error(capsys, main(["simulate", "-a", "proof_mass", "-o", "newdir/" + "x" * 300]), "out")
     assert not (tmp_path / "newdir").exists()
+
+
+def test_the_parquet_hint_is_a_note_on_stderr_with_its_brackets(swept, capsys, monkeypatch, tmp_path):
+    # sweep and place say the same, in the same place: a note, not a result
+    def no_pyarrow(self, *args, **kwargs):  # what pandas raises without it (pandas itself still imports)
+        raise ImportError("Unable to find a usable engine; tried using: 'pyarrow'")
+
+    monkeypatch.setattr(pd.DataFrame, "to_parquet", no_pyarrow)
+    spec, out, _ = swept
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "-o", str(out), "-q"]) == 0
+    o, err = capsys.readouterr()
+    assert "pyarrow" not in o and "pip install 'flexdamp[parquet]'" in err
+    assert main(["place", "-a", "proof_mass", "-e", "4", "-q", "-o", str(tmp_path / "pl")]) == 0
+    o, err = capsys.readouterr()
+    assert "pyarrow" not in o and "pip install 'flexdamp[parquet]'" in err

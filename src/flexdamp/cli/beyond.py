@@ -369,7 +369,7 @@ def sweep(
     for note in res.notes:
         _console().print(note)
     if res.parquet_note:
-        _console().print(res.parquet_note)
+        _note(res.parquet_note)
     _console().print("wrote " + ", ".join(str(f) for f in res.files))
     bad = int((res.table["error"].fillna("").astype(str) != "").sum()) if "error" in res.table else 0
     if bad:  # earlier runs' failures kept by a resume count too: the table is not whole
