@@ -218,3 +218,15 @@ def test_a_value_of_the_wrong_type_is_said_with_what_was_given_and_the_option_as
     assert "(got 'soon')" in capsys.readouterr().err
     assert main(["place", "-e", "8", "-e", "many"]) == 2  # given twice: click takes the last, and so does the message
     assert "(got 'many')" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["simulate", "-a", "proof_mass", "-n", "-1,2,3"], "error: nodes: must be an integer in [1, 4] on a clamped"),
+    (["simulate", "-a", "proof_mass", "-n", "2,,3"], "error: nodes: expected comma-separated integers such as 2,3,4"),
+    (["place", "-a", "proof_mass", "-e", "2.5"], "error: elements: must be an integer (got '2.5')"),
+    (["simulate", "-a", "proof_mass", "--dt", "abc"], "error: dt: must be a number (got 'abc')"),
+])
+def test_a_wrong_kind_of_value_says_what_the_field_takes(capsys, argv, line):
+    # a negative node reaches the range check (it had read "expected node numbers"), and a value of the wrong
+    # type is named in the field's words, not the parser's ("Input should be a valid integer, unable to...")
+    assert _error(capsys, argv).startswith(line)

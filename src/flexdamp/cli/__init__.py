@@ -57,6 +57,18 @@ def _typed(opts: list[str], argv: list[str] | None) -> tuple[str | None, str | N
     return found
 
 
+_KINDS = (("integer", "an integer"), ("number", "a number"), ("float", "a number"), ("boolean", "true or false"))
+
+
+def _kind_wanted(message: str) -> str:
+    """``"must be an integer"`` for the parser's "Input should be a valid integer, unable to parse..." (typer)
+    or "'x' is not a valid integer." (click): the field's own words; another message as it is."""
+    for word, words in _KINDS:
+        if re.search(rf"(should be|is not) a valid {word}\b", message):
+            return f"must be {words}"
+    return message.rstrip(".")
+
+
 def _usage(exc: clickexc.UsageError, argv: list[str] | None = None) -> str:
     param = getattr(exc, "param", None)
     hint = None
@@ -66,7 +78,7 @@ def _usage(exc: clickexc.UsageError, argv: list[str] | None = None) -> str:
         longs = [o for o in opts if o.startswith("--")] or list(opts)
         hint = (used if used and used.startswith("--") else longs[0]).lstrip("-")  # an alias as typed
         if isinstance(exc, clickexc.BadParameter) and value is not None:  # say what was given
-            return _one_line(hint, f"{exc.message.rstrip('.')} (got {value!r})")
+            return _one_line(hint, f"{_kind_wanted(exc.message)} (got {value!r})")
     elif isinstance(exc, clickexc.NoSuchOption):
         hint = exc.option_name.lstrip("-")
         return _one_line(hint, "no such option" + (f"; did you mean {', '.join(exc.possibilities)}?"

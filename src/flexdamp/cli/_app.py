@@ -56,8 +56,8 @@ def _nodes(text: Optional[str]) -> Optional[list[int]]:
     if text is None:
         return None
     parts = [p.strip() for p in text.split(",")]
-    if not all(re.fullmatch(r"\d+", p) for p in parts):
-        raise InputError(f"nodes: expected comma-separated node numbers such as 2,3,4, no empty entries "
+    if not all(re.fullmatch(r"[+-]?\d+", p) for p in parts):  # a sign parses: the range check names it
+        raise InputError(f"nodes: expected comma-separated integers such as 2,3,4, no empty entries "
                          f"(got {text!r})")
     return [int(p) for p in parts]
 
