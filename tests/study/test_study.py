@@ -93,6 +93,24 @@ def test_compare_to_summary_ignores_round_off_and_timing():
     assert con.export_text().startswith("1 number(s) differ beyond rtol 1e-6; largest 1 (relative) at table.a.energy_audit")
 
 
+def test_compare_to_shows_the_numbers_first_and_a_long_text_where_it_changed():
+    from rich.console import Console
+
+    from flexdamp.cli.study_cmd import _print_changes
+
+    words = "the proof mass draws the least energy of the inertial actuators at every initial condition " * 2
+    old = {"f": {"text": words + "J_P_abs 1.234 J"}, "table": [{"id": "a", "J": 1.0}]}
+    new = {"f": {"text": words + "J_P_abs 1.301 J"}, "table": [{"id": "a", "J": 1.2}]}
+    con = Console(record=True, width=100)
+    _print_changes(con, old, new, 1e-6, "old.json")
+    lines = con.export_text().splitlines()
+    assert lines[0] == "1 number(s) differ beyond rtol 1e-6; largest 0.167 (relative) at table.a.J; 1 other value(s) changed"
+    rows = [ln for ln in lines if ln.startswith("│")]
+    assert "table.a.J" in rows[0] and "f.text" in rows[1]  # numbers first
+    body = "".join(lines)
+    assert "1.234 J" in body and "1.301 J" in body  # the change itself, not two equal beginnings cut off
+
+
 def test_diff_results():
     old = {"table": [{"id": "a", "J": 1.0, "x": "s"}], "v": 2.0}
     new = {"table": [{"id": "a", "J": 1.0 + 1e-9, "x": "t"}], "v": 3.0}

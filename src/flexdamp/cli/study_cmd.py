@@ -242,6 +242,17 @@ def _short(value) -> str:
     return text if len(text) <= _LONGEST_CELL else text[:_LONGEST_CELL - 3] + "..."
 
 
+def _texts_apart(a: str, b: str) -> tuple[str, str]:
+    """Two long texts cut to where they differ (the common start and end left out as "..."), so the
+    changes table shows the change, not two equal beginnings."""
+    if len(a) <= _LONGEST_CELL and len(b) <= _LONGEST_CELL:
+        return a, b
+    start = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+    start = max(0, start - 12)  # a little context before the change
+    return tuple((("..." if start else "") + t[start:])[:_LONGEST_CELL - 3] + ("..." if len(t) - start > _LONGEST_CELL - 6
+                                                                              else "") for t in (a, b))
+
+
 def _only_in(a, b) -> str | None:
     """``"old"`` or ``"new"`` when a change is a section (a dict or list) in one of the two results only
     (:func:`~flexdamp.study.results.diff_results` marks a missing key's section ``(present)``/``(removed)`` or
@@ -284,17 +295,23 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
         return
     line = f"{len(numbers)} number(s) differ beyond rtol {tol}"
     if numbers:
-        w, a, b, r = numbers[0]
-        line += f"; largest {r:.3g} (relative) at {w}: {a!r} -> {b!r}"
+        line += f"; largest {numbers[0][3]:.3g} (relative) at {numbers[0][0]}"
     if others:
         line += f"; {len(others)} other value(s) changed"
-    con.print(f"{line} (against {path}; timing and software fields ignored; energy_audit and riccati_residual "
-              f"to {DIAGNOSTIC_ATOL:g} absolute)")
-    shown = (others + numbers)[:_SHOWN_CHANGES]
+    con.print(line)  # one line: the values are in the table, what was ignored in its caption
+    # the scenario's own changes first (the inputs: what explains the rest), then the results' numbers,
+    # largest change first, then the texts that changed with them
+    ordered = numbers + others
+    shown = ([c for c in ordered if c[0].startswith("scenario.")]
+             + [c for c in ordered if not c[0].startswith("scenario.")])[:_SHOWN_CHANGES]
     t = Table(title=f"Changed against {path} (rtol {tol})" + (
-        f": the first {len(shown)} of {len(changes)}" if len(shown) < len(changes) else ""))
-    for c in ("where", "old", "new", "relative change"):
-        t.add_column(c, justify="left" if c == "where" else "right", overflow="fold")
+        f": the first {len(shown)} of {len(changes)}" if len(shown) < len(changes) else ""),
+        caption=f"timing and software fields ignored; energy_audit and riccati_residual compared to "
+                f"{DIAGNOSTIC_ATOL:g} absolute; a long text cut to where it changed")
+    for c in ("where", "old", "new", "relative change"):  # the values fold narrower than the path to them
+        t.add_column(c, justify="left" if c == "where" else "right", overflow="fold",
+                     max_width=None if c == "where" else 24 if c != "relative change" else 9)
     for where, a, b, r in shown:
-        t.add_row(where, _short(a), _short(b), "" if r is None else f"{r:.3g}")
+        old_cell, new_cell = _texts_apart(a, b) if isinstance(a, str) and isinstance(b, str) else (_short(a), _short(b))
+        t.add_row(where, old_cell, new_cell, "" if r is None else f"{r:.3g}")
     con.print(t)
