@@ -24,6 +24,10 @@ def test_place_cli(tmp_path):
     assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "4", "-q", "--out", str(out)]) == 0
     df = pd.read_csv(out / "placement.csv")
     assert len(df) == 6 and (out / "pareto.png").exists() and df["pareto"].any()
+    units = pd.read_csv(out / "placement_columns.csv", keep_default_na=False)  # every column said, none a guess
+    assert list(units["column"]) == list(df.columns)
+    assert not units["description"].str.contains("a scenario parameter").any()
+    assert units.set_index("column").loc["V_command_0", "unit"] == "V"
     assert main(["place", "-a", "planar_truss", "-q", "--out", str(out)]) == 0
     assert main(["place", "--rank-by", "Z"]) == 2
     assert main(["place", "-a", "planar_truss", "--nodes", "0,9", "-q", "--out", str(out)]) == 2
@@ -40,7 +44,7 @@ def test_place_runs_on_the_default_processes_and_says_so(tmp_path, capsys):
     assert "28 evaluated in" in text and f"with {default_jobs()} worker(s)" in text
     assert main(["place", "-a", "proof_mass", "-k", "2", "-e", "8", "-q", "--jobs", "1", "--out", str(tmp_path / "one")]) == 0
     assert "with 1 worker(s)" in " ".join(capsys.readouterr().out.split())
-    cols = ["nodes", "J", "J_P_net", "J_D", "J_R", "zeta_min", "zeta_mode1"]
+    cols = ["nodes", "J", "J_P_net", "J_D", "J_R", "zeta_min", "zeta_1"]
     pd.testing.assert_frame_equal(pd.read_csv(out / "placement.csv")[cols], pd.read_csv(tmp_path / "one" / "placement.csv")[cols])
 
 

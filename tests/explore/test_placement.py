@@ -151,4 +151,4 @@ def test_a_row_on_the_shared_schur_form_equals_one_from_fresh_decompositions(set
         assert (row["J"], row["J_P_net"], row["J_D"], row["J_R"]) == (vals["J"], vals["J_P"], vals["J_D"], vals["J_R"])
         zeta = modal_damping(plant, d.K, open_loop=False)["zeta_closed"]
         assert row["zeta_min"] == pytest.approx(zeta.min(), rel=1e-12)
-        assert row["zeta_mode1"] == pytest.approx(zeta.iloc[0], rel=1e-12)
+        assert row["zeta_1"] == pytest.approx(zeta.iloc[0], rel=1e-12)

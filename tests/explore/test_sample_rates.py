@@ -51,13 +51,13 @@ def test_rates_command_end_to_end(tmp_path, capsys, small_toml):
     assert rc == 0, err
     df = pd.read_csv(tmp_path / "rates.csv")
     assert {"actuator", "rate_hz", "J", "J_P_abs", "J_D", "J_vs_continuous", "J_P_abs_vs_continuous", "J_D_vs_continuous", "stability_margin",
-            "complete", "note"} <= set(df.columns)
+            "complete", "notes"} <= set(df.columns)
     fast = df[df["rate_hz"] == 2000].iloc[0]
     assert bool(fast["complete"]) and abs(fast["J_D_vs_continuous"] - 1) < 1e-3  # fast sampling -> the continuous loop
     cont = df[np.isinf(df["rate_hz"])].iloc[0]
     assert fast["stability_margin"] == pytest.approx(cont["stability_margin"], rel=1e-2)
     slow = df[df["rate_hz"] == 20].iloc[0]
-    assert slow["stability_margin"] < 0 and "unstable" in slow["note"]  # the proof mass's loop at 20 Hz (small model)
+    assert slow["stability_margin"] < 0 and "unstable" in slow["notes"]  # the proof mass's loop at 20 Hz (small model)
     assert df["J_P_abs_complete"].dtype == bool and not slow["J_P_abs_complete"]  # no indices: not exact (was NaN)
     assert "2000 Hz" in out and (tmp_path / "rates.png").read_bytes()[:4] == b"\x89PNG"
     cols = pd.read_csv(tmp_path / "rates_columns.csv", keep_default_na=False).set_index("column")
@@ -95,8 +95,8 @@ def test_a_rate_rows_absolute_energy_is_marked_a_lower_bound_where_the_run_left_
     sc = load_scenario(None)
     t = sample_rate_table(sc, rates=[1000.0], kinds=["reaction_wheel"], t_max=5.0).set_index("rate_hz")
     assert bool(t.loc[np.inf, "complete"]) and not bool(t.loc[np.inf, "J_P_abs_complete"])
-    assert "J_P_abs a lower bound" in t.loc[np.inf, "note"]
+    assert "J_P_abs a lower bound" in t.loc[np.inf, "notes"]
     whole = run_case(sc, "reaction_wheel", None, "mode1").result.indices
     assert t.loc[np.inf, "J_P_abs"] < whole.J_P_abs and t.loc[np.inf, "J_D"] == pytest.approx(whole.J_D, rel=1e-6)
     pm = sample_rate_table(sc, rates=[], kinds=["proof_mass"], t_max=600.0).set_index("rate_hz")
-    assert bool(pm.loc[np.inf, "J_P_abs_complete"]) and pm.loc[np.inf, "note"] == ""
+    assert bool(pm.loc[np.inf, "J_P_abs_complete"]) and pm.loc[np.inf, "notes"] == ""

@@ -241,7 +241,7 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
     used = workers_used(len(table), workers) if method.startswith("exhaustive") else f"up to {workers}"
     failed = (table.head(top)["error"] != "").any() or bool(study_row and study_row.get("error"))
     every = ["rank", "nodes", "J", "J_P_net"] + (["J_P_abs"] if "J_P_abs" in table else []) + \
-        ["J_D", "J_R", "zeta_mode1", "zeta_min"] + (["error"] if failed else [])
+        ["J_D", "J_R", "zeta_1", "zeta_min"] + (["error"] if failed else [])
 
     def build(left: tuple[str, ...]) -> Table:
         cols = [c for c in every if c not in left]
@@ -267,7 +267,7 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
                          _fmt(study_row.get(c, ""))) for c in cols], style="bold cyan")
         return t
 
-    optional = [(c,) for c in ("zeta_min", "J_R", "zeta_mode1", "J_P_net") if c not in ranked]
+    optional = [(c,) for c in ("zeta_min", "J_R", "zeta_1", "J_P_net") if c not in ranked]
     t, _ = narrowest_fit(build, optional, _console().width)
     _console().print(t)
     bad = int((table["error"] != "").sum())
@@ -277,12 +277,16 @@ def _print_place(table, method, study, study_row, ranked, top, actuator, n, cont
 
 
 def _write_place(table, out: Path, study, front, actuator, n) -> list[Path]:
+    from ..explore.placement import placement_columns
+
     df = table.copy()
     df["nodes"] = [",".join(map(str, t)) for t in df["nodes"]]
     df["pareto"] = table.index.isin(front.index)
-    files = [out / "placement.csv"]
+    files = [out / "placement.csv", out / "placement_columns.csv"]
     with atomic_path(files[0]) as tmp:
         df.to_csv(tmp, index=False)
+    with atomic_path(files[1]) as tmp:  # the units and meanings a CSV header cannot carry
+        placement_columns(df.columns).to_csv(tmp, index=False)
     try:
         import pyarrow  # noqa: F401
 

@@ -33,7 +33,7 @@ from ..study.reference import TABLE1_JP_COLUMN
 from .pool import map_local
 
 __all__ = ["PlacementProblem", "place", "pareto_front", "ActuatorFactory", "INDEX_COLUMNS", "RANK_KEYS",
-           "rank_column", "DEFAULT_JP"]
+           "rank_column", "DEFAULT_JP", "PLACEMENT_COLUMNS", "placement_columns"]
 
 #: The indices of every placement (exact for the unsaturated loop); ``J_P_abs`` is added when ranked by.
 INDEX_COLUMNS = ("J", "J_P_net", "J_D", "J_R")
@@ -41,6 +41,28 @@ INDEX_COLUMNS = ("J", "J_P_net", "J_D", "J_R")
 RANK_KEYS = ("J", "J_P", "J_P_net", "J_P_abs", "J_D", "J_R")
 #: The J_P variant ``J_P`` means: the one the study report sets beside Table 1's J_P.
 DEFAULT_JP = TABLE1_JP_COLUMN
+
+
+#: What placement.csv's own columns mean (the indices' are :data:`flexdamp.study.cases.COLUMNS`'): ``(unit, text)``.
+PLACEMENT_COLUMNS: dict[str, tuple[str, str]] = {
+    "rank": ("", "1 = best by the ranking (placement.json's ranked_by says by what)"),
+    "score": ("", "the value ranked by: the index, or the weighted sum of indices (inf: the placement failed)"),
+    "V_command_0": ("V", "max_k |(K x0)_k|: the design's commanded voltage at t = 0 (above V_max: it saturates)"),
+    "zeta_min": ("-", "the least closed-loop damping ratio of any beam mode (unsaturated loop)"),
+    "pareto": ("", "whether the placement is on the Pareto front of the two plotted indices"),
+}
+
+
+def placement_columns(columns: Iterable[str]) -> pd.DataFrame:
+    """``column, unit, description`` of placement.csv's ``columns``: :data:`PLACEMENT_COLUMNS`, else the
+    results tables' definitions (:func:`flexdamp.study.cases.columns_frame`)."""
+    from ..study.cases import columns_frame
+
+    frame = columns_frame(columns)
+    for i, c in enumerate(frame["column"]):
+        if c in PLACEMENT_COLUMNS:
+            frame.loc[i, ["unit", "description"]] = PLACEMENT_COLUMNS[c]
+    return frame
 
 
 def rank_column(key: str, jp: str = DEFAULT_JP) -> str:
@@ -123,7 +145,7 @@ class PlacementProblem:
         The design is the LQR of the problem's ``controller`` (solved by
         :func:`flexdamp.control.design_fast`),
         the indices are exact for the unsaturated loop (one Lyapunov solve,
-        :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_mode1`` are
+        :func:`flexdamp.metrics.fast_indices`), and ``zeta_min`` / ``zeta_1`` are
         closed-loop damping ratios of the labelled beam modes (the open-loop labelling
         is skipped: a search does not need it). The closed loop is decomposed once: the
         design's real Schur form of it (``closed_loop_schur``) serves the stability check,
@@ -185,7 +207,7 @@ class PlacementProblem:
         row["V_command_0"] = float(np.max(np.abs(design.K @ x0)))
         zeta = closed_loop_zeta(plant, design.K, schur=schur)  # by beam mode, lowest first
         row["zeta_min"] = float(zeta.min())
-        row["zeta_mode1"] = float(zeta[0])
+        row["zeta_1"] = float(zeta[0])
         row["riccati_residual"] = design.residual
         row["error"] = ""
 

@@ -63,7 +63,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
 def _not_run(kind: str, rate: float, margin: float, note: str) -> dict[str, Any]:
     """The row of a rate with no indices (its loop unstable, or its run diverged): infinite ratios."""
     return {"actuator": kind, "rate_hz": rate, "complete": False, "J_P_abs_complete": False, "J_vs_continuous": np.inf,
-            "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "note": note}
+            "J_P_abs_vs_continuous": np.inf, "J_D_vs_continuous": np.inf, "stability_margin": margin, "notes": note}
 
 
 def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
@@ -78,7 +78,7 @@ def _row(kind: str, rate: float, res, base) -> dict[str, Any]:
             "J_vs_continuous": i.J / base.J if ok else inf, "J_P_abs_vs_continuous": i.J_P_abs / base.J_P_abs if ok else inf,
             "J_D_vs_continuous": i.J_D / base.J_D if ok else inf, "complete": ok, "J_P_abs_complete": abs_ok,
             "peak_voltage": float(np.max(res.result.peak_voltage)), "wall_time": res.row["wall_time"],
-            "note": note}
+            "notes": note}
 
 
 def lowest_safe_rate(table: pd.DataFrame, tolerance: float = 0.10) -> dict[str, float | None]:

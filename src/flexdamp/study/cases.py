@@ -89,7 +89,6 @@ COLUMNS: dict[str, tuple[str, str]] = {
                              "remainder is one-sided, a lower bound)"),
     "stability_margin": ("1/s", "-max Re lambda of the unsaturated loop (sampled: -ln(spectral radius) x the rate); "
                                 "below 0: unstable"),
-    "note": ("", "why a row's numbers are qualified or missing (not run, diverged, truncated)"),
     "ended_with_tail": ("", "whether J, J_P_net, J_D and J_R include the exact remainder to t = inf (J_P_drawn and "
                             "J_P_abs then take each motor's net remainder on its side: a lower bound, see notes)"),
     "J_S": ("J", "structural dissipation int q'^T C q' dt of a damped structure"),
@@ -99,7 +98,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
                           "exact tail's bounded below it, else notes say so; above V_max / R_a where a motor is "
                           "driven against its back-EMF)"),
     "peak_stroke": ("m", "largest proof-mass stroke |x| of a run with end stops"),
-    "notes": ("", "what qualifies the run's numbers (e.g. indices truncated at t_end)"),
+    "notes": ("", "what qualifies the row's numbers, or why they are missing (e.g. indices truncated at t_end, "
+                  "not run, diverged)"),
     "rigid_labels": ("", "the modes whose closed-loop label is a rigid motion (bending ratio below 0.1: it resembles "
                          "the mode's shape but does not bend the beam), so their zeta_k is that motion's"),
     "case_id": ("", "a sweep case's id (a hash of its parameters)"),

@@ -272,7 +272,7 @@ def report_blocks(practical: dict[str, Any]) -> list[tuple]:
                             "least residual zeta", "at mode", "zeta mode 1"],
                   [[display_name(r["actuator"]), r["controller"], _f(r["design_margin"]), _f(r["truth_margin"]),
                     "yes" if r["unstable"] else "no", _f(r["residual_zeta_min"]), str(r["residual_mode_min"]),
-                    _f(r["zeta_mode1"])] for r in sp["rows"]]))
+                    _f(r["zeta_1"])] for r in sp["rows"]]))
         bad = [f"{display_name(r['actuator'])} {r['controller']}" for r in sp["rows"] if r["unstable"]]
         B.append(("p", ("Unstable on the truth model: " + ", ".join(bad) + ".") if bad
                   else "Every design stays stable on the truth model."))

@@ -133,7 +133,7 @@ def spillover_row(scenario: Scenario, kind: str, controller: str, truth_elements
             "residual_zeta_min": None if worst is None else float(residual.loc[worst, "zeta_closed"]),
             "residual_mode_min": None if worst is None else int(residual.loc[worst, "mode"]),
             "residual_zeta_open_min": None if worst is None else float(residual["zeta_open"].min()),
-            "zeta_mode1": float(damp.loc[damp["mode"] == 1, "zeta_closed"].iloc[0])}
+            "zeta_1": float(damp.loc[damp["mode"] == 1, "zeta_closed"].iloc[0])}
 
 
 def spillover_table(scenario: Scenario, truth_elements: int = 40, controllers=("lqr", "lqg", "dvf")) -> pd.DataFrame:
