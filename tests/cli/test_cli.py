@@ -32,7 +32,7 @@ def assert_one_line_error(rc, err, field):
     (["simulate", "--actuator", "magnet"], "actuator: unknown type 'magnet'"),
     (["simulate", "--actuator", "proof_mass", "--nodes", "2,9"], "nodes: must be an integer in ["),
     (["simulate", "--actuator", "proof_mass", "--nodes", "0"], "nodes: node 0 is clamped"),
-    (["simulate", "--actuator", "proof_mass", "--nodes", "2,x"], "nodes: expected comma-separated node numbers"),
+    (["simulate", "--actuator", "proof_mass", "--nodes", "2,x"], "nodes: expected comma-separated integers"),
     (["simulate", "--actuator", "proof_mass", "--dt", "abc"], "dt:"),
     (["simulate", "--actuator", "proof_mass", "--dt", "-1"], "dt: must be a finite number > 0"),
     (["simulate", "--actuator", "proof_mass", "--vmax", "-5"], "vmax:"),

@@ -12,7 +12,7 @@ import typer
 from ._app import (DEFAULT_OUT, InputError, JobsOpt, ScenarioOpt, _console, _full_state, _jobs, _nodes, _note,
                    _scenario, app)
 from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
-from .progress import on_terminal, progress_bars
+from .progress import on_terminal, progress_bars, simulated_seconds
 
 _INDICES = ("J_D", "J_P", "J_P_abs", "J_P_net", "J", "J_R")
 
@@ -437,7 +437,7 @@ def export(
         ini = initial or initials[0]
         with progress_bars(quiet) as bars:  # the reference run, which the script's J, J_P and J_D are set against
             bar = bars.task("reference run")
-            seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
+            seconds = simulated_seconds(bar)
             run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
                            t_max=t_final, progress=seconds)
         extra = dict(initial=ini, t_final=t_final or run.result.t_end, reference=run.result.indices.as_dict())

@@ -13,7 +13,7 @@ from ._app import (
     _method_options, _nodes, _note, _positive, _scenario, _vmax, app,
 )
 from ..outputs import atomic_path, check_out_dir
-from .progress import progress_bars
+from .progress import progress_bars, simulated_seconds
 
 @app.command()
 def modes(
@@ -221,7 +221,7 @@ def simulate(
                   "time limit (--t-end shortens it); `flexdamp rates` compares rates")
     with _dt_named(sc, integrator), progress_bars(quiet) as bars:
         bar = bars.task("simulate")
-        seconds = None if bar is None else (lambda t, t_max: bar(f"{t:.3g} of {t_max:g} s simulated", t, t_max))
+        seconds = simulated_seconds(bar)
         if truth_elements is not None:
             from ..study.spillover import run_truth_case
 

@@ -11,7 +11,7 @@ import sys
 from contextlib import contextmanager
 from typing import Callable, Iterator, Optional
 
-__all__ = ["Progress", "progress_bars", "on_terminal"]
+__all__ = ["Progress", "progress_bars", "on_terminal", "simulated_seconds"]
 
 Callback = Callable[[str, int, Optional[int]], None]
 #: Columns a bar's line needs besides its label: the task's name, a 12-wide bar, the count and both times.
@@ -65,3 +65,12 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
               TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False),
               console=console) as bar:
         yield Progress(bar, label_width=max(48, console.width - LABEL_SPARE))
+
+
+def simulated_seconds(bar: Optional[Callback]):
+    """A run's ``progress(t, t_max)`` on ``bar`` (a :meth:`Progress.task`; ``None`` when quiet): the simulated
+    time against the time limit, which is at most the run's span (a run ends when its energy has decayed),
+    so the bar's remaining time is an upper bound."""
+    if bar is None:
+        return None
+    return lambda t, t_max: bar(f"{t:.3g} of at most {t_max:g} s simulated", t, t_max)

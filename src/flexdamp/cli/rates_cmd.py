@@ -80,20 +80,25 @@ def rates(
 def _print(table, safe: dict, tolerance: float) -> None:
     from rich.table import Table
 
-    t = Table(title="J_D / J_D(continuous) per sample rate (Hz); unstable = the linear sampled loop (not run), "
-                    "- = diverged or not settled")
+    from ..study.tables import SHORT, kind_legend
+
+    kinds = list(dict.fromkeys(table["actuator"]))
+    # short names and a one-letter mark keep a column per rate within 100 columns (rates.csv has every word)
+    t = Table(title="J_D / J_D(continuous) per sample rate (Hz)",
+              caption=f"U: the linear sampled loop is unstable (not run); -: diverged or not settled; "
+                      f"{kind_legend(kinds)}")
     rates = sorted({r for r in table["rate_hz"] if math.isfinite(r)}, reverse=True)
-    t.add_column("actuator", overflow="fold")  # folded, not cut: two truss kinds share a prefix
+    t.add_column("actuator", no_wrap=True)
     for r in rates:
-        t.add_column(f"{r:g}", justify="right")
+        t.add_column(f"{r:g}", justify="right", no_wrap=True)
     t.add_column("lowest safe", justify="right")
     for kind, g in table.groupby("actuator", sort=False):
         by = dict(zip(g["rate_hz"], g["J_D_vs_continuous"]))
         unstable = set(g.loc[g["stability_margin"] <= 0, "rate_hz"])
-        cells = [f"{by[r]:.3f}" if r in by and math.isfinite(by[r]) else "unstable" if r in unstable else "-"
+        cells = [f"{by[r]:.3f}" if r in by and math.isfinite(by[r]) else "U" if r in unstable else "-"
                  for r in rates]
-        none = "none: unstable at every rate tried" if unstable >= set(rates) else "none of those tried"
-        t.add_row(kind, *cells, none if safe.get(kind) is None else f"{safe[kind]:g} Hz")
+        none = "none (U at every rate)" if unstable >= set(rates) else "none tried"
+        t.add_row(SHORT.get(kind, kind), *cells, none if safe.get(kind) is None else f"{safe[kind]:g} Hz")
     _console().print(t)
     _console().print(f"lowest safe rate: the lowest tried rate at and above which every tried rate keeps J_D "
                      f"within {100 * tolerance:g} % of continuous")

@@ -242,15 +242,22 @@ def _short(value) -> str:
     return text if len(text) <= _LONGEST_CELL else text[:_LONGEST_CELL - 3] + "..."
 
 
+_VALUE_WIDTH = 24  # the changes table's old and new columns: a text of two lines in each
+_LONGEST_TEXT = 2 * _VALUE_WIDTH
+
+
 def _texts_apart(a: str, b: str) -> tuple[str, str]:
-    """Two long texts cut to where they differ (the common start and end left out as "..."), so the
-    changes table shows the change, not two equal beginnings."""
-    if len(a) <= _LONGEST_CELL and len(b) <= _LONGEST_CELL:
+    """Two long texts cut to where they differ (the common start left out as "..."), so the changes table
+    shows the change, not two equal beginnings."""
+    if len(a) <= _LONGEST_TEXT and len(b) <= _LONGEST_TEXT:
         return a, b
     start = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
     start = max(0, start - 12)  # a little context before the change
-    return tuple((("..." if start else "") + t[start:])[:_LONGEST_CELL - 3] + ("..." if len(t) - start > _LONGEST_CELL - 6
-                                                                              else "") for t in (a, b))
+
+    def cut(t: str) -> str:
+        t = ("..." if start else "") + t[start:]
+        return t if len(t) <= _LONGEST_TEXT else t[:_LONGEST_TEXT - 3] + "..."
+    return cut(a), cut(b)
 
 
 def _only_in(a, b) -> str | None:
@@ -308,9 +315,9 @@ def _print_changes(con, old: dict, new: dict, rtol: float, path: Path) -> None:
         f": the first {len(shown)} of {len(changes)}" if len(shown) < len(changes) else ""),
         caption=f"timing and software fields ignored; energy_audit and riccati_residual compared to "
                 f"{DIAGNOSTIC_ATOL:g} absolute; a long text cut to where it changed")
-    for c in ("where", "old", "new", "relative change"):  # the values fold narrower than the path to them
+    for c in ("where", "old", "new", "rel. change"):  # the values fold narrower than the path to them
         t.add_column(c, justify="left" if c == "where" else "right", overflow="fold",
-                     max_width=None if c == "where" else 24 if c != "relative change" else 9)
+                     max_width=None if c == "where" else _VALUE_WIDTH if c != "rel. change" else 11)
     for where, a, b, r in shown:
         old_cell, new_cell = _texts_apart(a, b) if isinstance(a, str) and isinstance(b, str) else (_short(a), _short(b))
         t.add_row(where, old_cell, new_cell, "" if r is None else f"{r:.3g}")
