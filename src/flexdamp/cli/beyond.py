@@ -51,7 +51,8 @@ def place(
                                           help="J_D (default), J_P, J_P_abs, J_P_net, J or J_R (minimised); "
                                           "J_P is --jp's variant."),
     jp: str = typer.Option("J_P_abs", "--jp", help="What J_P means: J_P_abs (the variant beside Table 1 in the "
-                           "study report; one stepped run per placement) or J_P_net (exact, no stepping)."),
+                           "study report; one stepped run per placement: 3-6 s each on a 20-element beam, minutes "
+                           "where the voltages ring its highest modes) or J_P_net (exact, no stepping)."),
     verify: int = typer.Option(0, "--verify", help="Re-run the top K placements with the voltage limit "
                                "(time-stepped, the scenario's [simulation]) and print both rankings."),
     weights: Optional[str] = typer.Option(None, "--weights", "-w", help="Minimise a weighted sum, e.g. J_D=1,J_R=10."),
