@@ -152,3 +152,19 @@ def test_a_row_on_the_shared_schur_form_equals_one_from_fresh_decompositions(set
         zeta = modal_damping(plant, d.K, open_loop=False)["zeta_closed"]
         assert row["zeta_min"] == pytest.approx(zeta.min(), rel=1e-12)
         assert row["zeta_1"] == pytest.approx(zeta.iloc[0], rel=1e-12)
+
+
+def test_a_placement_that_runs_out_of_memory_is_an_error_row_not_the_end_of_the_search(setup, monkeypatch):
+    sc, fac = setup
+    real = PlacementProblem._evaluate_into
+
+    def starved(self, row, nodes):
+        if tuple(nodes) == (1, 2):
+            raise MemoryError("Unable to allocate 47.2 GiB")
+        return real(self, row, nodes)
+
+    monkeypatch.setattr(PlacementProblem, "_evaluate_into", starved)
+    table, _ = place(PlacementProblem(sc.beam(), fac, 2, (1, 2, 3, 4)))
+    bad = table[table["error"] != ""]
+    assert list(bad["nodes"]) == [(1, 2)] and "MemoryError" in bad["error"].iloc[0]
+    assert bad["rank"].iloc[0] == len(table) == 6  # ranked last, the other five ranked
