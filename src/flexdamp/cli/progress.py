@@ -14,8 +14,9 @@ from typing import Callable, Iterator, Optional
 __all__ = ["Progress", "progress_bars", "on_terminal", "simulated_seconds"]
 
 Callback = Callable[[str, int, Optional[int]], None]
-#: Columns a bar's line needs besides its label: the task's name, a 12-wide bar, the count and both times.
-LABEL_SPARE = 44
+#: Columns a bar's line needs besides its label: the task's name (up to 12, "sensitivity:"), a 12-wide bar,
+#: the count (up to 9, "1140/1140"), both times (7 each) and the 5 gaps between the 6 columns.
+LABEL_SPARE = 52
 
 
 class Progress:
@@ -64,7 +65,8 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
     with Bars(TextColumn("[bold]{task.description}"), BarColumn(bar_width=12), TextColumn("{task.fields[count]}"),
               TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False),
               console=console) as bar:
-        yield Progress(bar, label_width=max(48, console.width - LABEL_SPARE))
+        # the label takes what is left (at least a word): a wider one made rich squeeze the times to "0:00:…"
+        yield Progress(bar, label_width=max(12, console.width - LABEL_SPARE))
 
 
 def simulated_seconds(bar: Optional[Callback]):
