@@ -86,3 +86,16 @@ def test_lqr_refines_scipys_solution_where_its_residual_misses_the_tolerance():
     assert np.max(np.linalg.eigvals(plant.A - plant.B @ d.K).real) < 0
     # the second method: the Hamiltonian's ordered Schur form (design_fast)
     np.testing.assert_allclose(d.S, design_fast(plant.A, plant.B, Q, R).S, rtol=0, atol=1e-9 * np.abs(d.S).max())
+
+
+def test_newton_steps_with_a_cross_term_reach_scipys_solution():
+    # the energy LQR's cross term N: the Kleinman steps work on the shifted problem (A - B R^-1 N', Q - N R^-1 N');
+    # forced here by half the first residual, against SciPy's CARE with s = N
+    plant = _readme_plant()
+    Q, R, N = energy_weights(plant)
+    first = design_fast(plant.A, plant.B, Q, R, N)
+    d = design_fast(plant.A, plant.B, Q, R, N, residual_tol=0.5 * first.residual)
+    assert d.residual <= 0.5 * first.residual
+    S = sla.solve_continuous_are(plant.A, plant.B, Q, R, s=N, balanced=True)
+    np.testing.assert_allclose(d.S, S, rtol=0, atol=1e-9 * np.abs(S).max())
+    np.testing.assert_allclose(d.K, np.linalg.solve(R, (S @ plant.B + N).T), rtol=0, atol=1e-8 * np.abs(d.K).max())

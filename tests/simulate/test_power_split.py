@@ -68,10 +68,11 @@ def test_drawn_energy_does_not_depend_on_the_first_block(monkeypatch):
 
 def test_a_power_that_changes_sign_within_every_step_is_split_a_chunk_at_a_time(monkeypatch):
     """Proof masses at the root of the 20-element beam, unsaturated: the controller's voltages ring the
-    14 kHz modes, so every 6 ms step's power changes sign and is halved down to its Taylor pieces
-    (2^7 each). Unbounded, `place --rank-by J_P` on the README's beam asked for 47 GiB at 96 s of
-    the run; the steps are now split a chunk at a time. Chunks change no number (each step's split is
-    its own), and J_P_net is the exact integral whatever the split."""
+    14 kHz modes, so every base step's power changes sign and is halved down to its Taylor pieces (2^8
+    of a 10 ms step here). Unbounded, `place --rank-by J_P` on the README's beam asked for 47 GiB at 96 s
+    of the run; the steps are now split a chunk at a time. Chunks change no number (each step's split is
+    its own: a chunk of 7, not a power of two, puts the cuts inside the halves' stacks, where a mismatched
+    row would move J_P_abs by 1e-7), and J_P_net is the exact integral whatever the split."""
     import flexdamp.simulate.exact.power_split as ps
     from flexdamp.actuators import ProofMass
     from flexdamp.control import lqr
@@ -92,12 +93,12 @@ def test_a_power_that_changes_sign_within_every_step_is_split_a_chunk_at_a_time(
 
     monkeypatch.setattr(ps, "_split_rows", counted)
     runs = []
-    for chunk in (ps._CHUNK, 16):
+    for chunk in (ps._CHUNK, 7):
         monkeypatch.setattr(ps, "_CHUNK", chunk)
         seen.clear()
         runs.append(simulate(plant, design, x0, V_max=np.inf, t_max=0.05).indices)
         assert len(seen) > 20  # the halvings ran
-    assert max(seen) > 16  # ... on more steps at once than the small chunk: it was cut
+    assert max(seen) > 7  # ... on more steps at once than the small chunk: it was cut
     (full, small) = runs
     for k in ("J_P_abs", "J_P_drawn", "J_P_net", "J"):
         assert getattr(small, k) == pytest.approx(getattr(full, k), rel=1e-12), k

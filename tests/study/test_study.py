@@ -99,14 +99,14 @@ def test_compare_to_shows_the_numbers_first_and_a_long_text_where_it_changed():
     from flexdamp.cli.study_cmd import _print_changes
 
     words = "the proof mass draws the least energy of the inertial actuators at every initial condition " * 2
-    old = {"f": {"text": words + "J_P_abs 1.234 J"}, "table": [{"id": "a", "J": 1.0}]}
-    new = {"f": {"text": words + "J_P_abs 1.301 J"}, "table": [{"id": "a", "J": 1.2}]}
+    old = {"f": {"text": words + "J_P_abs 1.234 J"}, "table": [{"id": "a", "J": 1.0}], "scenario": {"R_a": "2.3"}}
+    new = {"f": {"text": words + "J_P_abs 1.301 J"}, "table": [{"id": "a", "J": 1.2}], "scenario": {"R_a": "2.31"}}
     con = Console(record=True, width=100)
     _print_changes(con, old, new, 1e-6, "old.json")
     lines = con.export_text().splitlines()
-    assert lines[0] == "1 number(s) differ beyond rtol 1e-6; largest 0.167 (relative) at table.a.J; 1 other value(s) changed"
-    rows = [ln for ln in lines if ln.startswith("│")]
-    assert "table.a.J" in rows[0] and "f.text" in rows[1]  # numbers first
+    assert lines[0] == "1 number(s) differ beyond rtol 1e-6; largest 0.167 (relative) at table.a.J; 2 other value(s) changed"
+    rows = [ln.split("│")[1].strip() for ln in lines if ln.startswith("│") and ln.split("│")[1].strip()]
+    assert rows == ["scenario.R_a", "table.a.J", "f.text"]  # the input first, then the numbers, then the texts
     body = "".join(lines)
     assert "1.234 J" in body and "1.301 J" in body  # the change itself, not two equal beginnings cut off
 

@@ -60,7 +60,7 @@ def place(
     jobs: Optional[int] = JobsOpt,
     nodes: Optional[str] = typer.Option(None, "--nodes", "-n", help="Candidate nodes (default every valid one)."),
     scenario: Optional[Path] = ScenarioOpt,
-    out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for placement.csv/.parquet and pareto.png."),
+    out: Path = typer.Option(DEFAULT_OUT, "--out", "-o", help="Directory for placement.csv/.parquet, placement_columns.csv (units), placement.json and pareto.png."),
     controller: str = typer.Option("lqr", "--controller", "-c", help="lqr (the study's) or energy_lqr."),
     exhaustive_limit: int = typer.Option(5000, "--exhaustive-limit", help="Largest exhaustive search."),
     top: int = typer.Option(10, "--top", help="Placements to print."),

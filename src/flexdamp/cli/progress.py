@@ -14,28 +14,36 @@ from typing import Callable, Iterator, Optional
 __all__ = ["Progress", "progress_bars", "on_terminal", "simulated_seconds"]
 
 Callback = Callable[[str, int, Optional[int]], None]
-#: Columns a bar's line needs besides its label: the task's name (up to 12, "sensitivity:"), a 12-wide bar,
-#: the count (up to 9, "1140/1140"), both times (7 each) and the 5 gaps between the 6 columns.
-LABEL_SPARE = 52
+#: Columns of a bar's line besides its task's name, count and label: the 12-wide bar, both times (7 each) and
+#: the 5 gaps between the 6 columns.
+FIXED_COLUMNS = 31
 
 
 class Progress:
-    """Named tasks of one rich display; :meth:`task` gives each its callback."""
+    """Named tasks of one rich display; :meth:`task` gives each its callback.
 
-    def __init__(self, bar=None, label_width: int = 48) -> None:
+    Each label is cut to what the terminal's ``width`` leaves beside the widest task name and count of the
+    display (a count's width taken at its total), so rich never squeezes the counts or the times."""
+
+    def __init__(self, bar=None, width: int = 100) -> None:
         self._bar = bar
         self._tasks: dict[str, int] = {}
-        self._width = label_width
+        self._width = width
+        self._name_w = 0
+        self._count_w = 0
 
     def task(self, name: str) -> Optional[Callback]:
         """The callback of task ``name`` (its bar appears at the first call); ``None`` when quiet."""
         if self._bar is None:
             return None
+        self._name_w = max(self._name_w, len(name) + 1)
 
         def update(what: str, done: float, total: Optional[float]) -> None:
             # counts of items as n/N; a continuous quantity (simulated seconds) says itself in ``what``
             count = f"{done}/{'?' if total is None else total}" if isinstance(done, int) else ""
-            w = self._width  # what the terminal leaves beside the bar and the times: a long name cannot squeeze them
+            if count:  # as wide as it will get: the total's digits twice, or a few more for an unknown total
+                self._count_w = max(self._count_w, len(count), 2 * len(str(total)) + 1 if total else len(count) + 2)
+            w = max(12, self._width - FIXED_COLUMNS - self._name_w - self._count_w)
             what = what if len(what) <= w else what[: w - 1] + "…"
             if name not in self._tasks:
                 self._tasks[name] = self._bar.add_task(f"{name}:", total=total, what="", count=count)
@@ -59,20 +67,19 @@ def progress_bars(quiet: bool = False) -> Iterator[Progress]:
     from rich.console import Console
     from rich.progress import BarColumn, Progress as Bars, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    # the last item done goes last: a narrow terminal cuts it, not the counts
+    # the last item done goes last: a narrow terminal cuts it (Progress), not the counts or the times
     console = Console(stderr=True)
     # a short bar: the label (a sweep case's parameters, a placement's nodes) gets the rest of the line
     with Bars(TextColumn("[bold]{task.description}"), BarColumn(bar_width=12), TextColumn("{task.fields[count]}"),
               TimeElapsedColumn(), TimeRemainingColumn(), TextColumn("{task.fields[what]}", markup=False),
               console=console) as bar:
-        # the label takes what is left (at least a word): a wider one made rich squeeze the times to "0:00:…"
-        yield Progress(bar, label_width=max(12, console.width - LABEL_SPARE))
+        yield Progress(bar, width=console.width)
 
 
 def simulated_seconds(bar: Optional[Callback]):
     """A run's ``progress(t, t_max)`` on ``bar`` (a :meth:`Progress.task`; ``None`` when quiet): the simulated
-    time against the time limit, which is at most the run's span (a run ends when its energy has decayed),
-    so the bar's remaining time is an upper bound."""
+    time against the time limit, which bounds the run's span (a run ends earlier when its energy has
+    decayed), so the bar's remaining time is an upper bound."""
     if bar is None:
         return None
     return lambda t, t_max: bar(f"{t:.3g} of at most {t_max:g} s simulated", t, t_max)

@@ -208,8 +208,9 @@ def newton_refined(A, B, Q, R, N, S, K, rel, *, residual_tol: float, steps: int 
     """``(S, K, rel)`` after Newton (Kleinman) steps from the stabilising gain ``K`` of ``S``, until the
     relative residual ``rel`` is at most ``residual_tol`` (at most ``steps``; none if it already is).
 
-    Each step is the Lyapunov equation of the current gain's closed loop (the cross-term-free form
-    ``A - B R^-1 N'``, ``Q - N R^-1 N'``): ``Acl' S + S Acl + Q + K'RK = 0``. It converges
+    Each step is the Lyapunov equation of the current gain's closed loop, in the cross-term-free form
+    (``K0 = K - R^-1 N'``, ``A0 = A - B R^-1 N'``, ``Q0 = Q - N R^-1 N'``, so ``A0 - B K0 = A - B K``):
+    ``(A0 - B K0)' S + S (A0 - B K0) + Q0 + K0' R K0 = 0``, the cost of ``u = -K x``. It converges
     quadratically, so where a Schur solver's residual lands just above the tolerance (stiff plants
     with many elements) one step is usually enough.
     """
@@ -253,7 +254,8 @@ def lqr(
         Largest accepted relative Riccati residual.
     method : {"auto", "scipy", "hamiltonian"}
         ``"scipy"``: SciPy's balanced ``solve_continuous_are`` (QZ of the extended
-        pencil). ``"hamiltonian"``: ordered real Schur form of the balanced
+        pencil), refined by up to four Newton steps (:func:`newton_refined`) where its
+        residual misses ``residual_tol``. ``"hamiltonian"``: ordered real Schur form of the balanced
         Hamiltonian (several times faster for large ``n``), falling back to SciPy
         if it fails its checks. ``"auto"``: SciPy up to ``HAMILTONIAN_ABOVE``
         states, the Hamiltonian above.
@@ -263,7 +265,7 @@ def lqr(
     NotStabilizableError
         If an unstable or marginal mode is uncontrollable.
     RiccatiAccuracyError
-        If the residual exceeds ``residual_tol`` or ``A - BK`` is not stable.
+        If the residual exceeds ``residual_tol`` (after the Newton steps) or ``A - BK`` is not stable.
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -307,7 +309,7 @@ def lqr(
         raise not_stabilizable() or RiccatiAccuracyError(
             f"closed loop is not asymptotically stable: max Re(lambda) = {np.max(eig.real):.3e}"
         )
-    if rel > residual_tol:  # SciPy's solution is stabilising: Newton steps from it (1.1e-7 -> 2e-11, 86 states)
+    if rel > residual_tol:  # SciPy's solution is stabilising: Newton steps from it (1.8e-6 -> 1.4e-11, 86 states)
         try:
             S1, K1, rel1 = newton_refined(A, B, Qm, Rm, Nm, S, K, rel, residual_tol=residual_tol)
             eig1 = np.linalg.eigvals(A - B @ K1)
