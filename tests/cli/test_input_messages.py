@@ -230,3 +230,10 @@ def test_a_wrong_kind_of_value_says_what_the_field_takes(capsys, argv, line):
     # a negative node reaches the range check (it had read "expected node numbers"), and a value of the wrong
     # type is named in the field's words, not the parser's ("Input should be a valid integer, unable to...")
     assert _error(capsys, argv).startswith(line)
+
+
+def test_a_scenario_value_is_quoted_as_toml_spells_it(capsys, tmp_path):
+    sc = tmp_path / "b.toml"
+    sc.write_text("[beam]\nn_elements = true\n")
+    assert _error(capsys, ["modes", "-s", sc]).startswith("error: beam.n_elements: must be an integer in [1, 400] "
+                                                          "(got true;")

@@ -66,6 +66,9 @@ def _is_number(v: Any) -> bool:
 
 
 def _fmt(v: Any) -> str:
+    """A value as the scenario's TOML spells it: ``'x'`` (a literal string), ``true``, ``2.5``."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
     return repr(v) if isinstance(v, str) else str(v)
 
 
