@@ -228,8 +228,10 @@ def _real_change(where: str, a, b) -> bool:
     return not (num and _DIAGNOSTICS.search(where) and abs(b - a) <= DIAGNOSTIC_ATOL)
 
 
-#: The longest value a cell of the changes table shows as it is (longer: summarised by :func:`_short`).
-_LONGEST_CELL = 80
+#: The width of the changes table's old and new columns, and the longest value a cell shows as it is (two
+#: lines of it; longer: cut by :func:`_short`).
+_VALUE_WIDTH = 24
+_LONGEST_CELL = 2 * _VALUE_WIDTH
 
 
 def _short(value) -> str:
@@ -242,22 +244,14 @@ def _short(value) -> str:
     return text if len(text) <= _LONGEST_CELL else text[:_LONGEST_CELL - 3] + "..."
 
 
-_VALUE_WIDTH = 24  # the changes table's old and new columns: a text of two lines in each
-_LONGEST_TEXT = 2 * _VALUE_WIDTH
-
-
 def _texts_apart(a: str, b: str) -> tuple[str, str]:
     """Two long texts cut to where they differ (the common start left out as "..."), so the changes table
     shows the change, not two equal beginnings."""
-    if len(a) <= _LONGEST_TEXT and len(b) <= _LONGEST_TEXT:
+    if len(a) <= _LONGEST_CELL and len(b) <= _LONGEST_CELL:
         return a, b
     start = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
     start = max(0, start - 12)  # a little context before the change
-
-    def cut(t: str) -> str:
-        t = ("..." if start else "") + t[start:]
-        return t if len(t) <= _LONGEST_TEXT else t[:_LONGEST_TEXT - 3] + "..."
-    return cut(a), cut(b)
+    return tuple(_short(("..." if start else "") + t[start:]) for t in (a, b))
 
 
 def _only_in(a, b) -> str | None:

@@ -43,7 +43,7 @@ RANK_KEYS = ("J", "J_P", "J_P_net", "J_P_abs", "J_D", "J_R")
 DEFAULT_JP = TABLE1_JP_COLUMN
 
 
-#: What placement.csv's own columns mean (the indices' are :data:`flexdamp.study.cases.COLUMNS`'): ``(unit, text)``.
+#: What placement.csv's own columns mean (the indices' are :data:`flexdamp.study.cases.COLUMNS`): ``(unit, text)``.
 PLACEMENT_COLUMNS: dict[str, tuple[str, str]] = {
     "rank": ("", "1 = best by the ranking (placement.json's ranked_by says by what)"),
     "score": ("", "the value ranked by: the index, or the weighted sum of indices (inf: the placement failed)"),
@@ -58,11 +58,7 @@ def placement_columns(columns: Iterable[str]) -> pd.DataFrame:
     results tables' definitions (:func:`flexdamp.study.cases.columns_frame`)."""
     from ..study.cases import columns_frame
 
-    frame = columns_frame(columns)
-    for i, c in enumerate(frame["column"]):
-        if c in PLACEMENT_COLUMNS:
-            frame.loc[i, ["unit", "description"]] = PLACEMENT_COLUMNS[c]
-    return frame
+    return columns_frame(columns, own=PLACEMENT_COLUMNS)
 
 
 def rank_column(key: str, jp: str = DEFAULT_JP) -> str:

@@ -123,13 +123,17 @@ def relative_change(value: float | None, base: float | None) -> float | None:
     return (value - base) / abs(base)
 
 
-def columns_frame(columns: Iterable[str], parameters: dict[str, tuple[str, str]] | None = None) -> pd.DataFrame:
+def columns_frame(columns: Iterable[str], parameters: dict[str, tuple[str, str]] | None = None,
+                  own: dict[str, tuple[str, str]] | None = None) -> pd.DataFrame:
     """``column, unit, description`` of a results table's ``columns`` (:data:`COLUMNS`); ``zeta_k`` is the
     closed-loop damping ratio of locked mode k; any other column is a scenario parameter a sweep varied,
-    described by ``parameters`` (``{dotted path: (unit, note)}``) where given."""
+    described by ``parameters`` (``{dotted path: (unit, note)}``) where given. ``own``: a table's own
+    columns (``{column: (unit, description)}``, e.g. a placement's rank), before the shared ones."""
     rows = []
     for c in columns:
-        if c in COLUMNS:
+        if own and c in own:
+            unit, what = own[c]
+        elif c in COLUMNS:
             unit, what = COLUMNS[c]
         elif parameters and c in parameters:
             unit, note = parameters[c]
