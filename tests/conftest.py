@@ -35,3 +35,10 @@ def fifth_type():
             secondary_mass: float = 3.0
 
         yield SoftProofMass
+
+
+@pytest.fixture(autouse=True)
+def _terminal_width_unset(monkeypatch):
+    """The suite runs as the CI does, whatever the user's shell exports: without COLUMNS, the CLI's
+    output off a terminal is 200 columns wide; a test that wants a terminal's width sets it."""
+    monkeypatch.delenv("COLUMNS", raising=False)

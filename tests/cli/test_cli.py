@@ -209,11 +209,22 @@ def test_modes_and_params(capsys, small_toml, tmp_path):
     assert set(pd.read_csv(tmp_path / "provenance.csv")["source"]) <= {"study", "derived", "assumed"}
 
 
+@pytest.mark.parametrize("args, field", [(["simulate", "-a", "proof_mass", "-o", ""], "out"),
+                                         (["study", "--out="], "out"), (["modes", "-s", " "], "scenario"),
+                                         (["study", "--compare-to", ""], "compare-to")])
+def test_an_empty_path_is_an_error_not_the_current_folder(args, field, capsys, tmp_path, monkeypatch):
+    # an unset shell variable (-o "$OUT") would otherwise write a run's files into the current folder
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run(capsys, *args)
+    assert_one_line_error(rc, err, f"{field}: an empty path")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_modes_without_out_prints_the_table_and_writes_nothing(capsys, small_toml, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     rc, stdout, err = run(capsys, "modes", "--scenario", small_toml)
     assert rc == 0, err
-    assert "bare beam" in stdout and "wrote" not in stdout
+    assert "Natural frequencies (Hz)" in stdout and "wrote" not in stdout
     assert list(tmp_path.iterdir()) == [small_toml]
 
 

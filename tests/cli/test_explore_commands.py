@@ -1,5 +1,7 @@
 """``flexdamp place``, ``sweep``, ``export``, and the one progress display every command uses."""
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -105,10 +107,12 @@ def test_place_says_what_it_ranks_by_and_verifies_top_k(tmp_path, capsys):
     ["place", "-a", "proof_mass", "-k", "1", "-e", "4", "-r", "J_P", "--verify", "2", "-q"],
     ["place", "-a", "proof_mass", "-k", "3", "-e", "8", "-q"],
     ["compare", "-a", "reaction_wheel", "-i", "mode1", "-q"],
-    ["params"], ["modes"],
+    ["params"], ["modes"], ["frequency", "-a", "proof_mass", "-q"],
+    ["rates", "-a", "proof_mass", "--rates", "1000,100", "-q"],
 ])
 def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsys, monkeypatch):
-    # 100 columns: everything; 80 (a terminal's default): fewer columns, said in the caption, never a cut cell
+    # 100 columns: everything; 80 (a terminal's default): drawn compact or fewer columns, said in the caption,
+    # never a cut cell
     monkeypatch.setenv("COLUMNS", str(width))
     assert main(args + ["--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
@@ -118,7 +122,41 @@ def test_terminal_tables_fit_without_cutting_a_cell(args, width, tmp_path, capsy
     box = "┃│┏┓┡┩└┘┗┛┣┫"
     cropped = [ln for ln in out.splitlines() if ln.strip() and ln.strip()[0] in box and ln.rstrip()[-1] not in box]
     assert not cropped, cropped[:3]
+    # each number whole on one line, as the CSV has it (a folded 0.8603 shows as 0.860 over 3)
+    tokens = set(re.findall(r"[-\w.*,]+", out))
+    if args[0] == "modes":
+        freqs = pd.read_csv(tmp_path / "o" / "natural_frequencies.csv")["natural_frequency_hz"]
+        shown = {f"{f:#.4g}" for f in freqs}
+        assert len(shown) > 20 and shown <= tokens, sorted(shown - tokens)[:5]
+    if args[0] == "frequency":
+        peaks = pd.read_csv(tmp_path / "o" / "mode_peaks.csv")
+        gone = re.search(r"left out at this width: modes (\d+)-", " ".join(out.split()))
+        last = int(gone.group(1)) - 1 if gone else peaks["mode"].max()
+        cells = {f"{v:.1f}" for v, m in zip(peaks["peak_reduction_dB"], peaks["mode"]) if m <= last}
+        shown = {"0.0" if c == "-0.0" else c for c in cells}
+        assert len(shown) > 5 and shown <= {t.rstrip("*") for t in tokens}, sorted(shown - tokens)[:5]
 
+
+
+@pytest.mark.parametrize("width", [80, 100])
+def test_the_findings_table_cuts_no_word_at_80_or_100_columns(width, small_toml, tmp_path, capsys, monkeypatch):
+    """Rich alone shrinks the widest columns below their longest word (``J_P_dr…``); the study's summary
+    is laid out so that each word and verdict shows whole, compact at 80 columns."""
+    import json
+
+    from flexdamp.study.report import short_name
+
+    monkeypatch.setenv("COLUMNS", str(width))
+    out = tmp_path / "st"
+    assert main(["study", "-s", str(small_toml), "-o", str(out), "-q", "--no-sensitivity", "--no-figures",
+                 "--controllers", "lqr"]) == 0
+    text = capsys.readouterr().out.split("wrote ")[0]
+    assert "Findings of Sec. 7.1" in text and "…" not in text
+    assert max(len(line) for line in text.splitlines()) <= width
+    words = set(re.findall(r"[\w|]+", text))
+    assert {"J_P_abs", "J_P_drawn", "|J_P_net|"} <= words
+    for f in json.loads((out / "results.json").read_text())["findings"]:
+        assert short_name(f["id"]) in text  # a finding's name on one line
 
 
 @pytest.mark.parametrize("command, words", [(["params"], ["free-floating", "Mini-Mast"]),

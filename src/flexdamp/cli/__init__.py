@@ -181,9 +181,27 @@ def _held_warnings():
 _STOP_MESSAGE = {signal.SIGINT: ("error: interrupted", 130), signal.SIGTERM: ("error: terminated", 143)}
 
 
+#: The options that name a file or folder, by the field their errors name: an empty value (an unset shell
+#: variable) would otherwise be the current folder, and a command would write its files there
+_PATH_OPTIONS = {"-o": "out", "--out": "out", "-s": "scenario", "--scenario": "scenario", "--compare-to": "compare-to"}
+
+
+def _empty_path(argv: list[str]) -> str | None:
+    """The field of the first path option given an empty value in ``argv`` (``-o ""``, ``--out=``), if any."""
+    for i, arg in enumerate(argv):
+        name, eq, value = arg.partition("=")
+        if name in _PATH_OPTIONS and (not value.strip() if eq else i + 1 < len(argv) and not argv[i + 1].strip()):
+            return _PATH_OPTIONS[name]
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0; 2 for bad input; 1 for an internal error;
     130 after Ctrl-C, 143 after SIGTERM, each with one ``error:`` line)."""
+    empty = _empty_path(sys.argv[1:] if argv is None else argv)
+    if empty is not None:
+        print(f"error: {empty}: an empty path; name a file or folder (a '.' for the current one)", file=sys.stderr)
+        return 2
     command = typer.main.get_command(app)
     try:
         with _signals(), _held_warnings() as held:

@@ -70,8 +70,9 @@ def modes(
     notes.append("4 significant digits" + ("; every digit in natural_frequencies.csv" if out is not None else
                                            " (-o: every digit in a CSV)"))
     legend = kind_legend(kind for kind, _, _ in plants)
-    _console().print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
-                                     "; ".join(([legend] if legend else []) + notes)))
+    con = _console()
+    con.print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
+                              "; ".join(([legend] if legend else []) + notes), width=con.width))
     if out is None:
         return
     written = [_write_frequencies(out / "natural_frequencies.csv", columns)]

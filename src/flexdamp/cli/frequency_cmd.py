@@ -119,35 +119,51 @@ def _summary(res) -> None:
     """Per curve: the peak magnitude and its frequency, and the lowest frequency's magnitude."""
     from rich.table import Table
 
-    t = Table(title=f"Peak of each curve ({res.table['unit'].iloc[0]})")
+    from ..study.tables import SHORT, compact_to_fit, kind_legend
+
+    t = Table(title=f"Peak of each curve ({res.table['unit'].iloc[0]})",
+              caption=kind_legend(res.table["actuator"]) or None)
     for h in ("actuator", "nodes", "loop", "peak |G|", "at (Hz)", f"|G| at {res.spec.f_min:g} Hz"):
-        t.add_column(h, justify="left" if h in ("actuator", "nodes", "loop") else "right", overflow="fold")
+        t.add_column(h, justify="left" if h in ("actuator", "nodes", "loop") else "right")
     for (kind, nodes, loop, ctrl), c in res.table.groupby(["actuator", "nodes", "loop", "controller"], sort=False):
         k = int(c["magnitude"].to_numpy().argmax())
-        t.add_row(kind, nodes, loop if loop == "open" else f"closed, {ctrl}", f"{c['magnitude'].iloc[k]:.4g}",
-                  f"{c['frequency_hz'].iloc[k]:.4g}", f"{c['magnitude'].iloc[0]:.4g}")
-    _console().print(t)
+        t.add_row(SHORT.get(kind, kind), nodes, loop if loop == "open" else f"closed, {ctrl}",
+                  f"{c['magnitude'].iloc[k]:.4g}", f"{c['frequency_hz'].iloc[k]:.4g}", f"{c['magnitude'].iloc[0]:.4g}")
+    con = _console()
+    con.print(compact_to_fit(t, con.width))
 
 
 def _mode_summary(res) -> None:
-    """Each mode's peak reduction (dB) per system and controller (:func:`~flexdamp.study.frequency.mode_peaks`)."""
+    """Each mode's peak reduction (dB) per system and controller (:func:`~flexdamp.study.frequency.mode_peaks`);
+    narrower than the terminal, the highest modes are left out (mode_peaks.csv has them all)."""
     from rich.table import Table
+
+    from ..study.tables import SHORT, compact_to_fit, kind_legend, narrowest_fit
 
     if res.peaks is None or not len(res.peaks):
         return
-    modes = sorted(res.peaks["mode"].unique())
-    t = Table(title="Peak reduction of each open-loop mode, 20 log10(open / closed) in its band (dB; * = at a "
-                    "band edge, no peak inside)")
-    from ..study.tables import SHORT, kind_legend
-
-    t.caption = kind_legend(res.peaks["actuator"]) or None
-    for h in ["actuator", "nodes", "controller"] + [f"mode {k}" for k in modes]:
-        t.add_column(h, justify="left" if not h.startswith("mode") else "right", overflow="fold")
+    modes = sorted(int(k) for k in res.peaks["mode"].unique())
+    rows = []
     for (kind, nodes, ctrl), c in res.peaks.groupby(["actuator", "nodes", "controller"], sort=False):
         by = {int(r.mode): _dB_cell(r.peak_reduction_dB, r.closed_peak_at_edge or r.open_peak_at_edge)
               for r in c.itertuples()}
-        t.add_row(SHORT.get(kind, kind), nodes, ctrl, *[by.get(k, "-") for k in modes])
-    _console().print(t)
+        rows.append((SHORT.get(kind, kind), nodes, ctrl, by))
+    con = _console()
+
+    def build(left: tuple[str, ...]) -> Table:
+        shown = [k for k in modes if f"mode {k}" not in left]
+        gone = f"; left out at this width: modes {shown[-1] + 1}-{modes[-1]} (in mode_peaks.csv)" if left else ""
+        t = Table(title="Peak reduction of each open-loop mode, 20 log10(open / closed) in its band (dB; * = at a "
+                        "band edge, no peak inside)",
+                  caption=((kind_legend(res.peaks["actuator"]) or "") + gone).lstrip("; ") or None)
+        for h in ["actuator", "nodes", "controller"] + [f"mode {k}" for k in shown]:
+            t.add_column(h, justify="left" if not h.startswith("mode") else "right")
+        for short, nodes, ctrl, by in rows:
+            t.add_row(short, nodes, ctrl, *[by.get(k, "-") for k in shown])
+        return compact_to_fit(t, con.width)
+
+    # the highest modes go first: the lowest carry the energy
+    con.print(narrowest_fit(build, [(f"mode {k}",) for k in reversed(modes[1:])], con.width)[0])
 
 
 def _dB_cell(value, at_edge: bool) -> str:
@@ -157,4 +173,5 @@ def _dB_cell(value, at_edge: bool) -> str:
 
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
-    return f"{value:.3g}" + ("*" if at_edge else "")
+    text = f"{value:.1f}"  # 0.1 dB is what a peak reduction is read to (every digit in the CSV)
+    return ("0.0" if text == "-0.0" else text) + ("*" if at_edge else "")

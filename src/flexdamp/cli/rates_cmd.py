@@ -80,7 +80,7 @@ def rates(
 def _print(table, safe: dict, tolerance: float) -> None:
     from rich.table import Table
 
-    from ..study.tables import SHORT, kind_legend
+    from ..study.tables import SHORT, compact_to_fit, kind_legend
 
     kinds = list(dict.fromkeys(table["actuator"]))
     # short names and a one-letter mark keep a column per rate within 100 columns (rates.csv has every word)
@@ -99,6 +99,7 @@ def _print(table, safe: dict, tolerance: float) -> None:
                  for r in rates]
         none = "none (U at every rate)" if unstable >= set(rates) else "none tried"
         t.add_row(SHORT.get(kind, kind), *cells, none if safe.get(kind) is None else f"{safe[kind]:g} Hz")
-    _console().print(t)
+    con = _console()
+    con.print(compact_to_fit(t, con.width))
     _console().print(f"lowest safe rate: the lowest tried rate at and above which every tried rate keeps J_D "
                      f"within {100 * tolerance:g} % of continuous")

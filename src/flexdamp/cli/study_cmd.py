@@ -199,6 +199,7 @@ def _summary(con, out: Path) -> None:
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     from ..study.findings import jp_label
     from ..study.report import short_name, verdict_cells
+    from ..study.tables import compact_to_fit
 
     beside = res["jp_column_beside_table1"]
     t = Table(title="Findings of Sec. 7.1", caption=f"ours: energy judged on {jp_label(res['findings_jp'])}; "
@@ -211,7 +212,7 @@ def _summary(con, out: Path) -> None:
     t.add_column("agree?")
     for f in res["findings"]:  # the claims in the study's words: the report
         t.add_row(short_name(f["id"]), *verdict_cells(f, beside))
-    con.print(t)
+    con.print(compact_to_fit(t, con.width))
 
 
 #: results.json fields that are not results: timing and the host's software, never compared

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 import numpy as np
 from rich.table import Table
 
-__all__ = ["fmt", "frequency_table", "run_table", "compare_table", "narrowest_fit"]
+__all__ = ["fmt", "frequency_table", "run_table", "compare_table", "narrowest_fit", "compact_to_fit"]
 
 if TYPE_CHECKING:  # pandas is imported where a table is read (the CLI starts 0.2 s faster)
     import pandas as pd
@@ -28,15 +28,17 @@ def fmt(v: Any, digits: int = 3) -> str:
     return f"{v:.{digits}g}"
 
 
-def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: str = "") -> Table:
+def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: str = "",
+                    width: int | None = None) -> Table:
     """One column of natural frequencies (Hz) per configuration, one row per mode.
 
     Four significant digits and headers in words (they wrap at spaces; the study's actuators by their
     :data:`SHORT` names, :func:`kind_legend` in ``caption``): the study's nine configurations fit 100
-    columns; the CSV keeps every digit and the whole names.
+    columns drawn in full, 80 compact (:func:`compact_to_fit` for ``width``); a number never folds. The
+    CSV keeps every digit and the whole names.
     """
     t = Table(title=title, caption=caption or None)
-    t.add_column("mode", justify="right")
+    t.add_column("mode", justify="right", no_wrap=True)
     for name in columns:
         kind, sep, rest = name.partition("@") if "@" in name else name.partition(" ")
         head = SHORT.get(kind, kind) + sep + rest  # the study's actuators by their short names (the caller's legend)
@@ -45,7 +47,7 @@ def frequency_table(columns: dict[str, Sequence[float]], title: str, caption: st
     n = max((len(v) for v in columns.values()), default=0)
     for i in range(n):
         t.add_row(str(i + 1), *[f"{v[i]:#.4g}" if i < len(v) else "" for v in columns.values()])
-    return t
+    return compact_to_fit(t, width)
 
 
 def audit_label(row: dict[str, Any]) -> str:
@@ -142,6 +144,45 @@ def narrowest_fit(build: Callable[[tuple[str, ...]], Table], optional: Sequence[
         left += tuple(group)
         t = build(left)
     return t, left
+
+
+def compact_to_fit(t: Table, width: int | None) -> Table:
+    """``t`` laid out within ``width`` (a terminal's columns; ``None``: as built) without cutting a word or
+    a number: drawn compact (a rule under the header, one space between columns) where it does not fit
+    drawn in full, and each column given at least its longest word, the rest shared out by what each
+    would wrap. A terminal of 80 columns then shows each number whole, as 100 do drawn in full. Rich
+    alone would shrink the widest columns below their longest word (``J_P_dr…``); a table too wide even
+    so is left to the caller, who leaves columns out (:func:`narrowest_fit`)."""
+    from rich import box
+    from rich.console import Console
+    from rich.measure import Measurement
+
+    if width is None:
+        return t
+    c = Console(width=1000)
+
+    def ranges() -> tuple[list[int], list[int], int]:
+        """Each column's narrowest and widest content (cells and header), and what borders and padding take."""
+        m = [[Measurement.get(c, c.options, x) for x in [col.header, *col.cells]] for col in t.columns]
+        hi = [min(max(r.maximum for r in ms), col.max_width or 1000) for ms, col in zip(m, t.columns)]
+        lo = [h if col.no_wrap else min(max(r.minimum for r in ms), h) for ms, col, h in zip(m, t.columns, hi)]
+        return lo, hi, Measurement.get(c, c.options, t).maximum - sum(hi)
+
+    lo, hi, frame = ranges()
+    if sum(hi) + frame <= width:
+        return t
+    if sum(lo) + frame > width:
+        t.box, t.padding, t.pad_edge, t.collapse_padding = box.SIMPLE_HEAD, (0, 1), False, True
+        t.title_justify = t.caption_justify = "left"
+        lo, hi, frame = ranges()
+        if sum(hi) + frame <= width:
+            return t
+    spare, want = width - frame - sum(lo), [h - low for h, low in zip(hi, lo)]
+    if spare < 0:
+        return t
+    for col, low, w in zip(t.columns, lo, want):
+        col.width = low + spare * w // sum(want)
+    return t
 
 
 def compare_table(df: pd.DataFrame, title: str = "Actuators beside the study's Table 1 (T1, LQR)",
