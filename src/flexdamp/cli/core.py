@@ -621,6 +621,7 @@ def params(scenario: Optional[Path] = ScenarioOpt,
     from rich.text import Text
 
     from ..scenario.schema import PROVENANCE_COLUMNS
+    from ..study.tables import compact_to_fit
 
     rows = _scenario(scenario).provenance_rows()
     if out is not None:
@@ -646,7 +647,7 @@ def params(scenario: Optional[Path] = ScenarioOpt,
             cell["parameter"] = f"  {name}" if head else name
             cell["value"] = f"{cell['value']} {cell['unit']}".rstrip()
         t.add_row(*[cell[c] for c in cols])
-    con.print(t)
+    con.print(compact_to_fit(t, con.width))
     if out is not None:
         with atomic_path(out / "provenance.csv") as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")
