@@ -291,3 +291,23 @@ def test_every_command_takes_quiet():
     for name, command in group.commands.items():
         flags = {f for p in command.params for f in p.opts}
         assert {"--quiet", "-q"} <= flags, name
+
+
+def test_modes_on_the_bar_by_bar_truss_places_the_units_at_its_bay_levels(capsys, tmp_path):
+    # it stopped with "proof_mass.node: must be an integer in [1, 4] ..., got 9": the units went to the truss's
+    # levels but onto the 4-element beam; the numbers are those of the plant simulate builds
+    from pathlib import Path
+
+    from flexdamp.scenario import ScenarioBuilder, load_scenario
+
+    spec = Path(__file__).resolve().parents[2] / "examples" / "minimast_truss.toml"
+    rc, out, err = run(capsys, "modes", "-s", spec, "-a", "proof_mass", "-o", tmp_path)
+    assert rc == 0, err
+    assert "18-bay truss" in out and "9,14,18" in out
+    df = pd.read_csv(tmp_path / "natural_frequencies.csv")
+    locked = df[df["configuration"] == "proof_mass@9,14,18 locked"]["natural_frequency_hz"].to_numpy()
+    plant = ScenarioBuilder(load_scenario(spec)).plant("proof_mass")
+    want = plant.locked_modes().frequencies_hz
+    assert locked[:6] == pytest.approx(want[:6], rel=1e-12)
+    bare = df[df["configuration"] == "bare truss"]["natural_frequency_hz"].to_numpy()
+    assert locked[0] < bare[0]  # three 30 kg-class masses lower the first bending mode

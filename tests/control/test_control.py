@@ -136,3 +136,20 @@ def test_bad_weights_raise():
         lqr(A, B, R=-1.0)
     with pytest.raises(ValueError, match="Q"):
         lqr(A, B, Q=np.array([[1.0, 2.0], [0.0, 1.0]]))  # not symmetric
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(Q=-1.0), "Q: must be positive semidefinite (its smallest eigenvalue is -1)"),
+    (dict(Q=np.diag([1.0, -1e-3, 1.0, 1.0])), "Q: must be positive semidefinite"),
+    (dict(B=np.ones((3, 1))), "B: must have shape (n, m) with n = 4 rows"),
+    (dict(A=np.ones((4, 3))), "A: must be a square (n, n) matrix"),
+    (dict(N=np.zeros((3, 3))), "N: must have shape (n, m) = (4, 1)"),
+    (dict(R="x"), "R: expected a number"),
+])
+def test_lqr_names_the_argument_that_is_wrong(change, match):
+    # a two-mass oscillator: each error one line naming A, B, Q, R or N, never a numpy broadcast message
+    A = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-2, 1, -0.01, 0], [1, -1, 0, -0.01]], float)
+    args = dict(A=A, B=np.array([[0.0], [0.0], [1.0], [0.0]]), Q=1.0, R=1.0, N=None) | change
+    with pytest.raises(ValueError) as info:
+        lqr(args["A"], args["B"], args["Q"], args["R"], args["N"])
+    assert str(info.value).startswith(match) and "\n" not in str(info.value), str(info.value)

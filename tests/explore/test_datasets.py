@@ -35,6 +35,12 @@ def test_xarray_dataset(run):
     assert ds["tip"].attrs == {"units": "m", "long_name": "tip displacement"}
     assert ds.attrs["J_D"] == res.indices.J_D
     np.testing.assert_allclose(ds["E"].values, res.energy)
+    # the run's attributes under the results tables' column names (one name per quantity)
+    from flexdamp.study.cases import COLUMNS
+
+    assert ds.attrs["ended_with_tail"] == int(res.tail_added) and ds.attrs["saturated_time"] == res.saturated_time_any
+    assert not {"tail_added", "saturated_fraction"} & set(ds.attrs)
+    assert set(res.summary()) - {"peak_command", "disturbance_work", "peak_current_A", "peak_stroke_m"} <= set(COLUMNS)
 
 
 def test_sweep_table_as_dataset():
@@ -79,3 +85,14 @@ def test_a_failed_case_without_nodes_and_nodes_read_as_numbers_keep_the_coordina
     ds = sweep_dataset(pd.DataFrame(rows))
     assert set(ds.J_D.dims) == {"actuator", "motor.R_a"}
     assert dict(zip(ds["actuator"].values, ds["nodes"].values)) == {"planar_truss_proof_mass": "4", "proof_mass": "3"}
+
+
+def test_a_failed_case_without_nodes_adds_no_nodes_dimension():
+    # one actuator on one placement over R_a; the failed case's row names no nodes (NaN in results.csv)
+    pytest.importorskip("xarray")
+    rows = [{"case_id": f"c{i}", "motor.R_a": ra, "actuator": "proof_mass", "nodes": "2,3,4" if i else np.nan,
+             "J_D": np.nan if i == 0 else 5.0 * ra, "error": "ValueError: x" if i == 0 else np.nan}
+            for i, ra in enumerate([1.0, 2.3, 5.0])]
+    ds = sweep_dataset(pd.DataFrame(rows))
+    assert set(ds.dims) == {"motor.R_a"}
+    assert np.isnan(float(ds.J_D.sel({"motor.R_a": 1.0}))) and float(ds.J_D.sel({"motor.R_a": 5.0})) == 25.0

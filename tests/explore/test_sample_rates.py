@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from flexdamp.cli import main
-from flexdamp.explore.sampling import lowest_safe_rate
+from flexdamp.explore.sampling import lowest_safe_rate, sample_rate_table
+from flexdamp.scenario import load_scenario
 from flexdamp.simulate.sampled import sampled_margin
 
 
@@ -100,3 +101,16 @@ def test_a_rate_rows_absolute_energy_is_marked_a_lower_bound_where_the_run_left_
     assert t.loc[np.inf, "J_P_abs"] < whole.J_P_abs and t.loc[np.inf, "J_D"] == pytest.approx(whole.J_D, rel=1e-6)
     pm = sample_rate_table(sc, rates=[], kinds=["proof_mass"], t_max=600.0).set_index("rate_hz")
     assert bool(pm.loc[np.inf, "J_P_abs_complete"]) and pm.loc[np.inf, "notes"] == ""
+
+
+def test_a_long_time_limit_is_no_reason_to_refuse_the_rates():
+    # the rows are indices, exact whatever the output grid: t_max = 1e9 s once asked for 1e11 samples of the
+    # state ("out_dt: ... above the limit", an option rates does not have); the runs settle long before
+    sc = load_scenario(None)
+    short = sample_rate_table(sc, [1000.0], kinds=["proof_mass"], t_max=60.0)
+    long = sample_rate_table(sc, [1000.0], kinds=["proof_mass"], t_max=1e9)
+    for col in ("J", "J_D"):  # exact either way: the remainder after t_max comes from Lyapunov equations
+        assert long[col].to_numpy() == pytest.approx(short[col].to_numpy(), rel=1e-9), col
+    # J_P_abs at 60 s is a lower bound (its remainder one-sided, the rows say so); run to the end it is larger
+    assert (long["J_P_abs"].to_numpy() >= short["J_P_abs"].to_numpy()).all()
+    assert long["J_P_abs_complete"].all() and not short["J_P_abs_complete"].any()

@@ -140,8 +140,9 @@ def test_a_new_method_is_a_registry_entry(monkeypatch):
     (ExactOptions, {"cache_mb": float("nan")}, "options.cache_mb: must be a finite number > 0 MiB"),
     (RK2Options, {"step": 0.0}, "options.step: must be a finite number > 0 s"),
     (RK2Options, {"step": None}, "options.step: must be a finite number > 0 s"),
-    (RadauOptions, {"rtol": 0.0}, "options.rtol: must be a number in (0, 1)"),
-    (RadauOptions, {"rtol": 1.0}, "options.rtol: must be a number in (0, 1)"),
+    (RadauOptions, {"rtol": 0.0}, "options.rtol: must be a number in [2.22e-14, 1)"),
+    (RadauOptions, {"rtol": 1.0}, "options.rtol: must be a number in [2.22e-14, 1)"),
+    (RadauOptions, {"rtol": 1e-20}, "options.rtol: must be a number in [2.22e-14, 1) (SciPy raises"),
 ])
 def test_options_are_validated_on_construction(cls, kwargs, match):
     one_line_error(match, cls, **kwargs)
@@ -229,3 +230,33 @@ def test_open_loop_still_runs():
     p, d, x0 = tiny()
     r = simulate(p, None, x0, t_max=0.1)
     assert r.peak_voltage.max() == 0.0 and r.indices.J_P_net == 0.0
+
+
+def test_scalar_J_weights_are_times_identity_as_lqr_takes_them():
+    # J of the unsaturated loop from its own Lyapunov equation: (1e4, 1.0) must weigh 1e4 I and I, not ones
+    p, d, x0 = tiny()
+    Acl = p.A - p.B @ d.K
+    X = sla.solve_continuous_lyapunov(Acl.T, -(1e4 * np.eye(p.n_states) + d.K.T @ d.K))
+    want = 0.5 * x0 @ X @ x0
+    for weights in [(1e4, 1.0), (1e4 * np.ones(p.n_states), [1.0]), (1e4 * np.eye(p.n_states), np.eye(1))]:
+        J = simulate(p, d.K, x0, V_max=np.inf, J_weights=weights).indices.J
+        assert J == pytest.approx(want, rel=1e-9), weights
+
+
+@pytest.mark.parametrize("weights, match", [
+    ((-1.0, 1.0), "J_weights: Q: must be positive semidefinite"),
+    ((np.eye(3), 1.0), "J_weights: Q: expected a scalar"),
+    ((1e4,), "J_weights: expected a pair (Q, R), got tuple of 1"),
+    ("1e4", "J_weights: expected a pair"),
+    ((1e4, np.ones((2, 2))), "J_weights: R: expected a scalar"),
+])
+def test_bad_J_weights_are_one_line_errors(weights, match):
+    p, d, x0 = tiny()
+    one_line_error(match, simulate, p, d, x0, J_weights=weights)
+
+
+@pytest.mark.parametrize("V_max, match", [([1.0, 2.0], "V_max: expected a number (V) or one per motor (1)"),
+                                          (float("nan"), "V_max: must be > 0 V"), ("abc", "V_max: expected")])
+def test_bad_V_max_is_a_one_line_error(V_max, match):
+    p, d, x0 = tiny()
+    one_line_error(match, simulate, p, d, x0, V_max=V_max)

@@ -105,13 +105,15 @@ def test_the_index_tables_beam_cells_run_on_the_beam_whatever_model_the_scenario
         bays = load_scenario(None).structure.truss_bays.value
         assert list(table["model"]) == ["beam", "beam@levels", "truss_planar"]
         assert seen == [("beam", 4), ("beam", bays), ("truss", 4)], (model, seen)
+        # each row names where its units sit: the beam's nodes 2,3,4, the truss's levels on both fine models
+        assert list(table["nodes"]) == ["2,3,4", "9,14,18", "9,14,18"]
 
 
 def test_truss_indices_prints_the_cells_it_ran_and_names_its_files(monkeypatch, tmp_path, capsys):
     import flexdamp.study.truss as truss_mod
     from flexdamp.cli import main
 
-    cells = pd.DataFrame({"actuator": ["proof_mass"], "model": ["truss_planar"], "nodes": ["2,3,4"],
+    cells = pd.DataFrame({"actuator": ["proof_mass"], "model": ["truss_planar"], "nodes": ["9,14,18"],
                           "f1_locked_hz": [0.7785], "J": [166699.5], "J_P_abs": [102.87], "J_D": [759.26],
                           "energy_audit": [0.0], "wall_time": [1.0]})
     monkeypatch.setattr(truss_mod, "index_table", lambda sc, progress=None: cells)

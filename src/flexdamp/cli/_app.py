@@ -62,15 +62,21 @@ def _nodes(text: Optional[str]) -> Optional[list[int]]:
     return [int(p) for p in parts]
 
 
-def _beam_node(text: str, field: str, n_elements: int | None = None) -> int | str:
-    """A beam node number (``0 .. n_elements``) or ``"tip"`` from the command line."""
+def _beam_node(text: str, field: str, n_elements: int | None = None, boundary: str = "clamped") -> int | str:
+    """A beam node number or ``"tip"`` from the command line: ``1 .. n_elements`` on a clamped beam (the
+    root is held: a load there reaches nothing), ``0 .. n_elements`` on a free-floating one."""
     if text.strip().lower() == "tip":
         return "tip"
     if not text.strip().isdigit():
         raise InputError(f"{field}: expected a beam node number or 'tip' (got {text!r})")
     k = int(text)
-    if n_elements is not None and k > n_elements:
-        raise InputError(f"{field}: must be a beam node in [0, {n_elements}] or 'tip' (got {k})")
+    if n_elements is not None:
+        low = 0 if boundary == "free" else 1
+        if k == 0 and low == 1:
+            raise InputError(f"{field}: node 0 is clamped to the ground (beam.boundary = \"clamped\"); must be a "
+                             f"beam node in [1, {n_elements}] or 'tip' (got 0)")
+        if k > n_elements:
+            raise InputError(f"{field}: must be a beam node in [{low}, {n_elements}] or 'tip' (got {k})")
     return k
 
 

@@ -394,7 +394,8 @@ def export(
     out: Path = typer.Option(..., "--out", "-o", help="File to write."),
     controller: Optional[str] = typer.Option(None, "--controller", "-c", help="lqr or energy_lqr (the gain; default the scenario's control.controller: lqr)."),
     initial: Optional[str] = typer.Option(None, "--initial", "-i",
-                                          help="m: the initial condition the script simulates (default the study's first)."),
+                                          help="m: the initial condition the script simulates (default the study's first); "
+                                          "mat, npz, json: added to the study's initial states written."),
     t_final: Optional[float] = typer.Option(None, "--t-final", "--t-max",
                                             help="m: seconds to integrate (default: as long as flexdamp's run, to "
                                             "simulation.energy_tol of E0; --t-max as in simulate and rates)."),
@@ -408,6 +409,7 @@ def export(
 
     from ..plant import export_plant, modal_initial_state
     from ..plant.export import EXPORT_FORMATS
+    from ..simulate.api import indices_out_dt
     from ..study.cases import prepare, run_case
 
     if out.is_dir():  # before the format, which a folder's name would otherwise stand in for
@@ -439,8 +441,9 @@ def export(
         with progress_bars(quiet) as bars:  # the reference run, which the script's J, J_P and J_D are set against
             bar = bars.task("reference run")
             seconds = simulated_seconds(bar)
+            span = t_final or sc.simulation.t_max.value  # its indices alone are read: no time series kept
             run = run_case(sc, actuator, kinds_nodes, ini, prepared=(plant, design), controller=controller,
-                           t_max=t_final, progress=seconds)
+                           t_max=t_final, progress=seconds, out_dt=indices_out_dt(span, sc.simulation.out_dt.value))
         extra = dict(initial=ini, t_final=t_final or run.result.t_end, reference=run.result.indices.as_dict())
     with atomic_path(out) as tmp:
         export_plant(plant, tmp, f, design=design, Q=Q, R=R, initial_states=states, **extra)

@@ -13,6 +13,11 @@ from ..outputs import atomic_path, check_out_dir, check_out_file, write_text
 DEFAULT_CAL_OUT = Path("flexdamp-calibrate")
 
 
+#: The most extra starts ``--starts`` takes: each is a least-squares fit of its own, and more than a few
+#: dozen add nothing to a fit of two or three constants that ``--profile`` would not show.
+MAX_STARTS = 64
+
+
 @app.command()
 def calibrate(
     param: Optional[list[str]] = typer.Option(None, "--param", "-p",
@@ -25,7 +30,7 @@ def calibrate(
     jp: str = typer.Option("J_P_abs", "--jp", help="Read Table 1's J_P as J_P_abs (absolute) or J_P_net (its "
                            "magnitude), the names place --jp takes (here 'abs' and 'net' are accepted too)."),
     jd: str = typer.Option("total", "--jd", help="Read J_D over 'total' or 'beam' energy."),
-    starts: int = typer.Option(3, "--starts", help="Extra starts of the search (Latin hypercube)."),
+    starts: int = typer.Option(3, "--starts", help="Extra starts of the search (Latin hypercube), at most 64."),
     downweight: float = typer.Option(0.1, "--downweight", help="Weight of the cells no fit reproduces, in the refit."),
     no_readings: bool = typer.Option(False, "--no-readings", help="Skip refitting under the other readings."),
     no_confirm: bool = typer.Option(False, "--no-confirm", help="Skip the saturated runs (Lyapunov only)."),
@@ -49,8 +54,8 @@ def calibrate(
         raise InputError(f"jp: must be J_P_abs or J_P_net (got {jp!r})")
     if jd not in ("total", "beam"):
         raise InputError(f"jd: must be 'total' or 'beam' (got {jd!r})")
-    if starts < 0:
-        raise InputError(f"starts: must be >= 0 (got {starts})")
+    if not 0 <= starts <= MAX_STARTS:  # each start is a least-squares fit of its own
+        raise InputError(f"starts: must be an integer in [0, {MAX_STARTS}] (got {starts})")
     if profile != 0 and not 2 <= profile <= 50:
         raise InputError(f"profile: must be 0 (none) or 2-50 points (got {profile})")
     if not 0 <= downweight <= 1:
@@ -84,7 +89,8 @@ def calibrate(
     if write_scenario is not None:
         write_text(write_scenario, toml, "write-scenario")
     print_summary(con, rec)
-    con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}")
+    also = f" (the fitted scenario also as {write_scenario})" if write_scenario is not None else ""
+    con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}{also}")
 
 
 def command_line(params, scenario, j_full: bool, jp: str, jd: str, starts: int, downweight: float,

@@ -32,12 +32,17 @@ def modes(
 
     if n_plot < 1:
         raise InputError(f"plot-modes: must be an integer >= 1 (got {n_plot})")
+    from ..scenario import ScenarioBuilder
+
     sc = _scenario(scenario)
-    beam = sc.beam()
+    build = ScenarioBuilder(sc)
+    beam = build.structure()  # the beam, or the bar-by-bar truss (its units at the bay levels)
     boundary = sc.beam_params.boundary.value  # a free-floating beam's plants are free too
     bare = assemble(beam, [], boundary=boundary)
     if actuator is not None:
-        cases = [(actuator, _nodes(nodes) if nodes else None)]
+        # no --nodes: the study case's, as every command places them (and the table says where)
+        cases = [(actuator, _nodes(nodes) if nodes else next((c.nodes for c in sc.cases() if c.actuator == actuator),
+                                                               None))]
     else:
         if nodes is not None:
             raise InputError("nodes: give --actuator with --nodes")
@@ -46,19 +51,21 @@ def modes(
         check_out_dir(out)
     plants = []
     for kind, nd in cases:
-        plants.append((kind, nd, assemble(beam, sc.actuators(kind, nd), boundary=boundary)))
+        plants.append((kind, nd, assemble(beam, build.actuators(kind, nd, beam=beam), boundary=boundary)))
 
     def shown(freqs) -> tuple[list[float], int]:
         # a rigid-body mode comes out at round-off, about sqrt(eps) of the highest frequency
         return flexible(freqs, max(1e-6, 1e-6 * float(max(freqs, default=0.0))))
 
     bare_hz, n_rigid = shown(bare.locked_modes().frequencies_hz)
-    columns: dict[str, list[float]] = {"bare beam": bare_hz}
-    notes = [f"bare beam: {n_rigid} rigid-body (0 Hz) mode(s) not shown"] if n_rigid else []
+    bare_name = "bare truss" if build.truss_model else "bare beam"
+    columns: dict[str, list[float]] = {bare_name: bare_hz}
+    notes = [f"{bare_name}: {n_rigid} rigid-body (0 Hz) mode(s) not shown"] if n_rigid else []
     from ..study.tables import kind_legend
 
     for kind, nd, plant in plants:
-        label = kind + (f"@{','.join(map(str, nd))}" if nd else "")
+        at = [build.structure_node(k) for k in nd] if nd else nd  # on the truss: the bay levels they sit at
+        label = kind + (f"@{','.join(map(str, at))}" if at else "")
         locked, n_locked = shown(plant.locked_modes().frequencies_hz)
         columns[f"{label} locked"] = locked
         free, n_rigid = shown(plant.modes().frequencies_hz)
@@ -71,7 +78,8 @@ def modes(
                                            " (-o: every digit in a CSV)"))
     legend = kind_legend(kind for kind, _, _ in plants)
     con = _console()
-    con.print(frequency_table(columns, f"Natural frequencies (Hz), {beam.n_elements}-element beam",
+    what = f"{beam.n_elements}-bay truss, bar by bar" if build.truss_model else f"{beam.n_elements}-element beam"
+    con.print(frequency_table(columns, f"Natural frequencies (Hz), {what}",
                               "; ".join(([legend] if legend else []) + notes), width=con.width))
     if out is None:
         return
@@ -354,7 +362,8 @@ def _disturbance(sc, kind, node, load, amplitude, bandwidth, seed):
                              "[disturbance] kind in the scenario)")
         return None
     n_e = sc.beam().n_elements
-    where = _beam_node(node, "disturbance-node", n_e) if node is not None else section.node.value
+    where = _beam_node(node, "disturbance-node", n_e, sc.beam_params.boundary.value) if node is not None \
+        else section.node.value
     try:
         return Disturbance(chosen, where, load if load is not None else section.load.value,
                            amplitude if amplitude is not None else section.amplitude.value,

@@ -86,10 +86,7 @@ def frequency(
     node_list = _nodes(nodes)
     if node_list is not None and len(actuator or []) != 1:
         raise InputError("nodes: give exactly one --actuator with --nodes")
-    where = _beam_node(disturbance_node, node_field)
-    if where == 0 and sc.beam_params.boundary.value == "clamped":  # the root is held: no load reaches the beam
-        raise InputError(f"{node_field}: node 0 is clamped to the ground (beam.boundary = \"clamped\"); must be a "
-                         f"beam node in [1, {sc.beam().n_elements}] or 'tip' (got 0)")
+    where = _beam_node(disturbance_node, node_field, sc.beam().n_elements, sc.beam_params.boundary.value)
     with _named():
         spec = FrequencySpec(where, disturbance_load, response, f_min, f_max, points)
     check_out_dir(out)

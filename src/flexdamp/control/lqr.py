@@ -110,8 +110,14 @@ class LQRDesign:
 
 
 def weight_matrix(value: float | ArrayLike, n: int, name: str) -> NDArray[np.float64]:
-    """Expand a scalar, a diagonal or a full matrix into an ``n x n`` weight."""
-    arr = np.asarray(value, dtype=float)
+    """Expand a scalar (times identity), a diagonal or a full matrix into an ``n x n`` weight: finite,
+    symmetric and positive semidefinite (``ValueError`` naming ``name`` otherwise; a weight with a
+    negative direction rewards the motion it should penalise)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a number, {n} diagonal entries or a {n}x{n} matrix, "
+                         f"got {type(value).__name__}") from None
     if arr.ndim == 0:
         W = float(arr) * np.eye(n)
     elif arr.ndim == 1:
@@ -126,7 +132,11 @@ def weight_matrix(value: float | ArrayLike, n: int, name: str) -> NDArray[np.flo
         raise ValueError(f"{name}: entries must be finite")
     if not np.allclose(W, W.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(W).max())):
         raise ValueError(f"{name}: must be symmetric")
-    return 0.5 * (W + W.T)
+    W = 0.5 * (W + W.T)
+    low = float(np.linalg.eigvalsh(W).min()) if n else 0.0
+    if low < -1e-10 * max(1.0, float(np.abs(W).max())):
+        raise ValueError(f"{name}: must be positive semidefinite (its smallest eigenvalue is {low:.4g})")
+    return W
 
 
 def uncontrollable_modes(A: NDArray, B: NDArray, tol: float = 1e-9) -> list[complex]:
@@ -269,12 +279,19 @@ def lqr(
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
-    n, m = B.shape
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise ValueError(f"A: must be a square (n, n) matrix, got shape {A.shape}")
+    n = A.shape[0]
+    if B.ndim != 2 or B.shape[0] != n:
+        raise ValueError(f"B: must have shape (n, m) with n = {n} rows (A's), got shape {B.shape}")
+    m = B.shape[1]
     Qm = weight_matrix(Q, n, "Q")
     Rm = weight_matrix(R, m, "R")
     if np.linalg.eigvalsh(Rm).min() <= 0:
         raise ValueError("R: must be positive definite")
-    Nm = np.zeros((n, m)) if N is None else np.asarray(N, dtype=float).reshape(n, m)
+    Nm = np.zeros((n, m)) if N is None else np.asarray(N, dtype=float)
+    if Nm.shape != (n, m):
+        raise ValueError(f"N: must have shape (n, m) = ({n}, {m}), got shape {Nm.shape}")
     check_scale(A=A, B=B, Q=Qm, R=Rm)
 
     def not_stabilizable() -> NotStabilizableError | None:

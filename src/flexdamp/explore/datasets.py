@@ -29,7 +29,8 @@ def _default_axes(table: pd.DataFrame) -> tuple[list[str], bool]:
     not one where each actuator has its own (a study's cases: the nodes follow the actuator, and as a
     dimension of their own most of the grid would be empty). Also whether that is so."""
     cand = [c for c in table.columns if c in _SPECIAL or "." in c]
-    axes = [c for c in cand if table[c].nunique(dropna=False) > 1]
+    # a failed case's row may have no nodes (NaN, the run named none): that is not a second value of them
+    axes = [c for c in cand if table[c].nunique(dropna=c == "nodes") > 1]
     follow = _nodes_follow_actuator(table, axes)
     if follow:
         axes.remove("nodes")

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..scenario import Scenario
+from ..simulate.api import indices_out_dt
 from ..simulate.sampled import sampled_margin
 from ..study.cases import prepare, run_case
 
@@ -33,9 +34,11 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
     cases = [c for c in scenario.cases() if kinds is None or c.actuator in set(kinds)]
     rows: list[dict[str, Any]] = []
     total, done = len(cases) * (len(rates) + 1), 0
+    out_dt = indices_out_dt(t_max, scenario.simulation.out_dt.value)  # the rows are indices: no time series kept
     for case in cases:
         prepared = prepare(scenario, case.actuator, case.nodes)
-        ref = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max)
+        ref = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max,
+                       out_dt=out_dt)
         base = ref.result.indices
         plant, design = prepared
         rows.append(_row(case.actuator, np.inf, ref, base) | {"stability_margin": design.stability_margin})
@@ -50,7 +53,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                 continue
             try:
                 res = run_case(scenario, case.actuator, case.nodes, initial, prepared=prepared, t_max=t_max,
-                               sample_rate=f, delay=delay)
+                               sample_rate=f, delay=delay, out_dt=out_dt)
                 rows.append(_row(case.actuator, f, res, base) | {"stability_margin": margin})
             except ArithmeticError:
                 rows.append(_not_run(case.actuator, f, margin, "diverged"))

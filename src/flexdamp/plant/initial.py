@@ -75,7 +75,11 @@ def modal_initial_state(
     nums = parse_modes(modes, locked.shapes.shape[1])
     if energy is None:
         energy = 100.0 if len(nums) == 1 else 20.0
-    energies = np.broadcast_to(np.asarray(energy, dtype=float), (len(nums),))
+    try:
+        energies = np.broadcast_to(np.asarray(energy, dtype=float), (len(nums),))
+    except (TypeError, ValueError):
+        raise ValueError(f"initial.energy: expected one number (J) or one per mode ({len(nums)}: modes "
+                         f"{', '.join(map(str, nums))}), got {energy!r}") from None
     if np.any(~np.isfinite(energies)) or np.any(energies <= 0):
         raise ValueError(f"initial.energy: must be > 0 J, got {energy!r}")
     q0 = np.zeros(plant.n_q)

@@ -538,7 +538,8 @@ class Scenario(BaseModel):
                              "with a dt)")
         node = self.disturbance.node.value
         if node != "tip" and node > beam.n_elements:
-            raise ValueError(f"disturbance.node: must be a beam node in [0, {beam.n_elements}] or \"tip\" "
+            low = 0 if self.beam_params.boundary.value == "free" else 1  # a clamped root takes no load
+            raise ValueError(f"disturbance.node: must be a beam node in [{low}, {beam.n_elements}] or \"tip\" "
                              f"(got {node})")
         n_modes = 2 * beam.n_elements  # the beam modes of every plant on this mesh
         for i, spec in enumerate(self.study.initials):

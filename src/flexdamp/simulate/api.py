@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..control import Compensator, LQRDesign
+from ..control.lqr import weight_matrix
 from ..plant import Plant
 from .compensated import CompensatedLoop, LoopPlant
 from .disturbance import Disturbance, Forcing
@@ -29,9 +30,24 @@ __all__ = ["simulate", "INTEGRATORS"]
 INTEGRATORS: tuple[str, ...] = tuple(METHODS)
 
 
+def _j_weights(J_weights, n: int, m: int) -> tuple[NDArray, NDArray] | None:
+    """``(Q, R)`` of the reported ``J`` as ``n x n`` and ``m x m`` matrices: each a scalar (times
+    identity), a diagonal or a matrix, as :func:`flexdamp.control.lqr` takes them."""
+    if J_weights is None:
+        return None
+    if not isinstance(J_weights, (tuple, list)) or len(J_weights) != 2:
+        raise ValueError(f"J_weights: expected a pair (Q, R), got {type(J_weights).__name__}"
+                         + (f" of {len(J_weights)}" if isinstance(J_weights, (tuple, list)) else ""))
+    try:
+        return weight_matrix(J_weights[0], n, "Q"), weight_matrix(J_weights[1], m, "R")
+    except ValueError as exc:
+        raise ValueError(f"J_weights: {exc}") from None
+
+
 def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | None = None,
           hardware: Hardware | None = None) -> ClosedLoop:
     n, m = plant.n_states, plant.n_motors
+    J_weights = _j_weights(J_weights, n, m)
     if isinstance(controller, Compensator):
         if controller.n_motors != m or controller.C.shape[1] != n:
             raise ValueError(f"controller: the compensator reads {controller.C.shape[1]} states and drives "
@@ -65,6 +81,17 @@ def _loop(plant: Plant, controller: Any, V_max, J_weights, forcing: Forcing | No
 #: state, voltages, currents and energy: 2e6 samples of the study's 22-state plant are about
 #: 0.5 GB, of a 200-state model 3.5 GB. The default (600 s at 0.01 s) records 6e4.
 MAX_OUTPUT_SAMPLES = 2_000_000
+
+
+#: The most output samples :func:`indices_out_dt` gives a run read for its indices alone.
+INDICES_ONLY_SAMPLES = 10_000
+
+
+def indices_out_dt(t_max: float, out_dt: float) -> float:
+    """An output interval (s) for a run read for its indices alone, which are exact whatever the grid:
+    ``out_dt``, coarsened so that ``t_max`` takes at most :data:`INDICES_ONLY_SAMPLES` samples (a long
+    ``t_max`` is then no reason to refuse the run, nor to keep its state every 10 ms)."""
+    return max(out_dt, t_max / INDICES_ONLY_SAMPLES)
 
 
 def check_output_grid(t_max: float, out_dt: float, t_field: str = "t_max", dt_field: str = "out_dt") -> None:
@@ -137,8 +164,10 @@ def simulate(
         Also compute drawn-only and absolute electrical energy (costs a little with the
         exact method).
     J_weights : (Q, R), optional
-        Weights of the reported ``J``; default the controller's (an ``LQRDesign``), else
-        zero state weight and ``R = I``.
+        Weights of the reported ``J``, each a scalar (times identity), a diagonal or a matrix
+        (as :func:`flexdamp.control.lqr` takes them; ``(1e4, 1.0)`` is the study's); default the
+        controller's (an ``LQRDesign``: an energy LQR's are its own, not the study's), else zero
+        state weight and ``R = I``.
     progress : callable, optional
         ``progress(t, t_max)``: the simulated time reached (s) and the time limit, at most
         every 0.2 s of wall time, with increasing ``t``, and once at the end with the run's

@@ -61,8 +61,15 @@ class ClosedLoop:
         self.K = np.asarray(self.K, dtype=float)
         if self.K.shape != (p.n_motors, p.n_states):
             raise ValueError(f"K: expected shape {(p.n_motors, p.n_states)}, got {self.K.shape}")
-        self.V_max = p.V_max if self.V_max is None else np.broadcast_to(np.asarray(self.V_max, float), (p.n_motors,))
-        if np.any(self.V_max <= 0):
+        if self.V_max is None:
+            self.V_max = p.V_max
+        else:
+            try:
+                self.V_max = np.broadcast_to(np.asarray(self.V_max, float), (p.n_motors,))
+            except (TypeError, ValueError):
+                raise ValueError(f"V_max: expected a number (V) or one per motor ({p.n_motors}), "
+                                 f"got {np.shape(self.V_max) or type(self.V_max).__name__}") from None
+        if not np.all(self.V_max > 0):  # NaN fails too
             raise ValueError("V_max: must be > 0 V (or inf for no limit)")
         self._forms = self._index_forms()
 

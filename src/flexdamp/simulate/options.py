@@ -84,6 +84,10 @@ class RK2Options:
         object.__setattr__(self, "step", positive_number("step", self.step, "s"))
 
 
+#: The smallest relative tolerance SciPy's Radau keeps (100 eps; below, it warns and uses this).
+RTOL_MIN = 100 * 2.220446049250313e-16  # 100 * numpy.finfo(float).eps
+
+
 @dataclass(frozen=True)
 class RadauOptions:
     """Options of ``method="radau"``: SciPy's ``solve_ivp(method="Radau")`` with the analytic
@@ -92,7 +96,7 @@ class RadauOptions:
     Parameters
     ----------
     rtol : float
-        Relative tolerance, in (0, 1); the absolute tolerance is ``rtol`` times the scale
+        Relative tolerance, in ``[RTOL_MIN, 1)`` (``RTOL_MIN = 100 eps``, SciPy's floor); the absolute tolerance is ``rtol`` times the scale
         of each initial state (at least 1e-3 of the largest).
     handover : bool
         A run with hardware limits (current limit, end stops) hands over to the exact engine once
@@ -107,6 +111,7 @@ class RadauOptions:
         if not isinstance(self.handover, bool):
             raise ValueError(f"options.handover: must be true or false, got {self.handover!r}")
         r = self.rtol
-        if not (isinstance(r, numbers.Real) and not isinstance(r, bool) and 0 < r < 1):
-            raise ValueError(f"options.rtol: must be a number in (0, 1), got {r!r}")
+        if not (isinstance(r, numbers.Real) and not isinstance(r, bool) and RTOL_MIN <= r < 1):
+            raise ValueError(f"options.rtol: must be a number in [{RTOL_MIN:.3g}, 1) (SciPy raises a smaller "
+                             f"one to 100 eps), got {r!r}")
         object.__setattr__(self, "rtol", float(r))

@@ -221,7 +221,9 @@ class SimulationResult:
 
     @property
     def saturated_fraction(self) -> float:
-        """Fraction of the simulated span with any motor saturated."""
+        """Fraction of the simulated span with any motor saturated. Not shown in any table: its
+        denominator is where the run stopped, so the same saturation reads differently in runs cut at
+        other times; every output shows :attr:`saturated_time_any` (s)."""
         return self.saturated_time_any / self.t_end if self.t_end > 0 else 0.0
 
     def _brief(self) -> list[tuple[str, object]]:
@@ -230,10 +232,10 @@ class SimulationResult:
         if self.labels is not None:
             rows.append(("plant", f"{self.labels.summary.get('actuators')}, {self.labels.summary.get('n_states')} states"))
         rows += [
-            ("integrator", self.integrator), ("J", i.J), ("J_P net (J)", i.J_P_net), ("J_P abs (J)", i.J_P_abs),
+            ("integrator", self.integrator), ("J", i.J), ("J_P_net (J)", i.J_P_net), ("J_P_abs (J)", i.J_P_abs),
             ("J_D (J s)", i.J_D), ("E0 (J)", self.E0),
             ("peak voltage (V)", float(np.max(self.peak_voltage)) if self.peak_voltage.size else 0.0),
-            ("saturated fraction", self.saturated_fraction), ("energy audit", self.energy_audit),
+            ("saturated time (s)", self.saturated_time_any), ("energy audit", self.energy_audit),
             ("ended by", f"{self.ended_by} at {self.t_end:.4g} s" + (" + exact tail" if self.tail_added else "")),
         ]
         rows += [("note", n) for n in self.notes]
@@ -253,20 +255,20 @@ class SimulationResult:
         return html_table("SimulationResult", self._brief())
 
     def summary(self) -> dict[str, float | str | None]:
-        """Flat dictionary of indices and diagnostics (for tables)."""
+        """Flat dictionary of indices and diagnostics (for tables), keyed by the results tables' column
+        names (:data:`flexdamp.study.cases.COLUMNS`: ``saturated_time``, ``ended_with_tail``...)."""
         out: dict[str, float | str | None] = dict(self.indices.as_dict())
         out.update(
             E0=self.E0,
             peak_voltage=float(np.max(self.peak_voltage)) if self.peak_voltage.size else 0.0,
             peak_current=self.peak_current,
             peak_command=float(np.max(self.peak_command)) if self.peak_command.size else 0.0,
-            saturated_fraction=self.saturated_fraction,
             saturated_time=self.saturated_time_any,
             time_to_1pct=self.time_to_1pct,
             energy_audit=self.energy_audit,
             ended_by=self.ended_by,
             t_end=self.t_end,
-            tail_added=self.tail_added,
+            ended_with_tail=self.tail_added,
             integrator=self.integrator,
         )
         if self.disturbance_work is not None:
@@ -347,5 +349,5 @@ class SimulationResult:
         t, t_unit, t_name = cols.pop("t")
         data = {k: ("t", v, {"units": u, "long_name": ln}) for k, (v, u, ln) in cols.items()}
         attrs = {k: v for k, v in self.summary().items() if v is not None and not isinstance(v, bool)}
-        attrs["tail_added"] = int(self.tail_added)
+        attrs["ended_with_tail"] = int(self.tail_added)  # the results tables' name; netCDF has no booleans
         return xr.Dataset(data, coords={"t": ("t", t, {"units": t_unit, "long_name": t_name})}, attrs=attrs)

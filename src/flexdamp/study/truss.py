@@ -199,7 +199,8 @@ def index_table(scenario: Scenario, kinds: tuple[str, ...] = ("proof_mass", "rea
         for model, sc, nd in (("beam", beam, nodes), ("beam@levels", fine, levels), ("truss_planar", ts, nodes)):
             r = run_case(sc, kind, nd, "mode1")
             f1 = float(r.plant.locked_modes().frequencies_hz[0])
-            rows.append(dict(actuator=kind, model=model, nodes=",".join(map(str, nd or [])), f1_locked_hz=f1,
+            at = levels if model == "truss_planar" else nd  # the truss takes the beam's nodes to its levels
+            rows.append(dict(actuator=kind, model=model, nodes=",".join(map(str, at or [])), f1_locked_hz=f1,
                              **{k: r.row[k] for k in ("J", "J_P_abs", "J_D", "energy_audit", "wall_time")}))
             tick(f"{kind} on {model}")
         if kind in spatial:
