@@ -114,3 +114,7 @@ def test_a_long_time_limit_is_no_reason_to_refuse_the_rates():
     # J_P_abs at 60 s is a lower bound (its remainder one-sided, the rows say so); run to the end it is larger
     assert (long["J_P_abs"].to_numpy() >= short["J_P_abs"].to_numpy()).all()
     assert long["J_P_abs_complete"].all() and not short["J_P_abs_complete"].any()
+    # each row keyed as the results tables are (compare.csv's actuator, nodes, controller), to join on
+    case = next(c for c in sc.cases() if c.actuator == "proof_mass")
+    assert list(long.columns[:3]) == ["actuator", "nodes", "controller"]
+    assert set(long["nodes"]) == {",".join(map(str, case.nodes))} and set(long["controller"]) == {"lqr"}

@@ -41,6 +41,9 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
                        out_dt=out_dt)
         base = ref.result.indices
         plant, design = prepared
+        # where the units sit and what drove them, as every results table names them (a key to join on)
+        key = {"actuator": case.actuator, "nodes": ref.row["nodes"], "controller": ref.row["controller"]}
+        start = len(rows)
         rows.append(_row(case.actuator, np.inf, ref, base) | {"stability_margin": design.stability_margin})
         done += 1
         for f in rates:
@@ -60,6 +63,7 @@ def sample_rate_table(scenario: Scenario, rates: Iterable[float] = RATES, *, del
             done += 1
             if progress:
                 progress(f"{case.actuator} {f:g} Hz", done, total)
+        rows[start:] = [key | r for r in rows[start:]]
     return pd.DataFrame(rows)
 
 
