@@ -54,3 +54,28 @@ def restored_registry():
     finally:
         Actuator.registry.clear()
         Actuator.registry.update(saved)
+
+
+def assert_columns_file(csv):
+    """The convention every CSV a command writes keeps: ``<stem>_columns.csv`` beside it lists exactly its
+    columns, in its order, each described (none left to ``columns_frame``'s catch-all) with its unit, which
+    is empty only for a text or true/false column (``-``: dimensionless). Returns the columns file by column."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    csv = Path(csv)
+    table = pd.read_csv(csv)
+    cols = pd.read_csv(csv.with_name(f"{csv.stem}_columns.csv"), keep_default_na=False)
+    assert list(cols.columns) == ["column", "unit", "description"], csv.name
+    assert list(cols["column"]) == list(table.columns), csv.name
+    assert cols["description"].str.len().all(), csv.name
+    assert not cols["description"].str.startswith("a scenario parameter").any(), csv.name
+    from flexdamp.study.cases import COLUMNS
+
+    for c, unit in zip(cols["column"], cols["unit"]):
+        assert c not in COLUMNS or unit == COLUMNS[c][0], (csv.name, c, unit)  # a shared name keeps its unit
+        if table[c].notna().any():  # an empty column's type says nothing
+            text = pd.api.types.is_bool_dtype(table[c]) or not pd.api.types.is_numeric_dtype(table[c])
+            assert (unit == "") == text, (csv.name, c, repr(unit), table[c].dtype)
+    return cols.set_index("column")

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from flexdamp.cli import main
+from support import assert_columns_file
 
 SMALL_3D = """
 [beam]
@@ -46,3 +47,8 @@ def test_study_in_three_dimensions_writes_its_files(tmp_path, capsys):
     assert {"J_vs_planar", "J_P_abs_vs_planar", "J_D_vs_planar"} <= set(header) and "J_ratio" not in header
     assert "J_vs_planar: J of the 3-D model / J of the planar model" in (out / "spatial.md").read_text()
     assert "3-D study" in capsys.readouterr().out
+    for name in ("spatial_table.csv", "spin_sweep.csv", "planar_check.csv", "bay_check.csv"):
+        unit = assert_columns_file(out / name)["unit"]  # every column with its unit and meaning
+    assert (unit["J_D_3d"], unit["peak_link_stroke_3d"], unit["J_D_vs_planar"]) == ("J s", "m", "-")
+    sweep = assert_columns_file(out / "spin_sweep.csv")["unit"]
+    assert (sweep["spin_rate"], sweep["momentum_per_wheel"], sweep["splitting_hz"]) == ("rad/s", "N m s", "Hz")

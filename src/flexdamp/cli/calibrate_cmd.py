@@ -42,6 +42,7 @@ def calibrate(
 ) -> None:
     """Fit lost constants to Table 1 (Lyapunov search, saturated confirmation); readings, consistency, bounds."""
     from ..study.calibrate import DEFAULT_PARAMS, PARAMS, Reading, fitted_scenario_toml
+    from ..study.calib_columns import calibration_columns
     from ..study.calibration_run import run_calibration
     from ..study.results import dumps
 
@@ -80,6 +81,8 @@ def calibrate(
     for name, t in tables.items():
         with atomic_path(out / name) as tmp:
             t.to_csv(tmp, index=False, float_format="%.10g", lineterminator="\n")
+        with atomic_path(out / name.replace(".csv", "_columns.csv")) as tmp:  # the units a CSV header cannot carry
+            calibration_columns(name, t.columns).to_csv(tmp, index=False, lineterminator="\n")
     if "profile.csv" in tables:
         from ..study.calib_profile import profile_figure
 
@@ -90,7 +93,8 @@ def calibrate(
         write_text(write_scenario, toml, "write-scenario")
     print_summary(con, rec)
     also = f" (the fitted scenario also as {write_scenario})" if write_scenario is not None else ""
-    con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files into {out}{also}")
+    con.print(f"wrote calibration.json, study-fitted.toml and {len(tables)} CSV files, each with its "
+              f"<name>_columns.csv (units), into {out}{also}")
 
 
 def command_line(params, scenario, j_full: bool, jp: str, jd: str, starts: int, downweight: float,

@@ -557,7 +557,9 @@ def _write_run(out: Path, res, progress=None, finest: float | None = None, span:
     if res.result.switch_times.size:  # the exact switch times, which the output grid may not resolve
         with atomic_path(out / "switches.csv") as tmp:
             res.result.switches_dataframe().to_csv(tmp, index=False)
-        files.append(out / "switches.csv")
+        with atomic_path(out / "switches_columns.csv") as tmp:  # the units a CSV header cannot carry
+            res.result.switches_columns_dataframe().to_csv(tmp, index=False)
+        files += [out / "switches.csv", out / "switches_columns.csv"]
     tick("switches.csv")
     name = f"{plots.describe_layout(res.plant, positions=False)}, from {res.initial}" + _aliasing(res, finest, span)
     for draw in (lambda: plots.plot_energy(out / "energy.png", res.result, f"System energy: {name}"),

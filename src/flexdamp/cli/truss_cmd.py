@@ -22,8 +22,8 @@ def truss(
 ) -> None:
     """The truss's beam constants (unit-load cases) and natural frequencies beside the beam model's;
     with --indices, how much the equivalent beam's miss moves the study's mode-1 cells. Writes truss.md,
-    truss_equivalent.csv, truss_frequencies.csv (and truss_indices.csv)."""
-    from ..study.truss import equivalent_table, frequency_table, index_table, truss_report
+    truss_equivalent.csv, truss_frequencies.csv (and truss_indices.csv), each CSV's units in <name>_columns.csv."""
+    from ..study.truss import equivalent_table, frequency_table, index_table, truss_columns, truss_report
 
     sc = _scenario(scenario)
     if sc.beam_params.boundary.value != "clamped":  # the truss is the Mini-Mast on its base: no free model of it
@@ -40,6 +40,8 @@ def truss(
     for name, df in tables.items():
         with atomic_path(out / name) as tmp:
             df.to_csv(tmp, index=False)
+        with atomic_path(out / name.replace(".csv", "_columns.csv")) as tmp:  # the units a CSV header cannot carry
+            truss_columns(name, df.columns).to_csv(tmp, index=False)
     write_text(out / "truss.md", truss_report(sc, cells))
     f = tables["truss_frequencies.csv"].set_index(["motion", "mode"])
     _console().print(f"first bending: beam {f.loc[('bending_y', 1), 'beam_model']:.4g} Hz, truss "
@@ -59,4 +61,5 @@ def truss(
             t.add_row(SHORT.get(r.actuator, r.actuator), r.model, str(r.nodes), f"{r.f1_locked_hz:.4g}", fmt(r.J, 4),
                       fmt(r.J_P_abs, 4), fmt(r.J_D, 4))
         _console().print(t)
-    _console().print(f"wrote {out / 'truss.md'}, " + ", ".join(str(out / n) for n in tables))
+    _console().print(f"wrote {out / 'truss.md'}, " + ", ".join(str(out / n) for n in tables)
+                     + " (each beside its <name>_columns.csv: units)")

@@ -337,6 +337,19 @@ class SimulationResult:
         df.attrs["units"] = {"t": "s", **{f"{name}.limit": "-" for name in names[:m]}}
         return df
 
+    def switches_columns_dataframe(self) -> pd.DataFrame:
+        """What each column of :meth:`switches_dataframe` is: ``column, unit, description`` (``simulate -o``
+        writes it beside ``switches.csv``)."""
+        import pandas as pd
+
+        df = self.switches_dataframe()
+        what = {"t": "time the row's saturation pattern was entered (the exact switch time, which the output grid "
+                     "may not resolve; the first row: the start's pattern)"}
+        rows = [{"column": c, "unit": df.attrs["units"][c],
+                 "description": what.get(c, f"{c.removesuffix('.limit')} from t on: 0 linear, +1 or -1 at the "
+                                            "positive or negative voltage limit")} for c in df.columns]
+        return pd.DataFrame(rows, columns=["column", "unit", "description"])
+
     def to_xarray(self, plant=None):
         """The time series as an ``xarray.Dataset``: coordinate ``t`` (s), one variable per
         column of :meth:`to_dataframe`, each with ``units`` and ``long_name``; the indices and

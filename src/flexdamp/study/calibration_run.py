@@ -22,6 +22,8 @@ __all__ = ["run_calibration", "UNREPRODUCIBLE_LOG10", "bound_table"]
 
 #: A cell is "not reproduced" when no fitted set (any reading) brings it within this |log10 ratio| (a factor 2).
 UNREPRODUCIBLE_LOG10 = math.log10(2.0)
+#: unreproducible.csv's columns (its header, and its columns file, even when every cell is reproduced)
+UNREPRODUCIBLE_COLUMNS = ("actuator", "initial", "index", "best_abs_log10_ratio", "best_factor", "reason")
 
 
 def bound_table(model: Model, values: dict[str, float]) -> pd.DataFrame:
@@ -149,7 +151,7 @@ def run_calibration(params: Sequence[str] = DEFAULT_PARAMS, reading: Reading = R
     }
     tables = {"calibration_cells.csv": main.cells, "reading_switches.csv": switches,
               "superposition.csv": sup, "energy.csv": energy, "bounds.csv": bounds,
-              "unreproducible.csv": pd.DataFrame(unrepro)}
+              "unreproducible.csv": pd.DataFrame(unrepro, columns=list(UNREPRODUCIBLE_COLUMNS))}
     if main.saturated is not None:
         tables["calibration_saturated.csv"] = main.saturated
     if down is not None:

@@ -51,7 +51,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "actuator": ("", "actuator type (a name of flexdamp.actuators)"),
     "nodes": ("", "beam nodes the units sit on (comma-separated)"),
     "controller": ("", "the controller's name (lqr: the study's Q I, R I)"),
-    "initial": ("", "initial condition: modeN, all (every modelled mode at 20 J), a list of modes, or rest"),
+    "initial": ("", "initial condition: modeN, all (every modelled mode at 20 J), a list of modes, or rest; in the "
+                    "3-D study bending_y_mode1, bending_z_mode1 or torsion_mode1 (that motion's first mode)"),
     "J": ("-", "the LQR cost 1/2 int (x'Qx + V'RV) dt of the applied voltages, Q and R the study's (no unit)"),
     "J_P_net": ("J", "int sum_k V_k i_k dt: net electrical energy, negative where the motors regenerate"),
     "J_P_drawn": ("J", "sum_k int max(V_k i_k, 0) dt: what the motors' supplies deliver if they take nothing back"),

@@ -38,12 +38,12 @@ from ..plant import (
 from ..scenario import Scenario, ScenarioBuilder
 from ..metrics import damping_ratio
 from ..simulate import simulate
-from .cases import COLUMNS, design_controller, run_case
+from .cases import COLUMNS, columns_frame, design_controller, run_case
 from .parallel import Ticker, default_jobs, run_jobs
 from .reference import table1
 
-__all__ = ["SPATIAL_CASES", "SPATIAL_INITIALS", "SpatialStudy", "run_spatial_study", "spatial_findings",
-           "write_spatial_outputs"]
+__all__ = ["SPATIAL_CASES", "SPATIAL_COLUMNS", "SPATIAL_INITIALS", "SpatialStudy", "run_spatial_study",
+           "spatial_findings", "write_spatial_outputs"]
 
 #: (case name, 3-D type, axes (none for the bays: one unit, six links), spinning?)
 SPATIAL_CASES = (
@@ -66,6 +66,34 @@ MOMENTUM_INITIALS = ("bending_y_mode1", "all")
 TABLE_COLUMNS = ("case", "axes", "spin_rate", "initial", "controllable", "J", "J_P_abs", "J_D", "E0",
                  "peak_voltage", "peak_current", "saturated_time", "energy_audit", "peak_link_stroke", "zeta_bending_y1", "zeta_bending_z1",
                  "zeta_torsion1", "wall_time")
+
+#: What the 3-D tables' own columns are, ``column: (unit, description)`` (the indices and run figures they
+#: share with the results tables: :data:`~.cases.COLUMNS`); each CSV's ``<stem>_columns.csv`` is written from it.
+SPATIAL_COLUMNS: dict[str, tuple[str, str]] = {
+    "case": ("", "the 3-D case: proof_mass_3d, reaction_wheel_3d, momentum_wheel_3d (those wheels, the ones "
+                 "about the beam axis spinning), spatial_truss (the bay at the root), spatial_truss_proof_mass (the "
+                 "bay on the tip)"),
+    "axes": ("", "the axes the units act along (proof masses) or about (wheels); empty for a bay (one unit, six "
+                 "links)"),
+    "spin_rate": ("rad/s", "the wheels' spin about the beam axis (0: none)"),
+    "controllable": ("", "whether the units reach the initial condition's motion (false: not run, no gain damps it)"),
+    "peak_link_stroke": ("m", "largest length change of any truss link over the run's samples (empty: no links)"),
+    **{f"zeta_{fam}1": ("-", f"closed-loop damping ratio (unsaturated loop) of the eigenvalue most like the first "
+                             f"locked {fam} mode (empty: the structure has none)") for fam in _FAMILIES},
+    "momentum_per_wheel": ("N m s", "each wheel's angular momentum at the spin rate, wheel_inertia x spin_rate"),
+    "f_pair_low_hz": ("Hz", "the lower of the first bending pair of the locked structure, the spin included"),
+    "f_pair_high_hz": ("Hz", "the upper of the first bending pair of the locked structure, the spin included"),
+    "splitting_hz": ("Hz", "f_pair_high_hz - f_pair_low_hz: the gyroscopic splitting of the pair"),
+    "planar": ("", "the planar study's actuator type beside the 3-D units (its mode-1 run, the study case's nodes)"),
+    "units": ("", "the 3-D units in the x-y plane compared with it (proof masses along y, wheels about z)"),
+    "spatial": ("", "the 3-D bay case beside its planar sibling (its run from the first y-bending mode)"),
+    **{f"{k}_{model}": (COLUMNS[k][0], f"{k} of the {what}") for k in ("J", "J_P_abs", "J_D")
+       for model, what in (("planar", "planar mode-1 run"), ("3d", "3-D run from the first y-bending mode"))},
+    **{f"{k}_rel_diff": ("-", f"|{k}_3d / {k}_planar - 1| (0: the 3-D model in the plane is the planar one)")
+       for k in ("J", "J_P_abs", "J_D")},
+    "peak_link_stroke_planar": ("m", "peak_link_stroke of the planar mode-1 run"),
+    "peak_link_stroke_3d": ("m", "peak_link_stroke of the 3-D run from the first y-bending mode"),
+}
 
 
 @dataclass(frozen=True)
@@ -321,10 +349,11 @@ def spatial_findings(study: SpatialStudy) -> list[dict[str, Any]]:
 
 def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = None,
                           scenario: Scenario | None = None, animate: bool = False) -> dict[str, Any]:
-    """``spatial_table.csv``, ``spin_sweep.csv``, ``planar_check.csv``, ``spatial.json`` and ``spatial.md`` in
-    ``out``; with ``scenario``, also ``modes3d.png`` (the wheel case's locked modes, :func:`mode_shape_figure`),
-    and with ``animate`` a GIF of each case's controlled response from ``all`` (``anim_<case>.gif``, one more
-    run per case: :func:`~.animation.response_gif`)."""
+    """``spatial_table.csv``, ``spin_sweep.csv``, ``planar_check.csv``, ``bay_check.csv`` (each beside its
+    ``<stem>_columns.csv``: :data:`SPATIAL_COLUMNS`), ``spatial.json`` and ``spatial.md`` in ``out``; with
+    ``scenario``, also ``modes3d.png`` (the wheel case's locked modes, :func:`mode_shape_figure`), and with
+    ``animate`` a GIF of each case's controlled response from ``all`` (``anim_<case>.gif``, one more run per
+    case: :func:`~.animation.response_gif`)."""
     import json
     from pathlib import Path
 
@@ -335,6 +364,9 @@ def write_spatial_outputs(out, study: SpatialStudy, planar_time: float | None = 
                      ("planar_check.csv", study.planar_check), ("bay_check.csv", study.bay_check)):
         df.to_csv(out / name, index=False)
         files[name] = out / name
+        units = name.replace(".csv", "_columns.csv")  # the units a CSV header cannot carry
+        columns_frame(df.columns, own=SPATIAL_COLUMNS).to_csv(out / units, index=False)
+        files[units] = out / units
     clean = lambda df: json.loads(df.drop(columns=["wall_time"], errors="ignore").to_json(orient="records"))
     doc = {"table": clean(study.table), "spin_sweep": clean(study.sweep), "planar_check": clean(study.planar_check),
            "bay_check": clean(study.bay_check), "findings": study.findings, "reached": study.reached, "wall_time_s": study.wall_time}

@@ -23,9 +23,60 @@ import scipy.linalg as sla
 from ..scenario import Scenario, ScenarioBuilder, scenario_from_dict
 from ..structure import Beam3D, TrussBeam, bending_cantilever_frequencies, equivalent_beam
 from ..structure.truss import classify_modes, timoshenko_cantilever_frequencies
-from .cases import design_controller, run_case
+from .cases import columns_frame, design_controller, run_case
 
-__all__ = ["equivalent_table", "frequency_table", "index_table", "truss_report"]
+__all__ = ["equivalent_table", "frequency_table", "index_table", "truss_report", "TRUSS_COLUMNS", "truss_columns"]
+
+#: The unit of a column whose unit is its row's (``truss_equivalent.csv``: each quantity its own).
+_ROW_UNIT = "(unit column)"
+
+#: What each column of ``flexdamp truss``'s CSVs is, ``{csv name: {column: (unit, description)}}`` (a name two
+#: tables share may differ between them: ``truss`` is in Hz in one, in its row's unit in the other); the
+#: results tables' columns (``actuator``, ``nodes``, the indices) are :data:`~.cases.COLUMNS`'.
+TRUSS_COLUMNS: dict[str, dict[str, tuple[str, str]]] = {
+    "truss_equivalent.csv": {
+        "quantity": ("", "the beam constant: EI_y, EI_z (bending stiffness), GA_y, GA_z (shear), GJ (torsion), EA "
+                         "(axial), mass_per_length, polar_inertia and rotary_inertia (per length)"),
+        "unit": ("", "the quantity's unit"),
+        "beam_model": (_ROW_UNIT, "the scenario's value (inf: the beam has none, it is rigid in shear)"),
+        "truss": (_ROW_UNIT, "the truss's equivalent value (unit-load cases: flexdamp.structure.equivalent_beam)"),
+        "ratio": ("-", "truss / beam_model (empty where beam_model is 0 or inf)"),
+        "note": ("", "where the scenario's value comes from"),
+    },
+    "truss_frequencies.csv": {
+        "motion": ("", "bending_y, bending_z, torsion or axial; local: the truss's first mode that is mostly its "
+                       "triangles' own stretch"),
+        "mode": ("-", "the mode's number within its motion (1: the first)"),
+        "beam_model": ("Hz", "the scenario's beam on beam.n_elements elements (bending_y: the planar beam; the "
+                             "other motions: its 3-D frame beam)"),
+        "beam_converged": ("Hz", "the same constants on 64 elements"),
+        "euler_bernoulli": ("Hz", "the truss's equivalent constants, exact roots (torsion, axial: a uniform rod)"),
+        "with_tip_level": ("Hz", "euler_bernoulli with the tip level's half bay of mass added"),
+        "with_shear": ("Hz", "with_tip_level with the truss's shear stiffness GA added (torsion, axial: as "
+                             "with_tip_level)"),
+        "timoshenko": ("Hz", "with_shear with its rotary inertia added: the whole equivalent Timoshenko beam "
+                             "(torsion, axial: as with_tip_level)"),
+        "truss_plates": ("Hz", "the 3-D truss between rigid plates"),
+        "truss": ("Hz", "the 3-D truss joint by joint"),
+        "truss_planar": ("Hz", "the truss with its plates held in the x-y plane, the planar study's model "
+                               "(bending_y only)"),
+        "miss": ("-", "truss / beam_model - 1"),
+    },
+    "truss_indices.csv": {
+        "model": ("", "beam (the scenario's), beam@levels (on truss_bays elements, the units at the truss's "
+                      "levels), truss_planar, beam3d@levels (the 3-D beam so meshed), truss_3d (the 3-D truss "
+                      "between rigid plates); the 3-D runs from the first y-bending mode (J sums Q over every "
+                      "state: it compares only between models of as many coordinates, beam@levels and the trusses)"),
+        "f1_locked_hz": ("Hz", "the first natural frequency with the units locked (3-D: the first bending_y mode's)"),
+    },
+}
+
+
+def truss_columns(name: str, columns) -> pd.DataFrame:
+    """``column, unit, description`` of ``flexdamp truss``'s CSV ``name`` (:data:`TRUSS_COLUMNS`, then the
+    results tables' :func:`~.cases.columns_frame`)."""
+    return columns_frame(columns, own=TRUSS_COLUMNS.get(name))
+
 
 def _with_model(scenario: Scenario, model: str) -> Scenario:
     """``scenario`` with ``structure.model = model`` (``"beam"`` or ``"truss"``; its other fields as they are)."""
