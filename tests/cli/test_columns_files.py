@@ -75,11 +75,13 @@ def test_truss_describes_every_column_of_its_csvs(monkeypatch, tmp_path):
     assert (unit["f1_locked_hz"], unit["J_D"]) == ("Hz", "J s")
 
 
-def test_simulate_describes_its_switches(small_toml, tmp_path):
+def test_simulate_describes_its_switches_and_damping(small_toml, tmp_path):
     out = tmp_path / "run"
     assert main(["simulate", "-a", "proof_mass", "-s", str(small_toml), "--vmax", "5", "-q", "-o", str(out)]) == 0
     unit = assert_columns_file(out / "switches.csv")["unit"]
     assert unit["t"] == "s" and len(unit) > 1 and all(unit[c] == "-" for c in unit.index if c.endswith(".limit"))
+    damping = assert_columns_file(out / "damping.csv")["unit"]
+    assert damping["f_closed_hz"] == "Hz" and damping["zeta_closed"] == "-"
 
 
 def test_the_3d_tables_columns_are_each_defined():

@@ -11,6 +11,7 @@ from flexdamp.plant import disturbance_matrix
 from flexdamp.scenario import load_scenario
 from flexdamp.study.cases import prepare
 from flexdamp.study.frequency import FREQUENCY_COLUMNS
+from support import assert_columns_file
 
 
 def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, capsys):
@@ -19,6 +20,8 @@ def test_frequency_writes_csv_and_png_that_python_control_confirms(tmp_path, cap
     assert rc == 0, err
     df = pd.read_csv(tmp_path / "frequency.csv", keep_default_na=False)
     assert tuple(df.columns) == FREQUENCY_COLUMNS
+    for name in ("frequency.csv", "mode_peaks.csv"):  # each with its units, as every command's CSVs
+        assert_columns_file(tmp_path / name)
     assert set(df["loop"]) == {"open", "closed"} and set(df["unit"]) == {"m/N"}
     png = (tmp_path / "frequency.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"

@@ -272,11 +272,18 @@ def simulate(
     if out is not None:
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
+        from ..metrics.damping import DAMPING_COLUMNS
+        from ..study.cases import columns_frame
+
+        with atomic_path(out / "damping_columns.csv") as tmp:  # the units and meanings a CSV header cannot carry
+            shown = damping.columns.drop("eigenvalue")
+            columns_frame(shown, own=DAMPING_COLUMNS).to_csv(tmp, index=False, lineterminator="\n")
         with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
             span = t_max if t_max is not None else sc.simulation.t_max.value
             files = _write_run(out, res, bars.task("write"), finest=_finest_record(sc, method, options, sample_rate),
                                span=span, row=row)
-        _console().print("wrote " + ", ".join(str(p) for p in [out / "damping.csv", *files]))
+        written = [out / "damping.csv", out / "damping_columns.csv", *files]
+        _console().print("wrote " + ", ".join(str(p) for p in written))
 
 
 

@@ -100,6 +100,12 @@ def frequency(
     peaks = out / "mode_peaks.csv"
     with atomic_path(peaks) as tmp:
         res.peaks.to_csv(tmp, index=False)
+    from ..study.cases import columns_frame
+    from ..study.frequency import FREQUENCY_UNITS
+
+    for table, name in ((res.table, "frequency_columns.csv"), (res.peaks, "mode_peaks_columns.csv")):
+        with atomic_path(out / name) as tmp:  # the units and meanings a CSV header cannot carry
+            columns_frame(table.columns, own=FREQUENCY_UNITS).to_csv(tmp, index=False, lineterminator="\n")
     unit = res.table["unit"].iloc[0]
     title = f"Frequency response: {spec.describe()} to {response} ({unit})"
     png = plots.plot_frequency_response(out / "frequency.png", res.table, res.natural, title, magnitude)
@@ -109,7 +115,8 @@ def frequency(
         from ..study.report import FREE_BEAM_RESPONSE
 
         _console().print(FREE_BEAM_RESPONSE)
-    _console().print(f"wrote {csv} ({len(res.table)} rows), {peaks} ({len(res.peaks)} rows), {png}")
+    _console().print(f"wrote {csv} ({len(res.table)} rows), {peaks} ({len(res.peaks)} rows), each with its "
+                     f"<name>_columns.csv (units), {png}")
 
 
 def _summary(res) -> None:

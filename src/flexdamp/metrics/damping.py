@@ -24,7 +24,7 @@ from .gramians import BalancedSchur
 if TYPE_CHECKING:  # pandas is imported where a table is made: it costs 0.2 s at start-up
     import pandas as pd
 
-__all__ = ["modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels",
+__all__ = ["DAMPING_COLUMNS", "modal_damping", "mode_eigenvalue", "closed_loop_zeta", "damping_ratio", "bending_ratio", "rigid_labels",
            "is_rigid", "RIGID_BENDING", "FAST_BENDING"]
 
 
@@ -142,6 +142,24 @@ def closed_loop_zeta(plant: Plant, K: NDArray, schur: BalancedSchur | None = Non
     column of :func:`modal_damping` without its table (a search needs two numbers per placement)."""
     lam, _, _ = _label(plant, plant.A - plant.B @ K, schur)
     return damping_ratio(lam)
+
+
+#: The columns of :func:`modal_damping` (``damping.csv``: all but ``eigenvalue``), ``{column: (unit,
+#: description)}`` for ``damping_columns.csv``.
+DAMPING_COLUMNS: dict[str, tuple[str, str]] = {
+    "mode": ("-", "beam mode (the locked modes, lowest first) the row's eigenvalues are labelled by"),
+    "f_locked_hz": ("Hz", "natural frequency of the mode with the actuators locked"),
+    "f_open_hz": ("Hz", "|lambda| / 2 pi of the open-loop eigenvalue labelled by the mode (V = 0: the motors "
+                        "shorted through R_a)"),
+    "zeta_open": ("-", "its damping ratio, -Re(lambda) / |lambda| (the back-emf's)"),
+    "f_closed_hz": ("Hz", "|lambda| / 2 pi of the closed-loop eigenvalue labelled by the mode (unsaturated loop)"),
+    "zeta_closed": ("-", "its damping ratio, -Re(lambda) / |lambda| (1: a real, overdamped eigenvalue)"),
+    "participation": ("-", "share of the closed-loop eigenvector's beam deflection in the mode it is labelled by "
+                           "(mass-weighted; 1: that mode alone)"),
+    "bending_ratio": ("-", "the closed-loop eigenvector's strain energy over what the mode stores at the same "
+                           "deflection (about 1: a bending mode; near 0: a rigid motion resembling its shape)"),
+    "bending_ratio_open": ("-", "the same of the open-loop eigenvector"),
+}
 
 
 def modal_damping(plant: Plant, K: NDArray | None = None, *, open_loop: bool = True,

@@ -36,6 +36,7 @@ __all__ = [
     "FrequencyResult",
     "FrequencySpec",
     "PEAK_COLUMNS",
+    "FREQUENCY_UNITS",
     "check_spec",
     "frequency_study",
     "mode_bands",
@@ -54,6 +55,40 @@ __all__ = [
 #: natural frequency of the system.
 FREQUENCY_COLUMNS = ("frequency_hz", "actuator", "nodes", "loop", "controller", "disturbance", "response", "unit",
                      "magnitude", "magnitude_dB", "phase_deg", "real", "imag", "natural_frequency")
+
+#: The unit of a column in its row's ``unit`` (the transfer's: m/N, rad/(N m), ...).
+_IN_UNIT = "(unit column)"
+
+#: ``frequency.csv``'s and ``mode_peaks.csv``'s own columns, ``{column: (unit, description)}`` for their
+#: ``*_columns.csv`` (``actuator``, ``nodes``, ``controller``: the results tables' definitions).
+FREQUENCY_UNITS: dict[str, tuple[str, str]] = {
+    "frequency_hz": ("Hz", "frequency of the row"),
+    "loop": ("", "open (motors shorted, V = 0) or closed (the controller's gain)"),
+    "disturbance": ("", "the unit load and where it acts (a force, N, or a moment, N m, at a beam node)"),
+    "response": ("", "the signal measured (a name of flexdamp.plant.available_signals; tip: the tip displacement)"),
+    "unit": ("", "the unit of the transfer: the response's per the load's (e.g. m/N)"),
+    "magnitude": (_IN_UNIT, "|G|, the response's amplitude per unit load"),
+    "magnitude_dB": ("dB", "20 log10 |G| (dB re 1 of the unit column)"),
+    "phase_deg": ("deg", "phase of G, unwrapped along each curve"),
+    "real": (_IN_UNIT, "Re G"),
+    "imag": (_IN_UNIT, "Im G"),
+    "natural_frequency": ("", "true where the row is at an open-loop natural frequency of the system"),
+    "mode": ("-", "mode number (1, 2, ... in the order of the open loop's natural frequencies in range, actuator "
+                  "modes included)"),
+    "natural_frequency_hz": ("Hz", "the mode's open-loop natural frequency"),
+    "band_low_hz": ("Hz", "lower edge of the mode's band (the geometric mean with the mode below)"),
+    "band_high_hz": ("Hz", "upper edge of the mode's band (the geometric mean with the mode above)"),
+    "open_peak": (_IN_UNIT, "largest |G| of the open loop in the band"),
+    "open_peak_dB": ("dB", "open_peak in dB re 1 of the unit column"),
+    "open_peak_hz": ("Hz", "where open_peak is"),
+    "open_peak_at_edge": ("", "true when open_peak is at a band edge (no peak inside)"),
+    "closed_peak": (_IN_UNIT, "largest |G| of the closed loop in the band"),
+    "closed_peak_dB": ("dB", "closed_peak in dB re 1 of the unit column"),
+    "closed_peak_hz": ("Hz", "where closed_peak is"),
+    "closed_peak_at_edge": ("", "true when closed_peak is at a band edge (no peak inside: a mode damped flat, "
+                                "or a neighbour's flank)"),
+    "peak_reduction_dB": ("dB", "20 log10(open_peak / closed_peak); positive: the loop lowers the peak"),
+}
 
 _LOADS = {"force": "N", "moment": "N m"}
 
