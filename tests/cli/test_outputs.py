@@ -290,10 +290,19 @@ def test_a_failed_sensitivity_run_keeps_the_cases(small_toml, tmp_path, capsys, 
 @pytest.mark.parametrize("flag", ["--t-final", "--t-max"])
 def test_export_script_span_under_either_time_limit_name(tmp_path, capsys, flag):
     # the time limit has one name across commands (--t-max) and export keeps its own (--t-final)
-    out = tmp_path / "run.m"
+    out = tmp_path / "minimast_pm.m"
     assert main(["export", "-a", "proof_mass", "-i", "mode1", flag, "0.25", "--out", str(out)]) == 0
-    assert "simulates mode1 to 0.25 s" in capsys.readouterr().out
+    text = capsys.readouterr()
+    assert "simulates mode1 to 0.25 s" in text.out and "shadows" not in text.err
     assert "0.25" in out.read_text()
+
+
+def test_export_script_named_like_an_octave_function_is_warned_of(tmp_path, capsys):
+    # `octave-cli run.m` warns that run.m shadows a core library function (eig.m would break the script)
+    assert main(["export", "-a", "proof_mass", "-i", "mode1", "--t-final", "0.05", "--out", str(tmp_path / "run.m")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: out: run.m shadows Octave's function run" in " ".join(err.split())
+    assert (tmp_path / "run.m").exists()
 
 
 def test_late_bad_input_leaves_no_empty_folder(tmp_path, capsys):

@@ -106,6 +106,12 @@ def _octave_indices(text):
     return {k: float(v) for k, v in re.findall(r"^(J|J_P_net|J_P_abs|J_D|peak_current) = (\S+)", text, re.M)}
 
 
+def _run_octave(path):
+    exe = shutil.which("octave-cli") or shutil.which("octave")
+    return subprocess.run([exe, "--no-gui", "-q", str(path)] if exe.endswith("octave") else [exe, "-q", str(path)],
+                          capture_output=True, text=True, timeout=600, cwd=path.parent)
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("octave-cli") is None and shutil.which("octave") is None, reason="GNU Octave not installed")
 def test_octave_script_reproduces_J_D(tmp_path, small):
@@ -116,11 +122,9 @@ def test_octave_script_reproduces_J_D(tmp_path, small):
     plant, d, x0 = small
     res = simulate(plant, d, x0, t_max=5.0)
     assert res.tail_added and res.saturated_time_any > 0
-    path = export_plant(plant, tmp_path / "run.m", design=d, initial_states={"mode1": x0}, t_final=5.0,
+    path = export_plant(plant, tmp_path / "small_pm.m", design=d, initial_states={"mode1": x0}, t_final=5.0,
                         reference=res.indices.as_dict() | {"peak_current": res.peak_current})
-    exe = shutil.which("octave-cli") or shutil.which("octave")
-    out = subprocess.run([exe, "--no-gui", "-q", str(path)] if exe.endswith("octave") else [exe, "-q", str(path)],
-                         capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    out = _run_octave(path)
     assert "IDASolve failed" not in out.stderr, out.stderr
     got = _octave_indices(out.stdout)
     assert "warning" not in out.stdout, out.stdout
@@ -131,6 +135,26 @@ def test_octave_script_reproduces_J_D(tmp_path, small):
     assert got["J_P_abs"] == pytest.approx(res.indices.J_P_abs, rel=1e-4)
     # the peak current at ode15s's steps against the exact engine's steps (both to the run's largest |i|)
     assert got["peak_current"] == pytest.approx(res.peak_current, rel=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("octave-cli") is None and shutil.which("octave") is None, reason="GNU Octave not installed")
+def test_octave_script_runs_the_planar_truss(tmp_path):
+    """The study's planar truss (its fast closed-loop modes, starting unsaturated) from the CLI:
+    the script runs in GNU Octave and prints flexdamp's indices. A fixed 1e-6 s first step and
+    ode15s's default zero initial slope made IDA give up at t = 0."""
+    from flexdamp.cli import main
+
+    path = tmp_path / "truss_lqr.m"
+    assert main(["export", "-a", "planar_truss", "-i", "mode1", "-c", "lqr", "--t-final", "0.5", "-q",
+                 "--out", str(path)]) == 0
+    out = _run_octave(path)
+    assert out.returncode == 0 and "IDASolve" not in out.stderr, out.stderr
+    pairs = dict((k, (float(a), float(b))) for k, a, b in
+                 re.findall(r"^(J|J_P_net|J_P_abs|J_D) = (\S+)\s+\(flexdamp: (\S+)\)", out.stdout, re.M))
+    assert sorted(pairs) == ["J", "J_D", "J_P_abs", "J_P_net"], out.stdout
+    for k, (octave, flexdamp) in pairs.items():
+        assert octave == pytest.approx(flexdamp, rel=1e-5), k
 
 
 def test_octave_script_text(small):

@@ -437,6 +437,11 @@ def export(
     Q, R = plant.state_weight(c.Q.value), c.R.value * np.eye(plant.n_motors)
     extra: dict = {}
     if f == "m":
+        from ..plant.octave import SHADOWED_NAMES
+
+        if out.stem in SHADOWED_NAMES:
+            _note(f"warning: out: {out.name} shadows Octave's function {out.stem} (a warning at every run, or a "
+                  "broken script if the script calls it); a name such as minimast_pm.m avoids it")
         ini = initial or initials[0]
         with progress_bars(quiet) as bars:  # the reference run, which the script's J, J_P and J_D are set against
             bar = bars.task("reference run")

@@ -19,7 +19,13 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ["octave_script", "default_t_final"]
+__all__ = ["octave_script", "default_t_final", "SHADOWED_NAMES"]
+
+#: Script names (without ``.m``) that shadow an Octave function: ``run`` (Octave warns on every run)
+#: and those the script calls (it would call itself instead, and fail)
+SHADOWED_NAMES = frozenset({"run", "ode15s", "odeset", "eig", "lyap", "kron", "exist", "cond", "min", "max", "sum",
+                            "abs", "sign", "sqrt", "double", "diag", "eye", "zeros", "reshape", "numel", "all",
+                            "fprintf", "tic", "toc"})
 
 
 def _literal(a) -> str:
@@ -94,12 +100,17 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
         "jac = @(t, z) [[A + B * dV(z(1:n)); (Q * z(1:n))' + volts(z(1:n))' * R * dV(z(1:n)); sum(dP(z(1:n)), 1);",
         "                sum(sign(power(z(1:n))) .* dP(z(1:n)), 1); 2 * z(1:n)' * W_E], zeros(n + 4, 4)];",
         "E0 = x_start' * W_E * x_start;",
-        "% tight tolerances; a small first step (the motors' pole is fast and a command may start saturated)",
-        "opts = odeset('RelTol', 1e-10, 'AbsTol', 1e-8, 'Jacobian', jac, 'InitialStep', 1e-6);",
-        "tic; [t, z] = ode15s(rhs, [0 t_final], [x_start; zeros(4, 1)], opts); wall = toc;",
+        "Acl = A - B * gain;",
+        "% tight tolerances. Octave's ode15s (IDA) assumes z'(0) = 0 unless given the slope, and its error",
+        "% test then wants a first step of about AbsTol / |z'(0)| (a fixed 1e-6 s failed on the planar truss);",
+        "% with the true slope, 1e-3 of the closed loop's fastest time scale (the motors' pole; a command",
+        "% may start saturated) is a first step for a model of any size.",
+        "z_start = [x_start; zeros(4, 1)];",
+        "h0 = min(t_final, 1e-3 / max(abs(eig(Acl))));",
+        "opts = odeset('RelTol', 1e-10, 'AbsTol', 1e-8, 'Jacobian', jac, 'InitialStep', h0, 'InitialSlope', rhs(0, z_start));",
+        "tic; [t, z] = ode15s(rhs, [0 t_final], z_start, opts); wall = toc;",
         "xT = z(end, 1:n)'; idx = z(end, n+1:end)';",
         "% the exact remainder t_final -> inf of the unsaturated loop V = -gain x (Lyapunov equations)",
-        "Acl = A - B * gain;",
         "Di = diag(1 ./ R_a);",
         "Wt = {0.5 * (Q + gain' * R * gain), -gain' * Di * (-gain - diag(K_B) * S_x), W_E};",
         "tail = zeros(3, 1);",
