@@ -1,6 +1,7 @@
 """Interoperability against independent truth: python-control's own solvers, the Lyapunov
 indices, and a run of the exported script in real GNU Octave."""
 
+import json
 import re
 import shutil
 import subprocess
@@ -100,6 +101,25 @@ def test_export_carries_the_run(tmp_path, small):
     assert back["initials"] == ["mode1"] and "tip" in back["outputs"] and back["state_units"][0] == "m"
     with pytest.raises(ValueError, match="format m: the script needs x0"):
         export_plant(plant, tmp_path / "p.m", design=d)
+
+
+def test_json_export_is_strict_json(tmp_path, small):
+    """No bare Infinity (which jq and strict parsers reject): V_max = inf is null, read back as inf."""
+    plant, d, x0 = small
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    path = export_plant(plant, tmp_path / "p.json", design=d, V_max=np.inf, initial_states={"mode1": x0})
+    raw = json.loads(path.read_text(), parse_constant=refuse)
+    assert raw["V_max"] == [None] * plant.n_motors
+    back = read_export(path)
+    np.testing.assert_array_equal(back["V_max"], np.full(plant.n_motors, np.inf))
+    np.testing.assert_allclose(back["gain"], d.K, rtol=1e-15)
+    limited = read_export(export_plant(plant, tmp_path / "q.json", design=d, V_max=[50.0, np.inf]))
+    np.testing.assert_array_equal(limited["V_max"], [50.0, np.inf])
+    with pytest.raises(ValueError, match="JSON"):  # a NaN has no JSON spelling either
+        export_plant(plant, tmp_path / "r.json", design=d, V_max=np.nan)
 
 
 def _octave_indices(text):

@@ -29,7 +29,7 @@ def plant_arrays(
     """Everything needed to rebuild a run of the saturated loop ``x' = A x + B sat(-K x)``.
 
     ``M, C, K, F, A, B``; ``gain`` (``K``), the weights ``Q, R`` of the index ``J`` and
-    ``V_max`` (V per motor, ``inf`` for none) if given; the motor constants ``K_T``
+    ``V_max`` (V per motor, ``inf`` for none: ``null`` in JSON) if given; the motor constants ``K_T``
     (N m/A), ``K_B`` (V s/rad), ``R_a`` (Ohm); ``S_x`` (shaft speeds, rad/s, ``omega = S_x x``),
     ``W_E`` (energy, J, ``E = x' W_E x``); the physical outputs ``y = C_y x + D_y V`` with
     ``outputs``/``output_units``; ``x0`` (one column per named initial state, ``initials``);
@@ -71,6 +71,10 @@ def export_plant(plant: Plant, path: str | Path, fmt: str | None = None, K: NDAr
     where they are not given. The ``m`` script needs the gain, the weights and an initial
     state; it simulates ``initial`` (default the first of ``initial_states``) to ``t_final``
     and prints ``reference`` (flexdamp's indices of that run) beside its own.
+
+    The ``json`` file is strict JSON (RFC 8259 has no infinity): an infinite number, such as
+    ``V_max = inf`` (no limit), is written as ``null``, which :func:`read_export` reads back as
+    ``inf``; a NaN or ``-inf`` has no such meaning and is a ``ValueError``.
     """
     path = Path(path)
     fmt = (fmt or path.suffix.lstrip(".")).lower()
@@ -95,8 +99,19 @@ def export_plant(plant: Plant, path: str | Path, fmt: str | None = None, K: NDAr
     elif fmt == "npz":
         np.savez(path, **{k: (np.array(v) if isinstance(v, list) else v) for k, v in data.items()})
     else:
-        path.write_text(json.dumps({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in data.items()}, indent=1))
+        path.write_text(json.dumps({k: _json_inf(v.tolist() if isinstance(v, np.ndarray) else v) for k, v in data.items()},
+                                   indent=1, allow_nan=False))
     return path
+
+
+def _json_inf(v, back: bool = False):
+    """``v`` (nested lists) with ``inf`` as ``null`` (``back``: ``null`` as ``inf``), JSON's
+    spelling of "no limit" (strict parsers reject the bare ``Infinity`` Python writes)."""
+    if isinstance(v, list):
+        return [_json_inf(u, back) for u in v]
+    if back:
+        return np.inf if v is None else v
+    return None if isinstance(v, float) and v == np.inf else v
 
 
 def read_export(path: str | Path) -> dict[str, object]:
@@ -116,5 +131,5 @@ def read_export(path: str | Path) -> dict[str, object]:
             return {k: ([str(s) for s in raw[k]] if k in NAME_FIELDS else raw[k]) for k in raw.files}
     if fmt == "json":
         raw = json.loads(path.read_text())
-        return {k: (v if k in NAME_FIELDS else np.asarray(v, float)) for k, v in raw.items()}
+        return {k: (v if k in NAME_FIELDS else np.asarray(_json_inf(v, back=True), float)) for k, v in raw.items()}
     raise ValueError(f"format: must be one of mat, npz, json to read back, got {fmt!r}")
