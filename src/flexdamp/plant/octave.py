@@ -23,7 +23,7 @@ __all__ = ["octave_script", "default_t_final", "SHADOWED_NAMES"]
 
 #: Script names (without ``.m``) that shadow an Octave function: ``run`` (Octave warns on every run)
 #: and those the script calls (it would call itself instead, and fail)
-SHADOWED_NAMES = frozenset({"run", "ode15s", "odeset", "eig", "lyap", "kron", "exist", "cond", "min", "max", "sum",
+SHADOWED_NAMES = frozenset({"run", "ode15s", "odeset", "eig", "sylvester", "cond", "min", "max", "sum",
                             "abs", "sign", "sqrt", "double", "diag", "eye", "zeros", "reshape", "numel", "all",
                             "fprintf", "tic", "toc"})
 
@@ -114,18 +114,18 @@ def octave_script(data: Mapping[str, object], initial: str | None = None, t_fina
         "Di = diag(1 ./ R_a);",
         "Wt = {0.5 * (Q + gain' * R * gain), -gain' * Di * (-gain - diag(K_B) * S_x), W_E};",
         "tail = zeros(3, 1);",
-        "use_lyap = exist('lyap') > 0 && n > 40;  % the control toolbox/package for large models",
-        "if ~use_lyap, L = kron(eye(n), Acl') + kron(Acl', eye(n)); end",
+        "% Acl' P + P Acl = -W by sylvester (Bartels-Stewart on Schur forms: core Octave and MATLAB, O(n^3);",
+        "% the n^2-square Kronecker system it replaces was singular to working precision on 24 elements)",
         "for k = 1:3",
         "  W = 0.5 * (Wt{k} + Wt{k}');",
-        "  if use_lyap, P = lyap(Acl', W); else, P = reshape(-(L \\ W(:)), n, n); end",
+        "  P = sylvester(Acl', Acl, -W);",
         "  tail(k) = xT' * P * xT;",
         "end",
         "% each motor's net remainder, which J_P_abs takes on its side (as flexdamp does: no closed form for |p|)",
         "tail_P = zeros(numel(R_a), 1);",
         "for k = 1:numel(R_a)",
         "  W = -gain(k, :)' * (-gain(k, :) - K_B(k) * S_x(k, :)) / R_a(k); W = 0.5 * (W + W');",
-        "  if use_lyap, P = lyap(Acl', W); else, P = reshape(-(L \\ W(:)), n, n); end",
+        "  P = sylvester(Acl', Acl, -W);",
         "  tail_P(k) = xT' * P * xT;",
         "end",
     ]
