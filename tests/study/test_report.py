@@ -78,7 +78,8 @@ def study_dir(tmp_path_factory):
 def test_report_files(study_dir):
     for name in ("report.md", "report.html", "results.json", "table1.csv", "fig10_initial_shape.png",
                  "fig11_proof_mass.png", "fig13_planar_truss_5s.png", "fig15_truss_coordinates.png",
-                 "indices.png", "damping.png", "frequency.png", "frequency.csv", "voltages.png"):
+                 "indices.png", "damping.png", "frequency.png", "frequency.csv", "frequency_columns.csv",
+                 "voltages.png"):
         assert (study_dir / name).is_file(), name
     md = (study_dir / "report.md").read_text()
     # the frequency figure (drawn with the others) in its own section, not in the figure list
@@ -88,6 +89,21 @@ def test_report_files(study_dir):
     res = json.loads((study_dir / "results.json").read_text())
     assert len(res["table"]) == 16 and len(res["findings"]) == 5
     assert "wall_time" not in (study_dir / "table1.csv").read_text()
+
+
+def test_report_md_contents_links_resolve_in_a_markdown_renderer(study_dir):
+    # the links worked in report.html only: ``#findings-of-sec-7-1`` against Python-Markdown's ``findings-of-sec-71``
+    markdown = pytest.importorskip("markdown")
+    import re as _re
+
+    md = (study_dir / "report.md").read_text()
+    rendered = markdown.markdown(md, extensions=["toc", "tables"])
+    ids = set(_re.findall(r'id="([^"]+)"', rendered))
+    contents = next(line for line in md.splitlines() if line.startswith("**Contents:**"))
+    links = _re.findall(r"\]\(#([^)]+)\)", contents)
+    assert len(links) > 5 and not [a for a in links if a not in ids], sorted(ids)
+    html = (study_dir / "report.html").read_text()
+    assert all(f"id='{a}'" in html for a in links)  # the same anchors in the HTML
 
 
 def test_every_reported_number_is_in_results_json(study_dir):
@@ -104,6 +120,7 @@ def test_every_reported_number_is_in_results_json(study_dir):
         if section.startswith("## Parameters and provenance") and line.startswith("| "):
             line = line.rsplit("|", 2)[0]  # the scenario's notes are its words, quoted: their numbers are not results
         line = REF.sub("", RUN_TIME.sub("", line))
+        line = re.sub(r"\(#[^)]*\)", "", line)  # a contents link's anchor (#findings-of-sec-71) is no number
         for v, half in printed_numbers(line):
             if abs(v) <= 10 and v == int(v) and half == 0.5:
                 continue  # labels: mode numbers, node numbers, "1 %"

@@ -613,17 +613,22 @@ def compare(
     jobs = _jobs(jobs)
 
     check_out_dir(out)
+    import time
+
+    start = time.perf_counter()
     with progress_bars(quiet) as bars:
         df = run_compare(sc, kinds=actuator or None, initials=initial or None, progress=bars.task("compare"),
                          on_row=save, controllers=controller or None, jobs=jobs)
+    elapsed = time.perf_counter() - start
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
     with atomic_path(out / "compare_columns.csv") as tmp:  # the units a CSV header cannot carry
         columns_frame(df.columns).to_csv(tmp, index=False)
     con = _console()
     con.print(compare_table(df, width=con.width))
-    con.print(f"wrote {csv} ({len(df)} rows; the runs took {df['wall_time'].sum():.1f} s of wall time) and "
-              f"{out / 'compare_columns.csv'} (units)")
+    # the rows' wall_time are each run's own, side by side on the processes: their sum is not what one waited
+    con.print(f"wrote {csv} ({len(df)} rows in {elapsed:.1f} s on {jobs} process{'es' if jobs != 1 else ''}; "
+              f"the runs' own wall_time {df['wall_time'].sum():.1f} s in all) and {out / 'compare_columns.csv'} (units)")
 
 
 @app.command()

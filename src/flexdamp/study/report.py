@@ -220,8 +220,11 @@ def render_blocks(res: dict[str, Any], figures: list[tuple[str, str]], run_time:
         B.append(("p", fitted))
     key = _key_numbers(res)
     if key:
-        B.append(("h", 2, "Key numbers (LQR, all modes initially excited)"))
-        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "J_P_net (J)", "J_P_drawn (J)",
+        e0 = {r["E0"] for r in res["table"] if r["controller"] == res["primary_controller"] and r["initial"] == "all"}
+        # E0 beside the numbers: J_P_net = J_R - E0 for a loop that brings the structure to rest
+        start = f": E0 = {_f(e0.pop())} J" if len(e0) == 1 else ""
+        B.append(("h", 2, f"Key numbers (LQR, all modes initially excited{start})"))
+        B.append(("table", ["actuator", "J_D ours (J s)", "J_D Table 1 (J s)", "J_P_net (J)", "J_R (J)", "J_P_drawn (J)",
                             "J_P_abs (J)", "J_P Table 1 (J)", "saturated time (s)", "peak current (A)"], key))
     B.append(("p", "**The indices.** J = 1/2 int (x'Qx + V'RV) dt, the LQR cost (no single unit: the study's "
                    "Q = 1e4 I and R = I weigh metres, radians, their rates and volts as plain numbers); J_D = int E dt (J s), E the mechanical energy; the electrical energy "
@@ -922,13 +925,17 @@ def _key_numbers(res: dict[str, Any]) -> list[list[str]]:
     for r in res["table"]:
         if r["controller"] != res["primary_controller"] or r["initial"] != "all":
             continue
-        rows.append([display_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_P_drawn"]),
+        rows.append([display_name(r["actuator"]), _f(r["J_D"]), _f(r["J_D_table1"]), _f(r["J_P_net"]), _f(r["J_R"]),
+                     _f(r["J_P_drawn"]),
                      _f(r["J_P_abs"]), _f(r["J_P_table1"]), _f(r["saturated_time"]), _f(r.get("peak_current"))])
     return rows
 
 
 def _slug(text: str) -> str:
-    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+    """A heading's anchor as Markdown renderers make it (Python-Markdown's ``toc``, GitHub's): punctuation
+    dropped, spaces to hyphens (``Findings of Sec. 7.1`` -> ``findings-of-sec-71``), so report.md's contents
+    links work wherever it is read, and report.html's ids are the same."""
+    return re.sub(r"[-\s]+", "-", re.sub(r"[^\w\s-]", "", text).strip().lower())
 
 
 def _md_cell(s: Any) -> str:
@@ -1071,6 +1078,11 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         with atomic_path(out / "frequency.csv") as tmp:
             freq.table.to_csv(tmp, index=False, float_format=f"%.{SIG}g", lineterminator="\n")
         files["frequency.csv"] = out / "frequency.csv"
+        from .frequency import FREQUENCY_UNITS
+
+        with atomic_path(out / "frequency_columns.csv") as tmp:  # as `flexdamp frequency` writes it
+            columns_frame(freq.table.columns, own=FREQUENCY_UNITS).to_csv(tmp, index=False, lineterminator="\n")
+        files["frequency_columns.csv"] = out / "frequency_columns.csv"
         # its own section, before the figure list
         body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv",
                                           res["damping"], free=run.scenario.beam_params.boundary.value == "free")

@@ -43,10 +43,38 @@ class Variation:
     actuators: tuple[str, ...] | None = None  # None: every actuator system
 
 
+#: The most other placements a type's sensitivity runs all of; above, each unit moved to a neighbouring free node.
+ALL_PLACEMENTS_UP_TO = 10
+
+
+def _other_placements(default: tuple[int, ...], candidates: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """The placements of ``default``'s units besides it: all of them where there are at most
+    :data:`ALL_PLACEMENTS_UP_TO` (the study's 4-element beam: 3), else those with one unit moved to a free
+    neighbouring candidate node (a finer mesh: 8 elements would give 55, 20 elements 1,139)."""
+    here = tuple(sorted(default))
+    every = [alt for alt in combinations(candidates, len(here)) if alt != here]
+    if len(every) <= ALL_PLACEMENTS_UP_TO:
+        return every
+    pos = {k: i for i, k in enumerate(candidates)}
+    moved = set()
+    for unit in here:
+        for step in (-1, 1):
+            i = pos.get(unit, -10) + step
+            if 0 <= i < len(candidates) and candidates[i] not in here:
+                moved.add(tuple(sorted(set(here) - {unit} | {candidates[i]})))
+    return sorted(moved)
+
+
 def default_variations(scenario: Scenario) -> list[Variation]:
-    """The plausible ranges: R_a 1..5 Ohm, V_max 50..150 V, rho +-20 %, other nodes, link inertias x0.5..x2."""
-    out = [Variation("motor.R_a", f"R_a = {v:g} Ohm", {"motor": {"R_a": v}}) for v in (1.0, 5.0)]
-    out += [Variation("motor.V_max", f"V_max = {v:g} V", {"motor": {"V_max": v}}) for v in (50.0, 150.0)]
+    """The plausible ranges: R_a 1..5 Ohm, V_max 50..150 V, rho +-20 %, other nodes, link inertias x0.5..x2.
+
+    A value the scenario already has is not a variation (``V_max = 50 V`` on a scenario at 50 V moves
+    nothing). Other nodes: every other placement of a type's units where there are few, else each unit
+    moved to a neighbouring node (:func:`_other_placements`)."""
+    m = scenario.motor_params
+    out = [Variation("motor.R_a", f"R_a = {v:g} Ohm", {"motor": {"R_a": v}}) for v in (1.0, 5.0) if v != m.R_a.value]
+    out += [Variation("motor.V_max", f"V_max = {v:g} V", {"motor": {"V_max": v}}) for v in (50.0, 150.0)
+            if v != m.V_max.value]
     rho = scenario.beam_params.mass_per_length.value
     for f in (0.8, 1.2):
         val = [f * r for r in rho] if isinstance(rho, list) else f * rho
@@ -61,9 +89,7 @@ def default_variations(scenario: Scenario) -> list[Variation]:
         if idx is None or cls.node_rule() != "required":
             continue
         default = tuple(cases[idx]["nodes"])
-        for alt in combinations(cls.candidate_nodes(n, boundary), len(default)):
-            if alt == tuple(sorted(default)):
-                continue
+        for alt in _other_placements(default, tuple(cls.candidate_nodes(n, boundary))):
             new = [dict(c) for c in cases]
             new[idx]["nodes"] = list(alt)
             out.append(Variation(f"study.cases.{kind}.nodes", f"nodes {','.join(map(str, alt))}",
