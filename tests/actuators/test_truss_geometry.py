@@ -73,3 +73,16 @@ def test_jacobians_match_finite_differences(dZ):
 def test_bad_geometry(field, kwargs, bad):
     with pytest.raises(ValueError, match=rf"^planar_truss\.{field}: must be finite and > 0, got {bad}"):
         BayGeometry(**kwargs)
+
+
+def test_the_root_plates_theta_turns_the_beam_against_the_slope_convention():
+    # the README's one exception to its rotation convention: theta is counter-clockwise in the bay's own frame
+    # (x lateral, y axial), so the tip of the beam the root plate carries moves by Z_x - L theta (+ its own y)
+    from flexdamp.scenario import ScenarioBuilder, load_scenario
+
+    plant = ScenarioBuilder(load_scenario(None)).plant("planar_truss")
+    names = list(plant.coordinates)
+    row = dict(zip(names, plant.tip_row))
+    n = plant.beam.n_elements
+    assert row["planar_truss[1].Z_x"] == 1.0 and row[f"beam.y{n}"] == 1.0
+    assert row["planar_truss[1].theta"] == -plant.beam.length
