@@ -43,6 +43,7 @@ def calibrate(
     """Fit lost constants to Table 1 (Lyapunov search, saturated confirmation); readings, consistency, bounds."""
     from ..study.calibrate import DEFAULT_PARAMS, PARAMS, Reading, fitted_scenario_toml
     from ..study.calib_columns import calibration_columns
+    from ..study.cases import write_columns
     from ..study.calibration_run import run_calibration
     from ..study.results import dumps
 
@@ -81,8 +82,7 @@ def calibrate(
     for name, t in tables.items():
         with atomic_path(out / name) as tmp:
             t.to_csv(tmp, index=False, float_format="%.10g", lineterminator="\n")
-        with atomic_path(out / name.replace(".csv", "_columns.csv")) as tmp:  # the units a CSV header cannot carry
-            calibration_columns(name, t.columns).to_csv(tmp, index=False, lineterminator="\n")
+        write_columns(out / name, calibration_columns(name, t.columns))
     if "profile.csv" in tables:
         from ..study.calib_profile import profile_figure
 

@@ -273,11 +273,9 @@ def simulate(
         with atomic_path(out / "damping.csv") as tmp:
             damping.drop(columns="eigenvalue").to_csv(tmp, index=False)
         from ..metrics.damping import DAMPING_COLUMNS
-        from ..study.cases import columns_frame
+        from ..study.cases import columns_frame, write_columns
 
-        with atomic_path(out / "damping_columns.csv") as tmp:  # the units and meanings a CSV header cannot carry
-            shown = damping.columns.drop("eigenvalue")
-            columns_frame(shown, own=DAMPING_COLUMNS).to_csv(tmp, index=False, lineterminator="\n")
+        write_columns(out / "damping.csv", columns_frame(damping.columns.drop("eigenvalue"), own=DAMPING_COLUMNS))
         with progress_bars(quiet) as bars:  # the tables and plots of a long run take seconds
             span = t_max if t_max is not None else sc.simulation.t_max.value
             files = _write_run(out, res, bars.task("write"), finest=_finest_record(sc, method, options, sample_rate),
@@ -592,7 +590,7 @@ def compare(
 ) -> None:
     """Every actuator system x initial condition, beside the study's Table 1; writes compare.csv."""
     from ..study.cases import compare as run_compare
-    from ..study.cases import columns_frame, results_frame
+    from ..study.cases import columns_frame, results_frame, write_columns
     from ..study.tables import compare_table
 
     sc = _scenario(scenario)
@@ -622,8 +620,7 @@ def compare(
     elapsed = time.perf_counter() - start
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
-    with atomic_path(out / "compare_columns.csv") as tmp:  # the units a CSV header cannot carry
-        columns_frame(df.columns).to_csv(tmp, index=False)
+    write_columns(csv, columns_frame(df.columns))
     con = _console()
     con.print(compare_table(df, width=con.width))
     # the rows' wall_time are each run's own, side by side on the processes: their sum is not what one waited

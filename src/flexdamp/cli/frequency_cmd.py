@@ -100,12 +100,11 @@ def frequency(
     peaks = out / "mode_peaks.csv"
     with atomic_path(peaks) as tmp:
         res.peaks.to_csv(tmp, index=False)
-    from ..study.cases import columns_frame
+    from ..study.cases import columns_frame, write_columns
     from ..study.frequency import FREQUENCY_UNITS
 
-    for table, name in ((res.table, "frequency_columns.csv"), (res.peaks, "mode_peaks_columns.csv")):
-        with atomic_path(out / name) as tmp:  # the units and meanings a CSV header cannot carry
-            columns_frame(table.columns, own=FREQUENCY_UNITS).to_csv(tmp, index=False, lineterminator="\n")
+    for table, path in ((res.table, csv), (res.peaks, peaks)):
+        write_columns(path, columns_frame(table.columns, own=FREQUENCY_UNITS))
     unit = res.table["unit"].iloc[0]
     title = f"Frequency response: {spec.describe()} to {response} ({unit})"
     png = plots.plot_frequency_response(out / "frequency.png", res.table, res.natural, title, magnitude)

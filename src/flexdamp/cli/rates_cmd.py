@@ -48,7 +48,7 @@ def rates(
     at and above which J_D stays within --tolerance. Writes rates.csv (its columns in rates_columns.csv) and rates.png."""
     from ..explore.sampling import RATES, lowest_safe_rate, sample_rate_table
     from ..study import plots
-    from ..study.cases import columns_frame
+    from ..study.cases import columns_frame, write_columns
 
     sc = _scenario(scenario)
     chosen = _rates(rate_list) or RATES
@@ -68,8 +68,7 @@ def rates(
                                   progress=bars.task("rates"))
     with atomic_path(out / "rates.csv") as tmp:  # the numbers first: a plot failing later keeps them
         table.to_csv(tmp, index=False)
-    with atomic_path(out / "rates_columns.csv") as tmp:  # the units and meanings a CSV header cannot carry
-        columns_frame(table.columns).to_csv(tmp, index=False, lineterminator="\n")
+    write_columns(out / "rates.csv", columns_frame(table.columns))
     safe = lowest_safe_rate(table, tolerance)
     png = plots.plot_sample_rates(out / "rates.png", table, tolerance,
                                   f"Sampled LQR against continuous ({initial}{', one-sample delay' if delay else ''})")

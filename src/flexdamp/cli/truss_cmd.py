@@ -23,6 +23,7 @@ def truss(
     """The truss's beam constants (unit-load cases) and natural frequencies beside the beam model's;
     with --indices, how much the equivalent beam's miss moves the study's mode-1 cells. Writes truss.md,
     truss_equivalent.csv, truss_frequencies.csv (and truss_indices.csv), each CSV's units in <name>_columns.csv."""
+    from ..study.cases import write_columns
     from ..study.truss import equivalent_table, frequency_table, index_table, truss_columns, truss_report
 
     sc = _scenario(scenario)
@@ -40,8 +41,7 @@ def truss(
     for name, df in tables.items():
         with atomic_path(out / name) as tmp:
             df.to_csv(tmp, index=False)
-        with atomic_path(out / name.replace(".csv", "_columns.csv")) as tmp:  # the units a CSV header cannot carry
-            truss_columns(name, df.columns).to_csv(tmp, index=False)
+        write_columns(out / name, truss_columns(name, df.columns))
     write_text(out / "truss.md", truss_report(sc, cells))
     f = tables["truss_frequencies.csv"].set_index(["motion", "mode"])
     _console().print(f"first bending: beam {f.loc[('bending_y', 1), 'beam_model']:.4g} Hz, truss "

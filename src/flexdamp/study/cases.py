@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
@@ -145,6 +146,17 @@ def columns_frame(columns: Iterable[str], parameters: dict[str, tuple[str, str]]
             unit, what = "", "a scenario parameter (its unit: flexdamp params)"
         rows.append({"column": c, "unit": unit, "description": what})
     return pd.DataFrame(rows, columns=["column", "unit", "description"])
+
+
+def write_columns(csv: str | Path, frame: pd.DataFrame) -> Path:
+    """Write ``frame`` (:func:`columns_frame`'s ``column, unit, description``) as ``<stem>_columns.csv``
+    beside the CSV ``csv``: the units and meanings its header cannot carry. Returns its path."""
+    from ..outputs import atomic_path
+
+    path = Path(csv).with_name(f"{Path(csv).stem}_columns.csv")
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False, lineterminator="\n")
+    return path
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ import pandas as pd
 from ..actuators import display_name
 from ..metrics import FAST_BENDING, RIGID_BENDING, is_rigid
 from ..outputs import atomic_path, write_text
-from .cases import COLUMNS, columns_frame, relative_change
+from .cases import COLUMNS, columns_frame, relative_change, write_columns
 from .findings import FINDINGS_JP, SECOND_READINGS, THRESHOLDS, findings, jp_label
 from .parallel import Ticker
 from .reference import CONTROLLER_WORDS, TABLE1_JP_COLUMN, table1
@@ -1040,9 +1040,7 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         files["sensitivity.csv"] = out / "sensitivity.csv"
         tables["sensitivity"] = sens
     for name, table in tables.items():  # the units and meanings a CSV header cannot carry
-        with atomic_path(out / f"{name}_columns.csv") as tmp:
-            columns_frame(table.columns).to_csv(tmp, index=False, lineterminator="\n")
-        files[f"{name}_columns.csv"] = out / f"{name}_columns.csv"
+        files[f"{name}_columns.csv"] = write_columns(out / f"{name}.csv", columns_frame(table.columns))
     if realism is not None:  # only when asked for: the default results.json is unchanged
         res["realism"] = to_jsonable(realism.to_dict(orient="records"))
         with atomic_path(out / "realism.csv") as tmp:
@@ -1080,9 +1078,8 @@ def write_outputs(out: Path, run: StudyRun, sens: pd.DataFrame | None, run_time:
         files["frequency.csv"] = out / "frequency.csv"
         from .frequency import FREQUENCY_UNITS
 
-        with atomic_path(out / "frequency_columns.csv") as tmp:  # as `flexdamp frequency` writes it
-            columns_frame(freq.table.columns, own=FREQUENCY_UNITS).to_csv(tmp, index=False, lineterminator="\n")
-        files["frequency_columns.csv"] = out / "frequency_columns.csv"
+        files["frequency_columns.csv"] = write_columns(out / "frequency.csv",  # as `flexdamp frequency` writes it
+                                                       columns_frame(freq.table.columns, own=FREQUENCY_UNITS))
         # its own section, before the figure list
         body, appendix = frequency_blocks(res["frequency_response"], freq_fig, "frequency.csv",
                                           res["damping"], free=run.scenario.beam_params.boundary.value == "free")
